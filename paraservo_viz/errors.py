@@ -1,0 +1,25 @@
+"""Exceptions of paraservo-viz. Every message is one line that says what is wrong and where."""
+
+from __future__ import annotations
+
+
+class ParaservoError(ValueError):
+    """Base class: bad input or a configuration the method cannot handle."""
+
+
+class ScenarioError(ParaservoError):
+    """An invalid scenario (file, dict or constructor argument). ``where`` is the key path."""
+
+    def __init__(self, where: str, why: str) -> None:
+        self.where = where
+        self.why = why
+        super().__init__(f"{where}: {why}" if where else why)
+
+
+class DegenerateGeometryError(ParaservoError):
+    """The geometry makes the features or the interaction matrix undefined (line ``index``)."""
+
+    def __init__(self, why: str, index: int | None = None) -> None:
+        self.index = index
+        self.why = why
+        super().__init__(f"line {index}: {why}" if index is not None else why)

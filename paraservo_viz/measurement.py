@@ -1,0 +1,173 @@
+"""The simulated sensor: which part of each line the mirror sees, and features measured with noise.
+
+A line (n, u) in the camera frame is seen along the half great circle of directions
+``d(phi) = cos(phi) e0 + sin(phi) u``, ``phi`` in (-pi/2, pi/2), ``e0 = P0/|P0|``, ``P0 = u x n``;
+the point of the line on that ray is ``P0 + |n| tan(phi) u``. A direction is visible when its image
+lies in the usable disc (:meth:`ParaCatadioptricCamera.ray_visible`).
+
+Noise (paper Section 4, "additive noise with maximum amplitude of 1 pixel"): points sampled evenly
+along the visible arc are projected to pixels, uniform noise in [-noise_px, noise_px] is added to each
+coordinate, the points are lifted back to rays, and the interpretation-plane normal is re-estimated by
+the fit constrained to paracatadioptric line images: a line image is fixed by n (3 unknowns, linear),
+``n . lift(u_k) = 0``, solved in the least-squares sense as the smallest eigenvector of the rays'
+scatter matrix. The features are then eq. (17) of the fitted normal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .camera import ParaCatadioptricCamera
+from .features import line_features
+from .lines import closest_point
+
+FloatArray = NDArray[np.float64]
+
+HALF_PI = 0.5 * np.pi
+#: Angular resolution of the arc search (candidate directions per line).
+ARC_CANDIDATES = 512
+
+
+def _cos_dz(ratio: float) -> float:
+    """d_z of the directions imaged at radius ``ratio * a_p``: (1 - ratio^2)/(1 + ratio^2)."""
+    return (1.0 - ratio * ratio) / (1.0 + ratio * ratio)
+
+
+def arc_basis(n: ArrayLike, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Unit e0 (towards the closest point) and |n| of each line; (N, 3) x2 -> (N, 3), (N,)."""
+    n = np.asarray(n, dtype=float)
+    dist = np.linalg.norm(n, axis=-1)
+    e0 = closest_point(n, u) / np.where(dist > 0, dist, 1.0)[..., None]
+    return e0, dist
+
+
+def segment_phi_range(n: ArrayLike, u: ArrayLike, P1: ArrayLike, P2: ArrayLike) -> FloatArray:
+    """Arc angles (N, 2) of segment end points P1, P2 (N, 3) (camera frame), sorted."""
+    _, dist = arc_basis(n, u)
+    P0 = closest_point(n, u)
+    u = np.asarray(u, dtype=float)
+    t1 = np.sum((np.asarray(P1) - P0) * u, axis=-1)
+    t2 = np.sum((np.asarray(P2) - P0) * u, axis=-1)
+    phi = np.arctan2(np.stack([t1, t2], -1), dist[..., None])
+    return np.sort(phi, axis=-1)
+
+
+def visible(camera: ParaCatadioptricCamera, n: ArrayLike, u: ArrayLike, phi_range: ArrayLike | None = None) -> NDArray[np.bool_]:
+    """Whether any part of each line (or segment, by ``phi_range``) images inside the usable disc.
+
+    Closed form: d_z(phi) = A cos(phi - phi0) on the arc, whose range is compared with the d_z
+    band [rim, blind] of the disc. (N,) bool.
+    """
+    n = np.asarray(n, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if phi_range is None and camera.rim_ratio >= 1.0 and camera.blind_ratio <= 1.0:
+        # an infinite line's arc runs from -u to +u, so d_z takes values arbitrarily close to 0:
+        # it always reaches the visible band around the horizon (d_z = 0) when the rim is below it
+        return np.ones(n.shape[:-1], dtype=bool)
+    uz = u[..., 2]
+    ez = (u[..., 0] * n[..., 1] - u[..., 1] * n[..., 0]) / np.sqrt(np.sum(n * n, axis=-1))  # e0_z
+    amp = np.hypot(ez, uz)
+    if phi_range is None:  # open arc (-pi/2, pi/2): end values -+u_z, extremum inside iff e0_z != 0
+        dmax = np.where(ez > 0, amp, np.abs(uz))
+        dmin = np.where(ez < 0, -amp, -np.abs(uz))
+    else:
+        pr = np.asarray(phi_range, dtype=float)
+        lo, hi = pr[..., 0], pr[..., 1]
+        phi0 = np.arctan2(uz, ez)  # d_z = amp cos(phi - phi0)
+        d_lo = amp * np.cos(lo - phi0)
+        d_hi = amp * np.cos(hi - phi0)
+        dmax = np.where((phi0 >= lo) & (phi0 <= hi), amp, np.maximum(d_lo, d_hi))
+        anti = np.where(phi0 > 0, phi0 - np.pi, phi0 + np.pi)
+        dmin = np.where((anti >= lo) & (anti <= hi), -amp, np.minimum(d_lo, d_hi))
+    return (dmax >= _cos_dz(camera.rim_ratio)) & (dmin <= _cos_dz(camera.blind_ratio))
+
+
+def arc_directions(n: ArrayLike, u: ArrayLike, phi: ArrayLike) -> FloatArray:
+    """Unit directions d(phi) of each line's image arc; phi (N, M) -> (N, M, 3)."""
+    e0, _ = arc_basis(n, u)
+    phi = np.asarray(phi, dtype=float)
+    return np.cos(phi)[..., None] * e0[:, None, :] + np.sin(phi)[..., None] * np.asarray(u, dtype=float)[:, None, :]
+
+
+def sample_visible_arc(
+    camera: ParaCatadioptricCamera,
+    n: ArrayLike,
+    u: ArrayLike,
+    count: int,
+    phi_range: ArrayLike | None = None,
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """``count`` directions per line spread evenly (in arc angle) over its visible part.
+
+    Returns rays (N, count, 3) and a mask (N, count), all False for a line with no visible part.
+    """
+    N = len(np.asarray(n))
+    if phi_range is None:
+        grid = np.linspace(-HALF_PI, HALF_PI, ARC_CANDIDATES + 2)[1:-1]
+        phi = np.broadcast_to(grid, (N, ARC_CANDIDATES))
+    else:
+        pr = np.asarray(phi_range, dtype=float)
+        w = np.linspace(0.0, 1.0, ARC_CANDIDATES)
+        phi = pr[:, :1] + (pr[:, 1:] - pr[:, :1]) * w
+    ok = camera.ray_visible(arc_directions(n, u, phi))
+    total = ok.sum(axis=-1)
+    rank = np.cumsum(ok, axis=-1) - 1  # index among the visible candidates
+    want = np.round(np.linspace(0.0, 1.0, count)[None, :] * np.maximum(total - 1, 0)[:, None])
+    # first candidate whose visible rank reaches the wanted one
+    idx = np.argmax((rank[:, None, :] >= want[:, :, None]) & ok[:, None, :], axis=-1)
+    phi_sel = np.take_along_axis(phi, idx, axis=-1)
+    mask = np.broadcast_to((total > 0)[:, None], (N, count)).copy()
+    return arc_directions(n, u, phi_sel), mask
+
+
+def fit_line_normals(rays: ArrayLike, mask: ArrayLike | None = None) -> FloatArray:
+    """Constrained fit of paracatadioptric line images: unit n minimising sum (n . d_k)^2.
+
+    rays (N, M, 3) unit; mask (N, M) selects the points of each line. Returns (N, 3) unit normals
+    (NaN for lines with fewer than 2 points). The 3 unknowns are linear: this is the
+    least-squares solution of ``p_k^T A(n) p_k = 0`` in ray space (see module docstring).
+    """
+    d = np.asarray(rays, dtype=float)
+    w = np.ones(d.shape[:-1]) if mask is None else np.asarray(mask, dtype=float)
+    S = np.einsum("nm,nmi,nmj->nij", w, d, d)
+    _, vecs = np.linalg.eigh(S)
+    normal = vecs[..., :, 0]
+    return np.where((w.sum(-1) >= 2)[:, None], normal, np.nan)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """Features measured by the simulated sensor at one pose.
+
+    ``s`` (N, 2) features [1/m]; ``n_hat`` (N, 3) fitted unit normals (sign of the true n);
+    ``pixels`` (N, M, 2) the (noisy) image points used, NaN where ``mask`` is False.
+    """
+
+    s: FloatArray
+    n_hat: FloatArray
+    pixels: FloatArray
+    mask: NDArray[np.bool_]
+
+
+def measure_features(
+    camera: ParaCatadioptricCamera,
+    n: ArrayLike,
+    u: ArrayLike,
+    noise_px: float,
+    rng: np.random.Generator,
+    points_per_line: int = 50,
+    phi_range: ArrayLike | None = None,
+) -> Measurement:
+    """Image points of each visible arc + uniform pixel noise -> constrained fit -> features s."""
+    n = np.asarray(n, dtype=float)
+    rays, mask = sample_visible_arc(camera, n, u, points_per_line, phi_range)
+    uv = camera.project(rays)
+    if noise_px > 0:
+        uv = uv + rng.uniform(-noise_px, noise_px, size=uv.shape)
+    n_hat = fit_line_normals(camera.lift(uv), mask)
+    sign = np.sign(np.sum(n_hat * n, axis=-1))
+    n_hat = n_hat * np.where(sign == 0, 1.0, sign)[:, None]
+    uv = np.where(mask[..., None], uv, np.nan)
+    return Measurement(s=line_features(n_hat, camera.a_p), n_hat=n_hat, pixels=uv, mask=mask)

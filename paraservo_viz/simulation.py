@@ -1,0 +1,276 @@
+"""The simulated robot: a free-flying camera servoed from its line features (ViSP's vpSimulatorCamera).
+
+:class:`Simulator` is a handle on one running servo (pose, desired features, random stream);
+:func:`simulate` runs a scenario to convergence and returns a :class:`Trajectory`.
+Each step k: measure s_k at cMo_k, evaluate T_k = -lambda L^+ (s_k - s*), then move the camera
+exactly: ``cMo_{k+1} = exp(T_k dt)^-1 cMo_k``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .control import ControlOutput, control_law
+from .errors import DegenerateGeometryError
+from .features import line_features, line_interaction, stack_interaction
+from .measurement import Measurement, measure_features, segment_phi_range, visible
+from .lines import MIN_DISTANCE, transform_lines
+from .scenario import Scenario
+from .se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
+
+FloatArray = NDArray[np.float64]
+
+#: n_z/|n| below this: the interpretation plane nearly contains the mirror axis (features blow up).
+NZ_WARNING = 0.05
+#: ... and below this the features are undefined: the step is refused.
+NZ_FATAL = 1e-6
+
+
+def check_geometry(camera, n_c: FloatArray, u_c: FloatArray, phi_range: FloatArray | None = None) -> list[str]:
+    """Warnings for the lines at one pose; raises :class:`DegenerateGeometryError` when fatal.
+
+    Fatal: a line through the focus (n = 0), an interpretation plane through the mirror axis
+    (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING.
+    """
+    dist = np.sqrt(np.sum(n_c * n_c, axis=-1))
+    ratio = np.abs(n_c[:, 2]) / np.maximum(dist, 1e-300)
+    seen = visible(camera, n_c, u_c, phi_range)
+    if (dist < MIN_DISTANCE).any() or (ratio < NZ_FATAL).any() or not seen.all():
+        for i in np.flatnonzero(dist < MIN_DISTANCE):
+            raise DegenerateGeometryError("passes through the mirror focus (n = 0): its image is degenerate", int(i))
+        for i in np.flatnonzero(ratio < NZ_FATAL):
+            raise DegenerateGeometryError("interpretation plane contains the mirror axis (n_z = 0): s is undefined", int(i))
+        for i in np.flatnonzero(~seen):
+            raise DegenerateGeometryError("has no visible image (outside the mirror field or in the blind centre)", int(i))
+    if not (ratio < NZ_WARNING).any():
+        return []
+    return [
+        f"line {i}: interpretation plane near the mirror axis (n_z/|n| = {ratio[i]:.3g}), features ill-conditioned"
+        for i in np.flatnonzero(ratio < NZ_WARNING)
+    ]
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """One servo iteration at time t: pose cMo (vector), features, error, twist and L report."""
+
+    k: int
+    t: float
+    cMo: FloatArray
+    s: FloatArray
+    error: FloatArray
+    error_norm: float
+    control: ControlOutput
+    measurement: Measurement | None
+    warnings: tuple[str, ...]
+
+    @property
+    def T(self) -> FloatArray:
+        return self.control.T
+
+    @property
+    def pose(self) -> FloatArray:
+        """cMo at this step as a pose vector (t [m], theta u [rad])."""
+        return matrix_to_pose(self.cMo)
+
+
+class Simulator:
+    """A running servo for one scenario. Not thread-safe: the app serialises access with a lock."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self._scenario = scenario
+        self.reset()
+
+    @property
+    def scenario(self) -> Scenario:
+        return self._scenario
+
+    def reset(self, pose: FloatArray | None = None) -> None:
+        """Back to the scenario's initial pose (or ``pose``), time 0, random stream reseeded."""
+        sc = self._scenario
+        self.cMo = pose_to_matrix(sc.initial_pose if pose is None else pose)
+        self.k = 0
+        self.t = 0.0
+        self.rng = np.random.default_rng(sc.seed)
+        self._update_desired()
+
+    def reconfigure(self, scenario: Scenario) -> None:
+        """Adopt new settings (gain, mode, noise, desired pose...) keeping the current pose and time."""
+        self._scenario = scenario
+        self._update_desired()
+
+    def _update_desired(self) -> None:
+        sc = self._scenario
+        self.cdMo = pose_to_matrix(sc.desired_pose)
+        n_d, u_d = sc.lines.in_camera(self.cdMo)
+        check_geometry(sc.camera, n_d, u_d, self._phi_range(self.cdMo, n_d, u_d))
+        self.s_star = line_features(n_d, sc.camera.a_p).reshape(-1)
+        self.L_star = stack_interaction(line_interaction(n_d, u_d, sc.camera.a_p))
+
+    def _phi_range(self, cMo: FloatArray, n_c: FloatArray, u_c: FloatArray) -> FloatArray | None:
+        seg = self._scenario.lines.segments
+        if seg is None:
+            return None
+        R, t = cMo[:3, :3], cMo[:3, 3]
+        P = seg @ R.T + t
+        return segment_phi_range(n_c, u_c, P[:, 0], P[:, 1])
+
+    @property
+    def pose(self) -> FloatArray:
+        """Current cMo as a pose vector (t [m], theta u [rad])."""
+        return matrix_to_pose(self.cMo)
+
+    def pose_error(self) -> tuple[float, float]:
+        """(translation [m], rotation [rad]) from the current camera to the desired one."""
+        dt, dr = pose_error(self.cMo, self.cdMo)
+        return float(dt), float(dr)
+
+    def lines_in_camera(self) -> tuple[FloatArray, FloatArray]:
+        return self._scenario.lines.in_camera(self.cMo)
+
+    def evaluate(self) -> Step:
+        """Measure and evaluate the control law at the current pose, without moving."""
+        sc = self._scenario
+        a_p = sc.camera.a_p
+        n_c, u_c = sc.lines.in_camera(self.cMo)
+        phi_range = self._phi_range(self.cMo, n_c, u_c)
+        warnings = check_geometry(sc.camera, n_c, u_c, phi_range)
+        meas = None
+        if sc.noise_px > 0:
+            meas = measure_features(sc.camera, n_c, u_c, sc.noise_px, self.rng, sc.points_per_line, phi_range)
+            s = meas.s.reshape(-1)
+        else:
+            s = line_features(n_c, a_p).reshape(-1)
+        L = stack_interaction(line_interaction(n_c, u_c, a_p))
+        error = s - self.s_star
+        out = control_law(sc.control, error, L, self.L_star)
+        if out.pinv.rank < 6:
+            warnings.append(f"rank(L) = {out.pinv.rank} < 6: some camera motions are not controlled")
+        if out.saturation < 1.0:
+            warnings.append(f"velocity saturated (scaled by {out.saturation:.3g})")
+        return Step(self.k, self.t, self.cMo, s, error, float(np.linalg.norm(error)), out, meas, tuple(warnings))
+
+    def step(self) -> Step:
+        """One iteration: evaluate at the current pose, then move the camera by exp(T dt)."""
+        st = self.evaluate()
+        if not np.all(np.isfinite(st.control.T)):
+            raise DegenerateGeometryError("the control law gave a non-finite velocity; the step was refused")
+        self.cMo = integrate_twist(self.cMo, st.control.T, self._scenario.dt)
+        self.k += 1
+        self.t = self.k * self._scenario.dt
+        return st
+
+
+@dataclass
+class Trajectory:
+    """Per-step arrays of a run (K steps, N lines). Units: s, m, rad, m/s, rad/s, 1/m.
+
+    ``pose[k]`` is cMo at ``t[k]`` and ``twist[k]`` the velocity applied from there;
+    ``final_pose`` is cMo after the last step.
+    """
+
+    t: FloatArray
+    pose: FloatArray
+    twist: FloatArray
+    s: FloatArray
+    error: FloatArray
+    error_norm: FloatArray
+    rank: NDArray[np.int64]
+    cond: FloatArray
+    gain: FloatArray
+    s_star: FloatArray
+    final_pose: FloatArray
+    desired_pose: FloatArray
+    stop_reason: str
+    events: list[str] = field(default_factory=list)
+
+    ARRAYS = ("t", "pose", "twist", "s", "error", "error_norm", "rank", "cond", "gain")
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def final_pose_error(self) -> tuple[float, float]:
+        """(translation [m], rotation [rad]) of the final pose from the desired one."""
+        dt, dr = pose_error(pose_to_matrix(self.final_pose), pose_to_matrix(self.desired_pose))
+        return float(dt), float(dr)
+
+    def summary(self) -> dict:
+        te, re = self.final_pose_error
+        return {
+            "steps": len(self),
+            "time": float(self.t[-1] + (self.t[1] - self.t[0] if len(self) > 1 else 0.0)) if len(self) else 0.0,
+            "final_error_norm": float(self.error_norm[-1]) if len(self) else float("nan"),
+            "translation_error_m": te,
+            "rotation_error_rad": re,
+            "stop_reason": self.stop_reason,
+            "min_rank": int(self.rank.min()) if len(self) else 0,
+            "max_cond": float(self.cond.max()) if len(self) else float("nan"),
+        }
+
+
+def trajectory_from_steps(steps: list[Step], s_star: FloatArray, final_pose: FloatArray, desired_pose: FloatArray, stop_reason: str, events: list[str]) -> Trajectory:
+    """Stack recorded steps into a :class:`Trajectory`."""
+    n2 = len(s_star)
+
+    def col(f: Callable[[Step], object], shape: tuple[int, ...], dtype: type = float) -> np.ndarray:
+        return np.array([f(s) for s in steps], dtype=dtype).reshape((len(steps),) + shape)
+
+    return Trajectory(
+        t=col(lambda s: s.t, ()),
+        pose=matrix_to_pose(np.array([s.cMo for s in steps]).reshape(-1, 4, 4)),
+        twist=col(lambda s: s.control.T, (6,)),
+        s=col(lambda s: s.s, (n2,)),
+        error=col(lambda s: s.error, (n2,)),
+        error_norm=col(lambda s: s.error_norm, ()),
+        rank=col(lambda s: s.control.pinv.rank, (), np.int64),
+        cond=col(lambda s: s.control.pinv.cond, ()),
+        gain=col(lambda s: s.control.gain, ()),
+        s_star=np.array(s_star, dtype=float),
+        final_pose=np.array(final_pose, dtype=float),
+        desired_pose=np.array(desired_pose, dtype=float),
+        stop_reason=stop_reason,
+        events=events,
+    )
+
+
+def simulate(
+    scenario: Scenario,
+    steps: int | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
+) -> Trajectory:
+    """Run the servo from the initial pose until |e| < stop_tolerance or ``steps`` (default
+    ``scenario.max_steps``) iterations. A degenerate configuration stops the run with the reason
+    in ``stop_reason`` (the steps before it are kept). ``progress(k, total, |e|)`` is called
+    every 1% of the run.
+    """
+    sim = Simulator(scenario)
+    total = scenario.max_steps if steps is None else steps
+    every = max(1, total // 100)
+    recorded: list[Step] = []
+    events: list[str] = []
+    active: set[str] = set()
+    stop_reason = f"reached {total} steps"
+    for k in range(total):
+        try:
+            st = sim.step()
+        except DegenerateGeometryError as exc:
+            stop_reason = f"stopped at step {k}: {exc}"
+            break
+        recorded.append(st)
+        for w in st.warnings:
+            key = w.split(" (")[0]
+            if key not in active:
+                events.append(f"step {k}: {w}")
+            active.add(key)
+        active &= {w.split(" (")[0] for w in st.warnings}
+        if progress is not None and k % every == 0:
+            progress(k, total, st.error_norm)
+        if st.error_norm < scenario.stop_tolerance:
+            stop_reason = f"converged: |e| < {scenario.stop_tolerance:g}"
+            break
+    return trajectory_from_steps(recorded, sim.s_star, sim.pose, scenario.desired_pose, stop_reason, events)

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Installs everything the tests need and runs the whole suite (README: "Run every test").
+# As root on Debian it also installs Chromium for the browser tests (apt); elsewhere it expects
+# /usr/bin/chromium or $PARASERVO_CHROMIUM to exist.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ ! -x "${PARASERVO_CHROMIUM:-/usr/bin/chromium}" ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+  apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null
+fi
+python -m pip install -q -e ".[test]"
+exec python -m pytest "$@"
