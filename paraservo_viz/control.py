@@ -79,67 +79,77 @@ class ControlLaw:
             if v is not None and not (np.isfinite(v) and v > 0):
                 raise ScenarioError(f"control.{name}", f"must be a number > 0 or null, got {v!r}")
 
-    def gain_value(self, task_inf_norm: float) -> float:
-        """lambda for a task of infinity norm ``task_inf_norm`` [1/s]."""
+    def gain_value(self, task_inf_norm: float | FloatArray) -> float | FloatArray:
+        """lambda [1/s] for a task of infinity norm ``task_inf_norm`` (scalar or array)."""
         g = self.gain
-        return float(g(task_inf_norm)) if isinstance(g, AdaptiveGain) else float(g)
+        return g(task_inf_norm) if isinstance(g, AdaptiveGain) else np.full(np.shape(task_inf_norm), g)[()]
 
 
 @dataclass(frozen=True)
 class PseudoInverse:
-    """``L^+`` (6, 2N), the singular values of L, its numerical rank and condition number."""
+    """``L^+`` (..., 6, 2N), the singular values of L, its numerical rank and condition number.
+
+    Every function below works on one L (2N, 6) or a batch (..., 2N, 6) alike; for one L the
+    rank and cond are numpy scalars.
+    """
 
     pinv: FloatArray
     singular_values: FloatArray
-    rank: int
-    cond: float
+    rank: NDArray[np.int64]
+    cond: FloatArray
+
+    def take(self, i: int) -> "PseudoInverse":
+        """Element i of a batch."""
+        return PseudoInverse(self.pinv[i], self.singular_values[i], self.rank[i], self.cond[i])
 
 
 def pseudo_inverse(L: ArrayLike, sv_threshold: float = 1e-6) -> PseudoInverse:
-    """SVD pseudo-inverse of the stacked L (2N, 6), dropping sigma_i < threshold * sigma_max.
+    """SVD pseudo-inverse of the stacked L (..., 2N, 6), dropping sigma_i < threshold * sigma_max.
 
-    ``cond`` is sigma_max / sigma_min over all 6 singular values (inf when rank < 6).
+    ``cond`` is sigma_max / sigma_min over all 6 singular values (inf when sigma_min = 0).
     """
     L = np.asarray(L, dtype=float)
     U, sv, Vt = np.linalg.svd(L, full_matrices=False)
-    smax, smin = float(sv[0]), float(sv[-1])
-    rank = int(np.count_nonzero(sv > sv_threshold * smax)) if smax > 0 else 0
-    pinv = (Vt[:rank].T / sv[:rank]) @ U[:, :rank].T
-    cond = smax / smin if smin > 0 and len(sv) == 6 else float("inf")
-    return PseudoInverse(pinv=pinv, singular_values=sv, rank=rank, cond=cond)
+    smax = sv[..., :1]
+    keep = sv > sv_threshold * smax
+    inv_sv = np.divide(1.0, sv, out=np.zeros_like(sv), where=keep)
+    pinv = (np.swapaxes(Vt, -1, -2) * inv_sv[..., None, :]) @ np.swapaxes(U, -1, -2)
+    smin = sv[..., -1]
+    cond = np.divide(smax[..., 0], smin, out=np.full_like(smin, np.inf), where=smin > 0)
+    return PseudoInverse(pinv=pinv, singular_values=sv, rank=np.count_nonzero(keep, axis=-1)[()], cond=cond[()])
 
 
-def saturate(T: ArrayLike, max_linear_speed: float | None, max_angular_speed: float | None) -> tuple[FloatArray, float]:
-    """Scale T by one factor <= 1 so that |v| <= max_linear and |w| <= max_angular (norms).
+def saturate(T: ArrayLike, max_linear_speed: float | None, max_angular_speed: float | None) -> tuple[FloatArray, FloatArray]:
+    """Scale T (..., 6) by one factor <= 1 so that |v| <= max_linear and |w| <= max_angular.
 
-    Returns the scaled twist and the factor (1.0 when nothing saturates).
+    Returns the scaled twist and the factor (1.0 where nothing saturates).
     """
     T = np.asarray(T, dtype=float)
-    factor = 1.0
-    if max_linear_speed is not None:
-        nv = float(np.linalg.norm(T[:3]))
-        if nv > max_linear_speed:
-            factor = min(factor, max_linear_speed / nv)
-    if max_angular_speed is not None:
-        nw = float(np.linalg.norm(T[3:]))
-        if nw > max_angular_speed:
-            factor = min(factor, max_angular_speed / nw)
-    return T * factor, factor
+    factor = np.ones(T.shape[:-1])
+    for limit, part in ((max_linear_speed, T[..., :3]), (max_angular_speed, T[..., 3:])):
+        if limit is not None:
+            norm = np.sqrt(np.sum(part * part, axis=-1))
+            factor = np.minimum(factor, np.divide(limit, norm, out=np.ones_like(norm), where=norm > limit))
+    return T * factor[..., None], factor[()]
 
 
 @dataclass(frozen=True)
 class ControlOutput:
-    """One evaluation of the control law: twist T (6,), task e = L^+(s - s*), lambda, L^+ report."""
+    """One evaluation of the control law: twist T (..., 6), task e = L^+(s - s*), lambda, L^+ report."""
 
     T: FloatArray
     task: FloatArray
-    gain: float
+    gain: FloatArray
     pinv: PseudoInverse
-    saturation: float
+    saturation: FloatArray
+
+    def take(self, i: int) -> "ControlOutput":
+        """Element i of a batch."""
+        return ControlOutput(self.T[i], self.task[i], self.gain[i], self.pinv.take(i), self.saturation[i])
 
 
 def interaction_for_law(mode: InteractionMode, L: FloatArray, L_star: FloatArray) -> FloatArray:
-    """The L the law inverts: current L, desired L*, or their mean (stacked, (2N, 6))."""
+    """The L the law inverts: current L, desired L*, or their mean (stacked, (..., 2N, 6))."""
     if mode == "current":
         return L
     if mode == "desired":
@@ -148,9 +158,11 @@ def interaction_for_law(mode: InteractionMode, L: FloatArray, L_star: FloatArray
 
 
 def control_law(law: ControlLaw, error: ArrayLike, L: ArrayLike, L_star: ArrayLike) -> ControlOutput:
-    """Eq. (16): ``T = -lambda L^+ (s - s*)``; error = s - s* (2N,), L and L* stacked (2N, 6)."""
-    P = pseudo_inverse(interaction_for_law(law.interaction, np.asarray(L), np.asarray(L_star)), law.sv_threshold)
-    task = P.pinv @ np.asarray(error, dtype=float)
-    lam = law.gain_value(float(np.max(np.abs(task))) if task.size else 0.0)
-    T, factor = saturate(-lam * task, law.max_linear_speed, law.max_angular_speed)
-    return ControlOutput(T=T, task=task, gain=lam, pinv=P, saturation=factor)
+    """Eq. (16): ``T = -lambda L^+ (s - s*)``; error = s - s* (..., 2N), L and L* (..., 2N, 6)."""
+    L = np.asarray(L, dtype=float)
+    M = np.broadcast_to(interaction_for_law(law.interaction, L, np.asarray(L_star, dtype=float)), L.shape)
+    P = pseudo_inverse(M, law.sv_threshold)
+    task = (P.pinv @ np.asarray(error, dtype=float)[..., None])[..., 0]
+    lam = np.asarray(law.gain_value(np.max(np.abs(task), axis=-1)))
+    T, factor = saturate(-np.asarray(lam)[..., None] * task, law.max_linear_speed, law.max_angular_speed)
+    return ControlOutput(T=T, task=task, gain=np.asarray(lam)[()], pinv=P, saturation=factor)

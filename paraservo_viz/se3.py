@@ -142,8 +142,8 @@ def exp_twist(T: ArrayLike, dt: float | ArrayLike = 1.0) -> FloatArray:
     ``W^2 = w w^T - theta^2 I`` and the coefficients of :func:`_exp_coefficients`.
     """
     xi = np.asarray(T, dtype=float) * np.asarray(dt, dtype=float)[..., None]
-    if xi.ndim == 1:
-        return _exp_one(*xi.tolist())
+    if xi.size == 6:  # one twist: the same arithmetic in Python floats, ~10x cheaper than numpy here
+        return _exp_one(*xi.reshape(6).tolist()).reshape(xi.shape[:-1] + (4, 4))
     v, w = xi[..., :3], xi[..., 3:]
     theta2 = np.sum(w * w, axis=-1)
     a, b, c = _exp_coefficients(np.sqrt(theta2))
@@ -152,7 +152,8 @@ def exp_twist(T: ArrayLike, dt: float | ArrayLike = 1.0) -> FloatArray:
     M = np.zeros(xi.shape[:-1] + (4, 4))
     M[..., :3, :3] = _I3 + a[..., None, None] * W + b[..., None, None] * W2
     V = _I3 + b[..., None, None] * W + c[..., None, None] * W2
-    M[..., :3, 3] = (V @ v[..., None])[..., 0]
+    # V v written out, in the order of _exp_one (a matmul may sum in another order)
+    M[..., :3, 3] = V[..., :, 0] * v[..., 0:1] + V[..., :, 1] * v[..., 1:2] + V[..., :, 2] * v[..., 2:3]
     M[..., 3, 3] = 1.0
     return M
 

@@ -14,44 +14,41 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .control import ControlOutput, control_law
+from .control import ControlLaw, ControlOutput, control_law
 from .errors import DegenerateGeometryError
-from .features import line_features, line_interaction, stack_interaction
-from .measurement import Measurement, measure_features, segment_phi_range, visible
-from .lines import MIN_DISTANCE, transform_lines
+from .features import stack_interaction
+from .measurement import Measurement
 from .scenario import Scenario
 from .se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
+from .sensors import LineSensor, OmniLineSensor
 
 FloatArray = NDArray[np.float64]
 
-#: n_z/|n| below this: the interpretation plane nearly contains the mirror axis (features blow up).
-NZ_WARNING = 0.05
-#: ... and below this the features are undefined: the step is refused.
-NZ_FATAL = 1e-6
+
+def segments_in_camera(cMo: FloatArray, segments: FloatArray | None) -> FloatArray | None:
+    """World-frame segment end points (N, 2, 3) -> camera frame of cMo (..., 4, 4): (..., N, 2, 3)."""
+    if segments is None:
+        return None
+    cMo = np.asarray(cMo, dtype=float)
+    R = cMo[..., None, None, :3, :3]
+    return (R @ np.asarray(segments, dtype=float)[..., None])[..., 0] + cMo[..., None, None, :3, 3]
 
 
-def check_geometry(camera, n_c: FloatArray, u_c: FloatArray, phi_range: FloatArray | None = None) -> list[str]:
-    """Warnings for the lines at one pose; raises :class:`DegenerateGeometryError` when fatal.
+def error_norm(error: FloatArray) -> FloatArray:
+    """|s - s*| over the last axis (one formula for the single and the batched simulator)."""
+    return np.sqrt(np.sum(error * error, axis=-1))
 
-    Fatal: a line through the focus (n = 0), an interpretation plane through the mirror axis
-    (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING.
+
+def law_step(sensor: LineSensor, law: ControlLaw, n_c: FloatArray, u_c: FloatArray, s: FloatArray, s_star: FloatArray, L_star: FloatArray) -> tuple[FloatArray, FloatArray, ControlOutput]:
+    """The servo task at one pose, batched over leading axes: (error s - s*, stacked L, law output).
+
+    n_c, u_c (B, N, 3); s (B, 2N); s*, L* of the desired pose. The single-scenario
+    :class:`Simulator` calls it with B = 1 and the batched simulator with B scenarios, so both
+    run the same arithmetic (tests/test_batch.py checks they agree bit for bit).
     """
-    dist = np.sqrt(np.sum(n_c * n_c, axis=-1))
-    ratio = np.abs(n_c[:, 2]) / np.maximum(dist, 1e-300)
-    seen = visible(camera, n_c, u_c, phi_range)
-    if (dist < MIN_DISTANCE).any() or (ratio < NZ_FATAL).any() or not seen.all():
-        for i in np.flatnonzero(dist < MIN_DISTANCE):
-            raise DegenerateGeometryError("passes through the mirror focus (n = 0): its image is degenerate", int(i))
-        for i in np.flatnonzero(ratio < NZ_FATAL):
-            raise DegenerateGeometryError("interpretation plane contains the mirror axis (n_z = 0): s is undefined", int(i))
-        for i in np.flatnonzero(~seen):
-            raise DegenerateGeometryError("has no visible image (outside the mirror field or in the blind centre)", int(i))
-    if not (ratio < NZ_WARNING).any():
-        return []
-    return [
-        f"line {i}: interpretation plane near the mirror axis (n_z/|n| = {ratio[i]:.3g}), features ill-conditioned"
-        for i in np.flatnonzero(ratio < NZ_WARNING)
-    ]
+    L = stack_interaction(sensor.interaction(n_c, u_c))
+    error = sensor.error(s, s_star)
+    return error, L, control_law(law, error, L, L_star)
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,10 +76,14 @@ class Step:
 
 
 class Simulator:
-    """A running servo for one scenario. Not thread-safe: the app serialises access with a lock."""
+    """A running servo for one scenario and one sensor (default: the scenario's omni camera).
 
-    def __init__(self, scenario: Scenario) -> None:
+    Not thread-safe: the app serialises access with a lock.
+    """
+
+    def __init__(self, scenario: Scenario, sensor: LineSensor | None = None) -> None:
         self._scenario = scenario
+        self.sensor = sensor if sensor is not None else OmniLineSensor(scenario.camera)
         self.reset()
 
     @property
@@ -100,24 +101,23 @@ class Simulator:
 
     def reconfigure(self, scenario: Scenario) -> None:
         """Adopt new settings (gain, mode, noise, desired pose...) keeping the current pose and time."""
+        if scenario.camera is not self._scenario.camera and isinstance(self.sensor, OmniLineSensor):
+            self.sensor = OmniLineSensor(scenario.camera)
         self._scenario = scenario
         self._update_desired()
 
     def _update_desired(self) -> None:
         sc = self._scenario
-        self.cdMo = pose_to_matrix(sc.desired_pose)
-        n_d, u_d = sc.lines.in_camera(self.cdMo)
-        check_geometry(sc.camera, n_d, u_d, self._phi_range(self.cdMo, n_d, u_d))
-        self.s_star = line_features(n_d, sc.camera.a_p).reshape(-1)
-        self.L_star = stack_interaction(line_interaction(n_d, u_d, sc.camera.a_p))
+        cdMo = pose_to_matrix(sc.desired_pose)
+        n_d, u_d = sc.lines.in_camera(cdMo[None])
+        self.sensor.check(n_d[0], u_d[0], self.segments_in_camera(cdMo))
+        self.cdMo = cdMo
+        self.s_star = self.sensor.features(n_d, u_d).reshape(-1)
+        self.L_star = stack_interaction(self.sensor.interaction(n_d, u_d))[0]
 
-    def _phi_range(self, cMo: FloatArray, n_c: FloatArray, u_c: FloatArray) -> FloatArray | None:
-        seg = self._scenario.lines.segments
-        if seg is None:
-            return None
-        R, t = cMo[:3, :3], cMo[:3, 3]
-        P = seg @ R.T + t
-        return segment_phi_range(n_c, u_c, P[:, 0], P[:, 1])
+    def segments_in_camera(self, cMo: FloatArray | None = None) -> FloatArray | None:
+        """Segment end points (N, 2, 3) in the camera frame of cMo (default: current), or None."""
+        return segments_in_camera(self.cMo if cMo is None else cMo, self._scenario.lines.segments)
 
     @property
     def pose(self) -> FloatArray:
@@ -135,31 +135,30 @@ class Simulator:
     def evaluate(self) -> Step:
         """Measure and evaluate the control law at the current pose, without moving."""
         sc = self._scenario
-        a_p = sc.camera.a_p
-        n_c, u_c = sc.lines.in_camera(self.cMo)
-        phi_range = self._phi_range(self.cMo, n_c, u_c)
-        warnings = check_geometry(sc.camera, n_c, u_c, phi_range)
+        cMo = self.cMo[None]
+        n_c, u_c = sc.lines.in_camera(cMo)
+        ends = self.segments_in_camera()
+        warnings = self.sensor.check(n_c[0], u_c[0], ends)
         meas = None
         if sc.noise_px > 0:
-            meas = measure_features(sc.camera, n_c, u_c, sc.noise_px, self.rng, sc.points_per_line, phi_range)
-            s = meas.s.reshape(-1)
+            meas = self.sensor.measure(n_c[0], u_c[0], sc.noise_px, self.rng, sc.points_per_line, ends)
+            s = meas.s.reshape(1, -1)
         else:
-            s = line_features(n_c, a_p).reshape(-1)
-        L = stack_interaction(line_interaction(n_c, u_c, a_p))
-        error = s - self.s_star
-        out = control_law(sc.control, error, L, self.L_star)
+            s = self.sensor.features(n_c, u_c).reshape(1, -1)
+        error, _, batch = law_step(self.sensor, sc.control, n_c, u_c, s, self.s_star, self.L_star)
+        out = batch.take(0)
         if out.pinv.rank < 6:
             warnings.append(f"rank(L) = {out.pinv.rank} < 6: some camera motions are not controlled")
         if out.saturation < 1.0:
             warnings.append(f"velocity saturated (scaled by {out.saturation:.3g})")
-        return Step(self.k, self.t, self.cMo, s, error, float(np.linalg.norm(error)), out, meas, tuple(warnings))
+        return Step(self.k, self.t, self.cMo, s[0], error[0], float(error_norm(error)[0]), out, meas, tuple(warnings))
 
     def step(self) -> Step:
         """One iteration: evaluate at the current pose, then move the camera by exp(T dt)."""
         st = self.evaluate()
         if not np.all(np.isfinite(st.control.T)):
             raise DegenerateGeometryError("the control law gave a non-finite velocity; the step was refused")
-        self.cMo = integrate_twist(self.cMo, st.control.T, self._scenario.dt)
+        self.cMo = integrate_twist(self.cMo[None], st.control.T[None], self._scenario.dt)[0]
         self.k += 1
         self.t = self.k * self._scenario.dt
         return st
@@ -241,6 +240,7 @@ def trajectory_from_steps(steps: list[Step], s_star: FloatArray, final_pose: Flo
 def simulate(
     scenario: Scenario,
     steps: int | None = None,
+    sensor: LineSensor | None = None,
     progress: Callable[[int, int, float], None] | None = None,
 ) -> Trajectory:
     """Run the servo from the initial pose until |e| < stop_tolerance or ``steps`` (default
@@ -248,7 +248,7 @@ def simulate(
     in ``stop_reason`` (the steps before it are kept). ``progress(k, total, |e|)`` is called
     every 1% of the run.
     """
-    sim = Simulator(scenario)
+    sim = Simulator(scenario, sensor)
     total = scenario.max_steps if steps is None else steps
     every = max(1, total // 100)
     recorded: list[Step] = []
