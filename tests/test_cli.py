@@ -69,3 +69,51 @@ def test_bad_scenario_file(tmp_path):
     r = cli("simulate", "--scenario", str(f))
     assert r.returncode == 2
     assert r.stderr.strip() == f"error: {f}: camera.p: must be a finite number > 0, got -1.0"
+
+
+def test_compare_prints_both_cameras():
+    r = cli("compare", "--noise", "0", "--json", "--fov", "100")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["omni"]["converged"] and d["perspective"]["converged"]
+    r = cli("compare", "--noise", "0", "--json", "--fov", "60")
+    d = json.loads(r.stdout)
+    assert d["omni"]["converged"] and not d["perspective"]["converged"]
+    assert "field of view" in d["perspective"]["stop_reason"]
+    r = cli("compare", "--noise", "0", "--steps", "50")
+    assert r.returncode == 0 and "perspective" in r.stdout and "omni" in r.stdout
+
+
+def test_basin_writes_csv_and_png(tmp_path):
+    import csv
+
+    import cv2
+
+    out = tmp_path / "b"
+    args = ("basin", "--samples", "40", "--max-translation", "0.2", "--max-rotation", "0.5", "--camera", "both", "--bins", "3", "--steps", "2500", "--out", str(out), "--json", "--seed", "4")
+    r = cli(*args)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert set(d["success_rate"]) == {"omni/current", "perspective/current"}
+    rows = list(csv.DictReader(open(out / "basin_samples.csv")))
+    assert len(rows) == 80
+    omni = [r for r in rows if r["camera"] == "omni"]
+    assert abs(sum(int(r["success"]) for r in omni) / 40 - d["success_rate"]["omni/current"]) < 1e-12
+    for name in ("basin_heatmap.png", "basin_rates.png"):
+        img = cv2.imread(str(out / name))
+        assert img is not None and img.shape[0] > 100
+    assert "runs" in r.stderr  # the progress bar
+    # seeded: the same command gives the same table
+    r2 = cli(*args)
+    assert json.loads(r2.stdout) == d
+
+
+@pytest.mark.parametrize("args, words", [
+    (["basin", "--samples", "0"], "samples"),
+    (["basin", "--max-rotation", "5"], "max-rotation"),
+    (["compare", "--fov", "500"], "fov"),
+    (["simulate", "--mode", "all"], "only for the basin"),
+])
+def test_bad_batch_options(args, words):
+    r = cli(*args)
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
