@@ -53,6 +53,7 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mode", choices=("current", "desired", "mean", "all"), help="interaction matrix used by the law ('all': basin only)")
     p.add_argument("--gain", type=float, metavar="G", help="constant gain lambda [1/s]")
     p.add_argument("--dt", type=float, metavar="S", help="control period [s]")
+    p.add_argument("--features", choices=("analytic", "image"), help="feature source: the model (+ noisy arc points) or the rendered image")
 
 
 def scenario_from_args(args: argparse.Namespace):
@@ -68,6 +69,8 @@ def scenario_from_args(args: argparse.Namespace):
         changes["seed"] = args.seed
     if args.dt is not None:
         changes["dt"] = args.dt
+    if args.features is not None:
+        changes["feature_source"] = args.features
     if args.mode == "all" and args.command != "basin":
         raise ParaservoError("--mode all is only for the basin command")
     if (args.mode is not None and args.mode != "all") or args.gain is not None:
@@ -219,7 +222,7 @@ def _progress_bar() -> Callable[[int, int], None]:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from .render import encode_png, render_scenario
+    from .render import FIGURE_STYLE, RenderStyle, encode_png, render_scenario
     from .scenario import check_pose
     from .se3 import pose_to_matrix
     from .simulation import simulate
@@ -236,7 +239,7 @@ def cmd_render(args: argparse.Namespace) -> int:
             raise ParaservoError(f"--pose must be initial, desired or 6 comma-separated numbers, got {args.pose!r}") from None
         pose = check_pose(values, "--pose")
     traj = simulate(sc) if args.trajectory else None
-    img = render_scenario(sc, pose_to_matrix(pose), trajectory=traj)
+    img = render_scenario(sc, pose_to_matrix(pose), trajectory=traj, style=FIGURE_STYLE if traj is not None else RenderStyle())
     try:
         Path(args.out).write_bytes(encode_png(img))
     except OSError as exc:

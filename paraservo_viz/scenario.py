@@ -27,7 +27,9 @@ FORMAT_VERSION = 1
 #: Scenario files larger than this are refused before parsing.
 MAX_FILE_BYTES = 1 << 20
 MAX_LINES = 1000
-FEATURE_SOURCES: tuple[str, ...] = ("analytic",)
+#: Where the features come from: "analytic" = the model (+ noisy points of each arc when noise > 0),
+#: "image" = extracted from the rendered image itself (paraservo_viz.image_features, OpenCV).
+FEATURE_SOURCES: tuple[str, ...] = ("analytic", "image")
 MAX_DT = 1.0
 MAX_NOISE_PX = 50.0
 MAX_STEPS = 10_000_000
@@ -62,7 +64,7 @@ class Scenario:
     noise_px: float = 0.0
     seed: int = 0
     points_per_line: int = 50
-    feature_source: Literal["analytic"] = "analytic"
+    feature_source: Literal["analytic", "image"] = "analytic"
     stop_tolerance: float = 1e-9
     max_steps: int = 5000
     name: str = "custom"

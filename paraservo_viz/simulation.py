@@ -139,12 +139,8 @@ class Simulator:
         n_c, u_c = sc.lines.in_camera(cMo)
         ends = self.segments_in_camera()
         warnings = self.sensor.check(n_c[0], u_c[0], ends)
-        meas = None
-        if sc.noise_px > 0:
-            meas = self.sensor.measure(n_c[0], u_c[0], sc.noise_px, self.rng, sc.points_per_line, ends)
-            s = meas.s.reshape(1, -1)
-        else:
-            s = self.sensor.features(n_c, u_c).reshape(1, -1)
+        meas = self._measure(n_c[0], u_c[0], ends)
+        s = self.sensor.features(n_c, u_c).reshape(1, -1) if meas is None else meas.s.reshape(1, -1)
         error, _, batch = law_step(self.sensor, sc.control, n_c, u_c, s, self.s_star, self.L_star)
         out = batch.take(0)
         if out.pinv.rank < 6:
@@ -152,6 +148,23 @@ class Simulator:
         if out.saturation < 1.0:
             warnings.append(f"velocity saturated (scaled by {out.saturation:.3g})")
         return Step(self.k, self.t, self.cMo, s[0], error[0], float(error_norm(error)[0]), out, meas, tuple(warnings))
+
+    def _measure(self, n_c: FloatArray, u_c: FloatArray, ends: FloatArray | None) -> Measurement | None:
+        """The scenario's feature source at one pose: None for the noise-free model (s from the
+        model itself), else a :class:`Measurement` (noisy arc points, or the rendered image)."""
+        sc = self._scenario
+        if sc.feature_source == "image":
+            if not isinstance(self.sensor, OmniLineSensor):
+                raise DegenerateGeometryError(f"features from the image need the omni camera, not {self.sensor.name}")
+            from .image_features import measure_features_from_image  # rendering layer (OpenCV), only when asked for
+
+            meas = measure_features_from_image(sc.camera, n_c, u_c, self.rng, noise_px=sc.noise_px, segments_c=ends)
+            for i in np.flatnonzero(~np.all(np.isfinite(meas.s), axis=-1)):
+                raise DegenerateGeometryError("too few image pixels to measure its conic", int(i))
+            return meas
+        if sc.noise_px > 0:
+            return self.sensor.measure(n_c, u_c, sc.noise_px, self.rng, sc.points_per_line, ends)
+        return None
 
     def step(self) -> Step:
         """One iteration: evaluate at the current pose, then move the camera by exp(T dt)."""

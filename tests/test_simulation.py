@@ -129,3 +129,20 @@ def test_reconfigure_keeps_pose(paper):
     sim.reconfigure(sim.scenario.replace(desired_pose=np.array([0, 0, 1.2, 0, 0, 0])))
     assert np.allclose(sim.pose, pose) and sim.k == 5
     assert not np.allclose(sim.s_star, Simulator(paper).s_star)
+
+
+def test_paper_converges_from_image_features(paper):
+    # features extracted from the rendered image (issue 3), 1 px noise on the drawn arcs
+    sc = paper.replace(feature_source="image", control=ControlLaw(gain=1.0), max_steps=700)
+    tr = simulate(sc)
+    te, re = tr.final_pose_error
+    assert te < 2e-3 and np.degrees(re) < 0.2
+    assert tr.error_norm[-1] < tr.error_norm[0] / 100
+
+
+def test_image_features_need_the_omni_camera(paper):
+    from paraservo_viz.perspective import PerspectiveCamera, PerspectiveLineSensor
+
+    sim = Simulator(paper.replace(feature_source="image"), PerspectiveLineSensor(PerspectiveCamera(fov_deg=120)))
+    with pytest.raises(DegenerateGeometryError, match="omni camera"):
+        sim.step()
