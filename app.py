@@ -1,7 +1,8 @@
-"""paraservo-viz interactive app (viser). Not implemented yet: see issue 4."""
+"""Start the paraservo-viz app: ``python app.py [--host 127.0.0.1] [--port 8080] [--scenario paper|FILE.json]``."""
 
 import sys
 
+from paraservo_viz.app.main import main
+
 if __name__ == "__main__":
-    print("not yet: the viser app is issue 4; use `python -m paraservo_viz simulate` meanwhile")
-    sys.exit(0)
+    sys.exit(main())

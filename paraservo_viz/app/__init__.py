@@ -1,0 +1,396 @@
+"""The viser app: the only module that knows viser.
+
+``ServoApp`` wires a :class:`~paraservo_viz.session.ServoSession` (the servo, shared by every
+browser) to a viser server: the 3D scene (:mod:`.scene`), the live omnidirectional image, the
+controls and the live plots (:mod:`.plots`). A viewer thread draws at ``AppConfig.image_fps``;
+the servo loop runs in its own thread, so a slow browser never slows the servo.
+Every GUI callback is guarded: bad input gives a visible one-line message, never a traceback,
+and the running session is left as it was.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import threading
+import time
+from dataclasses import dataclass, replace
+from typing import Any, Callable
+
+import numpy as np
+import viser
+
+from ..control import AdaptiveGain, ControlLaw, INTERACTION_MODES
+from ..errors import ParaservoError, ScenarioError
+from ..export import EXPORT_FORMATS, export_bytes
+from ..render import RenderStyle, encode_png, format_status, render_image, segments_in_camera
+from ..scenario import FEATURE_SOURCES, MAX_NOISE_PX, PAPER_DESIRED_POSE, Scenario, check_pose, resolve_scenario
+from ..se3 import matrix_to_pose
+from ..session import SPEED_RANGE, ServoSession, SessionState
+from .plots import Plots
+from .scene import Scene3D
+
+log = logging.getLogger("paraservo_viz.app")
+
+#: Trail of feature points drawn in the image (last steps, decimated).
+TRAIL_STEPS = 4000
+TRAIL_POINTS = 400
+
+
+@dataclass(frozen=True)
+class AppConfig:
+    """Server and viewer settings (rates in Hz)."""
+
+    host: str = "127.0.0.1"
+    port: int = 8080
+    scenario: str = "paper"
+    image_fps: float = 30.0
+    scene_hz: float = 10.0
+    plot_hz: float = 4.0
+    jpeg_quality: int = 75
+    autostart: bool = False
+
+
+def presets() -> dict[str, Callable[[], Scenario]]:
+    """Built-in scenarios of the preset menu."""
+    return {
+        "paper (Section 4, 1 px noise)": Scenario.paper,
+        "paper, noise-free": lambda: Scenario.paper().replace(noise_px=0.0, name="paper noise-free"),
+        "paper, desired L* (mode desired)": lambda: Scenario.paper().replace(control=ControlLaw(interaction="desired"), name="paper desired"),
+        "paper, adaptive gain": lambda: Scenario.paper().replace(control=ControlLaw(gain=AdaptiveGain()), name="paper adaptive"),
+    }
+
+
+class ServoApp:
+    """The running app: ``app = ServoApp(AppConfig()); app.start(); ...; app.stop()``."""
+
+    def __init__(self, config: AppConfig = AppConfig(), scenario: Scenario | None = None) -> None:
+        self.config = config
+        self.session = ServoSession(scenario if scenario is not None else resolve_scenario(config.scenario))
+        self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
+        self.style = RenderStyle()
+        self._stop = threading.Event()
+        self._viewer: threading.Thread | None = None
+        self._lock = threading.Lock()  # guards the GUI mirror of the scenario (no feedback loops)
+        self.frames_sent = 0
+        self._scene_revision = -1
+        self.last_error: str | None = None
+        self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
+        sc = self.session.scenario
+        self.scene = Scene3D(self.server, sc, self._desired_dragged)
+        self._build_gui(sc)
+        self.server.on_client_connect(self._client_connected)
+
+    # ---- lifecycle ----------------------------------------------------------------------------
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.config.host if self.config.host not in ("0.0.0.0", "::") else "127.0.0.1"
+        return f"http://{host}:{self.port}"
+
+    def start(self) -> "ServoApp":
+        self.session.start_loop()
+        if self.config.autostart:
+            self.session.run()
+        self._viewer = threading.Thread(target=self._view_loop, name="viewer", daemon=True)
+        self._viewer.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.session.stop_loop()
+        if self._viewer is not None:
+            self._viewer.join(2.0)
+        self.server.stop()
+
+    # ---- guarded callbacks --------------------------------------------------------------------
+    def _notify(self, client: viser.ClientHandle | None, title: str, body: str, color: str = "red") -> None:
+        targets = [client] if client is not None else list(self.server.get_clients().values())
+        for c in targets:
+            try:
+                c.add_notification(title, body, auto_close_seconds=8.0, color=color)
+            except Exception:  # a client that just left
+                log.debug("notification to a gone client", exc_info=True)
+
+    def _guard(self, fn: Callable[..., Any]) -> Callable[..., Any]:
+        """Wrap a GUI callback: ParaservoError -> visible one-line message; anything else is logged."""
+
+        @functools.wraps(fn)
+        def wrapper(event: Any) -> None:
+            client = getattr(event, "client", None)
+            try:
+                fn(event)
+            except ParaservoError as exc:
+                self.last_error = str(exc)
+                self._notify(client, "Refused", str(exc))
+                self._sync_gui()
+            except Exception as exc:
+                log.exception("callback %s failed", fn.__name__)
+                self.last_error = f"internal error: {type(exc).__name__}: {exc}"
+                self._notify(client, "Internal error", f"{type(exc).__name__}: {exc} (details in the log)")
+                self._sync_gui()
+
+        return wrapper
+
+    # ---- GUI ----------------------------------------------------------------------------------
+    def _build_gui(self, sc: Scenario) -> None:
+        gui = self.server.gui
+        g = self._guard
+        w, h = sc.camera.image_size
+        self.image = gui.add_image(np.zeros((h, w, 3), np.uint8), label="omnidirectional image", format="jpeg", jpeg_quality=self.config.jpeg_quality)
+        self.status = gui.add_markdown("starting...")
+        with gui.add_folder("Servo"):
+            self.run_button = gui.add_button("Run", color="green", icon=viser.Icon.PLAYER_PLAY)
+            self.pause_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+            self.step_button = gui.add_button("Step", icon=viser.Icon.PLAYER_TRACK_NEXT)
+            self.reset_button = gui.add_button("Reset", color="red", icon=viser.Icon.REFRESH)
+            self.restart_button = gui.add_button("Restart from current pose")
+            self.speed = gui.add_slider("speed (x real time)", min=SPEED_RANGE[0], max=SPEED_RANGE[1], step=0.1, initial_value=1.0)
+        with gui.add_folder("Control law"):
+            self.gain = gui.add_slider("gain lambda [1/s]", min=0.05, max=5.0, step=0.05, initial_value=0.5)
+            self.adaptive = gui.add_checkbox("adaptive gain (vpAdaptiveGain)", False)
+            self.mode = gui.add_dropdown("interaction matrix", INTERACTION_MODES, initial_value="current")
+            self.vmax = gui.add_number("max |v| [m/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
+            self.wmax = gui.add_number("max |w| [rad/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
+        with gui.add_folder("Sensor"):
+            self.noise = gui.add_slider("noise [px]", min=0.0, max=5.0, step=0.1, initial_value=1.0)
+            self.source = gui.add_dropdown("features from", FEATURE_SOURCES, initial_value=FEATURE_SOURCES[0])
+        with gui.add_folder("Desired pose (cMo*)"):
+            self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)
+            self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)
+            self.desired_current = gui.add_button("desired = current")
+            self.desired_paper = gui.add_button("desired = paper r_d")
+        with gui.add_folder("Scenario and export", expand_by_default=False):
+            self.preset = gui.add_dropdown("preset", tuple(presets()), initial_value=tuple(presets())[0])
+            self.load_preset = gui.add_button("Load preset")
+            self.upload = gui.add_upload_button("Upload scenario (JSON)", mime_type="application/json")
+            self.download_scenario = gui.add_button("Download scenario")
+            self.export_format = gui.add_dropdown("trajectory format", EXPORT_FORMATS, initial_value="csv")
+            self.download = gui.add_button("Download trajectory")
+            self.download_png = gui.add_button("Download image (PNG)")
+        with gui.add_folder("Display", expand_by_default=False):
+            self.show_planes = gui.add_checkbox("interpretation planes", False)
+            self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
+            self.show_grid = gui.add_checkbox("elevation grid", True)
+            self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
+        with gui.add_folder("Plots"):
+            self.plots = Plots(gui, len(sc.lines))
+
+        self.run_button.on_click(g(lambda e: self.session.run()))
+        self.pause_button.on_click(g(lambda e: self.session.pause()))
+        self.step_button.on_click(g(lambda e: self.session.step()))
+        self.reset_button.on_click(g(self._reset_clicked))
+        self.restart_button.on_click(g(lambda e: self.session.restart_from_current()))
+        self.speed.on_update(g(self._from_client(lambda e: self.session.set_speed(float(self.speed.value)))))
+        for handle in (self.gain, self.adaptive, self.mode, self.vmax, self.wmax):
+            handle.on_update(g(self._from_client(self._law_changed)))
+        self.noise.on_update(g(self._from_client(lambda e: self.session.update(noise_px=float(self.noise.value)))))
+        self.source.on_update(g(self._from_client(lambda e: self.session.update(feature_source=self.source.value))))
+        self.desired_t.on_update(g(self._from_client(self._desired_typed)))
+        self.desired_r.on_update(g(self._from_client(self._desired_typed)))
+        self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
+        self.desired_paper.on_click(g(lambda e: self._set_desired(np.array(PAPER_DESIRED_POSE))))
+        self.load_preset.on_click(g(lambda e: self._load(presets()[self.preset.value]())))
+        self.upload.on_upload(g(self._uploaded))
+        self.download_scenario.on_click(g(self._download_scenario))
+        self.download.on_click(g(self._download_trajectory))
+        self.download_png.on_click(g(self._download_image))
+        for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise):
+            handle.on_update(g(self._display_changed))
+        self._sync_gui()
+
+    @staticmethod
+    def _from_client(fn: Callable[[Any], None]) -> Callable[[Any], None]:
+        """Ignore updates the server made itself (setting ``.value`` runs the callbacks, client=None)."""
+
+        def wrapper(event: Any) -> None:
+            if getattr(event, "client", None) is not None:
+                fn(event)
+
+        wrapper.__name__ = getattr(fn, "__name__", "callback")
+        return wrapper
+
+    def _sync_gui(self) -> None:
+        """Make the controls show the session's scenario (after a refusal, a load or a drag)."""
+        with self._lock:
+            sc = self.session.scenario
+            law = sc.control
+            adaptive = isinstance(law.gain, AdaptiveGain)
+            if not adaptive:
+                self.gain.value = min(max(float(law.gain), self.gain.min), self.gain.max)
+            self.adaptive.value = adaptive
+            self.mode.value = law.interaction
+            self.vmax.value = law.max_linear_speed or 0.0
+            self.wmax.value = law.max_angular_speed or 0.0
+            self.noise.value = min(sc.noise_px, self.noise.max)
+            self.source.value = sc.feature_source
+            r = sc.desired_pose
+            self.desired_t.value = tuple(round(float(v), 6) for v in r[:3])
+            self.desired_r.value = tuple(round(float(v), 6) for v in r[3:])
+
+    def _law_changed(self, event: Any) -> None:
+        gain: float | AdaptiveGain = AdaptiveGain() if self.adaptive.value else float(self.gain.value)
+        if not isinstance(gain, AdaptiveGain) and not (self.gain.min <= gain <= self.gain.max):
+            # The number box beside the slider sends what is typed (clamped only on blur):
+            # e.g. 1000 1/s at dt = 0.02 s would make the servo explode.
+            raise ScenarioError("gain", f"must be in [{self.gain.min:g}, {self.gain.max:g}] 1/s, got {gain:g}")
+        vmax, wmax = float(self.vmax.value), float(self.wmax.value)
+        if not (np.isfinite(vmax) and np.isfinite(wmax)) or vmax < 0 or wmax < 0:
+            raise ScenarioError("saturation", "max |v| and max |w| must be finite numbers >= 0")
+        law = replace(
+            self.session.scenario.control, gain=gain, interaction=self.mode.value,
+            max_linear_speed=vmax or None, max_angular_speed=wmax or None,
+        )
+        self.session.update(control=law)
+
+    def _desired_typed(self, event: Any) -> None:
+        r = np.array([*self.desired_t.value, *self.desired_r.value], dtype=float)
+        self._set_desired(r)
+
+    def _set_desired(self, r: np.ndarray) -> None:
+        r = check_pose(np.asarray(r, dtype=float), "desired pose")
+        self.session.update(desired_pose=r)
+        self.scene.set_desired(self.session.state().cdMo)
+        self._sync_gui()
+
+    def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
+        try:
+            self.session.update(desired_pose=matrix_to_pose(cdMo))
+            self.scene.set_desired(self.session.state().cdMo, move_gizmo=False)
+            self._sync_gui()
+        except ParaservoError as exc:
+            self.last_error = str(exc)
+            self._notify(client, "Refused", str(exc))
+            self.scene.set_desired(self.session.state().cdMo)
+        except Exception as exc:
+            log.exception("gizmo update failed")
+            self._notify(client, "Internal error", f"{type(exc).__name__}: {exc}")
+
+    def _reset_clicked(self, event: Any) -> None:
+        if self.session.state().recorded == 0 or event.client is None:
+            self.session.reset()
+            return
+        with event.client.gui.add_modal("Reset the run?") as modal:
+            event.client.gui.add_markdown(f"The recording holds {self.session.state().recorded} steps. Reset clears it.")
+            yes = event.client.gui.add_button("Reset and clear the recording", color="red")
+            no = event.client.gui.add_button("Cancel")
+
+            @yes.on_click
+            def _(_: Any) -> None:
+                self.session.reset()
+                modal.close()
+
+            @no.on_click
+            def _(_: Any) -> None:
+                modal.close()
+
+    def _load(self, scenario: Scenario) -> None:
+        old = self.session.scenario
+        self.session.load_scenario(scenario)
+        if len(scenario.lines) != len(old.lines) or scenario.camera.image_size != old.camera.image_size or scenario.camera is not old.camera:
+            self.scene.build(scenario)
+            self.plots.build(len(scenario.lines))
+        else:
+            self.scene.set_desired(self.session.state().cdMo)
+        self._sync_gui()
+
+    def _uploaded(self, event: Any) -> None:
+        f = event.target.value
+        self._load(Scenario.from_json(f.content, source=f.name))
+        self._notify(event.client, "Scenario loaded", f"{f.name}: {len(self.session.scenario.lines)} lines", color="green")
+
+    def _download_scenario(self, event: Any) -> None:
+        sc = self.session.scenario
+        event.client.send_file_download(f"{sc.name}.json", (sc.to_json() + "\n").encode(), save_immediately=True)
+
+    def _download_trajectory(self, event: Any) -> None:
+        fmt = self.export_format.value
+        data = export_bytes(self.session.trajectory(), fmt, self.session.scenario)
+        event.client.send_file_download(f"trajectory.{fmt}", data, save_immediately=True)
+
+    def _download_image(self, event: Any) -> None:
+        event.client.send_file_download("omni_image.png", encode_png(self.render(self.session.state())), save_immediately=True)
+
+    def _display_changed(self, event: Any) -> None:
+        self.scene.show_planes = bool(self.show_planes.value)
+        self.scene.show_mirror_curves = bool(self.show_curves.value)
+        self.style = replace(self.style, show_grid=bool(self.show_grid.value), show_noise=bool(self.show_noise.value), show_estimated=bool(self.show_noise.value))
+        self._scene_revision = -1
+
+    def _client_connected(self, client: viser.ClientHandle) -> None:
+        client.camera.position = (2.2, -2.6, -2.4)
+        client.camera.look_at = (0.0, 0.0, -0.3)
+        client.camera.up_direction = (0.0, 0.0, -1.0)
+
+    # ---- viewer -------------------------------------------------------------------------------
+    def render(self, state: SessionState) -> np.ndarray:
+        """The omnidirectional image of a session state, with every overlay."""
+        sc = state.scenario
+        n_c, u_c = sc.lines.in_camera(state.cMo)
+        desired = sc.lines.in_camera(state.cdMo)
+        trails = None
+        if state.recorded > 1:
+            s = self.session.recent("s", TRAIL_STEPS)
+            idx = np.unique(np.linspace(0, len(s) - 1, min(len(s), TRAIL_POINTS)).astype(int))
+            trails = s[idx].reshape(len(idx), len(n_c), 2)
+        measurement = state.last.measurement if state.last is not None else None
+        return render_image(
+            sc.camera, (n_c, u_c), style=self.style, desired=desired, measurement=measurement,
+            feature_trails=trails, segments_c=segments_in_camera(state.cMo, sc.lines.segments),
+            status_text=self._status_line(state),
+        )
+
+    def _status_line(self, state: SessionState) -> str:
+        last = state.last
+        if last is None:
+            return f"step {state.k}   {state.message or ''}"
+        return format_status(state.k, last.error_norm, last.control.pinv.cond, f"t = {state.t:.2f} s")
+
+    def _status_markdown(self, state: SessionState) -> str:
+        te, re = self.session.pose_error()
+        last = state.last
+        run = "running" if state.running else "paused"
+        lines = [f"**{run}** (x{state.speed:g}) - step {state.k}, t = {state.t:.2f} s, {state.recorded} recorded"]
+        if last is not None:
+            lines.append(
+                f"|e| = {last.error_norm:.3e}, rank(L) = {last.control.pinv.rank}, cond(L) = {last.control.pinv.cond:.3g}, "
+                f"lambda = {last.control.gain:.3g}; pose error {te * 1000:.2f} mm, {np.degrees(re):.3f} deg"
+            )
+        if state.message:
+            lines.append(f"**{state.message}**")
+        for w in state.warnings:
+            lines.append(f"warning: {w}")
+        return "  \n".join(lines)
+
+    def _view_loop(self) -> None:
+        period = 1.0 / self.config.image_fps
+        scene_every = max(1, int(round(self.config.image_fps / self.config.scene_hz)))
+        plot_every = max(1, int(round(self.config.image_fps / self.config.plot_hz)))
+        tick = 0
+        last_revision = -1
+        next_t = time.perf_counter()
+        while not self._stop.is_set():
+            try:
+                state = self.session.state()
+                if state.revision != last_revision or self._scene_revision == -1:
+                    last_revision = state.revision
+                    self.image.image = self.render(state)
+                    self.frames_sent += 1
+                    if tick % scene_every == 0 or self._scene_revision == -1:
+                        self.scene.update(state, self.session.camera_positions())
+                        self.status.content = self._status_markdown(state)
+                        self._scene_revision = state.revision
+                    if tick % plot_every == 0:
+                        self.plots.update(self.session, state.recorded)
+                tick += 1
+            except Exception:
+                log.exception("viewer error")  # keep drawing; the servo is unaffected
+            next_t += period
+            delay = next_t - time.perf_counter()
+            if delay > 0:
+                self._stop.wait(delay)
+            else:
+                next_t = time.perf_counter()

@@ -1,0 +1,160 @@
+"""The 3D view: world, lines, the moving sensor, the desired ghost with its gizmo, the trajectory."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+
+from ..lines import closest_point
+from ..measurement import sample_visible_arc
+from ..mesh import camera_body_mesh, mirror_mesh
+from ..render import line_colors
+from ..scenario import Scenario
+from ..se3 import inverse, pose_to_matrix
+from ..session import SessionState
+
+#: Half length [m] drawn of an infinite line.
+LINE_HALF_LENGTH = 2.5
+#: Trajectory polyline: at most this many points (older ones decimated).
+MAX_TRAJECTORY_POINTS = 2000
+
+
+def world_pose(cMo: np.ndarray) -> tuple[tuple[float, float, float, float], tuple[float, float, float]]:
+    """(wxyz, position) of the camera frame in the world: ``wMc = cMo^-1``."""
+    wMc = inverse(cMo)
+    wxyz = vtf.SO3.from_matrix(wMc[:3, :3]).wxyz
+    return tuple(float(v) for v in wxyz), tuple(float(v) for v in wMc[:3, 3])  # type: ignore[return-value]
+
+
+def vertex_colors(rgb: np.ndarray) -> np.ndarray:
+    """sRGB uint8 colours -> the values to pass as per-vertex line colours.
+
+    viser hands per-vertex line colours to three.js as linear RGB (a uniform colour is taken
+    as sRGB and converted), so raw sRGB values render washed out (pastel) instead of the
+    colours of the image. Converting them to linear first makes them render like a uniform
+    colour of the same value.
+    """
+    c = np.asarray(rgb, dtype=float) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(255.0 * lin).astype(np.uint8)
+
+
+def line_segments_world(scenario: Scenario) -> np.ndarray:
+    """(N, 2, 3) drawn end points of each line in the world frame [m]."""
+    lines = scenario.lines
+    if lines.segments is not None:
+        return np.asarray(lines.segments, dtype=float)
+    P0 = closest_point(lines.n, lines.u)
+    return np.stack([P0 - LINE_HALF_LENGTH * lines.u, P0 + LINE_HALF_LENGTH * lines.u], axis=1)
+
+
+class Scene3D:
+    """Handles of the 3D scene; :meth:`update` moves what the servo moved."""
+
+    def __init__(self, server: viser.ViserServer, scenario: Scenario, on_desired_drag: Callable[[np.ndarray, viser.ClientHandle | None], None]) -> None:
+        self.server = server
+        self._on_desired_drag = on_desired_drag
+        self.show_planes = False
+        self.show_mirror_curves = False
+        sc = server.scene
+        sc.configure_environment_map(None)  # see shared/notes/browser-testing.md
+        sc.add_light_ambient("/light/ambient", intensity=1.2)
+        sc.add_light_directional("/light/key", intensity=2.0, position=(2.0, -2.0, 3.0))
+        # The camera body sits on the mirror's +Z side and the paper's lines lie along +Z: shown
+        # "camera above, lines on the floor" by making -Z the viewer's up.
+        sc.set_up_direction("-z")
+        sc.add_frame("/world", axes_length=0.25, axes_radius=0.006)
+        sc.add_grid("/ground", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, position=(0.0, 0.0, 0.7))
+        self._handles: list = []
+        self._last_positions = 0
+        self.build(scenario)
+
+    def build(self, scenario: Scenario) -> None:
+        """(Re)create everything that depends on the scenario."""
+        for h in self._handles:
+            h.remove()
+        sc = self.server.scene
+        cam = scenario.camera
+        colors = line_colors(len(scenario.lines))
+        segs = line_segments_world(scenario)
+        self.lines = sc.add_line_segments(
+            "/lines", points=segs.astype(np.float32), colors=np.repeat(vertex_colors(colors)[:, None, :], 2, axis=1),
+            thickness=4.0, thickness_units="screen",
+        )
+        wxyz, pos = world_pose(pose_to_matrix(scenario.initial_pose))
+        self.camera = sc.add_frame("/camera", axes_length=3 * cam.a_p, axes_radius=0.1 * cam.a_p, wxyz=wxyz, position=pos)
+        mirror = mirror_mesh(cam)
+        body = camera_body_mesh(cam)
+        self.mirror = sc.add_mesh_trimesh("/camera/mirror", mirror)
+        self.body = sc.add_mesh_trimesh("/camera/body", body)
+        dwxyz, dpos = world_pose(pose_to_matrix(scenario.desired_pose))
+        self.desired = sc.add_frame("/desired", axes_length=3 * cam.a_p, axes_radius=0.06 * cam.a_p, wxyz=dwxyz, position=dpos)
+        self.ghost = sc.add_mesh_simple("/desired/ghost", mirror.vertices, mirror.faces, color=(120, 220, 140), opacity=0.35, side="double")
+        self.gizmo = sc.add_transform_controls("/desired_gizmo", scale=0.25, wxyz=dwxyz, position=dpos, depth_test=False)
+        self.gizmo.on_update(self._gizmo_moved)
+        self.trajectory = sc.add_spline_catmull_rom("/trajectory", points=np.array([pos, pos]), color=(250, 200, 60), thickness=3.0, thickness_units="screen")
+        self.planes = sc.add_mesh_simple("/planes", np.zeros((3, 3), np.float32), np.array([[0, 1, 2]]), color=(150, 180, 255), opacity=0.18, side="double", visible=False)
+        self.curves = sc.add_line_segments("/camera/curves", points=np.zeros((1, 2, 3), np.float32), colors=(255, 255, 255), thickness=3.0, thickness_units="screen", visible=False)
+        self._handles = [self.lines, self.camera, self.mirror, self.body, self.desired, self.ghost, self.gizmo, self.trajectory, self.planes, self.curves]
+        self._segments = segs
+        self._colors = colors
+
+    def _gizmo_moved(self, event: viser.TransformControlsEvent) -> None:
+        wMcd = np.eye(4)
+        wMcd[:3, :3] = vtf.SO3(np.asarray(event.target.wxyz, dtype=float)).as_matrix()
+        wMcd[:3, 3] = np.asarray(event.target.position, dtype=float)
+        self._on_desired_drag(inverse(wMcd), event.client)
+
+    def set_desired(self, cdMo: np.ndarray, move_gizmo: bool = True) -> None:
+        wxyz, pos = world_pose(cdMo)
+        with self.server.atomic():
+            self.desired.wxyz, self.desired.position = wxyz, pos
+            if move_gizmo:
+                self.gizmo.wxyz, self.gizmo.position = wxyz, pos
+
+    def update(self, state: SessionState, positions: np.ndarray) -> None:
+        """Move the sensor, extend the trajectory and refresh the optional overlays."""
+        wxyz, pos = world_pose(state.cMo)
+        with self.server.atomic():
+            self.camera.wxyz, self.camera.position = wxyz, pos
+            dwxyz, dpos = world_pose(state.cdMo)
+            self.desired.wxyz, self.desired.position = dwxyz, dpos
+            if len(positions) != self._last_positions:
+                self._last_positions = len(positions)
+                pts = positions if len(positions) >= 2 else np.array([pos, pos])
+                if len(pts) > MAX_TRAJECTORY_POINTS:
+                    pts = pts[np.linspace(0, len(pts) - 1, MAX_TRAJECTORY_POINTS).astype(int)]
+                self.trajectory.points = np.asarray(pts, dtype=float)
+            self.planes.visible = self.show_planes
+            if self.show_planes:
+                self._update_planes(np.asarray(pos))
+            self.curves.visible = self.show_mirror_curves
+            if self.show_mirror_curves:
+                self._update_curves(state)
+
+    def _update_planes(self, centre: np.ndarray) -> None:
+        """Interpretation planes (eq. 7): the triangle focus - line end points, per line."""
+        N = len(self._segments)
+        verts = np.concatenate([np.repeat(centre[None], N, 0)[:, None], self._segments], axis=1).reshape(-1, 3)
+        faces = np.arange(3 * N).reshape(N, 3)
+        self.planes.vertices = verts.astype(np.float32)
+        self.planes.faces = faces.astype(np.uint32)
+
+    def _update_curves(self, state: SessionState) -> None:
+        """The line images on the mirror surface (S_p, Fig. 1): mirror points a_p d/(1 + d_z)."""
+        sc = state.scenario
+        n_c, u_c = sc.lines.in_camera(state.cMo)
+        rays, mask = sample_visible_arc(sc.camera, n_c, u_c, 96)
+        pts = sc.camera.a_p * rays / (1.0 + rays[..., 2:3])
+        segs, cols = [], []
+        for i in range(len(pts)):
+            if mask[i].any():
+                p = pts[i][mask[i]]
+                segs.append(np.stack([p[:-1], p[1:]], axis=1))
+                cols.append(np.repeat(vertex_colors(self._colors[i])[None, None], len(p) - 1, 0).repeat(2, 1))
+        if segs:
+            self.curves.points = np.concatenate(segs).astype(np.float32)
+            self.curves.colors = np.concatenate(cols).astype(np.uint8)
