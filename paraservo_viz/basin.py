@@ -2,8 +2,9 @@
 for each camera (omni / perspective) and interaction mode, against the initial displacement.
 
 All cameras and modes are run from the same seeded initial poses (a fair comparison); runs go
-through :func:`~paraservo_viz.batch.simulate_batch` in chunks. A run succeeds when it converged
-with every line visible all the way and its final pose is within the tolerances.
+through :func:`~paraservo_viz.batch.simulate_batch` in chunks. A run succeeds when every line stayed
+visible and usable all the way and its final pose is within the tolerances
+(:meth:`~paraservo_viz.batch.BatchResult.success`).
 """
 
 from __future__ import annotations
@@ -128,8 +129,7 @@ def run_basin(scenario: Scenario, config: BasinConfig, progress: Callable[[int, 
             if progress is not None:
                 progress(done, total)
         cat = {name: np.concatenate([getattr(p, name) for p in parts]) for name in ("status", "steps", "error_norm", "translation_error", "rotation_error")}
-        ok = (cat["status"] == 1) & (cat["translation_error"] < config.translation_tol) & (cat["rotation_error"] < config.rotation_tol)
-        cat["success"] = ok
+        cat["success"] = np.concatenate([p.success(config.translation_tol, config.rotation_tol) for p in parts])
         result.runs[(camera, mode)] = cat
     return result
 

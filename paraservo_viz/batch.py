@@ -43,8 +43,10 @@ class BatchResult:
     rotation_error: FloatArray
 
     def success(self, translation_tol: float = 1e-3, rotation_tol: float = np.radians(0.1)) -> NDArray[np.bool_]:
-        """Converged runs that ended within the pose tolerances (visibility kept all the way)."""
-        return (self.status == CONVERGED) & (self.translation_error < translation_tol) & (self.rotation_error < rotation_tol)
+        """Runs that kept every line usable all the way and ended within the pose tolerances
+        (converged, or still closing in slowly at the step limit)."""
+        kept = (self.status == CONVERGED) | (self.status == MAX_STEPS)
+        return kept & (self.translation_error < translation_tol) & (self.rotation_error < rotation_tol)
 
 
 def simulate_batch(

@@ -54,6 +54,7 @@ from .features import conic_circle, normals_from_features
 from .lines import MIN_DISTANCE
 from .measurement import Measurement, arc_directions, segment_phi_range, visible
 from .se3 import cross, pose_to_matrix
+from .simulation import segments_in_camera
 
 if TYPE_CHECKING:
     from .scenario import Scenario
@@ -280,7 +281,7 @@ def _fixed(polylines: Polylines | FloatArray) -> list[NDArray[np.int32]]:
     return [np.rint(p * _SCALE).astype(np.int32) for p in polylines]
 
 
-def _draw(img: Image, polylines: Polylines | FloatArray, color: RGB, width: int) -> None:
+def draw_polylines(img: Image, polylines: Polylines | FloatArray, color: RGB, width: int) -> None:
     """Anti-aliased open polylines (already bounded, see :func:`_bounded_runs`)."""
     if len(polylines):
         cv2.polylines(img, _fixed(polylines), False, color, max(int(width), 1), cv2.LINE_AA, SHIFT)
@@ -508,7 +509,7 @@ def _draw_field_lines(img: Image, camera: ParaCatadioptricCamera, style: RenderS
         for e in style.grid_elevations_deg:
             r = elevation_radius(camera, np.radians(e))
             if blind < r < rim:
-                _draw(img, [metric_circle(camera, r, seg)], style.grid_color, 1)
+                draw_polylines(img, [metric_circle(camera, r, seg)], style.grid_color, 1)
                 uv = camera.metric_to_pixel(np.array([r * np.cos(-0.3), r * np.sin(-0.3)]))
                 _put_text(img, f"{e:+.0f}", (uv[0] + 3, uv[1] - 3), fs, style.label_color, backdrop=False)
         step = style.grid_azimuth_step_deg
@@ -517,20 +518,20 @@ def _draw_field_lines(img: Image, camera: ParaCatadioptricCamera, style: RenderS
             for az in np.radians(np.arange(0.0, 360.0 - 1e-9, step)):
                 d = np.array([np.cos(az), np.sin(az)])
                 spokes.append(camera.metric_to_pixel(np.outer(np.linspace(blind, rim, 2), d)))
-            _draw(img, spokes, style.grid_color, 1)
+            draw_polylines(img, spokes, style.grid_color, 1)
             inner = rim - 16.0 / _fpx(camera)  # labels just inside the rim
             for az in range(0, 360, 90):
                 d = np.array([np.cos(np.radians(az)), np.sin(np.radians(az))])
                 uv = camera.metric_to_pixel(inner * d)
                 _put_text(img, f"{az}", (uv[0] - 4.0 * len(str(az)), uv[1] + 4), fs, style.label_color, backdrop=False)
     if style.show_horizon:
-        _draw(img, [metric_circle(camera, camera.a_p, seg)], style.horizon_color, 1)
+        draw_polylines(img, [metric_circle(camera, camera.a_p, seg)], style.horizon_color, 1)
         uv = camera.metric_to_pixel(np.array([camera.a_p * np.cos(-0.3), camera.a_p * np.sin(-0.3)]))
         _put_text(img, "horizon", (uv[0] + 4, uv[1] - 4), fs, style.label_color, backdrop=False)
-    _draw(img, [metric_circle(camera, rim, seg)], style.rim_color, 1)
+    draw_polylines(img, [metric_circle(camera, rim, seg)], style.rim_color, 1)
     if blind > 0:
-        _draw(img, [metric_circle(camera, blind, seg)], style.blind_ring_color, 1)
-        _draw(img, [metric_circle(camera, 0.55 * blind, seg)], _mix(style.blind_ring_color, style.blind_color, 0.5), 1)
+        draw_polylines(img, [metric_circle(camera, blind, seg)], style.blind_ring_color, 1)
+        draw_polylines(img, [metric_circle(camera, 0.55 * blind, seg)], _mix(style.blind_ring_color, style.blind_color, 0.5), 1)
 
 
 #: Legend entries, in order: overlay flag -> label.
@@ -580,16 +581,16 @@ def _draw_legend(img: Image, style: RenderStyle, n_lines: int, flags: tuple[str,
         a, b = np.array([x0 + 8.0, y - 4.0]), np.array([x0 + 34.0, y - 4.0])
         seg = [np.linspace(a, b, 8)]
         if k == "conic":
-            _draw(img, seg, _mix(grey, style.mirror_edge, style.conic_dim), style.conic_width)
+            draw_polylines(img, seg, _mix(grey, style.mirror_edge, style.conic_dim), style.conic_width)
         elif k == "desired":
-            _draw(img, dashes(seg, 6.0), grey, style.conic_width)
+            draw_polylines(img, dashes(seg, 6.0), grey, style.conic_width)
         elif k == "estimated":
-            _draw(img, dashes(seg, style.dot_px), (255, 255, 255), 1)
+            draw_polylines(img, dashes(seg, style.dot_px), (255, 255, 255), 1)
         elif k == "noise":
             _draw_dots(img, np.linspace(a, b, 4), grey, style.noise_dot_radius)
         elif k == "trail":
-            _draw(img, seg, grey, 1)
-            _draw(img, [np.linspace(a + (0, 5), b + (0, 5), 8)], _mix(grey, style.mirror_edge, style.ghost_dim), 1)
+            draw_polylines(img, seg, grey, 1)
+            draw_polylines(img, [np.linspace(a + (0, 5), b + (0, 5), 8)], _mix(grey, style.mirror_edge, style.ghost_dim), 1)
         elif k == "centres":
             _marker(img, a + (4, 0), grey, filled=True)
             _marker(img, b - (4, 0), grey, filled=False)
@@ -768,10 +769,10 @@ def _draw_trails(img: Image, camera: ParaCatadioptricCamera, trails: FloatArray,
         s = trails[_ghost_steps(trails, style.trail_conics)].reshape(-1, 2)
         ghosts = conic_polylines(camera, normals_from_features(s, camera.a_p), camera.rim_radius, 4.0 * style.curve_tolerance_px)
         for j, runs in enumerate(ghosts):
-            _draw(img, runs, pal.ghost[j % N], 1)
+            draw_polylines(img, runs, pal.ghost[j % N], 1)
     centres = conic_centres_px(camera, trails)
     for i in range(N):
-        _draw(img, _bounded_runs(camera, [centres[:, i]]), pal.trail[i], 1)
+        draw_polylines(img, _bounded_runs(camera, [centres[:, i]]), pal.trail[i], 1)
 
 
 def _draw_conics(img: Image, camera: ParaCatadioptricCamera, n: ArrayLike, colors: list[RGB], style: RenderStyle, dash_px: float | None, width: int) -> None:
@@ -779,7 +780,7 @@ def _draw_conics(img: Image, camera: ParaCatadioptricCamera, n: ArrayLike, color
     bound = camera.rim_radius if style.overlays_inside_rim else None
     n = np.asarray(n, dtype=float).reshape(-1, 3)
     for i, runs in enumerate(conic_polylines(camera, n, bound, style.curve_tolerance_px)):
-        _draw(img, runs if dash_px is None else dashes(runs, dash_px), colors[i % len(colors)], width)
+        draw_polylines(img, runs if dash_px is None else dashes(runs, dash_px), colors[i % len(colors)], width)
 
 
 def _draw_noise(img: Image, pixels: ArrayLike, pal: _Palette, style: RenderStyle) -> None:
@@ -855,7 +856,7 @@ def _render(
         _draw_conics(img, camera, n_d, pal.desired, style, style.dash_px, style.conic_width)
     arcs = line_arc_polylines(camera, n_c, u_c, segments_c, style.curve_tolerance_px) if style.show_lines else []
     for i, runs in enumerate(arcs):
-        _draw(img, runs, pal.line[i], style.line_width)
+        draw_polylines(img, runs, pal.line[i], style.line_width)
     if ov.estimated:
         _draw_conics(img, camera, measurement.n_hat, pal.estimated, style, style.dot_px, 1)
     if ov.noise:
@@ -900,7 +901,7 @@ def render_lines_only(
     colors = line_colors(len(n_c))
     arcs = line_arc_polylines(camera, n_c, u_c, segments_c, style.curve_tolerance_px, jitter_px, rng)
     for i, runs in enumerate(arcs):
-        _draw(img, runs, tuple(int(v) for v in colors[i]), style.line_width)
+        draw_polylines(img, runs, tuple(int(v) for v in colors[i]), style.line_width)
     return img
 
 
@@ -925,14 +926,6 @@ def format_status(step: int, error_norm: float, cond: float, extra: str = "") ->
     """The status line: ``step k  |e| = ...  cond(L) = ...`` (+ ``extra``)."""
     text = f"step {step}   |e| = {error_norm:.3e}   cond(L) = {cond:.3g}"
     return f"{text}   {extra}" if extra else text
-
-
-def segments_in_camera(cMo: ArrayLike, segments: ArrayLike | None) -> FloatArray | None:
-    """World-frame segment end points (N, 2, 3) -> camera frame, ``X_c = R X_w + t``."""
-    if segments is None:
-        return None
-    cMo = np.asarray(cMo, dtype=float)
-    return np.asarray(segments, dtype=float) @ cMo[:3, :3].T + cMo[:3, 3]
 
 
 def render_scenario(

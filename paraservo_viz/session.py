@@ -24,6 +24,7 @@ import numpy as np
 from .errors import DegenerateGeometryError, ParaservoError, ScenarioError
 from .recording import DEFAULT_CAPACITY, Recorder
 from .scenario import Scenario
+from .sensors import LineSensor, OmniLineSensor
 from .simulation import Simulator, Step, Trajectory
 
 log = logging.getLogger("paraservo_viz.session")
@@ -60,7 +61,6 @@ class ServoSession:
     def __init__(self, scenario: Scenario, capacity: int = DEFAULT_CAPACITY) -> None:
         self._lock = threading.RLock()
         self._sim = Simulator(scenario)
-        self._initial = scenario
         self._recorder = Recorder(len(scenario.lines), capacity)
         self._running = False
         self._speed = 1.0
@@ -177,14 +177,26 @@ class ServoSession:
                 raise
             self._evaluate_now()
 
-    def load_scenario(self, scenario: Scenario) -> None:
-        """Replace the whole scenario (an upload or a preset): back to its initial pose, recording cleared."""
+    def set_sensor(self, sensor: LineSensor) -> None:
+        """Servo with another camera (omni / perspective) from the current pose; recording kept."""
         with self._lock:
-            Simulator(scenario)  # validates the desired pose before anything changes
+            self._sim.set_sensor(sensor)
+            self._evaluate_now()
+
+    @property
+    def sensor(self) -> LineSensor:
+        with self._lock:
+            return self._sim.sensor
+
+    def load_scenario(self, scenario: Scenario) -> None:
+        """Replace the whole scenario (an upload or a preset): back to its initial pose, recording cleared.
+        The new simulator is built (and so validated) before anything changes."""
+        with self._lock:
+            sensor = self._sim.sensor
+            new = Simulator(scenario, None if isinstance(sensor, OmniLineSensor) else sensor)
             self._running = False
             self._message = None
-            self._initial = scenario
-            self._sim = Simulator(scenario)
+            self._sim = new
             self._recorder = Recorder(len(scenario.lines), self._recorder.capacity)
             self._evaluate_now()
 

@@ -106,6 +106,18 @@ class Simulator:
         self._scenario = scenario
         self._update_desired()
 
+    def set_sensor(self, sensor: LineSensor) -> None:
+        """Servo with another camera model from the current pose (s*, L* recomputed for it).
+        Raises DegenerateGeometryError (and keeps the old sensor) if it cannot see the desired image."""
+        old = self.sensor
+        self.sensor = sensor
+        try:
+            self._update_desired()
+        except DegenerateGeometryError:
+            self.sensor = old
+            self._update_desired()
+            raise
+
     def _update_desired(self) -> None:
         sc = self._scenario
         cdMo = pose_to_matrix(sc.desired_pose)

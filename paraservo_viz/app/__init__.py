@@ -23,10 +23,15 @@ import viser
 from ..control import AdaptiveGain, ControlLaw, INTERACTION_MODES
 from ..errors import ParaservoError, ScenarioError
 from ..export import EXPORT_FORMATS, export_bytes
-from ..render import RenderStyle, encode_png, format_status, render_image, segments_in_camera
+from ..render import RenderStyle, encode_png, format_status, render_image
+from ..simulation import segments_in_camera
 from ..scenario import FEATURE_SOURCES, MAX_NOISE_PX, PAPER_DESIRED_POSE, Scenario, check_pose, resolve_scenario
 from ..se3 import matrix_to_pose
 from ..session import SPEED_RANGE, ServoSession, SessionState
+from ..perspective import PerspectiveCamera, PerspectiveLineSensor
+from ..render_perspective import render_perspective
+from ..sensors import OmniLineSensor
+from .basin_panel import BasinPanel
 from .plots import Plots
 from .scene import Scene3D
 
@@ -74,6 +79,7 @@ class ServoApp:
         self._lock = threading.Lock()  # guards the GUI mirror of the scenario (no feedback loops)
         self.frames_sent = 0
         self._scene_revision = -1
+        self._plot_revision = -1
         self.last_error: str | None = None
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
@@ -101,6 +107,7 @@ class ServoApp:
 
     def stop(self) -> None:
         self._stop.set()
+        self.basin.shutdown()
         self.session.stop_loop()
         if self._viewer is not None:
             self._viewer.join(2.0)
@@ -141,6 +148,7 @@ class ServoApp:
         g = self._guard
         w, h = sc.camera.image_size
         self.image = gui.add_image(np.zeros((h, w, 3), np.uint8), label="omnidirectional image", format="jpeg", jpeg_quality=self.config.jpeg_quality)
+        self.perspective_image = gui.add_image(np.zeros((h, w, 3), np.uint8), label="perspective image", format="jpeg", jpeg_quality=self.config.jpeg_quality, visible=False)
         self.status = gui.add_markdown("starting...")
         with gui.add_folder("Servo"):
             self.run_button = gui.add_button("Run", color="green", icon=viser.Icon.PLAYER_PLAY)
@@ -158,6 +166,9 @@ class ServoApp:
         with gui.add_folder("Sensor"):
             self.noise = gui.add_slider("noise [px]", min=0.0, max=5.0, step=0.1, initial_value=1.0)
             self.source = gui.add_dropdown("features from", FEATURE_SOURCES, initial_value=FEATURE_SOURCES[0])
+            self.servo_camera = gui.add_dropdown("servo camera", ("omni", "perspective"), initial_value="omni")
+            self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
+            self.show_perspective = gui.add_checkbox("show perspective image", False)
         with gui.add_folder("Desired pose (cMo*)"):
             self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)
             self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)
@@ -178,6 +189,8 @@ class ServoApp:
             self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
         with gui.add_folder("Plots"):
             self.plots = Plots(gui, len(sc.lines))
+        with gui.add_folder("Convergence basin", expand_by_default=False):
+            self.basin = BasinPanel(gui, self.session, self._notify, self._guard)
 
         self.run_button.on_click(g(lambda e: self.session.run()))
         self.pause_button.on_click(g(lambda e: self.session.pause()))
@@ -189,6 +202,9 @@ class ServoApp:
             handle.on_update(g(self._from_client(self._law_changed)))
         self.noise.on_update(g(self._from_client(lambda e: self.session.update(noise_px=float(self.noise.value)))))
         self.source.on_update(g(self._from_client(lambda e: self.session.update(feature_source=self.source.value))))
+        self.servo_camera.on_update(g(self._from_client(self._camera_changed)))
+        self.fov.on_update(g(self._from_client(self._camera_changed)))
+        self.show_perspective.on_update(g(self._display_changed))
         self.desired_t.on_update(g(self._from_client(self._desired_typed)))
         self.desired_r.on_update(g(self._from_client(self._desired_typed)))
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
@@ -245,6 +261,16 @@ class ServoApp:
             max_linear_speed=vmax or None, max_angular_speed=wmax or None,
         )
         self.session.update(control=law)
+
+    def perspective_camera(self) -> PerspectiveCamera:
+        return PerspectiveCamera(fov_deg=float(self.fov.value), image_size=self.session.scenario.camera.image_size)
+
+    def _camera_changed(self, event: Any) -> None:
+        if self.servo_camera.value == "perspective":
+            self.session.set_sensor(PerspectiveLineSensor(self.perspective_camera()))
+        else:
+            self.session.set_sensor(OmniLineSensor(self.session.scenario.camera))
+        self._display_changed(event)
 
     def _desired_typed(self, event: Any) -> None:
         r = np.array([*self.desired_t.value, *self.desired_r.value], dtype=float)
@@ -318,6 +344,7 @@ class ServoApp:
         self.scene.show_planes = bool(self.show_planes.value)
         self.scene.show_mirror_curves = bool(self.show_curves.value)
         self.style = replace(self.style, show_grid=bool(self.show_grid.value), show_noise=bool(self.show_noise.value), show_estimated=bool(self.show_noise.value))
+        self.perspective_image.visible = bool(self.show_perspective.value) or self.servo_camera.value == "perspective"
         self._scene_revision = -1
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
@@ -340,6 +367,18 @@ class ServoApp:
         return render_image(
             sc.camera, (n_c, u_c), style=self.style, desired=desired, measurement=measurement,
             feature_trails=trails, segments_c=segments_in_camera(state.cMo, sc.lines.segments),
+            status_text=self._status_line(state),
+        )
+
+    def render_perspective(self, state: SessionState) -> np.ndarray:
+        """What a perspective camera at the same pose sees (lost lines marked)."""
+        sc = state.scenario
+        sensor = self.session.sensor
+        cam = sensor.camera if isinstance(sensor, PerspectiveLineSensor) else self.perspective_camera()
+        return render_perspective(
+            cam, sc.lines.in_camera(state.cMo), desired=sc.lines.in_camera(state.cdMo),
+            segments_c=segments_in_camera(state.cMo, sc.lines.segments),
+            desired_segments_c=segments_in_camera(state.cdMo, sc.lines.segments),
             status_text=self._status_line(state),
         )
 
@@ -378,13 +417,19 @@ class ServoApp:
                 if state.revision != last_revision or self._scene_revision == -1:
                     last_revision = state.revision
                     self.image.image = self.render(state)
+                    if self.perspective_image.visible:
+                        self.perspective_image.image = self.render_perspective(state)
                     self.frames_sent += 1
-                    if tick % scene_every == 0 or self._scene_revision == -1:
-                        self.scene.update(state, self.session.camera_positions())
-                        self.status.content = self._status_markdown(state)
-                        self._scene_revision = state.revision
-                    if tick % plot_every == 0:
-                        self.plots.update(self.session, state.recorded)
+                # The 3D scene, status and plots run at lower rates; they catch up with the last
+                # change at their next tick (else a Pause or a Step that lands between two
+                # ticks would leave them showing a stale state for good).
+                if self._scene_revision != state.revision and (tick % scene_every == 0 or self._scene_revision == -1):
+                    self.scene.update(state, self.session.camera_positions())
+                    self.status.content = self._status_markdown(state)
+                    self._scene_revision = state.revision
+                if self._plot_revision != state.revision and tick % plot_every == 0:
+                    self.plots.update(self.session, state.recorded)
+                    self._plot_revision = state.revision
                 tick += 1
             except Exception:
                 log.exception("viewer error")  # keep drawing; the servo is unaffected

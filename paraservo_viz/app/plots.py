@@ -15,6 +15,10 @@ AXES = ("x", "y", "z")
 AXIS_COLORS = ("#e8564a", "#48c26e", "#4a8cff")
 
 
+#: x is simulated time in seconds, not a date (uPlot's default x scale is a time axis)
+X_SCALE = {"x": uplot.Scale(time=False, auto=True)}
+
+
 def _hex(rgb: np.ndarray) -> str:
     return "#%02x%02x%02x" % tuple(int(v) for v in rgb)
 
@@ -36,14 +40,14 @@ class Plots:
         for i in range(n_lines):
             err_series.append(uplot.Series(label=f"e{i + 1}x", stroke=colors[i], width=1.5))
             err_series.append(uplot.Series(label=f"e{i + 1}y", stroke=colors[i], width=1.5, dash=(5, 4)))
-        self.errors = self.gui.add_uplot((x,) * (1 + 2 * n_lines), tuple(err_series), title="feature errors s - s* [1/m] (Fig. 5)", aspect=1.6)
+        self.errors = self.gui.add_uplot((x,) * (1 + 2 * n_lines), tuple(err_series), title="feature errors s - s* [1/m] (Fig. 5)", scales=X_SCALE, aspect=1.6)
         v_series = [uplot.Series(label="t [s]")] + [uplot.Series(label=f"v{a} [m/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)]
-        self.v = self.gui.add_uplot((x,) * 4, tuple(v_series), title="translational velocity [m/s] (Fig. 4a)", aspect=1.8)
+        self.v = self.gui.add_uplot((x,) * 4, tuple(v_series), title="translational velocity [m/s] (Fig. 4a)", scales=X_SCALE, aspect=1.8)
         w_series = [uplot.Series(label="t [s]")] + [uplot.Series(label=f"w{a} [rad/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)]
-        self.w = self.gui.add_uplot((x,) * 4, tuple(w_series), title="rotational velocity [rad/s] (Fig. 4b)", aspect=1.8)
+        self.w = self.gui.add_uplot((x,) * 4, tuple(w_series), title="rotational velocity [rad/s] (Fig. 4b)", scales=X_SCALE, aspect=1.8)
         self.norm = self.gui.add_uplot(
             (x, np.ones(2)), (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
-            title="|s - s*| (log scale)", scales={"y": uplot.Scale(distr=3, log=10)}, aspect=1.8,
+            title="|s - s*| (log scale)", scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)}, aspect=1.8,
         )
         self._handles = [self.errors, self.v, self.w, self.norm]
         self._n_lines = n_lines
