@@ -132,3 +132,18 @@ def test_oversize_and_missing_file(tmp_path):
         Scenario.load(big)
     with pytest.raises(ScenarioError, match="cannot read"):
         Scenario.load(tmp_path / "nope.json")
+
+
+@pytest.mark.parametrize("change, where, words", BAD, ids=[f"cli-{'.'.join(map(str, c[0][0]))}={c[0][1]!r}"[:60] for c in BAD])
+def test_bad_scenarios_through_the_cli(change, where, words, tmp_path, capsys):
+    """The same table through ``python -m paraservo_viz simulate``: exit 2, one line, no traceback."""
+    from paraservo_viz.cli import main
+
+    d = copy.deepcopy(base())
+    _set(d, *change)
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(d))
+    assert main(["simulate", "--scenario", str(f), "--steps", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    err = [l for l in err if not l.startswith("note:")]
+    assert len(err) == 1 and err[0].startswith(f"error: {f}: {where}:") and words in err[0], err

@@ -75,7 +75,8 @@ class Scene3D:
     def build(self, scenario: Scenario) -> None:
         """(Re)create everything that depends on the scenario."""
         for h in self._handles:
-            h.remove()
+            if h.name.count("/") == 1:  # removing a node removes its children
+                h.remove()
         sc = self.server.scene
         cam = scenario.camera
         colors = line_colors(len(scenario.lines))
