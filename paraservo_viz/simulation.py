@@ -24,6 +24,9 @@ from .sensors import LineSensor, OmniLineSensor
 
 FloatArray = NDArray[np.float64]
 
+#: cond(L) above this is reported as ill-conditioned (the paper's scenario stays near 15).
+COND_WARNING = 1e4
+
 
 def segments_in_camera(cMo: FloatArray, segments: FloatArray | None) -> FloatArray | None:
     """World-frame segment end points (N, 2, 3) -> camera frame of cMo (..., 4, 4): (..., N, 2, 3)."""
@@ -157,6 +160,8 @@ class Simulator:
         out = batch.take(0)
         if out.pinv.rank < 6:
             warnings.append(f"rank(L) = {out.pinv.rank} < 6: some camera motions are not controlled")
+        elif out.pinv.cond > COND_WARNING:
+            warnings.append(f"cond(L) = {out.pinv.cond:.3g}: L is ill-conditioned, the velocities are sensitive to noise")
         if out.saturation < 1.0:
             warnings.append(f"velocity saturated (scaled by {out.saturation:.3g})")
         return Step(self.k, self.t, self.cMo, s[0], error[0], float(error_norm(error)[0]), out, meas, tuple(warnings))

@@ -404,6 +404,20 @@ class ServoApp:
             lines.append(f"warning: {w}")
         return "  \n".join(lines)
 
+    def _announce(self, state: SessionState) -> None:
+        """Notify every browser when the run pauses itself, and once per run for each kind of
+        warning (a run starts again at step 0)."""
+        if state.k == 0:
+            self._announced.clear()
+        for w in state.warnings:
+            key = w.split(" (")[0]
+            if key not in self._announced:
+                self._announced.add(key)
+                self._notify(None, "Warning", w, color="yellow")
+        if state.message and state.message != self._announced_message:
+            self._notify(None, "Servo paused", state.message, color="red")
+        self._announced_message = state.message
+
     def _view_loop(self) -> None:
         period = 1.0 / self.config.image_fps
         scene_every = max(1, int(round(self.config.image_fps / self.config.scene_hz)))
