@@ -187,7 +187,8 @@ class ServoApp:
             self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
             self.show_grid = gui.add_checkbox("elevation grid", True)
             self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
-        with gui.add_folder("Plots"):
+        self.plots_folder = gui.add_folder("Plots")
+        with self.plots_folder:
             self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Convergence basin", expand_by_default=False):
             self.basin = BasinPanel(gui, self.session, self._notify, self._guard)
@@ -318,7 +319,8 @@ class ServoApp:
         self.session.load_scenario(scenario)
         if len(scenario.lines) != len(old.lines) or scenario.camera.image_size != old.camera.image_size or scenario.camera is not old.camera:
             self.scene.build(scenario)
-            self.plots.build(len(scenario.lines))
+            with self.plots_folder:  # else the new charts land at the panel's root
+                self.plots.build(len(scenario.lines))
         else:
             self.scene.set_desired(self.session.state().cdMo)
         self._sync_gui()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import viser
 import viser.uplot as uplot
@@ -29,9 +31,14 @@ class Plots:
     def __init__(self, gui: viser.GuiApi, n_lines: int) -> None:
         self.gui = gui
         self._handles: list = []
+        self._lock = threading.RLock()  # build() (GUI callbacks) vs update() (viewer thread)
         self.build(n_lines)
 
     def build(self, n_lines: int) -> None:
+        with self._lock:
+            self._build(n_lines)
+
+    def _build(self, n_lines: int) -> None:
         for h in self._handles:
             h.remove()
         x = np.zeros(2)
@@ -62,7 +69,10 @@ class Plots:
         err = session.recent("error", window)[idx]
         twist = session.recent("twist", window)[idx]
         norm = np.maximum(session.recent("error_norm", window)[idx], 1e-16)
-        self.errors.data = (t, *err.T)
-        self.v.data = (t, *twist[:, :3].T)
-        self.w.data = (t, *twist[:, 3:].T)
-        self.norm.data = (t, norm)
+        with self._lock:
+            if err.shape[1] != 2 * self._n_lines:  # a scenario with other lines is being loaded
+                return
+            self.errors.data = (t, *err.T)
+            self.v.data = (t, *twist[:, :3].T)
+            self.w.data = (t, *twist[:, 3:].T)
+            self.norm.data = (t, norm)

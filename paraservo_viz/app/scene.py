@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import Callable
 
 import numpy as np
@@ -70,10 +71,18 @@ class Scene3D:
         sc.add_grid("/ground", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, position=(0.0, 0.0, 0.7))
         self._handles: list = []
         self._last_positions = 0
+        # build() runs in GUI callbacks (preset, upload) while the viewer thread calls update():
+        # without this lock update() can hit handles build() has just removed.
+        self._lock = threading.RLock()
         self.build(scenario)
 
     def build(self, scenario: Scenario) -> None:
         """(Re)create everything that depends on the scenario."""
+        with self._lock:
+            self._build(scenario)
+
+    def _build(self, scenario: Scenario) -> None:
+        self._last_positions = -1  # the new trajectory node needs its points
         for h in self._handles:
             if h.name.count("/") == 1:  # removing a node removes its children
                 h.remove()
@@ -111,7 +120,7 @@ class Scene3D:
 
     def set_desired(self, cdMo: np.ndarray, move_gizmo: bool = True) -> None:
         wxyz, pos = world_pose(cdMo)
-        with self.server.atomic():
+        with self._lock, self.server.atomic():
             self.desired.wxyz, self.desired.position = wxyz, pos
             if move_gizmo:
                 self.gizmo.wxyz, self.gizmo.position = wxyz, pos
@@ -119,7 +128,7 @@ class Scene3D:
     def update(self, state: SessionState, positions: np.ndarray) -> None:
         """Move the sensor, extend the trajectory and refresh the optional overlays."""
         wxyz, pos = world_pose(state.cMo)
-        with self.server.atomic():
+        with self._lock, self.server.atomic():
             self.camera.wxyz, self.camera.position = wxyz, pos
             dwxyz, dpos = world_pose(state.cdMo)
             self.desired.wxyz, self.desired.position = dwxyz, dpos
