@@ -179,6 +179,7 @@ def test_binds_loopback_by_default_and_warns_otherwise():
     (["--scenario", "/nope.json"], "cannot read"),
     (["--port", "70000"], "--port"),
     (["--bogus"], "unrecognized"),
+    (["--scene-hz", "0"], "--scene-hz"),
 ])
 def test_app_bad_arguments(args, words):
     r = subprocess.run([sys.executable, str(ROOT / "app.py"), *args], capture_output=True, text=True, cwd=ROOT, timeout=60)

@@ -19,10 +19,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--port", type=int, default=8080, help="port (0 = any free port)")
     parser.add_argument("--scenario", default="paper", help="'paper' or a scenario JSON file")
     parser.add_argument("--run", action="store_true", help="start the servo right away")
+    parser.add_argument("--scene-hz", type=float, default=10.0, help="3D view updates per second (lower it, e.g. 1, for browsers without a GPU)")
     try:
         args = parser.parse_args(argv)
         if not 0 <= args.port <= 65535:
             raise ParaservoError(f"--port must be in 0..65535, got {args.port}")
+        if not 0.2 <= args.scene_hz <= 60:
+            raise ParaservoError(f"--scene-hz must be in [0.2, 60], got {args.scene_hz:g}")
         from . import AppConfig, ServoApp
         from ..scenario import resolve_scenario
 
@@ -32,7 +35,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.host not in ("127.0.0.1", "localhost", "::1"):
             print(f"warning: binding to {args.host}: anyone who can reach this machine can control the app (no authentication)", file=sys.stderr)
         try:
-            app = ServoApp(AppConfig(host=args.host, port=args.port, scenario=args.scenario, autostart=args.run), scenario)
+            app = ServoApp(AppConfig(host=args.host, port=args.port, scenario=args.scenario, autostart=args.run, scene_hz=args.scene_hz), scenario)
         except OSError as exc:
             raise ParaservoError(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}") from None
     except ParaservoError as exc:
