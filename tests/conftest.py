@@ -1,4 +1,4 @@
-"""Shared fixtures: random valid lines and poses that keep every line visible."""
+"""Shared fixtures of the model tests."""
 
 from __future__ import annotations
 
@@ -6,20 +6,6 @@ import numpy as np
 import pytest
 
 from paraservo_viz import ParaCatadioptricCamera, Scenario
-from paraservo_viz.se3 import cross
-
-
-def random_lines(rng: np.random.Generator, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """Pluecker (n, u) of random lines through points 0.5-2 m away (camera frame)."""
-    u = rng.normal(size=(count, 3))
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    P = rng.normal(size=(count, 3))
-    P *= rng.uniform(0.5, 2.0, size=(count, 1)) / np.linalg.norm(P, axis=1, keepdims=True)
-    return cross(P, u), u
-
-
-def random_pose(rng: np.random.Generator, t_scale: float = 0.3, r_scale: float = 0.5) -> np.ndarray:
-    return np.concatenate([rng.uniform(-t_scale, t_scale, 3), rng.uniform(-r_scale, r_scale, 3)])
 
 
 @pytest.fixture

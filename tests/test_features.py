@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from conftest import random_lines, random_pose
+from geometry import random_lines, random_pose
 from paraservo_viz import line_conic, line_features, line_interaction, pose_to_matrix, transform_lines
 from paraservo_viz.features import conic_circle, conic_to_pixel, normal_interaction, normals_from_features
 from paraservo_viz.lines import points_on_lines

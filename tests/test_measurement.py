@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from conftest import random_lines
+from geometry import random_lines
 from paraservo_viz import Scenario, Simulator, line_features
 from paraservo_viz.measurement import arc_directions, fit_line_normals, measure_features, sample_visible_arc, visible
 

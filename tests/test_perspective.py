@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from conftest import random_lines, random_pose
+from geometry import random_lines, random_pose
 from paraservo_viz import Scenario, ScenarioError, pose_to_matrix, simulate, transform_lines
 from paraservo_viz.perspective import PerspectiveCamera, PerspectiveLineSensor, image_segment, rho_theta, rho_theta_interaction
 from paraservo_viz.se3 import integrate_twist
