@@ -8,6 +8,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -52,6 +53,25 @@ async def _client_session(url: str, seconds: float) -> int:
     return got
 
 
+def run_async(coro) -> object:
+    """asyncio.run in a thread of its own: the browser tests' session-scoped Playwright keeps an
+    event loop running in the main thread."""
+    out: dict[str, object] = {}
+
+    def target() -> None:
+        try:
+            out["value"] = asyncio.run(coro)
+        except BaseException as exc:  # re-raised in the caller
+            out["error"] = exc
+
+    t = threading.Thread(target=target)
+    t.start()
+    t.join()
+    if "error" in out:
+        raise out["error"]  # type: ignore[misc]
+    return out.get("value")
+
+
 def _http_ok(port: int) -> bool:
     with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=5) as r:
         return r.status == 200
@@ -67,7 +87,7 @@ def test_five_clients_at_once_keep_the_servo_rate(app):
     async def five():
         return await asyncio.gather(*[_client_session(url, 3.0) for _ in range(5)])
 
-    received = asyncio.run(five())
+    received = run_async(five())
     dt, dk = time.monotonic() - t0, s.state().k - k0
     s.pause()
     assert all(r > 50_000 for r in received)  # each got the scene and a stream of images
@@ -88,11 +108,11 @@ def test_hundred_connect_disconnect_cycles(app):
             async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
                 await ws.recv()
 
-    asyncio.run(cycles(10))  # warm-up
+    run_async(cycles(10))  # warm-up
     time.sleep(0.5)
     before = rss_mb()
     k0, t0 = s.state().k, time.monotonic()
-    asyncio.run(cycles(100))
+    run_async(cycles(100))
     dt, dk = time.monotonic() - t0, s.state().k - k0
     time.sleep(1.0)
     after = rss_mb()
