@@ -3,7 +3,10 @@ scenarios and lines, no Python loop over scenarios). For convergence-basin maps 
 
 Each step runs exactly the arithmetic of :class:`~paraservo_viz.simulation.Simulator` (the shared
 :func:`~paraservo_viz.simulation.law_step` and :func:`~paraservo_viz.se3.integrate_twist`), so every
-scenario's trajectory is bit for bit the single simulator's (``tests/test_batch.py``). A scenario
+scenario's trajectory is bit for bit the single simulator's (``tests/test_batch.py``): the core
+evaluates the same written-out formulas on Python floats for one scenario and on arrays for many,
+and its matrix products and LAPACK calls are per scenario. Runs are stepped in chunks of
+:data:`CHUNK` scenarios, dropping the ones that stop. A scenario
 stops, as :func:`~paraservo_viz.simulation.simulate` would, when |e| falls under the tolerance
 (after that step's motion), when a line is lost or degenerate (before moving), or when the velocity
 is not finite. The batch runs noise-free (analytic features): noise needs one random stream per
@@ -49,6 +52,24 @@ class BatchResult:
         return kept & (self.translation_error < translation_tol) & (self.rotation_error < rotation_tol)
 
 
+#: Scenarios stepped together: large enough that numpy's per-call cost (~1 us) is shared by many,
+#: small enough that the per-step arrays stay in cache (the runs are independent).
+CHUNK = 2048
+
+
+def _keep_freed_memory() -> None:
+    """Make glibc keep the batch's freed temporaries mapped instead of returning them to the OS.
+
+    Each step allocates and frees a few MB of arrays; with glibc's initial thresholds (128 KiB)
+    the freed top of the heap is trimmed and page-faulted back in at the next step (thousands of
+    faults per step, ~0.2-0.4 us per scenario-iteration here). Freeing one 16 MiB block, which
+    glibc maps with mmap, raises its dynamic mmap/trim thresholds (to 16/32 MiB, for the whole
+    process; no effect with other allocators). np.empty does not touch the pages: it costs two system calls.
+    """
+    block = np.empty(2 << 20)
+    del block
+
+
 def simulate_batch(
     scenario: Scenario,
     initial_poses: FloatArray,
@@ -62,37 +83,58 @@ def simulate_batch(
     sensor = sensor if sensor is not None else OmniLineSensor(scenario.camera)
     ref = Simulator(scenario.replace(noise_px=0.0), sensor)  # s*, L* and their checks
     B = len(poses)
+    if B > 256:
+        _keep_freed_memory()
     total = scenario.max_steps if steps is None else steps
     cMo = pose_to_matrix(poses)
     status = np.zeros(B, dtype=np.int64)
     taken = np.zeros(B, dtype=np.int64)
     last_norm = np.full(B, np.nan)
-    segments = scenario.lines.segments
-    lines = scenario.lines
-    for _ in range(total):
-        act = np.flatnonzero(status == RUNNING)
-        if not len(act):
-            break
-        M = cMo[act]
-        n_c, u_c = lines.in_camera(M)
-        ok, _ = sensor.usable(n_c, u_c, segments_in_camera(M, segments))
-        lost = ~ok.all(axis=-1)
-        status[act[lost]] = LOST
-        keep = ~lost
-        act, M, n_c, u_c = act[keep], M[keep], n_c[keep], u_c[keep]
-        s = sensor.features(n_c, u_c).reshape(len(act), -1)
-        error, _, out = law_step(sensor, scenario.control, n_c, u_c, s, ref.s_star, ref.L_star)
-        finite = np.all(np.isfinite(out.T), axis=-1)
-        status[act[~finite]] = NONFINITE
-        act, M, T, error = act[finite], M[finite], out.T[finite], error[finite]
-        cMo[act] = integrate_twist(M, T, scenario.dt)
-        taken[act] += 1
-        norm = error_norm(error)
-        last_norm[act] = norm
-        status[act[norm < scenario.stop_tolerance]] = CONVERGED
+    for start in range(0, B, CHUNK):
+        part = slice(start, min(start + CHUNK, B))
+        _run(scenario, sensor, ref, total, cMo[part], status[part], taken[part], last_norm[part])
     status[status == RUNNING] = MAX_STEPS
     te, re = pose_error(cMo, ref.cdMo)
     return BatchResult(matrix_to_pose(cMo), taken, status, last_norm, te, re)
+
+
+def _run(scenario: Scenario, sensor: LineSensor, ref: Simulator, total: int, cMo: FloatArray, status: NDArray[np.int64], taken: NDArray[np.int64], last_norm: FloatArray) -> None:
+    """Step the runs of one chunk, in place (views of the batch's arrays), until all have stopped.
+
+    ``index`` maps the rows of the running poses ``M`` to the chunk's runs; rows are dropped only
+    when a run stops, so most steps gather nothing.
+    """
+    lines, segments, law, dt, tol = scenario.lines, scenario.lines.segments, scenario.control, scenario.dt, scenario.stop_tolerance
+    index = np.arange(len(cMo))
+    M = cMo.copy()
+    for _ in range(total):
+        if not len(index):
+            break
+        n_c, u_c = lines.in_camera(M)
+        ok, _ = sensor.usable(n_c, u_c, segments_in_camera(M, segments))
+        seen = np.count_nonzero(ok, axis=-1) == ok.shape[-1]
+        if np.count_nonzero(seen) < len(index):  # lost or degenerate: stop before moving
+            status[index[~seen]] = LOST
+            cMo[index[~seen]] = M[~seen]
+            index, M, n_c, u_c = index[seen], M[seen], n_c[seen], u_c[seen]
+        s = sensor.features(n_c, u_c).reshape(len(index), -1)
+        error, _, out = law_step(sensor, law, n_c, u_c, s, ref.s_star, ref.L_star)
+        T = out.T
+        finite = np.isfinite(T).all(axis=-1)
+        if np.count_nonzero(finite) < len(index):  # the step is refused, the run stops
+            status[index[~finite]] = NONFINITE
+            cMo[index[~finite]] = M[~finite]
+            index, M, T, error = index[finite], M[finite], T[finite], error[finite]
+        M = integrate_twist(M, T, dt)
+        taken[index] += 1
+        norm = error_norm(error)
+        last_norm[index] = norm
+        done = norm < tol
+        if np.count_nonzero(done):  # converged after this step's motion
+            status[index[done]] = CONVERGED
+            cMo[index[done]] = M[done]
+            index, M = index[~done], M[~done]
+    cMo[index] = M
 
 
 def random_initial_poses(desired_pose: FloatArray, count: int, max_translation: float, max_rotation: float, rng: np.random.Generator) -> tuple[FloatArray, FloatArray, FloatArray]:

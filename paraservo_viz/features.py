@@ -13,12 +13,16 @@ so ``s = (A3/A5, A4/A5) = (n_x, n_y) / (a_p n_z)`` (eq. 17; opposite sign to the
 
 from __future__ import annotations
 
+from typing import Union
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .se3 import skew
 
 FloatArray = NDArray[np.float64]
+#: A quantity of one line (Python float) or of many lines (array).
+Entry = Union[float, FloatArray]
 
 
 def line_conic(n: ArrayLike, a_p: float) -> FloatArray:
@@ -63,7 +67,13 @@ def line_features(n: ArrayLike, a_p: float) -> FloatArray:
     Independent of the scale (and sign) of n. Infinite where n_z = 0 (plane through the mirror axis).
     """
     n = np.asarray(n, dtype=float)
-    return n[..., :2] / (a_p * n[..., 2:3])
+    if n.size <= 3 * SCALAR_LINES:  # a few lines: Python floats (the same bits as the arrays)
+        try:
+            return np.array([v for x, y, z in n.reshape(-1, 3).tolist() for v in (x / (a_p * z), y / (a_p * z))]).reshape(n.shape[:-1] + (2,))
+        except ZeroDivisionError:  # n_z = 0: the array evaluation gives the infinities
+            pass
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return n[..., :2] / (a_p * n[..., 2:3])
 
 
 def normals_from_features(s: ArrayLike, a_p: float) -> FloatArray:
@@ -81,47 +91,53 @@ def normal_interaction(n: ArrayLike, u: ArrayLike) -> FloatArray:
 def line_interaction(n: ArrayLike, u: ArrayLike, a_p: float) -> FloatArray:
     """Eq. (18)-(21): the 2x6 interaction matrix L = (ds/dn)(dn/dr) of each line, ``s' = L T``.
 
-    n [m] and u (unit) in the camera frame, (3,) or (N, 3); columns (vx, vy, vz, wx, wy, wz).
+    n [m] and u (unit) in the camera frame, (..., 3) each; columns (vx, vy, vz, wx, wy, wz).
     ``ds/dn = 1/(a_p n_z) [[1, 0, -n_x/n_z], [0, 1, -n_y/n_z]]``. In closed form L = [A B] with
     A = -1/(a_p n_z) [[-n_x u_y/n_z, u_z + n_x u_x/n_z, -u_y], [-u_z - n_y u_y/n_z, n_y u_x/n_z, u_x]]
     (as printed) and B = -1/(a_p n_z) [[-n_x n_y/n_z, n_z + n_x^2/n_z, -n_y],
     [-n_z - n_y^2/n_z, n_x n_y/n_z, n_x]] (the printed "1 +" is "n_z +").
-    Returns (2, 6) or (N, 2, 6); translational columns in 1/m^2 (per m/s), rotational in 1/m.
+    Returns (..., 2, 6); translational columns in 1/m^2 (per m/s), rotational in 1/m; inf where
+    n_z = 0 (plane through the mirror axis), as s.
+
+    A few lines (one pose) are computed in Python floats, more (or a batch of poses) on arrays:
+    :func:`_interaction_entries` either way, so both give the same bits.
     """
     n = np.asarray(n, dtype=float)
     u = np.asarray(u, dtype=float)
-    # Row r of L is c (g_r x u, g_r x n), c = 1/(a_p n_z), g_1 = (1, 0, -n_x/n_z), g_2 = (0, 1, -n_y/n_z)
-    # (as g^T [u]x = (g x u)^T). Multiplied by n_z, that is bilinear in q = (n_z, n_x, n_y) and
-    # m = (u, n): L = (q (x) m) W / (a_p n_z^2), with the constant (18, 12) tensor W below.
-    m = np.concatenate([u, n], axis=-1)
-    q = n[..., _Q]
-    outer = (q[..., :, None] * m[..., None, :]).reshape(n.shape[:-1] + (18,))
-    nz = n[..., 2:3]
-    L = (outer @ _W) / (a_p * nz * nz)  # n_z = 0 (plane through the mirror axis) gives inf, as s does
-    return L.reshape(n.shape[:-1] + (2, 6))
+    shape = n.shape[:-1] + (2, 6)
+    if n.size <= 3 * SCALAR_LINES:
+        try:
+            return np.array([x for nl, ul in zip(n.reshape(-1, 3).tolist(), u.reshape(-1, 3).tolist()) for x in _interaction_entries(*nl, *ul, a_p)]).reshape(shape)
+        except ZeroDivisionError:  # n_z = 0: the array evaluation gives the infinities
+            pass
+    L = np.empty(n.shape[:-1] + (12,))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i, entry in enumerate(_interaction_entries(n[..., 0], n[..., 1], n[..., 2], u[..., 0], u[..., 1], u[..., 2], a_p)):
+            L[..., i] = entry
+    return L.reshape(shape)
 
 
-def _bilinear_tensor() -> FloatArray:
-    """W with L_flat[r*6 + j] = sum_kl q_k m_l W[k*6 + l, r*6 + j] (see line_interaction)."""
-    W = np.zeros((3, 6, 2, 6))
-    ux, uy, uz, nx, ny, nz = range(6)
-    # q_0 = n_z multiplies the constant parts (0, -u_z, u_y, 0, -n_z, n_y) and (u_z, 0, -u_x, n_z, 0, -n_x);
-    # q_1 = n_x and q_2 = n_y multiply the common part (u_y, -u_x, 0, n_y, -n_x, 0) of rows 1 and 2.
-    for col, (l, sign) in enumerate([(None, 0), (uz, -1), (uy, 1), (None, 0), (nz, -1), (ny, 1)]):
-        if l is not None:
-            W[0, l, 0, col] = sign
-    for col, (l, sign) in enumerate([(uz, 1), (None, 0), (ux, -1), (nz, 1), (None, 0), (nx, -1)]):
-        if l is not None:
-            W[0, l, 1, col] = sign
-    for col, (l, sign) in enumerate([(uy, 1), (ux, -1), (None, 0), (ny, 1), (nx, -1), (None, 0)]):
-        if l is not None:
-            W[1, l, 0, col] = sign
-            W[2, l, 1, col] = sign
-    return W.reshape(18, 12)
+#: Up to this many lines (in all), :func:`line_interaction` works in Python floats (cheaper than
+#: numpy's ~1 us per call on tiny arrays); the results are the same bits either way.
+SCALAR_LINES = 16
 
 
-_Q = np.array([2, 0, 1])
-_W = _bilinear_tensor()
+def _interaction_entries(nx: Entry, ny: Entry, nz: Entry, ux: Entry, uy: Entry, uz: Entry, a_p: float) -> tuple[Entry, ...]:
+    """The 12 entries of one line's L, row-major, from n and u (Python floats, or arrays for many lines).
+
+    Row r is ``c (g_r x u, g_r x n)`` with ``c = 1/(a_p n_z)``, ``g_1 = (1, 0, -n_x/n_z)``,
+    ``g_2 = (0, 1, -n_y/n_z)`` (eq. 20-21, since ``g^T [m]x = (g x m)^T``): with ``p = c n_x/n_z``,
+    ``q = c n_y/n_z``, ``c g_1 x m = (p m_y, -(p m_x + c m_z), c m_y)`` and
+    ``c g_2 x m = (c m_z + q m_y, -q m_x, -c m_x)``, for m = u then n.
+    """
+    c = 1.0 / (a_p * nz)
+    p = c * (nx / nz)
+    q = c * (ny / nz)
+    cuz, cnz = c * uz, c * nz
+    return (
+        p * uy, -(p * ux + cuz), c * uy, p * ny, -(p * nx + cnz), c * ny,
+        cuz + q * uy, -(q * ux), -(c * ux), cnz + q * ny, -(q * nx), -(c * nx),
+    )
 
 
 def stack_interaction(L: ArrayLike) -> FloatArray:

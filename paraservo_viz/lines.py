@@ -8,14 +8,17 @@ distance to the focus [m]. Change of frame: ``u_c = R u_w``, ``n_c = R n_w + t x
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ScenarioError
-from .se3 import cross, skew
+from .se3 import cross
 
 FloatArray = NDArray[np.float64]
+#: A quantity of one line of one pose (Python float), or an array of them.
+Entry = Union[float, FloatArray]
 
 #: |u| may differ from 1 and u.n from 0 by this much (relative) and be corrected with a report;
 #: the paper's Section 4 values are rounded to 4 decimals (errors ~1e-4). Beyond it: an error.
@@ -42,13 +45,14 @@ class Lines:
             a = np.array(getattr(self, name), dtype=float)
             a.setflags(write=False)
             object.__setattr__(self, name, a)
+        object.__setattr__(self, "_rows", (self.n.tolist(), self.u.tolist()))  # for the scalar frame change
 
     def __len__(self) -> int:
         return len(self.n)
 
     def in_camera(self, cMo: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """(n_c, u_c) in the camera frame of pose ``cMo`` (4, 4); see :func:`transform_lines`."""
-        return transform_lines(cMo, self.n, self.u)
+        """(n_c, u_c) in the camera frame of pose ``cMo`` (..., 4, 4); see :func:`transform_lines`."""
+        return _transform(np.asarray(cMo, dtype=float), self.n, self.u, *self._rows)
 
 
 def transform_lines(cMo: ArrayLike, n: ArrayLike, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -56,12 +60,57 @@ def transform_lines(cMo: ArrayLike, n: ArrayLike, u: ArrayLike) -> tuple[FloatAr
 
     ``cMo`` (..., 4, 4), n and u (N, 3) -> (..., N, 3) each.
     """
-    cMo = np.asarray(cMo, dtype=float)
-    Rt = np.swapaxes(cMo[..., :3, :3], -1, -2)
-    u_c = np.asarray(u, dtype=float) @ Rt
-    # t x u_c = [t]x u_c, as a row-vector product u_c [t]x^T
-    n_c = np.asarray(n, dtype=float) @ Rt + u_c @ np.swapaxes(skew(cMo[..., :3, 3]), -1, -2)
-    return n_c, u_c
+    n = np.asarray(n, dtype=float)
+    return _transform(np.asarray(cMo, dtype=float), n, np.asarray(u, dtype=float), n.tolist(), np.asarray(u, dtype=float).tolist())
+
+
+#: Up to this many lines, one pose's frame change is computed in Python floats (numpy costs ~1 us
+#: per call on tiny arrays); the results are the same bits as the array evaluation.
+SCALAR_LINES = 16
+
+
+def _transform(cMo: FloatArray, n: FloatArray, u: FloatArray, n_rows: list, u_rows: list) -> tuple[FloatArray, FloatArray]:
+    """:func:`transform_lines`, with the lines also given as lists of rows (Python floats).
+
+    :func:`_frame_change_entries` either per line in Python floats (one pose, a few lines) or on
+    arrays (poses x lines): the same operations, so a pose gets the same bits alone or in a batch.
+    Returns views into one (..., N, 6) array ``[n_c | u_c]``.
+    """
+    lead, N = cMo.shape[:-2], len(n)
+    if cMo.size == 16:  # one pose: its entries as Python floats
+        c = cMo.reshape(16).tolist()
+        pose = c[0:3] + c[4:7] + c[8:11] + [c[3], c[7], c[11]]
+        if N <= SCALAR_LINES:  # ... and the lines too
+            flat = [x for nl, ul in zip(n_rows, u_rows) for x in _frame_change_entries(*pose, *nl, *ul)]
+            out = np.array(flat).reshape(lead + (N, 6))
+        else:  # ... the lines as (N,) arrays
+            out = np.stack(_frame_change_entries(*pose, *n.T, *u.T), axis=-1).reshape(lead + (N, 6))
+    else:  # a batch: the poses on the inner axis of (N, B) arrays
+        m = cMo.reshape((-1, 16))
+        pose = [m[:, k] for k in (0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11)]
+        entries = _frame_change_entries(*pose, *n.T[..., None], *u.T[..., None])
+        out = np.empty((len(m), N, 6))
+        for k, x in enumerate(entries):
+            out[..., k] = x.T
+        out = out.reshape(lead + (N, 6))
+    return out[..., :3], out[..., 3:]
+
+
+def _frame_change_entries(
+    r00: Entry, r01: Entry, r02: Entry, r10: Entry, r11: Entry, r12: Entry, r20: Entry, r21: Entry, r22: Entry,
+    tx: Entry, ty: Entry, tz: Entry, nx: Entry, ny: Entry, nz: Entry, ux: Entry, uy: Entry, uz: Entry,
+) -> tuple[Entry, ...]:
+    """``(n_c, u_c)`` of one line (n, u) for the pose (R, t), written out: ``u_c = R u``,
+    ``n_c = R n + t x u_c`` (Python floats, or arrays broadcasting poses against lines)."""
+    ucx = r00 * ux + r01 * uy + r02 * uz
+    ucy = r10 * ux + r11 * uy + r12 * uz
+    ucz = r20 * ux + r21 * uy + r22 * uz
+    return (
+        r00 * nx + r01 * ny + r02 * nz + (ty * ucz - tz * ucy),
+        r10 * nx + r11 * ny + r12 * nz + (tz * ucx - tx * ucz),
+        r20 * nx + r21 * ny + r22 * nz + (tx * ucy - ty * ucx),
+        ucx, ucy, ucz,
+    )
 
 
 def closest_point(n: ArrayLike, u: ArrayLike) -> FloatArray:

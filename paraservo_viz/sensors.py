@@ -10,6 +10,7 @@ All methods are vectorised over leading axes: n_c, u_c (..., N, 3) -> (..., N, .
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -18,7 +19,7 @@ from numpy.typing import NDArray
 
 from .camera import ParaCatadioptricCamera
 from .errors import DegenerateGeometryError
-from .features import line_features, line_interaction
+from .features import SCALAR_LINES, line_features, line_interaction
 from .lines import MIN_DISTANCE
 from .measurement import Measurement, measure_features, segment_phi_range, visible
 
@@ -58,8 +59,21 @@ class LineSensor(Protocol):
 
 
 def _line_distance_ratio(n: FloatArray, axis_component: FloatArray) -> tuple[FloatArray, FloatArray]:
-    dist = np.sqrt(np.sum(n * n, axis=-1))
+    """|n| (the line's distance to the focus [m]) and |axis_component| / |n|, for n (..., 3).
+
+    The squares are summed written out (not np.sum), so that one pose and a batch of poses,
+    whose arrays are laid out differently, get the same bits (and :func:`_distance_ratio_scalar`
+    the same for one line in Python floats).
+    """
+    sq = n * n
+    dist = np.sqrt((sq[..., 0] + sq[..., 1]) + sq[..., 2])
     return dist, np.abs(axis_component) / np.maximum(dist, 1e-300)
+
+
+def _distance_ratio_scalar(nx: float, ny: float, nz: float, axis_component: float) -> tuple[float, float]:
+    """:func:`_line_distance_ratio` of one line in Python floats."""
+    dist = math.sqrt((nx * nx + ny * ny) + nz * nz)
+    return dist, abs(axis_component) / max(dist, 1e-300)
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,21 +103,34 @@ class OmniLineSensor:
 
     def check(self, n: FloatArray, u: FloatArray, ends: FloatArray | None = None) -> list[str]:
         """Fatal: a line through the focus (n = 0), an interpretation plane through the mirror axis
-        (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING."""
-        dist, ratio = _line_distance_ratio(n, n[:, 2])
-        seen = visible(self.camera, n, u, self._phi_range(n, u, ends))
-        if (dist < MIN_DISTANCE).any() or (ratio < NZ_FATAL).any() or not seen.all():
-            for i in np.flatnonzero(dist < MIN_DISTANCE):
-                raise DegenerateGeometryError("passes through the mirror focus (n = 0): its image is degenerate", int(i))
-            for i in np.flatnonzero(ratio < NZ_FATAL):
-                raise DegenerateGeometryError("interpretation plane contains the mirror axis (n_z = 0): s is undefined", int(i))
-            for i in np.flatnonzero(~seen):
-                raise DegenerateGeometryError("has no visible image (outside the mirror field or in the blind centre)", int(i))
-        if not (ratio < NZ_WARNING).any():
-            return []
+        (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING.
+
+        One pose (N, 3): the tests of :meth:`usable` (a few lines: line by line in Python floats,
+        the same bits).
+        """
+        n = np.asarray(n, dtype=float)
+        phi_range = self._phi_range(n, u, ends)
+        if len(n) <= SCALAR_LINES:
+            dist, ratio = (list(c) for c in zip(*(_distance_ratio_scalar(x, y, z, z) for x, y, z in n.tolist())))
+            seen = visible(self.camera, n, u, phi_range).tolist()
+            fatal = any(d < MIN_DISTANCE for d in dist) or any(r < NZ_FATAL for r in ratio) or not all(seen)
+        else:
+            dist_a, ratio_a = _line_distance_ratio(n, n[..., 2])
+            seen_a = visible(self.camera, n, u, phi_range)
+            fatal = np.count_nonzero((dist_a < MIN_DISTANCE) | (ratio_a < NZ_FATAL) | ~seen_a) > 0
+            dist, ratio, seen = dist_a.tolist(), ratio_a.tolist(), seen_a.tolist()
+        if fatal:
+            for i, d in enumerate(dist):
+                if d < MIN_DISTANCE:
+                    raise DegenerateGeometryError("passes through the mirror focus (n = 0): its image is degenerate", i)
+            for i, r in enumerate(ratio):
+                if r < NZ_FATAL:
+                    raise DegenerateGeometryError("interpretation plane contains the mirror axis (n_z = 0): s is undefined", i)
+            raise DegenerateGeometryError("has no visible image (outside the mirror field or in the blind centre)", seen.index(False))
         return [
-            f"line {i}: interpretation plane near the mirror axis (n_z/|n| = {ratio[i]:.3g}), features ill-conditioned"
-            for i in np.flatnonzero(ratio < NZ_WARNING)
+            f"line {i}: interpretation plane near the mirror axis (n_z/|n| = {r:.3g}), features ill-conditioned"
+            for i, r in enumerate(ratio)
+            if r < NZ_WARNING
         ]
 
     def measure(self, n: FloatArray, u: FloatArray, noise_px: float, rng: np.random.Generator, points_per_line: int = 50, ends: FloatArray | None = None) -> Measurement:

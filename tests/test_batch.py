@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from paraservo_viz import ControlLaw, simulate
+from paraservo_viz import AdaptiveGain, ControlLaw, simulate
 from paraservo_viz.batch import CONVERGED, LOST, random_initial_poses, simulate_batch
 from paraservo_viz.perspective import PerspectiveCamera, PerspectiveLineSensor
 from paraservo_viz.se3 import pose_to_matrix, pose_error
@@ -45,3 +45,51 @@ def test_success_criterion(paper):
     res = simulate_batch(sc, np.array([paper.initial_pose, paper.desired_pose]))
     assert res.success().all()
     assert res.translation_error.max() < 1e-6
+
+
+def _assert_batch_matches_single(sc, poses, sensor=None):
+    res = simulate_batch(sc, poses, sensor)
+    for i in range(len(poses)):
+        tr = simulate(sc.replace(initial_pose=poses[i]), sensor=sensor)
+        assert res.steps[i] == len(tr), i
+        assert np.array_equal(res.final_pose[i], tr.final_pose), i
+        assert res.error_norm[i] == tr.error_norm[-1], i
+    return res
+
+
+def test_batch_bit_for_bit_with_adaptive_gain_and_saturation(paper):
+    law = ControlLaw(gain=AdaptiveGain(gain_at_zero=2.0, gain_at_infinity=0.4, slope_at_zero=10.0), max_linear_speed=0.05, max_angular_speed=0.1)
+    sc = paper.replace(noise_px=0.0, control=law, max_steps=2000)
+    poses, _, _ = random_initial_poses(sc.desired_pose, 5, 0.3, 0.5, np.random.default_rng(3))
+    res = _assert_batch_matches_single(sc, poses)
+    assert (res.status == CONVERGED).sum() >= 3
+
+
+def test_batch_bit_for_bit_with_segments_and_wide_starts(paper):
+    """Finite segments (visibility of each arc), and starts far enough that some runs lose a line
+    and some steps go through the SVD fallback of the law."""
+    from paraservo_viz import lines_from_points
+    from paraservo_viz.lines import Lines, closest_point
+
+    P0 = closest_point(paper.lines.n, paper.lines.u)
+    seg = np.stack([P0 - 0.7 * paper.lines.u, P0 + 0.7 * paper.lines.u], axis=1)
+    n, u = lines_from_points(seg[:, 0], seg[:, 1])
+    sc = paper.replace(lines=Lines(n=n, u=u, segments=seg), noise_px=0.0, max_steps=1500)
+    poses, _, _ = random_initial_poses(sc.desired_pose, 8, 0.5, 1.0, np.random.default_rng(4))
+    _assert_batch_matches_single(sc, poses)
+
+
+def test_few_and_many_lines_give_the_same_bits(paper):
+    """A few lines of one pose are computed in Python floats, many (or a batch) on arrays."""
+    from paraservo_viz.features import SCALAR_LINES, line_features, line_interaction
+
+    poses, _, _ = random_initial_poses(paper.desired_pose, 40, 0.3, 0.5, np.random.default_rng(5))
+    cMo = pose_to_matrix(poses)
+    n_c, u_c = paper.lines.in_camera(cMo)
+    assert n_c.size > 3 * SCALAR_LINES
+    L, s = line_interaction(n_c, u_c, 0.05), line_features(n_c, 0.05)
+    for i in range(len(cMo)):
+        n1, u1 = paper.lines.in_camera(cMo[i : i + 1])
+        assert np.array_equal(n1[0], n_c[i]) and np.array_equal(u1[0], u_c[i])
+        assert np.array_equal(line_interaction(n1, u1, 0.05)[0], L[i])
+        assert np.array_equal(line_features(n1, 0.05)[0], s[i])

@@ -56,3 +56,75 @@ def test_law_modes(rng):
 def test_bad_law(kwargs):
     with pytest.raises(ScenarioError):
         ControlLaw(**kwargs)
+
+
+def _with_singular_values(rng, sv, rows=6):
+    U, _ = np.linalg.qr(rng.normal(size=(rows, rows)))
+    V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    return U[:, :6] @ np.diag(sv) @ V.T
+
+
+def _reference_task(L, e, sv_threshold=1e-6):
+    return pseudo_inverse(L, sv_threshold).pinv @ e
+
+
+@pytest.mark.parametrize("rows", [6, 8])
+def test_law_is_the_least_squares_solution(rng, rows):
+    """Well conditioned (normal equations, first bound), spread singular values (second bound),
+    cond above the normal-equations limit and rank 5 (SVD): all give L^+ e."""
+    e = rng.normal(size=rows)
+    cases = {
+        "well": rng.normal(size=(rows, 6)),
+        "spread": _with_singular_values(rng, [1, 0.5, 0.1, 0.03, 0.01, 0.002], rows),
+        "ill": _with_singular_values(rng, [1, 1, 1, 1, 1, 1e-5], rows),
+        "rank5": _with_singular_values(rng, [3, 2, 1, 1, 0.5, 1e-9], rows),
+    }
+    for name, L in cases.items():
+        out = control_law(ControlLaw(gain=1.0), e, L, L)
+        ref = _reference_task(L, e)
+        assert np.allclose(out.task, ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max()), name
+        assert np.allclose(out.T, -ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max()), name
+        sv = np.linalg.svd(L, compute_uv=False)
+        assert out.pinv.rank == (5 if name == "rank5" else 6), name
+        assert out.pinv.cond == pytest.approx(sv[0] / sv[-1], rel=1e-6), name
+        assert np.allclose(out.pinv.singular_values, sv, rtol=1e-6, atol=1e-9 * sv[0]), name
+    # the SVD path is the pseudo-inverse itself, bit for bit
+    L = cases["ill"]
+    assert np.array_equal(control_law(ControlLaw(gain=1.0), e, L, L).task, _reference_task(L, e))
+
+
+def test_batched_law_is_bit_for_bit_the_single_one(rng):
+    """A batch mixing every path (first bound, second bound, SVD) gives, for each scenario,
+    exactly what that scenario gives alone (the batched simulator relies on it)."""
+    Ls = [rng.normal(size=(6, 6)) for _ in range(20)]
+    Ls += [_with_singular_values(rng, [1, 0.5, 0.1, 0.03, 0.01, 0.002]) for _ in range(5)]
+    Ls += [_with_singular_values(rng, [1, 1, 1, 1, 1, 1e-5]), _with_singular_values(rng, [3, 2, 1, 1, 0.5, 1e-9])]
+    L = np.array(Ls)
+    L_star = rng.normal(size=(6, 6))
+    e = rng.normal(size=(len(L), 6))
+    for law in (
+        ControlLaw(gain=0.7),
+        ControlLaw(gain=AdaptiveGain(), interaction="mean", max_linear_speed=0.5, max_angular_speed=0.3),
+        ControlLaw(gain=0.5, interaction="desired"),
+    ):
+        batch = control_law(law, e, L, L_star)
+        for i in range(len(L)):
+            one = control_law(law, e[i : i + 1], L[i : i + 1], L_star)
+            assert np.array_equal(batch.T[i], one.T[0]), i
+            assert np.array_equal(batch.task[i], one.task[0]), i
+            assert batch.pinv.take(i).rank == one.pinv.take(0).rank
+            assert batch.gain[i] == one.gain[0] and batch.saturation[i] == one.saturation[0]
+
+
+def test_straight_line_kernel_is_the_loops(rng):
+    """The compiled straight-line elimination computes exactly the loop-written kernel."""
+    from paraservo_viz import control as C
+
+    L = rng.normal(size=(6, 6))
+    entries = np.concatenate([L.T @ L, (L.T @ rng.normal(size=6))[:, None]], axis=1).reshape(42).tolist()
+    assert C._NORMAL_EQUATIONS(C._sqrt_or_nan, *entries) == C._normal_equations_kernel(entries, C._sqrt_or_nan)
+    columns = [np.array([x, 2 * x]) for x in entries]
+    compiled = C._NORMAL_EQUATIONS(C._sqrt_or_nan_array, *columns)
+    loops = C._normal_equations_kernel(columns, C._sqrt_or_nan_array)
+    assert all(np.array_equal(a, b) for a, b in zip(compiled, loops))
+    assert all(a[0] == b for a, b in zip(compiled, C._NORMAL_EQUATIONS(C._sqrt_or_nan, *entries)))

@@ -64,3 +64,29 @@ def test_pose_error():
     assert dr == pytest.approx(0.2)
     assert dt > 0
     assert se3.pose_error(a, a) == (0.0, 0.0)
+
+
+def test_one_and_many_are_bit_for_bit_equal(rng):
+    """One pose / twist (Python floats) and a batch (arrays) run the same arithmetic: the batched
+    simulator's trajectories are the single simulator's bit for bit only if these agree exactly."""
+    T = rng.normal(size=(200, 6)) * rng.uniform(0, 2, size=(200, 1))
+    T[:50, 3:] *= 1e-3  # small angles (Taylor branch)
+    axis = rng.normal(size=(100, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    theta = np.concatenate([rng.uniform(0, np.pi, 90), [0, 1e-9, 1e-4, np.pi - 1e-9, np.pi - 1e-6, np.pi, 3.1, 1e-13, 2.0, 0.5]])
+    poses = np.concatenate([rng.normal(size=(100, 3)), axis * theta[:, None]], axis=1)
+    M = se3.pose_to_matrix(poses)
+    E = se3.exp_twist(T, 0.02)
+    moved = se3.integrate_twist(M[:1].repeat(200, 0), T, 0.02)
+    back = se3.matrix_to_pose(M)
+    R = se3.rotation_from_thetau(poses[:, 3:])
+    dt, dr = se3.pose_error(M, M[0])
+    for i in range(100):
+        assert np.array_equal(se3.pose_to_matrix(poses[i]), M[i])
+        assert np.array_equal(se3.matrix_to_pose(M[i]), back[i])
+        assert np.array_equal(se3.rotation_from_thetau(poses[i, 3:]), R[i])
+        assert np.array_equal(se3.thetau_from_rotation(R[i]), se3.thetau_from_rotation(R)[i])
+        assert se3.pose_error(M[i], M[0]) == (dt[i], dr[i])
+    for i in range(200):
+        assert np.array_equal(se3.exp_twist(T[i], 0.02), E[i])
+        assert np.array_equal(se3.integrate_twist(M[0][None], T[i][None], 0.02)[0], moved[i])
