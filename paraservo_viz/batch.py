@@ -112,11 +112,13 @@ def _run(scenario: Scenario, sensor: LineSensor, ref: Simulator, total: int, cMo
             break
         n_c, u_c = lines.in_camera(M)
         ok, _ = sensor.usable(n_c, u_c, segments_in_camera(M, segments))
-        seen = np.count_nonzero(ok, axis=-1) == ok.shape[-1]
+        seen = ok.all(axis=-1)
         if np.count_nonzero(seen) < len(index):  # lost or degenerate: stop before moving
             status[index[~seen]] = LOST
             cMo[index[~seen]] = M[~seen]
             index, M, n_c, u_c = index[seen], M[seen], n_c[seen], u_c[seen]
+            if not len(index):
+                break
         s = sensor.features(n_c, u_c).reshape(len(index), -1)
         error, _, out = law_step(sensor, law, n_c, u_c, s, ref.s_star, ref.L_star)
         T = out.T

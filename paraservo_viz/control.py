@@ -94,7 +94,8 @@ class ControlLaw:
 
 
 #: cond(L) up to which the law solves the normal equations: their relative error grows like
-#: cond(L)^2 * 1.1e-16, so it stays below ~1e-8; above it (or above 1/sv_threshold), the SVD.
+#: cond(L)^2 * 1.1e-16, so it stays below ~1e-8; above it (or above 0.5/sv_threshold, where the SVD
+#: would start dropping singular values), the SVD pseudo-inverse.
 NORMAL_EQUATIONS_MAX_COND = 1e4
 
 
@@ -212,13 +213,15 @@ def _sqrt_or_nan(x: float) -> float:
 
 
 def _sqrt_or_nan_array(x: FloatArray) -> FloatArray:
-    """sqrt(x) where x > 0, else nan (a batch)."""
-    return np.sqrt(np.where(x > 0.0, x, np.nan))
+    """sqrt(x) for a batch: nan where x < 0, but 0 where x = 0 (then the divisions give inf or nan
+    where :func:`_sqrt_or_nan` gives nan: both end as an uncertified scenario, solved by the SVD)."""
+    return np.sqrt(x)
 
 
 def _cholesky(M: list[list[Entry]], sqrt: Callable[[Entry], Entry]) -> list[list[Entry]]:
     """Lower factor R of ``M = R R^T`` (6x6 symmetric positive definite, lower triangle used),
-    written out entry by entry: nan on the diagonal from where M is not numerically positive definite."""
+    written out entry by entry; where M is not numerically positive definite, ``sqrt`` gives nan
+    (or 0, then inf) and so does the rest."""
     R: list[list[Entry]] = [[0.0] * 6 for _ in range(6)]
     for j in range(6):
         Rj = R[j]

@@ -18,6 +18,7 @@ from typing import Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .lines import SCALAR_LINES
 from .se3 import skew
 
 FloatArray = NDArray[np.float64]
@@ -68,8 +69,9 @@ def line_features(n: ArrayLike, a_p: float) -> FloatArray:
     """
     n = np.asarray(n, dtype=float)
     if n.size <= 3 * SCALAR_LINES:  # a few lines: Python floats (the same bits as the arrays)
+        rows = n.reshape(-1, 3).tolist()
         try:
-            return np.array([v for x, y, z in n.reshape(-1, 3).tolist() for v in (x / (a_p * z), y / (a_p * z))]).reshape(n.shape[:-1] + (2,))
+            return np.array([v for x, y, z in rows for v in (x / (a_p * z), y / (a_p * z))]).reshape(n.shape[:-1] + (2,))
         except ZeroDivisionError:  # n_z = 0: the array evaluation gives the infinities
             pass
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -106,8 +108,9 @@ def line_interaction(n: ArrayLike, u: ArrayLike, a_p: float) -> FloatArray:
     u = np.asarray(u, dtype=float)
     shape = n.shape[:-1] + (2, 6)
     if n.size <= 3 * SCALAR_LINES:
+        pairs = zip(n.reshape(-1, 3).tolist(), u.reshape(-1, 3).tolist())
         try:
-            return np.array([x for nl, ul in zip(n.reshape(-1, 3).tolist(), u.reshape(-1, 3).tolist()) for x in _interaction_entries(*nl, *ul, a_p)]).reshape(shape)
+            return np.array([x for nl, ul in pairs for x in _interaction_entries(*nl, *ul, a_p)]).reshape(shape)
         except ZeroDivisionError:  # n_z = 0: the array evaluation gives the infinities
             pass
     L = np.empty(n.shape[:-1] + (12,))
@@ -115,11 +118,6 @@ def line_interaction(n: ArrayLike, u: ArrayLike, a_p: float) -> FloatArray:
         for i, entry in enumerate(_interaction_entries(n[..., 0], n[..., 1], n[..., 2], u[..., 0], u[..., 1], u[..., 2], a_p)):
             L[..., i] = entry
     return L.reshape(shape)
-
-
-#: Up to this many lines (in all), :func:`line_interaction` works in Python floats (cheaper than
-#: numpy's ~1 us per call on tiny arrays); the results are the same bits either way.
-SCALAR_LINES = 16
 
 
 def _interaction_entries(nx: Entry, ny: Entry, nz: Entry, ux: Entry, uy: Entry, uz: Entry, a_p: float) -> tuple[Entry, ...]:

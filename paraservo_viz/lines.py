@@ -64,8 +64,8 @@ def transform_lines(cMo: ArrayLike, n: ArrayLike, u: ArrayLike) -> tuple[FloatAr
     return _transform(np.asarray(cMo, dtype=float), n, np.asarray(u, dtype=float), n.tolist(), np.asarray(u, dtype=float).tolist())
 
 
-#: Up to this many lines, one pose's frame change is computed in Python floats (numpy costs ~1 us
-#: per call on tiny arrays); the results are the same bits as the array evaluation.
+#: Up to this many lines of one pose, the per-line formulas (frame change, s, L, checks) run in
+#: Python floats: numpy costs ~1 us per call on tiny arrays. Either way they give the same bits.
 SCALAR_LINES = 16
 
 

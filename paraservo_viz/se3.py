@@ -121,8 +121,8 @@ class _Ops(NamedTuple):
     where: Callable
 
 
-_SCALAR = _Ops(math.sqrt, lambda t: _exp_coefficients_scalar(t), lambda c, a, b: a if c else b)
-_ARRAY = _Ops(np.sqrt, lambda t: _exp_coefficients(t), np.where)
+_SCALAR = _Ops(math.sqrt, _exp_coefficients_scalar, lambda c, a, b: a if c else b)
+_ARRAY = _Ops(np.sqrt, _exp_coefficients, np.where)
 
 
 def _columns(a: FloatArray) -> tuple[list[Entry], bool]:
@@ -137,7 +137,7 @@ def _stack(entries: tuple[Entry, ...] | list[Entry], lead: tuple[int, ...], shap
     if one:
         return np.array(entries, dtype=float).reshape(lead + shape)
     out = np.empty(lead + (len(entries),))
-    for i, x in enumerate(entries):  # (one strided copy per entry: cheaper than np.stack's checks)
+    for i, x in enumerate(entries):
         out[..., i] = x
     return out.reshape(lead + shape)
 
@@ -238,7 +238,8 @@ def _exp_entries(vx: Entry, vy: Entry, vz: Entry, wx: Entry, wy: Entry, wz: Entr
 
 
 def integrate_twist(cMo: ArrayLike, T: ArrayLike, dt: float | ArrayLike) -> FloatArray:
-    """Camera motion over dt with constant twist T: ``cMo <- exp(T dt)^-1 cMo = exp(-T dt) cMo`` (exact)."""
+    """Camera motion over dt with constant twist T: ``cMo <- exp(T dt)^-1 cMo = exp(-T dt) cMo`` (exact;
+    computed as exp(T (-dt)), the same bits as exp((-T) dt), one matrix product per pose)."""
     return exp_twist(T, -dt if isinstance(dt, (int, float)) else -np.asarray(dt, dtype=float)) @ np.asarray(cMo, dtype=float)
 
 

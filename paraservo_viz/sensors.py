@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 
 from .camera import ParaCatadioptricCamera
 from .errors import DegenerateGeometryError
-from .features import SCALAR_LINES, line_features, line_interaction
-from .lines import MIN_DISTANCE
+from .features import line_features, line_interaction
+from .lines import MIN_DISTANCE, SCALAR_LINES
 from .measurement import Measurement, measure_features, segment_phi_range, visible
 
 FloatArray = NDArray[np.float64]

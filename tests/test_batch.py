@@ -81,15 +81,22 @@ def test_batch_bit_for_bit_with_segments_and_wide_starts(paper):
 
 def test_few_and_many_lines_give_the_same_bits(paper):
     """A few lines of one pose are computed in Python floats, many (or a batch) on arrays."""
-    from paraservo_viz.features import SCALAR_LINES, line_features, line_interaction
+    from paraservo_viz.features import line_features, line_interaction
+    from paraservo_viz.lines import SCALAR_LINES, Lines
+    from paraservo_viz.se3 import cross
 
-    poses, _, _ = random_initial_poses(paper.desired_pose, 40, 0.3, 0.5, np.random.default_rng(5))
+    rng = np.random.default_rng(5)
+    u = rng.normal(size=(SCALAR_LINES + 4, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    many = Lines(n=cross(rng.normal(size=u.shape) * 0.5 + [0, 0, -1.0], u), u=u)
+    poses, _, _ = random_initial_poses(paper.desired_pose, 40, 0.3, 0.5, rng)
     cMo = pose_to_matrix(poses)
-    n_c, u_c = paper.lines.in_camera(cMo)
-    assert n_c.size > 3 * SCALAR_LINES
-    L, s = line_interaction(n_c, u_c, 0.05), line_features(n_c, 0.05)
-    for i in range(len(cMo)):
-        n1, u1 = paper.lines.in_camera(cMo[i : i + 1])
-        assert np.array_equal(n1[0], n_c[i]) and np.array_equal(u1[0], u_c[i])
-        assert np.array_equal(line_interaction(n1, u1, 0.05)[0], L[i])
-        assert np.array_equal(line_features(n1, 0.05)[0], s[i])
+    for lines in (paper.lines, many):
+        n_c, u_c = lines.in_camera(cMo)
+        assert n_c.size > 3 * SCALAR_LINES
+        L, s = line_interaction(n_c, u_c, 0.05), line_features(n_c, 0.05)
+        for i in range(len(cMo)):
+            n1, u1 = lines.in_camera(cMo[i : i + 1])
+            assert np.array_equal(n1[0], n_c[i]) and np.array_equal(u1[0], u_c[i])
+            assert np.array_equal(line_interaction(n1, u1, 0.05)[0], L[i])
+            assert np.array_equal(line_features(n1, 0.05)[0], s[i])
