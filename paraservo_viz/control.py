@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Literal, NamedTuple, Union
+from typing import Callable, Literal, NamedTuple, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -113,7 +113,7 @@ class PseudoInverse:
     simulator never asks, the single one reads rank and cond. For one L, rank and cond are numpy scalars.
     """
 
-    __slots__ = ("matrix", "sv_threshold", "_rank", "_normal", "_svd", "_sv", "_cond")
+    __slots__ = ("matrix", "sv_threshold", "_rank", "_normal", "_svd", "_sv", "_cond", "cond_bound")
 
     def __init__(
         self,
@@ -122,9 +122,12 @@ class PseudoInverse:
         rank: NDArray[np.int64] | None = None,
         normal: FloatArray | None = None,
         svd: tuple[FloatArray, FloatArray, NDArray[np.int64]] | None = None,
+        cond_bound: float = math.inf,
     ) -> None:
-        """``normal`` (= L^T L, given only with every L certified full rank) implies rank 6."""
+        """``normal`` (= L^T L, given only with every L certified full rank) implies rank 6;
+        ``cond_bound``: a certified upper bound of cond(L) (inf: none known)."""
         self.matrix = matrix
+        self.cond_bound = cond_bound
         self.sv_threshold = sv_threshold
         self._rank = rank if rank is not None or svd is None else svd[2]
         self._normal = normal
@@ -171,6 +174,10 @@ class PseudoInverse:
                 self._cond = np.divide(smax, smin, out=np.full_like(smin, np.inf), where=smin > 0)[()]
         return self._cond
 
+    def cond_exceeds(self, threshold: float) -> bool:
+        """cond(L) > threshold (one L); free when the solve certified cond(L) below the threshold."""
+        return self.cond_bound > threshold and bool(self.cond > threshold)
+
     def take(self, i: int) -> "PseudoInverse":
         """Element i of a batch."""
         out = PseudoInverse(
@@ -179,10 +186,28 @@ class PseudoInverse:
             None if self._rank is None else self._rank[i],
             None if self._normal is None else self._normal[i],
             None if self._svd is None else (self._svd[0][i], self._svd[1][i], self._svd[2][i]),
+            self.cond_bound,
         )
         if self._sv is not None:
             out._sv = self._sv[i]
         return out
+
+
+def condition_numbers(reports: Sequence[PseudoInverse]) -> FloatArray:
+    """cond(L) of many single-L reports (K,), e.g. every step of a run: the same values as each
+    report's ``cond``, with the eigenvalues of all pending ``L^T L`` taken in one LAPACK call."""
+    pending = [i for i, r in enumerate(reports) if r._cond is None and r._sv is None and r._normal is not None and r._normal.ndim == 2]
+    out = np.empty(len(reports))
+    if pending:
+        lam = np.linalg.eigvalsh(np.stack([reports[i]._normal for i in pending]))
+        lo, hi = lam[:, 0], lam[:, -1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[pending] = np.where(lo > 0.0, np.sqrt(hi / lo), np.inf)
+    done = np.ones(len(reports), bool)
+    done[pending] = False
+    for i in np.flatnonzero(done):
+        out[i] = reports[i].cond
+    return out
 
 
 def _svd_pseudo_inverse(L: FloatArray, sv_threshold: float) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
@@ -323,8 +348,14 @@ def _straight_line(kernel: Callable[[list[Entry], Callable[[Entry], Entry]], tup
 _NORMAL_EQUATIONS = _straight_line(_normal_equations_kernel, 42)
 
 
+def certified_cond_limit(sv_threshold: float) -> float:
+    """The cond(L) below which the normal-equations path is taken (and certified)."""
+    return min(NORMAL_EQUATIONS_MAX_COND, 0.5 / sv_threshold)
+
+
 def _least_squares(M: FloatArray, e: FloatArray, sv_threshold: float) -> tuple[FloatArray, NDArray[np.int64] | None, FloatArray | None]:
-    """``x = M^+ e`` for M (B, 2N, 6), e (B, 2N): (x (B, 6), rank (B,) or None, M^T M or None).
+    """``x = M^+ e`` for M (B, 2N, 6), e (B, 2N): (x (B, 6), rank (B,) or None, M^T M or None);
+    M^T M is returned only when cond(M) < :func:`certified_cond_limit` was certified for every M.
 
     Where cond(M) is certified below ``limit`` = min(:data:`NORMAL_EQUATIONS_MAX_COND`,
     0.5/sv_threshold) (then rank M = 6 and M^+ e is the least-squares solution), x solves the
@@ -343,7 +374,7 @@ def _least_squares(M: FloatArray, e: FloatArray, sv_threshold: float) -> tuple[F
     B = len(M)
     aug = np.concatenate([M, e[..., None]], axis=-1)  # contiguous: the same matrix product for any B
     normal = np.matmul(np.swapaxes(aug[..., :6], -1, -2), aug)  # [M^T M | M^T e] (B, 6, 7)
-    limit = min(NORMAL_EQUATIONS_MAX_COND, 0.5 / sv_threshold)
+    limit = certified_cond_limit(sv_threshold)
     if B == 1:
         out = _NORMAL_EQUATIONS(_sqrt_or_nan, *normal.reshape(42).tolist())
         x = np.array([out[:6]])
@@ -452,4 +483,5 @@ def control_law(law: ControlLaw, error: ArrayLike, L: ArrayLike, L_star: ArrayLi
         M, normal = M.reshape(L.shape), None if normal is None else normal.reshape(lead + (6, 6))
         T, task, lam, factor = (a.reshape(lead + a.shape[1:])[()] for a in (T, task, lam, factor))
         rank = None if rank is None else rank.reshape(lead)[()]
-    return ControlOutput(T, task, lam, PseudoInverse(M, law.sv_threshold, rank, normal), factor)
+    bound = certified_cond_limit(law.sv_threshold) if normal is not None else math.inf
+    return ControlOutput(T, task, lam, PseudoInverse(M, law.sv_threshold, rank, normal, cond_bound=bound), factor)

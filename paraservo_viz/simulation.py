@@ -8,13 +8,14 @@ exactly: ``cMo_{k+1} = exp(T_k dt)^-1 cMo_k``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .control import ControlLaw, ControlOutput, control_law
+from .control import ControlLaw, ControlOutput, condition_numbers, control_law
 from .errors import DegenerateGeometryError
 from .features import stack_interaction
 from .measurement import Measurement
@@ -38,8 +39,21 @@ def segments_in_camera(cMo: FloatArray, segments: FloatArray | None) -> FloatArr
 
 
 def error_norm(error: FloatArray) -> FloatArray:
-    """|s - s*| over the last axis (one formula for the single and the batched simulator)."""
-    return np.sqrt(np.sum(error * error, axis=-1))
+    """|s - s*| over the last axis, the squares summed left to right, written out (so that
+    :func:`error_norm_scalar` gives the same bits for one scenario as this for a batch)."""
+    sq = error * error
+    acc = sq[..., 0].copy()
+    for k in range(1, sq.shape[-1]):
+        acc += sq[..., k]
+    return np.sqrt(acc)
+
+
+def error_norm_scalar(error: list[float]) -> float:
+    """:func:`error_norm` of one error vector given as Python floats."""
+    acc = error[0] * error[0]
+    for x in error[1:]:
+        acc = acc + x * x
+    return math.sqrt(acc)
 
 
 def law_step(sensor: LineSensor, law: ControlLaw, n_c: FloatArray, u_c: FloatArray, s: FloatArray, s_star: FloatArray, L_star: FloatArray) -> tuple[FloatArray, FloatArray, ControlOutput]:
@@ -160,11 +174,12 @@ class Simulator:
         out = batch.take(0)
         if out.pinv.rank < 6:
             warnings.append(f"rank(L) = {out.pinv.rank} < 6: some camera motions are not controlled")
-        elif out.pinv.cond > COND_WARNING:
+        elif out.pinv.cond_exceeds(COND_WARNING):
             warnings.append(f"cond(L) = {out.pinv.cond:.3g}: L is ill-conditioned, the velocities are sensitive to noise")
         if out.saturation < 1.0:
             warnings.append(f"velocity saturated (scaled by {out.saturation:.3g})")
-        return Step(self.k, self.t, self.cMo, s[0], error[0], float(error_norm(error)[0]), out, meas, tuple(warnings))
+        e = error[0]
+        return Step(self.k, self.t, self.cMo, s[0], e, error_norm_scalar(e.tolist()), out, meas, tuple(warnings))
 
     def _measure(self, n_c: FloatArray, u_c: FloatArray, ends: FloatArray | None) -> Measurement | None:
         """The scenario's feature source at one pose: None for the noise-free model (s from the
@@ -186,7 +201,7 @@ class Simulator:
     def step(self) -> Step:
         """One iteration: evaluate at the current pose, then move the camera by exp(T dt)."""
         st = self.evaluate()
-        if not np.all(np.isfinite(st.control.T)):
+        if not all(map(math.isfinite, st.control.T.tolist())):
             raise DegenerateGeometryError("the control law gave a non-finite velocity; the step was refused")
         self.cMo = integrate_twist(self.cMo[None], st.control.T[None], self._scenario.dt)[0]
         self.k += 1
@@ -257,7 +272,7 @@ def trajectory_from_steps(steps: list[Step], s_star: FloatArray, final_pose: Flo
         error=col(lambda s: s.error, (n2,)),
         error_norm=col(lambda s: s.error_norm, ()),
         rank=col(lambda s: s.control.pinv.rank, (), np.int64),
-        cond=col(lambda s: s.control.pinv.cond, ()),
+        cond=condition_numbers([s.control.pinv for s in steps]),
         gain=col(lambda s: s.control.gain, ()),
         s_star=np.array(s_star, dtype=float),
         final_pose=np.array(final_pose, dtype=float),

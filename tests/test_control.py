@@ -1,7 +1,10 @@
+import math
+
 import numpy as np
 import pytest
 
 from paraservo_viz import AdaptiveGain, ControlLaw, ScenarioError, control_law, pseudo_inverse, saturate
+from paraservo_viz.control import condition_numbers
 
 
 def test_pseudo_inverse_full_rank(rng):
@@ -128,3 +131,23 @@ def test_straight_line_kernel_is_the_loops(rng):
     loops = C._normal_equations_kernel(columns, C._sqrt_or_nan_array)
     assert all(np.array_equal(a, b) for a, b in zip(compiled, loops))
     assert all(a[0] == b for a, b in zip(compiled, C._NORMAL_EQUATIONS(C._sqrt_or_nan, *entries)))
+
+
+def test_cond_report_certified_bound_and_batched_conds(rng):
+    """The certified bound answers "cond > 1e4?" without an eigen-decomposition and is right;
+    condition_numbers over many steps' reports gives each report's own cond, bit for bit."""
+    cases = [rng.normal(size=(6, 6)) for _ in range(5)]
+    cases += [_with_singular_values(rng, [1, 1, 1, 1, 1, 1e-5]), _with_singular_values(rng, [3, 2, 1, 1, 0.5, 1e-9])]
+    cases += [_with_singular_values(rng, [1, 0.5, 0.1, 0.03, 0.01, 0.002], 8)]
+    reports = [control_law(ControlLaw(gain=1.0), rng.normal(size=len(L)), L, L).pinv for L in cases]
+    fresh = [control_law(ControlLaw(gain=1.0), rng.normal(size=len(L)), L, L).pinv for L in cases]
+    for r, L in zip(reports, cases):
+        true_cond = np.linalg.cond(L)
+        assert r.cond_bound == math.inf or true_cond < r.cond_bound
+        assert r.cond_exceeds(1e4) == (true_cond > 1e4)
+        assert r.cond_exceeds(10.0) == (true_cond > 10.0)
+    assert [r.cond_bound for r in reports[:5]] == [1e4] * 5  # well conditioned: certified
+    assert reports[5].cond_bound == math.inf and reports[6].cond_bound == math.inf
+    batched = condition_numbers(fresh)
+    assert np.array_equal(batched, np.array([float(r.cond) for r in reports]))
+    assert condition_numbers([]).shape == (0,)
