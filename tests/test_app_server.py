@@ -90,3 +90,104 @@ def test_basin_job_runs_off_the_servo_process(paper):
     img, summary = basin_job(paper.to_json(), {"samples": 20, "max_translation": 0.1, "max_rotation": 0.2, "cameras": ("omni",), "steps": 2500})
     assert img.ndim == 3 and img.shape[2] == 3
     assert summary["omni/current"] > 0.8
+
+
+def _client_event(target):
+    """A GUI update as a browser sends it (the app ignores updates with client=None)."""
+    return types.SimpleNamespace(client=object(), target=target)
+
+
+def test_a_scenario_gain_beyond_the_slider_is_shown_and_kept(app):
+    """An uploaded gain above the slider's range widens the slider (not clamped); changing
+    another control of the law keeps the gain in force; loading a default scenario narrows it back."""
+    from paraservo_viz.app import GAIN_RANGE
+    from paraservo_viz.control import ControlLaw
+    from paraservo_viz.scenario import Scenario
+
+    s = app.session
+    fast = Scenario.paper().replace(control=ControlLaw(gain=12.0), name="fast")
+    app._guard(app._uploaded)(_upload_event("fast.json", fast.to_json().encode()))
+    assert s.scenario.control.gain == 12.0
+    assert app.gain.value == 12.0 and app.gain.max == 12.0
+    app.mode.value = "mean"  # as a browser would: the dropdown changes, its callback runs
+    app._guard(app._law_changed)(_client_event(app.mode))
+    assert s.scenario.control.interaction == "mean" and s.scenario.control.gain == 12.0
+    app.gain.value = 3.0
+    app._guard(app._law_changed)(_client_event(app.gain))
+    assert s.scenario.control.gain == 3.0
+    app._load(Scenario.paper())
+    assert (app.gain.min, app.gain.max) == GAIN_RANGE and app.gain.value == 0.5
+
+
+def test_noise_box_refuses_values_out_of_the_slider_range(app):
+    from paraservo_viz.scenario import Scenario
+
+    app._load(Scenario.paper())
+    s = app.session
+    before = s.scenario
+    app.last_error = None
+    app.noise.value = 40.0  # typed in the number box beside the slider
+    app._guard(app._from_client(app._noise_changed))(_client_event(app.noise))
+    assert "noise: must be in [0, 5] px, got 40" in app.last_error
+    assert s.scenario is before and app.noise.value == 1.0  # the box shows the noise in force again
+    app.noise.value = 2.5
+    app._guard(app._from_client(app._noise_changed))(_client_event(app.noise))
+    assert s.scenario.noise_px == 2.5
+    # a scenario with more noise than the slider shows widens it
+    app._load(Scenario.paper().replace(noise_px=8.0))
+    assert app.noise.max == 8.0 and app.noise.value == 8.0
+    app._load(Scenario.paper())
+    assert app.noise.max == 5.0
+
+
+def test_upload_refusal_says_the_scenario_was_not_loaded(app, monkeypatch):
+    seen = []
+    monkeypatch.setattr(app, "_notify", lambda client, title, body, color="red": seen.append((title, body)))
+    (callback,) = app.upload._impl.update_cb  # what viser runs when a browser uploads
+    callback(_upload_event("x.json", b"{oops"))
+    assert seen and seen[-1][0] == "Refused: scenario not loaded" and seen[-1][1].startswith("x.json: ")
+
+
+def test_sensor_scale_is_display_only(app):
+    from paraservo_viz.scenario import Scenario
+
+    app._load(Scenario.paper())
+    st = app.session.state()
+    app.sensor_scale.value = 10.0
+    app._display_changed(_client_event(app.sensor_scale))
+    a_p = app.session.scenario.camera.a_p
+    assert app.scene.mirror.scale == 10.0 and app.scene.ghost.scale == 10.0
+    assert app.scene.camera.axes_length == pytest.approx(30 * a_p)
+    assert app.session.state().s_star is st.s_star or np.array_equal(app.session.state().s_star, st.s_star)
+    np.testing.assert_array_equal(app.session.state().cMo, st.cMo)
+    app.sensor_scale.value = 5.0
+    app._display_changed(_client_event(app.sensor_scale))
+    assert app.scene.mirror.scale == 5.0
+
+
+def test_scene_rate_is_a_live_control(app):
+    """The 3D view's update rate is read by the viewer at every tick (a software-WebGL browser
+    needs ~1 Hz to keep the image stream smooth): at 1 Hz the scene is sent ~1/s while running."""
+    import time as _time
+
+    from paraservo_viz.scenario import Scenario
+
+    app._load(Scenario.paper())
+    calls = []
+    real = app.scene.update
+    app.scene.update = lambda state, positions: (calls.append(_time.monotonic()), real(state, positions))
+    try:
+        app.scene_rate.value = 1.0
+        app.session.run()
+        _time.sleep(3.2)
+        slow = len(calls)
+        calls.clear()
+        app.scene_rate.value = 10.0
+        _time.sleep(2.0)
+        fast = len(calls)
+    finally:
+        app.session.pause()
+        app.scene.update = real
+        app.scene_rate.value = app.config.scene_hz
+    assert 2 <= slow <= 5, slow
+    assert fast >= 3 * slow / 3.2 * 2.0, (slow, fast)

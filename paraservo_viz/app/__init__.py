@@ -54,6 +54,13 @@ class AppConfig:
     plot_hz: float = 4.0
     jpeg_quality: int = 75
     autostart: bool = False
+    sensor_scale: float = 5.0
+
+
+#: Slider ranges of the gain [1/s] and the noise [px]; a scenario's value outside is shown by
+#: widening the slider to it (never clamped: the control shows what the servo uses).
+GAIN_RANGE = (0.05, 5.0)
+NOISE_RANGE = (0.0, 5.0)
 
 
 def presets() -> dict[str, Callable[[], Scenario]]:
@@ -75,6 +82,7 @@ class ServoApp:
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
         self.style = RenderStyle()
         self._stop = threading.Event()
+        self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
         self._viewer: threading.Thread | None = None
         self._lock = threading.Lock()  # guards the GUI mirror of the scenario (no feedback loops)
         self.frames_sent = 0
@@ -83,7 +91,7 @@ class ServoApp:
         self.last_error: str | None = None
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
-        self.scene = Scene3D(self.server, sc, self._desired_dragged)
+        self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
 
@@ -107,6 +115,7 @@ class ServoApp:
 
     def stop(self) -> None:
         self._stop.set()
+        self._wake.set()
         self.basin.shutdown()
         self.session.stop_loop()
         if self._viewer is not None:
@@ -122,17 +131,19 @@ class ServoApp:
             except Exception:  # a client that just left
                 log.debug("notification to a gone client", exc_info=True)
 
-    def _guard(self, fn: Callable[..., Any]) -> Callable[..., Any]:
-        """Wrap a GUI callback: ParaservoError -> visible one-line message; anything else is logged."""
+    def _guard(self, fn: Callable[..., Any], refused: str = "Refused") -> Callable[..., Any]:
+        """Wrap a GUI callback: ParaservoError -> visible one-line message titled ``refused``;
+        anything else is logged. The viewer is woken up to show the effect at once."""
 
         @functools.wraps(fn)
         def wrapper(event: Any) -> None:
             client = getattr(event, "client", None)
             try:
                 fn(event)
+                self._wake.set()
             except ParaservoError as exc:
                 self.last_error = str(exc)
-                self._notify(client, "Refused", str(exc))
+                self._notify(client, refused, str(exc))
                 self._sync_gui()
             except Exception as exc:
                 log.exception("callback %s failed", fn.__name__)
@@ -158,13 +169,13 @@ class ServoApp:
             self.restart_button = gui.add_button("Restart from current pose")
             self.speed = gui.add_slider("speed (x real time)", min=SPEED_RANGE[0], max=SPEED_RANGE[1], step=0.1, initial_value=1.0)
         with gui.add_folder("Control law"):
-            self.gain = gui.add_slider("gain lambda [1/s]", min=0.05, max=5.0, step=0.05, initial_value=0.5)
+            self.gain = gui.add_slider("gain lambda [1/s]", min=GAIN_RANGE[0], max=GAIN_RANGE[1], step=0.05, initial_value=0.5)
             self.adaptive = gui.add_checkbox("adaptive gain (vpAdaptiveGain)", False)
             self.mode = gui.add_dropdown("interaction matrix", INTERACTION_MODES, initial_value="current")
             self.vmax = gui.add_number("max |v| [m/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
             self.wmax = gui.add_number("max |w| [rad/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
         with gui.add_folder("Sensor"):
-            self.noise = gui.add_slider("noise [px]", min=0.0, max=5.0, step=0.1, initial_value=1.0)
+            self.noise = gui.add_slider("noise [px]", min=NOISE_RANGE[0], max=NOISE_RANGE[1], step=0.1, initial_value=1.0)
             self.source = gui.add_dropdown("features from", FEATURE_SOURCES, initial_value=FEATURE_SOURCES[0])
             self.servo_camera = gui.add_dropdown("servo camera", ("omni", "perspective"), initial_value="omni")
             self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
@@ -187,6 +198,8 @@ class ServoApp:
             self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
             self.show_grid = gui.add_checkbox("elevation grid", True)
             self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
+            self.sensor_scale = gui.add_slider("sensor size in 3D (x, display only)", min=1.0, max=20.0, step=1.0, initial_value=self.config.sensor_scale)
+            self.scene_rate = gui.add_slider("3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz)
         self.plots_folder = gui.add_folder("Plots")
         with self.plots_folder:
             self.plots = Plots(gui, len(sc.lines))
@@ -201,7 +214,7 @@ class ServoApp:
         self.speed.on_update(g(self._from_client(lambda e: self.session.set_speed(float(self.speed.value)))))
         for handle in (self.gain, self.adaptive, self.mode, self.vmax, self.wmax):
             handle.on_update(g(self._from_client(self._law_changed)))
-        self.noise.on_update(g(self._from_client(lambda e: self.session.update(noise_px=float(self.noise.value)))))
+        self.noise.on_update(g(self._from_client(self._noise_changed)))
         self.source.on_update(g(self._from_client(lambda e: self.session.update(feature_source=self.source.value))))
         self.servo_camera.on_update(g(self._from_client(self._camera_changed)))
         self.fov.on_update(g(self._from_client(self._camera_changed)))
@@ -211,11 +224,11 @@ class ServoApp:
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
         self.desired_paper.on_click(g(lambda e: self._set_desired(np.array(PAPER_DESIRED_POSE))))
         self.load_preset.on_click(g(lambda e: self._load(presets()[self.preset.value]())))
-        self.upload.on_upload(g(self._uploaded))
+        self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
         self.download_scenario.on_click(g(self._download_scenario))
         self.download.on_click(g(self._download_trajectory))
         self.download_png.on_click(g(self._download_image))
-        for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise):
+        for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise, self.sensor_scale):
             handle.on_update(g(self._display_changed))
         self._sync_gui()
 
@@ -237,19 +250,29 @@ class ServoApp:
             law = sc.control
             adaptive = isinstance(law.gain, AdaptiveGain)
             if not adaptive:
-                self.gain.value = min(max(float(law.gain), self.gain.min), self.gain.max)
+                g = float(law.gain)
+                self.gain.min, self.gain.max = min(GAIN_RANGE[0], g), max(GAIN_RANGE[1], g)
+                self.gain.value = g
             self.adaptive.value = adaptive
             self.mode.value = law.interaction
             self.vmax.value = law.max_linear_speed or 0.0
             self.wmax.value = law.max_angular_speed or 0.0
-            self.noise.value = min(sc.noise_px, self.noise.max)
+            self.noise.max = max(NOISE_RANGE[1], sc.noise_px)
+            self.noise.value = sc.noise_px
             self.source.value = sc.feature_source
             r = sc.desired_pose
             self.desired_t.value = tuple(round(float(v), 6) for v in r[:3])
             self.desired_r.value = tuple(round(float(v), 6) for v in r[3:])
 
     def _law_changed(self, event: Any) -> None:
-        gain: float | AdaptiveGain = AdaptiveGain() if self.adaptive.value else float(self.gain.value)
+        current = self.session.scenario.control.gain
+        gain: float | AdaptiveGain
+        if self.adaptive.value:
+            gain = current if isinstance(current, AdaptiveGain) else AdaptiveGain()
+        elif event.target is self.gain or isinstance(current, AdaptiveGain):
+            gain = float(self.gain.value)
+        else:  # another control changed: the gain in force stays (the slider may lag behind it)
+            gain = float(current)
         if not isinstance(gain, AdaptiveGain) and not (self.gain.min <= gain <= self.gain.max):
             # The number box beside the slider sends what is typed (clamped only on blur):
             # e.g. 1000 1/s at dt = 0.02 s would make the servo explode.
@@ -262,6 +285,12 @@ class ServoApp:
             max_linear_speed=vmax or None, max_angular_speed=wmax or None,
         )
         self.session.update(control=law)
+
+    def _noise_changed(self, event: Any) -> None:
+        px = float(self.noise.value)
+        if not (self.noise.min <= px <= self.noise.max):  # the number box sends what is typed
+            raise ScenarioError("noise", f"must be in [{self.noise.min:g}, {self.noise.max:g}] px, got {px:g}")
+        self.session.update(noise_px=px)
 
     def perspective_camera(self) -> PerspectiveCamera:
         return PerspectiveCamera(fov_deg=float(self.fov.value), image_size=self.session.scenario.camera.image_size)
@@ -287,6 +316,7 @@ class ServoApp:
         try:
             self.session.update(desired_pose=matrix_to_pose(cdMo))
             self.scene.set_desired(self.session.state().cdMo, move_gizmo=False)
+            self._wake.set()
             self._sync_gui()
         except ParaservoError as exc:
             self.last_error = str(exc)
@@ -345,6 +375,7 @@ class ServoApp:
     def _display_changed(self, event: Any) -> None:
         self.scene.show_planes = bool(self.show_planes.value)
         self.scene.show_mirror_curves = bool(self.show_curves.value)
+        self.scene.set_sensor_scale(float(self.sensor_scale.value))
         self.style = replace(self.style, show_grid=bool(self.show_grid.value), show_noise=bool(self.show_noise.value), show_estimated=bool(self.show_noise.value))
         self.perspective_image.visible = bool(self.show_perspective.value) or self.servo_camera.value == "perspective"
         self._scene_revision = -1
@@ -422,13 +453,13 @@ class ServoApp:
 
     def _view_loop(self) -> None:
         period = 1.0 / self.config.image_fps
-        scene_every = max(1, int(round(self.config.image_fps / self.config.scene_hz)))
         plot_every = max(1, int(round(self.config.image_fps / self.config.plot_hz)))
         tick = 0
         last_revision = -1
         next_t = time.perf_counter()
         while not self._stop.is_set():
             try:
+                scene_every = max(1, int(round(self.config.image_fps / float(self.scene_rate.value))))
                 state = self.session.state()
                 if state.revision != last_revision or self._scene_revision == -1:
                     last_revision = state.revision
@@ -451,7 +482,8 @@ class ServoApp:
                 log.exception("viewer error")  # keep drawing; the servo is unaffected
             next_t += period
             delay = next_t - time.perf_counter()
-            if delay > 0:
-                self._stop.wait(delay)
-            else:
+            if delay > 0 and self._wake.wait(delay):
+                next_t = time.perf_counter()  # woken by the GUI: draw now, then keep the pace
+            elif delay <= 0:
                 next_t = time.perf_counter()
+            self._wake.clear()

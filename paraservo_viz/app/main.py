@@ -24,8 +24,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if not 0 <= args.port <= 65535:
             raise ParaservoError(f"--port must be in 0..65535, got {args.port}")
-        if not 0.2 <= args.scene_hz <= 60:
-            raise ParaservoError(f"--scene-hz must be in [0.2, 60], got {args.scene_hz:g}")
+        if not 0.2 <= args.scene_hz <= 30:
+            raise ParaservoError(f"--scene-hz must be in [0.2, 30], got {args.scene_hz:g}")
         from . import AppConfig, ServoApp
         from ..scenario import resolve_scenario
 

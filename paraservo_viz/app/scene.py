@@ -55,8 +55,11 @@ def line_segments_world(scenario: Scenario) -> np.ndarray:
 class Scene3D:
     """Handles of the 3D scene; :meth:`update` moves what the servo moved."""
 
-    def __init__(self, server: viser.ViserServer, scenario: Scenario, on_desired_drag: Callable[[np.ndarray, viser.ClientHandle | None], None]) -> None:
+    def __init__(self, server: viser.ViserServer, scenario: Scenario, on_desired_drag: Callable[[np.ndarray, viser.ClientHandle | None], None], sensor_scale: float = 1.0) -> None:
         self.server = server
+        #: Display-only magnification of the sensor (mirror, body, ghost, frame axes) about its
+        #: focus: the paper's mirror (a_p = 5 cm) is a few pixels wide beside metre-long lines.
+        self.sensor_scale = float(sensor_scale)
         self._on_desired_drag = on_desired_drag
         self.show_planes = False
         self.show_mirror_curves = False
@@ -111,6 +114,23 @@ class Scene3D:
         self._handles = [self.lines, self.camera, self.mirror, self.body, self.desired, self.ghost, self.gizmo, self.trajectory, self.planes, self.curves]
         self._segments = segs
         self._colors = colors
+        self._a_p = cam.a_p
+        self._apply_sensor_scale()
+
+    def set_sensor_scale(self, scale: float) -> None:
+        """Draw the sensor ``scale`` times its size (display only; the focus stays where it is)."""
+        with self._lock:
+            if float(scale) != self.sensor_scale:
+                self.sensor_scale = float(scale)
+                self._apply_sensor_scale()
+
+    def _apply_sensor_scale(self) -> None:
+        k = self.sensor_scale
+        with self.server.atomic():
+            for h in (self.mirror, self.body, self.ghost):
+                h.scale = k
+            self.camera.axes_length, self.camera.axes_radius = 3 * self._a_p * k, 0.1 * self._a_p * k
+            self.desired.axes_length, self.desired.axes_radius = 3 * self._a_p * k, 0.06 * self._a_p * k
 
     def _gizmo_moved(self, event: viser.TransformControlsEvent) -> None:
         wMcd = np.eye(4)

@@ -60,6 +60,22 @@ def test_gain_box_refuses_absurd_values(app, ui, recorded):
     assert_alive(ui, recorded)
 
 
+def test_noise_box_refuses_values_beyond_the_slider(app, ui, recorded):
+    """40 px is typed in the noise box (slider 0-5 px): refused at once, nothing applied, the box
+    shows the noise in force again (it used to be taken, then clamped to 5 on blur)."""
+    noise = app.session.scenario.noise_px
+    box = ui.row_inputs("noise [px]").last
+    box.fill("40")
+    assert_refused(ui, "noise: must be in [0, 5] px, got 40", recorded)
+    assert app.session.scenario.noise_px == noise
+    ui.wait(lambda: box.input_value() == f"{noise:g}", what="the box to show the noise in force")
+    ui.page.mouse.click(5, 5)  # blur: nothing more is sent
+    ui.rendered()
+    assert app.session.scenario is recorded.scenario
+    ui.shot("bad_04_noise_40")
+    assert_alive(ui, recorded)
+
+
 def test_desired_rotation_over_pi_is_refused(app, ui, recorded):
     r0 = app.session.scenario.desired_pose.copy()
     boxes = ui.row_inputs("theta u* [rad]")

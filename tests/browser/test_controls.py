@@ -107,6 +107,28 @@ def test_gain_slider_and_its_number_box_set_the_gain(app, ui):
     ui.shot("controls_05_gain")
 
 
+def test_uploaded_gain_beyond_the_slider_is_shown_and_kept(app, ui):
+    """A scenario's gain of 12 1/s (valid, above the slider's 5) is shown as 12, not clamped, and
+    changing the interaction mode from the page keeps 12 in force."""
+    from paraservo_viz.control import ControlLaw
+    from paraservo_viz.scenario import Scenario
+
+    fast = Scenario.paper().replace(control=ControlLaw(gain=12.0), name="fast")
+    ui.expand_folder("Scenario and export", "Download trajectory")
+    ui.page.locator("input[type=file]").set_input_files(files=[{"name": "fast.json", "mimeType": "application/json", "buffer": fast.to_json().encode()}])
+    ui.wait(lambda: app.session.scenario.name == "fast", what="the upload to load")
+    box = ui.row_inputs("gain lambda [1/s]").last
+    ui.wait(lambda: box.input_value() == "12", what="the gain box to show 12")
+    assert ui.slider_thumb("gain lambda [1/s]").get_attribute("aria-valuemax") == "12"
+    ui.select("interaction matrix", "mean")
+    ui.wait(lambda: app.session.scenario.control.interaction == "mean", what="mode mean")
+    assert app.session.scenario.control.gain == 12.0
+    ui.button("Step").click()
+    ui.wait(lambda: app.session.state().k == 1, what="a step")
+    assert app.session.trajectory().gain[-1] == 12.0
+    ui.shot("controls_06_gain_12")
+
+
 def test_gizmo_update_message_sets_the_desired_pose(app, ui):
     st0 = app.session.state()
     wxyz, pos = world_pose(st0.cdMo)
