@@ -27,8 +27,6 @@ from .lines import closest_point
 FloatArray = NDArray[np.float64]
 
 HALF_PI = 0.5 * np.pi
-#: Angular resolution of the arc search (candidate directions per line).
-ARC_CANDIDATES = 512
 
 
 def _cos_dz(ratio: float) -> float:
@@ -92,6 +90,36 @@ def arc_directions(n: ArrayLike, u: ArrayLike, phi: ArrayLike) -> FloatArray:
     return np.cos(phi)[..., None] * e0[:, None, :] + np.sin(phi)[..., None] * np.asarray(u, dtype=float)[:, None, :]
 
 
+def visible_arc_intervals(camera: ParaCatadioptricCamera, n: ArrayLike, u: ArrayLike, phi_range: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
+    """The visible part of each line's arc as up to 4 disjoint phi intervals: (start, length) (N, 4) [rad].
+
+    Closed form (as :func:`visible`): on the arc ``d_z(phi) = A cos(phi - phi0)``, and a direction
+    images inside the usable disc iff d_z is in the band [rim, blind] of :func:`_cos_dz`, i.e.
+    ``phi - phi0`` in ``+-[alpha, beta]`` (``alpha = acos(blind/A)``, ``beta = acos(rim/A)``,
+    arguments clipped to [-1, 1]), taken modulo 2 pi and intersected with the arc window
+    (``phi_range``, or the open half circle (-pi/2, pi/2)). Intervals of zero length are empty.
+    """
+    n = np.asarray(n, dtype=float)
+    u = np.asarray(u, dtype=float)
+    e0, _ = arc_basis(n, u)
+    ez, uz = e0[..., 2], u[..., 2]
+    amp = np.maximum(np.hypot(ez, uz), 1e-300)
+    phi0 = np.arctan2(uz, ez)
+    alpha = np.arccos(np.clip(_cos_dz(camera.blind_ratio) / amp, -1.0, 1.0))
+    beta = np.arccos(np.clip(_cos_dz(camera.rim_ratio) / amp, -1.0, 1.0))
+    if phi_range is None:
+        lo, hi = np.full(len(n), -HALF_PI), np.full(len(n), HALF_PI)
+    else:
+        pr = np.asarray(phi_range, dtype=float)
+        lo, hi = pr[:, 0], pr[:, 1]
+    two_pi = 2.0 * np.pi
+    starts = np.stack([phi0 + alpha, phi0 + alpha - two_pi, phi0 - beta, phi0 - beta + two_pi], axis=-1)
+    ends = np.stack([phi0 + beta, phi0 + beta - two_pi, phi0 - alpha, phi0 - alpha + two_pi], axis=-1)
+    starts = np.maximum(starts, lo[:, None])
+    length = np.maximum(np.minimum(ends, hi[:, None]) - starts, 0.0)
+    return starts, length
+
+
 def sample_visible_arc(
     camera: ParaCatadioptricCamera,
     n: ArrayLike,
@@ -99,27 +127,23 @@ def sample_visible_arc(
     count: int,
     phi_range: ArrayLike | None = None,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """``count`` directions per line spread evenly (in arc angle) over its visible part.
+    """``count`` directions per line spread evenly (in arc angle) over its visible part: the
+    midpoints of ``count`` equal pieces of :func:`visible_arc_intervals` laid end to end.
 
     Returns rays (N, count, 3) and a mask (N, count), all False for a line with no visible part.
     """
     N = len(np.asarray(n))
-    if phi_range is None:
-        grid = np.linspace(-HALF_PI, HALF_PI, ARC_CANDIDATES + 2)[1:-1]
-        phi = np.broadcast_to(grid, (N, ARC_CANDIDATES))
-    else:
-        pr = np.asarray(phi_range, dtype=float)
-        w = np.linspace(0.0, 1.0, ARC_CANDIDATES)
-        phi = pr[:, :1] + (pr[:, 1:] - pr[:, :1]) * w
-    ok = camera.ray_visible(arc_directions(n, u, phi))
-    total = ok.sum(axis=-1)
-    rank = np.cumsum(ok, axis=-1) - 1  # index among the visible candidates
-    want = np.round(np.linspace(0.0, 1.0, count)[None, :] * np.maximum(total - 1, 0)[:, None])
-    # first candidate whose visible rank reaches the wanted one
-    idx = np.argmax((rank[:, None, :] >= want[:, :, None]) & ok[:, None, :], axis=-1)
-    phi_sel = np.take_along_axis(phi, idx, axis=-1)
+    starts, length = visible_arc_intervals(camera, n, u, phi_range)
+    order = np.argsort(starts, axis=-1)
+    starts, length = np.take_along_axis(starts, order, -1), np.take_along_axis(length, order, -1)
+    before = np.cumsum(length, axis=-1) - length  # arc length before each interval
+    total = before[:, -1] + length[:, -1]
+    t = (np.arange(count) + 0.5) / count * total[:, None]  # (N, count)
+    inside = (t[..., None] >= before[:, None, :]) & (length[:, None, :] > 0)
+    j = np.maximum(np.max(np.where(inside, np.arange(4), -1), axis=-1), 0)  # the last non-empty one starting before t
+    phi = np.take_along_axis(starts, j, -1) + (t - np.take_along_axis(before, j, -1))
     mask = np.broadcast_to((total > 0)[:, None], (N, count)).copy()
-    return arc_directions(n, u, phi_sel), mask
+    return arc_directions(n, u, np.where(mask, phi, 0.0)), mask
 
 
 def fit_line_normals(rays: ArrayLike, mask: ArrayLike | None = None) -> FloatArray:

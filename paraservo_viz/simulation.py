@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from .control import ControlLaw, ControlOutput, condition_numbers, control_law
 from .errors import DegenerateGeometryError
 from .features import stack_interaction
+from .fused import FusedOmniLaw
 from .measurement import Measurement
 from .scenario import Scenario
 from .se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
@@ -95,12 +96,16 @@ class Step:
 class Simulator:
     """A running servo for one scenario and one sensor (default: the scenario's omni camera).
 
+    ``fused`` (default True): evaluate the common case (omni camera, analytic features, constant
+    gain, no saturation, a few infinite lines) by :class:`~paraservo_viz.fused.FusedOmniLaw`,
+    ~2x faster and the same bits; False always composes the layers (tests compare the two).
     Not thread-safe: the app serialises access with a lock.
     """
 
-    def __init__(self, scenario: Scenario, sensor: LineSensor | None = None) -> None:
+    def __init__(self, scenario: Scenario, sensor: LineSensor | None = None, fused: bool = True) -> None:
         self._scenario = scenario
         self.sensor = sensor if sensor is not None else OmniLineSensor(scenario.camera)
+        self.fused = fused
         self.reset()
 
     @property
@@ -143,6 +148,8 @@ class Simulator:
         self.cdMo = cdMo
         self.s_star = self.sensor.features(n_d, u_d).reshape(-1)
         self.L_star = stack_interaction(self.sensor.interaction(n_d, u_d))[0]
+        self._fused = FusedOmniLaw.build(sc, self.sensor, self.s_star, self.L_star) if self.fused else None
+        self._fused_sensor = self.sensor
 
     def segments_in_camera(self, cMo: FloatArray | None = None) -> FloatArray | None:
         """Segment end points (N, 2, 3) in the camera frame of cMo (default: current), or None."""
@@ -163,6 +170,10 @@ class Simulator:
 
     def evaluate(self) -> Step:
         """Measure and evaluate the control law at the current pose, without moving."""
+        if self._fused is not None and self.sensor is self._fused_sensor:
+            r = self._fused.evaluate(self.cMo)
+            if r is not None:
+                return Step(self.k, self.t, self.cMo, r.s, r.error, r.error_norm, r.control, None, ())
         sc = self._scenario
         cMo = self.cMo[None]
         n_c, u_c = sc.lines.in_camera(cMo)

@@ -3,7 +3,7 @@ import pytest
 
 from geometry import random_lines
 from paraservo_viz import Scenario, Simulator, line_features
-from paraservo_viz.measurement import arc_directions, fit_line_normals, measure_features, sample_visible_arc, visible
+from paraservo_viz.measurement import arc_directions, fit_line_normals, measure_features, sample_visible_arc, visible, visible_arc_intervals
 
 
 def test_infinite_lines_always_reach_the_horizon(camera, rng):
@@ -40,6 +40,32 @@ def test_samples_lie_on_visible_arc(camera, rng):
     assert np.array_equal(mask.any(axis=1), seen)
     assert np.all(camera.ray_visible(rays[mask]))
     assert np.max(np.abs(np.einsum("nmi,ni->nm", rays, n)[mask])) < 1e-12  # in the interpretation plane
+
+
+@pytest.mark.parametrize("segments", [False, True])
+def test_visible_arc_intervals_are_the_visible_directions(camera, rng, segments):
+    """The closed-form visible intervals agree with a dense search of visible directions (every
+    grid direction not within 1e-6 rad of an interval end), and the samples are spread evenly."""
+    n, u = random_lines(rng, 60)
+    pr = np.sort(rng.uniform(-np.pi / 2, np.pi / 2, size=(60, 2)), axis=-1) if segments else None
+    starts, length = visible_arc_intervals(camera, n, u, pr)
+    w = np.linspace(0.0, 1.0, 20001)[1:-1]
+    lo, hi = (pr[:, :1], pr[:, 1:]) if segments else (-np.pi / 2, np.pi / 2)
+    grid = lo + (hi - lo) * w  # (60, M) or (M,)
+    grid = np.broadcast_to(grid, (60, len(w)))
+    ok = camera.ray_visible(arc_directions(n, u, grid))
+    a, b = starts[:, :, None], (starts + length)[:, :, None]
+    inside = ((grid[:, None, :] >= a) & (grid[:, None, :] <= b) & (length[:, :, None] > 0)).any(axis=1)
+    clear = (np.abs(grid[:, None, :] - a).min(axis=1) > 1e-6) & (np.abs(grid[:, None, :] - b).min(axis=1) > 1e-6)
+    assert ok.any() and (~ok).any()
+    assert np.array_equal(inside[clear], ok[clear])
+    rays, mask = sample_visible_arc(camera, n, u, 25, pr)
+    phi = np.arctan2(np.einsum("nmi,ni->nm", rays, u), np.einsum("nmi,ni->nm", rays, np.cross(u, n) / np.linalg.norm(n, axis=1)[:, None]))
+    single = np.flatnonzero(mask[:, 0] & (np.count_nonzero(length > 0, axis=1) == 1))
+    assert len(single) > 10
+    for i in single:  # one interval: equal steps
+        steps = np.diff(phi[i])
+        assert np.allclose(steps, length[i].sum() / 25, rtol=1e-9, atol=1e-12)
 
 
 def test_noise_free_fit_recovers_the_normal(camera, rng):

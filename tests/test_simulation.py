@@ -146,3 +146,67 @@ def test_image_features_need_the_omni_camera(paper):
     sim = Simulator(paper.replace(feature_source="image"), PerspectiveLineSensor(PerspectiveCamera(fov_deg=120)))
     with pytest.raises(DegenerateGeometryError, match="omni camera"):
         sim.step()
+
+
+def _assert_same_step(a, b, where):
+    assert a.k == b.k and a.t == b.t, where
+    for name in ("cMo", "s", "error", "T"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), (where, name)
+    assert a.error_norm == b.error_norm and a.warnings == b.warnings, where
+    ca, cb = a.control, b.control
+    assert np.array_equal(ca.task, cb.task) and ca.gain == cb.gain and ca.saturation == cb.saturation, where
+    assert ca.pinv.rank == cb.pinv.rank and ca.pinv.cond == cb.pinv.cond, where
+    assert np.array_equal(ca.pinv.matrix, cb.pinv.matrix), where
+
+
+@pytest.mark.parametrize("mode", ["current", "desired", "mean"])
+def test_fused_step_is_bit_for_bit_the_composed_layers(paper, mode):
+    """The fast path (paraservo_viz.fused) gives exactly the layers' result at every step, from
+    random initial poses, and is really taken (else this test would compare a path with itself)."""
+    from paraservo_viz.batch import random_initial_poses
+
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(gain=0.8, interaction=mode))
+    poses, _, _ = random_initial_poses(sc.desired_pose, 4, 0.3, 0.5, np.random.default_rng(7))
+    for j, pose in enumerate(poses):
+        start = sc.replace(initial_pose=pose)
+        fast, slow = Simulator(start), Simulator(start, fused=False)
+        assert fast._fused is not None and slow._fused is None
+        taken = 0
+        for k in range(300):
+            taken += fast._fused.evaluate(fast.cMo) is not None
+            _assert_same_step(fast.step(), slow.step(), (j, k))
+        assert taken >= 250, taken  # a few poses may pass near a warning: the layers take those
+        assert np.array_equal(fast.cMo, slow.cMo)
+
+
+def test_fused_step_hands_over_where_a_word_is_needed(paper):
+    """Near a degeneracy (a plane near the mirror axis: a warning) and where cond(L) is not
+    certified, the fast path declines and the layers answer, with their warning."""
+    u = np.array([0.03, 0.0, 1.0]) / np.hypot(0.03, 1.0)
+    P = np.array([0.5, 0.5, 0.0])
+    lines = Lines(n=np.vstack([paper.lines.n, np.cross(P, u)]), u=np.vstack([paper.lines.u, u]))
+    sc = paper.replace(noise_px=0.0, lines=lines)
+    fast, slow = Simulator(sc), Simulator(sc, fused=False)
+    assert fast._fused is not None and fast._fused.evaluate(fast.cMo) is None
+    a, b = fast.step(), slow.step()
+    assert any("near the mirror axis" in w for w in a.warnings)
+    _assert_same_step(a, b, "near axis")
+    # a certificate that never holds: every step goes to the layers, same bits
+    fast, slow = Simulator(paper.replace(noise_px=0.0)), Simulator(paper.replace(noise_px=0.0), fused=False)
+    fast._fused.limit = 1.0
+    for k in range(20):
+        _assert_same_step(fast.step(), slow.step(), k)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"noise_px": 1.0},
+        {"control": ControlLaw(gain=__import__("paraservo_viz").AdaptiveGain())},
+        {"control": ControlLaw(max_linear_speed=0.1)},
+        {"feature_source": "image"},
+    ],
+)
+def test_fused_step_is_only_built_where_it_applies(paper, change):
+    assert Simulator(paper.replace(noise_px=0.0)).fused
+    assert Simulator(paper.replace(**{"noise_px": 0.0, **change}))._fused is None
