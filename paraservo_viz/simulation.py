@@ -318,12 +318,13 @@ def simulate(
             stop_reason = f"stopped at step {k}: {exc}"
             break
         recorded.append(st)
-        for w in st.warnings:
-            key = w.split(" (")[0]
-            if key not in active:
-                events.append(f"step {k}: {w}")
-            active.add(key)
-        active &= {w.split(" (")[0] for w in st.warnings}
+        if st.warnings or active:
+            for w in st.warnings:
+                key = w.split(" (")[0]
+                if key not in active:
+                    events.append(f"step {k}: {w}")
+                active.add(key)
+            active &= {w.split(" (")[0] for w in st.warnings}
         if progress is not None and k % every == 0:
             progress(k, total, st.error_norm)
         if st.error_norm < scenario.stop_tolerance:
