@@ -17,9 +17,12 @@ class ScenarioError(ParaservoError):
 
 
 class DegenerateGeometryError(ParaservoError):
-    """The geometry makes the features or the interaction matrix undefined (line ``index``)."""
+    """The geometry makes the features or the interaction matrix undefined (line ``index``, from 0).
+
+    The message numbers lines from 1, as the image, the legend and the plots do ("line 1" is
+    ``lines[0]`` of the scenario file)."""
 
     def __init__(self, why: str, index: int | None = None) -> None:
         self.index = index
         self.why = why
-        super().__init__(f"line {index}: {why}" if index is not None else why)
+        super().__init__(f"line {index + 1}: {why}" if index is not None else why)

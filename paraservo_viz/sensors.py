@@ -128,7 +128,7 @@ class OmniLineSensor:
                     raise DegenerateGeometryError("interpretation plane contains the mirror axis (n_z = 0): s is undefined", i)
             raise DegenerateGeometryError("has no visible image (outside the mirror field or in the blind centre)", seen.index(False))
         return [
-            f"line {i}: interpretation plane near the mirror axis (n_z/|n| = {r:.3g}), features ill-conditioned"
+            f"line {i + 1}: interpretation plane near the mirror axis (n_z/|n| = {r:.3g}), features ill-conditioned"
             for i, r in enumerate(ratio)
             if r < NZ_WARNING
         ]

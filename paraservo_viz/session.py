@@ -181,6 +181,7 @@ class ServoSession:
         """Servo with another camera (omni / perspective) from the current pose; recording kept."""
         with self._lock:
             self._sim.set_sensor(sensor)
+            self._message = None  # a pause reason of the other camera no longer applies
             self._evaluate_now()
 
     @property

@@ -144,7 +144,10 @@ class Simulator:
         sc = self._scenario
         cdMo = pose_to_matrix(sc.desired_pose)
         n_d, u_d = sc.lines.in_camera(cdMo[None])
-        self.sensor.check(n_d[0], u_d[0], self.segments_in_camera(cdMo))
+        try:
+            self.sensor.check(n_d[0], u_d[0], self.segments_in_camera(cdMo))
+        except DegenerateGeometryError as exc:
+            raise DegenerateGeometryError(f"{exc.why} at the desired pose ({self.sensor.name} camera): no target to servo to", exc.index) from None
         self.cdMo = cdMo
         self.s_star = self.sensor.features(n_d, u_d).reshape(-1)
         self.L_star = stack_interaction(self.sensor.interaction(n_d, u_d))[0]

@@ -83,8 +83,11 @@ def test_degenerate_pose_pauses_with_reason(paper):
 def test_divergence_pauses(paper):
     # a wrong-signed law: negate the features error via an absurd desired-but-valid pose is not
     # enough, so drive it with a negative effective gain by swapping L for -L
-    s = ServoSession(paper.replace(noise_px=0.0, control=ControlLaw(gain=1.0)))
+    # (saturation on: the simulator composes its layers, so the patched control_law is the one used)
+    s = ServoSession(paper.replace(noise_px=0.0, control=ControlLaw(gain=1.0, max_linear_speed=100.0)))
     import paraservo_viz.simulation as sim_mod
+
+    assert s._sim._fused is None
 
     real = sim_mod.control_law
 

@@ -81,7 +81,7 @@ def test_degenerate_plane_through_axis_is_refused(paper):
     sim = Simulator(sc)
     n_c, _ = sim.lines_in_camera()
     assert abs(n_c[0, 2]) < 1e-15
-    with pytest.raises(DegenerateGeometryError, match="line 0: interpretation plane contains the mirror axis"):
+    with pytest.raises(DegenerateGeometryError, match="line 1: interpretation plane contains the mirror axis"):
         sim.step()
     tr = simulate(sc)
     assert len(tr) == 0 and "mirror axis" in tr.stop_reason

@@ -89,6 +89,8 @@ class ServoApp:
         self._scene_revision = -1
         self._plot_revision = -1
         self.last_error: str | None = None
+        self._announced: set[str] = set()
+        self._announced_message: str | None = None
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
         self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
@@ -204,7 +206,7 @@ class ServoApp:
         with self.plots_folder:
             self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Convergence basin", expand_by_default=False):
-            self.basin = BasinPanel(gui, self.session, self._notify, self._guard)
+            self.basin = BasinPanel(gui, self.session, self._notify, self._guard, fov_deg=lambda: float(self.fov.value))
 
         self.run_button.on_click(g(lambda e: self.session.run()))
         self.pause_button.on_click(g(lambda e: self.session.pause()))
@@ -263,6 +265,12 @@ class ServoApp:
             r = sc.desired_pose
             self.desired_t.value = tuple(round(float(v), 6) for v in r[:3])
             self.desired_r.value = tuple(round(float(v), 6) for v in r[3:])
+            sensor = self.session.sensor
+            if isinstance(sensor, PerspectiveLineSensor):
+                self.servo_camera.value = "perspective"
+                self.fov.value = float(sensor.camera.fov_deg)
+            else:
+                self.servo_camera.value = "omni"
 
     def _law_changed(self, event: Any) -> None:
         current = self.session.scenario.control.gain
@@ -463,6 +471,7 @@ class ServoApp:
                 state = self.session.state()
                 if state.revision != last_revision or self._scene_revision == -1:
                     last_revision = state.revision
+                    self._announce(state)
                     self.image.image = self.render(state)
                     if self.perspective_image.visible:
                         self.perspective_image.image = self.render_perspective(state)

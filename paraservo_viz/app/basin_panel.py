@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import threading
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any, Callable
 
@@ -29,9 +30,11 @@ def basin_job(scenario_json: str, config: dict[str, Any]) -> tuple[np.ndarray, d
 class BasinPanel:
     """Controls, a background job and its result image."""
 
-    def __init__(self, gui: viser.GuiApi, session: ServoSession, notify: Callable[..., None], guard: Callable[[Callable[..., Any]], Callable[..., Any]]) -> None:
+    def __init__(self, gui: viser.GuiApi, session: ServoSession, notify: Callable[..., None], guard: Callable[[Callable[..., Any]], Callable[..., Any]], fov_deg: Callable[[], float]) -> None:
         self.session = session
         self._notify = notify
+        self._fov_deg = fov_deg  # the app's perspective field of view, read at each run
+        self._lock = threading.Lock()  # viser runs click handlers concurrently: one job at a time
         self._pool: ProcessPoolExecutor | None = None
         self._future: Future | None = None
         self.samples = gui.add_slider("samples", min=20, max=1000, step=10, initial_value=100)
@@ -44,10 +47,14 @@ class BasinPanel:
         self.run.on_click(guard(self._start))
 
     def _start(self, event: Any) -> None:
+        with self._lock:
+            self._start_locked(event)
+
+    def _start_locked(self, event: Any) -> None:
         if self._future is not None and not self._future.done():
             self._notify(event.client, "Busy", "a basin map is already running", color="yellow")
             return
-        fov = 100.0
+        fov = float(self._fov_deg())
         config = {
             "samples": int(self.samples.value),
             "max_translation": float(self.max_t.value),
