@@ -9,12 +9,14 @@ at a decreasing time resolution and memory stays bounded. ``decimated`` counts t
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from .se3 import matrix_to_pose
 from .simulation import Step, Trajectory
 
-#: Default capacity in rows (~ 8 kB per row with 3 lines: 100k rows ~ 60 MB at most).
+#: Default capacity in rows (368 bytes per row with 3 lines: 100k rows = 35 MB at most).
 DEFAULT_CAPACITY = 100_000
 
 
@@ -87,9 +89,12 @@ class Recorder:
         col = getattr(self, f"_{name}")[: self.size]
         return col if last is None else col[-last:]
 
-    def positions(self) -> np.ndarray:
-        """Camera centres in the world frame (size, 3): ``-R^T t`` of each cMo [m]."""
-        M = self._cMo[: self.size]
+    def positions(self, max_points: int | None = None) -> np.ndarray:
+        """Camera centres in the world frame (size, 3): ``-R^T t`` of each cMo [m]; at most
+        ``max_points`` of them, evenly spread over the recording (first and last kept), so that
+        the cost does not grow with the recording."""
+        n = self.size
+        M = self._cMo[:n] if max_points is None or n <= max_points else self._cMo[np.linspace(0, n - 1, max_points).astype(int)]
         return -np.einsum("kji,kj->ki", M[:, :3, :3], M[:, :3, 3])
 
     def trajectory(self, final_pose: np.ndarray, desired_pose: np.ndarray, stop_reason: str) -> Trajectory:
@@ -112,3 +117,9 @@ class Recorder:
             stop_reason=stop_reason,
             events=events,
         )
+
+
+def rss_mb() -> float:
+    """Resident memory of this process [MB] (Linux /proc): what the recording's bound is checked against."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20

@@ -236,9 +236,10 @@ class ServoSession:
         with self._lock:
             return self._recorder.series(name, last).copy()
 
-    def camera_positions(self) -> np.ndarray:
+    def camera_positions(self, max_points: int | None = None) -> np.ndarray:
+        """The recorded camera centres [m] (see :meth:`Recorder.positions`)."""
         with self._lock:
-            return self._recorder.positions()
+            return self._recorder.positions(max_points)
 
     def pose_error(self) -> tuple[float, float]:
         with self._lock:

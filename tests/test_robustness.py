@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import os
 import signal
 import socket
 import subprocess
@@ -18,15 +17,10 @@ import pytest
 import viser
 import websockets
 
-from paraservo_viz.recording import Recorder
+from paraservo_viz.recording import Recorder, rss_mb
 from paraservo_viz.session import ServoSession
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def rss_mb() -> float:
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 @pytest.fixture(scope="module")

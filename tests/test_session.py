@@ -145,3 +145,17 @@ def test_recorder_cap_decimates_old_samples(paper):
     assert "dropped" in rec.notice
     tr = rec.trajectory(sim.pose, paper.desired_pose, "x")
     assert len(tr) == len(rec) and any("dropped" in e for e in tr.events)
+
+
+def test_camera_positions_subsample_keeps_the_ends(paper):
+    """The 3D trajectory reads at most max_points camera centres, spread over the whole run."""
+    s = ServoSession(paper.replace(noise_px=0.0))
+    for _ in range(500):
+        s.step()
+    full = s.camera_positions()
+    part = s.camera_positions(50)
+    assert full.shape == (500, 3) and part.shape == (50, 3)
+    np.testing.assert_array_equal(part[0], full[0])
+    np.testing.assert_array_equal(part[-1], full[-1])
+    assert all(any(np.array_equal(p, q) for q in full) for p in part)  # real samples, not interpolated
+    np.testing.assert_array_equal(s.camera_positions(1000), full)

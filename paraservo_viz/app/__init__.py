@@ -33,7 +33,7 @@ from ..render_perspective import render_perspective
 from ..sensors import OmniLineSensor
 from .basin_panel import BasinPanel
 from .plots import Plots
-from .scene import Scene3D
+from .scene import MAX_TRAJECTORY_POINTS, Scene3D
 
 log = logging.getLogger("paraservo_viz.app")
 
@@ -460,14 +460,15 @@ class ServoApp:
         self._announced_message = state.message
 
     def _view_loop(self) -> None:
+        """Images at ``image_fps`` (each new session state, at once when the GUI wakes it up);
+        the 3D scene with the status line at the "3D view updates" rate and the plots at
+        ``plot_hz``, both by the clock (not by loop passes: a loaded viewer must not slow them)."""
         period = 1.0 / self.config.image_fps
-        plot_every = max(1, int(round(self.config.image_fps / self.config.plot_hz)))
-        tick = 0
         last_revision = -1
-        next_t = time.perf_counter()
+        next_t = last_scene = last_plot = time.perf_counter()
         while not self._stop.is_set():
             try:
-                scene_every = max(1, int(round(self.config.image_fps / float(self.scene_rate.value))))
+                now = time.perf_counter()
                 state = self.session.state()
                 if state.revision != last_revision or self._scene_revision == -1:
                     last_revision = state.revision
@@ -476,17 +477,17 @@ class ServoApp:
                     if self.perspective_image.visible:
                         self.perspective_image.image = self.render_perspective(state)
                     self.frames_sent += 1
-                # The 3D scene, status and plots run at lower rates; they catch up with the last
-                # change at their next tick (else a Pause or a Step that lands between two
-                # ticks would leave them showing a stale state for good).
-                if self._scene_revision != state.revision and (tick % scene_every == 0 or self._scene_revision == -1):
-                    self.scene.update(state, self.session.camera_positions())
+                # The 3D scene, status and plots catch up with the last change at their next tick
+                # (else a Pause or a Step that lands between two ticks would leave them stale).
+                if self._scene_revision != state.revision and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1):
+                    last_scene = now
+                    self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
                     self.status.content = self._status_markdown(state)
                     self._scene_revision = state.revision
-                if self._plot_revision != state.revision and tick % plot_every == 0:
+                if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:
+                    last_plot = now
                     self.plots.update(self.session, state.recorded)
                     self._plot_revision = state.revision
-                tick += 1
             except Exception:
                 log.exception("viewer error")  # keep drawing; the servo is unaffected
             next_t += period

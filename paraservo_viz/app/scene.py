@@ -73,7 +73,7 @@ class Scene3D:
         sc.add_frame("/world", axes_length=0.25, axes_radius=0.006)
         sc.add_grid("/ground", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, position=(0.0, 0.0, 0.7))
         self._handles: list = []
-        self._last_positions = 0
+        self._last_positions: tuple[int, int] | None = None
         # build() runs in GUI callbacks (preset, upload) while the viewer thread calls update():
         # without this lock update() can hit handles build() has just removed.
         self._lock = threading.RLock()
@@ -85,7 +85,7 @@ class Scene3D:
             self._build(scenario)
 
     def _build(self, scenario: Scenario) -> None:
-        self._last_positions = -1  # the new trajectory node needs its points
+        self._last_positions = None  # the new trajectory node needs its points
         for h in self._handles:
             if h.name.count("/") == 1:  # removing a node removes its children
                 h.remove()
@@ -152,8 +152,9 @@ class Scene3D:
             self.camera.wxyz, self.camera.position = wxyz, pos
             dwxyz, dpos = world_pose(state.cdMo)
             self.desired.wxyz, self.desired.position = dwxyz, dpos
-            if len(positions) != self._last_positions:
-                self._last_positions = len(positions)
+            key = (state.k, state.recorded)  # positions may be a subsample: its length says little
+            if key != self._last_positions:
+                self._last_positions = key
                 pts = positions if len(positions) >= 2 else np.array([pos, pos])
                 if len(pts) > MAX_TRAJECTORY_POINTS:
                     pts = pts[np.linspace(0, len(pts) - 1, MAX_TRAJECTORY_POINTS).astype(int)]
