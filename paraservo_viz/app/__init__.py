@@ -83,6 +83,7 @@ class ServoApp:
         self.style = RenderStyle()
         self._stop = threading.Event()
         self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
+        self._desired_moved = False  # set by a gizmo drag: the viewer moves the ghost after the image
         self._viewer: threading.Thread | None = None
         self._lock = threading.Lock()  # guards the GUI mirror of the scenario (no feedback loops)
         self.frames_sent = 0
@@ -323,7 +324,10 @@ class ServoApp:
     def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
         try:
             self.session.update(desired_pose=matrix_to_pose(cdMo))
-            self.scene.set_desired(self.session.state().cdMo, move_gizmo=False)
+            # The viewer moves the ghost right after pushing the image that shows the new target:
+            # a browser without a GPU spends 100-250 ms per 3D frame, and a 3D update sent first
+            # would hold the image back by that much.
+            self._desired_moved = True
             self._wake.set()
             self._sync_gui()
         except ParaservoError as exc:
@@ -469,6 +473,7 @@ class ServoApp:
         while not self._stop.is_set():
             try:
                 now = time.perf_counter()
+                moved, self._desired_moved = self._desired_moved, False  # before reading the state
                 state = self.session.state()
                 if state.revision != last_revision or self._scene_revision == -1:
                     last_revision = state.revision
@@ -477,6 +482,8 @@ class ServoApp:
                     if self.perspective_image.visible:
                         self.perspective_image.image = self.render_perspective(state)
                     self.frames_sent += 1
+                if moved:
+                    self.scene.set_desired(state.cdMo, move_gizmo=False)
                 # The 3D scene, status and plots catch up with the last change at their next tick
                 # (else a Pause or a Step that lands between two ticks would leave them stale).
                 if self._scene_revision != state.revision and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1):

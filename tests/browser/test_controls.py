@@ -153,6 +153,10 @@ def test_gizmo_update_message_sets_the_desired_pose(app, ui):
     ui.wait(lambda: np.allclose([float(t_box.nth(i).input_value()) for i in range(3)], want, atol=0.0051), what=f"t* boxes to show {want}")
     # the image is redrawn with the new desired conics (a new frame although the servo is paused)
     assert st0.revision < app.session.state().revision
+    # and the desired ghost (/desired) follows the gizmo in the page's 3D scene (moved by the
+    # viewer right after that image)
+    ghost = "() => window.__viserMutable.nodeRefFromName['/desired'].position.toArray()"
+    ui.wait(lambda: np.allclose(ui.page.evaluate(ghost), new_pos, atol=1e-6), what="the ghost to move to the gizmo")
     ui.rendered()
     ui.shot("controls_06_gizmo_message")
 
