@@ -126,7 +126,7 @@ def test_uploaded_gain_beyond_the_slider_is_shown_and_kept(app, ui):
     ui.button("Step").click()
     ui.wait(lambda: app.session.state().k == 1, what="a step")
     assert app.session.trajectory().gain[-1] == 12.0
-    ui.shot("controls_06_gain_12")
+    ui.shot("controls_05b_gain_12")
 
 
 def test_gizmo_update_message_sets_the_desired_pose(app, ui):
