@@ -83,14 +83,16 @@ def visible(camera: ParaCatadioptricCamera, n: ArrayLike, u: ArrayLike, phi_rang
     return (dmax >= _cos_dz(camera.rim_ratio)) & (dmin <= _cos_dz(camera.blind_ratio))
 
 
-def arc_directions(n: ArrayLike, u: ArrayLike, phi: ArrayLike) -> FloatArray:
-    """Unit directions d(phi) of each line's image arc; phi (N, M) -> (N, M, 3)."""
-    e0, _ = arc_basis(n, u)
+def arc_directions(n: ArrayLike, u: ArrayLike, phi: ArrayLike, e0: FloatArray | None = None) -> FloatArray:
+    """Unit directions d(phi) of each line's image arc; phi (N, M) -> (N, M, 3) (``e0`` of
+    :func:`arc_basis` if the caller has it)."""
+    if e0 is None:
+        e0, _ = arc_basis(n, u)
     phi = np.asarray(phi, dtype=float)
     return np.cos(phi)[..., None] * e0[:, None, :] + np.sin(phi)[..., None] * np.asarray(u, dtype=float)[:, None, :]
 
 
-def visible_arc_intervals(camera: ParaCatadioptricCamera, n: ArrayLike, u: ArrayLike, phi_range: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
+def visible_arc_intervals(camera: ParaCatadioptricCamera, n: ArrayLike, u: ArrayLike, phi_range: ArrayLike | None = None, e0: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
     """The visible part of each line's arc as up to 4 disjoint phi intervals: (start, length) (N, 4) [rad].
 
     Closed form (as :func:`visible`): on the arc ``d_z(phi) = A cos(phi - phi0)``, and a direction
@@ -99,25 +101,28 @@ def visible_arc_intervals(camera: ParaCatadioptricCamera, n: ArrayLike, u: Array
     arguments clipped to [-1, 1]), taken modulo 2 pi and intersected with the arc window
     (``phi_range``, or the open half circle (-pi/2, pi/2)). Intervals of zero length are empty.
     """
-    n = np.asarray(n, dtype=float)
     u = np.asarray(u, dtype=float)
-    e0, _ = arc_basis(n, u)
-    ez, uz = e0[..., 2], u[..., 2]
+    if e0 is None:
+        e0, _ = arc_basis(n, u)
+    ez, uz = e0[:, 2], u[:, 2]
     amp = np.maximum(np.hypot(ez, uz), 1e-300)
-    phi0 = np.arctan2(uz, ez)
-    alpha = np.arccos(np.clip(_cos_dz(camera.blind_ratio) / amp, -1.0, 1.0))
-    beta = np.arccos(np.clip(_cos_dz(camera.rim_ratio) / amp, -1.0, 1.0))
+    ends = np.arccos(np.clip(np.array([[_cos_dz(camera.blind_ratio)], [_cos_dz(camera.rim_ratio)]]) / amp, -1.0, 1.0))  # alpha, beta (2, N)
+    base = np.arctan2(uz, ez)[:, None] + _TURNS  # phi0 and phi0 -+ 2 pi (N, 4)
+    lo = (ends[0], -ends[1])  # interval +[alpha, beta] and -[beta, alpha]
+    starts = base + np.stack([lo[0], lo[0], lo[1], lo[1]], axis=-1)
+    stops = base + np.stack([ends[1], ends[1], -ends[0], -ends[0]], axis=-1)
     if phi_range is None:
-        lo, hi = np.full(len(n), -HALF_PI), np.full(len(n), HALF_PI)
+        w_lo, w_hi = -HALF_PI, HALF_PI
     else:
         pr = np.asarray(phi_range, dtype=float)
-        lo, hi = pr[:, 0], pr[:, 1]
-    two_pi = 2.0 * np.pi
-    starts = np.stack([phi0 + alpha, phi0 + alpha - two_pi, phi0 - beta, phi0 - beta + two_pi], axis=-1)
-    ends = np.stack([phi0 + beta, phi0 + beta - two_pi, phi0 - alpha, phi0 - alpha + two_pi], axis=-1)
-    starts = np.maximum(starts, lo[:, None])
-    length = np.maximum(np.minimum(ends, hi[:, None]) - starts, 0.0)
-    return starts, length
+        w_lo, w_hi = pr[:, :1], pr[:, 1:]
+    starts = np.maximum(starts, w_lo)
+    return starts, np.maximum(np.minimum(stops, w_hi) - starts, 0.0)
+
+
+#: The shifts of the arc intervals by a turn (see :func:`visible_arc_intervals`).
+_TURNS = np.array([0.0, -2.0 * np.pi, 0.0, 2.0 * np.pi])
+_SLOTS = np.arange(1, 5)
 
 
 def sample_visible_arc(
@@ -128,22 +133,25 @@ def sample_visible_arc(
     phi_range: ArrayLike | None = None,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """``count`` directions per line spread evenly (in arc angle) over its visible part: the
-    midpoints of ``count`` equal pieces of :func:`visible_arc_intervals` laid end to end.
+    midpoints of ``count`` equal pieces of :func:`visible_arc_intervals` laid end to end (in phi order).
 
     Returns rays (N, count, 3) and a mask (N, count), all False for a line with no visible part.
     """
-    N = len(np.asarray(n))
-    starts, length = visible_arc_intervals(camera, n, u, phi_range)
+    u = np.asarray(u, dtype=float)
+    e0, _ = arc_basis(n, u)
+    N = len(u)
+    starts, length = visible_arc_intervals(camera, n, u, phi_range, e0)
+    rows = np.arange(N)[:, None]
     order = np.argsort(starts, axis=-1)
-    starts, length = np.take_along_axis(starts, order, -1), np.take_along_axis(length, order, -1)
+    starts, length = starts[rows, order], length[rows, order]
     before = np.cumsum(length, axis=-1) - length  # arc length before each interval
     total = before[:, -1] + length[:, -1]
-    t = (np.arange(count) + 0.5) / count * total[:, None]  # (N, count)
+    t = ((np.arange(count) + 0.5) / count) * total[:, None]  # (N, count)
     inside = (t[..., None] >= before[:, None, :]) & (length[:, None, :] > 0)
-    j = np.maximum(np.max(np.where(inside, np.arange(4), -1), axis=-1), 0)  # the last non-empty one starting before t
-    phi = np.take_along_axis(starts, j, -1) + (t - np.take_along_axis(before, j, -1))
+    j = np.maximum((inside * _SLOTS).max(axis=-1) - 1, 0)  # the last non-empty interval starting before t
+    phi = starts[rows, j] + (t - before[rows, j])
     mask = np.broadcast_to((total > 0)[:, None], (N, count)).copy()
-    return arc_directions(n, u, np.where(mask, phi, 0.0)), mask
+    return arc_directions(n, u, np.where(mask, phi, 0.0), e0), mask
 
 
 def fit_line_normals(rays: ArrayLike, mask: ArrayLike | None = None) -> FloatArray:
