@@ -18,8 +18,11 @@ SwiftShader software WebGL, flags of shared/notes/browser-testing.md) connects, 
   is logged with its JPEG byte size and whether it was rendered with the new desired pose.
   The page is instrumented with an init script that wraps ``URL.createObjectURL``: every
   image blob viser's client creates is logged with its byte size, and a MutationObserver
-  logs when the <img> takes that src and when ``img.decode()`` of it resolves (= ready to
-  paint). The first page image after the send whose byte size belongs to a "new desired"
+  logs when the <img> takes that src; a ``requestAnimationFrame`` callback then logs the start
+  of the next rendering frame, in which the image is drawn if it is still the src (after a long
+  3D frame several images can arrive in one burst: only the last of them is ever on screen).
+  (``img.decode()`` is no use here: Chromium rejects it for an image replaced while decoding,
+  which under a 30 Hz stream is most of them.) The first drawn page image after the send whose byte size belongs to a "new desired"
   frame (and to no "old desired" frame: sizes identify frames, they differ from frame to frame
   as the servo moves) is the answer. Send and show are both read on the page clock
   (``performance.timeOrigin + performance.now()``); the server-side times (gizmo callback,
@@ -70,9 +73,11 @@ PAGE_PROBE = """
       const url = img.src;
       if (seen.has(url)) continue;
       seen.add(url);
-      const rec = {size: window.__blobSize.get(url) ?? -1, dom: now(), decoded: null};
+      const rec = {size: window.__blobSize.get(url) ?? -1, dom: now(), frame: null};
       window.__shown.push(rec);
-      img.decode().then(() => { rec.decoded = now(); }, () => { rec.decoded = -1; });
+      // painted in the next rendering frame if it is still the <img>'s src then; replaced
+      // before that frame (bursts after a long 3D frame), it is never on screen (-1)
+      requestAnimationFrame(() => { rec.frame = img.src === url ? now() : -1; });
     }
   };
   new MutationObserver(check).observe(document, {subtree: true, childList: true, attributes: true, attributeFilter: ['src']});
@@ -190,14 +195,14 @@ def run_config(browser: Any, scene_hz: float, viewport: tuple[int, int], seconds
                 new_sizes = {s for _, s, c in fr if c is not None and not np.allclose(c, old)}
                 old_sizes = {s for _, s, c in frames[max(0, f_start - 60):] if c is not None and np.allclose(c, old)}
                 for rec in page.evaluate(SHOWN_SINCE, i_shown):
-                    # decoded == -1: replaced before it was decoded, so never shown; keep looking
-                    if rec["size"] in new_sizes and rec["size"] not in old_sizes and (rec["decoded"] or 0) > 0:
+                    # frame == -1: replaced before a frame was drawn, so never on screen; keep looking
+                    if rec["size"] in new_sizes and rec["size"] not in old_sizes and (rec["frame"] or 0) > 0:
                         result = rec
                         break
             if result is None:
                 print(f"    trial {i}: no image with the new desired pose within 5 s")
                 continue
-            lat.append(result["decoded"] - t_send)
+            lat.append(result["frame"] - t_send)
             to_dom.append(result["dom"] - t_send)
             if len(gizmo_calls) > g_start:
                 to_server.append(gizmo_calls[g_start] * 1000 - t_send)
@@ -220,7 +225,7 @@ def run_config(browser: Any, scene_hz: float, viewport: tuple[int, int], seconds
     print(f"  gizmo change -> image      {ms(lat)}   ({len(lat)}/{trials} trials)   [target <= 100 ms]")
     print(f"    server gizmo callback after {ms(to_server)}")
     print(f"    new image pushed after      {ms(to_push)}")
-    print(f"    <img> src set after         {ms(to_dom)}   (then decoded: the figure above)")
+    print(f"    <img> src set after         {ms(to_dom)}   (then drawn in the next frame: the figure above)")
 
 
 def main() -> None:

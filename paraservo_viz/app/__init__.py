@@ -324,9 +324,8 @@ class ServoApp:
     def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
         try:
             self.session.update(desired_pose=matrix_to_pose(cdMo))
-            # The viewer moves the ghost right after pushing the image that shows the new target:
-            # a browser without a GPU spends 100-250 ms per 3D frame, and a 3D update sent first
-            # would hold the image back by that much.
+            # The viewer pushes the image that shows the new target first and moves the ghost
+            # at its next pass (see _view_loop).
             self._desired_moved = True
             self._wake.set()
             self._sync_gui()
@@ -469,6 +468,7 @@ class ServoApp:
         ``plot_hz``, both by the clock (not by loop passes: a loaded viewer must not slow them)."""
         period = 1.0 / self.config.image_fps
         last_revision = -1
+        ghost_due = False  # the ghost follows a gizmo drag one pass after the image that shows it
         next_t = last_scene = last_plot = time.perf_counter()
         while not self._stop.is_set():
             try:
@@ -483,10 +483,18 @@ class ServoApp:
                         self.perspective_image.image = self.render_perspective(state)
                     self.frames_sent += 1
                 if moved:
+                    # Send the image that shows the new target now, alone, and touch the 3D scene
+                    # only at the next pass: a browser without a GPU spends 60-250 ms per 3D
+                    # frame, and the page draws an image that arrives with a 3D update only after
+                    # the 3D frame it triggers (bench/app_stream.py).
+                    self.server.flush()
+                    ghost_due = True
+                elif ghost_due:
                     self.scene.set_desired(state.cdMo, move_gizmo=False)
+                    ghost_due = False
                 # The 3D scene, status and plots catch up with the last change at their next tick
                 # (else a Pause or a Step that lands between two ticks would leave them stale).
-                if self._scene_revision != state.revision and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1):
+                if not moved and self._scene_revision != state.revision and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1):
                     last_scene = now
                     self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
                     self.status.content = self._status_markdown(state)

@@ -65,6 +65,9 @@ class Scene3D:
         self.show_mirror_curves = False
         sc = server.scene
         sc.configure_environment_map(None)  # see shared/notes/browser-testing.md
+        # No shadow maps: nothing here needs them, and in a browser without a GPU they cost half
+        # of every 3D frame (128 -> 62 ms per frame in headless Chromium, bench/app_stream.py).
+        sc.configure_default_lights(enabled=True, cast_shadow=False)
         sc.add_light_ambient("/light/ambient", intensity=1.2)
         sc.add_light_directional("/light/key", intensity=2.0, position=(2.0, -2.0, 3.0))
         # The camera body sits on the mirror's +Z side and the paper's lines lie along +Z: shown
