@@ -22,16 +22,18 @@ SwiftShader software WebGL, flags of shared/notes/browser-testing.md) connects, 
   of the next rendering frame, in which the image is drawn if it is still the src (after a long
   3D frame several images can arrive in one burst: only the last of them is ever on screen).
   (``img.decode()`` is no use here: Chromium rejects it for an image replaced while decoding,
-  which under a 30 Hz stream is most of them.) The first drawn page image after the send whose byte size belongs to a "new desired"
-  frame (and to no "old desired" frame: sizes identify frames, they differ from frame to frame
+  which under a 40 Hz stream is most of them.) The first drawn page image after the send whose
+  byte size belongs to a "new desired" frame (and to no "old desired" frame: sizes identify frames, they differ from frame to frame
   as the servo moves) is the answer. Send and show are both read on the page clock
   (``performance.timeOrigin + performance.now()``); the server-side times (gizmo callback,
   image pushed), on the same machine's wall clock, give the breakdown.
   Reported: median and max over ``--trials`` changes (alternately +-2 cm of desired position).
 
 Configurations: the product's ``AppConfig()`` (3D scene at 10 Hz) and the browser tests'
-``AppConfig(scene_hz=1)``; with software WebGL every 3D update costs the page 100-250 ms of
-rendering, which is what separates them (a GPU browser does not pay this).
+``AppConfig(scene_hz=1)``; with software WebGL every 3D update costs the page a few frames of
+60-150 ms each (viser keeps drawing for 250 ms after each update), during which images wait:
+that is what separates them (a GPU browser does not pay this). ``--image-fps`` overrides the
+product's image rate.
 
 Run: ``python bench/app_stream.py [--seconds 5] [--trials 10] [--viewport 1280x800]
 [--scene-hz 10 1]``. Prints figures only.
@@ -144,8 +146,8 @@ def instrument(app: ServoApp) -> tuple[list, list]:
     return frames, gizmo_calls
 
 
-def run_config(browser: Any, scene_hz: float, viewport: tuple[int, int], seconds: float, trials: int, hide_3d: bool = False) -> None:
-    app = ServoApp(AppConfig(port=0, scene_hz=scene_hz)).start()
+def run_config(browser: Any, scene_hz: float, viewport: tuple[int, int], seconds: float, trials: int, hide_3d: bool = False, image_fps: float | None = None) -> None:
+    app = ServoApp(AppConfig(port=0, scene_hz=scene_hz, **({} if image_fps is None else {"image_fps": image_fps}))).start()
     frames, gizmo_calls = instrument(app)
     ctx = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     ctx.add_init_script(PAGE_PROBE)
@@ -234,6 +236,7 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=10, help="desired-pose changes for the latency")
     ap.add_argument("--viewport", default="1280x800", help="browser viewport WxH")
     ap.add_argument("--scene-hz", type=float, nargs="+", default=[10.0, 1.0], help="AppConfig.scene_hz values to run")
+    ap.add_argument("--image-fps", type=float, default=None, help="AppConfig.image_fps (default: the product's)")
     ap.add_argument("--hide-3d", action="store_true",
                     help="diagnostic: also run each configuration with the 3D canvas hidden (display:none), "
                     "which shows what software WebGL rendering costs the page")
@@ -247,7 +250,7 @@ def main() -> None:
             for hz in args.scene_hz:
                 for hide in (False, True) if args.hide_3d else (False,):
                     try:
-                        run_config(browser, hz, (w, h), args.seconds, args.trials, hide_3d=hide)
+                        run_config(browser, hz, (w, h), args.seconds, args.trials, hide_3d=hide, image_fps=args.image_fps)
                     except Exception as exc:  # one failed configuration should not hide the others
                         print(f"scene_hz {hz:g}{' (3D hidden)' if hide else ''}: failed: {type(exc).__name__}: {exc}")
         finally:

@@ -49,7 +49,8 @@ class AppConfig:
     host: str = "127.0.0.1"
     port: int = 8080
     scenario: str = "paper"
-    image_fps: float = 30.0
+    #: above 30 so that 30 images/s reach a page that drops a few (bench/app_stream.py)
+    image_fps: float = 40.0
     scene_hz: float = 10.0
     plot_hz: float = 4.0
     jpeg_quality: int = 75

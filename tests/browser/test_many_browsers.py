@@ -195,12 +195,10 @@ class Window:
         return fps, stale, ahead, len(inside)
 
 
-def status_period(app, sent_per_s: float) -> float:
-    """Seconds between two status pushes: the viewer pushes the status (with the 3D scene) every
-    ``image_fps / scene_hz`` of its iterations, and while the servo runs each iteration sends an
-    image, so the period is that count over the images sent per second (1 s at the full 30/s)."""
-    every = max(1, int(round(app.config.image_fps / app.config.scene_hz)))
-    return every / max(sent_per_s, 1e-3)
+def status_period(app) -> float:
+    """Seconds between two status pushes: the viewer pushes the status with the 3D scene by the
+    clock, at the "3D view updates" rate (``AppConfig.scene_hz`` here)."""
+    return 1.0 / app.config.scene_hz
 
 
 def http_seconds(app) -> float:
@@ -306,9 +304,9 @@ def test_five_browsers_share_the_servo_and_keep_its_rate(app, open_ui):
     # late at one window's end is counted in the next; only steps really lost lower this
     rate5 = (w5[-1].k[-1] - w5[0].k[0]) / (w5[-1].b - w5[0].a)
     ratio5 = rate5 / base
-    bound5 = status_period(app, min(w.sent for w in w5)) + MAX_STATUS_DELAY_S
-    bound_after = status_period(app, wa.sent) + MAX_STATUS_DELAY_S
-    bound1 = status_period(app, w1.sent) + MAX_STATUS_DELAY_S
+    bound5 = status_period(app) + MAX_STATUS_DELAY_S
+    bound_after = status_period(app) + MAX_STATUS_DELAY_S
+    bound1 = status_period(app) + MAX_STATUS_DELAY_S
     fl = lambda xs, d=1: "[" + ", ".join(f"{x:.{d}f}" for x in xs) + "]"  # noqa: E731
     lines = [
         f"servo steps/s (nominal {nominal:.0f}): 0 pages {w0.rate:.0f}, 1 page {w1.rate:.0f}, 5 pages {rate5:.0f} "
