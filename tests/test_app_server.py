@@ -191,3 +191,72 @@ def test_scene_rate_is_a_live_control(app):
         app.scene_rate.value = app.config.scene_hz
     assert 2 <= slow <= 5, slow
     assert fast >= 3 * slow / 3.2 * 2.0, (slow, fast)
+
+
+def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app):
+    """A browser without a GPU draws an image that comes with a 3D update only after the 3D frame
+    it triggers (60-150 ms): the image with the new target goes out first, the ghost after."""
+    import time as _time
+
+    from paraservo_viz.scenario import Scenario
+
+    app._load(Scenario.paper())
+    _time.sleep(0.3)
+    events: list = []
+    render, set_desired, update, flush = app.render, app.scene.set_desired, app.scene.update, app.server.flush
+    app.server.flush = lambda: (events.append(("flush", None)), flush())[1]
+    app.render = lambda state: (events.append(("image", state.cdMo.copy())), render(state))[1]
+    app.scene.set_desired = lambda cdMo, move_gizmo=True: (events.append(("ghost", np.array(cdMo))), set_desired(cdMo, move_gizmo))
+    app.scene.update = lambda state, positions: (events.append(("scene", state.cdMo.copy())), update(state, positions))
+    try:
+        new = app.session.state().cdMo.copy()
+        new[:3, 3] += [0.02, 0.0, 0.0]
+        app._desired_dragged(new, None)
+        deadline = _time.monotonic() + 5.0
+        while _time.monotonic() < deadline and not any(k == "ghost" for k, _ in events):
+            _time.sleep(0.01)
+    finally:
+        app.render, app.scene.set_desired, app.scene.update, app.server.flush = render, set_desired, update, flush
+    np.testing.assert_allclose(app.session.state().cdMo, new, atol=1e-12)
+    first_new = next(i for i, (k, c) in enumerate(events) if c is not None and np.allclose(c, new, atol=1e-12))
+    assert events[first_new][0] == "image", events[: first_new + 1]
+    ghost = next(i for i, (k, _) in enumerate(events) if k == "ghost")
+    assert ghost > first_new and np.allclose(events[ghost][1], new, atol=1e-12)
+    # sent on its own: flushed before the ghost, with no other 3D update in between
+    between = [k for k, _ in events[first_new + 1 : ghost]]
+    assert "flush" in between and "scene" not in between, between
+
+
+def test_the_scene_asks_for_no_shadow_maps(app):
+    """Shadow maps were half of every 3D frame in a software-WebGL browser and show nothing here."""
+    msgs = [m for m in app.server._websock_server._broadcast_buffer.message_from_id.values() if type(m).__name__ == "EnableLightsMessage"]
+    assert msgs and msgs[-1].enabled and msgs[-1].cast_shadow is False
+
+
+def test_the_ghost_keeps_following_a_continuous_drag(app):
+    """A drag sends a new target at every mouse move: the ghost must follow during it (one viewer
+    pass behind), not wait for the drag to stop."""
+    import time as _time
+
+    from paraservo_viz.scenario import Scenario
+
+    app._load(Scenario.paper())
+    _time.sleep(0.3)
+    ghosts: list = []
+    set_desired = app.scene.set_desired
+    app.scene.set_desired = lambda cdMo, move_gizmo=True: (ghosts.append(np.array(cdMo)), set_desired(cdMo, move_gizmo))
+    try:
+        start = app.session.state().cdMo.copy()
+        for i in range(60):  # 0.6 s of drag at 100 updates/s
+            new = start.copy()
+            new[:3, 3] += [0.001 * (i + 1), 0.0, 0.0]
+            app._desired_dragged(new, None)
+            _time.sleep(0.01)
+        during = len(ghosts)
+        deadline = _time.monotonic() + 5.0
+        while _time.monotonic() < deadline and not (ghosts and np.allclose(ghosts[-1], new, atol=1e-12)):
+            _time.sleep(0.01)
+    finally:
+        app.scene.set_desired = set_desired
+    assert during >= 3, during
+    np.testing.assert_allclose(ghosts[-1], new, atol=1e-12)

@@ -84,7 +84,6 @@ class ServoApp:
         self.style = RenderStyle()
         self._stop = threading.Event()
         self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
-        self._desired_moved = False  # set by a gizmo drag: the viewer moves the ghost after the image
         self._viewer: threading.Thread | None = None
         self._lock = threading.Lock()  # guards the GUI mirror of the scenario (no feedback loops)
         self.frames_sent = 0
@@ -327,7 +326,6 @@ class ServoApp:
             self.session.update(desired_pose=matrix_to_pose(cdMo))
             # The viewer pushes the image that shows the new target first and moves the ghost
             # at its next pass (see _view_loop).
-            self._desired_moved = True
             self._wake.set()
             self._sync_gui()
         except ParaservoError as exc:
@@ -469,13 +467,14 @@ class ServoApp:
         ``plot_hz``, both by the clock (not by loop passes: a loaded viewer must not slow them)."""
         period = 1.0 / self.config.image_fps
         last_revision = -1
-        ghost_due = False  # the ghost follows a gizmo drag one pass after the image that shows it
+        last_cdMo: np.ndarray | None = None
+        ghost_due = False  # the ghost follows a new target one pass after the image that shows it
         next_t = last_scene = last_plot = time.perf_counter()
         while not self._stop.is_set():
             try:
                 now = time.perf_counter()
-                moved, self._desired_moved = self._desired_moved, False  # before reading the state
                 state = self.session.state()
+                moved = False
                 if state.revision != last_revision or self._scene_revision == -1:
                     last_revision = state.revision
                     self._announce(state)
@@ -483,19 +482,22 @@ class ServoApp:
                     if self.perspective_image.visible:
                         self.perspective_image.image = self.render_perspective(state)
                     self.frames_sent += 1
+                    moved = last_cdMo is not None and not np.array_equal(state.cdMo, last_cdMo)
+                    last_cdMo = state.cdMo
+                # An image with a new target goes out at once (flush), and the ghost follows at
+                # the next pass; the first such image goes alone, with no 3D update in its pass:
+                # a browser without a GPU spends 60-150 ms per 3D frame and draws an image that
+                # arrives with a 3D update only after that frame (bench/app_stream.py). During a
+                # continuous drag the ghost and the 3D ticks keep following, one pass behind.
+                was_due, ghost_due = ghost_due, moved
                 if moved:
-                    # Send the image that shows the new target now, alone, and touch the 3D scene
-                    # only at the next pass: a browser without a GPU spends 60-250 ms per 3D
-                    # frame, and the page draws an image that arrives with a 3D update only after
-                    # the 3D frame it triggers (bench/app_stream.py).
                     self.server.flush()
-                    ghost_due = True
-                elif ghost_due:
+                if was_due:
                     self.scene.set_desired(state.cdMo, move_gizmo=False)
-                    ghost_due = False
+                alone = moved and not was_due
                 # The 3D scene, status and plots catch up with the last change at their next tick
                 # (else a Pause or a Step that lands between two ticks would leave them stale).
-                if not moved and self._scene_revision != state.revision and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1):
+                if not alone and self._scene_revision != state.revision and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1):
                     last_scene = now
                     self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
                     self.status.content = self._status_markdown(state)
