@@ -193,7 +193,7 @@ def test_scene_rate_is_a_live_control(app):
     assert fast >= 3 * slow / 3.2 * 2.0, (slow, fast)
 
 
-def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app):
+def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app, monkeypatch):
     """A browser without a GPU draws an image that comes with a 3D update only after the 3D frame
     it triggers (60-150 ms): the image with the new target goes out first, the ghost after."""
     import time as _time
@@ -204,19 +204,17 @@ def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app):
     _time.sleep(0.3)
     events: list = []
     render, set_desired, update, flush = app.render, app.scene.set_desired, app.scene.update, app.server.flush
-    app.server.flush = lambda: (events.append(("flush", None)), flush())[1]
-    app.render = lambda state: (events.append(("image", state.cdMo.copy())), render(state))[1]
-    app.scene.set_desired = lambda cdMo, move_gizmo=True: (events.append(("ghost", np.array(cdMo))), set_desired(cdMo, move_gizmo))
-    app.scene.update = lambda state, positions: (events.append(("scene", state.cdMo.copy())), update(state, positions))
-    try:
-        new = app.session.state().cdMo.copy()
-        new[:3, 3] += [0.02, 0.0, 0.0]
-        app._desired_dragged(new, None)
-        deadline = _time.monotonic() + 5.0
-        while _time.monotonic() < deadline and not any(k == "ghost" for k, _ in events):
-            _time.sleep(0.01)
-    finally:
-        app.render, app.scene.set_desired, app.scene.update, app.server.flush = render, set_desired, update, flush
+    monkeypatch.setattr(app.server, "flush", lambda: (events.append(("flush", None)), flush())[1])
+    monkeypatch.setattr(app, "render", lambda state: (events.append(("image", state.cdMo.copy())), render(state))[1])
+    monkeypatch.setattr(app.scene, "set_desired", lambda cdMo: (events.append(("ghost", np.array(cdMo))), set_desired(cdMo)))
+    monkeypatch.setattr(app.scene, "update", lambda state, positions: (events.append(("scene", state.cdMo.copy())), update(state, positions)))
+    new = app.session.state().cdMo.copy()
+    new[:3, 3] += [0.02, 0.0, 0.0]
+    app._desired_dragged(new, None)
+    deadline = _time.monotonic() + 5.0
+    while _time.monotonic() < deadline and not any(k == "ghost" for k, _ in events):
+        _time.sleep(0.01)
+    monkeypatch.undo()  # before asserting: the viewer keeps running
     np.testing.assert_allclose(app.session.state().cdMo, new, atol=1e-12)
     first_new = next(i for i, (k, c) in enumerate(events) if c is not None and np.allclose(c, new, atol=1e-12))
     assert events[first_new][0] == "image", events[: first_new + 1]
@@ -233,7 +231,7 @@ def test_the_scene_asks_for_no_shadow_maps(app):
     assert msgs and msgs[-1].enabled and msgs[-1].cast_shadow is False
 
 
-def test_the_ghost_keeps_following_a_continuous_drag(app):
+def test_the_ghost_keeps_following_a_continuous_drag(app, monkeypatch):
     """A drag sends a new target at every mouse move: the ghost must follow during it (one viewer
     pass behind), not wait for the drag to stop."""
     import time as _time
@@ -244,19 +242,44 @@ def test_the_ghost_keeps_following_a_continuous_drag(app):
     _time.sleep(0.3)
     ghosts: list = []
     set_desired = app.scene.set_desired
-    app.scene.set_desired = lambda cdMo, move_gizmo=True: (ghosts.append(np.array(cdMo)), set_desired(cdMo, move_gizmo))
-    try:
-        start = app.session.state().cdMo.copy()
-        for i in range(60):  # 0.6 s of drag at 100 updates/s
-            new = start.copy()
-            new[:3, 3] += [0.001 * (i + 1), 0.0, 0.0]
-            app._desired_dragged(new, None)
-            _time.sleep(0.01)
-        during = len(ghosts)
-        deadline = _time.monotonic() + 5.0
-        while _time.monotonic() < deadline and not (ghosts and np.allclose(ghosts[-1], new, atol=1e-12)):
-            _time.sleep(0.01)
-    finally:
-        app.scene.set_desired = set_desired
+    monkeypatch.setattr(app.scene, "set_desired", lambda cdMo: (ghosts.append(np.array(cdMo)), set_desired(cdMo)))
+    start = app.session.state().cdMo.copy()
+    for i in range(60):  # 0.6 s of drag at 100 updates/s
+        new = start.copy()
+        new[:3, 3] += [0.001 * (i + 1), 0.0, 0.0]
+        app._desired_dragged(new, None)
+        _time.sleep(0.01)
+    during = len(ghosts)
+    deadline = _time.monotonic() + 5.0
+    while _time.monotonic() < deadline and not (ghosts and np.allclose(ghosts[-1], new, atol=1e-12)):
+        _time.sleep(0.01)
+    monkeypatch.undo()
     assert during >= 3, during
     np.testing.assert_allclose(ghosts[-1], new, atol=1e-12)
+
+
+def test_a_typed_desired_pose_moves_the_gizmo_at_once_and_the_ghost_through_the_viewer(app, monkeypatch):
+    """Set otherwise than by a drag, the gizmo is put at the new pose by the GUI callback and the
+    ghost follows once, from the viewer, after the image that shows the new target."""
+    import time as _time
+
+    from paraservo_viz.app.scene import world_pose
+    from paraservo_viz.scenario import Scenario
+
+    app._load(Scenario.paper())
+    _time.sleep(0.3)
+    ghosts: list = []
+    set_desired = app.scene.set_desired
+    monkeypatch.setattr(app.scene, "set_desired", lambda cdMo: (ghosts.append(np.array(cdMo)), set_desired(cdMo)))
+    app._set_desired(np.array([0.1, 0.1, 1.05, 0.3, 0.3, 0.3]))
+    cdMo = app.session.state().cdMo
+    wxyz, pos = world_pose(cdMo)
+    np.testing.assert_allclose(app.scene.gizmo.position, pos, atol=1e-6)
+    np.testing.assert_allclose(app.scene.gizmo.wxyz, wxyz, atol=1e-6)
+    deadline = _time.monotonic() + 5.0
+    while _time.monotonic() < deadline and not ghosts:
+        _time.sleep(0.01)
+    _time.sleep(0.2)
+    monkeypatch.undo()
+    assert len(ghosts) == 1 and np.allclose(ghosts[0], cdMo, atol=1e-12), ghosts
+    np.testing.assert_allclose(app.scene.desired.position, pos, atol=1e-6)

@@ -318,7 +318,7 @@ class ServoApp:
     def _set_desired(self, r: np.ndarray) -> None:
         r = check_pose(np.asarray(r, dtype=float), "desired pose")
         self.session.update(desired_pose=r)
-        self.scene.set_desired(self.session.state().cdMo)
+        self.scene.set_gizmo(self.session.state().cdMo)
         self._sync_gui()
 
     def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
@@ -331,7 +331,7 @@ class ServoApp:
         except ParaservoError as exc:
             self.last_error = str(exc)
             self._notify(client, "Refused", str(exc))
-            self.scene.set_desired(self.session.state().cdMo)
+            self.scene.set_gizmo(self.session.state().cdMo)
         except Exception as exc:
             log.exception("gizmo update failed")
             self._notify(client, "Internal error", f"{type(exc).__name__}: {exc}")
@@ -362,7 +362,7 @@ class ServoApp:
             with self.plots_folder:  # else the new charts land at the panel's root
                 self.plots.build(len(scenario.lines))
         else:
-            self.scene.set_desired(self.session.state().cdMo)
+            self.scene.set_gizmo(self.session.state().cdMo)
         self._sync_gui()
 
     def _uploaded(self, event: Any) -> None:
@@ -493,7 +493,7 @@ class ServoApp:
                 if moved:
                     self.server.flush()
                 if was_due:
-                    self.scene.set_desired(state.cdMo, move_gizmo=False)
+                    self.scene.set_desired(state.cdMo)
                 alone = moved and not was_due
                 # The 3D scene, status and plots catch up with the last change at their next tick
                 # (else a Pause or a Step that lands between two ticks would leave them stale).

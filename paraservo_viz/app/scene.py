@@ -141,12 +141,18 @@ class Scene3D:
         wMcd[:3, 3] = np.asarray(event.target.position, dtype=float)
         self._on_desired_drag(inverse(wMcd), event.client)
 
-    def set_desired(self, cdMo: np.ndarray, move_gizmo: bool = True) -> None:
+    def set_desired(self, cdMo: np.ndarray) -> None:
+        """Move the desired frame and its ghost (the viewer does, after the image that shows it)."""
         wxyz, pos = world_pose(cdMo)
         with self._lock, self.server.atomic():
             self.desired.wxyz, self.desired.position = wxyz, pos
-            if move_gizmo:
-                self.gizmo.wxyz, self.gizmo.position = wxyz, pos
+
+    def set_gizmo(self, cdMo: np.ndarray) -> None:
+        """Put the gizmo at a desired pose set otherwise than by dragging it (typed, preset,
+        refused drag); the ghost follows through the viewer."""
+        wxyz, pos = world_pose(cdMo)
+        with self._lock:
+            self.gizmo.wxyz, self.gizmo.position = wxyz, pos
 
     def update(self, state: SessionState, positions: np.ndarray) -> None:
         """Move the sensor, extend the trajectory and refresh the optional overlays."""

@@ -304,9 +304,7 @@ def test_five_browsers_share_the_servo_and_keep_its_rate(app, open_ui):
     # late at one window's end is counted in the next; only steps really lost lower this
     rate5 = (w5[-1].k[-1] - w5[0].k[0]) / (w5[-1].b - w5[0].a)
     ratio5 = rate5 / base
-    bound5 = status_period(app) + MAX_STATUS_DELAY_S
-    bound_after = status_period(app) + MAX_STATUS_DELAY_S
-    bound1 = status_period(app) + MAX_STATUS_DELAY_S
+    bound = status_period(app) + MAX_STATUS_DELAY_S  # the same for 1, 5 and the last page
     fl = lambda xs, d=1: "[" + ", ".join(f"{x:.{d}f}" for x in xs) + "]"  # noqa: E731
     lines = [
         f"servo steps/s (nominal {nominal:.0f}): 0 pages {w0.rate:.0f}, 1 page {w1.rate:.0f}, 5 pages {rate5:.0f} "
@@ -317,8 +315,8 @@ def test_five_browsers_share_the_servo_and_keep_its_rate(app, open_ui):
         f"images/s reaching each page: 1 page {fig1[0]:.1f}; 5 pages, per window " + "; ".join(fl([f[0] for f in w]) for w in fig5)
         + f", over the 3 {fl([f[0] for f in all5])}; last page alone {fig_after[0]:.1f}",
         f"status updates shown during the 5-page windows: {[f[3] for f in all5]}; last page alone: {fig_after[3]}",
-        "status staleness [s of servo]: 1 page " + f"{fig1[1]:.2f} (bound {bound1:.2f}); 5 pages "
-        + "; ".join(fl([f[1] for f in w], 2) for w in fig5) + f" (bound {bound5:.2f}); last page alone {fig_after[1]:.2f} (bound {bound_after:.2f}); "
+        "status staleness [s of servo]: 1 page " + f"{fig1[1]:.2f} (bound {bound:.2f}); 5 pages "
+        + "; ".join(fl([f[1] for f in w], 2) for w in fig5) + f" (bound {bound:.2f}); last page alone {fig_after[1]:.2f} (bound {bound:.2f}); "
         f"most steps a page showed ahead of the server (<= 0: never): {max(f[2] for f in all5 + [fig1, fig_after])}",
         f"page connect [s]: {fl(connect_s)} (page 1 while running, 2-5 paused); with 5 pages streaming: "
         f"HTTP {http_s:.2f} s, websocket first message {ws_s:.2f} s; Pause clicked in page 3: session paused after {pause_s:.2f} s "
@@ -335,7 +333,7 @@ def test_five_browsers_share_the_servo_and_keep_its_rate(app, open_ui):
     # every page: new images and new status steps while the five stream, and alone at the end
     assert all(f[0] >= MIN_PAGE_FPS and f[3] >= 1 for f in all5) and fig_after[0] >= MIN_PAGE_FPS and fig_after[3] >= 1, text
     assert max(f[2] for f in all5 + [fig1, fig_after]) <= 0, text  # never ahead of the server
-    assert fig1[1] <= bound1 and max(f[1] for f in all5) <= bound5 and fig_after[1] <= bound_after, text
+    assert fig1[1] <= bound and max(f[1] for f in all5) <= bound and fig_after[1] <= bound, text
     assert http_s <= MAX_HTTP_S and ws_s <= MAX_WS_S and click_to_pause_s <= MAX_CLICK_S, text
     assert rss["end"] - rss["start"] <= MAX_RSS_GROWTH_MB, text
     assert rss["5 pages, after 3 windows"] - rss["5 pages"] <= MAX_RSS_CREEP_MB, text
