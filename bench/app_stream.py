@@ -53,9 +53,15 @@ from paraservo_viz.app.scene import world_pose
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
 ]
 
 PAGE_PROBE = """
@@ -146,8 +152,18 @@ def instrument(app: ServoApp) -> tuple[list, list]:
     return frames, gizmo_calls
 
 
-def run_config(browser: Any, scene_hz: float, viewport: tuple[int, int], seconds: float, trials: int, hide_3d: bool = False, image_fps: float | None = None) -> None:
-    app = ServoApp(AppConfig(port=0, scene_hz=scene_hz, **({} if image_fps is None else {"image_fps": image_fps}))).start()
+def run_config(
+    browser: Any,
+    scene_hz: float,
+    viewport: tuple[int, int],
+    seconds: float,
+    trials: int,
+    hide_3d: bool = False,
+    image_fps: float | None = None,
+) -> None:
+    app = ServoApp(
+        AppConfig(port=0, scene_hz=scene_hz, **({} if image_fps is None else {"image_fps": image_fps}))
+    ).start()
     frames, gizmo_calls = instrument(app)
     ctx = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     ctx.add_init_script(PAGE_PROBE)
@@ -195,7 +211,7 @@ def run_config(browser: Any, scene_hz: float, viewport: tuple[int, int], seconds
                 time.sleep(0.02)
                 fr = frames[f_start:]
                 new_sizes = {s for _, s, c in fr if c is not None and not np.allclose(c, old)}
-                old_sizes = {s for _, s, c in frames[max(0, f_start - 60):] if c is not None and np.allclose(c, old)}
+                old_sizes = {s for _, s, c in frames[max(0, f_start - 60) :] if c is not None and np.allclose(c, old)}
                 for rec in page.evaluate(SHOWN_SINCE, i_shown):
                     # frame == -1: replaced before a frame was drawn, so never on screen; keep looking
                     if rec["size"] in new_sizes and rec["size"] not in old_sizes and (rec["frame"] or 0) > 0:
@@ -221,7 +237,9 @@ def run_config(browser: Any, scene_hz: float, viewport: tuple[int, int], seconds
         return f"median {statistics.median(xs):6.1f} ms, max {max(xs):6.1f} ms" if xs else "n/a"
 
     extra = ", 3D canvas hidden (diagnostic)" if hide_3d else ""
-    print(f"scene_hz {scene_hz:g} (image_fps {app.config.image_fps:g}), viewport {viewport[0]}x{viewport[1]}, image 800x800 JPEG q{app.config.jpeg_quality}{extra}:")
+    print(
+        f"scene_hz {scene_hz:g} (image_fps {app.config.image_fps:g}), viewport {viewport[0]}x{viewport[1]}, image 800x800 JPEG q{app.config.jpeg_quality}{extra}:"
+    )
     print(f"  fps reaching the page      {n / dt:6.1f} /s   (server sent {sent:.1f} /s)   [target >= 30]")
     print(f"  server CPU                 {100 * cpu:6.1f} % of one core   [target <= 50 %]")
     print(f"  gizmo change -> image      {ms(lat)}   ({len(lat)}/{trials} trials)   [target <= 100 ms]")
@@ -237,9 +255,12 @@ def main() -> None:
     ap.add_argument("--viewport", default="1280x800", help="browser viewport WxH")
     ap.add_argument("--scene-hz", type=float, nargs="+", default=[10.0, 1.0], help="AppConfig.scene_hz values to run")
     ap.add_argument("--image-fps", type=float, default=None, help="AppConfig.image_fps (default: the product's)")
-    ap.add_argument("--hide-3d", action="store_true",
-                    help="diagnostic: also run each configuration with the 3D canvas hidden (display:none), "
-                    "which shows what software WebGL rendering costs the page")
+    ap.add_argument(
+        "--hide-3d",
+        action="store_true",
+        help="diagnostic: also run each configuration with the 3D canvas hidden (display:none), "
+        "which shows what software WebGL rendering costs the page",
+    )
     args = ap.parse_args()
     w, h = (int(v) for v in args.viewport.lower().split("x"))
     from playwright.sync_api import sync_playwright
@@ -250,7 +271,9 @@ def main() -> None:
             for hz in args.scene_hz:
                 for hide in (False, True) if args.hide_3d else (False,):
                     try:
-                        run_config(browser, hz, (w, h), args.seconds, args.trials, hide_3d=hide, image_fps=args.image_fps)
+                        run_config(
+                            browser, hz, (w, h), args.seconds, args.trials, hide_3d=hide, image_fps=args.image_fps
+                        )
                     except Exception as exc:  # one failed configuration should not hide the others
                         print(f"scene_hz {hz:g}{' (3D hidden)' if hide else ''}: failed: {type(exc).__name__}: {exc}")
         finally:

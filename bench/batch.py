@@ -14,11 +14,21 @@ import timeit
 import numpy as np
 
 from paraservo_viz import Scenario, Simulator
-from paraservo_viz.batch import random_initial_poses, simulate_batch
+from paraservo_viz.sim.batch import random_initial_poses, simulate_batch
 
 
 def main() -> None:
-    svd_us = min(timeit.repeat(lambda a=np.random.default_rng(0).normal(size=(6, 6)): np.linalg.svd(a, full_matrices=False), number=20000, repeat=5)) / 20000 * 1e6
+    svd_us = (
+        min(
+            timeit.repeat(
+                lambda a=np.random.default_rng(0).normal(size=(6, 6)): np.linalg.svd(a, full_matrices=False),
+                number=20000,
+                repeat=5,
+            )
+        )
+        / 20000
+        * 1e6
+    )
     sc = Scenario.paper().replace(noise_px=0.0, stop_tolerance=0.0)  # nobody stops: every run takes every step
     sim = Simulator(sc)
     single = min(timeit.repeat(sim.step, number=500, repeat=5)) / 500 * 1e6

@@ -37,8 +37,8 @@ import gc
 import time
 
 from paraservo_viz import Scenario
-from paraservo_viz.recording import DEFAULT_CAPACITY, rss_mb
-from paraservo_viz.session import ServoSession
+from paraservo_viz.live.recording import DEFAULT_CAPACITY, rss_mb
+from paraservo_viz.live.session import ServoSession
 
 CHUNKS = 10  # chunks per block, each followed by a reference chunk
 
@@ -69,9 +69,13 @@ def run(steps: int, block: int, capacity: int) -> None:
     s = ServoSession(Scenario.paper(), capacity=capacity)
     ref = ServoSession(Scenario.paper(), capacity=1000)
     rss_session = rss_mb()
-    print(f"capacity {capacity} rows ({capacity * row_bytes(s) / 2**20:.0f} MB of arrays, allocated lazily); "
-          f"RSS {rss0:.0f} MB before the sessions, {rss_session:.0f} MB after creating them")
-    print(f"{'steps':>8} {'steps/s':>8} {'CPU steps/s':>12} {'x ref':>6} {'RSS MB':>7} {'recorded':>9} {'dropped':>8} {'positions() ms':>15}")
+    print(
+        f"capacity {capacity} rows ({capacity * row_bytes(s) / 2**20:.0f} MB of arrays, allocated lazily); "
+        f"RSS {rss0:.0f} MB before the sessions, {rss_session:.0f} MB after creating them"
+    )
+    print(
+        f"{'steps':>8} {'steps/s':>8} {'CPU steps/s':>12} {'x ref':>6} {'RSS MB':>7} {'recorded':>9} {'dropped':>8} {'positions() ms':>15}"
+    )
     rows: list[tuple[float, float, float]] = []
     decimations: list[int] = []
     done = 0
@@ -101,14 +105,21 @@ def run(steps: int, block: int, capacity: int) -> None:
         t1 = time.perf_counter()
         s.camera_positions()
         pos_ms = 1e3 * (time.perf_counter() - t1)
-        print(f"{done:>8} {rate:>8.0f} {cpu_rate:>12.0f} {norm:>6.3f} {rss_mb():>7.0f} {st.recorded:>9} {done - st.recorded:>8} {pos_ms:>15.2f}", flush=True)
+        print(
+            f"{done:>8} {rate:>8.0f} {cpu_rate:>12.0f} {norm:>6.3f} {rss_mb():>7.0f} {st.recorded:>9} {done - st.recorded:>8} {pos_ms:>15.2f}",
+            flush=True,
+        )
     first, last = rows[0], rows[-1]
-    print(f"last block / first block: steps/s {last[0] / first[0]:.3f}, CPU steps/s {last[1] / first[1]:.3f}, "
-          f"x ref {last[2] / first[2]:.3f} (x ref min/max over blocks {min(r[2] for r in rows) / max(r[2] for r in rows):.3f})")
+    print(
+        f"last block / first block: steps/s {last[0] / first[0]:.3f}, CPU steps/s {last[1] / first[1]:.3f}, "
+        f"x ref {last[2] / first[2]:.3f} (x ref min/max over blocks {min(r[2] for r in rows) / max(r[2] for r in rows):.3f})"
+    )
     print(f"RSS growth over the run: {rss_mb() - rss_session:+.0f} MB")
     if decimations:
-        print(f"decimation at steps: {', '.join(str(k) for k in decimations)} (full at {capacity} rows; "
-              f"each drops {dropped_per_decimation(capacity)} older samples)")
+        print(
+            f"decimation at steps: {', '.join(str(k) for k in decimations)} (full at {capacity} rows; "
+            f"each drops {dropped_per_decimation(capacity)} older samples)"
+        )
     else:
         print(f"decimation: none ({done} steps do not exceed the {capacity}-row capacity)")
     warnings = [w for w in s.state().warnings if "dropped" in w]
@@ -121,8 +132,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=100_000, help="servo steps per run (default 100000)")
     ap.add_argument("--block", type=int, default=10_000, help="steps per table row (default 10000)")
-    ap.add_argument("--capacity", type=int, nargs="+", default=[DEFAULT_CAPACITY, 20_000],
-                    help=f"recording capacities, one run each (default: the app's {DEFAULT_CAPACITY}, then 20000)")
+    ap.add_argument(
+        "--capacity",
+        type=int,
+        nargs="+",
+        default=[DEFAULT_CAPACITY, 20_000],
+        help=f"recording capacities, one run each (default: the app's {DEFAULT_CAPACITY}, then 20000)",
+    )
     a = ap.parse_args()
     if a.steps < 1 or a.block < CHUNKS or min(a.capacity) < 4:
         ap.error(f"--steps must be >= 1, --block >= {CHUNKS}, --capacity >= 4")

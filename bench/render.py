@@ -22,12 +22,14 @@ import cv2
 import numpy as np
 
 from paraservo_viz import ParaCatadioptricCamera, Scenario, simulate
-from paraservo_viz.camera import HORIZON_RADIUS_PX
-from paraservo_viz.lines import Lines, normalize_pluecker
-from paraservo_viz.measurement import measure_features
-from paraservo_viz.render import FIGURE_STYLE, RenderStyle, encode_jpeg, format_status, render_image
-from paraservo_viz.se3 import pose_to_matrix
-from paraservo_viz.image_features import measure_features_from_image
+from paraservo_viz.core.camera import HORIZON_RADIUS_PX
+from paraservo_viz.core.lines import Lines, normalize_pluecker
+from paraservo_viz.core.se3 import pose_to_matrix
+from paraservo_viz.imaging.draw import encode_jpeg
+from paraservo_viz.imaging.image_features import measure_features_from_image
+from paraservo_viz.imaging.omni import format_status, render_image
+from paraservo_viz.imaging.style import FIGURE_STYLE, RenderStyle
+from paraservo_viz.sensors.noise import measure_features
 
 
 def camera_for(size: int, p: float = 0.025) -> ParaCatadioptricCamera:
@@ -56,7 +58,9 @@ def median_ms(fn, repeats: int) -> float:
     return 1e3 * statistics.median(times)
 
 
-def bench_case(n_lines: int, size: int, repeats: int, style: RenderStyle = RenderStyle()) -> tuple[float, float, float, float]:
+def bench_case(
+    n_lines: int, size: int, repeats: int, style: RenderStyle = RenderStyle()
+) -> tuple[float, float, float, float]:
     paper = Scenario.paper()
     lines = paper.lines if n_lines == 3 else ten_lines(paper)
     sc = paper.replace(lines=lines, camera=camera_for(size))
@@ -70,14 +74,18 @@ def bench_case(n_lines: int, size: int, repeats: int, style: RenderStyle = Rende
     status = format_status(120, float(traj.error_norm[120]), float(traj.cond[120]))
 
     def render() -> np.ndarray:
-        return render_image(cam, (n_c, u_c), style=style, desired=desired, measurement=meas, feature_trails=trails, status_text=status)
+        return render_image(
+            cam, (n_c, u_c), style=style, desired=desired, measurement=meas, feature_trails=trails, status_text=status
+        )
 
     t0 = time.perf_counter()
     img = render()
     first = 1e3 * (time.perf_counter() - t0)
     r = median_ms(render, repeats)
     e = median_ms(lambda: encode_jpeg(img, 80), repeats)
-    m = median_ms(lambda: measure_features_from_image(cam, n_c, u_c, np.random.default_rng(1), noise_px=1.0), max(repeats // 4, 5))
+    m = median_ms(
+        lambda: measure_features_from_image(cam, n_c, u_c, np.random.default_rng(1), noise_px=1.0), max(repeats // 4, 5)
+    )
     return first, r, e, m
 
 
@@ -87,12 +95,16 @@ def main() -> None:
     args = ap.parse_args()
     cv2.setNumThreads(1)
     print(f"OpenCV {cv2.__version__}, 1 thread, median of {args.repeats} runs")
-    print(f"{'lines':>5} {'image':>9} {'style':>7} | {'1st frame':>9} {'render':>8} {'jpeg q80':>8} {'render+jpeg':>11} | {'image feats':>11}")
+    print(
+        f"{'lines':>5} {'image':>9} {'style':>7} | {'1st frame':>9} {'render':>8} {'jpeg q80':>8} {'render+jpeg':>11} | {'image feats':>11}"
+    )
     cases = [(3, 800, "default"), (10, 800, "default"), (3, 1600, "default"), (10, 1600, "default"), (3, 800, "figure")]
     for n_lines, size, name in cases:
         style = FIGURE_STYLE if name == "figure" else RenderStyle()
         first, r, e, m = bench_case(n_lines, size, args.repeats, style)
-        print(f"{n_lines:>5} {size:>4}x{size:<4} {name:>7} | {first:8.2f}  {r:7.2f}  {e:7.2f}  {r + e:10.2f}  | {m:10.2f}   (ms)")
+        print(
+            f"{n_lines:>5} {size:>4}x{size:<4} {name:>7} | {first:8.2f}  {r:7.2f}  {e:7.2f}  {r + e:10.2f}  | {m:10.2f}   (ms)"
+        )
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ import timeit
 import numpy as np
 
 from paraservo_viz import Lines, Scenario, Simulator, simulate
-from paraservo_viz.se3 import cross
+from paraservo_viz.core.se3 import cross
 
 
 def best_us(fn, number: int, repeat: int = 5) -> float:
@@ -35,7 +35,9 @@ def scenario_with(n_lines: int) -> Scenario:
 
 
 def main() -> None:
-    svd_us = best_us(lambda a=np.random.default_rng(0).normal(size=(6, 6)): np.linalg.svd(a, full_matrices=False), 20000)
+    svd_us = best_us(
+        lambda a=np.random.default_rng(0).normal(size=(6, 6)): np.linalg.svd(a, full_matrices=False), 20000
+    )
     print(f"reference: one 6x6 SVD = {svd_us:.1f} us\n")
     print(f"{'lines':>6} {'us/iteration':>14} {'x SVD':>8} {'noisy us/it':>12}")
     for n_lines in (3, 10, 100):
@@ -55,8 +57,10 @@ def main() -> None:
             tr = simulate(sc)
             times.append(time.perf_counter() - t0)
         te, re = tr.final_pose_error
-        print(f"paper scenario, {label}: {len(tr)} steps in {min(times):.3f} s "
-              f"({min(times) / len(tr) * 1e6:.1f} us/step incl. recording); final error {te:.2e} m, {re:.2e} rad")
+        print(
+            f"paper scenario, {label}: {len(tr)} steps in {min(times):.3f} s "
+            f"({min(times) / len(tr) * 1e6:.1f} us/step incl. recording); final error {te:.2e} m, {re:.2e} rad"
+        )
 
 
 if __name__ == "__main__":

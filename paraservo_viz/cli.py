@@ -9,57 +9,39 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 import sys
-import tempfile
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
+from .console import EXIT_BAD_INPUT, Parser, log_path, setup_logging
 from .errors import ParaservoError
 
 log = logging.getLogger("paraservo_viz")
-EXIT_BAD_INPUT = 2
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit 2) instead of usage dumps."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise ParaservoError(f"{self.prog}: {message} (see --help)")
-
-
-def log_path() -> Path:
-    """Where details of errors go: $PARASERVO_LOG, else <tmp>/paraservo-viz.log."""
-    return Path(os.environ.get("PARASERVO_LOG", Path(tempfile.gettempdir()) / "paraservo-viz.log"))
-
-
-def setup_logging() -> None:
-    if any(isinstance(h, logging.FileHandler) for h in log.handlers):
-        return
-    try:
-        h: logging.Handler = logging.FileHandler(log_path())
-    except OSError:
-        h = logging.NullHandler()
-    h.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
-    log.addHandler(h)
-    log.setLevel(logging.INFO)
 
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
     p.add_argument("--noise", type=float, metavar="PX", help="image noise amplitude [px] (paper: 1)")
     p.add_argument("--seed", type=int, help="random seed of the noise")
-    p.add_argument("--mode", choices=("current", "desired", "mean", "all"), help="interaction matrix used by the law ('all': basin only)")
+    p.add_argument(
+        "--mode",
+        choices=("current", "desired", "mean", "all"),
+        help="interaction matrix used by the law ('all': basin only)",
+    )
     p.add_argument("--gain", type=float, metavar="G", help="constant gain lambda [1/s]")
     p.add_argument("--dt", type=float, metavar="S", help="control period [s]")
-    p.add_argument("--features", choices=("analytic", "image"), help="feature source: the model (+ noisy arc points) or the rendered image")
+    p.add_argument(
+        "--features",
+        choices=("analytic", "image"),
+        help="feature source: the model (+ noisy arc points) or the rendered image",
+    )
 
 
 def scenario_from_args(args: argparse.Namespace):
     """The scenario named by --scenario with the command-line overrides applied (validated)."""
     from .control import ControlLaw
-    from .scenario import resolve_scenario
+    from .sim import resolve_scenario
 
     sc = resolve_scenario(args.scenario)
     changes: dict = {}
@@ -110,14 +92,15 @@ def _progress_printer() -> Callable[[int, int, float], None]:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .export import format_from_path, write_trajectory
-    from .simulation import simulate
+    from .imaging import make_sensor
+    from .sim import simulate
 
     if args.steps is not None and args.steps < 1:
         raise ParaservoError(f"--steps must be >= 1, got {args.steps}")
     if args.out:
         format_from_path(args.out)
     sc = scenario_from_args(args)
-    tr = simulate(sc, progress=_progress_printer())
+    tr = simulate(sc, sensor=make_sensor(sc), progress=_progress_printer())
     if sys.stderr.isatty():
         print("\r", end="", file=sys.stderr)
     for ev in tr.events:
@@ -133,16 +116,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     else:
         print(
             f"{sc.name}: {summary['steps']} steps ({summary['time']:.2f} s simulated), {summary['stop_reason']}\n"
-            f"final |e| = {summary['final_error_norm']:.3e}, translation error = {summary['translation_error_m']:.3e} m, "
-            f"rotation error = {summary['rotation_error_rad']:.3e} rad"
-            + (f"\nwrote {args.out}" if args.out else "")
+            f"final |e| = {summary['final_error_norm']:.3e}, "
+            f"translation error = {summary['translation_error_m']:.3e} m, "
+            f"rotation error = {summary['rotation_error_rad']:.3e} rad" + (f"\nwrote {args.out}" if args.out else "")
         )
     return 0
 
 
 def _simulate_or_reason(scenario, sensor):
     """(trajectory, None) or (None, why) when the run cannot even start (e.g. desired image lacks a line)."""
-    from .simulation import simulate
+    from .sim import simulate
 
     try:
         return simulate(scenario, sensor=sensor), None
@@ -151,12 +134,13 @@ def _simulate_or_reason(scenario, sensor):
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .basin import make_sensor
+    from .imaging import make_sensor
+    from .sensors import CAMERAS
 
     sc = scenario_from_args(args)
     rows = {}
-    for camera in ("omni", "perspective"):
-        tr, why = _simulate_or_reason(sc, make_sensor(camera, sc, args.fov))
+    for camera in CAMERAS:
+        tr, why = _simulate_or_reason(sc, make_sensor(sc, camera, args.fov))
         if tr is None:
             rows[camera] = {"steps": 0, "stop_reason": why, "converged": False}
             continue
@@ -167,8 +151,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"scenario": sc.name, "fov_deg": args.fov, **rows}))
         return 0
-    print(f"{sc.name}: omnidirectional (paracatadioptric) vs perspective (fov {args.fov:g} deg), same lines, poses and law")
-    fields = [("steps", "{}"), ("converged", "{}"), ("final_error_norm", "{:.3e}"), ("translation_error_m", "{:.3e}"), ("rotation_error_rad", "{:.3e}")]
+    print(
+        f"{sc.name}: omnidirectional (paracatadioptric) vs perspective (fov {args.fov:g} deg), "
+        "same lines, poses and law"
+    )
+    fields = [
+        ("steps", "{}"),
+        ("converged", "{}"),
+        ("final_error_norm", "{:.3e}"),
+        ("translation_error_m", "{:.3e}"),
+        ("rotation_error_rad", "{:.3e}"),
+    ]
     print(f"{'':22}{'omni':>18}{'perspective':>18}")
     for name, fmt in fields:
         cells = [fmt.format(rows[c][name]) if name in rows[c] else "-" for c in ("omni", "perspective")]
@@ -179,15 +172,25 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_basin(args: argparse.Namespace) -> int:
-    from .basin import BasinConfig, run_basin, write_csv, write_rates_csv
-    from .charts import heatmaps, rate_curves, write_png
     from .control import INTERACTION_MODES
+    from .imaging.charts import heatmaps, rate_curves, write_png
+    from .sensors import CAMERAS
+    from .sim.basin import BasinConfig, run_basin, write_csv, write_rates_csv
 
     sc = scenario_from_args(args)
-    cameras = ("omni", "perspective") if args.camera == "both" else (args.camera,)
+    cameras = CAMERAS if args.camera == "both" else (args.camera,)
     modes = INTERACTION_MODES if args.mode == "all" else (args.mode or sc.control.interaction,)
-    cfg = BasinConfig(samples=args.samples, max_translation=args.max_translation, max_rotation=args.max_rotation,
-                      cameras=cameras, modes=modes, seed=args.seed if args.seed is not None else 0, fov_deg=args.fov, steps=args.steps, bins=args.bins)
+    cfg = BasinConfig(
+        samples=args.samples,
+        max_translation=args.max_translation,
+        max_rotation=args.max_rotation,
+        cameras=cameras,
+        modes=modes,
+        seed=args.seed if args.seed is not None else 0,
+        fov_deg=args.fov,
+        steps=args.steps,
+        bins=args.bins,
+    )
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -222,10 +225,13 @@ def _progress_bar() -> Callable[[int, int], None]:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from .render import FIGURE_STYLE, RenderStyle, encode_png, render_scenario
-    from .scenario import check_pose
-    from .se3 import pose_to_matrix
-    from .simulation import simulate
+    from .core.se3 import pose_to_matrix
+    from .imaging import make_sensor
+    from .imaging.draw import encode_png
+    from .imaging.omni import render_scenario
+    from .imaging.style import FIGURE_STYLE, RenderStyle
+    from .sim import simulate
+    from .sim.scenario import check_pose
 
     sc = scenario_from_args(args)
     if args.pose == "initial":
@@ -236,10 +242,14 @@ def cmd_render(args: argparse.Namespace) -> int:
         try:
             values = [float(v) for v in args.pose.split(",")]
         except ValueError:
-            raise ParaservoError(f"--pose must be initial, desired or 6 comma-separated numbers, got {args.pose!r}") from None
+            raise ParaservoError(
+                f"--pose must be initial, desired or 6 comma-separated numbers, got {args.pose!r}"
+            ) from None
         pose = check_pose(values, "--pose")
-    traj = simulate(sc) if args.trajectory else None
-    img = render_scenario(sc, pose_to_matrix(pose), trajectory=traj, style=FIGURE_STYLE if traj is not None else RenderStyle())
+    traj = simulate(sc, sensor=make_sensor(sc)) if args.trajectory else None
+    img = render_scenario(
+        sc, pose_to_matrix(pose), trajectory=traj, style=FIGURE_STYLE if traj is not None else RenderStyle()
+    )
     try:
         Path(args.out).write_bytes(encode_png(img))
     except OSError as exc:
@@ -249,8 +259,8 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="paraservo-viz", description="Paracatadioptric visual servoing from lines")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = Parser(prog="paraservo-viz", description="Paracatadioptric visual servoing from lines")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     p = sub.add_parser("simulate", help="run the servo headless and print a summary")
     _add_scenario_args(p)
     p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations")

@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ParaservoError
-from .scenario import Scenario
-from .simulation import Trajectory
+from .sim import Scenario, Trajectory
+from .version import __version__
 
 FORMAT = "paraservo-viz trajectory"
 VERSION = 1
@@ -39,9 +39,23 @@ def csv_columns(n_lines: int) -> list[str]:
 def trajectory_table(tr: Trajectory) -> np.ndarray:
     """All per-step values as one (K, columns) float array, in :func:`csv_columns` order."""
     K = len(tr)
-    return np.column_stack(
-        [tr.t, tr.pose.reshape(K, 6), tr.twist.reshape(K, 6), tr.s, tr.error, tr.error_norm, tr.rank, tr.cond, tr.gain]
-    ) if K else np.zeros((0, len(csv_columns(len(tr.s_star) // 2))))
+    return (
+        np.column_stack(
+            [
+                tr.t,
+                tr.pose.reshape(K, 6),
+                tr.twist.reshape(K, 6),
+                tr.s,
+                tr.error,
+                tr.error_norm,
+                tr.rank,
+                tr.cond,
+                tr.gain,
+            ]
+        )
+        if K
+        else np.zeros((0, len(csv_columns(len(tr.s_star) // 2))))
+    )
 
 
 def _json_float(x: float) -> float | str:
@@ -49,8 +63,6 @@ def _json_float(x: float) -> float | str:
 
 
 def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
-    from . import __version__
-
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -86,7 +98,11 @@ def to_npz(tr: Trajectory, scenario: Scenario | None = None) -> bytes:
     buf = io.BytesIO()
     arrays = {name: np.asarray(getattr(tr, name)) for name in Trajectory.ARRAYS}
     np.savez_compressed(
-        buf, **arrays, s_star=tr.s_star, final_pose=tr.final_pose, desired_pose=tr.desired_pose,
+        buf,
+        **arrays,
+        s_star=tr.s_star,
+        final_pose=tr.final_pose,
+        desired_pose=tr.desired_pose,
         metadata=np.array(json.dumps(metadata(tr, scenario))),
     )
     return buf.getvalue()

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs everything the tests need and runs the whole suite (README: "Run every test").
+# Installs everything the tests need, lints (ruff) and runs the whole suite (README: "Run every test").
 # As root on Debian it also installs Chromium for the browser tests (apt); elsewhere it expects
 # /usr/bin/chromium or $PARASERVO_CHROMIUM to exist.
 set -euo pipefail
@@ -8,4 +8,5 @@ if [ ! -x "${PARASERVO_CHROMIUM:-/usr/bin/chromium}" ] && [ "$(id -u)" = 0 ] && 
   apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null
 fi
 python -m pip install -q -e ".[test]"
+python -m ruff check .
 exec python -m pytest "$@"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from paraservo_viz.se3 import cross
+from paraservo_viz.core.se3 import cross
 
 
 def random_lines(rng: np.random.Generator, count: int) -> tuple[np.ndarray, np.ndarray]:

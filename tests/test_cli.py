@@ -3,7 +3,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from paraservo_viz.export import read_table
@@ -12,7 +11,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def cli(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "paraservo_viz", *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "paraservo_viz", *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
 def test_simulate_json_summary(tmp_path):
@@ -28,7 +29,22 @@ def test_simulate_json_summary(tmp_path):
 
 
 def test_simulate_options_are_applied(tmp_path):
-    r = cli("simulate", "--scenario", str(ROOT / "assets" / "paper_scenario.json"), "--mode", "desired", "--gain", "2", "--dt", "0.01", "--steps", "30", "--json", "--seed", "3")
+    r = cli(
+        "simulate",
+        "--scenario",
+        str(ROOT / "assets" / "paper_scenario.json"),
+        "--mode",
+        "desired",
+        "--gain",
+        "2",
+        "--dt",
+        "0.01",
+        "--steps",
+        "30",
+        "--json",
+        "--seed",
+        "3",
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["steps"] == 30 and s["time"] == pytest.approx(0.3)
@@ -58,7 +74,7 @@ def test_human_summary():
 def test_bad_input_exits_2_with_one_line(args, words):
     r = cli(*args)
     assert r.returncode == 2
-    lines = [l for l in r.stderr.splitlines() if not l.startswith("note:")]
+    lines = [ln for ln in r.stderr.splitlines() if not ln.startswith("note:")]
     assert len(lines) == 1 and words in lines[0], r.stderr
     assert "Traceback" not in r.stderr
 
@@ -90,7 +106,26 @@ def test_basin_writes_csv_and_png(tmp_path):
     import cv2
 
     out = tmp_path / "b"
-    args = ("basin", "--samples", "40", "--max-translation", "0.2", "--max-rotation", "0.5", "--camera", "both", "--bins", "3", "--steps", "2500", "--out", str(out), "--json", "--seed", "4")
+    args = (
+        "basin",
+        "--samples",
+        "40",
+        "--max-translation",
+        "0.2",
+        "--max-rotation",
+        "0.5",
+        "--camera",
+        "both",
+        "--bins",
+        "3",
+        "--steps",
+        "2500",
+        "--out",
+        str(out),
+        "--json",
+        "--seed",
+        "4",
+    )
     r = cli(*args)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
@@ -108,12 +143,15 @@ def test_basin_writes_csv_and_png(tmp_path):
     assert json.loads(r2.stdout) == d
 
 
-@pytest.mark.parametrize("args, words", [
-    (["basin", "--samples", "0"], "samples"),
-    (["basin", "--max-rotation", "5"], "max-rotation"),
-    (["compare", "--fov", "500"], "fov"),
-    (["simulate", "--mode", "all"], "only for the basin"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["basin", "--samples", "0"], "samples"),
+        (["basin", "--max-rotation", "5"], "max-rotation"),
+        (["compare", "--fov", "500"], "fov"),
+        (["simulate", "--mode", "all"], "only for the basin"),
+    ],
+)
 def test_bad_batch_options(args, words):
     r = cli(*args)
     assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr

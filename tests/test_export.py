@@ -5,6 +5,7 @@ import pytest
 
 from paraservo_viz import simulate
 from paraservo_viz.export import csv_columns, read_table, trajectory_table, write_trajectory
+from paraservo_viz.sim.scenario_file import scenario_from_dict
 
 
 @pytest.fixture(scope="module")
@@ -38,11 +39,11 @@ def test_json_metadata(run, tmp_path):
     path = tmp_path / "t.json"
     write_trajectory(tr, path, sc)
     d = json.loads(path.read_text())
-    from paraservo_viz import Scenario, __version__
+    from paraservo_viz import __version__
 
     assert d["package_version"] == __version__
     assert d["scenario"]["name"] == "paper"
-    assert Scenario.from_dict(d["scenario"]).to_dict() == sc.to_dict()
+    assert scenario_from_dict(d["scenario"]).to_dict() == sc.to_dict()
     assert d["summary"]["steps"] == 120
     assert np.allclose(d["s_star"], tr.s_star)
 

@@ -17,8 +17,8 @@ import pytest
 import viser
 import websockets
 
-from paraservo_viz.recording import Recorder, rss_mb
-from paraservo_viz.session import ServoSession
+from paraservo_viz.live.recording import Recorder, rss_mb
+from paraservo_viz.live.session import ServoSession
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -147,7 +147,13 @@ def _start_app(*args: str) -> tuple[subprocess.Popen, int]:
     sock.bind(("127.0.0.1", 0))
     port = sock.getsockname()[1]
     sock.close()
-    p = subprocess.Popen([sys.executable, str(ROOT / "app.py"), "--port", str(port), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    p = subprocess.Popen(
+        [sys.executable, str(ROOT / "app.py"), "--port", str(port), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
     deadline = time.monotonic() + 60
     line = ""
     while time.monotonic() < deadline:
@@ -176,10 +182,14 @@ def test_signal_stops_cleanly_and_frees_the_port(sig):
 def test_binds_loopback_by_default_and_warns_otherwise():
     p, port = _start_app()
     try:
-        conns = subprocess.run(["ss", "-ltnH"], capture_output=True, text=True).stdout if Path("/usr/bin/ss").exists() or Path("/bin/ss").exists() else ""
+        conns = (
+            subprocess.run(["ss", "-ltnH"], capture_output=True, text=True).stdout
+            if Path("/usr/bin/ss").exists() or Path("/bin/ss").exists()
+            else ""
+        )
         if conns:
-            mine = [l for l in conns.splitlines() if f":{port} " in l]
-            assert mine and all("127.0.0.1:" in l for l in mine)
+            mine = [ln for ln in conns.splitlines() if f":{port} " in ln]
+            assert mine and all("127.0.0.1:" in ln for ln in mine)
     finally:
         p.send_signal(signal.SIGINT)
         p.communicate(timeout=20)
@@ -189,13 +199,18 @@ def test_binds_loopback_by_default_and_warns_otherwise():
     assert "no authentication" in err
 
 
-@pytest.mark.parametrize("args, words", [
-    (["--scenario", "/nope.json"], "cannot read"),
-    (["--port", "70000"], "--port"),
-    (["--bogus"], "unrecognized"),
-    (["--scene-hz", "0"], "--scene-hz"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--scenario", "/nope.json"], "cannot read"),
+        (["--port", "70000"], "--port"),
+        (["--bogus"], "unrecognized"),
+        (["--scene-hz", "0"], "--scene-hz"),
+    ],
+)
 def test_app_bad_arguments(args, words):
-    r = subprocess.run([sys.executable, str(ROOT / "app.py"), *args], capture_output=True, text=True, cwd=ROOT, timeout=60)
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "app.py"), *args], capture_output=True, text=True, cwd=ROOT, timeout=60
+    )
     assert r.returncode == 2
     assert words in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr

@@ -6,31 +6,39 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import threading
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import viser
 
-from ..session import ServoSession
+from ..imaging.charts import rate_curves
+from ..live.session import ServoSession
+from ..sensors import CAMERAS
+from ..sim import scenario_from_json
+from ..sim.basin import BasinConfig, run_basin
 
 log = logging.getLogger("paraservo_viz.app")
 
 
 def basin_job(scenario_json: str, config: dict[str, Any]) -> tuple[np.ndarray, dict[str, float]]:
     """Run in the worker process: (rate-curves chart RGB, success rate per camera/mode)."""
-    from ..basin import BasinConfig, run_basin
-    from ..charts import rate_curves
-    from ..scenario import Scenario
-
-    res = run_basin(Scenario.from_json(scenario_json), BasinConfig(**config))
+    res = run_basin(scenario_from_json(scenario_json), BasinConfig(**config))
     return rate_curves(res, width=760, height=330), res.summary()
 
 
 class BasinPanel:
     """Controls, a background job and its result image."""
 
-    def __init__(self, gui: viser.GuiApi, session: ServoSession, notify: Callable[..., None], guard: Callable[[Callable[..., Any]], Callable[..., Any]], fov_deg: Callable[[], float]) -> None:
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        session: ServoSession,
+        notify: Callable[..., None],
+        guard: Callable[[Callable[..., Any]], Callable[..., Any]],
+        fov_deg: Callable[[], float],
+    ) -> None:
         self.session = session
         self._notify = notify
         self._fov_deg = fov_deg  # the app's perspective field of view, read at each run
@@ -42,8 +50,16 @@ class BasinPanel:
         self.max_r = gui.add_number("max rotation [rad]", 0.6, min=0.01, max=3.14, step=0.01)
         self.cameras = gui.add_dropdown("cameras", ("both", "omni", "perspective"), initial_value="both")
         self.run = gui.add_button("Run basin map")
-        self.status = gui.add_markdown("Random initial poses around the desired one; success = converged within 1 mm and 0.1 deg, every line kept in view.")
-        self.image = gui.add_image(np.full((330, 760, 3), 255, np.uint8), label="success rate vs initial displacement", format="png", visible=False)
+        self.status = gui.add_markdown(
+            "Random initial poses around the desired one; success = converged within 1 mm and 0.1 deg, "
+            "every line kept in view."
+        )
+        self.image = gui.add_image(
+            np.full((330, 760, 3), 255, np.uint8),
+            label="success rate vs initial displacement",
+            format="png",
+            visible=False,
+        )
         self.run.on_click(guard(self._start))
 
     def _start(self, event: Any) -> None:
@@ -59,17 +75,17 @@ class BasinPanel:
             "samples": int(self.samples.value),
             "max_translation": float(self.max_t.value),
             "max_rotation": float(self.max_r.value),
-            "cameras": ("omni", "perspective") if self.cameras.value == "both" else (self.cameras.value,),
+            "cameras": CAMERAS if self.cameras.value == "both" else (self.cameras.value,),
             "modes": (self.session.scenario.control.interaction,),
             "fov_deg": fov,
             "steps": 2000,
         }
-        from ..basin import BasinConfig
-
         BasinConfig(**config)  # bad values are refused here (ScenarioError -> the app's message)
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
-        self.status.content = f"running {config['samples']} samples x {len(config['cameras'])} camera(s) in the background..."
+        self.status.content = (
+            f"running {config['samples']} samples x {len(config['cameras'])} camera(s) in the background..."
+        )
         self._future = self._pool.submit(basin_job, self.session.scenario.to_json(), config)
         self._future.add_done_callback(self._done)
 

@@ -8,8 +8,8 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from ..render import line_colors
-from ..session import ServoSession
+from ..imaging.style import line_colors
+from ..live.session import ServoSession
 
 #: Points per chart (the recording is decimated for display; the export has every step).
 PLOT_POINTS = 600
@@ -22,7 +22,8 @@ X_SCALE = {"x": uplot.Scale(time=False, auto=True)}
 
 
 def _hex(rgb: np.ndarray) -> str:
-    return "#%02x%02x%02x" % tuple(int(v) for v in rgb)
+    r, g, b = (int(v) for v in rgb)
+    return f"#{r:02x}{g:02x}{b:02x}"
 
 
 class Plots:
@@ -47,14 +48,31 @@ class Plots:
         for i in range(n_lines):
             err_series.append(uplot.Series(label=f"e{i + 1}x", stroke=colors[i], width=1.5))
             err_series.append(uplot.Series(label=f"e{i + 1}y", stroke=colors[i], width=1.5, dash=(5, 4)))
-        self.errors = self.gui.add_uplot((x,) * (1 + 2 * n_lines), tuple(err_series), title="feature errors s - s* [1/m] (Fig. 5)", scales=X_SCALE, aspect=1.6)
-        v_series = [uplot.Series(label="t [s]")] + [uplot.Series(label=f"v{a} [m/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)]
-        self.v = self.gui.add_uplot((x,) * 4, tuple(v_series), title="translational velocity [m/s] (Fig. 4a)", scales=X_SCALE, aspect=1.8)
-        w_series = [uplot.Series(label="t [s]")] + [uplot.Series(label=f"w{a} [rad/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)]
-        self.w = self.gui.add_uplot((x,) * 4, tuple(w_series), title="rotational velocity [rad/s] (Fig. 4b)", scales=X_SCALE, aspect=1.8)
+        self.errors = self.gui.add_uplot(
+            (x,) * (1 + 2 * n_lines),
+            tuple(err_series),
+            title="feature errors s - s* [1/m] (Fig. 5)",
+            scales=X_SCALE,
+            aspect=1.6,
+        )
+        v_series = [uplot.Series(label="t [s]")] + [
+            uplot.Series(label=f"v{a} [m/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
+        ]
+        self.v = self.gui.add_uplot(
+            (x,) * 4, tuple(v_series), title="translational velocity [m/s] (Fig. 4a)", scales=X_SCALE, aspect=1.8
+        )
+        w_series = [uplot.Series(label="t [s]")] + [
+            uplot.Series(label=f"w{a} [rad/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
+        ]
+        self.w = self.gui.add_uplot(
+            (x,) * 4, tuple(w_series), title="rotational velocity [rad/s] (Fig. 4b)", scales=X_SCALE, aspect=1.8
+        )
         self.norm = self.gui.add_uplot(
-            (x, np.ones(2)), (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
-            title="|s - s*| (log scale)", scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)}, aspect=1.8,
+            (x, np.ones(2)),
+            (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
+            title="|s - s*| (log scale)",
+            scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)},
+            aspect=1.8,
         )
         self._handles = [self.errors, self.v, self.w, self.norm]
         self._n_lines = n_lines

@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import threading
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import viser
 import viser.transforms as vtf
 
-from ..lines import closest_point
-from ..measurement import sample_visible_arc
-from ..mesh import camera_body_mesh, mirror_mesh
-from ..render import line_colors
-from ..scenario import Scenario
-from ..se3 import inverse, pose_to_matrix
-from ..session import SessionState
+from ..core.arcs import sample_visible_arc
+from ..core.lines import closest_point
+from ..core.se3 import inverse, pose_to_matrix
+from ..imaging.mesh import camera_body_mesh, mirror_mesh
+from ..imaging.style import line_colors
+from ..live.session import SessionState
+from ..sim import Scenario
 
 #: Half length [m] drawn of an infinite line.
 LINE_HALF_LENGTH = 2.5
@@ -55,7 +55,13 @@ def line_segments_world(scenario: Scenario) -> np.ndarray:
 class Scene3D:
     """Handles of the 3D scene; :meth:`update` moves what the servo moved."""
 
-    def __init__(self, server: viser.ViserServer, scenario: Scenario, on_desired_drag: Callable[[np.ndarray, viser.ClientHandle | None], None], sensor_scale: float = 1.0) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        scenario: Scenario,
+        on_desired_drag: Callable[[np.ndarray, viser.ClientHandle | None], None],
+        sensor_scale: float = 1.0,
+    ) -> None:
         self.server = server
         #: Display-only magnification of the sensor (mirror, body, ghost, frame axes) about its
         #: focus: the paper's mirror (a_p = 5 cm) is a few pixels wide beside metre-long lines.
@@ -97,24 +103,63 @@ class Scene3D:
         colors = line_colors(len(scenario.lines))
         segs = line_segments_world(scenario)
         self.lines = sc.add_line_segments(
-            "/lines", points=segs.astype(np.float32), colors=np.repeat(vertex_colors(colors)[:, None, :], 2, axis=1),
-            thickness=4.0, thickness_units="screen",
+            "/lines",
+            points=segs.astype(np.float32),
+            colors=np.repeat(vertex_colors(colors)[:, None, :], 2, axis=1),
+            thickness=4.0,
+            thickness_units="screen",
         )
         wxyz, pos = world_pose(pose_to_matrix(scenario.initial_pose))
-        self.camera = sc.add_frame("/camera", axes_length=3 * cam.a_p, axes_radius=0.1 * cam.a_p, wxyz=wxyz, position=pos)
+        self.camera = sc.add_frame(
+            "/camera", axes_length=3 * cam.a_p, axes_radius=0.1 * cam.a_p, wxyz=wxyz, position=pos
+        )
         mirror = mirror_mesh(cam)
         body = camera_body_mesh(cam)
         self.mirror = sc.add_mesh_trimesh("/camera/mirror", mirror)
         self.body = sc.add_mesh_trimesh("/camera/body", body)
         dwxyz, dpos = world_pose(pose_to_matrix(scenario.desired_pose))
-        self.desired = sc.add_frame("/desired", axes_length=3 * cam.a_p, axes_radius=0.06 * cam.a_p, wxyz=dwxyz, position=dpos)
-        self.ghost = sc.add_mesh_simple("/desired/ghost", mirror.vertices, mirror.faces, color=(120, 220, 140), opacity=0.35, side="double")
-        self.gizmo = sc.add_transform_controls("/desired_gizmo", scale=0.25, wxyz=dwxyz, position=dpos, depth_test=False)
+        self.desired = sc.add_frame(
+            "/desired", axes_length=3 * cam.a_p, axes_radius=0.06 * cam.a_p, wxyz=dwxyz, position=dpos
+        )
+        self.ghost = sc.add_mesh_simple(
+            "/desired/ghost", mirror.vertices, mirror.faces, color=(120, 220, 140), opacity=0.35, side="double"
+        )
+        self.gizmo = sc.add_transform_controls(
+            "/desired_gizmo", scale=0.25, wxyz=dwxyz, position=dpos, depth_test=False
+        )
         self.gizmo.on_update(self._gizmo_moved)
-        self.trajectory = sc.add_spline_catmull_rom("/trajectory", points=np.array([pos, pos]), color=(250, 200, 60), thickness=3.0, thickness_units="screen")
-        self.planes = sc.add_mesh_simple("/planes", np.zeros((3, 3), np.float32), np.array([[0, 1, 2]]), color=(150, 180, 255), opacity=0.18, side="double", visible=False)
-        self.curves = sc.add_line_segments("/camera/curves", points=np.zeros((1, 2, 3), np.float32), colors=(255, 255, 255), thickness=3.0, thickness_units="screen", visible=False)
-        self._handles = [self.lines, self.camera, self.mirror, self.body, self.desired, self.ghost, self.gizmo, self.trajectory, self.planes, self.curves]
+        self.trajectory = sc.add_spline_catmull_rom(
+            "/trajectory", points=np.array([pos, pos]), color=(250, 200, 60), thickness=3.0, thickness_units="screen"
+        )
+        self.planes = sc.add_mesh_simple(
+            "/planes",
+            np.zeros((3, 3), np.float32),
+            np.array([[0, 1, 2]]),
+            color=(150, 180, 255),
+            opacity=0.18,
+            side="double",
+            visible=False,
+        )
+        self.curves = sc.add_line_segments(
+            "/camera/curves",
+            points=np.zeros((1, 2, 3), np.float32),
+            colors=(255, 255, 255),
+            thickness=3.0,
+            thickness_units="screen",
+            visible=False,
+        )
+        self._handles = [
+            self.lines,
+            self.camera,
+            self.mirror,
+            self.body,
+            self.desired,
+            self.ghost,
+            self.gizmo,
+            self.trajectory,
+            self.planes,
+            self.curves,
+        ]
         self._segments = segs
         self._colors = colors
         self._a_p = cam.a_p

@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import cv2
 import numpy as np
@@ -31,13 +32,19 @@ import pytest
 from playwright.sync_api import Browser, Locator, Page, sync_playwright
 
 from paraservo_viz.app import AppConfig, ServoApp
-from paraservo_viz.scenario import Scenario
+from paraservo_viz.sim.scenario import Scenario
 
 CHROMIUM = os.environ.get("PARASERVO_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
 ]
 VIEWPORT = {"width": 1280, "height": 800}
 SCENE_HZ = 1.0
@@ -148,7 +155,9 @@ class Ui:
     # -- reading the page
     def status_step(self) -> int | None:
         """The step counter of the status markdown as the page shows it."""
-        m = self.page.evaluate(r"() => document.body.innerText.match(/(running|paused)\*{0,2} \(x[\d.]+\) - step (\d+), t = /)")
+        m = self.page.evaluate(
+            r"() => document.body.innerText.match(/(running|paused)\*{0,2} \(x[\d.]+\) - step (\d+), t = /)"
+        )
         return int(m[2]) if m else None
 
     def status_text(self) -> str:
@@ -158,7 +167,9 @@ class Ui:
             return p ? p.innerText.trim() : ''; }""")
 
     def image_src(self) -> str | None:
-        return self.page.evaluate("() => { const i = document.querySelector(\"img[src^='blob:']\"); return i ? i.src : null; }")
+        return self.page.evaluate(
+            "() => { const i = document.querySelector(\"img[src^='blob:']\"); return i ? i.src : null; }"
+        )
 
     def start_counting_images(self) -> None:
         """Start logging the distinct blob: srcs of the omni image (every change, via a MutationObserver)."""
@@ -269,7 +280,7 @@ def open_ui(browser: Browser, app: ServoApp) -> Iterator[Callable[[str], Ui]]:
         return ui
 
     yield _open
-    for ui, ctx in opened:
+    for _ui, ctx in opened:
         try:
             ctx.close()
         except Exception:

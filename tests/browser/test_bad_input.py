@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from paraservo_viz.scenario import Scenario
+from paraservo_viz.sim.scenario import Scenario
 
 
 @pytest.fixture
@@ -93,11 +93,15 @@ def test_desired_rotation_over_pi_is_refused(app, ui, recorded):
 def test_malformed_upload_is_refused(app, ui, recorded):
     ui.expand_folder("Scenario and export", "Download trajectory")
     upload = ui.page.locator("input[type=file]")
-    upload.set_input_files(files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b'{"version": 1, "lines": [ oops'}])
+    upload.set_input_files(
+        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b'{"version": 1, "lines": [ oops'}]
+    )
     assert_refused(ui, "broken.json: malformed JSON", recorded)
     ui.shot("bad_03_malformed_upload")
     bad = json.loads(Scenario.paper().to_json())
     bad["control"]["gain"] = float("nan")  # json.dumps writes NaN, which Python's json would read back
-    upload.set_input_files(files=[{"name": "nan_gain.json", "mimeType": "application/json", "buffer": json.dumps(bad).encode()}])
+    upload.set_input_files(
+        files=[{"name": "nan_gain.json", "mimeType": "application/json", "buffer": json.dumps(bad).encode()}]
+    )
     assert_refused(ui, "nan_gain.json: control.gain", recorded)
     assert_alive(ui, recorded)

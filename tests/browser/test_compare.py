@@ -16,9 +16,8 @@ import cv2
 import numpy as np
 import pytest
 
-from paraservo_viz.perspective import PerspectiveLineSensor, image_segment
 from paraservo_viz.sensors import OmniLineSensor
-from paraservo_viz.simulation import segments_in_camera
+from paraservo_viz.sensors.perspective import PerspectiveLineSensor, image_segment
 
 PERSPECTIVE = "perspective image"
 BASIN_IMAGE = "success rate vs initial displacement"
@@ -107,7 +106,7 @@ def lost_lines(app, camera) -> list[int]:
     st = app.session.state()
     sc = st.scenario
     n, u = sc.lines.in_camera(st.cMo)
-    _, seen = image_segment(camera, n, u, segments_in_camera(st.cMo, sc.lines.segments))
+    _, seen = image_segment(camera, n, u, sc.lines.segments_in(st.cMo))
     return [int(i) for i in np.flatnonzero(~seen)]
 
 
@@ -181,7 +180,9 @@ def test_perspective_image_shows_updates_and_marks_lost_lines(app, ui):
 def test_servo_camera_switch_lost_line_pause_and_back(app, ui):
     omni_star = app.session.state().s_star.copy()
     ui.select("servo camera", "perspective")
-    ui.wait(lambda: isinstance(app.session.sensor, PerspectiveLineSensor), what="the session's sensor to be perspective")
+    ui.wait(
+        lambda: isinstance(app.session.sensor, PerspectiveLineSensor), what="the session's sensor to be perspective"
+    )
     sensor = app.session.sensor
     assert sensor.camera.fov_deg == 100.0 and sensor.camera.image_size == app.session.scenario.camera.image_size
     st = app.session.state()
@@ -197,7 +198,9 @@ def test_servo_camera_switch_lost_line_pause_and_back(app, ui):
     ui.wait(lambda: app.session.state().k == 1, what="one perspective step")
     st = app.session.state()
     assert st.message is None and st.recorded == 1
-    np.testing.assert_array_equal(app.session.recent("s_star", 1)[0], st.s_star)  # recorded against the (rho, theta) target
+    np.testing.assert_array_equal(
+        app.session.recent("s_star", 1)[0], st.s_star
+    )  # recorded against the (rho, theta) target
     ui.wait(lambda: ui.status_step() == 1, what="the page to show step 1")
     gui_image(ui, PERSPECTIVE).scroll_into_view_if_needed()
     ui.shot("compare_04_servo_perspective")
@@ -221,8 +224,10 @@ def test_servo_camera_switch_lost_line_pause_and_back(app, ui):
     st = app.session.state()
     assert not st.running and st.k == 1 and st.recorded == 1  # no step taken, the recording kept
     assert f"step 1: paused: {first}" in app.session.trajectory().events
-    ui.wait(lambda: ui.status_text().startswith("paused") and f"paused: {first}" in ui.status_text(),
-            what="the page to show 'paused' and the reason")
+    ui.wait(
+        lambda: ui.status_text().startswith("paused") and f"paused: {first}" in ui.status_text(),
+        what="the page to show 'paused' and the reason",
+    )
     gui_image(ui, PERSPECTIVE).scroll_into_view_if_needed()
     ui.shot("compare_05_lost_line_paused")
 
@@ -241,7 +246,10 @@ def test_servo_camera_switch_lost_line_pause_and_back(app, ui):
     ui.wait(lambda: app.session.state().k >= 60, what="the omni servo to run 60 steps")
     st = app.session.state()
     assert st.running and st.message is None and st.last.error_norm < app.session.trajectory().error_norm[0]
-    ui.wait(lambda: ui.status_text().startswith("running") and "lost" not in ui.status_text(), what="the page to show the run")
+    ui.wait(
+        lambda: ui.status_text().startswith("running") and "lost" not in ui.status_text(),
+        what="the page to show the run",
+    )
     gui_image(ui, "omnidirectional image").scroll_into_view_if_needed()
     ui.shot("compare_06_back_to_omni_running")
 
@@ -295,7 +303,10 @@ def test_basin_map_runs_beside_the_live_servo(app, ui):
     ui.button("Run basin map").click()
     ui.wait(lambda: app.basin.busy, what="the basin job to start")
     job = app.basin._future
-    ui.wait(lambda: "running 20 samples x 2 camera(s) in the background" in page.inner_text("body"), what="the page to show the job")
+    ui.wait(
+        lambda: "running 20 samples x 2 camera(s) in the background" in page.inner_text("body"),
+        what="the page to show the job",
+    )
 
     # A second click while the job runs: "Busy", and no second job.
     ui.button("Run basin map").click()
@@ -319,7 +330,9 @@ def test_basin_map_runs_beside_the_live_servo(app, ui):
     rate = (k1 - k0) / (t1 - t0)
     step_seen = [t for (t, k), (_, k_next) in zip(samples, samples[1:]) if k_next > k]
     longest = max(np.diff(step_seen), default=0.0)
-    print(f"\n[basin] job ran {t1 - t0:.1f} s more after the Busy check; servo {rate:.1f} steps/s; longest wait between observed steps {longest:.2f} s")
+    print(
+        f"\n[basin] job ran {t1 - t0:.1f} s more after the Busy check; servo {rate:.1f} steps/s; longest wait between observed steps {longest:.2f} s"
+    )
     assert app.session.state().running
     assert rate > 25.0, f"the servo made only {rate:.1f} steps/s while the basin job ran (real time: 50)"
     workers = list((app.basin._pool._processes or {}).values())
@@ -329,7 +342,10 @@ def test_basin_map_runs_beside_the_live_servo(app, ui):
     chart = gui_image(ui, BASIN_IMAGE)
     chart.wait_for(state="visible")
     assert app.basin.image.visible
-    ui.wait(lambda: np.array_equal(shown_image(ui, BASIN_IMAGE)[1], app.basin.image.image), what="the page's chart to be the server's")
+    ui.wait(
+        lambda: np.array_equal(shown_image(ui, BASIN_IMAGE)[1], app.basin.image.image),
+        what="the page's chart to be the server's",
+    )
     want = app.basin.status.content
     m = re.fullmatch(r"success rate: omni/current (\d+)%, perspective/current (\d+)%", want)
     assert m, want

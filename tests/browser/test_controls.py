@@ -9,8 +9,8 @@ import numpy as np
 import viser.transforms as vtf
 
 from paraservo_viz.app.scene import world_pose
+from paraservo_viz.core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from paraservo_viz.export import csv_columns, read_table, trajectory_table
-from paraservo_viz.se3 import inverse, matrix_to_pose, pose_to_matrix
 
 
 def error_norm(app) -> float:
@@ -34,7 +34,9 @@ def test_run_pause_step(app, ui):
     time.sleep(0.5)  # 25 loop periods: nothing may happen
     st = app.session.state()
     assert st.k == k and st.recorded == k and not st.running
-    ui.wait(lambda: ui.status_step() == k and ui.status_text().startswith("paused"), what=f"the page to show paused at {k}")
+    ui.wait(
+        lambda: ui.status_step() == k and ui.status_text().startswith("paused"), what=f"the page to show paused at {k}"
+    )
     ui.page.get_by_text("translational velocity [m/s] (Fig. 4a)").scroll_into_view_if_needed()
     ui.shot("controls_01b_plots")
 
@@ -111,11 +113,13 @@ def test_uploaded_gain_beyond_the_slider_is_shown_and_kept(app, ui):
     """A scenario's gain of 12 1/s (valid, above the slider's 5) is shown as 12, not clamped, and
     changing the interaction mode from the page keeps 12 in force."""
     from paraservo_viz.control import ControlLaw
-    from paraservo_viz.scenario import Scenario
+    from paraservo_viz.sim.scenario import Scenario
 
     fast = Scenario.paper().replace(control=ControlLaw(gain=12.0), name="fast")
     ui.expand_folder("Scenario and export", "Download trajectory")
-    ui.page.locator("input[type=file]").set_input_files(files=[{"name": "fast.json", "mimeType": "application/json", "buffer": fast.to_json().encode()}])
+    ui.page.locator("input[type=file]").set_input_files(
+        files=[{"name": "fast.json", "mimeType": "application/json", "buffer": fast.to_json().encode()}]
+    )
     ui.wait(lambda: app.session.scenario.name == "fast", what="the upload to load")
     box = ui.row_inputs("gain lambda [1/s]").last
     ui.wait(lambda: box.input_value() == "12", what="the gain box to show 12")
@@ -150,7 +154,10 @@ def test_gizmo_update_message_sets_the_desired_pose(app, ui):
     t_box = ui.row_inputs("t* [m]")
     want = app.session.scenario.desired_pose[:3]
     assert not np.allclose(want, st0.scenario.desired_pose[:3], atol=0.01)
-    ui.wait(lambda: np.allclose([float(t_box.nth(i).input_value()) for i in range(3)], want, atol=0.0051), what=f"t* boxes to show {want}")
+    ui.wait(
+        lambda: np.allclose([float(t_box.nth(i).input_value()) for i in range(3)], want, atol=0.0051),
+        what=f"t* boxes to show {want}",
+    )
     # the image is redrawn with the new desired conics (a new frame although the servo is paused)
     assert st0.revision < app.session.state().revision
     # and the desired ghost (/desired) follows the gizmo in the page's 3D scene (moved by the
@@ -168,9 +175,16 @@ def test_gizmo_mouse_drag_sets_the_desired_pose(app, ui):
     cam = app.server.get_clients()[ui.client_id].camera
     cam.look_at = tuple(gpos)
     cam.position = tuple(gpos + np.array([0.35, -0.45, -0.30]))
-    ui.wait(lambda: np.allclose(ui.page.evaluate("() => window.__viserMutable.camera.position.toArray()"),
-                                ui.page.evaluate("() => new Promise(r => setTimeout(() => r(window.__viserMutable.camera.position.toArray()), 150))"), atol=1e-5),
-            what="the camera to settle")
+    ui.wait(
+        lambda: np.allclose(
+            ui.page.evaluate("() => window.__viserMutable.camera.position.toArray()"),
+            ui.page.evaluate(
+                "() => new Promise(r => setTimeout(() => r(window.__viserMutable.camera.position.toArray()), 150))"
+            ),
+            atol=1e-5,
+        ),
+        what="the camera to settle",
+    )
     ui.rendered()
     scale = 0.25  # Scene3D's gizmo scale
     (ox, oy) = ui.project("/desired_gizmo")
@@ -216,8 +230,12 @@ def test_typed_desired_pose_sets_s_star(app, ui):
     assert not np.allclose(app.session.state().s_star, st0.s_star)
     # the desired frame and the gizmo moved in the page's 3D scene
     _, pos = world_pose(app.session.state().cdMo)
-    ui.wait(lambda: np.allclose(ui.page.evaluate("() => window.__viserMutable.nodePoseData['/desired_gizmo'].position"), pos, atol=1e-6),
-            what="the gizmo to move")
+    ui.wait(
+        lambda: np.allclose(
+            ui.page.evaluate("() => window.__viserMutable.nodePoseData['/desired_gizmo'].position"), pos, atol=1e-6
+        ),
+        what="the gizmo to move",
+    )
     ui.shot("controls_09_typed_pose")
 
 

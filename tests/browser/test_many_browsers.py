@@ -43,13 +43,14 @@ from __future__ import annotations
 import statistics
 import time
 import urllib.request
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import viser
 from websockets.sync.client import connect as ws_connect
 
-from paraservo_viz.recording import rss_mb
+from paraservo_viz.live.recording import rss_mb
 
 SPEED = 10.0  # the slider's maximum: 500 steps/s with the paper's dt = 0.02 s
 WINDOW = 2.0  # s, one rate-measurement window
@@ -145,7 +146,13 @@ def follow_the_run(pages) -> None:
     def following(u) -> bool:
         n, state, speed, step = summary(u)
         n0, _, _, step0 = start[u.name]
-        return state == "running" and speed == SPEED and n > n0 and step is not None and step > (step0 if step0 is not None else -1)
+        return (
+            state == "running"
+            and speed == SPEED
+            and n > n0
+            and step is not None
+            and step > (step0 if step0 is not None else -1)
+        )
 
     wait_all(pages, following, f"the page to follow the run at x{SPEED:g}")
 
@@ -170,7 +177,7 @@ class Window:
         self.rate = (self.k[-1] - self.k[0]) / (self.b - self.a)  # servo steps/s
         self.sent = (app.frames_sent - f0) / (self.b - self.a)  # images/s the viewer sent
 
-    def page_figures(self, events: dict, nominal: float, until: "Window | None" = None) -> tuple[float, float, int, int]:
+    def page_figures(self, events: dict, nominal: float, until: Window | None = None) -> tuple[float, float, int, int]:
         """One page's logs over this window (or from it to the end of ``until``): (images/s,
         max staleness of its status step [s of servo], most steps it showed ahead of the
         server, status updates shown)."""
@@ -210,7 +217,9 @@ def http_seconds(app) -> float:
 
 def ws_first_message_seconds(app) -> float:
     t0 = time.monotonic()
-    with ws_connect(f"ws://127.0.0.1:{app.port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30) as ws:
+    with ws_connect(
+        f"ws://127.0.0.1:{app.port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30
+    ) as ws:
         assert len(ws.recv(timeout=30)) > 0
     return time.monotonic() - t0
 
@@ -287,7 +296,9 @@ def test_five_browsers_share_the_servo_and_keep_its_rate(app, open_ui):
     # 4. close four pages: the fifth goes on
     for u in pages[:4]:
         u.page.context.close()
-    wait_for(lambda: not ({u.client_id for u in pages[:4]} & set(app.server.get_clients())), what="four pages to disconnect")
+    wait_for(
+        lambda: not ({u.client_id for u in pages[:4]} & set(app.server.get_clients())), what="four pages to disconnect"
+    )
     last = pages[4]
     assert last.client_id in app.server.get_clients()
     wa = Window(app, 2 * WINDOW)  # one longer window: a single figure, so less burst noise
@@ -312,11 +323,14 @@ def test_five_browsers_share_the_servo_and_keep_its_rate(app, open_ui):
         f"ratio 5 pages / baseline (0-1 page): {ratio5:.3f} (per window {fl([w.rate / base for w in w5], 3)}); "
         f"after closing 4: {wa.rate / base:.3f}",
         f"images/s sent by the server: 0 pages {w0.sent:.1f}, 1 page {w1.sent:.1f}, 5 pages {fl([w.sent for w in w5])}, after closing 4: {wa.sent:.1f}",
-        f"images/s reaching each page: 1 page {fig1[0]:.1f}; 5 pages, per window " + "; ".join(fl([f[0] for f in w]) for w in fig5)
+        f"images/s reaching each page: 1 page {fig1[0]:.1f}; 5 pages, per window "
+        + "; ".join(fl([f[0] for f in w]) for w in fig5)
         + f", over the 3 {fl([f[0] for f in all5])}; last page alone {fig_after[0]:.1f}",
         f"status updates shown during the 5-page windows: {[f[3] for f in all5]}; last page alone: {fig_after[3]}",
-        "status staleness [s of servo]: 1 page " + f"{fig1[1]:.2f} (bound {bound:.2f}); 5 pages "
-        + "; ".join(fl([f[1] for f in w], 2) for w in fig5) + f" (bound {bound:.2f}); last page alone {fig_after[1]:.2f} (bound {bound:.2f}); "
+        "status staleness [s of servo]: 1 page "
+        + f"{fig1[1]:.2f} (bound {bound:.2f}); 5 pages "
+        + "; ".join(fl([f[1] for f in w], 2) for w in fig5)
+        + f" (bound {bound:.2f}); last page alone {fig_after[1]:.2f} (bound {bound:.2f}); "
         f"most steps a page showed ahead of the server (<= 0: never): {max(f[2] for f in all5 + [fig1, fig_after])}",
         f"page connect [s]: {fl(connect_s)} (page 1 while running, 2-5 paused); with 5 pages streaming: "
         f"HTTP {http_s:.2f} s, websocket first message {ws_s:.2f} s; Pause clicked in page 3: session paused after {pause_s:.2f} s "
@@ -331,7 +345,9 @@ def test_five_browsers_share_the_servo_and_keep_its_rate(app, open_ui):
     assert ratio5 >= MIN_RATE_RATIO, text
     assert wa.rate / base >= MIN_RATE_RATIO, text
     # every page: new images and new status steps while the five stream, and alone at the end
-    assert all(f[0] >= MIN_PAGE_FPS and f[3] >= 1 for f in all5) and fig_after[0] >= MIN_PAGE_FPS and fig_after[3] >= 1, text
+    assert (
+        all(f[0] >= MIN_PAGE_FPS and f[3] >= 1 for f in all5) and fig_after[0] >= MIN_PAGE_FPS and fig_after[3] >= 1
+    ), text
     assert max(f[2] for f in all5 + [fig1, fig_after]) <= 0, text  # never ahead of the server
     assert fig1[1] <= bound and max(f[1] for f in all5) <= bound and fig_after[1] <= bound, text
     assert http_s <= MAX_HTTP_S and ws_s <= MAX_WS_S and click_to_pause_s <= MAX_CLICK_S, text

@@ -7,8 +7,7 @@ import time
 import numpy as np
 
 from paraservo_viz.app.scene import world_pose
-from paraservo_viz.render import line_colors
-
+from paraservo_viz.imaging.style import line_colors
 
 BACKGROUND = np.array([20, 20, 20])  # viser's dark-theme canvas background
 
@@ -34,7 +33,9 @@ def test_page_connects_and_3d_view_renders_lines_and_sensor(app, ui):
     counts = [int(color_mask(scene, ui.displayed_rgb(c)).sum()) for c in colours]
     # Each line is a 4 px wide, >= 150 px long stroke in the default view. (Before the colour
     # fix in app/scene.py the lines came out pastel and none of these colours was found.)
-    assert all(n >= 400 for n in counts), f"pixels per line colour {counts} (expected {[tuple(ui.displayed_rgb(c)) for c in colours]})"
+    assert all(n >= 400 for n in counts), (
+        f"pixels per line colour {counts} (expected {[tuple(ui.displayed_rgb(c)) for c in colours]})"
+    )
     # ... and nowhere else than on the strokes: the colours are not spread over the view.
     assert sum(counts) < 0.05 * scene.shape[0] * scene.shape[1]
 
@@ -61,7 +62,7 @@ def test_page_connects_and_3d_view_renders_lines_and_sensor(app, ui):
     with_mesh = ui.canvas_rgb()
     ui.shot("view_02_sensor_close")
     x0, x1, y0, y1 = int(cx) - 150, int(cx) + 150, int(cy) - 120, int(cy) + 200
-    box = with_mesh[max(y0, 0):y1, max(x0, 0):min(x1, left)]
+    box = with_mesh[max(y0, 0) : y1, max(x0, 0) : min(x1, left)]
     non_bg = np.any(np.abs(box.astype(int) - BACKGROUND) > 25, axis=-1)
     assert non_bg.mean() > 0.3, f"only {non_bg.mean():.0%} of the sensor box differs from the background"
 
@@ -69,14 +70,19 @@ def test_page_connects_and_3d_view_renders_lines_and_sensor(app, ui):
     app.scene.mirror.visible = False
     app.scene.body.visible = False
     try:
-        ui.wait(lambda: not page.evaluate("() => window.__viserMutable.nodeRefFromName['/camera/mirror'].visible"), what="mirror hidden")
+        ui.wait(
+            lambda: not page.evaluate("() => window.__viserMutable.nodeRefFromName['/camera/mirror'].visible"),
+            what="mirror hidden",
+        )
         ui.rendered()
         without = ui.canvas_rgb()
         ui.shot("view_03_sensor_hidden")
     finally:
         app.scene.mirror.visible = True
         app.scene.body.visible = True
-    changed = np.any(np.abs(with_mesh.astype(int) - without.astype(int)) > 30, axis=-1)[max(y0, 0):y1, max(x0, 0):min(x1, left)]
+    changed = np.any(np.abs(with_mesh.astype(int) - without.astype(int)) > 30, axis=-1)[
+        max(y0, 0) : y1, max(x0, 0) : min(x1, left)
+    ]
     assert changed.sum() > 5000, f"hiding the sensor mesh changed only {changed.sum()} pixels"
 
 
@@ -103,7 +109,9 @@ def test_omni_image_streams_while_running(app, ui):
     ui.shot("view_04_running")
     vp = ui.page.viewport_size
     text = ", ".join(f"{r:.1f}/s (server sent {s:.1f}/s)" for r, s in rates)
-    ui.artifact("image_rate.txt").write_text(f"viewport {vp['width']}x{vp['height']}, scene_hz {app.config.scene_hz:g}: images reaching the page per 2.5 s window: {text}\n")
+    ui.artifact("image_rate.txt").write_text(
+        f"viewport {vp['width']}x{vp['height']}, scene_hz {app.config.scene_hz:g}: images reaching the page per 2.5 s window: {text}\n"
+    )
     print(f"\n[image rate] {text}")
     assert app.session.state().running
     assert ui.image_src() != src0
@@ -126,7 +134,7 @@ def test_two_browsers_share_one_simulation(app, open_ui):
     a.wait(lambda: not app.session.state().running, what="pause")
     k = app.session.state().k
     for u in (a, b):
-        a.wait(lambda: u.status_step() == k, what=f"{u.name} to show step {k}")
+        a.wait(lambda u=u: u.status_step() == k, what=f"{u.name} to show step {k}")
     a.shot("view_05_two_browsers_a")
     b.shot("view_06_two_browsers_b")
 

@@ -1,0 +1,45 @@
+"""The app's configuration (frozen), slider ranges and built-in scenario presets."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..control import AdaptiveGain, ControlLaw
+from ..sim import Scenario
+
+
+@dataclass(frozen=True)
+class AppConfig:
+    """Server and viewer settings (rates in Hz)."""
+
+    host: str = "127.0.0.1"
+    port: int = 8080
+    scenario: str = "paper"
+    #: above 30 so that 30 images/s reach a page that drops a few (bench/app_stream.py)
+    image_fps: float = 40.0
+    scene_hz: float = 10.0
+    plot_hz: float = 4.0
+    jpeg_quality: int = 75
+    autostart: bool = False
+    sensor_scale: float = 5.0
+
+
+#: Slider ranges of the gain [1/s] and the noise [px]; a scenario's value outside is shown by
+#: widening the slider to it (never clamped: the control shows what the servo uses).
+GAIN_RANGE = (0.05, 5.0)
+NOISE_RANGE = (0.0, 5.0)
+
+
+def presets() -> dict[str, Callable[[], Scenario]]:
+    """Built-in scenarios of the preset menu."""
+    return {
+        "paper (Section 4, 1 px noise)": Scenario.paper,
+        "paper, noise-free": lambda: Scenario.paper().replace(noise_px=0.0, name="paper noise-free"),
+        "paper, desired L* (mode desired)": lambda: Scenario.paper().replace(
+            control=ControlLaw(interaction="desired"), name="paper desired"
+        ),
+        "paper, adaptive gain": lambda: Scenario.paper().replace(
+            control=ControlLaw(gain=AdaptiveGain()), name="paper adaptive"
+        ),
+    }

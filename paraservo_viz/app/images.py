@@ -1,0 +1,81 @@
+"""What the viewer draws from a session state: the omni and perspective images and the status
+texts (no viser here: the app pushes them)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..imaging.omni import format_status, render_image
+from ..imaging.perspective import render_perspective
+from ..imaging.style import RenderStyle
+from ..live.session import ServoSession, SessionState
+from ..sensors import PerspectiveCamera, PerspectiveLineSensor
+
+#: Trail of feature points drawn in the image (last steps, decimated).
+TRAIL_STEPS = 4000
+TRAIL_POINTS = 400
+
+
+def omni_image(session: ServoSession, state: SessionState, style: RenderStyle) -> np.ndarray:
+    """The omnidirectional image of a session state, with every overlay."""
+    sc = state.scenario
+    n_c, u_c = sc.lines.in_camera(state.cMo)
+    desired = sc.lines.in_camera(state.cdMo)
+    trails = None
+    if state.recorded > 1:
+        s = session.recent("s", TRAIL_STEPS)
+        idx = np.unique(np.linspace(0, len(s) - 1, min(len(s), TRAIL_POINTS)).astype(int))
+        trails = s[idx].reshape(len(idx), len(n_c), 2)
+    measurement = state.last.measurement if state.last is not None else None
+    return render_image(
+        sc.camera,
+        (n_c, u_c),
+        style=style,
+        desired=desired,
+        measurement=measurement,
+        feature_trails=trails,
+        segments_c=sc.lines.segments_in(state.cMo),
+        status_text=status_line(state),
+    )
+
+
+def perspective_image(session: ServoSession, state: SessionState, fallback: PerspectiveCamera) -> np.ndarray:
+    """What a perspective camera at the same pose sees (lost lines marked): the servo camera when
+    it is the perspective one, else ``fallback``."""
+    sc = state.scenario
+    sensor = session.sensor
+    cam = sensor.camera if isinstance(sensor, PerspectiveLineSensor) else fallback
+    return render_perspective(
+        cam,
+        sc.lines.in_camera(state.cMo),
+        desired=sc.lines.in_camera(state.cdMo),
+        segments_c=sc.lines.segments_in(state.cMo),
+        desired_segments_c=sc.lines.segments_in(state.cdMo),
+        status_text=status_line(state),
+    )
+
+
+def status_line(state: SessionState) -> str:
+    """The image's status line: step, |e|, cond(L), t."""
+    last = state.last
+    if last is None:
+        return f"step {state.k}   {state.message or ''}"
+    return format_status(state.k, last.error_norm, last.control.pinv.cond, f"t = {state.t:.2f} s")
+
+
+def status_markdown(state: SessionState, pose_error: tuple[float, float]) -> str:
+    """The panel's status text (markdown): run state, |e|, rank, cond, lambda, pose error, warnings."""
+    te, re = pose_error
+    last = state.last
+    run = "running" if state.running else "paused"
+    lines = [f"**{run}** (x{state.speed:g}) - step {state.k}, t = {state.t:.2f} s, {state.recorded} recorded"]
+    if last is not None:
+        lines.append(
+            f"|e| = {last.error_norm:.3e}, rank(L) = {last.control.pinv.rank}, cond(L) = {last.control.pinv.cond:.3g}, "
+            f"lambda = {last.control.gain:.3g}; pose error {te * 1000:.2f} mm, {np.degrees(re):.3f} deg"
+        )
+    if state.message:
+        lines.append(f"**{state.message}**")
+    for w in state.warnings:
+        lines.append(f"warning: {w}")
+    return "  \n".join(lines)

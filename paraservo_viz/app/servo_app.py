@@ -1,0 +1,485 @@
+"""The viser app: :class:`ServoApp`, the GUI, its callbacks and the viewer loop.
+
+``ServoApp`` wires a :class:`~paraservo_viz.live.session.ServoSession` (the servo, shared by every
+browser) to a viser server: the 3D scene (:mod:`.scene`), the live omnidirectional image, the
+controls and the live plots (:mod:`.plots`). A viewer thread draws at ``AppConfig.image_fps``;
+the servo loop runs in its own thread, so a slow browser never slows the servo.
+Every GUI callback is guarded: bad input gives a visible one-line message, never a traceback,
+and the running session is left as it was.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import viser
+
+from ..control import INTERACTION_MODES, AdaptiveGain
+from ..core.se3 import matrix_to_pose
+from ..errors import ParaservoError, ScenarioError
+from ..export import EXPORT_FORMATS, export_bytes
+from ..imaging import make_sensor
+from ..imaging.draw import encode_png
+from ..imaging.style import RenderStyle
+from ..live.session import SPEED_RANGE, ServoSession, SessionState
+from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
+from ..sim import Scenario, resolve_scenario, scenario_from_json
+from ..sim.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
+from .basin_panel import BasinPanel
+from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
+from .images import omni_image, perspective_image, status_markdown
+from .plots import Plots
+from .scene import MAX_TRAJECTORY_POINTS, Scene3D
+
+log = logging.getLogger("paraservo_viz.app")
+
+
+class ServoApp:
+    """The running app: ``app = ServoApp(AppConfig()); app.start(); ...; app.stop()``."""
+
+    def __init__(self, config: AppConfig = AppConfig(), scenario: Scenario | None = None) -> None:
+        self.config = config
+        self.session = ServoSession(scenario if scenario is not None else resolve_scenario(config.scenario))
+        self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
+        self.style = RenderStyle()
+        self._stop = threading.Event()
+        self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
+        self._viewer: threading.Thread | None = None
+        self._lock = threading.Lock()  # guards the GUI mirror of the scenario (no feedback loops)
+        self.frames_sent = 0
+        self._scene_revision = -1
+        self._plot_revision = -1
+        self.last_error: str | None = None
+        self._announced: set[str] = set()
+        self._announced_message: str | None = None
+        self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
+        sc = self.session.scenario
+        self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
+        self._build_gui(sc)
+        self.server.on_client_connect(self._client_connected)
+
+    # ---- lifecycle ----------------------------------------------------------------------------
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.config.host if self.config.host not in ("0.0.0.0", "::") else "127.0.0.1"
+        return f"http://{host}:{self.port}"
+
+    def start(self) -> ServoApp:
+        self.session.start_loop()
+        if self.config.autostart:
+            self.session.run()
+        self._viewer = threading.Thread(target=self._view_loop, name="viewer", daemon=True)
+        self._viewer.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        self.basin.shutdown()
+        self.session.stop_loop()
+        if self._viewer is not None:
+            self._viewer.join(2.0)
+        self.server.stop()
+
+    # ---- guarded callbacks --------------------------------------------------------------------
+    def _notify(self, client: viser.ClientHandle | None, title: str, body: str, color: str = "red") -> None:
+        targets = [client] if client is not None else list(self.server.get_clients().values())
+        for c in targets:
+            try:
+                c.add_notification(title, body, auto_close_seconds=8.0, color=color)
+            except Exception:  # a client that just left
+                log.debug("notification to a gone client", exc_info=True)
+
+    def _guard(self, fn: Callable[..., Any], refused: str = "Refused") -> Callable[..., Any]:
+        """Wrap a GUI callback: ParaservoError -> visible one-line message titled ``refused``;
+        anything else is logged. The viewer is woken up to show the effect at once."""
+
+        @functools.wraps(fn)
+        def wrapper(event: Any) -> None:
+            client = getattr(event, "client", None)
+            try:
+                fn(event)
+                self._wake.set()
+            except ParaservoError as exc:
+                self.last_error = str(exc)
+                self._notify(client, refused, str(exc))
+                self._sync_gui()
+            except Exception as exc:
+                log.exception("callback %s failed", fn.__name__)
+                self.last_error = f"internal error: {type(exc).__name__}: {exc}"
+                self._notify(client, "Internal error", f"{type(exc).__name__}: {exc} (details in the log)")
+                self._sync_gui()
+
+        return wrapper
+
+    # ---- GUI ----------------------------------------------------------------------------------
+    def _build_gui(self, sc: Scenario) -> None:
+        gui = self.server.gui
+        g = self._guard
+        w, h = sc.camera.image_size
+        self.image = gui.add_image(
+            np.zeros((h, w, 3), np.uint8),
+            label="omnidirectional image",
+            format="jpeg",
+            jpeg_quality=self.config.jpeg_quality,
+        )
+        self.perspective_image = gui.add_image(
+            np.zeros((h, w, 3), np.uint8),
+            label="perspective image",
+            format="jpeg",
+            jpeg_quality=self.config.jpeg_quality,
+            visible=False,
+        )
+        self.status = gui.add_markdown("starting...")
+        with gui.add_folder("Servo"):
+            self.run_button = gui.add_button("Run", color="green", icon=viser.Icon.PLAYER_PLAY)
+            self.pause_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+            self.step_button = gui.add_button("Step", icon=viser.Icon.PLAYER_TRACK_NEXT)
+            self.reset_button = gui.add_button("Reset", color="red", icon=viser.Icon.REFRESH)
+            self.restart_button = gui.add_button("Restart from current pose")
+            self.speed = gui.add_slider(
+                "speed (x real time)", min=SPEED_RANGE[0], max=SPEED_RANGE[1], step=0.1, initial_value=1.0
+            )
+        with gui.add_folder("Control law"):
+            self.gain = gui.add_slider(
+                "gain lambda [1/s]", min=GAIN_RANGE[0], max=GAIN_RANGE[1], step=0.05, initial_value=0.5
+            )
+            self.adaptive = gui.add_checkbox("adaptive gain (vpAdaptiveGain)", False)
+            self.mode = gui.add_dropdown("interaction matrix", INTERACTION_MODES, initial_value="current")
+            self.vmax = gui.add_number("max |v| [m/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
+            self.wmax = gui.add_number("max |w| [rad/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
+        with gui.add_folder("Sensor"):
+            self.noise = gui.add_slider(
+                "noise [px]", min=NOISE_RANGE[0], max=NOISE_RANGE[1], step=0.1, initial_value=1.0
+            )
+            self.source = gui.add_dropdown("features from", FEATURE_SOURCES, initial_value=FEATURE_SOURCES[0])
+            self.servo_camera = gui.add_dropdown("servo camera", CAMERAS, initial_value="omni")
+            self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
+            self.show_perspective = gui.add_checkbox("show perspective image", False)
+        with gui.add_folder("Desired pose (cMo*)"):
+            self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)
+            self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)
+            self.desired_current = gui.add_button("desired = current")
+            self.desired_paper = gui.add_button("desired = paper r_d")
+        with gui.add_folder("Scenario and export", expand_by_default=False):
+            self.preset = gui.add_dropdown("preset", tuple(presets()), initial_value=tuple(presets())[0])
+            self.load_preset = gui.add_button("Load preset")
+            self.upload = gui.add_upload_button("Upload scenario (JSON)", mime_type="application/json")
+            self.download_scenario = gui.add_button("Download scenario")
+            self.export_format = gui.add_dropdown("trajectory format", EXPORT_FORMATS, initial_value="csv")
+            self.download = gui.add_button("Download trajectory")
+            self.download_png = gui.add_button("Download image (PNG)")
+        with gui.add_folder("Display", expand_by_default=False):
+            self.show_planes = gui.add_checkbox("interpretation planes", False)
+            self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
+            self.show_grid = gui.add_checkbox("elevation grid", True)
+            self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
+            self.sensor_scale = gui.add_slider(
+                "sensor size in 3D (x, display only)",
+                min=1.0,
+                max=20.0,
+                step=1.0,
+                initial_value=self.config.sensor_scale,
+            )
+            self.scene_rate = gui.add_slider(
+                "3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz
+            )
+        self.plots_folder = gui.add_folder("Plots")
+        with self.plots_folder:
+            self.plots = Plots(gui, len(sc.lines))
+        with gui.add_folder("Convergence basin", expand_by_default=False):
+            self.basin = BasinPanel(gui, self.session, self._notify, self._guard, fov_deg=lambda: float(self.fov.value))
+
+        self.run_button.on_click(g(lambda e: self.session.run()))
+        self.pause_button.on_click(g(lambda e: self.session.pause()))
+        self.step_button.on_click(g(lambda e: self.session.step()))
+        self.reset_button.on_click(g(self._reset_clicked))
+        self.restart_button.on_click(g(lambda e: self.session.restart_from_current()))
+        self.speed.on_update(g(self._from_client(lambda e: self.session.set_speed(float(self.speed.value)))))
+        for handle in (self.gain, self.adaptive, self.mode, self.vmax, self.wmax):
+            handle.on_update(g(self._from_client(self._law_changed)))
+        self.noise.on_update(g(self._from_client(self._noise_changed)))
+        self.source.on_update(g(self._from_client(lambda e: self.session.update(feature_source=self.source.value))))
+        self.servo_camera.on_update(g(self._from_client(self._camera_changed)))
+        self.fov.on_update(g(self._from_client(self._camera_changed)))
+        self.show_perspective.on_update(g(self._display_changed))
+        self.desired_t.on_update(g(self._from_client(self._desired_typed)))
+        self.desired_r.on_update(g(self._from_client(self._desired_typed)))
+        self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
+        self.desired_paper.on_click(g(lambda e: self._set_desired(np.array(PAPER_DESIRED_POSE))))
+        self.load_preset.on_click(g(lambda e: self._load(presets()[self.preset.value]())))
+        self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
+        self.download_scenario.on_click(g(self._download_scenario))
+        self.download.on_click(g(self._download_trajectory))
+        self.download_png.on_click(g(self._download_image))
+        for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise, self.sensor_scale):
+            handle.on_update(g(self._display_changed))
+        self._sync_gui()
+
+    @staticmethod
+    def _from_client(fn: Callable[[Any], None]) -> Callable[[Any], None]:
+        """Ignore updates the server made itself (setting ``.value`` runs the callbacks, client=None)."""
+
+        def wrapper(event: Any) -> None:
+            if getattr(event, "client", None) is not None:
+                fn(event)
+
+        wrapper.__name__ = getattr(fn, "__name__", "callback")
+        return wrapper
+
+    def _sync_gui(self) -> None:
+        """Make the controls show the session's scenario (after a refusal, a load or a drag)."""
+        with self._lock:
+            sc = self.session.scenario
+            law = sc.control
+            adaptive = isinstance(law.gain, AdaptiveGain)
+            if not adaptive:
+                g = float(law.gain)
+                self.gain.min, self.gain.max = min(GAIN_RANGE[0], g), max(GAIN_RANGE[1], g)
+                self.gain.value = g
+            self.adaptive.value = adaptive
+            self.mode.value = law.interaction
+            self.vmax.value = law.max_linear_speed or 0.0
+            self.wmax.value = law.max_angular_speed or 0.0
+            self.noise.max = max(NOISE_RANGE[1], sc.noise_px)
+            self.noise.value = sc.noise_px
+            self.source.value = sc.feature_source
+            r = sc.desired_pose
+            self.desired_t.value = tuple(round(float(v), 6) for v in r[:3])
+            self.desired_r.value = tuple(round(float(v), 6) for v in r[3:])
+            sensor = self.session.sensor
+            if isinstance(sensor, PerspectiveLineSensor):
+                self.servo_camera.value = "perspective"
+                self.fov.value = float(sensor.camera.fov_deg)
+            else:
+                self.servo_camera.value = "omni"
+
+    def _law_changed(self, event: Any) -> None:
+        current = self.session.scenario.control.gain
+        gain: float | AdaptiveGain
+        if self.adaptive.value:
+            gain = current if isinstance(current, AdaptiveGain) else AdaptiveGain()
+        elif event.target is self.gain or isinstance(current, AdaptiveGain):
+            gain = float(self.gain.value)
+        else:  # another control changed: the gain in force stays (the slider may lag behind it)
+            gain = float(current)
+        if not isinstance(gain, AdaptiveGain) and not (self.gain.min <= gain <= self.gain.max):
+            # The number box beside the slider sends what is typed (clamped only on blur):
+            # e.g. 1000 1/s at dt = 0.02 s would make the servo explode.
+            raise ScenarioError("gain", f"must be in [{self.gain.min:g}, {self.gain.max:g}] 1/s, got {gain:g}")
+        vmax, wmax = float(self.vmax.value), float(self.wmax.value)
+        if not (np.isfinite(vmax) and np.isfinite(wmax)) or vmax < 0 or wmax < 0:
+            raise ScenarioError("saturation", "max |v| and max |w| must be finite numbers >= 0")
+        law = replace(
+            self.session.scenario.control,
+            gain=gain,
+            interaction=self.mode.value,
+            max_linear_speed=vmax or None,
+            max_angular_speed=wmax or None,
+        )
+        self.session.update(control=law)
+
+    def _noise_changed(self, event: Any) -> None:
+        px = float(self.noise.value)
+        if not (self.noise.min <= px <= self.noise.max):  # the number box sends what is typed
+            raise ScenarioError("noise", f"must be in [{self.noise.min:g}, {self.noise.max:g}] px, got {px:g}")
+        self.session.update(noise_px=px)
+
+    def perspective_camera(self) -> PerspectiveCamera:
+        return PerspectiveCamera(fov_deg=float(self.fov.value), image_size=self.session.scenario.camera.image_size)
+
+    def _camera_changed(self, event: Any) -> None:
+        self.session.set_sensor(make_sensor(self.session.scenario, self.servo_camera.value, float(self.fov.value)))
+        self._display_changed(event)
+
+    def _desired_typed(self, event: Any) -> None:
+        r = np.array([*self.desired_t.value, *self.desired_r.value], dtype=float)
+        self._set_desired(r)
+
+    def _set_desired(self, r: np.ndarray) -> None:
+        r = check_pose(np.asarray(r, dtype=float), "desired pose")
+        self.session.update(desired_pose=r)
+        self.scene.set_gizmo(self.session.state().cdMo)
+        self._sync_gui()
+
+    def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
+        try:
+            self.session.update(desired_pose=matrix_to_pose(cdMo))
+            # The viewer pushes the image that shows the new target first and moves the ghost
+            # at its next pass (see _view_loop).
+            self._wake.set()
+            self._sync_gui()
+        except ParaservoError as exc:
+            self.last_error = str(exc)
+            self._notify(client, "Refused", str(exc))
+            self.scene.set_gizmo(self.session.state().cdMo)
+        except Exception as exc:
+            log.exception("gizmo update failed")
+            self._notify(client, "Internal error", f"{type(exc).__name__}: {exc}")
+
+    def _reset_clicked(self, event: Any) -> None:
+        if self.session.state().recorded == 0 or event.client is None:
+            self.session.reset()
+            return
+        with event.client.gui.add_modal("Reset the run?") as modal:
+            event.client.gui.add_markdown(
+                f"The recording holds {self.session.state().recorded} steps. Reset clears it."
+            )
+            yes = event.client.gui.add_button("Reset and clear the recording", color="red")
+            no = event.client.gui.add_button("Cancel")
+
+            @yes.on_click
+            def _(_: Any) -> None:
+                self.session.reset()
+                modal.close()
+
+            @no.on_click
+            def _(_: Any) -> None:
+                modal.close()
+
+    def _load(self, scenario: Scenario) -> None:
+        old = self.session.scenario
+        self.session.load_scenario(scenario)
+        if (
+            len(scenario.lines) != len(old.lines)
+            or scenario.camera.image_size != old.camera.image_size
+            or scenario.camera is not old.camera
+        ):
+            self.scene.build(scenario)
+            with self.plots_folder:  # else the new charts land at the panel's root
+                self.plots.build(len(scenario.lines))
+        else:
+            self.scene.set_gizmo(self.session.state().cdMo)
+        self._sync_gui()
+
+    def _uploaded(self, event: Any) -> None:
+        f = event.target.value
+        self._load(scenario_from_json(f.content, source=f.name))
+        self._notify(
+            event.client, "Scenario loaded", f"{f.name}: {len(self.session.scenario.lines)} lines", color="green"
+        )
+
+    def _download_scenario(self, event: Any) -> None:
+        sc = self.session.scenario
+        event.client.send_file_download(f"{sc.name}.json", (sc.to_json() + "\n").encode(), save_immediately=True)
+
+    def _download_trajectory(self, event: Any) -> None:
+        fmt = self.export_format.value
+        data = export_bytes(self.session.trajectory(), fmt, self.session.scenario)
+        event.client.send_file_download(f"trajectory.{fmt}", data, save_immediately=True)
+
+    def _download_image(self, event: Any) -> None:
+        event.client.send_file_download(
+            "omni_image.png", encode_png(self.render(self.session.state())), save_immediately=True
+        )
+
+    def _display_changed(self, event: Any) -> None:
+        self.scene.show_planes = bool(self.show_planes.value)
+        self.scene.show_mirror_curves = bool(self.show_curves.value)
+        self.scene.set_sensor_scale(float(self.sensor_scale.value))
+        self.style = replace(
+            self.style,
+            show_grid=bool(self.show_grid.value),
+            show_noise=bool(self.show_noise.value),
+            show_estimated=bool(self.show_noise.value),
+        )
+        self.perspective_image.visible = bool(self.show_perspective.value) or self.servo_camera.value == "perspective"
+        self._scene_revision = -1
+
+    def _client_connected(self, client: viser.ClientHandle) -> None:
+        client.camera.position = (2.2, -2.6, -2.4)
+        client.camera.look_at = (0.0, 0.0, -0.3)
+        client.camera.up_direction = (0.0, 0.0, -1.0)
+
+    # ---- viewer -------------------------------------------------------------------------------
+    def render(self, state: SessionState) -> np.ndarray:
+        """The omnidirectional image of a session state, with every overlay."""
+        return omni_image(self.session, state, self.style)
+
+    def render_perspective(self, state: SessionState) -> np.ndarray:
+        """What a perspective camera at the same pose sees (lost lines marked)."""
+        return perspective_image(self.session, state, self.perspective_camera())
+
+    def _announce(self, state: SessionState) -> None:
+        """Notify every browser when the run pauses itself, and once per run for each kind of
+        warning (a run starts again at step 0)."""
+        if state.k == 0:
+            self._announced.clear()
+        for w in state.warnings:
+            key = w.split(" (")[0]
+            if key not in self._announced:
+                self._announced.add(key)
+                self._notify(None, "Warning", w, color="yellow")
+        if state.message and state.message != self._announced_message:
+            self._notify(None, "Servo paused", state.message, color="red")
+        self._announced_message = state.message
+
+    def _view_loop(self) -> None:
+        """Images at ``image_fps`` (each new session state, at once when the GUI wakes it up);
+        the 3D scene with the status line at the "3D view updates" rate and the plots at
+        ``plot_hz``, both by the clock (not by loop passes: a loaded viewer must not slow them)."""
+        period = 1.0 / self.config.image_fps
+        last_revision = -1
+        last_cdMo: np.ndarray | None = None
+        ghost_due = False  # the ghost follows a new target one pass after the image that shows it
+        next_t = last_scene = last_plot = time.perf_counter()
+        while not self._stop.is_set():
+            try:
+                now = time.perf_counter()
+                state = self.session.state()
+                moved = False
+                if state.revision != last_revision or self._scene_revision == -1:
+                    last_revision = state.revision
+                    self._announce(state)
+                    self.image.image = self.render(state)
+                    if self.perspective_image.visible:
+                        self.perspective_image.image = self.render_perspective(state)
+                    self.frames_sent += 1
+                    moved = last_cdMo is not None and not np.array_equal(state.cdMo, last_cdMo)
+                    last_cdMo = state.cdMo
+                # An image with a new target goes out at once (flush), and the ghost follows at
+                # the next pass; the first such image goes alone, with no 3D update in its pass:
+                # a browser without a GPU spends 60-150 ms per 3D frame and draws an image that
+                # arrives with a 3D update only after that frame (bench/app_stream.py). During a
+                # continuous drag the ghost and the 3D ticks keep following, one pass behind.
+                was_due, ghost_due = ghost_due, moved
+                if moved:
+                    self.server.flush()
+                if was_due:
+                    self.scene.set_desired(state.cdMo)
+                alone = moved and not was_due
+                # The 3D scene, status and plots catch up with the last change at their next tick
+                # (else a Pause or a Step that lands between two ticks would leave them stale).
+                if (
+                    not alone
+                    and self._scene_revision != state.revision
+                    and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1)
+                ):
+                    last_scene = now
+                    self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
+                    self.status.content = status_markdown(state, self.session.pose_error())
+                    self._scene_revision = state.revision
+                if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:
+                    last_plot = now
+                    self.plots.update(self.session, state.recorded)
+                    self._plot_revision = state.revision
+            except Exception:
+                log.exception("viewer error")  # keep drawing; the servo is unaffected
+            next_t += period
+            delay = next_t - time.perf_counter()
+            if delay > 0 and self._wake.wait(delay):
+                next_t = time.perf_counter()  # woken by the GUI: draw now, then keep the pace
+            elif delay <= 0:
+                next_t = time.perf_counter()
+            self._wake.clear()

@@ -1,0 +1,15 @@
+"""Layer 5, imaging (OpenCV, numpy): what a user looks at, and the image-measured sensor.
+
+* :mod:`.style`, :mod:`.curves`, :mod:`.draw`, :mod:`.background`: palette and style, the
+  model's curves as pixel polylines, OpenCV primitives and encoding, the cached mirror field;
+* :mod:`.omni`, :mod:`.perspective`: the synthetic omnidirectional and perspective images;
+* :mod:`.image_features`, :mod:`.image_sensor`: features measured from the rendered image, and
+  :func:`make_sensor`, the one factory of a scenario's sensor;
+* :mod:`.charts`: basin figures; :mod:`.mesh`: the mirror and camera meshes of the 3D view (trimesh).
+
+May import: numpy, OpenCV, trimesh, and every layer below (core, sensors, control, sim). No viser.
+"""
+
+from .image_sensor import ImageLineSensor, make_sensor, sensor_like
+
+__all__ = ["ImageLineSensor", "make_sensor", "sensor_like"]

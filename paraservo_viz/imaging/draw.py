@@ -1,0 +1,125 @@
+"""OpenCV drawing primitives: anti-aliased subpixel polylines, dashes, dots, markers, text, encoding.
+
+Coordinates are given to cv2 in fixed point with :data:`SHIFT` fractional bits (1/16 px); inputs
+must be bounded (:func:`~paraservo_viz.imaging.curves.bounded_runs`).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.kernels import FloatArray
+from .curves import Polylines
+from .style import RGB
+
+Image = NDArray[np.uint8]
+
+#: Fractional bits of the fixed-point coordinates given to cv2 (1/16 px).
+SHIFT = 4
+_SCALE = float(1 << SHIFT)
+FONT = cv2.FONT_HERSHEY_SIMPLEX
+
+
+def _fixed(polylines: Polylines | FloatArray) -> list[NDArray[np.int32]]:
+    """Subpixel coordinates -> cv2 fixed point (int32, :data:`SHIFT` bits). Inputs must be bounded."""
+    if isinstance(polylines, np.ndarray):  # (D, k, 2): one conversion, cheap views
+        return list(np.rint(polylines * _SCALE).astype(np.int32))
+    return [np.rint(p * _SCALE).astype(np.int32) for p in polylines]
+
+
+def draw_polylines(img: Image, polylines: Polylines | FloatArray, color: RGB, width: int) -> None:
+    """Anti-aliased open polylines (already bounded, see :func:`bounded_runs`)."""
+    if len(polylines):
+        cv2.polylines(img, _fixed(polylines), False, color, max(int(width), 1), cv2.LINE_AA, SHIFT)
+
+
+def dashes(polylines: Polylines, dash_px: float) -> FloatArray:
+    """Dashes along polylines: pieces of ``dash_px`` px of arc length, as many gaps between.
+
+    Each dash is returned as its chord, an array (D, 2, 2) of end points (interpolated on the
+    polyline): on curves of curvature radius R the chord is off by ``dash^2 / (8 R)`` px at most.
+    """
+    dash = max(float(dash_px), 1.0)
+    out = []
+    for p in polylines:
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=-1))])
+        if not s[-1] > 0:
+            continue
+        a = np.arange(0.0, s[-1], 2.0 * dash)
+        b = np.minimum(a + dash, s[-1])
+        ends = np.concatenate([a, b])
+        q = np.stack([np.interp(ends, s, p[:, 0]), np.interp(ends, s, p[:, 1])], axis=-1)
+        out.append(np.stack([q[: len(a)], q[len(a) :]], axis=1))
+    return np.concatenate(out) if out else np.zeros((0, 2, 2))
+
+
+def put_text(img: Image, text: str, org: tuple[float, float], scale: float, color: RGB, backdrop: bool = True) -> None:
+    """Anti-aliased text at a pixel position (skipped when far outside), on a darkened box."""
+    h, w = img.shape[:2]
+    x, y = org
+    if not (np.isfinite(x) and np.isfinite(y)) or not (-w < x < 2 * w and -h < y < 2 * h):
+        return
+    p = (int(round(x)), int(round(y)))
+    if backdrop:
+        (tw, th), base = cv2.getTextSize(text, FONT, scale, 1)
+        y0, y1 = max(p[1] - th - 3, 0), min(p[1] + base + 1, h)
+        x0, x1 = max(p[0] - 3, 0), min(p[0] + tw + 3, w)
+        if y1 > y0 and x1 > x0:
+            box = img[y0:y1, x0:x1]
+            box[:] = box // 3
+    cv2.putText(img, text, p, FONT, scale, color, 1, cv2.LINE_AA)
+
+
+def draw_dots(img: Image, uv: FloatArray, color: RGB, radius: float) -> None:
+    """Round anti-aliased dots at pixel positions (P, 2), one cv2 call (zero-length segments)."""
+    pts = np.asarray(uv, dtype=float).reshape(-1, 2)
+    w, h = img.shape[1], img.shape[0]
+    with np.errstate(invalid="ignore"):
+        keep = (
+            np.isfinite(pts).all(-1)
+            & (pts[:, 0] > -10)
+            & (pts[:, 0] < w + 10)
+            & (pts[:, 1] > -10)
+            & (pts[:, 1] < h + 10)
+        )
+    pts = pts[keep]
+    if len(pts):
+        segs = _fixed([np.stack([pts, pts], axis=1)])[0]
+        cv2.polylines(img, list(segs), False, color, max(int(round(2 * radius)), 1), cv2.LINE_AA, SHIFT)
+
+
+def subsample(points: FloatArray, limit: int) -> FloatArray:
+    """At most ``limit`` points evenly spread over the sequence."""
+    if len(points) <= limit:
+        return points
+    return points[np.round(np.linspace(0, len(points) - 1, max(limit, 1))).astype(int)]
+
+
+def draw_marker(img: Image, uv: FloatArray, color: RGB, filled: bool) -> None:
+    """Feature-point marker: filled dot (current) or ring (desired), dark-outlined."""
+    if not (np.isfinite(uv).all() and -20 < uv[0] < img.shape[1] + 20 and -20 < uv[1] < img.shape[0] + 20):
+        return
+    c = (int(round(uv[0] * _SCALE)), int(round(uv[1] * _SCALE)))
+    r = int(round((3.5 if filled else 6.0) * _SCALE))
+    cv2.circle(img, c, r, (0, 0, 0), -1 if filled else 3, cv2.LINE_AA, SHIFT)
+    cv2.circle(img, c, int(round(r * (0.75 if filled else 1.0))), color, -1 if filled else 1, cv2.LINE_AA, SHIFT)
+
+
+def encode_jpeg(img: Image, quality: int = 80) -> bytes:
+    """RGB uint8 image -> JPEG bytes (quality 0..100)."""
+    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:
+        raise ValueError("JPEG encoding failed")
+    return buf.tobytes()
+
+
+def encode_png(img: Image, compression: int = 3) -> bytes:
+    """RGB uint8 image -> PNG bytes (zlib compression 0..9)."""
+    ok, buf = cv2.imencode(
+        ".png", cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, int(compression)]
+    )
+    if not ok:
+        raise ValueError("PNG encoding failed")
+    return buf.tobytes()

@@ -1,0 +1,236 @@
+"""Features measured from the rendered image itself (issue 3): line pixels -> robust fit -> s.
+
+A second feature source besides ``sensors.noise.measure_features`` (analytic points + noise). For
+each line i, with a predicted normal ``n_i`` giving the search region:
+
+1. **Pixels.** The lines-only image (:func:`paraservo_viz.imaging.omni.render_lines_only`) is black
+   except for the anti-aliased arcs, so a pixel of line i is ``alpha * c_i`` (c_i its colour,
+   ``alpha`` its coverage). A pixel is given to the line whose colour direction it matches best
+   (cosine >= ``min_cosine``) among the lines whose predicted conic passes within
+   ``search_band_px`` of it; ``alpha = pixel . c_i / |c_i|^2`` is its weight.
+2. **Lift.** Pixel centres are lifted to unit rays ``d = camera.lift(u)`` (inverse of eq. 3).
+3. **Robust fit** of the constrained paracatadioptric line image: the conic of eq. (9)-(11) is
+   fixed by the normal n alone (eq. 10), ``n . d = 0`` for every point (eq. 7). RANSAC over
+   minimal samples of 2 rays (``n = d_1 x d_2``, plus the prediction as one hypothesis), scored
+   by the weighted count of pixels within ``inlier_px`` of the hypothesis' conic; then weighted
+   least squares on the inliers (``sensors.noise.fit_line_normals``), inliers re-selected and refit
+   ``refits`` times. The weights ``alpha * g^2``, ``g = f a_p / (1 + d_z)`` [px/rad] the scale of
+   eq. (3), make the least squares minimise the distance to the conic in pixels (see
+   :func:`conic_distance_px`) rather than the algebraic residual.
+4. **Features** ``s = (n_x, n_y)/(a_p n_z)`` of the fitted normal (eq. 17), oriented like the
+   prediction.
+
+Only the lines-only image is meant as input: overlays in line colours (conics, trails) or a grey
+background would be picked up as line pixels.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..core.camera import ParaCatadioptricCamera
+from ..core.features import line_features
+from ..core.kernels import FloatArray
+from ..core.se3 import cross
+from ..sensors import Measurement
+from ..sensors.noise import fit_line_normals
+from .omni import render_lines_only
+from .style import LINES_ONLY_STYLE, RenderStyle, line_colors
+
+#: RGB -> grey weights of cv2.COLOR_RGB2GRAY.
+_GREY = np.array([0.299, 0.587, 0.114])
+
+
+@dataclass(frozen=True)
+class ExtractionConfig:
+    """Parameters of the pixel extraction and robust fit (distances in pixels).
+
+    ``inlier_px`` must exceed the half-width of a drawn line (~1 px for 1 px anti-aliased lines)
+    plus the vertex noise amplitude; :func:`measure_features_from_image` widens it by its
+    ``noise_px``. ``search_band_px`` must exceed ``inlier_px`` plus the prediction's error.
+    """
+
+    min_cosine: float = 0.985
+    min_alpha: float = 0.08
+    search_band_px: float = 8.0
+    inlier_px: float = 1.5
+    hypotheses: int = 48
+    scoring_pixels: int = 400
+    refits: int = 2
+    min_pixels: int = 12
+
+
+def _scale_px(camera: ParaCatadioptricCamera, rays: FloatArray) -> FloatArray:
+    """Local scale ``g = f a_p / (1 + d_z)`` [px/rad] of eq. (3) at unit rays d (f = sqrt(fx fy))."""
+    f = float(np.sqrt(camera.K[0, 0] * camera.K[1, 1]))
+    return f * camera.a_p / np.maximum(1.0 + rays[..., 2], 1e-9)
+
+
+def conic_distance_px(camera: ParaCatadioptricCamera, n: ArrayLike, rays: ArrayLike) -> FloatArray:
+    """Approximate pixel distance from the images of unit rays (P, 3) to the conic of each normal.
+
+    The ray's angle to the interpretation plane is ``asin(|n . d|)/|n|`` and eq. (3) maps angles
+    at d to pixels with scale ``g = f a_p / (1 + d_z)``: distance ~ g asin(|n . d|/|n|) (first
+    order in the distance; exact for a pixel-isotropic K). n (3,) or (N, 3) -> (P,) or (N, P).
+    """
+    n = np.asarray(n, dtype=float)
+    rays = np.asarray(rays, dtype=float)
+    unit = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    c = np.abs(rays @ unit.T).T if unit.ndim == 2 else np.abs(rays @ unit)
+    return _scale_px(camera, rays) * np.arcsin(np.minimum(c, 1.0))
+
+
+def line_pixels(
+    image: ArrayLike,
+    camera: ParaCatadioptricCamera,
+    n_pred: ArrayLike,
+    colors: ArrayLike | None = None,
+    config: ExtractionConfig = ExtractionConfig(),
+) -> list[tuple[FloatArray, FloatArray]]:
+    """Step 1 (module doc): each line's pixel centres (P_i, 2) [px] and coverage weights (P_i,)."""
+    img = np.ascontiguousarray(image, dtype=np.uint8)
+    n_pred = np.atleast_2d(np.asarray(n_pred, dtype=float))
+    N = len(n_pred)
+    cols = (line_colors(N) if colors is None else np.asarray(colors)).astype(float)
+    empty = [(np.zeros((0, 2)), np.zeros(0)) for _ in range(N)]
+    if N == 0:
+        return empty
+    # candidate pixels: grey level above min_alpha times the darkest line colour's grey level
+    grey = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+    thresh = config.min_alpha * float(np.min(cols @ _GREY))
+    _, binary = cv2.threshold(grey, thresh, 255, cv2.THRESH_BINARY)
+    found = cv2.findNonZero(binary)
+    if found is None:
+        return empty
+    xy = found.reshape(-1, 2)
+    pix = img[xy[:, 1], xy[:, 0]].astype(float)
+    uv = xy.astype(float)
+    rays = camera.lift(uv)
+    unit_c = cols / np.linalg.norm(cols, axis=-1, keepdims=True)
+    cosine = (pix @ unit_c.T) / np.linalg.norm(pix, axis=-1, keepdims=True)  # (P, N)
+    finite = np.all(np.isfinite(n_pred), axis=-1) & (np.linalg.norm(np.nan_to_num(n_pred), axis=-1) > 0)
+    dist = np.full((N, len(uv)), np.inf)
+    if finite.any():
+        dist[finite] = conic_distance_px(camera, n_pred[finite], rays)
+    score = np.where(dist.T <= config.search_band_px, cosine, -np.inf)
+    best = np.argmax(score, axis=1)
+    ok = np.take_along_axis(score, best[:, None], axis=1)[:, 0] >= config.min_cosine
+    alpha = np.sum(pix * cols[best], axis=-1) / np.sum(cols[best] ** 2, axis=-1)
+    out = []
+    for i in range(N):
+        sel = ok & (best == i) & (alpha >= config.min_alpha)
+        out.append((uv[sel], alpha[sel]))
+    return out
+
+
+def fit_normal_robust(
+    camera: ParaCatadioptricCamera,
+    uv: ArrayLike,
+    weight: ArrayLike,
+    rng: np.random.Generator,
+    config: ExtractionConfig = ExtractionConfig(),
+    n_prior: ArrayLike | None = None,
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Steps 2-3 (module doc) for one line: unit normal (3,) and the inlier mask (P,).
+
+    NaN normal (and no inliers) when fewer than ``config.min_pixels`` pixels support the fit.
+    """
+    uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+    w = np.asarray(weight, dtype=float).reshape(-1)
+    P = len(uv)
+    nan = np.full(3, np.nan)
+    if P < max(config.min_pixels, 2):
+        return nan, np.zeros(P, dtype=bool)
+    d = camera.lift(uv)
+    g = _scale_px(camera, d)
+    hyp = _hypotheses(d, rng, config.hypotheses, n_prior)
+    sub = rng.choice(P, size=min(P, config.scoring_pixels), replace=False)
+    res = np.abs(hyp @ d[sub].T) * g[sub]  # (H, S) pixel residuals (small-angle)
+    n = hyp[int(np.argmax(((res < config.inlier_px) * w[sub]).sum(axis=1)))]
+    inl = np.zeros(P, dtype=bool)
+    for _ in range(max(config.refits, 1)):
+        inl = np.abs(d @ n) * g < config.inlier_px
+        if inl.sum() < config.min_pixels:
+            return nan, np.zeros(P, dtype=bool)
+        n = fit_line_normals(d[None], (w * g * g * inl)[None])[0]
+    return n, np.abs(d @ n) * g < config.inlier_px
+
+
+def _hypotheses(d: FloatArray, rng: np.random.Generator, count: int, n_prior: ArrayLike | None) -> FloatArray:
+    """Unit plane normals through random ray pairs ``d_i x d_j`` (degenerate pairs dropped), plus
+    the prior normal when given; (H, 3)."""
+    ij = rng.integers(0, len(d), size=(max(count, 1), 2))
+    h = cross(d[ij[:, 0]], d[ij[:, 1]])
+    norm = np.linalg.norm(h, axis=-1)
+    h = h[norm > 1e-9] / norm[norm > 1e-9, None]
+    if n_prior is not None and np.all(np.isfinite(n_prior)) and np.linalg.norm(n_prior) > 0:
+        prior = np.asarray(n_prior, dtype=float)
+        h = np.concatenate([prior[None] / np.linalg.norm(prior), h])
+    return h if len(h) else np.array([[0.0, 0.0, 1.0]])
+
+
+def measure_image(
+    camera: ParaCatadioptricCamera,
+    image: ArrayLike,
+    n_pred: ArrayLike,
+    rng: np.random.Generator,
+    *,
+    colors: ArrayLike | None = None,
+    config: ExtractionConfig = ExtractionConfig(),
+) -> Measurement:
+    """Steps 1-4 (module doc) on a lines-only image: a :class:`Measurement` whose ``pixels`` are
+    each line's inlier pixels (padded with NaN, ``mask`` False there) and ``s`` eq. (17) of the
+    fitted normals (NaN for a line with too few pixels)."""
+    n_pred = np.atleast_2d(np.asarray(n_pred, dtype=float))
+    found = line_pixels(image, camera, n_pred, colors, config)
+    normals, kept = [], []
+    for (uv, w), prior in zip(found, n_pred):
+        n, inl = fit_normal_robust(camera, uv, w, rng, config, prior)
+        if np.all(np.isfinite(n)) and np.all(np.isfinite(prior)) and n @ prior < 0:
+            n = -n
+        normals.append(n)
+        kept.append(uv[inl])
+    N = len(n_pred)
+    M = max([len(k) for k in kept] + [1])
+    pixels = np.full((N, M, 2), np.nan)
+    mask = np.zeros((N, M), dtype=bool)
+    for i, k in enumerate(kept):
+        pixels[i, : len(k)] = k
+        mask[i, : len(k)] = True
+    n_hat = np.array(normals).reshape(N, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = line_features(n_hat, camera.a_p)
+    return Measurement(s=s, n_hat=n_hat, pixels=pixels, mask=mask)
+
+
+def measure_features_from_image(
+    camera: ParaCatadioptricCamera,
+    n_c: ArrayLike,
+    u_c: ArrayLike,
+    rng: np.random.Generator,
+    *,
+    noise_px: float = 0.0,
+    segments_c: ArrayLike | None = None,
+    style: RenderStyle | None = None,
+    config: ExtractionConfig = ExtractionConfig(),
+) -> Measurement:
+    """Render the lines-only image of lines ``(n_c, u_c)`` (camera frame) with every polyline
+    vertex moved by uniform noise in [-noise_px, noise_px] px (the paper's Section 4 noise, as
+    image noise), then :func:`measure_image` with the true normals as the search prediction.
+
+    ``style`` defaults to :data:`paraservo_viz.imaging.style.LINES_ONLY_STYLE` (1 px lines); the inlier
+    threshold and the search band are widened by ``noise_px``.
+    """
+    img = render_lines_only(
+        camera, n_c, u_c, segments_c=segments_c, style=style or LINES_ONLY_STYLE, jitter_px=noise_px, rng=rng
+    )
+    if noise_px > 0:
+        config = dataclasses.replace(
+            config, inlier_px=config.inlier_px + noise_px, search_band_px=config.search_band_px + noise_px
+        )
+    return measure_image(camera, img, n_c, rng, config=config)

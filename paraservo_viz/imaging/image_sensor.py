@@ -1,0 +1,67 @@
+"""The image-measured line sensor and the one factory that chooses a scenario's sensor.
+
+:class:`ImageLineSensor` is the paper's omni sensor whose features are measured from the rendered
+image itself (:mod:`.image_features`: the lines-only image, line pixels by colour, RANSAC and the
+constrained fit), with the Section 4 pixel noise applied to the drawn curves.
+
+:func:`make_sensor` maps a scenario and a camera name to its sensor: the camera table of
+:func:`paraservo_viz.sensors.camera_sensor`, measured analytically or from the image as the
+scenario's ``feature_source`` says. The CLI, the live session and the app build every sensor here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+from ..core.kernels import FloatArray
+from ..errors import DegenerateGeometryError, ScenarioError
+from ..sensors import LineSensor, Measurement, OmniLineSensor, PerspectiveLineSensor, camera_sensor
+from ..sensors.factory import DEFAULT_FOV_DEG
+from .image_features import measure_features_from_image
+
+if TYPE_CHECKING:
+    from ..sim import Scenario
+
+
+@dataclass(frozen=True, eq=False)
+class ImageLineSensor(OmniLineSensor):
+    """:class:`OmniLineSensor` whose ``measure`` extracts the features from the rendered image."""
+
+    feature_source: ClassVar[str] = "image"
+
+    def measure(
+        self,
+        n: FloatArray,
+        u: FloatArray,
+        noise_px: float,
+        rng: np.random.Generator,
+        points_per_line: int = 50,
+        ends: FloatArray | None = None,
+    ) -> Measurement:
+        """Features of the lines (n, u) (camera frame) measured from their rendered image with
+        ``noise_px`` [px] of vertex noise (``points_per_line`` does not apply: every line pixel counts).
+        Raises DegenerateGeometryError for a line with too few pixels."""
+        meas = measure_features_from_image(self.camera, n, u, rng, noise_px=noise_px, segments_c=ends)
+        for i in np.flatnonzero(~np.all(np.isfinite(meas.s), axis=-1)):
+            raise DegenerateGeometryError("too few image pixels to measure its conic", int(i))
+        return meas
+
+
+def make_sensor(scenario: Scenario, camera: str = "omni", fov_deg: float = DEFAULT_FOV_DEG) -> LineSensor:
+    """The sensor of ``scenario`` for servo camera ``camera`` (``omni`` or ``perspective``, field
+    of view ``fov_deg`` [deg]), measuring the scenario's ``feature_source``."""
+    sensor = camera_sensor(camera, scenario.camera, fov_deg)
+    if scenario.feature_source == "analytic":
+        return sensor
+    if not isinstance(sensor, OmniLineSensor):
+        raise ScenarioError("features", f"features from the image need the omni camera, not {camera}")
+    return ImageLineSensor(scenario.camera)
+
+
+def sensor_like(sensor: LineSensor, scenario: Scenario) -> LineSensor:
+    """:func:`make_sensor` for ``scenario`` with the camera (and field of view) of ``sensor``."""
+    fov = sensor.camera.fov_deg if isinstance(sensor, PerspectiveLineSensor) else DEFAULT_FOV_DEG
+    return make_sensor(scenario, sensor.name, fov)

@@ -1,0 +1,294 @@
+"""A live servo session shared by every browser: one simulator, its recording and a real-time loop.
+
+Pure Python + numpy (no viser): the app drives it through this handle, the tests drive it directly.
+All public methods are thread-safe (one lock); the loop thread steps the simulator at
+``dt / speed`` wall-clock seconds per iteration, catching up in bounded bursts if it falls
+behind. Nothing a reader does (rendering, a slow browser) runs under the loop's timing.
+
+Failures never kill the session: a degenerate configuration or a diverging run pauses it with the
+reason in :attr:`SessionState.message`; an invalid change raises :class:`ScenarioError` and leaves
+the session as it was. The recording survives pause, gain and target changes and is cleared only
+by :meth:`ServoSession.reset`.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import DegenerateGeometryError, ParaservoError, ScenarioError
+from ..imaging import make_sensor, sensor_like
+from ..sensors import LineSensor
+from ..sim import Scenario, Simulator, Step, Trajectory
+from .recording import DEFAULT_CAPACITY, Recorder
+
+log = logging.getLogger("paraservo_viz.session")
+
+SPEED_RANGE = (0.1, 10.0)
+#: at most this many iterations per loop wake-up when catching up (keeps the lock short)
+MAX_BURST = 50
+#: |e| growing for this many consecutive steps, to over twice its minimum, pauses the run
+DIVERGENCE_STEPS = 100
+
+
+@dataclass(frozen=True)
+class SessionState:
+    """What a viewer needs to draw one frame (a consistent snapshot)."""
+
+    scenario: Scenario
+    k: int
+    t: float
+    running: bool
+    speed: float
+    cMo: np.ndarray
+    cdMo: np.ndarray
+    s_star: np.ndarray
+    last: Step | None
+    message: str | None
+    recorded: int
+    revision: int
+    warnings: tuple[str, ...] = field(default=())
+
+
+class ServoSession:
+    """Thread-safe handle on the running servo (see module docstring)."""
+
+    def __init__(self, scenario: Scenario, capacity: int = DEFAULT_CAPACITY) -> None:
+        self._lock = threading.RLock()
+        self._sim = Simulator(scenario, make_sensor(scenario))
+        self._recorder = Recorder(len(scenario.lines), capacity)
+        self._running = False
+        self._speed = 1.0
+        self._message: str | None = None
+        self._last: Step | None = None
+        self._revision = 0
+        self._stop = threading.Event()
+        self._wake = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._evaluate_now()
+
+    # ---- loop -----------------------------------------------------------------------------------
+    def start_loop(self) -> None:
+        """Start the real-time loop thread (idempotent)."""
+        if self._thread is None or not self._thread.is_alive():
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._loop, name="servo-loop", daemon=True)
+            self._thread.start()
+
+    def stop_loop(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def _loop(self) -> None:
+        next_t = time.perf_counter()
+        while not self._stop.is_set():
+            with self._lock:
+                running, period = self._running, self._sim.scenario.dt / self._speed
+            if not running:
+                self._wake.wait(0.05)
+                self._wake.clear()
+                next_t = time.perf_counter()
+                continue
+            now = time.perf_counter()
+            if now < next_t:
+                time.sleep(min(next_t - now, 0.05))
+                continue
+            due = min(int((now - next_t) / period) + 1, MAX_BURST)
+            try:
+                with self._lock:
+                    for _ in range(due):
+                        if not self._running:
+                            break
+                        self._step_locked()
+            except Exception:  # never let the loop die; pause with the reason
+                log.exception("servo loop error")
+                with self._lock:
+                    self._pause_locked("internal error in the servo loop (details in the log)")
+            next_t += due * period
+            if time.perf_counter() - next_t > 1.0:  # too far behind (slow machine): drop the backlog
+                next_t = time.perf_counter()
+
+    # ---- commands -----------------------------------------------------------------------------
+    def run(self) -> None:
+        with self._lock:
+            self._message = None
+            self._running = True
+            self._bump()
+        self._wake.set()
+
+    def pause(self) -> None:
+        with self._lock:
+            self._running = False
+            self._bump()
+
+    def step(self) -> Step | None:
+        """Exactly one iteration (pauses the loop first)."""
+        with self._lock:
+            self._running = False
+            return self._step_locked()
+
+    def reset(self) -> None:
+        """Back to the scenario's initial pose; clears the recording."""
+        with self._lock:
+            self._running = False
+            self._message = None
+            self._sim.reset()
+            self._recorder.clear()
+            self._evaluate_now()
+
+    def restart_from_current(self) -> None:
+        """Make the current pose the new start (time 0, recording cleared), keeping the target."""
+        with self._lock:
+            pose = self._sim.pose
+            self._running = False
+            self._message = None
+            self._sim.reset(pose=pose)
+            self._recorder.clear()
+            self._evaluate_now()
+
+    def set_speed(self, speed: float) -> None:
+        lo, hi = SPEED_RANGE
+        if not (isinstance(speed, (int, float)) and np.isfinite(speed) and lo <= speed <= hi):
+            raise ScenarioError("speed", f"must be in [{lo:g}, {hi:g}], got {speed!r}")
+        with self._lock:
+            self._speed = float(speed)
+            self._bump()
+
+    def update(self, **changes: Any) -> None:
+        """Change scenario fields (gain/control, noise_px, desired_pose, ...) live.
+
+        Validated first: on error nothing changes and :class:`ScenarioError` (or
+        :class:`DegenerateGeometryError` for an unusable desired pose) is raised.
+        """
+        with self._lock:
+            old, old_sensor = self._sim.scenario, self._sim.sensor
+            new = old.replace(**changes)
+            sensor = None if new.feature_source == old.feature_source else sensor_like(old_sensor, new)
+            try:
+                self._sim.reconfigure(new, sensor)
+            except ParaservoError:
+                self._sim.reconfigure(old, old_sensor)
+                raise
+            self._evaluate_now()
+
+    def set_sensor(self, sensor: LineSensor) -> None:
+        """Servo with another camera (omni / perspective) from the current pose; recording kept."""
+        with self._lock:
+            self._sim.set_sensor(sensor)
+            self._message = None  # a pause reason of the other camera no longer applies
+            self._evaluate_now()
+
+    @property
+    def sensor(self) -> LineSensor:
+        with self._lock:
+            return self._sim.sensor
+
+    def load_scenario(self, scenario: Scenario) -> None:
+        """Replace the whole scenario (an upload or a preset): back to its initial pose, recording cleared.
+        The new simulator is built (and so validated) before anything changes."""
+        with self._lock:
+            new = Simulator(scenario, sensor_like(self._sim.sensor, scenario))
+            self._running = False
+            self._message = None
+            self._sim = new
+            self._recorder = Recorder(len(scenario.lines), self._recorder.capacity)
+            self._evaluate_now()
+
+    # ---- reading ------------------------------------------------------------------------------
+    @property
+    def scenario(self) -> Scenario:
+        with self._lock:
+            return self._sim.scenario
+
+    @property
+    def running(self) -> bool:
+        with self._lock:
+            return self._running
+
+    def state(self) -> SessionState:
+        with self._lock:
+            sim = self._sim
+            last = self._last
+            warnings = last.warnings if last is not None else ()
+            if self._recorder.notice:
+                warnings = warnings + (self._recorder.notice,)
+            return SessionState(
+                scenario=sim.scenario,
+                k=sim.k,
+                t=sim.t,
+                running=self._running,
+                speed=self._speed,
+                cMo=sim.cMo.copy(),
+                cdMo=sim.cdMo.copy(),
+                s_star=sim.s_star.copy(),
+                last=last,
+                message=self._message,
+                recorded=len(self._recorder),
+                revision=self._revision,
+                warnings=warnings,
+            )
+
+    def trajectory(self) -> Trajectory:
+        """The recording so far (for export)."""
+        with self._lock:
+            reason = self._message or ("running" if self._running else "paused")
+            return self._recorder.trajectory(self._sim.pose, self._sim.scenario.desired_pose, reason)
+
+    def recent(self, name: str, last: int) -> np.ndarray:
+        """A copy of the last ``last`` recorded values of one column (see :meth:`Recorder.series`)."""
+        with self._lock:
+            return self._recorder.series(name, last).copy()
+
+    def camera_positions(self, max_points: int | None = None) -> np.ndarray:
+        """The recorded camera centres [m] (see :meth:`Recorder.positions`)."""
+        with self._lock:
+            return self._recorder.positions(max_points)
+
+    def pose_error(self) -> tuple[float, float]:
+        with self._lock:
+            return self._sim.pose_error()
+
+    # ---- internals ----------------------------------------------------------------------------
+    def _bump(self) -> None:
+        self._revision += 1
+
+    def _pause_locked(self, why: str) -> None:
+        self._running = False
+        self._message = why
+        self._recorder.events.append(f"step {self._sim.k}: {why}")
+        self._bump()
+
+    def _evaluate_now(self) -> None:
+        """Refresh the displayed features at the current pose without moving (after any change)."""
+        self._grow = 0
+        self._min_error = float("inf")
+        try:
+            self._last = self._sim.evaluate()
+        except DegenerateGeometryError as exc:
+            self._last = None
+            self._message = str(exc)
+        self._bump()
+
+    def _step_locked(self) -> Step | None:
+        sim = self._sim
+        try:
+            st = sim.step()
+        except DegenerateGeometryError as exc:
+            self._pause_locked(f"paused: {exc}")
+            return None
+        prev = self._last
+        self._recorder.append(st, sim.s_star)
+        self._last = st
+        self._grow = self._grow + 1 if prev is not None and st.error_norm > prev.error_norm else 0
+        self._min_error = min(self._min_error, st.error_norm)
+        if self._grow >= DIVERGENCE_STEPS and st.error_norm > 2.0 * self._min_error:
+            self._pause_locked(f"paused: diverging (|e| grew for {DIVERGENCE_STEPS} steps, now {st.error_norm:.3g})")
+        self._bump()
+        return st

@@ -1,0 +1,121 @@
+"""The paper's line sensor: the paracatadioptric camera with the features s = (A3/A5, A4/A5) of
+eq. (17), their interaction matrix (eq. 18-21), visibility, degeneracy checks and the noisy
+measurement of Section 4, behind :class:`~paraservo_viz.sensors.base.LineSensor`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.arcs import segment_phi_range, visible
+from ..core.camera import ParaCatadioptricCamera
+from ..core.features import line_features, line_interaction
+from ..core.kernels import SCALAR_LINES, FloatArray
+from ..core.lines import MIN_DISTANCE
+from ..errors import DegenerateGeometryError
+from .base import Measurement
+from .noise import measure_features
+
+#: n_z/|n| below this: the interpretation plane nearly contains the mirror axis (features blow up).
+NZ_WARNING = 0.05
+#: ... and below this the features are undefined: the step is refused.
+NZ_FATAL = 1e-6
+
+
+def _line_distance_ratio(n: FloatArray, axis_component: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """|n| (the line's distance to the focus [m]) and |axis_component| / |n|, for n (..., 3).
+
+    The squares are summed written out (not np.sum), so that one pose and a batch of poses,
+    whose arrays are laid out differently, get the same bits (and :func:`_distance_ratio_scalar`
+    the same for one line in Python floats).
+    """
+    sq = n * n
+    dist = np.sqrt((sq[..., 0] + sq[..., 1]) + sq[..., 2])
+    return dist, np.abs(axis_component) / np.maximum(dist, 1e-300)
+
+
+def _distance_ratio_scalar(nx: float, ny: float, nz: float, axis_component: float) -> tuple[float, float]:
+    """:func:`_line_distance_ratio` of one line in Python floats."""
+    dist = math.sqrt((nx * nx + ny * ny) + nz * nz)
+    return dist, abs(axis_component) / max(dist, 1e-300)
+
+
+@dataclass(frozen=True, eq=False)
+class OmniLineSensor:
+    """The paper's sensor: :class:`ParaCatadioptricCamera` + features of eq. (17), L of eq. (18-21)."""
+
+    camera: ParaCatadioptricCamera
+    name: str = "omni"
+    feature_source: ClassVar[str] = "analytic"
+
+    def features(self, n: FloatArray, u: FloatArray) -> FloatArray:
+        return line_features(n, self.camera.a_p)
+
+    def interaction(self, n: FloatArray, u: FloatArray) -> FloatArray:
+        return line_interaction(n, u, self.camera.a_p)
+
+    def error(self, s: FloatArray, s_star: FloatArray) -> FloatArray:
+        return s - s_star
+
+    @staticmethod
+    def _phi_range(n: FloatArray, u: FloatArray, ends: FloatArray | None) -> FloatArray | None:
+        return None if ends is None else segment_phi_range(n, u, ends[..., 0, :], ends[..., 1, :])
+
+    def usable(
+        self, n: FloatArray, u: FloatArray, ends: FloatArray | None = None
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        dist, ratio = _line_distance_ratio(n, n[..., 2])
+        ok = (dist >= MIN_DISTANCE) & (ratio >= NZ_FATAL) & visible(self.camera, n, u, self._phi_range(n, u, ends))
+        return ok, ratio < NZ_WARNING
+
+    def check(self, n: FloatArray, u: FloatArray, ends: FloatArray | None = None) -> list[str]:
+        """Fatal: a line through the focus (n = 0), an interpretation plane through the mirror axis
+        (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING.
+
+        One pose (N, 3): the tests of :meth:`usable` (a few lines: line by line in Python floats,
+        the same bits).
+        """
+        n = np.asarray(n, dtype=float)
+        phi_range = self._phi_range(n, u, ends)
+        if len(n) <= SCALAR_LINES:
+            dist, ratio = (list(c) for c in zip(*(_distance_ratio_scalar(x, y, z, z) for x, y, z in n.tolist())))
+            seen = visible(self.camera, n, u, phi_range).tolist()
+            fatal = any(d < MIN_DISTANCE for d in dist) or any(r < NZ_FATAL for r in ratio) or not all(seen)
+        else:
+            dist_a, ratio_a = _line_distance_ratio(n, n[..., 2])
+            seen_a = visible(self.camera, n, u, phi_range)
+            fatal = np.count_nonzero((dist_a < MIN_DISTANCE) | (ratio_a < NZ_FATAL) | ~seen_a) > 0
+            dist, ratio, seen = dist_a.tolist(), ratio_a.tolist(), seen_a.tolist()
+        if fatal:
+            for i, d in enumerate(dist):
+                if d < MIN_DISTANCE:
+                    raise DegenerateGeometryError("passes through the mirror focus (n = 0): its image is degenerate", i)
+            for i, r in enumerate(ratio):
+                if r < NZ_FATAL:
+                    raise DegenerateGeometryError(
+                        "interpretation plane contains the mirror axis (n_z = 0): s is undefined", i
+                    )
+            raise DegenerateGeometryError(
+                "has no visible image (outside the mirror field or in the blind centre)", seen.index(False)
+            )
+        return [
+            f"line {i + 1}: interpretation plane near the mirror axis (n_z/|n| = {r:.3g}), features ill-conditioned"
+            for i, r in enumerate(ratio)
+            if r < NZ_WARNING
+        ]
+
+    def measure(
+        self,
+        n: FloatArray,
+        u: FloatArray,
+        noise_px: float,
+        rng: np.random.Generator,
+        points_per_line: int = 50,
+        ends: FloatArray | None = None,
+    ) -> Measurement:
+        return measure_features(self.camera, n, u, noise_px, rng, points_per_line, self._phi_range(n, u, ends))

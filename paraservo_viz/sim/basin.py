@@ -1,0 +1,187 @@
+"""Convergence-basin maps: how often the servo reaches the desired pose from random displaced starts,
+for each camera (omni / perspective) and interaction mode, against the initial displacement.
+
+All cameras and modes are run from the same seeded initial poses (a fair comparison); runs go
+through :func:`~paraservo_viz.batch.simulate_batch` in chunks. A run succeeds when every line stayed
+visible and usable all the way and its final pose is within the tolerances
+(:meth:`~paraservo_viz.batch.BatchResult.success`).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..control import INTERACTION_MODES
+from ..errors import ParaservoError, ScenarioError
+from ..sensors import CAMERAS, camera_sensor
+from .batch import STATUS_NAMES, random_initial_poses, simulate_batch
+from .scenario import Scenario
+
+CHUNK = 2000
+
+
+@dataclass(frozen=True)
+class BasinConfig:
+    """Sampling and success settings (metres, radians)."""
+
+    samples: int = 500
+    max_translation: float = 0.3
+    max_rotation: float = 0.6
+    cameras: tuple[str, ...] = CAMERAS
+    modes: tuple[str, ...] = ("current",)
+    seed: int = 0
+    fov_deg: float = 100.0
+    steps: int = 3000
+    translation_tol: float = 1e-3
+    rotation_tol: float = float(np.radians(0.1))
+    bins: int = 6
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.samples <= 1_000_000:
+            raise ScenarioError("samples", f"must be in 1..1000000, got {self.samples}")
+        for name, hi in (("max_translation", 10.0), ("max_rotation", np.pi)):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and 0 < v <= hi):
+                raise ScenarioError(name.replace("_", "-"), f"must be in (0, {hi:g}], got {v}")
+        for c in self.cameras:
+            if c not in CAMERAS:
+                raise ScenarioError("camera", f"must be omni, perspective or both, got {c!r}")
+        for m in self.modes:
+            if m not in INTERACTION_MODES:
+                raise ScenarioError("mode", f"must be one of {', '.join(INTERACTION_MODES)} or all, got {m!r}")
+        if not 1 <= self.bins <= 50:
+            raise ScenarioError("bins", f"must be in 1..50, got {self.bins}")
+
+
+@dataclass
+class BasinResult:
+    """Per-sample displacement and, per (camera, mode), the outcome of every sample."""
+
+    config: BasinConfig
+    translation: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+    runs: dict[tuple[str, str], dict[str, np.ndarray]] = field(default_factory=dict)
+
+    def rate_by(self, key: tuple[str, str], axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Success rate per displacement bin along ``axis`` ('translation' or 'rotation'):
+        (bin centres, rates, counts)."""
+        x = self.translation if axis == "translation" else self.rotation
+        top = self.config.max_translation if axis == "translation" else self.config.max_rotation
+        edges = np.linspace(0.0, top, self.config.bins + 1)
+        idx = np.clip(np.digitize(x, edges) - 1, 0, self.config.bins - 1)
+        ok = self.runs[key]["success"]
+        counts = np.bincount(idx, minlength=self.config.bins)
+        hits = np.bincount(idx, weights=ok.astype(float), minlength=self.config.bins)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rate = hits / counts
+        return 0.5 * (edges[1:] + edges[:-1]), rate, counts
+
+    def grid(self, key: tuple[str, str]) -> np.ndarray:
+        """Success rate on the (translation bin, rotation bin) grid; NaN for empty cells."""
+        b = self.config.bins
+        ti = np.clip((self.translation / self.config.max_translation * b).astype(int), 0, b - 1)
+        ri = np.clip((self.rotation / self.config.max_rotation * b).astype(int), 0, b - 1)
+        ok = self.runs[key]["success"].astype(float)
+        counts = np.zeros((b, b))
+        hits = np.zeros((b, b))
+        np.add.at(counts, (ti, ri), 1.0)
+        np.add.at(hits, (ti, ri), ok)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return hits / counts
+
+    def summary(self) -> dict[str, float]:
+        return {f"{c}/{m}": float(r["success"].mean()) for (c, m), r in self.runs.items()}
+
+
+def run_basin(
+    scenario: Scenario, config: BasinConfig, progress: Callable[[int, int], None] | None = None
+) -> BasinResult:
+    """Sample ``config.samples`` starts around the desired pose and run every camera and mode."""
+    rng = np.random.default_rng(config.seed)
+    poses, t_mag, r_mag = random_initial_poses(
+        scenario.desired_pose, config.samples, config.max_translation, config.max_rotation, rng
+    )
+    result = BasinResult(config, t_mag, r_mag)
+    jobs = [(c, m) for c in config.cameras for m in config.modes]
+    total = len(jobs) * config.samples
+    done = 0
+    for camera, mode in jobs:
+        sc = scenario.replace(
+            noise_px=0.0, control=dataclasses.replace(scenario.control, interaction=mode), max_steps=config.steps
+        )
+        sensor = camera_sensor(camera, sc.camera, config.fov_deg)
+        parts = []
+        for start in range(0, config.samples, CHUNK):
+            try:
+                parts.append(simulate_batch(sc, poses[start : start + CHUNK], sensor))
+            except ParaservoError as exc:
+                raise ParaservoError(f"{camera}/{mode}: {exc}") from None
+            done += len(poses[start : start + CHUNK])
+            if progress is not None:
+                progress(done, total)
+        cat = {
+            name: np.concatenate([getattr(p, name) for p in parts])
+            for name in ("status", "steps", "error_norm", "translation_error", "rotation_error")
+        }
+        cat["success"] = np.concatenate([p.success(config.translation_tol, config.rotation_tol) for p in parts])
+        result.runs[(camera, mode)] = cat
+    return result
+
+
+def write_csv(result: BasinResult, path: str | Path) -> None:
+    """One row per (camera, mode, sample)."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(
+            [
+                "camera",
+                "mode",
+                "sample",
+                "translation_m",
+                "rotation_rad",
+                "status",
+                "steps",
+                "final_error_norm",
+                "translation_error_m",
+                "rotation_error_rad",
+                "success",
+            ]
+        )
+        for (camera, mode), r in result.runs.items():
+            for i in range(len(result.translation)):
+                w.writerow(
+                    [
+                        camera,
+                        mode,
+                        i,
+                        repr(float(result.translation[i])),
+                        repr(float(result.rotation[i])),
+                        STATUS_NAMES[int(r["status"][i])],
+                        int(r["steps"][i]),
+                        repr(float(r["error_norm"][i])),
+                        repr(float(r["translation_error"][i])),
+                        repr(float(r["rotation_error"][i])),
+                        int(r["success"][i]),
+                    ]
+                )
+
+
+def write_rates_csv(result: BasinResult, path: str | Path) -> None:
+    """Success rate per displacement bin: rows (camera, mode, axis, bin centre, rate, count)."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["camera", "mode", "axis", "bin_centre", "success_rate", "count"])
+        for key in result.runs:
+            for axis in ("translation", "rotation"):
+                centres, rate, counts = result.rate_by(key, axis)
+                for c, r, n in zip(centres, rate, counts):
+                    w.writerow(
+                        [key[0], key[1], axis, repr(float(c)), "" if not np.isfinite(r) else repr(float(r)), int(n)]
+                    )

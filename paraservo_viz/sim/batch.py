@@ -1,0 +1,178 @@
+"""Batched simulator: B scenarios that differ in their initial pose, stepped at once (numpy over
+scenarios and lines, no Python loop over scenarios). For convergence-basin maps (issue 6).
+
+Each step runs exactly the arithmetic of :class:`~paraservo_viz.sim.simulator.Simulator` (the shared
+:func:`~paraservo_viz.sim.simulator.law_step` and :func:`~paraservo_viz.core.se3.integrate_twist`), so every
+scenario's trajectory is bit for bit the single simulator's (``tests/sim/test_batch.py``): the core
+evaluates the same written-out formulas on Python floats for one scenario and on arrays for many,
+and its matrix products and LAPACK calls are per scenario. Runs are stepped in chunks of
+:data:`CHUNK` scenarios, dropping the ones that stop. A scenario
+stops, as :func:`~paraservo_viz.sim.simulator.simulate` would, when |e| falls under the tolerance
+(after that step's motion), when a line is lost or degenerate (before moving), or when the velocity
+is not finite. The batch runs noise-free (analytic features): noise needs one random stream per
+scenario, which is what the single simulator is for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.kernels import FloatArray
+from ..core.se3 import exp_twist, integrate_twist, inverse, matrix_to_pose, pose_error, pose_to_matrix
+from ..errors import ParaservoError
+from ..sensors import LineSensor, OmniLineSensor
+from .scenario import Scenario
+from .simulator import Simulator, error_norm, law_step
+
+#: Status codes of :class:`BatchResult`.
+RUNNING, CONVERGED, MAX_STEPS, LOST, NONFINITE = 0, 1, 2, 3, 4
+STATUS_NAMES = {
+    RUNNING: "running",
+    CONVERGED: "converged",
+    MAX_STEPS: "max steps",
+    LOST: "lost line",
+    NONFINITE: "non-finite",
+}
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Outcome of each of B runs: final cMo vectors (B, 6), steps taken, status code, final |e| and
+    pose error (translation [m], rotation [rad]) to the desired pose."""
+
+    final_pose: FloatArray
+    steps: NDArray[np.int64]
+    status: NDArray[np.int64]
+    error_norm: FloatArray
+    translation_error: FloatArray
+    rotation_error: FloatArray
+
+    def success(self, translation_tol: float = 1e-3, rotation_tol: float = np.radians(0.1)) -> NDArray[np.bool_]:
+        """Runs that kept every line usable all the way and ended within the pose tolerances
+        (converged, or still closing in slowly at the step limit)."""
+        kept = (self.status == CONVERGED) | (self.status == MAX_STEPS)
+        return kept & (self.translation_error < translation_tol) & (self.rotation_error < rotation_tol)
+
+
+#: Scenarios stepped together: large enough that numpy's per-call cost (~1 us) is shared by many,
+#: small enough that the per-step arrays stay in cache (the runs are independent).
+CHUNK = 2048
+
+
+def _keep_freed_memory() -> None:
+    """Make glibc keep the batch's freed temporaries mapped instead of returning them to the OS.
+
+    Each step allocates and frees a few MB of arrays; with glibc's initial thresholds (128 KiB)
+    the freed top of the heap is trimmed and page-faulted back in at the next step (thousands of
+    faults per step, ~0.2-0.4 us per scenario-iteration here). Freeing one 16 MiB block, which
+    glibc maps with mmap, raises its dynamic mmap/trim thresholds (to 16/32 MiB, for the whole
+    process; no effect with other allocators). np.empty does not touch the pages: it costs two system calls.
+    """
+    block = np.empty(2 << 20)
+    del block
+
+
+def simulate_batch(
+    scenario: Scenario,
+    initial_poses: FloatArray,
+    sensor: LineSensor | None = None,
+    steps: int | None = None,
+) -> BatchResult:
+    """Run ``scenario`` from each of ``initial_poses`` (B, 6) to its desired pose, all at once."""
+    poses = np.asarray(initial_poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 6 or not np.all(np.isfinite(poses)):
+        raise ParaservoError("initial_poses must be a finite (B, 6) array of pose vectors")
+    sensor = sensor if sensor is not None else OmniLineSensor(scenario.camera)
+    ref = Simulator(scenario.replace(noise_px=0.0), sensor)  # s*, L* and their checks
+    B = len(poses)
+    if B > 256:
+        _keep_freed_memory()
+    total = scenario.max_steps if steps is None else steps
+    cMo = pose_to_matrix(poses)
+    status = np.zeros(B, dtype=np.int64)
+    taken = np.zeros(B, dtype=np.int64)
+    last_norm = np.full(B, np.nan)
+    for start in range(0, B, CHUNK):
+        part = slice(start, min(start + CHUNK, B))
+        _run(scenario, sensor, ref, total, cMo[part], status[part], taken[part], last_norm[part])
+    status[status == RUNNING] = MAX_STEPS
+    te, re = pose_error(cMo, ref.cdMo)
+    return BatchResult(matrix_to_pose(cMo), taken, status, last_norm, te, re)
+
+
+def _run(
+    scenario: Scenario,
+    sensor: LineSensor,
+    ref: Simulator,
+    total: int,
+    cMo: FloatArray,
+    status: NDArray[np.int64],
+    taken: NDArray[np.int64],
+    last_norm: FloatArray,
+) -> None:
+    """Step the runs of one chunk, in place (views of the batch's arrays), until all have stopped.
+
+    ``index`` maps the rows of the running poses ``M`` to the chunk's runs; rows are dropped only
+    when a run stops, so most steps gather nothing.
+    """
+    lines, law, dt, tol = scenario.lines, scenario.control, scenario.dt, scenario.stop_tolerance
+    index = np.arange(len(cMo))
+    M = cMo.copy()
+    for _ in range(total):
+        if not len(index):
+            break
+        n_c, u_c = lines.in_camera(M)
+        ok, _ = sensor.usable(n_c, u_c, lines.segments_in(M))
+        seen = ok.all(axis=-1)
+        if np.count_nonzero(seen) < len(index):  # lost or degenerate: stop before moving
+            status[index[~seen]] = LOST
+            cMo[index[~seen]] = M[~seen]
+            index, M, n_c, u_c = index[seen], M[seen], n_c[seen], u_c[seen]
+            if not len(index):
+                break
+        s = sensor.features(n_c, u_c).reshape(len(index), -1)
+        error, _, out = law_step(sensor, law, n_c, u_c, s, ref.s_star, ref.L_star)
+        T = out.T
+        finite = np.isfinite(T).all(axis=-1)
+        if np.count_nonzero(finite) < len(index):  # the step is refused, the run stops
+            status[index[~finite]] = NONFINITE
+            cMo[index[~finite]] = M[~finite]
+            index, M, T, error = index[finite], M[finite], T[finite], error[finite]
+        M = integrate_twist(M, T, dt)
+        taken[index] += 1
+        norm = error_norm(error)
+        last_norm[index] = norm
+        done = norm < tol
+        if np.count_nonzero(done):  # converged after this step's motion
+            status[index[done]] = CONVERGED
+            cMo[index[done]] = M[done]
+            index, M = index[~done], M[~done]
+    cMo[index] = M
+
+
+def random_initial_poses(
+    desired_pose: FloatArray, count: int, max_translation: float, max_rotation: float, rng: np.random.Generator
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Poses displaced from the desired one: the camera moved by a random rigid motion whose
+    translation and rotation magnitudes are uniform in [0, max] (uniform random directions).
+
+    Returns the poses (count, 6) and the two magnitudes (count,) [m], [rad].
+    """
+
+    def directions() -> FloatArray:
+        d = rng.normal(size=(count, 3))
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    t_mag = rng.uniform(0.0, max_translation, count)
+    r_mag = rng.uniform(0.0, max_rotation, count)
+    # cdMc: the current camera in the desired frame; cMo = cdMc^-1 cdMo
+    cdMc = np.tile(np.eye(4), (count, 1, 1))
+    cdMc[:, :3, :3] = exp_twist(np.concatenate([np.zeros((count, 3)), directions() * r_mag[:, None]], axis=1), 1.0)[
+        :, :3, :3
+    ]
+    cdMc[:, :3, 3] = directions() * t_mag[:, None]
+    cMo = inverse(cdMc) @ pose_to_matrix(desired_pose)
+    return matrix_to_pose(cMo), t_mag, r_mag

@@ -1,0 +1,300 @@
+"""The app's server side without a browser: uploads, refusals, camera switch, basin job."""
+
+from __future__ import annotations
+
+import copy
+import json
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+import viser
+
+from paraservo_viz.app import AppConfig, ServoApp
+from paraservo_viz.app.basin_panel import basin_job
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def app():
+    a = ServoApp(AppConfig(port=0)).start()
+    yield a
+    a.stop()
+
+
+def _upload_event(name: str, content: bytes):
+    return types.SimpleNamespace(
+        client=None, target=types.SimpleNamespace(value=viser.UploadedFile(name=name, content=content))
+    )
+
+
+def test_bad_uploads_are_refused_and_the_session_is_kept(app):
+    from bad_inputs import BAD, base, set_key
+
+    s = app.session
+    s.reset()
+    for _ in range(7):
+        s.step()
+    before = s.state()
+    guarded = app._guard(app._uploaded)
+    bad_files = [b"{not json", b"\x00\x01garbage\xff", b" " * (2 << 20)]
+    for change, _, _ in BAD:
+        d = copy.deepcopy(base())
+        set_key(d, *change)
+        bad_files.append(json.dumps(d).encode())
+    for content in bad_files:
+        app.last_error = None
+        guarded(_upload_event("bad.json", content))
+        assert app.last_error and "\n" not in app.last_error and "bad.json" in app.last_error
+        after = s.state()
+        assert after.recorded == before.recorded == 7 and after.scenario is before.scenario
+    # and a good upload replaces the scenario
+    guarded(_upload_event("paper.json", (ROOT / "assets" / "paper_scenario.json").read_bytes()))
+    assert s.state().recorded == 0 and s.scenario.name == "paper"
+
+
+def test_refused_gui_values_keep_the_session(app):
+    s = app.session
+    s.reset()
+    before = s.state()
+    guarded = app._guard(lambda e: app._set_desired(np.array([0, 0, 1, 4.0, 0, 0])))
+    guarded(types.SimpleNamespace(client=None))
+    assert "exceeds pi" in app.last_error
+    guarded = app._guard(lambda e: s.set_speed(1e6))
+    guarded(types.SimpleNamespace(client=None))
+    assert "speed" in app.last_error
+    assert s.state().scenario is before.scenario
+
+
+def test_switch_to_perspective_and_back(app):
+    from paraservo_viz.sensors import OmniLineSensor
+    from paraservo_viz.sensors.perspective import PerspectiveCamera, PerspectiveLineSensor
+
+    s = app.session
+    s.reset()
+    omni_star = s.state().s_star.copy()
+    s.set_sensor(PerspectiveLineSensor(PerspectiveCamera(fov_deg=120)))
+    assert not np.allclose(s.state().s_star, omni_star)  # (rho, theta) features now
+    img = app.render_perspective(s.state())
+    assert img.shape == (800, 800, 3) and img.std() > 1
+    from paraservo_viz.errors import DegenerateGeometryError
+
+    with pytest.raises(DegenerateGeometryError, match="field of view"):
+        s.set_sensor(PerspectiveLineSensor(PerspectiveCamera(fov_deg=50)))  # cannot see the desired image
+    assert isinstance(s.sensor, PerspectiveLineSensor) and s.sensor.camera.fov_deg == 120
+    s.set_sensor(OmniLineSensor(s.scenario.camera))
+    assert np.allclose(s.state().s_star, omni_star)
+
+
+def test_basin_job_runs_off_the_servo_process(paper):
+    img, summary = basin_job(
+        paper.to_json(),
+        {"samples": 20, "max_translation": 0.1, "max_rotation": 0.2, "cameras": ("omni",), "steps": 2500},
+    )
+    assert img.ndim == 3 and img.shape[2] == 3
+    assert summary["omni/current"] > 0.8
+
+
+def _client_event(target):
+    """A GUI update as a browser sends it (the app ignores updates with client=None)."""
+    return types.SimpleNamespace(client=object(), target=target)
+
+
+def test_a_scenario_gain_beyond_the_slider_is_shown_and_kept(app):
+    """An uploaded gain above the slider's range widens the slider (not clamped); changing
+    another control of the law keeps the gain in force; loading a default scenario narrows it back."""
+    from paraservo_viz.app import GAIN_RANGE
+    from paraservo_viz.control import ControlLaw
+    from paraservo_viz.sim.scenario import Scenario
+
+    s = app.session
+    fast = Scenario.paper().replace(control=ControlLaw(gain=12.0), name="fast")
+    app._guard(app._uploaded)(_upload_event("fast.json", fast.to_json().encode()))
+    assert s.scenario.control.gain == 12.0
+    assert app.gain.value == 12.0 and app.gain.max == 12.0
+    app.mode.value = "mean"  # as a browser would: the dropdown changes, its callback runs
+    app._guard(app._law_changed)(_client_event(app.mode))
+    assert s.scenario.control.interaction == "mean" and s.scenario.control.gain == 12.0
+    app.gain.value = 3.0
+    app._guard(app._law_changed)(_client_event(app.gain))
+    assert s.scenario.control.gain == 3.0
+    app._load(Scenario.paper())
+    assert (app.gain.min, app.gain.max) == GAIN_RANGE and app.gain.value == 0.5
+
+
+def test_noise_box_refuses_values_out_of_the_slider_range(app):
+    from paraservo_viz.sim.scenario import Scenario
+
+    app._load(Scenario.paper())
+    s = app.session
+    before = s.scenario
+    app.last_error = None
+    app.noise.value = 40.0  # typed in the number box beside the slider
+    app._guard(app._from_client(app._noise_changed))(_client_event(app.noise))
+    assert "noise: must be in [0, 5] px, got 40" in app.last_error
+    assert s.scenario is before and app.noise.value == 1.0  # the box shows the noise in force again
+    app.noise.value = 2.5
+    app._guard(app._from_client(app._noise_changed))(_client_event(app.noise))
+    assert s.scenario.noise_px == 2.5
+    # a scenario with more noise than the slider shows widens it
+    app._load(Scenario.paper().replace(noise_px=8.0))
+    assert app.noise.max == 8.0 and app.noise.value == 8.0
+    app._load(Scenario.paper())
+    assert app.noise.max == 5.0
+
+
+def test_upload_refusal_says_the_scenario_was_not_loaded(app, monkeypatch):
+    seen = []
+    monkeypatch.setattr(app, "_notify", lambda client, title, body, color="red": seen.append((title, body)))
+    (callback,) = app.upload._impl.update_cb  # what viser runs when a browser uploads
+    callback(_upload_event("x.json", b"{oops"))
+    assert seen and seen[-1][0] == "Refused: scenario not loaded" and seen[-1][1].startswith("x.json: ")
+
+
+def test_sensor_scale_is_display_only(app):
+    from paraservo_viz.sim.scenario import Scenario
+
+    app._load(Scenario.paper())
+    st = app.session.state()
+    app.sensor_scale.value = 10.0
+    app._display_changed(_client_event(app.sensor_scale))
+    a_p = app.session.scenario.camera.a_p
+    assert app.scene.mirror.scale == 10.0 and app.scene.ghost.scale == 10.0
+    assert app.scene.camera.axes_length == pytest.approx(30 * a_p)
+    assert app.session.state().s_star is st.s_star or np.array_equal(app.session.state().s_star, st.s_star)
+    np.testing.assert_array_equal(app.session.state().cMo, st.cMo)
+    app.sensor_scale.value = 5.0
+    app._display_changed(_client_event(app.sensor_scale))
+    assert app.scene.mirror.scale == 5.0
+
+
+def test_scene_rate_is_a_live_control(app):
+    """The 3D view's update rate is read by the viewer at every tick (a software-WebGL browser
+    needs ~1 Hz to keep the image stream smooth): at 1 Hz the scene is sent ~1/s while running."""
+    import time as _time
+
+    from paraservo_viz.sim.scenario import Scenario
+
+    app._load(Scenario.paper())
+    calls = []
+    real = app.scene.update
+    app.scene.update = lambda state, positions: (calls.append(_time.monotonic()), real(state, positions))
+    try:
+        app.scene_rate.value = 1.0
+        app.session.run()
+        _time.sleep(3.2)
+        slow = len(calls)
+        calls.clear()
+        app.scene_rate.value = 10.0
+        _time.sleep(2.0)
+        fast = len(calls)
+    finally:
+        app.session.pause()
+        app.scene.update = real
+        app.scene_rate.value = app.config.scene_hz
+    assert 2 <= slow <= 5, slow
+    assert fast >= 3 * slow / 3.2 * 2.0, (slow, fast)
+
+
+def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app, monkeypatch):
+    """A browser without a GPU draws an image that comes with a 3D update only after the 3D frame
+    it triggers (60-150 ms): the image with the new target goes out first, the ghost after."""
+    import time as _time
+
+    from paraservo_viz.sim.scenario import Scenario
+
+    app._load(Scenario.paper())
+    _time.sleep(0.3)
+    events: list = []
+    render, set_desired, update, flush = app.render, app.scene.set_desired, app.scene.update, app.server.flush
+    monkeypatch.setattr(app.server, "flush", lambda: (events.append(("flush", None)), flush())[1])
+    monkeypatch.setattr(app, "render", lambda state: (events.append(("image", state.cdMo.copy())), render(state))[1])
+    monkeypatch.setattr(
+        app.scene, "set_desired", lambda cdMo: (events.append(("ghost", np.array(cdMo))), set_desired(cdMo))
+    )
+    monkeypatch.setattr(
+        app.scene,
+        "update",
+        lambda state, positions: (events.append(("scene", state.cdMo.copy())), update(state, positions)),
+    )
+    new = app.session.state().cdMo.copy()
+    new[:3, 3] += [0.02, 0.0, 0.0]
+    app._desired_dragged(new, None)
+    deadline = _time.monotonic() + 5.0
+    while _time.monotonic() < deadline and not any(k == "ghost" for k, _ in events):
+        _time.sleep(0.01)
+    monkeypatch.undo()  # before asserting: the viewer keeps running
+    np.testing.assert_allclose(app.session.state().cdMo, new, atol=1e-12)
+    first_new = next(i for i, (k, c) in enumerate(events) if c is not None and np.allclose(c, new, atol=1e-12))
+    assert events[first_new][0] == "image", events[: first_new + 1]
+    ghost = next(i for i, (k, _) in enumerate(events) if k == "ghost")
+    assert ghost > first_new and np.allclose(events[ghost][1], new, atol=1e-12)
+    # sent on its own: flushed before the ghost, with no other 3D update in between
+    between = [k for k, _ in events[first_new + 1 : ghost]]
+    assert "flush" in between and "scene" not in between, between
+
+
+def test_the_scene_asks_for_no_shadow_maps(app):
+    """Shadow maps were half of every 3D frame in a software-WebGL browser and show nothing here."""
+    msgs = [
+        m
+        for m in app.server._websock_server._broadcast_buffer.message_from_id.values()
+        if type(m).__name__ == "EnableLightsMessage"
+    ]
+    assert msgs and msgs[-1].enabled and msgs[-1].cast_shadow is False
+
+
+def test_the_ghost_keeps_following_a_continuous_drag(app, monkeypatch):
+    """A drag sends a new target at every mouse move: the ghost must follow during it (one viewer
+    pass behind), not wait for the drag to stop."""
+    import time as _time
+
+    from paraservo_viz.sim.scenario import Scenario
+
+    app._load(Scenario.paper())
+    _time.sleep(0.3)
+    ghosts: list = []
+    set_desired = app.scene.set_desired
+    monkeypatch.setattr(app.scene, "set_desired", lambda cdMo: (ghosts.append(np.array(cdMo)), set_desired(cdMo)))
+    start = app.session.state().cdMo.copy()
+    for i in range(60):  # 0.6 s of drag at 100 updates/s
+        new = start.copy()
+        new[:3, 3] += [0.001 * (i + 1), 0.0, 0.0]
+        app._desired_dragged(new, None)
+        _time.sleep(0.01)
+    during = len(ghosts)
+    deadline = _time.monotonic() + 5.0
+    while _time.monotonic() < deadline and not (ghosts and np.allclose(ghosts[-1], new, atol=1e-12)):
+        _time.sleep(0.01)
+    monkeypatch.undo()
+    assert during >= 3, during
+    np.testing.assert_allclose(ghosts[-1], new, atol=1e-12)
+
+
+def test_a_typed_desired_pose_moves_the_gizmo_at_once_and_the_ghost_through_the_viewer(app, monkeypatch):
+    """Set otherwise than by a drag, the gizmo is put at the new pose by the GUI callback and the
+    ghost follows once, from the viewer, after the image that shows the new target."""
+    import time as _time
+
+    from paraservo_viz.app.scene import world_pose
+    from paraservo_viz.sim.scenario import Scenario
+
+    app._load(Scenario.paper())
+    _time.sleep(0.3)
+    ghosts: list = []
+    set_desired = app.scene.set_desired
+    monkeypatch.setattr(app.scene, "set_desired", lambda cdMo: (ghosts.append(np.array(cdMo)), set_desired(cdMo)))
+    app._set_desired(np.array([0.1, 0.1, 1.05, 0.3, 0.3, 0.3]))
+    cdMo = app.session.state().cdMo
+    wxyz, pos = world_pose(cdMo)
+    np.testing.assert_allclose(app.scene.gizmo.position, pos, atol=1e-6)
+    np.testing.assert_allclose(app.scene.gizmo.wxyz, wxyz, atol=1e-6)
+    deadline = _time.monotonic() + 5.0
+    while _time.monotonic() < deadline and not ghosts:
+        _time.sleep(0.01)
+    _time.sleep(0.2)
+    monkeypatch.undo()
+    assert len(ghosts) == 1 and np.allclose(ghosts[0], cdMo, atol=1e-12), ghosts
+    np.testing.assert_allclose(app.scene.desired.position, pos, atol=1e-6)

@@ -1,0 +1,229 @@
+import numpy as np
+import pytest
+
+from paraservo_viz import (
+    ControlLaw,
+    DegenerateGeometryError,
+    Lines,
+    ParaservoError,
+    Simulator,
+    make_sensor,
+    simulate,
+)
+from paraservo_viz.sensors import OmniLineSensor
+from paraservo_viz.sim.scenario import PAPER_INITIAL_POSE
+
+
+def test_paper_scenario_is_section_4(paper):
+    assert np.allclose(paper.initial_pose, PAPER_INITIAL_POSE) and np.allclose(paper.initial_pose, [0, 0, 1, 0, 0, 0])
+    assert np.allclose(paper.desired_pose, [0.1, 0.1, 1.1, np.pi / 8, np.pi / 8, np.pi / 8])
+    assert paper.noise_px == 1.0 and len(paper.lines) == 3
+    assert np.allclose(paper.lines.u[0], [0, 1, 0]) and np.allclose(paper.lines.n[0], [0, 0, -1])
+    assert np.allclose(paper.lines.u[2], [0.9623, 0.1925, 0.1925], atol=1e-4)
+    # the rounded line 3 was re-orthogonalised, and that was reported
+    assert np.allclose(np.sum(paper.lines.u * paper.lines.n, axis=1), 0, atol=1e-15)
+    assert np.allclose(np.linalg.norm(paper.lines.u, axis=1), 1, atol=1e-15)
+    assert any("lines[2]" in c and "5.85e-05" in c for c in paper.lines.corrections)
+
+
+@pytest.mark.parametrize("mode", ["current", "desired", "mean"])
+def test_paper_converges_noise_free(paper, mode):
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(interaction=mode))
+    tr = simulate(sc)
+    te, re = tr.final_pose_error
+    assert tr.stop_reason.startswith("converged")
+    assert te < 1e-6 and re < 1e-6
+    assert tr.error_norm[0] > 1e8 * tr.error_norm[-1]
+    assert tr.rank.min() == 6
+
+
+def test_paper_with_one_pixel_noise(paper):
+    sc = paper.replace(max_steps=2000)
+    tr = simulate(sc)
+    te, re = tr.final_pose_error
+    assert te < 2e-3 and np.degrees(re) < 0.1
+    assert te > 1e-7  # the noise is really there
+    # and reproducible: same seed, same run; other seed, other run
+    assert np.array_equal(simulate(sc).pose, tr.pose)
+    assert not np.array_equal(simulate(sc.replace(seed=1)).pose, tr.pose)
+
+
+def test_exponential_decrease_of_error(paper):
+    # with L = L* the linearised closed loop is e(t) = e(0) exp(-lambda t) (eq. 16)
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(gain=1.0, interaction="desired"), max_steps=2000)
+    tr = simulate(sc)
+    late = slice(1000, 1500)
+    rate = np.polyfit(tr.t[late], np.log(tr.error_norm[late]), 1)[0]
+    assert rate == pytest.approx(-np.log(1 - sc.dt) / sc.dt * -1, rel=2e-2)
+
+
+def test_steps_record_shapes(paper):
+    tr = simulate(paper.replace(noise_px=0.0), steps=10)
+    assert len(tr) == 10
+    assert tr.pose.shape == (10, 6) and tr.twist.shape == (10, 6) and tr.s.shape == (10, 6)
+    assert np.allclose(tr.error, tr.s - tr.s_star)
+    assert np.allclose(tr.t, np.arange(10) * paper.dt)
+    assert np.allclose(tr.pose[0], paper.initial_pose)
+
+
+def test_adaptive_gain_converges_faster(paper):
+    from paraservo_viz import AdaptiveGain
+
+    base = paper.replace(noise_px=0.0)
+    slow = simulate(base)
+    fast = simulate(base.replace(control=ControlLaw(gain=AdaptiveGain(4.0, 0.4, 30.0))))
+    assert fast.stop_reason.startswith("converged")
+    assert len(fast) < len(slow)
+
+
+def test_saturation_bounds_velocity(paper):
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(gain=2.0, max_linear_speed=0.05, max_angular_speed=0.1))
+    tr = simulate(sc, steps=200)
+    assert np.linalg.norm(tr.twist[:, :3], axis=1).max() <= 0.05 + 1e-12
+    assert np.linalg.norm(tr.twist[:, 3:], axis=1).max() <= 0.1 + 1e-12
+
+
+def test_degenerate_plane_through_axis_is_refused(paper):
+    # at t = (1, 0, 1) line 0 (points (-1, y, 0) of the world) lies in the plane x_c = 0, which
+    # contains the mirror axis: n_z = 0 and s is undefined
+    sc = paper.replace(noise_px=0.0, initial_pose=np.array([1.0, 0, 1, 0, 0, 0]))
+    sim = Simulator(sc)
+    n_c, _ = sim.lines_in_camera()
+    assert abs(n_c[0, 2]) < 1e-15
+    with pytest.raises(DegenerateGeometryError, match="line 1: interpretation plane contains the mirror axis"):
+        sim.step()
+    tr = simulate(sc)
+    assert len(tr) == 0 and "mirror axis" in tr.stop_reason
+    # close to it: a warning, not a failure
+    near = Simulator(sc.replace(initial_pose=np.array([0.98, 0, 1, 0, 0, 0]))).step()
+    assert any("near the mirror axis" in w for w in near.warnings)
+
+
+def _paper_segments(paper, half_length=0.7):
+    from paraservo_viz.core.lines import closest_point
+
+    P0 = closest_point(paper.lines.n, paper.lines.u)
+    return np.stack([P0 - half_length * paper.lines.u, P0 + half_length * paper.lines.u], axis=1)
+
+
+def test_segment_leaving_the_field_stops_the_run(paper):
+    from paraservo_viz import lines_from_points
+
+    seg = _paper_segments(paper)
+    n, u = lines_from_points(seg[:, 0], seg[:, 1])
+    sc = paper.replace(lines=Lines(n=n, u=u, segments=seg), noise_px=1.0)
+    sim = Simulator(sc)
+    first = sim.step()
+    assert first.measurement is not None and first.measurement.mask.all()
+    sim.reset(pose=np.array([0, 0, 30.0, 0, 0, 0]))  # 30 m away: every segment in the blind centre
+    with pytest.raises(DegenerateGeometryError, match="no visible image"):
+        sim.step()
+    # and the whole finite-segment scenario still converges
+    tr = simulate(sc.replace(noise_px=0.0))
+    assert tr.stop_reason.startswith("converged")
+
+
+def test_fewer_than_three_lines(paper):
+    from paraservo_viz import ScenarioError
+
+    with pytest.raises(ScenarioError, match="at least 3 lines"):
+        paper.replace(lines=Lines(n=paper.lines.n[:2], u=paper.lines.u[:2]))
+
+
+def test_reconfigure_keeps_pose(paper):
+    sim = Simulator(paper.replace(noise_px=0.0))
+    for _ in range(5):
+        sim.step()
+    pose = sim.pose.copy()
+    sim.reconfigure(sim.scenario.replace(desired_pose=np.array([0, 0, 1.2, 0, 0, 0])))
+    assert np.allclose(sim.pose, pose) and sim.k == 5
+    assert not np.allclose(sim.s_star, Simulator(paper).s_star)
+
+
+def test_paper_converges_from_image_features(paper):
+    # features extracted from the rendered image (issue 3), 1 px noise on the drawn arcs
+    sc = paper.replace(feature_source="image", control=ControlLaw(gain=1.0), max_steps=700)
+    tr = simulate(sc, sensor=make_sensor(sc))
+    te, re = tr.final_pose_error
+    assert te < 2e-3 and np.degrees(re) < 0.2
+    assert tr.error_norm[-1] < tr.error_norm[0] / 100
+
+
+def test_image_features_need_the_omni_camera(paper):
+    from paraservo_viz.sensors.perspective import PerspectiveCamera, PerspectiveLineSensor
+
+    sc = paper.replace(feature_source="image")
+    with pytest.raises(ParaservoError, match="omni camera"):
+        make_sensor(sc, "perspective", 120.0)
+    # a sensor that does not measure the scenario's features is refused, never silently used
+    for sensor in (PerspectiveLineSensor(PerspectiveCamera(fov_deg=120)), OmniLineSensor(sc.camera)):
+        with pytest.raises(ParaservoError, match="make_sensor"):
+            Simulator(sc, sensor)
+    with pytest.raises(ParaservoError, match="make_sensor"):
+        simulate(sc)
+    assert make_sensor(sc).feature_source == "image" and Simulator(sc, make_sensor(sc)).step().measurement is not None
+
+
+def _assert_same_step(a, b, where):
+    assert a.k == b.k and a.t == b.t, where
+    for name in ("cMo", "s", "error", "T"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), (where, name)
+    assert a.error_norm == b.error_norm and a.warnings == b.warnings, where
+    ca, cb = a.control, b.control
+    assert np.array_equal(ca.task, cb.task) and ca.gain == cb.gain and ca.saturation == cb.saturation, where
+    assert ca.pinv.rank == cb.pinv.rank and ca.pinv.cond == cb.pinv.cond, where
+    assert np.array_equal(ca.pinv.matrix, cb.pinv.matrix), where
+
+
+@pytest.mark.parametrize("mode", ["current", "desired", "mean"])
+def test_fast_path_is_bit_for_bit_the_composed_layers(paper, mode):
+    """The fast path (paraservo_viz.sim.fast_path) gives exactly the layers' result at every step, from
+    random initial poses, and is really taken (else this test would compare a path with itself)."""
+    from paraservo_viz.sim.batch import random_initial_poses
+
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(gain=0.8, interaction=mode))
+    poses, _, _ = random_initial_poses(sc.desired_pose, 4, 0.3, 0.5, np.random.default_rng(7))
+    for j, pose in enumerate(poses):
+        start = sc.replace(initial_pose=pose)
+        fast, slow = Simulator(start), Simulator(start, use_fast_path=False)
+        assert fast.fast_path is not None and slow.fast_path is None
+        taken = 0
+        for k in range(300):
+            taken += fast.fast_path.evaluate(fast.cMo) is not None
+            _assert_same_step(fast.step(), slow.step(), (j, k))
+        assert taken >= 250, taken  # a few poses may pass near a warning: the layers take those
+        assert np.array_equal(fast.cMo, slow.cMo)
+
+
+def test_fast_path_hands_over_where_a_word_is_needed(paper):
+    """Near a degeneracy (a plane near the mirror axis: a warning) and where cond(L) is not
+    certified, the fast path declines and the layers answer, with their warning."""
+    u = np.array([0.03, 0.0, 1.0]) / np.hypot(0.03, 1.0)
+    P = np.array([0.5, 0.5, 0.0])
+    lines = Lines(n=np.vstack([paper.lines.n, np.cross(P, u)]), u=np.vstack([paper.lines.u, u]))
+    sc = paper.replace(noise_px=0.0, lines=lines)
+    fast, slow = Simulator(sc), Simulator(sc, use_fast_path=False)
+    assert fast.fast_path is not None and fast.fast_path.evaluate(fast.cMo) is None
+    a, b = fast.step(), slow.step()
+    assert any("near the mirror axis" in w for w in a.warnings)
+    _assert_same_step(a, b, "near axis")
+    # a certificate that never holds: every step goes to the layers, same bits
+    fast, slow = Simulator(paper.replace(noise_px=0.0)), Simulator(paper.replace(noise_px=0.0), use_fast_path=False)
+    fast.fast_path.limit = 1.0
+    for k in range(20):
+        _assert_same_step(fast.step(), slow.step(), k)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"noise_px": 1.0},
+        {"control": ControlLaw(gain=__import__("paraservo_viz").AdaptiveGain())},
+        {"control": ControlLaw(max_linear_speed=0.1)},
+        {"feature_source": "image"},
+    ],
+)
+def test_fast_path_is_only_built_where_it_applies(paper, change):
+    assert Simulator(paper.replace(noise_px=0.0)).use_fast_path
+    sc = paper.replace(**{"noise_px": 0.0, **change})
+    assert Simulator(sc, make_sensor(sc)).fast_path is None
