@@ -283,7 +283,7 @@ def render_lines_only(
     rng: np.random.Generator | None = None,
 ) -> Image:
     """Black image with only the visible arcs of the lines, in :func:`line_colors` (anti-aliased
-    over black, so a pixel is ``alpha * colour``): the input of :mod:`paraservo_viz.image_features`.
+    over black, so a pixel is ``alpha * colour``): the input of :mod:`paraservo_viz.imaging.image_features`.
     ``jitter_px``: uniform vertex noise [px], see :func:`line_arc_polylines`."""
     w, h = camera.image_size
     img = np.zeros((h, w, 3), dtype=np.uint8)

@@ -2,9 +2,9 @@
 for each camera (omni / perspective) and interaction mode, against the initial displacement.
 
 All cameras and modes are run from the same seeded initial poses (a fair comparison); runs go
-through :func:`~paraservo_viz.batch.simulate_batch` in chunks. A run succeeds when every line stayed
+through :func:`~paraservo_viz.sim.batch.simulate_batch` in chunks. A run succeeds when every line stayed
 visible and usable all the way and its final pose is within the tolerances
-(:meth:`~paraservo_viz.batch.BatchResult.success`).
+(:meth:`~paraservo_viz.sim.batch.BatchResult.success`).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ import pytest
 from scipy.linalg import expm
 from scipy.spatial.transform import RigidTransform, Rotation
 
-from paraservo_viz import se3
+from paraservo_viz.core import se3
 
 
 def test_rotation_matches_scipy(rng):
