@@ -4,8 +4,8 @@ Layers, lowest first; a module may import only from lower layers or from its own
 (README "Layout"). The rules, each checked below:
 
 * rank: no import from a higher (or same-rank, other) layer;
-* third-party: the math core imports numpy only; OpenCV and trimesh only in ``imaging``; viser
-  only in ``app``;
+* third-party: the math core imports numpy only; OpenCV, trimesh and matplotlib only in
+  ``imaging``; viser only in ``app``;
 * no import cycle between modules;
 * private names (``_x``) are not imported from another module;
 * no source file over :data:`MAX_LINES` lines.
@@ -46,7 +46,7 @@ THIRD_PARTY = {
     "sensors": {"numpy"},
     "control": {"numpy"},
     "sim": {"numpy"},
-    "imaging": {"numpy", "cv2", "trimesh"},
+    "imaging": {"numpy", "cv2", "trimesh", "matplotlib"},
     "live": {"numpy"},
     "app": {"numpy", "viser"},
 }

@@ -5,9 +5,12 @@
 * :mod:`.omni`, :mod:`.perspective`: the synthetic omnidirectional and perspective images;
 * :mod:`.image_features`, :mod:`.image_sensor`: features measured from the rendered image, and
   :func:`make_sensor`, the one factory of a scenario's sensor;
-* :mod:`.charts`: basin figures; :mod:`.mesh`: the mirror and camera meshes of the 3D view (trimesh).
+* :mod:`.figures`, :mod:`.basin_figures`, :mod:`.omni_figure`: publication figures (matplotlib);
+  :mod:`.charts`: basin charts drawn with OpenCV; :mod:`.mesh`: the mirror and camera meshes of
+  the 3D view (trimesh).
 
-May import: numpy, OpenCV, trimesh, and every layer below (core, sensors, control, sim). No viser.
+May import: numpy, OpenCV, trimesh, matplotlib, and every layer below (core, sensors, control,
+sim). No viser.
 """
 
 from .image_sensor import ImageLineSensor, make_sensor, sensor_like

@@ -1,0 +1,262 @@
+"""Publication figures of a run with matplotlib: the paper's Fig. 4 (velocities) and Fig. 5 (feature
+errors), |e| on a log axis and the pose error, with units on every axis and a title block.
+
+matplotlib is used through :class:`matplotlib.figure.Figure` only (no pyplot, no global backend
+state: safe in a server thread); :func:`save_figure` writes PNG, PDF or SVG deterministically (no
+dates in the metadata, a fixed SVG hash salt), so the same run gives the same bytes.
+
+Data come from a :class:`RunData`: per-step arrays with their units, built from a
+:class:`~paraservo_viz.sim.trajectory.Trajectory` (:meth:`RunData.from_trajectory`) or from an
+exported table (:meth:`RunData.from_columns`). Line colours are :func:`.style.line_colors`, as in
+the omni image and the 3D view; lines are numbered from 1.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from ..core.kernels import FloatArray
+from ..core.se3 import pose_error, pose_to_matrix
+from ..errors import ParaservoError
+from .style import line_colors
+
+#: The panels ``plot --what`` knows, in drawing order: key -> (title, number of axes).
+PANELS: dict[str, tuple[str, int]] = {
+    "errors": ("feature errors (Fig. 5)", 1),
+    "velocities": ("camera velocity (Fig. 4)", 2),
+    "norm": ("error norm", 1),
+    "pose": ("pose error", 2),
+}
+FIGURE_FORMATS = ("png", "pdf", "svg")
+#: Matplotlib settings of every figure: print-friendly sizes, no chart junk, deterministic output.
+RC = {
+    "font.size": 8.5,
+    "axes.titlesize": 9.0,
+    "axes.labelsize": 8.5,
+    "legend.fontsize": 7.5,
+    "xtick.labelsize": 7.5,
+    "ytick.labelsize": 7.5,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "lines.linewidth": 1.2,
+    "svg.hashsalt": "paraservo-viz",
+    "svg.fonttype": "path",
+    "pdf.fonttype": 42,
+}
+_AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What the title block says about a run: scenario name, interaction mode, gain [1/s] (or
+    "adaptive"), noise [px], seed, feature source, stop reason."""
+
+    name: str = "run"
+    mode: str = ""
+    gain: str = ""
+    noise_px: float | None = None
+    seed: int | None = None
+    features: str = ""
+    stop_reason: str = ""
+
+    @classmethod
+    def from_scenario(cls, scenario, stop_reason: str = "") -> RunInfo:
+        """The title block of a :class:`~paraservo_viz.sim.scenario.Scenario`'s run."""
+        g = scenario.control.gain
+        gain = f"{g:g} 1/s" if isinstance(g, float) else "adaptive"
+        return cls(
+            scenario.name,
+            scenario.control.interaction,
+            gain,
+            scenario.noise_px,
+            scenario.seed,
+            scenario.feature_source,
+            stop_reason,
+        )
+
+    def title(self) -> str:
+        parts = [self.name]
+        if self.mode:
+            parts.append(f"L: {self.mode}")
+        if self.gain:
+            parts.append(f"lambda = {self.gain}")
+        if self.noise_px is not None:
+            parts.append(f"noise {self.noise_px:g} px" + (f" (seed {self.seed})" if self.seed is not None else ""))
+        if self.features:
+            parts.append(f"features: {self.features}")
+        return ",  ".join(parts)
+
+
+@dataclass(frozen=True)
+class RunData:
+    """Per-step arrays of a run (K steps, N lines): t [s], twist (K, 6) [m/s, rad/s], error
+    (K, 2N) = s - s* [1/m], error_norm (K,) [1/m], pose (K, 6) cMo, desired_pose (6,)."""
+
+    t: FloatArray
+    twist: FloatArray
+    error: FloatArray
+    error_norm: FloatArray
+    pose: FloatArray
+    desired_pose: FloatArray
+
+    @property
+    def n_lines(self) -> int:
+        return self.error.shape[1] // 2
+
+    @classmethod
+    def from_trajectory(cls, tr) -> RunData:
+        """From a :class:`~paraservo_viz.sim.trajectory.Trajectory`."""
+        return cls(tr.t, tr.twist, tr.error, tr.error_norm, tr.pose, tr.desired_pose)
+
+    @classmethod
+    def from_columns(cls, table: Mapping[str, np.ndarray], desired_pose: Sequence[float]) -> RunData:
+        """From an exported table (``export.read_table``): columns ``t``, ``tx..tuz``, ``vx..wz``,
+        ``e{i}_x``, ``e{i}_y`` (lines numbered from 0 or from 1), ``error_norm``."""
+        try:
+            t = np.asarray(table["t"], dtype=float)
+            pose = np.column_stack([table[k] for k in ("tx", "ty", "tz", "tux", "tuy", "tuz")])
+            twist = np.column_stack([table[k] for k in ("vx", "vy", "vz", "wx", "wy", "wz")])
+            names = sorted(
+                (k for k in table if k.startswith("e") and k[-2:] in ("_x", "_y") and k[1:-2].isdigit()),
+                key=lambda k: (int(k[1:-2]), k[-1]),
+            )
+            error = np.column_stack([table[k] for k in names]) if names else np.zeros((len(t), 0))
+            norm = np.asarray(table["error_norm"], dtype=float)
+        except KeyError as exc:
+            raise ParaservoError(f"the trajectory has no column {exc.args[0]!r}: not a paraservo-viz export?") from None
+        return cls(t, twist, error, norm, pose, np.asarray(desired_pose, dtype=float))
+
+    def pose_errors(self) -> tuple[FloatArray, FloatArray]:
+        """(translation [m], rotation [rad]) of each step's pose from the desired one."""
+        te, re = pose_error(pose_to_matrix(self.pose), pose_to_matrix(self.desired_pose))
+        return np.atleast_1d(te), np.atleast_1d(re)
+
+
+def parse_panels(what: str | Sequence[str]) -> tuple[str, ...]:
+    """``"errors,velocities"`` -> ("errors", "velocities"); every name must be a key of :data:`PANELS`."""
+    names = [w.strip() for w in (what.split(",") if isinstance(what, str) else what) if w.strip()]
+    bad = [w for w in names if w not in PANELS]
+    if bad or not names:
+        raise ParaservoError(f"--what {','.join(names) or repr(what)}: each must be one of {', '.join(PANELS)}")
+    return tuple(dict.fromkeys(names))
+
+
+def _rgb(c: Sequence[int]) -> tuple[float, float, float]:
+    return (c[0] / 255.0, c[1] / 255.0, c[2] / 255.0)
+
+
+def _legend_right(ax: Axes) -> None:
+    """Legend outside the data, at the right of the axes."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, borderaxespad=0.0)
+
+
+def _errors(ax: Axes, run: RunData) -> None:
+    colours = line_colors(run.n_lines)
+    for i in range(run.n_lines):
+        c = _rgb(colours[i])
+        ax.plot(run.t, run.error[:, 2 * i], color=c, label=f"line {i + 1}: $e_x$")
+        ax.plot(run.t, run.error[:, 2 * i + 1], color=c, linestyle="--", label=f"line {i + 1}: $e_y$")
+    ax.set_ylabel(r"$s - s^*$ [1/m]")
+
+
+def _velocities(axes: Sequence[Axes], run: RunData) -> None:
+    for ax, (off, sym, unit) in zip(axes, ((0, "v", "m/s"), (3, r"\omega", "rad/s"))):
+        for k, a in enumerate(_AXES):
+            ax.plot(run.t, run.twist[:, off + k], label=f"${sym}_{a}$")
+        ax.set_ylabel(f"{'translational' if off == 0 else 'rotational'} [{unit}]")
+        _legend_right(ax)
+
+
+def _norm(ax: Axes, run: RunData) -> None:
+    ax.semilogy(run.t, np.where(run.error_norm > 0, run.error_norm, np.nan), color="0.15", label=r"$\|s - s^*\|$")
+    ax.set_ylabel(r"$\|s - s^*\|$ [1/m]")
+    _legend_right(ax)
+
+
+def _pose(axes: Sequence[Axes], run: RunData) -> None:
+    te, re = run.pose_errors()
+    for ax, values, label in zip(axes, (te, re), ("translation error [m]", "rotation error [rad]")):
+        ax.semilogy(run.t, np.where(values > 0, values, np.nan), color="0.15", label=label.split(" [")[0])
+        ax.set_ylabel(label)
+
+
+def run_figure(run: RunData, info: RunInfo = RunInfo(), what: Sequence[str] = tuple(PANELS)) -> Figure:
+    """The figure of a run: one row of axes per panel of ``what`` (keys of :data:`PANELS`), time
+    [s] on every x axis, units on every y axis, the title block of ``info`` on top."""
+    panels = parse_panels(what)
+    rows = sum(PANELS[p][1] for p in panels)
+    with mpl.rc_context(RC):
+        fig = Figure(figsize=(7.0, 1.75 * rows + 0.8), layout="constrained")
+        axes = list(fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0])
+        fig.suptitle(info.title(), fontsize=9.5)
+        k = 0
+        for p in panels:
+            title, n = PANELS[p]
+            group = axes[k : k + n]
+            k += n
+            group[0].set_title(title, loc="left")
+            if p == "errors":
+                _errors(group[0], run)
+                _legend_right(group[0])
+            elif p == "velocities":
+                _velocities(group, run)
+            elif p == "norm":
+                _norm(group[0], run)
+            else:
+                _pose(group, run)
+        for ax in axes:
+            ax.set_xlabel("t [s]")
+            ax.label_outer()
+        if info.stop_reason:
+            note_below(fig, f"{len(run.t)} steps; {info.stop_reason}")
+    return freeze_layout(fig)
+
+
+def note_below(fig: Figure, text: str) -> None:
+    """A small grey caption line under the axes, with room made for it in the constrained layout."""
+    height, lines = fig.get_figheight(), 1 + len(text) // int(14 * fig.get_figwidth())
+    margin = (0.08 + 0.12 * lines) / height
+    fig.get_layout_engine().set(rect=(0.0, margin, 1.0, 1.0 - margin))
+    fig.text(0.01, 0.04 / height, text, fontsize=6.5, color="0.3", va="bottom", wrap=True)
+
+
+def freeze_layout(fig: Figure) -> Figure:
+    """Run the layout engine once and fix the result, so every later save draws the same geometry
+    (constrained layout iterates from the current state: two saves would differ in the 6th digit)."""
+    with mpl.rc_context(RC):
+        fig.draw_without_rendering()
+    fig.set_layout_engine("none")
+    return fig
+
+
+def figure_format(path: str | Path) -> str:
+    """The figure format of a file name: png, pdf or svg (else a one-line error)."""
+    ext = Path(path).suffix.lower().lstrip(".")
+    if ext not in FIGURE_FORMATS:
+        raise ParaservoError(f"--out {path}: a figure is written as .png, .pdf or .svg, not {ext or 'no extension'!r}")
+    return ext
+
+
+def figure_bytes(fig: Figure, fmt: str, dpi: int = 150) -> bytes:
+    """The figure as PNG, PDF or SVG bytes, deterministic (no dates, fixed hash salt)."""
+    if fmt not in FIGURE_FORMATS:
+        raise ParaservoError(f"figure format must be one of {', '.join(FIGURE_FORMATS)}, got {fmt!r}")
+    metadata = {
+        "png": {"Software": None},
+        "pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None},
+        "svg": {"Date": None, "Creator": None},
+    }[fmt]
+    buf = io.BytesIO()
+    with mpl.rc_context(RC):
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
+    return buf.getvalue()
