@@ -25,6 +25,16 @@ def set_key(d, path, value):
 
 DELETE = object()
 NAN = float("nan")
+#: A 400-digit integer: json parses it to a Python int that no float can hold.
+HUGE = 10**399
+K_PAPER = [[6000, 0, 399.5], [0, 6000, 399.5], [0, 0, 1]]
+
+
+def _k(i, j, v):
+    K = [row[:] for row in K_PAPER]
+    K[i][j] = v
+    return K
+
 
 # (change, expected key path in the message, expected words)
 BAD = [
@@ -35,7 +45,7 @@ BAD = [
     ((("camera", "p"), "big"), "camera.p", "must be a number"),
     ((("camera", "p"), DELETE), "camera.p", "missing"),
     ((("camera", "K"), [[1, 0], [0, 1]]), "camera.K", "3x3"),
-    ((("camera", "K"), [[300, 0, 400], [0, 0, 400], [0, 0, 1]]), "camera.K", "singular"),
+    ((("camera", "K"), [[300, 0, 400], [0, 0, 400], [0, 0, 1]]), "camera.K[1][1]", "singular"),
     ((("camera", "K"), [[300, 0, 400], [3, 300, 400], [0, 0, 1]]), "camera.K", "upper triangular"),
     ((("camera", "image_size"), [0, 800]), "camera.image_size", "16..8192"),
     ((("camera", "image_size"), [100000, 800]), "camera.image_size", "16..8192"),
@@ -59,11 +69,70 @@ BAD = [
     ((("control", "gain"), -1), "control.gain", "(0, 1000]"),
     ((("control", "gain"), 1e9), "control.gain", "(0, 1000]"),
     ((("control", "gain"), True), "control.gain", "must be a number"),
-    ((("control", "dt"), 0), "control.dt", "(0, 1]"),
-    ((("control", "dt"), 100), "control.dt", "(0, 1]"),
+    ((("control", "dt"), 0), "control.dt", "[1e-06, 1] s"),
+    ((("control", "dt"), 100), "control.dt", "[1e-06, 1] s"),
     ((("control", "interaction"), "median"), "control.interaction", "current, desired, mean"),
     ((("noise", "pixels"), -1), "noise.pixels", "[0, 50]"),
     ((("noise", "pixels"), 1e6), "noise.pixels", "[0, 50]"),
     ((("noise", "seed"), 1.5), "noise.seed", "integer"),
     ((("stop", "max_steps"), 0), "stop.max_steps", "1.."),
+    # issue 11: numbers out of any real sensor's range, huge integers (key path and reason)
+    ((("camera", "p"), 1e300), "camera.p", "[0.0001, 1] m"),
+    ((("camera", "p"), 1e-300), "camera.p", "[0.0001, 1] m"),
+    ((("camera", "p"), HUGE), "camera.p", "400-digit integer is too large"),
+    ((("camera", "K"), _k(0, 0, 1e-320)), "camera.K[0][0]", "horizon circle"),
+    ((("camera", "K"), _k(1, 1, 1e9)), "camera.K[1][1]", "horizon circle"),
+    ((("camera", "K"), _k(0, 1, 1e308)), "camera.K[0][1]", "skew"),
+    ((("camera", "K"), _k(0, 2, 1e6)), "camera.K[0][2]", "principal point"),
+    ((("camera", "K"), _k(1, 2, -5000)), "camera.K[1][2]", "principal point"),
+    ((("camera", "K"), _k(0, 0, HUGE)), "camera.K", "400-digit integer is too large"),
+    ((("camera", "image_size"), [HUGE, 800]), "camera.image_size", "integers"),
+    ((("camera", "image_size"), [10**300, 800]), "camera.image_size", "16..8192"),
+    ((("camera", "rim_ratio"), 1e300), "camera.rim_ratio", "(blind_ratio, 10]"),
+    ((("camera", "rim_ratio"), 0.1), "camera.rim_ratio", "(blind_ratio, 10]"),
+    ((("camera", "blind_ratio"), 2.0), "camera.blind_ratio", "[0, 1)"),
+    ((("camera", "blind_ratio"), -0.5), "camera.blind_ratio", "[0, 1)"),
+    ((("initial_pose",), [1e308, 0, 1, 0, 0, 0]), "initial_pose", "over 1 km"),
+    ((("desired_pose",), [0, 0, HUGE, 0, 0, 0]), "desired_pose", "400-digit integer is too large"),
+    ((("control", "dt"), 1e-300), "control.dt", "[1e-06, 1] s"),
+    ((("control", "dt"), HUGE), "control.dt", "too large"),
+    ((("control", "gain"), HUGE), "control.gain", "too large"),
+    (
+        (("control", "gain"), {"gain_at_zero": 1e308, "gain_at_infinity": 0.4, "slope_at_zero": 30}),
+        "control.gain.gain_at_zero",
+        "(0, 1000] 1/s",
+    ),
+    (
+        (("control", "gain"), {"gain_at_zero": 4, "gain_at_infinity": 0.4, "slope_at_zero": 1e300}),
+        "control.gain.slope_at_zero",
+        "(0, 1e+06] 1/s",
+    ),
+    ((("stop", "tolerance"), 1e3), "stop.tolerance", "[0, 1]"),
+    ((("stop", "tolerance"), HUGE), "stop.tolerance", "too large"),
+    ((("stop", "max_steps"), HUGE), "stop.max_steps", "integer"),
+    ((("stop", "max_steps"), 10**300), "stop.max_steps", "1..10000000, got a 301-digit integer"),
+    ((("noise", "seed"), HUGE), "noise.seed", "integer"),
+    ((("noise", "seed"), 10**300), "noise.seed", "0..9223372036854775807, got a 301-digit integer"),
+    ((("noise", "points_per_line"), 10**300), "noise.points_per_line", "3..10000"),
+    ((("noise", "pixels"), HUGE), "noise.pixels", "too large"),
+    ((("version",), HUGE), "version", "unsupported format version a 400-digit integer"),
+    ((("lines", 0, "n"), [0, 0, HUGE]), "lines[0].n", "too large"),
+    ((("lines", 0, "n"), [0, 0, -1e5]), "lines[0].n", "over 1000 m"),
+    ((("lines", 1), {"points": [[1e308, 0, 0], [0, 1, 0]]}), "lines[1].points", "over 1000 m"),
+    ((("lines", 2), {"points": [[0, 0, 1], [0, 0, 1]]}), "lines[2].points", "equal"),
+    # issue 11: control characters in the name; a key with a newline stays on one line
+    ((("name",), "evil\x1b[2J\x1b[31mred"), "name", "control character \\x1b"),
+    ((("name",), "two\nlines"), "name", "control character \\n"),
+    ((("name",), "rtl\u202eoverride"), "name", "control character \\u202e"),
+    ((("camera", "bad\nkey"), 1), "camera.bad\\nkey", "unknown key"),
+    # issue 11: the scenario's own geometry leaves a line without an image: the keys that decide it
+    ((("camera", "rim_ratio"), 0.2), "camera.rim_ratio/blind_ratio, desired_pose or lines[0]", "no visible image"),
+    ((("initial_pose",), [1, 0, 0, 0, 0, 0]), "initial_pose or lines[0]", "line 1: passes through the mirror focus"),
+    ((("initial_pose",), [1, 0, 1, 0, 0, 0]), "initial_pose or lines[0]", "mirror axis (n_z = 0)"),
+    # a short segment straight ahead of the desired camera, 10 m away: in its blind centre
+    (
+        (("lines", 1), {"points": [[-2.8489, 3.936, 7.4629], [-2.5082, 3.8204, 7.6378]]}),
+        "camera.rim_ratio/blind_ratio, desired_pose or lines[1]",
+        "line 2: has no visible image",
+    ),
 ]

@@ -9,7 +9,7 @@ import numpy as np
 import viser
 import viser.transforms as vtf
 
-from ..core.arcs import sample_visible_arc
+from ..core.arcs import sample_visible_arc, segment_phi_range
 from ..core.lines import closest_point
 from ..core.se3 import inverse, pose_to_matrix
 from ..imaging.mesh import camera_body_mesh, mirror_mesh
@@ -44,12 +44,14 @@ def vertex_colors(rgb: np.ndarray) -> np.ndarray:
 
 
 def line_segments_world(scenario: Scenario) -> np.ndarray:
-    """(N, 2, 3) drawn end points of each line in the world frame [m]."""
+    """(N, 2, 3) drawn end points of each line in the world frame [m]: a finite segment's own end
+    points; an infinite (Pluecker) line +-LINE_HALF_LENGTH about its point closest to the world origin."""
     lines = scenario.lines
-    if lines.segments is not None:
-        return np.asarray(lines.segments, dtype=float)
     P0 = closest_point(lines.n, lines.u)
-    return np.stack([P0 - LINE_HALF_LENGTH * lines.u, P0 + LINE_HALF_LENGTH * lines.u], axis=1)
+    drawn = np.stack([P0 - LINE_HALF_LENGTH * lines.u, P0 + LINE_HALF_LENGTH * lines.u], axis=1)
+    if lines.segments is not None:
+        drawn = np.where(lines.finite[:, None, None], lines.segments, drawn)
+    return drawn
 
 
 class Scene3D:
@@ -232,7 +234,9 @@ class Scene3D:
         """The line images on the mirror surface (S_p, Fig. 1): mirror points a_p d/(1 + d_z)."""
         sc = state.scenario
         n_c, u_c = sc.lines.in_camera(state.cMo)
-        rays, mask = sample_visible_arc(sc.camera, n_c, u_c, 96)
+        ends = sc.lines.segments_in(state.cMo)
+        pr = None if ends is None else segment_phi_range(n_c, u_c, ends[:, 0], ends[:, 1])
+        rays, mask = sample_visible_arc(sc.camera, n_c, u_c, 96, pr)
         pts = sc.camera.a_p * rays / (1.0 + rays[..., 2:3])
         segs, cols = [], []
         for i in range(len(pts)):

@@ -34,14 +34,27 @@ def arc_basis(n: ArrayLike, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
 
 
 def segment_phi_range(n: ArrayLike, u: ArrayLike, P1: ArrayLike, P2: ArrayLike) -> FloatArray:
-    """Arc angles (N, 2) of segment end points P1, P2 (N, 3) (camera frame), sorted."""
+    """Arc angles (N, 2) of segment end points P1, P2 (N, 3) (camera frame), sorted [rad].
+
+    ``phi = atan2(t, |n|)`` for the abscissa ``t = (P - P0) . u`` of each end point. An infinite
+    line (NaN end points, as :class:`~paraservo_viz.core.lines.Lines` stores them in a mix) is its
+    whole arc ``(-pi/2, pi/2)``, whose ends are the vanishing points -u and +u.
+    """
     _, dist = arc_basis(n, u)
     P0 = closest_point(n, u)
     u = np.asarray(u, dtype=float)
-    t1 = np.sum((np.asarray(P1) - P0) * u, axis=-1)
-    t2 = np.sum((np.asarray(P2) - P0) * u, axis=-1)
-    phi = np.arctan2(np.stack([t1, t2], -1), dist[..., None])
-    return np.sort(phi, axis=-1)
+    P1, P2 = np.asarray(P1, dtype=float), np.asarray(P2, dtype=float)
+    t1 = np.sum((P1 - P0) * u, axis=-1)
+    t2 = np.sum((P2 - P0) * u, axis=-1)
+    phi = np.sort(np.arctan2(np.stack([t1, t2], -1), dist[..., None]), axis=-1)
+    infinite = np.isnan(P1[..., 0]) | np.isnan(P2[..., 0])
+    if infinite.any():
+        phi = np.where(infinite[..., None], _OPEN_ARC, phi)
+    return phi
+
+
+#: The whole arc of an infinite line, as a phi range.
+_OPEN_ARC = np.array([-HALF_PI, HALF_PI])
 
 
 def visible(
@@ -50,30 +63,43 @@ def visible(
     """Whether any part of each line (or segment, by ``phi_range``) images inside the usable disc.
 
     Closed form: d_z(phi) = A cos(phi - phi0) on the arc, whose range is compared with the d_z
-    band [rim, blind] of the disc. (N,) bool.
+    band [rim, blind] of the disc. (N,) bool. A row of ``phi_range`` equal to (-pi/2, pi/2) (an
+    infinite line among segments, :func:`segment_phi_range`) gets exactly the answer of
+    ``phi_range=None``.
     """
     n = np.asarray(n, dtype=float)
     u = np.asarray(u, dtype=float)
-    if phi_range is None and camera.rim_ratio >= 1.0 and camera.blind_ratio <= 1.0:
+    every_infinite_seen = camera.rim_ratio >= 1.0 and camera.blind_ratio <= 1.0
+    if phi_range is None and every_infinite_seen:
         # an infinite line's arc runs from -u to +u, so d_z takes values arbitrarily close to 0:
         # it always reaches the visible band around the horizon (d_z = 0) when the rim is below it
         return np.ones(n.shape[:-1], dtype=bool)
     uz = u[..., 2]
     ez = (u[..., 0] * n[..., 1] - u[..., 1] * n[..., 0]) / np.sqrt(np.sum(n * n, axis=-1))  # e0_z
     amp = np.hypot(ez, uz)
-    if phi_range is None:  # open arc (-pi/2, pi/2): end values -+u_z, extremum inside iff e0_z != 0
+    rim, blind = _cos_dz(camera.rim_ratio), _cos_dz(camera.blind_ratio)
+
+    def open_arc() -> NDArray[np.bool_]:
+        # open arc (-pi/2, pi/2): end values -+u_z (not reached), extremum inside iff e0_z != 0
+        if every_infinite_seen:
+            return np.ones(amp.shape, dtype=bool)
         dmax = np.where(ez > 0, amp, np.abs(uz))
         dmin = np.where(ez < 0, -amp, -np.abs(uz))
-    else:
-        pr = np.asarray(phi_range, dtype=float)
-        lo, hi = pr[..., 0], pr[..., 1]
-        phi0 = np.arctan2(uz, ez)  # d_z = amp cos(phi - phi0)
-        d_lo = amp * np.cos(lo - phi0)
-        d_hi = amp * np.cos(hi - phi0)
-        dmax = np.where((phi0 >= lo) & (phi0 <= hi), amp, np.maximum(d_lo, d_hi))
-        anti = np.where(phi0 > 0, phi0 - np.pi, phi0 + np.pi)
-        dmin = np.where((anti >= lo) & (anti <= hi), -amp, np.minimum(d_lo, d_hi))
-    return (dmax >= _cos_dz(camera.rim_ratio)) & (dmin <= _cos_dz(camera.blind_ratio))
+        return (dmax >= rim) & (dmin <= blind)
+
+    if phi_range is None:
+        return open_arc()
+    pr = np.asarray(phi_range, dtype=float)
+    lo, hi = pr[..., 0], pr[..., 1]
+    phi0 = np.arctan2(uz, ez)  # d_z = amp cos(phi - phi0)
+    d_lo = amp * np.cos(lo - phi0)
+    d_hi = amp * np.cos(hi - phi0)
+    dmax = np.where((phi0 >= lo) & (phi0 <= hi), amp, np.maximum(d_lo, d_hi))
+    anti = np.where(phi0 > 0, phi0 - np.pi, phi0 + np.pi)
+    dmin = np.where((anti >= lo) & (anti <= hi), -amp, np.minimum(d_lo, d_hi))
+    seen = (dmax >= rim) & (dmin <= blind)
+    whole = (lo == -HALF_PI) & (hi == HALF_PI)  # the infinite lines of a mix: as phi_range None
+    return np.where(whole, open_arc(), seen) if whole.any() else seen
 
 
 def arc_directions(n: ArrayLike, u: ArrayLike, phi: ArrayLike, e0: FloatArray | None = None) -> FloatArray:

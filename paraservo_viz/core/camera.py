@@ -29,13 +29,51 @@ def default_K(a_p: float, image_size: tuple[int, int]) -> FloatArray:
     return np.array([[f, 0.0, (w - 1) / 2.0], [0.0, f, (h - 1) / 2.0], [0.0, 0.0, 1.0]])
 
 
-def _check_K(K: FloatArray) -> None:
+#: Mirror parameter p [m] accepted: 0.1 mm (micro optics) to 1 m (a mirror 2 m across at the horizon).
+P_RANGE = (1e-4, 1.0)
+#: Radius of the horizon circle in pixels, ``K[i][i] * a_p`` [px], for each focal term: a real
+#: sensor images its mirror between a pixel and a hundred thousand pixels wide.
+HORIZON_PX_RANGE = (1.0, 1e5)
+#: The rim is at most this many horizon radii out (rim_ratio 10 already sees 79 degrees below the horizon).
+MAX_RIM_RATIO = 10.0
+#: Image width and height [px].
+IMAGE_SIZE_RANGE = (16, 8192)
+
+
+def _check_K(K: FloatArray, a_p: float) -> None:
+    """K [px per metric image unit]: finite, upper triangular, ``K[2] = (0, 0, 1)``; focal terms
+    with the horizon circle ``K[i][i] a_p`` in :data:`HORIZON_PX_RANGE` px; ``|skew| <= K[0][0]``
+    (image axes at least 45 degrees apart)."""
     if K.shape != (3, 3) or not np.all(np.isfinite(K)):
         raise ScenarioError("camera.K", "must be a finite 3x3 matrix")
     if np.any(K[1, 0] != 0) or np.any(K[2, :2] != 0) or K[2, 2] != 1.0:
         raise ScenarioError("camera.K", "must be upper triangular with K[2] = (0, 0, 1)")
-    if K[0, 0] <= 0 or K[1, 1] <= 0:
-        raise ScenarioError("camera.K", "focal terms K[0,0] and K[1,1] must be > 0 (K singular otherwise)")
+    lo, hi = HORIZON_PX_RANGE
+    for i in (0, 1):
+        f = float(K[i, i])
+        if f <= 0:
+            raise ScenarioError(f"camera.K[{i}][{i}]", f"focal length must be > 0 (K singular otherwise), got {f:g}")
+        if not lo <= f * a_p <= hi:
+            raise ScenarioError(
+                f"camera.K[{i}][{i}]",
+                f"focal length {f:g} px/m puts the horizon circle (K[{i}][{i}] a_p) at {f * a_p:.3g} px: "
+                f"it must be {lo:g}..{hi:g} px",
+            )
+    if abs(K[0, 1]) > K[0, 0]:
+        raise ScenarioError("camera.K[0][1]", f"skew {K[0, 1]:g} exceeds the focal length K[0][0] = {K[0, 0]:g}")
+
+
+def _short(v: object) -> str:
+    s = repr(v)
+    return s if len(s) <= 40 else s[:37] + "..."
+
+
+def _float(v: object, where: str) -> float:
+    """``float(v)``, or a ScenarioError naming ``where`` (not a number, or an int beyond the float range)."""
+    try:
+        return float(v)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        raise ScenarioError(where, f"must be a number in the float range, got {_short(v)}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +83,11 @@ class ParaCatadioptricCamera:
     ``rim_ratio`` and ``blind_ratio`` bound the usable image disc in units of the horizon radius
     ``a_p``: the mirror rim (``rim_ratio > 1`` sees below the horizon) and the blind centre where
     the camera sees its own reflection. Only rays whose image lies between the two are visible.
+
+    Accepted (else :class:`ScenarioError` naming the key): ``p`` in :data:`P_RANGE` [m]; ``K``
+    [px per metric image unit] as :func:`_check_K`; ``image_size`` (width, height) in
+    :data:`IMAGE_SIZE_RANGE` [px]; ``0 <= blind_ratio < 1`` and ``blind_ratio < rim_ratio <= 10``
+    [horizon radii].
     """
 
     p: float = 0.025
@@ -55,23 +98,32 @@ class ParaCatadioptricCamera:
     K_inv: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        p = float(self.p)
+        p = _float(self.p, "camera.p")
         if not np.isfinite(p) or p <= 0:
             raise ScenarioError("camera.p", f"must be a finite number > 0, got {self.p!r}")
-        size = tuple(int(v) for v in self.image_size)
-        if len(size) != 2 or not all(16 <= v <= 8192 for v in size):
-            raise ScenarioError("camera.image_size", f"must be [width, height] in 16..8192, got {self.image_size!r}")
-        if not (
-            np.isfinite(self.rim_ratio) and np.isfinite(self.blind_ratio) and 0 <= self.blind_ratio < self.rim_ratio
-        ):
-            raise ScenarioError("camera", "need 0 <= blind_ratio < rim_ratio")
+        if not P_RANGE[0] <= p <= P_RANGE[1]:
+            raise ScenarioError("camera.p", f"must be in [{P_RANGE[0]:g}, {P_RANGE[1]:g}] m (a real mirror), got {p:g}")
+        size = tuple(self.image_size)
+        lo, hi = IMAGE_SIZE_RANGE
+        if len(size) != 2 or not all(lo <= v <= hi for v in size):
+            raise ScenarioError("camera.image_size", f"must be [width, height] in {lo}..{hi}, got {_short(size)}")
+        size = tuple(int(v) for v in size)
+        blind, rim = _float(self.blind_ratio, "camera.blind_ratio"), _float(self.rim_ratio, "camera.rim_ratio")
+        if not 0.0 <= blind < 1.0:
+            raise ScenarioError("camera.blind_ratio", f"must be in [0, 1) horizon radii, got {blind:g}")
+        if not blind < rim <= MAX_RIM_RATIO:
+            raise ScenarioError(
+                "camera.rim_ratio", f"must be in (blind_ratio, {MAX_RIM_RATIO:g}] horizon radii, got {rim:g}"
+            )
         K = default_K(2.0 * p, size) if self.K is None else np.array(self.K, dtype=float)
-        _check_K(K)
+        _check_K(K, 2.0 * p)
         K.setflags(write=False)
         K_inv = np.linalg.inv(K)
         K_inv.setflags(write=False)
         object.__setattr__(self, "p", p)
         object.__setattr__(self, "image_size", size)
+        object.__setattr__(self, "rim_ratio", rim)
+        object.__setattr__(self, "blind_ratio", blind)
         object.__setattr__(self, "K", K)
         object.__setattr__(self, "K_inv", K_inv)
 

@@ -14,7 +14,7 @@ import functools
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..core.arcs import arc_directions, segment_phi_range, visible
+from ..core.arcs import arc_basis, arc_directions, segment_phi_range, visible
 from ..core.camera import ParaCatadioptricCamera
 from ..core.kernels import FloatArray
 from ..core.lines import MIN_DISTANCE
@@ -181,9 +181,10 @@ def _refine_borders(
     """Bisection of the arc angle where ``camera.ray_visible`` changes between ``lo`` and ``hi``
     (one per row of n, u); returns the angle on the visible side, within 2^-10 of ``hi - lo``."""
     lo, hi = lo.copy(), hi.copy()
+    e0, _ = arc_basis(n, u)  # once, not at each step
     for _ in range(_BISECTION_STEPS):
         mid = 0.5 * (lo + hi)
-        same = camera.ray_visible(arc_directions(n, u, mid[:, None]))[:, 0] == lo_visible
+        same = camera.ray_visible(arc_directions(n, u, mid[:, None], e0))[:, 0] == lo_visible
         lo = np.where(same, mid, lo)
         hi = np.where(same, hi, mid)
     return np.where(lo_visible, lo, hi)
@@ -228,7 +229,8 @@ def line_arc_polylines(
 
     Directions ``d(phi) = cos(phi) e0 + sin(phi) u`` (``measurement.arc_directions``), ``phi`` in
     [-pi/2, pi/2] (the end points are the vanishing directions -u and u), or the segment's range
-    for finite segments ``segments_c`` (N, 2, 3) camera-frame end points; kept where
+    for finite segments ``segments_c`` (N, 2, 3) camera-frame end points (a NaN row: an infinite
+    line, its whole arc, :func:`~paraservo_viz.core.arcs.segment_phi_range`); kept where
     ``camera.ray_visible``, with the border points refined by bisection so the arc ends on the
     rim / blind circle; projected by eq. (3)-(4) + K. ``jitter_px`` adds uniform noise in
     [-jitter_px, jitter_px] px to every vertex (the paper's Section 4 pixel noise applied to the
@@ -238,9 +240,10 @@ def line_arc_polylines(
     u = np.atleast_2d(np.asarray(u, dtype=float))
     out: list[Polylines] = [[] for _ in range(len(n))]
     ok = drawable_lines(n, u)
-    if segments_c is not None:
+    if segments_c is not None:  # NaN rows: the infinite lines of a mix, their whole arc
         seg = np.asarray(segments_c, dtype=float).reshape(len(n), 2, 3)
-        ok &= np.all(np.isfinite(seg), axis=(-1, -2))
+        whole = np.isnan(seg[:, 0, 0]) | np.isnan(seg[:, 1, 0])
+        ok &= whole | np.all(np.isfinite(seg), axis=(-1, -2))
     if not ok.any():
         return out
     idx = np.flatnonzero(ok)

@@ -64,6 +64,8 @@ class OmniLineSensor:
 
     @staticmethod
     def _phi_range(n: FloatArray, u: FloatArray, ends: FloatArray | None) -> FloatArray | None:
+        """The arc window of each line: its segment's, the whole arc (-pi/2, pi/2) for a NaN row of
+        ``ends`` (an infinite line among segments), or None when every line is infinite."""
         return None if ends is None else segment_phi_range(n, u, ends[..., 0, :], ends[..., 1, :])
 
     def usable(

@@ -108,17 +108,24 @@ def image_segment(
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """Normalised end points (..., N, 2, 2) of the part of each line seen inside the frame.
 
-    The 3D segment (``ends`` (..., N, 2, 3), or +-1 km about P0 for an infinite line) is clipped
+    The 3D segment (``ends`` (..., N, 2, 3), or +-1 km about P0 for an infinite line: ``ends``
+    None, or a NaN row of ``ends`` for the infinite lines among segments) is clipped
     to Z >= 1 mm, projected, and clipped to the frame (Liang-Barsky). Returns the end points and
     a mask of lines with a visible part.
     """
     n = np.asarray(n, dtype=float)
     u = np.asarray(u, dtype=float)
-    if ends is None:
+    infinite = None if ends is None else np.isnan(ends[..., 0, 0]) | np.isnan(ends[..., 1, 0])
+    if ends is None or infinite.all():
         P0 = closest_point(n, u)
         P1, P2 = P0 - INFINITE_HALF_LENGTH * u, P0 + INFINITE_HALF_LENGTH * u
     else:
         P1, P2 = ends[..., 0, :], ends[..., 1, :]
+        if infinite.any():  # the infinite lines of a mix (NaN rows): +-1 km about P0
+            P0 = closest_point(n, u)
+            far = infinite[..., None]
+            P1 = np.where(far, P0 - INFINITE_HALF_LENGTH * u, P1)
+            P2 = np.where(far, P0 + INFINITE_HALF_LENGTH * u, P2)
     z1, z2 = P1[..., 2], P2[..., 2]
     dz = z2 - z1
     safe = np.where(dz == 0, 1.0, dz)

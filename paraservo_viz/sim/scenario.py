@@ -21,7 +21,7 @@ from ..core.camera import ParaCatadioptricCamera
 from ..core.kernels import FloatArray
 from ..core.lines import Lines, normalize_pluecker
 from ..errors import ScenarioError
-from .validate import check_range, numbers
+from .validate import check_camera, check_integer, check_range, numbers, printable, short
 
 FORMAT_VERSION = 1
 #: Scenario files larger than this are refused before parsing.
@@ -30,9 +30,13 @@ MAX_LINES = 1000
 #: Where the features come from: "analytic" = the model (+ noisy points of each arc when noise > 0),
 #: "image" = extracted from the rendered image itself (paraservo_viz.imaging.image_sensor, OpenCV).
 FEATURE_SOURCES: tuple[str, ...] = ("analytic", "image")
-MAX_DT = 1.0
+#: Control period dt [s]: 1 us (a fast embedded loop) to 1 s.
+MIN_DT, MAX_DT = 1e-6, 1.0
 MAX_NOISE_PX = 50.0
 MAX_STEPS = 10_000_000
+#: stop.tolerance on |s - s*| [1/m, the unit of s]: above it a run may "converge" before moving.
+MAX_TOLERANCE = 1.0
+MAX_NAME = 200
 
 #: Section 4 of the paper: world-frame Pluecker coordinates (rounded to 4 decimals there).
 PAPER_LINES_U = ((0.0, 1.0, 0.0), (0.0, 0.9806, 0.1961), (0.9623, 0.1925, 0.1925))
@@ -41,12 +45,25 @@ PAPER_INITIAL_POSE = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
 PAPER_DESIRED_POSE = (0.1, 0.1, 1.1, math.pi / 8, math.pi / 8, math.pi / 8)
 
 
+def check_name(name: Any) -> str:
+    """A scenario name: a string of at most :data:`MAX_NAME` characters, with no control characters
+    (newline, ESC of terminal escape sequences, bidirectional overrides: it is printed as is)."""
+    if not isinstance(name, str) or len(name) > MAX_NAME:
+        raise ScenarioError("name", f"must be a string of at most {MAX_NAME} characters")
+    if not name.isprintable():
+        bad = next(c for c in name if not c.isprintable())
+        raise ScenarioError("name", f"contains the control character {printable(bad)} (at {name.index(bad)})")
+    return name
+
+
 def check_pose(r: Any, where: str) -> FloatArray:
-    """A pose vector (t [m], theta u [rad]): 6 finite numbers with |theta u| <= pi."""
+    """A pose vector (t [m], theta u [rad]): 6 finite numbers with |theta u| <= pi and |t| <= 1 km."""
     a = numbers(r, where, shape=(6,))
-    if np.linalg.norm(a[3:]) > math.pi + 1e-9:
-        raise ScenarioError(where, f"rotation |theta u| = {np.linalg.norm(a[3:]):.4g} rad exceeds pi")
-    if np.linalg.norm(a[:3]) > 1e3:
+    with np.errstate(over="ignore"):  # 1e308 entries: an infinite norm, refused below
+        rot, trans = np.linalg.norm(a[3:]), np.linalg.norm(a[:3])
+    if rot > math.pi + 1e-9:
+        raise ScenarioError(where, f"rotation |theta u| = {rot:.4g} rad exceeds pi")
+    if trans > 1e3:
         raise ScenarioError(where, "translation is over 1 km: not a sensible pose")
     return a
 
@@ -77,21 +94,23 @@ class Scenario:
         if len(self.lines) > MAX_LINES:
             raise ScenarioError("lines", f"at most {MAX_LINES} lines, got {len(self.lines)}")
         _check_duplicates(self.lines)
+        check_camera(self.camera)
         object.__setattr__(self, "initial_pose", check_pose(self.initial_pose, "initial_pose"))
         object.__setattr__(self, "desired_pose", check_pose(self.desired_pose, "desired_pose"))
-        check_range(self.dt, "control.dt", 0.0, MAX_DT, open_low=True)
-        check_range(self.noise_px, "noise.pixels", 0.0, MAX_NOISE_PX)
-        check_range(self.stop_tolerance, "stop.tolerance", 0.0, 1e3)
+        check_range(self.dt, "control.dt", MIN_DT, MAX_DT, unit="s")
+        check_range(self.noise_px, "noise.pixels", 0.0, MAX_NOISE_PX, unit="px")
+        check_range(self.stop_tolerance, "stop.tolerance", 0.0, MAX_TOLERANCE)
         for name, where, lo, hi in (
             ("seed", "noise.seed", 0, 2**63 - 1),
             ("points_per_line", "noise.points_per_line", 3, 10_000),
             ("max_steps", "stop.max_steps", 1, MAX_STEPS),
         ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-                raise ScenarioError(where, f"must be an integer in {lo}..{hi}, got {v!r}")
+            check_integer(getattr(self, name), where, lo, hi)
         if self.feature_source not in FEATURE_SOURCES:
-            raise ScenarioError("features", f"must be one of {', '.join(FEATURE_SOURCES)}, got {self.feature_source!r}")
+            raise ScenarioError(
+                "features", f"must be one of {', '.join(FEATURE_SOURCES)}, got {short(self.feature_source)}"
+            )
+        check_name(self.name)
         for name in ("dt", "noise_px", "stop_tolerance"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
@@ -107,11 +126,13 @@ class Scenario:
 
     # ---- JSON ---------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """The scenario as a version-1 JSON object (lines as Pluecker, or points for segments)."""
-        if self.lines.segments is not None:
-            lines = [{"points": seg.tolist()} for seg in self.lines.segments]
-        else:
-            lines = [{"n": n.tolist(), "u": u.tolist()} for n, u in zip(self.lines.n, self.lines.u)]
+        """The scenario as a version-1 JSON object: each line as it was given, two points for a
+        finite segment, ``n`` and ``u`` for an infinite line (a mixed scenario stays mixed)."""
+        finite = self.lines.finite
+        lines = [
+            {"points": self.lines.segments[i].tolist()} if finite[i] else {"n": n.tolist(), "u": u.tolist()}
+            for i, (n, u) in enumerate(zip(self.lines.n, self.lines.u))
+        ]
         g = self.control.gain
         gain: Any = dataclasses.asdict(g) if isinstance(g, AdaptiveGain) else g
         return {
@@ -138,10 +159,29 @@ class Scenario:
         return json.dumps(self.to_dict(), indent=2)
 
 
+#: Rows of the pairwise duplicate test done at once (bounds its memory: rows x N x 3 floats per array).
+_DUPLICATE_ROWS = 128
+
+
 def _check_duplicates(lines: Lines) -> None:
+    """Refuse two lines that are the same (``u_i = +-u_j`` and ``n_i = +-n_j`` with the same sign, to
+    ``np.allclose(..., atol=1e-9)``), naming the first pair (i > j, smallest i then smallest j).
+
+    Vectorised over blocks of :data:`_DUPLICATE_ROWS` rows i against every j < i: the elementwise
+    test ``|a - b| <= 1e-9 + 1e-5 |b|`` of ``np.allclose``, so the same pairs as the pairwise loop.
+    """
     n, u = lines.n, lines.u
-    for i in range(len(n)):
-        for j in range(i):
-            for sign in (1.0, -1.0):
-                if np.allclose(u[i], sign * u[j], atol=1e-9) and np.allclose(n[i], sign * n[j], atol=1e-9):
-                    raise ScenarioError(f"lines[{i}]", f"is the same line as lines[{j}]")
+    N = len(n)
+    for start in range(1, N, _DUPLICATE_ROWS):
+        i = np.arange(start, min(N, start + _DUPLICATE_ROWS))
+        dup = np.zeros((len(i), start + len(i) - 1), dtype=bool)
+        for sign in (1.0, -1.0):
+            su, sn = sign * u[: dup.shape[1]], sign * n[: dup.shape[1]]
+            close_u = np.all(np.abs(u[i, None] - su[None]) <= 1e-9 + 1e-5 * np.abs(su[None]), axis=-1)
+            close_n = np.all(np.abs(n[i, None] - sn[None]) <= 1e-9 + 1e-5 * np.abs(sn[None]), axis=-1)
+            dup |= close_u & close_n
+        dup &= np.arange(dup.shape[1])[None, :] < i[:, None]  # j < i only
+        hits = np.argwhere(dup)  # row-major: the smallest i first, then the smallest j
+        if len(hits):
+            r, j = hits[0]
+            raise ScenarioError(f"lines[{int(i[r])}]", f"is the same line as lines[{int(j)}]")

@@ -1,23 +1,33 @@
 """Scenario files: JSON, format version 1 (README "Scenario files"), read and validated.
 
 Every invalid input raises :class:`~paraservo_viz.errors.ScenarioError` whose one-line message
-names the file, the key path and the reason.
+names the file, the key path and the reason (control characters of file names and keys escaped).
+Reads are bounded: only regular files, at most :data:`MAX_FILE_BYTES` bytes (a device such as
+``/dev/zero``, a FIFO or a directory is refused before it is opened). A UTF-8 byte order mark is
+accepted. Each line is either Pluecker ``{"n", "u"}`` (infinite) or ``{"points": [P1, P2]}`` (a
+finite segment), mixed freely. The scenario's own geometry must give every line a usable image
+at the initial and desired poses (else the message names the keys that decide it).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import stat
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..control import INTERACTION_MODES, AdaptiveGain, ControlLaw
+from ..control.law import MAX_GAIN
 from ..core.camera import ParaCatadioptricCamera
 from ..core.lines import Lines, lines_from_points, normalize_pluecker
-from ..errors import ScenarioError
-from .scenario import FORMAT_VERSION, MAX_FILE_BYTES, MAX_LINES, Scenario, check_pose
-from .validate import numbers, short
+from ..core.se3 import pose_to_matrix
+from ..errors import DegenerateGeometryError, ScenarioError
+from ..sensors import OmniLineSensor
+from .scenario import FORMAT_VERSION, MAX_FILE_BYTES, MAX_LINES, Scenario, check_name, check_pose
+from .validate import check_range, numbers, parse_int, printable, short
 
 
 def scenario_from_dict(d: Any) -> Scenario:
@@ -26,29 +36,58 @@ def scenario_from_dict(d: Any) -> Scenario:
 
 
 def scenario_from_json(text: str | bytes, source: str = "scenario") -> Scenario:
-    """Parse scenario JSON text; ``source`` prefixes error messages (e.g. the file name)."""
+    """Parse scenario JSON text; ``source`` prefixes error messages (e.g. the file name, escaped)."""
     try:
         return _from_dict(parse_json(text))
     except ScenarioError as exc:
-        raise ScenarioError(f"{source}: {exc.where}" if exc.where else source, exc.why) from None
+        src = printable(str(source))
+        raise ScenarioError(f"{src}: {printable(exc.where)}" if exc.where else src, printable(exc.why)) from None
+
+
+#: What a path that is not a regular file is, for the message (``stat.S_IS*`` tests).
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario file (at most 1 MiB)."""
+    """Read a scenario file: a regular file of at most :data:`MAX_FILE_BYTES` bytes.
+
+    ``os.stat`` first: a directory, device (``/dev/zero``, ``/dev/urandom``), FIFO or socket is
+    refused without being opened (a FIFO would block, a device never ends); then at most
+    ``MAX_FILE_BYTES + 1`` bytes are read (a file that grows after the stat is still bounded).
+    """
     p = Path(path)
+    name = printable(str(p))
+
+    def regular(mode: int) -> None:
+        if not stat.S_ISREG(mode):
+            kind = next((what for test, what in _FILE_KINDS if test(mode)), "not a regular file")
+            raise ScenarioError(name, f"is {kind}, not a scenario file")
+
     try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ScenarioError(str(p), f"file is {size} bytes, over the {MAX_FILE_BYTES} byte limit")
-        data = p.read_bytes()
+        regular(os.stat(p).st_mode)
+        # non-blocking open and fstat: a path swapped for a FIFO after the stat cannot block either
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with open(fd, "rb") as f:
+            regular(os.fstat(fd).st_mode)
+            data = f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise ScenarioError(str(p), f"cannot read: {exc.strerror or exc}") from None
+        raise ScenarioError(name, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(name, f"file is over the {MAX_FILE_BYTES} byte limit")
     return scenario_from_json(data, source=str(p))
 
 
 def save_scenario(scenario: Scenario, path: str | Path) -> None:
-    """Write ``scenario.to_json()`` to a file."""
-    Path(path).write_text(scenario.to_json() + "\n")
+    """Write ``scenario.to_json()`` to a file, atomically (complete or not at all)."""
+    from ..outputs import atomic_write
+
+    atomic_write(path, scenario.to_json() + "\n")
 
 
 def resolve_scenario(spec: str) -> Scenario:
@@ -57,7 +96,11 @@ def resolve_scenario(spec: str) -> Scenario:
 
 
 def parse_json(text: str | bytes) -> Any:
-    """JSON text -> objects, refusing oversize input, non-UTF-8 bytes and duplicate keys."""
+    """JSON text -> objects, refusing oversize input, non-UTF-8 bytes and duplicate keys.
+
+    A leading UTF-8 byte order mark is skipped. Integers too large for a float are parsed as
+    :class:`~paraservo_viz.sim.validate.HugeInt` (refused with their key path where they are used).
+    """
     if len(text) > MAX_FILE_BYTES:
         raise ScenarioError("", f"input is {len(text)} bytes, over the {MAX_FILE_BYTES} byte limit")
     if isinstance(text, bytes):
@@ -65,17 +108,18 @@ def parse_json(text: str | bytes) -> Any:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise ScenarioError("", f"not UTF-8 text (byte {exc.start}): is this a JSON file?") from None
+    text = text.removeprefix("\ufeff")
 
     def no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for k, v in pairs:
             if k in out:
-                raise ScenarioError(k, "key appears twice")
+                raise ScenarioError(printable(k), "key appears twice")
             out[k] = v
         return out
 
     try:
-        return json.loads(text, object_pairs_hook=no_duplicates)
+        return json.loads(text, object_pairs_hook=no_duplicates, parse_int=parse_int)
     except json.JSONDecodeError as exc:
         raise ScenarioError("", f"malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
     except RecursionError:
@@ -94,6 +138,7 @@ class _Obj:
                 raise ScenarioError(self.at(k), f"unknown key (expected one of: {', '.join(keys)})")
 
     def at(self, k: str) -> str:
+        k = printable(str(k))
         return f"{self.where}.{k}" if self.where else k
 
     def get(self, k: str, default: Any = ..., required: bool = False) -> Any:
@@ -132,9 +177,7 @@ def _from_dict(d: Any) -> Scenario:
         raise ScenarioError(
             "version", f"unsupported format version {short(version)} (this program reads version {FORMAT_VERSION})"
         )
-    name = top.get("name", "custom")
-    if not isinstance(name, str) or len(name) > 200:
-        raise ScenarioError("name", "must be a string of at most 200 characters")
+    name = check_name(top.get("name", "custom"))
 
     cam = top.sub("camera", ("p", "K", "image_size", "rim_ratio", "blind_ratio"))
     K = cam.get("K", None)
@@ -162,11 +205,10 @@ def _from_dict(d: Any) -> Scenario:
     gain_raw = ctl.get("gain", 0.5)
     if isinstance(gain_raw, dict):
         g = _Obj(gain_raw, "control.gain", ("gain_at_zero", "gain_at_infinity", "slope_at_zero"))
-        gain: float | AdaptiveGain = AdaptiveGain(
-            gain_at_zero=g.number("gain_at_zero"),
-            gain_at_infinity=g.number("gain_at_infinity"),
-            slope_at_zero=g.number("slope_at_zero"),
-        )
+        params = {k: g.number(k) for k in ("gain_at_zero", "gain_at_infinity", "slope_at_zero")}
+        for k, hi in (("gain_at_zero", MAX_GAIN), ("gain_at_infinity", MAX_GAIN), ("slope_at_zero", MAX_SLOPE)):
+            check_range(params[k], g.at(k), 0.0, hi, open_low=True, unit="1/s")
+        gain: float | AdaptiveGain = AdaptiveGain(**params)
     else:
         gain = float(numbers(gain_raw, "control.gain", ()))
     mode = ctl.get("interaction", "current")
@@ -181,7 +223,7 @@ def _from_dict(d: Any) -> Scenario:
     )
     noise = top.sub("noise", ("pixels", "seed", "points_per_line"))
     stop = top.sub("stop", ("tolerance", "max_steps"))
-    return Scenario(
+    sc = Scenario(
         lines=lines,
         camera=camera,
         initial_pose=check_pose(top.get("initial_pose", required=True), "initial_pose"),
@@ -196,32 +238,53 @@ def _from_dict(d: Any) -> Scenario:
         max_steps=stop.integer("max_steps", 5000),
         name=name,
     )
+    check_images(sc)
+    return sc
 
 
 def _lines_from_json(raw: list[Any]) -> Lines:
-    n_list, u_list, seg_list = [], [], []
-    kinds = set()
+    """Lines given as Pluecker ``{"n", "u"}`` or two points ``{"points"}``, in any mix: the segments
+    (N, 2, 3) hold NaN rows for the Pluecker lines (see :class:`~paraservo_viz.core.lines.Lines`)."""
+    N = len(raw)
+    n, u = np.zeros((N, 3)), np.zeros((N, 3))
+    seg = np.full((N, 2, 3), np.nan)
     for i, item in enumerate(raw):
         at = f"lines[{i}]"
         if not isinstance(item, dict):
             raise ScenarioError(at, f"must be an object with n and u, or points, got {short(item)}")
         if "points" in item:
             _Obj(item, at, ("points",))
-            pts = numbers(item["points"], f"{at}.points", (2, 3))
-            n, u = lines_from_points(pts[:1], pts[1:], where="lines")
-            n_list.append(n[0])
-            u_list.append(u[0])
-            seg_list.append(pts)
-            kinds.add("points")
+            seg[i] = numbers(item["points"], f"{at}.points", (2, 3))
         else:
             o = _Obj(item, at, ("n", "u"))
-            n_list.append(numbers(o.get("n", required=True), f"{at}.n", (3,)))
-            u_list.append(numbers(o.get("u", required=True), f"{at}.u", (3,)))
-            kinds.add("pluecker")
-    if len(kinds) > 1:
-        raise ScenarioError("lines", "mix of Pluecker lines and two-point segments: use one kind for all lines")
-    if not n_list:
+            n[i] = numbers(o.get("n", required=True), f"{at}.n", (3,))
+            u[i] = numbers(o.get("u", required=True), f"{at}.u", (3,))
+    if not N:
         raise ScenarioError("lines", "at least 3 lines are needed to control 6 DOF, got 0")
-    n, u, notes = normalize_pluecker(np.array(n_list), np.array(u_list))
-    segments = np.array(seg_list) if seg_list else None
-    return Lines(n=n, u=u, segments=segments, corrections=tuple(notes))
+    pts = np.flatnonzero(~np.isnan(seg[:, 0, 0]))
+    if len(pts):
+        n[pts], u[pts] = lines_from_points(seg[pts, 0], seg[pts, 1], where="lines", index=pts.tolist())
+    n, u, notes = normalize_pluecker(n, u)
+    return Lines(n=n, u=u, segments=seg if len(pts) else None, corrections=tuple(notes))
+
+
+#: Adaptive gain slope at zero [1/s per unit of |L^+ e|]: at most this.
+MAX_SLOPE = 1e6
+
+
+def check_images(scenario: Scenario) -> None:
+    """Refuse a scenario whose own geometry leaves a line without a usable image (omni camera) at
+    the initial or the desired pose, naming the keys that decide it: the pose, the line and, for a
+    line outside the mirror field or in the blind centre, ``camera.rim_ratio/blind_ratio``."""
+    sensor = OmniLineSensor(scenario.camera)
+    for key, pose in (("desired_pose", scenario.desired_pose), ("initial_pose", scenario.initial_pose)):
+        cMo = pose_to_matrix(pose)
+        n_c, u_c = scenario.lines.in_camera(cMo)
+        try:
+            sensor.check(n_c, u_c, scenario.lines.segments_in(cMo))
+        except DegenerateGeometryError as exc:
+            i = 0 if exc.index is None else exc.index
+            keys = f"{key} or lines[{i}]"
+            if "visible" in exc.why:
+                keys = f"camera.rim_ratio/blind_ratio, {keys}"
+            raise ScenarioError(keys, f"line {i + 1}: {exc.why} at the {key.split('_')[0]} pose") from None
