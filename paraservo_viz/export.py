@@ -1,10 +1,17 @@
 """Export of recorded trajectories: CSV, JSON and NPZ holding the same numbers.
 
 * CSV: one header row, one row per step: ``t``, pose ``tx..tuz`` (cMo), twist ``vx..wz``,
-  features ``s{i}_x, s{i}_y``, errors ``e{i}_x, e{i}_y``, ``error_norm``, ``rank``, ``cond``,
-  ``gain``. Floats are written with 17 significant digits, so they read back bit for bit.
-* JSON: ``{"format", "version", "package_version", "scenario", "summary", "s_star", ..., "arrays"}``.
+  features ``s{i}_x, s{i}_y``, errors ``e{i}_x, e{i}_y`` (lines numbered from 1, as in the images
+  and messages), ``error_norm``, ``rank`` (an integer), ``cond``, ``gain``. Floats are written
+  with 17 significant digits, so they read back bit for bit. A file written by
+  :func:`write_trajectory` gets a side-car ``FILE.csv.meta.json`` (:func:`sidecar_path`): the
+  metadata below, with the unit of every column.
+* JSON: ``{"format", "version", "package_version", "scenario", "noise", "summary", "units", ...,
+  "arrays"}``; JSON has no Infinity/NaN: in ``arrays`` such values are the strings ``"inf"``,
+  ``"-inf"``, ``"nan"`` (read back as floats), in the summary ``null``.
 * NPZ: the same arrays plus ``metadata`` (the JSON header as a string).
+
+Files are written atomically (:mod:`paraservo_viz.outputs`): complete, or not at all.
 """
 
 from __future__ import annotations
@@ -14,11 +21,12 @@ import io
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
 from .errors import ParaservoError
+from .outputs import check_destination, json_safe, json_text, text_writer, write_files
 from .sim import Scenario, Trajectory
 from .version import __version__
 
@@ -29,11 +37,36 @@ TWIST_COLUMNS = ("vx", "vy", "vz", "wx", "wy", "wz")
 EXPORT_FORMATS = ("csv", "json", "npz")
 
 
+#: Units of the columns (features and errors: the omni camera's s = (n_x, n_y) / (a_p n_z)).
+UNITS = {
+    "t": "s",
+    **dict.fromkeys(POSE_COLUMNS[:3], "m"),
+    **dict.fromkeys(POSE_COLUMNS[3:], "rad"),
+    **dict.fromkeys(TWIST_COLUMNS[:3], "m/s"),
+    **dict.fromkeys(TWIST_COLUMNS[3:], "rad/s"),
+    "s": "1/m",
+    "e": "1/m",
+    "error_norm": "1/m",
+    "rank": "1 (integer)",
+    "cond": "1",
+    "gain": "1/s",
+}
+FEATURE_UNITS_NOTE = (
+    "s and e: 1/m for the omnidirectional camera (s = (n_x, n_y) / (a_p n_z)); "
+    "for a perspective camera (rho [1], theta [rad])"
+)
+
+
 def csv_columns(n_lines: int) -> list[str]:
-    """Header of the CSV export for ``n_lines`` lines."""
-    s = [f"s{i}_{c}" for i in range(n_lines) for c in ("x", "y")]
-    e = [f"e{i}_{c}" for i in range(n_lines) for c in ("x", "y")]
+    """Header of the CSV export for ``n_lines`` lines (lines numbered from 1: ``s1_x``, ``e1_x``...)."""
+    s = [f"s{i}_{c}" for i in range(1, n_lines + 1) for c in ("x", "y")]
+    e = [f"e{i}_{c}" for i in range(1, n_lines + 1) for c in ("x", "y")]
     return ["t", *POSE_COLUMNS, *TWIST_COLUMNS, *s, *e, "error_norm", "rank", "cond", "gain"]
+
+
+def column_units(n_lines: int) -> dict[str, str]:
+    """``{column: unit}`` in :func:`csv_columns` order."""
+    return {c: UNITS[c] if c in UNITS else UNITS[c[0]] for c in csv_columns(n_lines)}
 
 
 def trajectory_table(tr: Trajectory) -> np.ndarray:
@@ -58,40 +91,64 @@ def trajectory_table(tr: Trajectory) -> np.ndarray:
     )
 
 
-def _json_float(x: float) -> float | str:
-    return x if math.isfinite(x) else str(x)  # "inf" / "nan": JSON has no such numbers
+def _json_array(a: np.ndarray) -> list:
+    """An array as nested lists; non-finite values as the strings "inf", "-inf", "nan"."""
+    a = np.asarray(a)
+    if a.dtype.kind != "f" or np.isfinite(a).all():
+        return a.tolist()
+    flat = [x if math.isfinite(x) else str(x) for x in a.ravel().tolist()]
+    return np.array(flat, dtype=object).reshape(a.shape).tolist()
 
 
 def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
-    return {
-        "format": FORMAT,
-        "version": VERSION,
-        "package_version": __version__,
-        "scenario": scenario.to_dict() if scenario is not None else None,
-        "summary": {k: _json_float(v) if isinstance(v, float) else v for k, v in tr.summary().items()},
-        "stop_reason": tr.stop_reason,
-        "events": list(tr.events),
-        "s_star": tr.s_star.tolist(),
-        "final_pose": tr.final_pose.tolist(),
-        "desired_pose": tr.desired_pose.tolist(),
-        "columns": csv_columns(len(tr.s_star) // 2),
-    }
+    """The header of every export (JSON-safe: non-finite summary values are None)."""
+    n_lines = len(tr.s_star) // 2
+    totals = tr.totals
+    return json_safe(
+        {
+            "format": FORMAT,
+            "version": VERSION,
+            "package_version": __version__,
+            "scenario": scenario.to_dict() if scenario is not None else None,
+            "noise": None if scenario is None else {"pixels": scenario.noise_px, "seed": scenario.seed},
+            "summary": tr.summary(),
+            "stop_reason": tr.stop_reason,
+            "interrupted": tr.stop_reason.startswith("interrupted"),
+            "rows": len(tr),
+            "rows_dropped": totals.decimated if totals is not None else 0,
+            "events": list(tr.events),
+            "s_star": tr.s_star.tolist(),
+            "final_pose": tr.final_pose.tolist(),
+            "desired_pose": tr.desired_pose.tolist(),
+            "columns": csv_columns(n_lines),
+            "units": column_units(n_lines),
+            "units_note": FEATURE_UNITS_NOTE,
+        }
+    )
+
+
+def _write_csv(tr: Trajectory, f: IO[str]) -> None:
+    """The CSV rows, written one by one (the table is never held as text)."""
+    columns = csv_columns(len(tr.s_star) // 2)
+    rank = columns.index("rank")
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow(columns)
+    for row in trajectory_table(tr):
+        cells = [repr(float(v)) for v in row]
+        cells[rank] = str(int(row[rank]))
+        w.writerow(cells)
 
 
 def to_csv(tr: Trajectory) -> str:
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(csv_columns(len(tr.s_star) // 2))
-    for row in trajectory_table(tr):
-        w.writerow([repr(float(v)) for v in row])
+    _write_csv(tr, buf)
     return buf.getvalue()
 
 
 def to_json(tr: Trajectory, scenario: Scenario | None = None) -> str:
     d = metadata(tr, scenario)
-    d["arrays"] = {name: np.asarray(getattr(tr, name)).tolist() for name in Trajectory.ARRAYS}
-    d["arrays"]["cond"] = [_json_float(float(c)) for c in tr.cond]
-    return json.dumps(d)
+    d["arrays"] = {name: _json_array(getattr(tr, name)) for name in Trajectory.ARRAYS}
+    return json.dumps(d, allow_nan=False)
 
 
 def to_npz(tr: Trajectory, scenario: Scenario | None = None) -> bytes:
@@ -103,7 +160,7 @@ def to_npz(tr: Trajectory, scenario: Scenario | None = None) -> bytes:
         s_star=tr.s_star,
         final_pose=tr.final_pose,
         desired_pose=tr.desired_pose,
-        metadata=np.array(json.dumps(metadata(tr, scenario))),
+        metadata=np.array(json.dumps(metadata(tr, scenario), allow_nan=False)),
     )
     return buf.getvalue()
 
@@ -126,9 +183,37 @@ def format_from_path(path: str | Path) -> str:
     return ext
 
 
-def write_trajectory(tr: Trajectory, path: str | Path, scenario: Scenario | None = None) -> None:
-    """Write the trajectory; the format comes from the file extension."""
-    Path(path).write_bytes(export_bytes(tr, format_from_path(path), scenario))
+def sidecar_path(path: str | Path) -> Path:
+    """The metadata file written beside a CSV export: ``run.csv`` -> ``run.csv.meta.json``."""
+    p = Path(path)
+    return p.with_name(p.name + ".meta.json")
+
+
+def check_trajectory_destination(path: str | Path, option: str | None = "--out") -> str:
+    """Refuse (one line) a trajectory destination that cannot be written, before any run; its format.
+    A CSV's side-car must be writable too."""
+    if str(path) == "":
+        raise ParaservoError(f"{option or 'output'}: empty file name")
+    fmt = format_from_path(path)
+    check_destination(path, option)
+    if fmt == "csv":
+        check_destination(sidecar_path(path), option)
+    return fmt
+
+
+def write_trajectory(
+    tr: Trajectory, path: str | Path, scenario: Scenario | None = None, option: str | None = None
+) -> None:
+    """Write the trajectory atomically; the format comes from the file extension. A CSV gets its
+    side-car (:func:`sidecar_path`, the metadata with the columns' units); both or neither are
+    written. ``option``: how errors name the destination (e.g. ``--out``)."""
+    fmt = check_trajectory_destination(path, option)
+    if fmt != "csv":
+        write_files([(path, export_bytes(tr, fmt, scenario))], option)
+        return
+
+    meta = json_text({**metadata(tr, scenario), "csv": Path(path).name})
+    write_files([(sidecar_path(path), meta), (path, text_writer(lambda f: _write_csv(tr, f)))], option)
 
 
 def read_table(path: str | Path) -> dict[str, np.ndarray]:

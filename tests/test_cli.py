@@ -1,9 +1,14 @@
 import json
+import math
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
+from full_disk import FullDisk
 
 from paraservo_viz.export import read_table
 
@@ -47,7 +52,7 @@ def test_simulate_options_are_applied(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
-    assert s["steps"] == 30 and s["time"] == pytest.approx(0.3)
+    assert s["steps"] == 30 and s["time_s"] == pytest.approx(0.3)
     assert s["stop_reason"] == "reached 30 steps"
 
 
@@ -60,11 +65,11 @@ def test_human_summary():
 @pytest.mark.parametrize(
     "args, words",
     [
-        (["simulate", "--gain", "-1"], "control.gain"),
-        (["simulate", "--gain", "nan"], "control.gain"),
+        (["simulate", "--gain", "-1"], "--gain"),
+        (["simulate", "--gain", "nan"], "--gain"),
         (["simulate", "--mode", "foo"], "invalid choice"),
-        (["simulate", "--dt", "0"], "control.dt"),
-        (["simulate", "--noise", "-2"], "noise.pixels"),
+        (["simulate", "--dt", "0"], "--dt"),
+        (["simulate", "--noise", "-2"], "--noise"),
         (["simulate", "--steps", "0"], "--steps"),
         (["simulate", "--scenario", "/nonexistent.json"], "cannot read"),
         (["simulate", "--out", "x.txt"], "unknown extension"),
@@ -155,3 +160,255 @@ def test_basin_writes_csv_and_png(tmp_path):
 def test_bad_batch_options(args, words):
     r = cli(*args)
     assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
+
+
+# ---- issue 11: outputs checked first and written atomically, bounded runs, honest messages -------
+
+
+def _no_files(folder):
+    return sorted(p.name for p in Path(folder).iterdir())
+
+
+def _one_error_line(r):
+    lines = [ln for ln in r.stderr.splitlines() if not ln.startswith("note:")]
+    assert len(lines) == 1 and lines[0].startswith("error: "), r.stderr
+    assert "Traceback" not in r.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "target, words",
+    [
+        ("missing/run.csv", "does not exist"),
+        ("adir.csv", "is a folder"),
+        ("afile/run.csv", "is not a folder"),
+        ("/proc/x.csv", "cannot write"),
+        ("", "empty"),
+        ("run.txt", "unknown extension"),
+    ],
+)
+def test_simulate_out_is_checked_before_the_run(tmp_path, target, words):
+    (tmp_path / "adir.csv").mkdir()
+    (tmp_path / "afile").write_text("x")
+    before = _no_files(tmp_path)
+    r = cli("simulate", "--steps", "3000", "--out", target, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    line = _one_error_line(r)
+    assert "--out" in line and words in line, line
+    assert r.stdout == "" and "step " not in r.stderr  # refused before running
+    assert _no_files(tmp_path) == before  # nothing half-written, no temp file
+
+
+@pytest.mark.parametrize("ext", ["csv", "json", "npz"])
+def test_full_disk_exits_2_and_leaves_nothing(tmp_path, monkeypatch, capsys, ext):
+    from paraservo_viz.cli import main
+
+    FullDisk(monkeypatch, tmp_path)
+    code = main(["simulate", "--noise", "0", "--steps", "200", "--out", str(tmp_path / f"run.{ext}")])
+    err = [ln for ln in capsys.readouterr().err.splitlines() if not ln.startswith("note:")]
+    assert code == 2 and len(err) == 1, err
+    assert err[0].startswith("error: --out") and "No space left on device" in err[0]
+    assert _no_files(tmp_path) == []
+
+
+def test_basin_out_checked_first_and_no_folder_on_bad_options(tmp_path):
+    r = cli("basin", "--samples", "0", "--out", str(tmp_path / "b"))
+    assert r.returncode == 2 and not (tmp_path / "b").exists()
+    (tmp_path / "f").write_text("x")
+    r = cli("basin", "--samples", "5", "--out", str(tmp_path / "f" / "b"))
+    assert r.returncode == 2 and "--out" in _one_error_line(r) and "runs" not in r.stderr
+    r = cli("basin", "--samples", "5", "--out", "/proc/basin")
+    assert r.returncode == 2 and "--out" in _one_error_line(r) and "runs" not in r.stderr
+
+
+def test_json_summary_is_json_without_inf_or_nan(monkeypatch, capsys):
+    """A run of 0 steps (here stopped before its first step) has no final |e| nor cond(L): the
+    summary says null, and is JSON (no Infinity/NaN tokens)."""
+    import paraservo_viz.sim as sim
+    from paraservo_viz.cli import main
+
+    real = sim.simulate
+    monkeypatch.setattr(sim, "simulate", lambda sc, **kw: real(sc, **{**kw, "should_stop": lambda: True}))
+    assert main(["simulate", "--json"]) == 0
+
+    def refuse(token):
+        raise AssertionError(f"{token} is not JSON")
+
+    s = json.loads(capsys.readouterr().out, parse_constant=refuse)
+    assert s["steps"] == 0 and s["stop_reason"] == "interrupted at step 0"
+    assert s["final_error_norm"] is None and s["max_cond"] is None
+
+
+def test_diverging_run_stops_with_few_warning_lines():
+    r = cli("simulate", "--dt", "1", "--gain", "1000", "--noise", "0", "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["stop_reason"].startswith("diverging"), s["stop_reason"]
+    assert s["steps"] < 500
+    warnings = [ln for ln in r.stderr.splitlines() if ln.startswith("warning:")]
+    assert len(warnings) <= 12, r.stderr
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["basin", "--noise", "1"], "--noise"),
+        (["basin", "--features", "image"], "--features image"),
+        (["render", "--gain", "2"], "--gain"),
+        (["render", "--mode", "mean"], "--mode"),
+        (["render", "--dt", "0.01"], "--dt"),
+        (["render", "--steps", "10"], "--steps"),
+        (["render", "--noise", "2"], "--noise"),
+        (["render", "--out", "x.gif"], "unknown extension"),
+        (["simulate", "--out", ""], "empty"),
+    ],
+)
+def test_ignored_options_are_refused(tmp_path, args, words):
+    r = cli(*args, "--samples", "5", cwd=tmp_path) if args[0] == "basin" else cli(*args, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    line = _one_error_line(r)
+    assert words in line, line
+    assert _no_files(tmp_path) == []
+
+
+def test_render_writes_jpeg_for_jpg(tmp_path):
+    r = cli("render", "--out", str(tmp_path / "x.jpg"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "x.jpg").read_bytes()[:3] == b"\xff\xd8\xff"
+    r = cli("render", "--trajectory", "--steps", "20", "--gain", "1", "--out", str(tmp_path / "x.png"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "x.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(
+    "args, option",
+    [
+        (["simulate", "--noise", "99"], "--noise"),
+        (["simulate", "--gain", "-1"], "--gain"),
+        (["simulate", "--gain", "nan"], "--gain"),
+        (["simulate", "--dt", "0"], "--dt"),
+        (["simulate", "--seed", "-1"], "--seed"),
+        (["simulate", "--steps", "99999999999"], "--steps"),
+        (["compare", "--fov", "500"], "--fov"),
+        (["basin", "--fov", "500", "--samples", "5"], "--fov"),
+        (["basin", "--samples", "0"], "--samples"),
+        (["basin", "--max-rotation", "5"], "--max-rotation"),
+    ],
+)
+def test_errors_name_the_option_typed(tmp_path, args, option):
+    r = cli(*args, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    line = _one_error_line(r)
+    assert line.startswith(f"error: {option}"), line
+    assert r.stdout == "" and "runs" not in r.stderr  # before any run
+
+
+def _start(args, cwd, stderr=subprocess.PIPE):
+    return subprocess.Popen(
+        [sys.executable, "-m", "paraservo_viz", *args], stdout=subprocess.PIPE, stderr=stderr, cwd=cwd
+    )
+
+
+def _read_until(fd, marker: bytes, timeout=60.0) -> bytes:
+    """What the process wrote on ``fd`` up to ``marker`` (the run is then under way)."""
+    import select
+
+    got, deadline = b"", time.monotonic() + timeout
+    while marker not in got and time.monotonic() < deadline:
+        if select.select([fd], [], [], 0.5)[0]:
+            data = os.read(fd, 65536)
+            if not data:
+                break
+            got += data
+    assert marker in got, got
+    return got
+
+
+def _interrupt(p, seen=b""):
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=60)
+    return stdout.decode(), (seen + (stderr or b"")).decode()
+
+
+def test_ctrl_c_writes_the_steps_done_marked_interrupted(tmp_path):
+    out = tmp_path / "f.csv"
+    p = _start(["simulate", "--steps", "5000000", "--out", str(out)], tmp_path)
+    seen = _read_until(p.stderr.fileno(), b"note:")  # the scenario is loaded: the run starts
+    time.sleep(2.0)
+    stdout, stderr = _interrupt(p, seen)
+    assert p.returncode == 130, stderr
+    assert stderr.splitlines()[-1] == "interrupted", stderr
+    assert "Traceback" not in stderr
+    assert sorted(os.listdir(tmp_path)) == ["f.csv", "f.csv.meta.json"]  # complete and marked, no temp file
+    meta = json.loads((tmp_path / "f.csv.meta.json").read_text())
+    assert meta["stop_reason"].startswith("interrupted at step")
+    table = read_table(out)
+    assert len(table["t"]) == meta["summary"]["steps"] > 100
+    assert "interrupted at step" in stdout
+
+
+def test_ctrl_c_on_a_terminal_ends_the_progress_line_first(tmp_path):
+    import pty
+
+    master, slave = pty.openpty()
+    p = _start(["simulate", "--steps", "5000000"], tmp_path, stderr=slave)
+    os.close(slave)
+    seen = _read_until(master, b"\rstep ")  # the progress line is on screen
+    p.send_signal(signal.SIGINT)
+    p.communicate(timeout=60)
+    text = seen
+    while True:
+        try:
+            data = os.read(master, 65536)
+        except OSError:
+            break
+        if not data:
+            break
+        text += data
+    os.close(master)
+    assert p.returncode == 130, text
+    lines = [ln.strip("\r") for ln in text.decode().split("\n")]
+    assert "interrupted" in lines, repr(text[-300:])
+
+
+def test_ctrl_c_in_basin_leaves_no_folder(tmp_path):
+    p = _start(["basin", "--samples", "200000", "--out", str(tmp_path / "b")], tmp_path)
+    seen = _read_until(p.stderr.fileno(), b"note:")
+    time.sleep(1.5)
+    _, stderr = _interrupt(p, seen)
+    assert p.returncode == 130, stderr
+    assert stderr.splitlines()[-1] == "interrupted", stderr
+    assert os.listdir(tmp_path) == []
+
+
+def test_compare_judges_success_by_the_final_pose():
+    r = cli("compare", "--json", "--steps", "3000")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["omni"]["success"] is True  # 1 px noise: |e| never reaches 1e-9, the pose is within 1 mm, 0.1 deg
+    assert d["omni"]["translation_error_m"] < 1e-3
+    assert d["tolerance"] == {"translation_m": 1e-3, "rotation_rad": pytest.approx(math.radians(0.1))}
+    r = cli("compare", "--steps", "3000")
+    assert "translation error [m]" in r.stdout and "rotation error [deg]" in r.stdout
+    assert "reached r_d (1 mm, 0.1 deg)" in r.stdout
+
+
+def test_basin_files_carry_units_and_settings(tmp_path):
+    import csv
+
+    out = tmp_path / "b"
+    r = cli("basin", "--samples", "6", "--bins", "2", "--steps", "300", "--seed", "2", "--fov", "90", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert sorted(os.listdir(out)) == sorted(
+        ["basin.meta.json", "basin_samples.csv", "basin_rates.csv", "basin_heatmap.png", "basin_rates.png"]
+    )
+    meta = json.loads((out / "basin.meta.json").read_text())
+    cfg = meta["config"]
+    assert cfg["seed"] == 2 and cfg["fov_deg"] == 90 and cfg["steps"] == 300
+    assert cfg["max_translation_m"] == 0.3 and cfg["max_rotation_rad"] == 0.6 and cfg["samples"] == 6
+    assert meta["scenario"]["name"] == "paper" and "package_version" in meta
+    assert meta["units"]["basin_samples.csv"]["translation_m"] == "m"
+    rates = list(csv.DictReader(open(out / "basin_rates.csv")))
+    assert {"bin_centre_m", "bin_centre_rad"} <= set(rates[0])
+    for row in rates:
+        assert (row["bin_centre_m"] == "") != (row["bin_centre_rad"] == ""), row

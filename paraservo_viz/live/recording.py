@@ -1,141 +1,16 @@
-"""Bounded recording of a running servo (the app's "every step is recorded").
-
-Rows are stored in preallocated numpy arrays (pose as cMo matrices; pose vectors are computed at
-export). The recording keeps at most ``capacity`` rows: when it is full, every second row of the
-older half is dropped (the newest half stays at full rate), so a long run keeps its whole history
-at a decreasing time resolution and memory stays bounded. ``decimated`` counts the dropped rows and
-:attr:`Recorder.notice` says so in words.
+"""The app's bounded recording ("every step is recorded"): the simulator's columnar
+:class:`~paraservo_viz.sim.recording.Recorder` (one implementation for the CLI and the app: at most
+``capacity`` rows, the older half thinned when full, :attr:`Recorder.notice` says so), and the
+process's resident memory that its bound is checked against.
 """
 
 from __future__ import annotations
 
 import os
 
-import numpy as np
+from ..sim.recording import DEFAULT_CAPACITY, Recorder
 
-from ..core.se3 import matrix_to_pose
-from ..sim import Step, Trajectory
-
-#: Default capacity in rows (368 bytes per row with 3 lines: 100k rows = 35 MB at most).
-DEFAULT_CAPACITY = 100_000
-
-
-class Recorder:
-    """Append-only, capacity-bounded store of :class:`Step` rows. Not thread-safe (the session locks)."""
-
-    def __init__(self, n_lines: int, capacity: int = DEFAULT_CAPACITY) -> None:
-        if capacity < 4:
-            raise ValueError("capacity must be >= 4")
-        self.capacity = capacity
-        self.n_lines = n_lines
-        self.clear()
-
-    def clear(self) -> None:
-        c, n2 = self.capacity, 2 * self.n_lines
-        self._k = np.zeros(c, dtype=np.int64)
-        self._t = np.zeros(c)
-        self._cMo = np.zeros((c, 4, 4))
-        self._twist = np.zeros((c, 6))
-        self._s = np.zeros((c, n2))
-        self._error = np.zeros((c, n2))
-        self._error_norm = np.zeros(c)
-        self._rank = np.zeros(c, dtype=np.int64)
-        self._cond = np.zeros(c)
-        self._gain = np.zeros(c)
-        self._s_star = np.zeros((c, n2))
-        self.size = 0
-        self.decimated = 0
-        self.events: list[str] = []
-
-    def __len__(self) -> int:
-        return self.size
-
-    def _columns(self) -> tuple[np.ndarray, ...]:
-        return (
-            self._k,
-            self._t,
-            self._cMo,
-            self._twist,
-            self._s,
-            self._error,
-            self._error_norm,
-            self._rank,
-            self._cond,
-            self._gain,
-            self._s_star,
-        )
-
-    def append(self, st: Step, s_star: np.ndarray) -> None:
-        if self.size == self.capacity:
-            self._decimate()
-        i = self.size
-        self._k[i] = st.k
-        self._t[i] = st.t
-        self._cMo[i] = st.cMo
-        self._twist[i] = st.control.T
-        self._s[i] = st.s
-        self._error[i] = st.error
-        self._error_norm[i] = st.error_norm
-        self._rank[i] = st.control.pinv.rank
-        self._cond[i] = st.control.pinv.cond
-        self._gain[i] = st.control.gain
-        self._s_star[i] = s_star
-        self.size += 1
-
-    def _decimate(self) -> None:
-        half = self.size // 2
-        keep = np.concatenate([np.arange(0, half, 2), np.arange(half, self.size)])
-        for col in self._columns():
-            col[: len(keep)] = col[keep]
-        self.decimated += self.size - len(keep)
-        self.size = len(keep)
-
-    @property
-    def notice(self) -> str | None:
-        if not self.decimated:
-            return None
-        return (
-            f"recording full ({self.capacity} rows): {self.decimated} older samples dropped "
-            "(older history kept at reduced rate)"
-        )
-
-    def series(self, name: str, last: int | None = None) -> np.ndarray:
-        """A view of one recorded column: k, t, twist, s, error, error_norm, rank, cond, gain, s_star."""
-        col = getattr(self, f"_{name}")[: self.size]
-        return col if last is None else col[-last:]
-
-    def positions(self, max_points: int | None = None) -> np.ndarray:
-        """Camera centres in the world frame (size, 3): ``-R^T t`` of each cMo [m]; at most
-        ``max_points`` of them, evenly spread over the recording (first and last kept), so that
-        the cost does not grow with the recording."""
-        n = self.size
-        M = (
-            self._cMo[:n]
-            if max_points is None or n <= max_points
-            else self._cMo[np.linspace(0, n - 1, max_points).astype(int)]
-        )
-        return -np.einsum("kji,kj->ki", M[:, :3, :3], M[:, :3, 3])
-
-    def trajectory(self, final_pose: np.ndarray, desired_pose: np.ndarray, stop_reason: str) -> Trajectory:
-        """The recording as a :class:`Trajectory` (the export formats' input)."""
-        n = self.size
-        events = list(self.events) + ([self.notice] if self.notice else [])
-        return Trajectory(
-            t=self._t[:n].copy(),
-            pose=matrix_to_pose(self._cMo[:n]),
-            twist=self._twist[:n].copy(),
-            s=self._s[:n].copy(),
-            error=self._error[:n].copy(),
-            error_norm=self._error_norm[:n].copy(),
-            rank=self._rank[:n].copy(),
-            cond=self._cond[:n].copy(),
-            gain=self._gain[:n].copy(),
-            s_star=self._s_star[n - 1].copy() if n else np.zeros(2 * self.n_lines),
-            final_pose=np.asarray(final_pose, dtype=float),
-            desired_pose=np.asarray(desired_pose, dtype=float),
-            stop_reason=stop_reason,
-            events=events,
-        )
+__all__ = ["DEFAULT_CAPACITY", "Recorder", "rss_mb"]
 
 
 def rss_mb() -> float:

@@ -25,6 +25,7 @@ from ..errors import DegenerateGeometryError, ParaservoError, ScenarioError
 from ..imaging import make_sensor, sensor_like
 from ..sensors import LineSensor
 from ..sim import Scenario, Simulator, Step, Trajectory
+from ..sim.monitor import DivergenceWatch
 from .recording import DEFAULT_CAPACITY, Recorder
 
 log = logging.getLogger("paraservo_viz.session")
@@ -32,8 +33,6 @@ log = logging.getLogger("paraservo_viz.session")
 SPEED_RANGE = (0.1, 10.0)
 #: at most this many iterations per loop wake-up when catching up (keeps the lock short)
 MAX_BURST = 50
-#: |e| growing for this many consecutive steps, to over twice its minimum, pauses the run
-DIVERGENCE_STEPS = 100
 
 
 @dataclass(frozen=True)
@@ -70,6 +69,7 @@ class ServoSession:
         self._stop = threading.Event()
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
+        self._watch = DivergenceWatch()
         self._evaluate_now()
 
     # ---- loop -----------------------------------------------------------------------------------
@@ -239,7 +239,9 @@ class ServoSession:
         """The recording so far (for export)."""
         with self._lock:
             reason = self._message or ("running" if self._running else "paused")
-            return self._recorder.trajectory(self._sim.pose, self._sim.scenario.desired_pose, reason)
+            return self._recorder.trajectory(
+                self._sim.pose, self._sim.scenario.desired_pose, reason, end_time=self._sim.t
+            )
 
     def recent(self, name: str, last: int) -> np.ndarray:
         """A copy of the last ``last`` recorded values of one column (see :meth:`Recorder.series`)."""
@@ -266,14 +268,14 @@ class ServoSession:
         self._bump()
 
     def _evaluate_now(self) -> None:
-        """Refresh the displayed features at the current pose without moving (after any change)."""
-        self._grow = 0
-        self._min_error = float("inf")
+        """Refresh the displayed features at the current pose without moving (after any change);
+        the divergence watch starts again from there."""
         try:
             self._last = self._sim.evaluate()
         except DegenerateGeometryError as exc:
             self._last = None
             self._message = str(exc)
+        self._watch.reset(self._last.error_norm if self._last is not None else None)
         self._bump()
 
     def _step_locked(self) -> Step | None:
@@ -283,12 +285,10 @@ class ServoSession:
         except DegenerateGeometryError as exc:
             self._pause_locked(f"paused: {exc}")
             return None
-        prev = self._last
         self._recorder.append(st, sim.s_star)
         self._last = st
-        self._grow = self._grow + 1 if prev is not None and st.error_norm > prev.error_norm else 0
-        self._min_error = min(self._min_error, st.error_norm)
-        if self._grow >= DIVERGENCE_STEPS and st.error_norm > 2.0 * self._min_error:
-            self._pause_locked(f"paused: diverging (|e| grew for {DIVERGENCE_STEPS} steps, now {st.error_norm:.3g})")
+        why = self._watch.update(st.error_norm)
+        if why is not None:
+            self._pause_locked(f"paused: {why}")
         self._bump()
         return st

@@ -4,7 +4,12 @@ for each camera (omni / perspective) and interaction mode, against the initial d
 All cameras and modes are run from the same seeded initial poses (a fair comparison); runs go
 through :func:`~paraservo_viz.sim.batch.simulate_batch` in chunks. A run succeeds when every line stayed
 visible and usable all the way and its final pose is within the tolerances
-(:meth:`~paraservo_viz.sim.batch.BatchResult.success`).
+(:meth:`~paraservo_viz.sim.batch.BatchResult.success`, the tolerances of
+:mod:`~paraservo_viz.sim.trajectory`: 1 mm and 0.1 degree).
+
+Files (:func:`write_basin`, each written atomically): ``basin_samples.csv`` (one row per camera,
+mode and sample), ``basin_rates.csv`` (success rate per displacement bin) and ``basin.meta.json``
+(the settings, the scenario, the package version and the unit of every column).
 """
 
 from __future__ import annotations
@@ -14,15 +19,19 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..control import INTERACTION_MODES
 from ..errors import ParaservoError, ScenarioError
+from ..outputs import Writer, json_safe, json_text, text_writer, write_files
 from ..sensors import CAMERAS, camera_sensor
+from ..version import __version__
 from .batch import STATUS_NAMES, random_initial_poses, simulate_batch
 from .scenario import Scenario
+from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 
 CHUNK = 2000
 
@@ -39,8 +48,8 @@ class BasinConfig:
     seed: int = 0
     fov_deg: float = 100.0
     steps: int = 3000
-    translation_tol: float = 1e-3
-    rotation_tol: float = float(np.radians(0.1))
+    translation_tol: float = POSE_TOLERANCE_M
+    rotation_tol: float = POSE_TOLERANCE_RAD
     bins: int = 6
 
     def __post_init__(self) -> None:
@@ -135,53 +144,118 @@ def run_basin(
     return result
 
 
+SAMPLE_COLUMNS = {
+    "camera": "omni or perspective",
+    "mode": "interaction matrix: current, desired or mean",
+    "sample": "index of the initial pose (from 0; the same poses for every camera and mode)",
+    "translation_m": "m",
+    "rotation_rad": "rad",
+    "status": "converged, max steps, lost line or non-finite",
+    "steps": "iterations (integer)",
+    "final_error_norm": "|s - s*| (1/m for omni; rho [1], theta [rad] for perspective)",
+    "translation_error_m": "m",
+    "rotation_error_rad": "rad",
+    "success": "1 if every line stayed usable and the final pose is within the tolerances, else 0",
+}
+RATE_COLUMNS = {
+    "camera": "omni or perspective",
+    "mode": "interaction matrix",
+    "axis": "translation or rotation: the displacement binned",
+    "bin_centre_m": "m (translation rows; empty on rotation rows)",
+    "bin_centre_rad": "rad (rotation rows; empty on translation rows)",
+    "success_rate": "fraction in [0, 1] (empty: no sample in the bin)",
+    "count": "samples in the bin (integer)",
+}
+SAMPLES_FILE, RATES_FILE, META_FILE = "basin_samples.csv", "basin_rates.csv", "basin.meta.json"
+
+
+def _write_samples(result: BasinResult, f: IO[str]) -> None:
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow(list(SAMPLE_COLUMNS))
+    for (camera, mode), r in result.runs.items():
+        for i in range(len(result.translation)):
+            w.writerow(
+                [
+                    camera,
+                    mode,
+                    i,
+                    repr(float(result.translation[i])),
+                    repr(float(result.rotation[i])),
+                    STATUS_NAMES[int(r["status"][i])],
+                    int(r["steps"][i]),
+                    repr(float(r["error_norm"][i])),
+                    repr(float(r["translation_error"][i])),
+                    repr(float(r["rotation_error"][i])),
+                    int(r["success"][i]),
+                ]
+            )
+
+
+def _write_rates(result: BasinResult, f: IO[str]) -> None:
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow(list(RATE_COLUMNS))
+    for key in result.runs:
+        for axis in ("translation", "rotation"):
+            centres, rate, counts = result.rate_by(key, axis)
+            for c, r, n in zip(centres, rate, counts):
+                centre = repr(float(c))
+                m, rad = (centre, "") if axis == "translation" else ("", centre)
+                w.writerow([key[0], key[1], axis, m, rad, "" if not np.isfinite(r) else repr(float(r)), int(n)])
+
+
+def basin_metadata(result: BasinResult, scenario: Scenario | None = None) -> dict[str, Any]:
+    """The side-car of the basin files: settings (with units in the key names), scenario, version,
+    success rates and the unit of every column."""
+    cfg = result.config
+    return json_safe(
+        {
+            "format": "paraservo-viz basin",
+            "version": 1,
+            "package_version": __version__,
+            "config": {
+                "samples": cfg.samples,
+                "seed": cfg.seed,
+                "max_translation_m": cfg.max_translation,
+                "max_rotation_rad": cfg.max_rotation,
+                "cameras": list(cfg.cameras),
+                "modes": list(cfg.modes),
+                "fov_deg": cfg.fov_deg,
+                "steps": cfg.steps,
+                "bins": cfg.bins,
+                "translation_tol_m": cfg.translation_tol,
+                "rotation_tol_rad": cfg.rotation_tol,
+                "noise_px": 0.0,
+                "features": "analytic",
+            },
+            "scenario": scenario.to_dict() if scenario is not None else None,
+            "success_rate": result.summary(),
+            "units": {SAMPLES_FILE: SAMPLE_COLUMNS, RATES_FILE: RATE_COLUMNS},
+        }
+    )
+
+
+def basin_files(result: BasinResult, scenario: Scenario | None = None) -> dict[str, Writer | str]:
+    """``{file name: content}`` of the basin's CSV files and side-car (see :func:`write_basin`)."""
+    meta = json_text(basin_metadata(result, scenario))
+    return {
+        META_FILE: meta,
+        SAMPLES_FILE: text_writer(lambda f: _write_samples(result, f)),
+        RATES_FILE: text_writer(lambda f: _write_rates(result, f)),
+    }
+
+
+def write_basin(result: BasinResult, folder: str | Path, scenario: Scenario | None = None) -> list[Path]:
+    """Write the CSV files and their side-car into an existing ``folder``, all or none; their paths."""
+    items = [(Path(folder) / name, content) for name, content in basin_files(result, scenario).items()]
+    write_files(items)
+    return [p for p, _ in items]
+
+
 def write_csv(result: BasinResult, path: str | Path) -> None:
-    """One row per (camera, mode, sample)."""
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(
-            [
-                "camera",
-                "mode",
-                "sample",
-                "translation_m",
-                "rotation_rad",
-                "status",
-                "steps",
-                "final_error_norm",
-                "translation_error_m",
-                "rotation_error_rad",
-                "success",
-            ]
-        )
-        for (camera, mode), r in result.runs.items():
-            for i in range(len(result.translation)):
-                w.writerow(
-                    [
-                        camera,
-                        mode,
-                        i,
-                        repr(float(result.translation[i])),
-                        repr(float(result.rotation[i])),
-                        STATUS_NAMES[int(r["status"][i])],
-                        int(r["steps"][i]),
-                        repr(float(r["error_norm"][i])),
-                        repr(float(r["translation_error"][i])),
-                        repr(float(r["rotation_error"][i])),
-                        int(r["success"][i]),
-                    ]
-                )
+    """One row per (camera, mode, sample), written atomically (columns: :data:`SAMPLE_COLUMNS`)."""
+    write_files([(path, text_writer(lambda f: _write_samples(result, f)))])
 
 
 def write_rates_csv(result: BasinResult, path: str | Path) -> None:
-    """Success rate per displacement bin: rows (camera, mode, axis, bin centre, rate, count)."""
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["camera", "mode", "axis", "bin_centre", "success_rate", "count"])
-        for key in result.runs:
-            for axis in ("translation", "rotation"):
-                centres, rate, counts = result.rate_by(key, axis)
-                for c, r, n in zip(centres, rate, counts):
-                    w.writerow(
-                        [key[0], key[1], axis, repr(float(c)), "" if not np.isfinite(r) else repr(float(r)), int(n)]
-                    )
+    """Success rate per displacement bin, written atomically (columns: :data:`RATE_COLUMNS`)."""
+    write_files([(path, text_writer(lambda f: _write_rates(result, f)))])

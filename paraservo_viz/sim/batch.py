@@ -26,6 +26,7 @@ from ..errors import ParaservoError
 from ..sensors import LineSensor, OmniLineSensor
 from .scenario import Scenario
 from .simulator import Simulator, error_norm, law_step
+from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD, pose_reached
 
 #: Status codes of :class:`BatchResult`.
 RUNNING, CONVERGED, MAX_STEPS, LOST, NONFINITE = 0, 1, 2, 3, 4
@@ -50,11 +51,13 @@ class BatchResult:
     translation_error: FloatArray
     rotation_error: FloatArray
 
-    def success(self, translation_tol: float = 1e-3, rotation_tol: float = np.radians(0.1)) -> NDArray[np.bool_]:
+    def success(
+        self, translation_tol: float = POSE_TOLERANCE_M, rotation_tol: float = POSE_TOLERANCE_RAD
+    ) -> NDArray[np.bool_]:
         """Runs that kept every line usable all the way and ended within the pose tolerances
         (converged, or still closing in slowly at the step limit)."""
         kept = (self.status == CONVERGED) | (self.status == MAX_STEPS)
-        return kept & (self.translation_error < translation_tol) & (self.rotation_error < rotation_tol)
+        return kept & pose_reached(self.translation_error, self.rotation_error, translation_tol, rotation_tol)
 
 
 #: Scenarios stepped together: large enough that numpy's per-call cost (~1 us) is shared by many,

@@ -21,8 +21,10 @@ from ..core.se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matr
 from ..errors import DegenerateGeometryError, ParaservoError
 from ..sensors import LineSensor, Measurement, OmniLineSensor
 from .fast_path import OmniFastPath
+from .monitor import DivergenceWatch, WarningLog
+from .recording import Recorder, default_capacity
 from .scenario import Scenario
-from .trajectory import Step, Trajectory, trajectory_from_steps
+from .trajectory import Step, Trajectory
 
 #: cond(L) above this is reported as ill-conditioned (the paper's scenario stays near 15).
 COND_WARNING = 1e4
@@ -215,36 +217,50 @@ def simulate(
     steps: int | None = None,
     sensor: LineSensor | None = None,
     progress: Callable[[int, int, float], None] | None = None,
+    capacity: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> Trajectory:
     """Run the servo from the initial pose until |e| < stop_tolerance or ``steps`` (default
-    ``scenario.max_steps``) iterations. A degenerate configuration stops the run with the reason
-    in ``stop_reason`` (the steps before it are kept). ``progress(k, total, |e|)`` is called
-    every 1% of the run.
+    ``scenario.max_steps``) iterations. The run stops early, with the reason in ``stop_reason``
+    (the steps before are kept), on a degenerate configuration, on divergence
+    (:class:`~paraservo_viz.sim.monitor.DivergenceWatch`: ``diverging (...) at step k``), or when
+    ``should_stop()`` (asked before each step) is true (``interrupted at step k``).
+
+    The steps are recorded by a :class:`~paraservo_viz.sim.recording.Recorder` of ``capacity``
+    rows (default :func:`~paraservo_viz.sim.recording.default_capacity`: 100 000 rows, 368 bytes
+    each with 3 lines): a longer run keeps its older half at a reduced rate, so memory is bounded
+    for any number of steps; the summary counts every step. Warnings become ``events`` (each kind
+    listed a few times, then counted: :class:`~paraservo_viz.sim.monitor.WarningLog`).
+    ``progress(k, total, |e|)`` is called every 1% of the run (and at least every 1000 steps).
     """
     sim = Simulator(scenario, sensor)
     total = scenario.max_steps if steps is None else steps
-    every = max(1, total // 100)
-    recorded: list[Step] = []
-    events: list[str] = []
-    active: set[str] = set()
+    every = max(1, min(1000, total // 100))
+    n_lines = len(scenario.lines)
+    recorder = Recorder(n_lines, default_capacity(n_lines) if capacity is None else capacity)
+    log = WarningLog()
+    watch = DivergenceWatch()
     stop_reason = f"reached {total} steps"
     for k in range(total):
+        if should_stop is not None and should_stop():
+            stop_reason = f"interrupted at step {k}"
+            break
         try:
             st = sim.step()
         except DegenerateGeometryError as exc:
             stop_reason = f"stopped at step {k}: {exc}"
             break
-        recorded.append(st)
-        if st.warnings or active:
-            for w in st.warnings:
-                key = w.split(" (")[0]
-                if key not in active:
-                    events.append(f"step {k}: {w}")
-                active.add(key)
-            active &= {w.split(" (")[0] for w in st.warnings}
+        recorder.append(st, sim.s_star)
+        if st.warnings or log.active:
+            log.update(k, st.warnings)
         if progress is not None and k % every == 0:
             progress(k, total, st.error_norm)
         if st.error_norm < scenario.stop_tolerance:
             stop_reason = f"converged: |e| < {scenario.stop_tolerance:g}"
             break
-    return trajectory_from_steps(recorded, sim.s_star, sim.pose, scenario.desired_pose, stop_reason, events)
+        why = watch.update(st.error_norm)
+        if why is not None:
+            stop_reason = f"{why} at step {k}"
+            break
+    recorder.events = log.finish()
+    return recorder.trajectory(sim.pose, scenario.desired_pose, stop_reason, end_time=sim.t)

@@ -1,19 +1,50 @@
 """What a run records: one :class:`Step` per servo iteration, and the per-step arrays of a whole run
 (:class:`Trajectory`). Units: s, m, rad, m/s, rad/s, 1/m.
+
+A run reaches the desired pose when its final pose is within :data:`POSE_TOLERANCE_M` and
+:data:`POSE_TOLERANCE_RAD` of it (the basin maps' and ``compare``'s success, one definition).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control import ControlOutput, condition_numbers
+from ..control import ControlOutput
 from ..core.kernels import FloatArray
 from ..core.se3 import matrix_to_pose, pose_error, pose_to_matrix
 from ..sensors import Measurement
+
+#: Final translation error [m] under which a run has reached the desired pose (1 mm).
+POSE_TOLERANCE_M = 1e-3
+#: Final rotation error [rad] under which a run has reached the desired pose (0.1 degree).
+POSE_TOLERANCE_RAD = math.radians(0.1)
+
+
+def pose_reached(
+    translation_error: float | FloatArray,
+    rotation_error: float | FloatArray,
+    translation_tol: float = POSE_TOLERANCE_M,
+    rotation_tol: float = POSE_TOLERANCE_RAD,
+) -> bool | np.ndarray:
+    """Final pose errors (translation [m], rotation [rad], scalars or arrays) within the tolerances."""
+    return (translation_error < translation_tol) & (rotation_error < rotation_tol)
+
+
+@dataclass(frozen=True)
+class RunTotals:
+    """What a whole run did, when its recording may have dropped rows (a capped recording):
+    iterations, simulated time at the final pose [s], smallest rank and largest cond(L) over
+    every step, and how many rows were dropped."""
+
+    steps: int
+    time: float
+    min_rank: int
+    max_cond: float
+    decimated: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,7 +76,8 @@ class Trajectory:
     """Per-step arrays of a run (K steps, N lines). Units: s, m, rad, m/s, rad/s, 1/m.
 
     ``pose[k]`` is cMo at ``t[k]`` and ``twist[k]`` the velocity applied from there;
-    ``final_pose`` is cMo after the last step.
+    ``final_pose`` is cMo after the last step. ``totals``: the whole run's figures when the
+    arrays hold only some of its steps (a capped recording); None: the arrays hold every step.
     """
 
     t: FloatArray
@@ -62,6 +94,7 @@ class Trajectory:
     desired_pose: FloatArray
     stop_reason: str
     events: list[str] = field(default_factory=list)
+    totals: RunTotals | None = None
 
     ARRAYS = ("t", "pose", "twist", "s", "error", "error_norm", "rank", "cond", "gain")
 
@@ -75,46 +108,26 @@ class Trajectory:
         return float(dt), float(dr)
 
     def summary(self) -> dict:
+        """steps, time_s (at the final pose), final |e|, final pose errors [m], [rad], stop reason,
+        min rank and max cond(L) over the run; NaN where a run of 0 steps has no value."""
         te, re = self.final_pose_error
+        n = len(self)
+        tot = self.totals
+        if tot is None:
+            time = float(self.t[-1] + (self.t[1] - self.t[0] if n > 1 else 0.0)) if n else 0.0
+            tot = RunTotals(n, time, int(self.rank.min()) if n else 0, float(self.cond.max()) if n else float("nan"))
         return {
-            "steps": len(self),
-            "time": float(self.t[-1] + (self.t[1] - self.t[0] if len(self) > 1 else 0.0)) if len(self) else 0.0,
-            "final_error_norm": float(self.error_norm[-1]) if len(self) else float("nan"),
+            "steps": tot.steps,
+            "time_s": tot.time,
+            "final_error_norm": float(self.error_norm[-1]) if n else float("nan"),
             "translation_error_m": te,
             "rotation_error_rad": re,
             "stop_reason": self.stop_reason,
-            "min_rank": int(self.rank.min()) if len(self) else 0,
-            "max_cond": float(self.cond.max()) if len(self) else float("nan"),
+            "min_rank": tot.min_rank,
+            "max_cond": tot.max_cond,
         }
 
-
-def trajectory_from_steps(
-    steps: list[Step],
-    s_star: FloatArray,
-    final_pose: FloatArray,
-    desired_pose: FloatArray,
-    stop_reason: str,
-    events: list[str],
-) -> Trajectory:
-    """Stack recorded steps into a :class:`Trajectory`."""
-    n2 = len(s_star)
-
-    def col(f: Callable[[Step], object], shape: tuple[int, ...], dtype: type = float) -> np.ndarray:
-        return np.array([f(s) for s in steps], dtype=dtype).reshape((len(steps),) + shape)
-
-    return Trajectory(
-        t=col(lambda s: s.t, ()),
-        pose=matrix_to_pose(np.array([s.cMo for s in steps]).reshape(-1, 4, 4)),
-        twist=col(lambda s: s.control.T, (6,)),
-        s=col(lambda s: s.s, (n2,)),
-        error=col(lambda s: s.error, (n2,)),
-        error_norm=col(lambda s: s.error_norm, ()),
-        rank=col(lambda s: s.control.pinv.rank, (), np.int64),
-        cond=condition_numbers([s.control.pinv for s in steps]),
-        gain=col(lambda s: s.control.gain, ()),
-        s_star=np.array(s_star, dtype=float),
-        final_pose=np.array(final_pose, dtype=float),
-        desired_pose=np.array(desired_pose, dtype=float),
-        stop_reason=stop_reason,
-        events=events,
-    )
+    def reached_desired(self) -> bool:
+        """The final pose is within :data:`POSE_TOLERANCE_M` and :data:`POSE_TOLERANCE_RAD` of the
+        desired one (whether or not |e| reached the stop tolerance: with noise it never does)."""
+        return bool(pose_reached(*self.final_pose_error))

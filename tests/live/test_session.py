@@ -159,3 +159,18 @@ def test_camera_positions_subsample_keeps_the_ends(paper):
     np.testing.assert_array_equal(part[-1], full[-1])
     assert all(any(np.array_equal(p, q) for q in full) for p in part)  # real samples, not interpolated
     np.testing.assert_array_equal(s.camera_positions(1000), full)
+
+
+def test_exploding_run_pauses_as_diverging(paper):
+    """The session and simulate() share the divergence rule (paraservo_viz.sim.monitor): a run
+    whose |e| jumps by orders of magnitude without growing steadily (lambda dt = 1000) pauses too."""
+    from paraservo_viz import simulate
+
+    sc = paper.replace(noise_px=0.0, dt=1.0, control=ControlLaw(gain=1000.0))
+    s = ServoSession(sc)
+    for _ in range(300):
+        if s.step() is None or s.state().message is not None:
+            break
+    msg = s.state().message
+    assert msg and msg.startswith("paused: diverging"), msg
+    assert s.state().recorded == len(simulate(sc))

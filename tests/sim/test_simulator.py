@@ -227,3 +227,72 @@ def test_fast_path_is_only_built_where_it_applies(paper, change):
     assert Simulator(paper.replace(noise_px=0.0)).use_fast_path
     sc = paper.replace(**{"noise_px": 0.0, **change})
     assert Simulator(sc, make_sensor(sc)).fast_path is None
+
+
+def test_long_run_recording_is_bounded_and_the_summary_counts_every_step(paper):
+    """A capped recording (the CLI's --steps may be 10 000 000): the arrays stay within the cap,
+    the older half thinned, the newest steps at full rate; steps, time, min rank and max cond
+    still cover the whole run."""
+    sc = paper.replace(noise_px=0.0, stop_tolerance=0.0)
+    full = simulate(sc, steps=3000)
+    capped = simulate(sc, steps=3000, capacity=200)
+    assert len(full) == 3000 and len(capped) <= 200
+    assert capped.summary() == full.summary()
+    assert capped.summary()["steps"] == 3000 and capped.summary()["time_s"] == pytest.approx(3000 * sc.dt)
+    assert np.array_equal(capped.t[-50:], full.t[-50:]) and np.array_equal(capped.pose[-50:], full.pose[-50:])
+    assert capped.t[0] == 0.0 and np.all(np.diff(capped.t) > 0)
+    assert any("dropped" in e for e in capped.events)
+    rows = {k: np.flatnonzero(full.t == t)[0] for k, t in enumerate(capped.t)}
+    for name in ("s", "error", "twist", "cond", "rank", "gain", "error_norm"):
+        assert np.array_equal(getattr(capped, name), getattr(full, name)[list(rows.values())]), name
+
+
+def test_recording_bytes_per_step():
+    from paraservo_viz.sim.recording import Recorder, default_capacity, row_bytes
+
+    rec = Recorder(3, capacity=1000)
+    held = sum(c.nbytes for c in rec._columns()) / rec.capacity
+    assert held == row_bytes(3) == 368
+    assert default_capacity(3) == 100_000 and default_capacity(1000) * row_bytes(1000) <= 64 << 20
+
+
+def test_exploding_run_stops_as_diverging(paper):
+    """lambda dt = 1000: |e| jumps up and down by orders of magnitude (never 100 steps of growth)
+    while the camera flies off; the run stops, and its warnings are a few lines."""
+    sc = paper.replace(noise_px=0.0, dt=1.0, control=ControlLaw(gain=1000.0))
+    tr = simulate(sc)
+    assert tr.stop_reason.startswith("diverging (|e| never fell below its start value"), tr.stop_reason
+    assert tr.stop_reason.endswith("at step 100") and len(tr) == 101
+    assert len(tr.events) <= 12, tr.events
+    assert any("repeated" in e for e in tr.events)
+
+
+def test_converging_noisy_runs_are_not_divergence(paper):
+    for sc in (paper, paper.replace(initial_pose=paper.desired_pose), paper.replace(dt=0.05, control=ControlLaw(30))):
+        tr = simulate(sc.replace(max_steps=1500))
+        assert not tr.stop_reason.startswith("diverging"), tr.stop_reason
+
+
+def test_repeated_warnings_are_collapsed():
+    from paraservo_viz.sim.monitor import LISTED_REPEATS, WarningLog, warning_kind
+
+    assert warning_kind("rank(L) = 3 < 6: some") == warning_kind("rank(L) = 5 < 6: some")
+    assert warning_kind("cond(L) = 1.2e+04: L is") == warning_kind("cond(L) = 3e+05: L is")
+    assert warning_kind("line 1: plane near (x)") != warning_kind("line 2: plane near (x)")
+    log = WarningLog()
+    for k in range(1000):  # on, off, on, off ...
+        log.update(k, [f"rank(L) = {3 + k % 2} < 6: lost"] if k % 2 == 0 else [])
+    out = log.finish()
+    assert len(out) == LISTED_REPEATS + 1
+    assert out[-1] == f"steps 0-998: rank(L) = # < 6: lost: repeated {500 - LISTED_REPEATS} more times"
+
+
+def test_should_stop_interrupts_the_run_keeping_the_steps(paper):
+    calls = []
+
+    def stop():
+        calls.append(1)
+        return len(calls) > 40
+
+    tr = simulate(paper, should_stop=stop)
+    assert tr.stop_reason == "interrupted at step 40" and len(tr) == 40

@@ -1,0 +1,195 @@
+"""Bounded, columnar recording of a servo run: what :func:`~paraservo_viz.sim.simulator.simulate`
+and the app's live session keep of each step.
+
+Rows are stored in preallocated numpy arrays (pose as cMo matrices; pose vectors are computed at
+export): ``8 (28 + 6 N)`` bytes per row for N lines (368 bytes with 3 lines), instead of ~8 KB for
+a :class:`~paraservo_viz.sim.trajectory.Step` object. The recording keeps at most ``capacity``
+rows: when it is full, every second row of the older half is dropped (the newest half stays at
+full rate), so a long run keeps its whole history at a decreasing time resolution and memory stays
+bounded. ``decimated`` counts the dropped rows and :attr:`Recorder.notice` says so in words; the
+run's totals (steps, min rank, max cond) count every step, dropped or not.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..control import PseudoInverse, condition_numbers
+from ..core.se3 import matrix_to_pose
+from .trajectory import RunTotals, Step, Trajectory
+
+#: Default capacity in rows (368 bytes per row with 3 lines: 100k rows = 35 MB at most).
+DEFAULT_CAPACITY = 100_000
+#: Memory a recording may take by default [bytes]: with many lines the capacity in rows shrinks.
+MEMORY_BUDGET = 64 << 20
+#: cond(L) of this many steps is computed in one LAPACK call (the steps' reports wait meanwhile).
+_COND_BLOCK = 256
+
+
+def row_bytes(n_lines: int) -> int:
+    """Bytes of one recorded row with ``n_lines`` lines: k, t, cMo (16), twist (6), |e|, rank,
+    cond, gain and s, e, s* (2N each), 8 bytes each."""
+    return 8 * (28 + 6 * n_lines)
+
+
+def default_capacity(n_lines: int) -> int:
+    """Rows a recording of ``n_lines`` lines keeps by default: :data:`DEFAULT_CAPACITY`, fewer
+    when that would take more than :data:`MEMORY_BUDGET` (at least 1000)."""
+    return int(min(DEFAULT_CAPACITY, max(1000, MEMORY_BUDGET // row_bytes(n_lines))))
+
+
+class Recorder:
+    """Append-only, capacity-bounded store of :class:`Step` rows. Not thread-safe (the session locks)."""
+
+    def __init__(self, n_lines: int, capacity: int = DEFAULT_CAPACITY) -> None:
+        if capacity < 4:
+            raise ValueError("capacity must be >= 4")
+        self.capacity = capacity
+        self.n_lines = n_lines
+        self.clear()
+
+    def clear(self) -> None:
+        c, n2 = self.capacity, 2 * self.n_lines
+        self._k = np.zeros(c, dtype=np.int64)
+        self._t = np.zeros(c)
+        self._cMo = np.zeros((c, 4, 4))
+        self._twist = np.zeros((c, 6))
+        self._s = np.zeros((c, n2))
+        self._error = np.zeros((c, n2))
+        self._error_norm = np.zeros(c)
+        self._rank = np.zeros(c, dtype=np.int64)
+        self._cond = np.zeros(c)
+        self._gain = np.zeros(c)
+        self._s_star = np.zeros((c, n2))
+        self._pending: list[tuple[int, PseudoInverse]] = []
+        self.size = 0
+        self.decimated = 0
+        self.appended = 0
+        self.min_rank: int | None = None
+        self.max_cond = -math.inf
+        self.events: list[str] = []
+
+    def __len__(self) -> int:
+        return self.size
+
+    def _columns(self) -> tuple[np.ndarray, ...]:
+        return (
+            self._k,
+            self._t,
+            self._cMo,
+            self._twist,
+            self._s,
+            self._error,
+            self._error_norm,
+            self._rank,
+            self._cond,
+            self._gain,
+            self._s_star,
+        )
+
+    def append(self, st: Step, s_star: np.ndarray) -> None:
+        if self.size == self.capacity:
+            self._decimate()
+        i = self.size
+        self._k[i] = st.k
+        self._t[i] = st.t
+        self._cMo[i] = st.cMo
+        self._twist[i] = st.control.T
+        self._s[i] = st.s
+        self._error[i] = st.error
+        self._error_norm[i] = st.error_norm
+        rank = int(st.control.pinv.rank)
+        self._rank[i] = rank
+        self._pending.append((i, st.control.pinv))
+        self._gain[i] = st.control.gain
+        self._s_star[i] = s_star
+        self.size += 1
+        self.appended += 1
+        if self.min_rank is None or rank < self.min_rank:
+            self.min_rank = rank
+        if len(self._pending) >= _COND_BLOCK:
+            self._flush()
+
+    def _flush(self) -> None:
+        """cond(L) of the rows still waiting for it (:func:`condition_numbers`: the same values as
+        each report's ``cond``, many at once)."""
+        if self._pending:
+            rows = np.fromiter((i for i, _ in self._pending), dtype=np.int64, count=len(self._pending))
+            cond = condition_numbers([p for _, p in self._pending])
+            self._cond[rows] = cond
+            self.max_cond = max(self.max_cond, float(np.max(cond)))
+            self._pending.clear()
+
+    def _decimate(self) -> None:
+        self._flush()
+        half = self.size // 2
+        keep = np.concatenate([np.arange(0, half, 2), np.arange(half, self.size)])
+        for col in self._columns():
+            col[: len(keep)] = col[keep]
+        self.decimated += self.size - len(keep)
+        self.size = len(keep)
+
+    @property
+    def notice(self) -> str | None:
+        if not self.decimated:
+            return None
+        return (
+            f"recording full ({self.capacity} rows): {self.decimated} older samples dropped "
+            "(older history kept at reduced rate)"
+        )
+
+    def series(self, name: str, last: int | None = None) -> np.ndarray:
+        """A view of one recorded column: k, t, twist, s, error, error_norm, rank, cond, gain, s_star."""
+        if name == "cond":
+            self._flush()
+        col = getattr(self, f"_{name}")[: self.size]
+        return col if last is None else col[-last:]
+
+    def positions(self, max_points: int | None = None) -> np.ndarray:
+        """Camera centres in the world frame (size, 3): ``-R^T t`` of each cMo [m]; at most
+        ``max_points`` of them, evenly spread over the recording (first and last kept), so that
+        the cost does not grow with the recording."""
+        n = self.size
+        M = (
+            self._cMo[:n]
+            if max_points is None or n <= max_points
+            else self._cMo[np.linspace(0, n - 1, max_points).astype(int)]
+        )
+        return -np.einsum("kji,kj->ki", M[:, :3, :3], M[:, :3, 3])
+
+    def trajectory(
+        self, final_pose: np.ndarray, desired_pose: np.ndarray, stop_reason: str, end_time: float | None = None
+    ) -> Trajectory:
+        """The recording as a :class:`Trajectory` (the export formats' input). ``end_time`` [s]:
+        the time of ``final_pose`` (default: the last row's time plus the last interval)."""
+        self._flush()
+        n = self.size
+        events = list(self.events) + ([self.notice] if self.notice else [])
+        if end_time is None:
+            end_time = float(self._t[n - 1] + (self._t[n - 1] - self._t[n - 2] if n > 1 else 0.0)) if n else 0.0
+        totals = RunTotals(
+            steps=self.appended,
+            time=float(end_time),
+            min_rank=self.min_rank if self.min_rank is not None else 0,
+            max_cond=self.max_cond if self.appended else math.nan,
+            decimated=self.decimated,
+        )
+        return Trajectory(
+            t=self._t[:n].copy(),
+            pose=matrix_to_pose(self._cMo[:n]),
+            twist=self._twist[:n].copy(),
+            s=self._s[:n].copy(),
+            error=self._error[:n].copy(),
+            error_norm=self._error_norm[:n].copy(),
+            rank=self._rank[:n].copy(),
+            cond=self._cond[:n].copy(),
+            gain=self._gain[:n].copy(),
+            s_star=self._s_star[n - 1].copy() if n else np.zeros(2 * self.n_lines),
+            final_pose=np.asarray(final_pose, dtype=float),
+            desired_pose=np.asarray(desired_pose, dtype=float),
+            stop_reason=stop_reason,
+            events=events,
+            totals=totals,
+        )
