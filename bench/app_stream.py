@@ -123,7 +123,7 @@ class ImageProbe:
     @image.setter
     def image(self, arr: np.ndarray) -> None:
         self._h.image = arr
-        self._log.append((time.time(), len(self._h._data), self._tag.get("cdMo")))
+        self._log.append((time.time(), len(self._h.jpeg()), self._tag.get("cdMo")))
 
     def __getattr__(self, name: str) -> Any:  # everything else: the real handle
         return getattr(self._h, name)

@@ -2,7 +2,8 @@
 
 * :mod:`.servo_app`: :class:`ServoApp` (GUI, guarded callbacks, the viewer loop);
 * :mod:`.config`: :class:`AppConfig`, slider ranges, presets; :mod:`.main`: ``python app.py``;
-* :mod:`.scene` (3D view), :mod:`.plots` (uPlot charts), :mod:`.images` (what the viewer draws),
+* :mod:`.scene` (3D view), :mod:`.plots` (uPlot charts, one set per browser), :mod:`.images`
+  (what the viewer draws), :mod:`.display` (the image in the panel or large, the no-GPU hint),
   :mod:`.basin_panel` (basin maps in a worker process).
 
 May import: viser and every layer below.

@@ -1,4 +1,14 @@
-"""Live uPlot charts: the paper's Fig. 4 (velocities) and Fig. 5 (feature errors), and |e| (log)."""
+"""Live uPlot charts: the paper's Fig. 4 (velocities) and Fig. 5 (feature errors), and |e| (log).
+
+Each browser gets its own charts, created when it connects (``attach``) and fed by the viewer
+(``update``). Charts shared by every browser (``server.gui.add_uplot``) reach a page that opens
+or reloads while the servo runs in its first replay, together with the rest of the panel, and
+viser 1.1.1's uPlot component then mounts them before the panel has its width: the chart keeps
+uPlot's initial x range [0, 1] s, which the component's zoom memory then takes for a user zoom
+and keeps, as the same fraction of the data, at every update (a page opened at t = 69 s showed
+t = 0..4 s; bench/app_stream.py, tests/browser/test_late_page.py). A chart created for a page
+that is already connected mounts into a laid-out panel and shows its data.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +23,8 @@ from ..live.session import ServoSession
 
 #: Points per chart (the recording is decimated for display; the export has every step).
 PLOT_POINTS = 600
+#: Recorded steps the charts span at most (the last ones).
+PLOT_WINDOW = 20 * PLOT_POINTS
 AXES = ("x", "y", "z")
 AXIS_COLORS = ("#e8564a", "#48c26e", "#4a8cff")
 
@@ -26,71 +38,138 @@ def _hex(rgb: np.ndarray) -> str:
     return f"#{r:02x}{g:02x}{b:02x}"
 
 
+def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | None:
+    """The four charts' columns from the last :data:`PLOT_WINDOW` recorded steps, decimated to
+    :data:`PLOT_POINTS`: ``{"errors": (t, e1x, e1y, ...), "v": (t, vx, vy, vz), "w": (t, wx, wy, wz),
+    "norm": (t, |e|)}`` with t [s], e [1/m], v [m/s], w [rad/s]; None before two steps.
+
+    The columns are read one by one while the servo may append rows: they are read again until
+    t is the same before and after (else the errors would be plotted a few steps off their t)."""
+    for _ in range(5):
+        t = session.recent("t", PLOT_WINDOW)
+        err = session.recent("error", PLOT_WINDOW)
+        twist = session.recent("twist", PLOT_WINDOW)
+        norm = session.recent("error_norm", PLOT_WINDOW)
+        if np.array_equal(t, session.recent("t", PLOT_WINDOW)):
+            break
+    if len(t) < 2 or not (len(t) == len(err) == len(twist) == len(norm)):
+        return None
+    idx = np.unique(np.linspace(0, len(t) - 1, min(len(t), PLOT_POINTS)).astype(int))
+    t, err, twist, norm = t[idx], err[idx], twist[idx], np.maximum(norm[idx], 1e-16)
+    return {
+        "errors": (t, *err.T),
+        "v": (t, *twist[:, :3].T),
+        "w": (t, *twist[:, 3:].T),
+        "norm": (t, norm),
+    }
+
+
 class Plots:
-    """The chart handles; :meth:`update` pulls the recent recording from the session."""
+    """The "Plots" folder and every connected browser's charts in it."""
 
     def __init__(self, gui: viser.GuiApi, n_lines: int) -> None:
         self.gui = gui
-        self._handles: list = []
-        self._lock = threading.RLock()  # build() (GUI callbacks) vs update() (viewer thread)
-        self.build(n_lines)
-
-    def build(self, n_lines: int) -> None:
-        with self._lock:
-            self._build(n_lines)
-
-    def _build(self, n_lines: int) -> None:
-        for h in self._handles:
-            h.remove()
-        x = np.zeros(2)
-        colors = [_hex(c) for c in line_colors(n_lines)]
-        err_series = [uplot.Series(label="t [s]")]
-        for i in range(n_lines):
-            err_series.append(uplot.Series(label=f"e{i + 1}x", stroke=colors[i], width=1.5))
-            err_series.append(uplot.Series(label=f"e{i + 1}y", stroke=colors[i], width=1.5, dash=(5, 4)))
-        self.errors = self.gui.add_uplot(
-            (x,) * (1 + 2 * n_lines),
-            tuple(err_series),
-            title="feature errors s - s* [1/m] (Fig. 5)",
-            scales=X_SCALE,
-            aspect=1.6,
-        )
-        v_series = [uplot.Series(label="t [s]")] + [
-            uplot.Series(label=f"v{a} [m/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
-        ]
-        self.v = self.gui.add_uplot(
-            (x,) * 4, tuple(v_series), title="translational velocity [m/s] (Fig. 4a)", scales=X_SCALE, aspect=1.8
-        )
-        w_series = [uplot.Series(label="t [s]")] + [
-            uplot.Series(label=f"w{a} [rad/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
-        ]
-        self.w = self.gui.add_uplot(
-            (x,) * 4, tuple(w_series), title="rotational velocity [rad/s] (Fig. 4b)", scales=X_SCALE, aspect=1.8
-        )
-        self.norm = self.gui.add_uplot(
-            (x, np.ones(2)),
-            (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
-            title="|s - s*| (log scale)",
-            scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)},
-            aspect=1.8,
-        )
-        self._handles = [self.errors, self.v, self.w, self.norm]
+        self.folder = gui.add_folder("Plots")
+        self._lock = threading.RLock()  # attach/detach (connect callbacks), build (GUI), update (viewer)
+        self._charts: dict[int, dict[str, viser.GuiUplotHandle]] = {}
+        self._clients: dict[int, viser.ClientHandle] = {}
+        self._latest: dict[str, tuple[np.ndarray, ...]] | None = None
         self._n_lines = n_lines
 
-    def update(self, session: ServoSession, recorded: int) -> None:
-        if recorded < 2:
-            return
-        window = min(recorded, 20 * PLOT_POINTS)
-        t = session.recent("t", window)
-        idx = np.unique(np.linspace(0, len(t) - 1, min(len(t), PLOT_POINTS)).astype(int))
-        t = t[idx]
-        err = session.recent("error", window)[idx]
-        twist = session.recent("twist", window)[idx]
-        norm = np.maximum(session.recent("error_norm", window)[idx], 1e-16)
+    @property
+    def n_lines(self) -> int:
+        return self._n_lines
+
+    def charts(self, client_id: int) -> dict[str, viser.GuiUplotHandle]:
+        """One browser's chart handles by name (errors, v, w, norm); empty if it has none."""
         with self._lock:
-            if err.shape[1] != 2 * self._n_lines:  # a scenario with other lines is being loaded
+            return dict(self._charts.get(client_id, {}))
+
+    def attach(self, client: viser.ClientHandle) -> None:
+        """Give a newly connected browser its charts, showing the latest data."""
+        with self._lock:
+            self._clients[client.client_id] = client
+            self._create(client)
+
+    def detach(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self._clients.pop(client.client_id, None)
+            self._charts.pop(client.client_id, None)  # its GUI went with its connection
+
+    def build(self, n_lines: int) -> None:
+        """New charts for a scenario with ``n_lines`` lines, in every browser (empty until the next update)."""
+        with self._lock:
+            self._n_lines = n_lines
+            self._latest = None
+            for client in list(self._clients.values()):
+                for h in self._charts.pop(client.client_id, {}).values():
+                    try:
+                        h.remove()
+                    except Exception:  # a client that just left
+                        pass
+                self._create(client)
+
+    def update(self, session: ServoSession) -> None:
+        """Push the recording's last steps to every browser's charts."""
+        data = chart_data(session)
+        if data is None:
+            return
+        with self._lock:
+            if len(data["errors"]) != 1 + 2 * self._n_lines:  # a scenario with other lines is being loaded
                 return
-            self.errors.data = (t, *err.T)
-            self.v.data = (t, *twist[:, :3].T)
-            self.w.data = (t, *twist[:, 3:].T)
-            self.norm.data = (t, norm)
+            self._latest = data
+            for charts in self._charts.values():
+                for name, h in charts.items():
+                    h.data = data[name]
+
+    def _create(self, client: viser.ClientHandle) -> None:
+        n = self._n_lines
+        zeros = np.zeros(2)
+        data = self._latest or {
+            "errors": (zeros,) * (1 + 2 * n),
+            "v": (zeros,) * 4,
+            "w": (zeros,) * 4,
+            "norm": (zeros, np.ones(2)),
+        }
+        colors = [_hex(c) for c in line_colors(n)]
+        err_series = [uplot.Series(label="t [s]")]
+        for i in range(n):
+            err_series.append(uplot.Series(label=f"e{i + 1}x", stroke=colors[i], width=1.5))
+            err_series.append(uplot.Series(label=f"e{i + 1}y", stroke=colors[i], width=1.5, dash=(5, 4)))
+        gui = client.gui
+        with self.folder:  # a client's element in a server folder (the lock keeps one `with` at a time)
+            charts = {
+                "errors": gui.add_uplot(
+                    data["errors"],
+                    tuple(err_series),
+                    title="feature errors s - s* [1/m] (Fig. 5)",
+                    scales=X_SCALE,
+                    aspect=1.6,
+                ),
+                "v": gui.add_uplot(
+                    data["v"],
+                    (uplot.Series(label="t [s]"),)
+                    + tuple(uplot.Series(label=f"v{a} [m/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)),
+                    title="translational velocity [m/s] (Fig. 4a)",
+                    scales=X_SCALE,
+                    aspect=1.8,
+                ),
+                "w": gui.add_uplot(
+                    data["w"],
+                    (uplot.Series(label="t [s]"),)
+                    + tuple(
+                        uplot.Series(label=f"w{a} [rad/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
+                    ),
+                    title="rotational velocity [rad/s] (Fig. 4b)",
+                    scales=X_SCALE,
+                    aspect=1.8,
+                ),
+                "norm": gui.add_uplot(
+                    data["norm"],
+                    (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
+                    title="|s - s*| (log scale)",
+                    scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)},
+                    aspect=1.8,
+                ),
+            }
+        self._charts[client.client_id] = charts

@@ -34,6 +34,16 @@ from ..sim import Scenario, resolve_scenario, scenario_from_json
 from ..sim.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
 from .basin_panel import BasinPanel
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
+from .display import (
+    CONTROL_WIDTH,
+    CONTROL_WIDTH_RANGE,
+    IMAGE_LAYOUTS,
+    LARGE_IMAGE_WIDTH,
+    LARGE_IMAGE_WIDTH_RANGE,
+    NO_GPU_SCENE_HZ,
+    GpuHint,
+    ImageViews,
+)
 from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D
@@ -64,6 +74,7 @@ class ServoApp:
         self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
+        self.server.on_client_disconnect(self.plots.detach)
 
     # ---- lifecycle ----------------------------------------------------------------------------
     @property
@@ -128,12 +139,7 @@ class ServoApp:
         gui = self.server.gui
         g = self._guard
         w, h = sc.camera.image_size
-        self.image = gui.add_image(
-            np.zeros((h, w, 3), np.uint8),
-            label="omnidirectional image",
-            format="jpeg",
-            jpeg_quality=self.config.jpeg_quality,
-        )
+        self.image = ImageViews(gui, (w, h), self.config.jpeg_quality)
         self.perspective_image = gui.add_image(
             np.zeros((h, w, 3), np.uint8),
             label="perspective image",
@@ -142,6 +148,7 @@ class ServoApp:
             visible=False,
         )
         self.status = gui.add_markdown("starting...")
+        self.gpu_hint = GpuHint(gui)
         with gui.add_folder("Servo"):
             self.run_button = gui.add_button("Run", color="green", icon=viser.Icon.PLAYER_PLAY)
             self.pause_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
@@ -195,9 +202,14 @@ class ServoApp:
             self.scene_rate = gui.add_slider(
                 "3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz
             )
-        self.plots_folder = gui.add_folder("Plots")
-        with self.plots_folder:
-            self.plots = Plots(gui, len(sc.lines))
+            self.image_layout = gui.add_dropdown("image", IMAGE_LAYOUTS, initial_value=IMAGE_LAYOUTS[0])
+            self.image_width = gui.add_slider(
+                "large image width [px]", *LARGE_IMAGE_WIDTH_RANGE, step=10.0, initial_value=LARGE_IMAGE_WIDTH
+            )
+            self.control_width = gui.add_slider(
+                "control panel width [px]", *CONTROL_WIDTH_RANGE, step=10.0, initial_value=CONTROL_WIDTH
+            )
+        self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Convergence basin", expand_by_default=False):
             self.basin = BasinPanel(gui, self.session, self._notify, self._guard, fov_deg=lambda: float(self.fov.value))
 
@@ -225,6 +237,14 @@ class ServoApp:
         self.download_png.on_click(g(self._download_image))
         for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise, self.sensor_scale):
             handle.on_update(g(self._display_changed))
+        self.image_layout.on_update(g(lambda e: self.image.set_layout(self.image_layout.value)))
+        self.image.enlarge.on_click(g(lambda e: setattr(self.image_layout, "value", IMAGE_LAYOUTS[1])))
+        self.image.shrink.on_click(g(lambda e: setattr(self.image_layout, "value", IMAGE_LAYOUTS[0])))
+        self.image_width.on_update(g(lambda e: self.image.set_width(float(self.image_width.value))))
+        self.control_width.on_update(g(lambda e: gui.main_panel.set_width(float(self.control_width.value))))
+        self.scene_rate.on_update(lambda e: self.gpu_hint.follow(float(self.scene_rate.value)))
+        self.gpu_hint.button.on_click(g(lambda e: setattr(self.scene_rate, "value", NO_GPU_SCENE_HZ)))
+        self.gpu_hint.follow(float(self.scene_rate.value))
         self._sync_gui()
 
     @staticmethod
@@ -357,8 +377,7 @@ class ServoApp:
             or scenario.camera is not old.camera
         ):
             self.scene.build(scenario)
-            with self.plots_folder:  # else the new charts land at the panel's root
-                self.plots.build(len(scenario.lines))
+            self.plots.build(len(scenario.lines))
         else:
             self.scene.set_gizmo(self.session.state().cdMo)
         self._sync_gui()
@@ -398,9 +417,11 @@ class ServoApp:
         self._scene_revision = -1
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
+        """A page opened or reloaded (viser calls this after its first camera message)."""
         client.camera.position = (2.2, -2.6, -2.4)
         client.camera.look_at = (0.0, 0.0, -0.3)
         client.camera.up_direction = (0.0, 0.0, -1.0)
+        self.plots.attach(client)  # its own charts (see .plots: shared ones reach a late page broken)
 
     # ---- viewer -------------------------------------------------------------------------------
     def render(self, state: SessionState) -> np.ndarray:
@@ -472,7 +493,7 @@ class ServoApp:
                     self._scene_revision = state.revision
                 if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:
                     last_plot = now
-                    self.plots.update(self.session, state.recorded)
+                    self.plots.update(self.session)
                     self._plot_revision = state.revision
             except Exception:
                 log.exception("viewer error")  # keep drawing; the servo is unaffected

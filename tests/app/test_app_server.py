@@ -298,3 +298,20 @@ def test_a_typed_desired_pose_moves_the_gizmo_at_once_and_the_ghost_through_the_
     monkeypatch.undo()
     assert len(ghosts) == 1 and np.allclose(ghosts[0], cdMo, atol=1e-12), ghosts
     np.testing.assert_allclose(app.scene.desired.position, pos, atol=1e-6)
+
+
+def test_chart_data_starts_at_zero_and_keeps_its_columns_aligned(app):
+    """The charts' columns come from one consistent read of the recording (issue 11: read one by
+    one while the servo appended, they started at t = 0.36 s and the errors sat a few steps off)."""
+    from paraservo_viz.app.plots import PLOT_POINTS, chart_data
+
+    s = app.session
+    s.reset()
+    for _ in range(50):
+        s.step()
+    data = chart_data(s)
+    t, e1x = data["errors"][0], data["errors"][1]
+    assert t[0] == 0.0 and len(t) == 50 <= PLOT_POINTS
+    rec = s.trajectory()
+    assert np.array_equal(t, rec.t) and np.array_equal(e1x, rec.error[:, 0])
+    assert all(np.array_equal(data[k][0], t) for k in ("v", "w", "norm"))

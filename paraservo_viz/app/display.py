@@ -1,0 +1,106 @@
+"""Where the omnidirectional image is shown, how wide the panels are, and the no-GPU hint.
+
+* :class:`ImageViews`: the live image in the control panel (default) or large in a panel of its
+  own, docked left of the 3D view or floating over it (viser 1.1.1's dock: the user drags its
+  edge to resize it, its bar to move it). One image is encoded per frame, for the view shown.
+* :class:`GpuHint`: a line at the top of the control panel with a one-click "3D view at 1 Hz".
+  Every 3D update costs a browser without a GPU (software WebGL) a frame of 60-150 ms during
+  which no image is drawn, so the default 3D rate halves the image rate there. The server cannot
+  see a page's frame pace: the one client round trip viser 1.1.1 has (a localStorage read) is
+  answered between frames, and its median was 35 ms at 1 Hz and 40 ms at 10 Hz of 3D updates
+  (12 reads each, headless Chromium, 2 cores; issue 11), too close to adapt the rate on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+
+#: Choices of the "image" dropdown: in the control panel, or large in its own panel.
+IMAGE_LAYOUTS = ("control panel", "large, docked left", "large, floating")
+#: Initial width [px] of the large image's panel, and the range of its slider.
+LARGE_IMAGE_WIDTH = 640.0
+LARGE_IMAGE_WIDTH_RANGE = (300.0, 1600.0)
+#: Range and initial value [px] of the control panel's width slider.
+CONTROL_WIDTH_RANGE = (300.0, 1000.0)
+CONTROL_WIDTH = 384.0  # viser's control_width="large" (24 em)
+#: The 3D rate [Hz] the hint's button sets, and above which the hint is shown.
+NO_GPU_SCENE_HZ = 1.0
+
+
+class ImageViews:
+    """The omnidirectional image in the control panel or in a large panel (``layout``).
+
+    Assigning :attr:`image` pushes it to the view that is shown (JPEG, ``jpeg_quality``)."""
+
+    def __init__(self, gui: viser.GuiApi, size: tuple[int, int], jpeg_quality: int) -> None:
+        w, h = size
+        blank = np.zeros((h, w, 3), np.uint8)
+        self.small = gui.add_image(blank, label="omnidirectional image", format="jpeg", jpeg_quality=jpeg_quality)
+        self.enlarge = gui.add_button("Large image (docked left)", icon=viser.Icon.ARROWS_MAXIMIZE)
+        self.panel = gui.add_panel(visible=False)
+        with self.panel.add_tab("omnidirectional image", icon=viser.Icon.PHOTO):
+            self.large = gui.add_image(blank, label=None, format="jpeg", jpeg_quality=jpeg_quality)
+            self.shrink = gui.add_button("Image back into the control panel", icon=viser.Icon.ARROWS_MINIMIZE)
+        self.layout = IMAGE_LAYOUTS[0]
+        self.width = LARGE_IMAGE_WIDTH
+        self._image = blank
+
+    @property
+    def shown(self) -> viser.GuiImageHandle:
+        """The image handle the browser shows."""
+        return self.small if self.layout == IMAGE_LAYOUTS[0] else self.large
+
+    @property
+    def image(self) -> np.ndarray:
+        return self._image
+
+    @image.setter
+    def image(self, image: np.ndarray) -> None:
+        self._image = image
+        self.shown.image = image
+
+    def jpeg(self) -> bytes:
+        """The encoded bytes of the image shown, as sent to the browsers."""
+        return bytes(self.shown._data)
+
+    def set_layout(self, layout: str) -> None:
+        """Show the image in the control panel or large (docked left or floating, ``width`` px)."""
+        if layout not in IMAGE_LAYOUTS:
+            raise ValueError(f"image layout must be one of {IMAGE_LAYOUTS}, got {layout!r}")
+        if layout == self.layout:
+            return
+        self.layout = layout
+        large = layout != IMAGE_LAYOUTS[0]
+        self.shown.image = self._image  # the view that appears shows the present at once
+        if large:
+            if layout == IMAGE_LAYOUTS[1]:
+                self.panel.dock_left()
+            else:
+                self.panel.float(x=16, y=16)
+            self.panel.set_width(self.width)
+        self.panel.visible = large
+        self.small.visible = self.enlarge.visible = not large
+
+    def set_width(self, width: float) -> None:
+        self.width = float(width)
+        if self.layout != IMAGE_LAYOUTS[0]:
+            self.panel.set_width(self.width)
+
+
+class GpuHint:
+    """The no-GPU hint and its button, shown while the 3D rate is above :data:`NO_GPU_SCENE_HZ`."""
+
+    TEXT = (
+        "<small>Image stuttering? A browser without a GPU draws no image while it draws the 3D view: "
+        "update the 3D view once a second.</small>"
+    )
+
+    def __init__(self, gui: viser.GuiApi) -> None:
+        self.text = gui.add_markdown(self.TEXT)
+        self.button = gui.add_button(f"3D view at {NO_GPU_SCENE_HZ:g} Hz (no GPU)", icon=viser.Icon.GAUGE)
+
+    def follow(self, scene_hz: float) -> None:
+        """Show the hint only while the 3D rate is above the no-GPU rate."""
+        show = scene_hz > NO_GPU_SCENE_HZ
+        self.text.visible = self.button.visible = show

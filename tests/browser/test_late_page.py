@@ -1,0 +1,129 @@
+"""Issue 11: a page that opens (or reloads) while the servo runs shows the present in every view.
+
+Before the fix the charts were shared by every browser and a late page got them in its first
+replay: viser's uPlot component mounted them before the panel had its width, kept uPlot's initial
+x range [0, 1] s and then took it for a user zoom, so the charts of a page opened at t = 69 s
+showed t = 0..4 s and crept on at a fraction of real time (see app/plots.py). Here the servo runs
+at x10 to t >= 20 s of servo time with a first page open, then a second page opens while it runs;
+once paused, the second page's charts must end at its status line's t, its 3D trajectory at the
+sensor's position, its image be the server's and its speed control show x10. Then the first page
+is reloaded and checked the same way.
+"""
+
+from __future__ import annotations
+
+import re
+
+import cv2
+import numpy as np
+from test_compare import mean_diff, shown_image
+
+from paraservo_viz.core.se3 import inverse
+
+SPEED = 10.0
+RUN_TO_T = 20.0  # s of servo time (2 s of wall time at x10)
+
+#: end of the 3D trajectory as the page draws it (Line2 segments, in the world frame)
+_TRAJECTORY_END = """() => { let end = null;
+  window.__viserMutable.nodeRefFromName['/trajectory'].traverse(o => {
+    const a = o.geometry && o.geometry.attributes && o.geometry.attributes.instanceEnd;
+    if (a) end = [a.getX(a.count - 1), a.getY(a.count - 1), a.getZ(a.count - 1)]; });
+  return end; }"""
+
+
+#: viser's own e2e testpoint: each chart's last x and its x range
+_CHART_STATE = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).map(
+  ({chart}) => [chart.data[0][chart.data[0].length - 1], chart.scales.x.min, chart.scales.x.max, chart.over.clientWidth])"""
+
+
+def chart_ends(ui) -> list[float]:
+    """The x (t [s]) of the last point of every chart of the page: hover the right edge of its
+    plot area, read the legend's x."""
+    ends = []
+    charts = ui.page.locator(".uplot")
+    for i in range(charts.count()):
+        chart = charts.nth(i)
+        over = chart.locator(".u-over")
+        box = over.bounding_box()
+        over.hover(position={"x": box["width"] / 2, "y": box["height"] / 2})  # enter (uPlot syncs its rect)
+        over.hover(position={"x": box["width"] - 1, "y": box["height"] / 2})
+        value = chart.locator(".u-series .u-value").first
+        ui.wait(lambda v=value: re.fullmatch(r"-?[\d.]+", v.inner_text().strip().replace(",", "")), 5, "a legend value")
+        ends.append(float(value.inner_text().strip().replace(",", "")))
+    return ends
+
+
+def status_t(ui) -> float:
+    m = re.search(r"t = ([\d.]+) s", ui.status_text())
+    assert m, ui.status_text()
+    return float(m[1])
+
+
+def check_present(ui, app) -> None:
+    """Every view of the page shows the paused session's present."""
+    st = app.session.state()
+    ui.wait(lambda: ui.status_step() == st.k, 15, "the page's status at the server's step")
+    t = status_t(ui)
+    assert abs(t - st.t) < 1e-6 + 0.005
+    last_t = float(app.session.recent("t", 1)[0])  # the last recorded step (pose at t, twist from t)
+    assert last_t > RUN_TO_T and t - last_t <= 0.02 + 1e-9
+    # each chart holds the data up to t and shows it all (x range = the data's)
+    state = ui.wait(
+        lambda: (
+            (c := ui.page.evaluate(_CHART_STATE)) and len(c) == 4 and all(abs(e - last_t) < 1e-9 for e, *_ in c) and c
+        ),
+        15,
+        "four charts ending at the last step",
+    )
+    for end, lo, hi, _width in state:
+        assert lo <= 0.0 + 1e-9 and abs(hi - end) < 1e-9, state
+    # and the user sees it: the legend at the right edge of each plot area, within 2 px of time
+    ends = chart_ends(ui)
+    tol = 2.0 * last_t / min(w for *_, w in state)
+    assert len(ends) == 4 and all(abs(e - last_t) <= tol for e in ends), (ends, last_t, tol)
+    # the 3D trajectory ends at the sensor's position
+    centre = inverse(st.cMo)[:3, 3]
+    ui.wait(
+        lambda: (end := ui.page.evaluate(_TRAJECTORY_END)) and np.allclose(end, centre, atol=1e-3),
+        15,
+        "the page's trajectory to end at the sensor",
+    )
+    # the image is the server's present image, the speed control shows x10
+    diffs: list[float] = []
+
+    def same_image() -> bool:
+        sent = cv2.cvtColor(
+            cv2.imdecode(np.frombuffer(app.image.jpeg(), np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB
+        )
+        diffs.append(mean_diff(shown_image(ui, "omnidirectional image")[1], sent))
+        return diffs[-1] < 0.01  # the very bytes the server sent last
+
+    try:
+        ui.wait(same_image, 15, "the page's image to be the server's")
+    except AssertionError as exc:
+        raise AssertionError(f"{exc}; mean differences {diffs[-3:]}") from None
+    speed_box = ui.row_inputs("speed (x real time)").first
+    assert float(speed_box.input_value()) == SPEED
+
+
+def test_a_late_page_and_a_reload_show_the_present(app, open_ui):
+    first = open_ui("late_first")
+    app.speed.value = SPEED
+    app.session.set_speed(SPEED)
+    app.session.run()
+    first.wait(lambda: app.session.state().t >= RUN_TO_T, 30, f"the servo at t >= {RUN_TO_T} s")
+    second = open_ui("late_second")  # opens while the servo runs
+    second.wait(lambda: app.session.state().t >= RUN_TO_T + 5.0, 30, "the servo to run on")
+    app.session.pause()
+    check_present(second, app)
+    second.shot("late_page_second")
+
+    app.session.run()
+    before = set(app.server.get_clients())
+    first.page.reload()  # while the servo runs
+    first.wait(lambda: set(app.server.get_clients()) - before, 30, "the reloaded page's client")
+    first.page.wait_for_selector("img[src^='blob:']", state="attached")
+    first.wait(lambda: app.session.state().t >= RUN_TO_T + 15.0, 30, "the servo to run on")
+    app.session.pause()
+    check_present(first, app)
+    first.shot("late_page_reloaded")
