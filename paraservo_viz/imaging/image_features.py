@@ -8,15 +8,17 @@ each line i, with a predicted normal ``n_i`` giving the search region:
    ``alpha`` its coverage). A pixel is given to the line whose colour direction it matches best
    (cosine >= ``min_cosine``) among the lines whose predicted conic passes within
    ``search_band_px`` of it; ``alpha = pixel . c_i / |c_i|^2`` is its weight.
-2. **Lift.** Pixel centres are lifted to unit rays ``d = camera.lift(u)`` (inverse of eq. 3).
+2. **Lift.** Pixel centres are lifted to unit rays ``d = camera.lift(u)`` (inverse of eq. 3), once
+   per candidate pixel: the search band of step 1 and the fit of step 3 use the same rays.
 3. **Robust fit** of the constrained paracatadioptric line image: the conic of eq. (9)-(11) is
    fixed by the normal n alone (eq. 10), ``n . d = 0`` for every point (eq. 7). RANSAC over
    minimal samples of 2 rays (``n = d_1 x d_2``, plus the prediction as one hypothesis), scored
    by the weighted count of pixels within ``inlier_px`` of the hypothesis' conic; then weighted
-   least squares on the inliers (``sensors.noise.fit_line_normals``), inliers re-selected and refit
-   ``refits`` times. The weights ``alpha * g^2``, ``g = f a_p / (1 + d_z)`` [px/rad] the scale of
-   eq. (3), make the least squares minimise the distance to the conic in pixels (see
-   :func:`conic_distance_px`) rather than the algebraic residual.
+   least squares on the inliers (the scatter-matrix fit of ``sensors.noise.fit_line_normals``),
+   inliers re-selected and refit ``refits`` times. The weights ``alpha * g^2``, with
+   ``g = f a_p / (1 + d_z)`` [px/rad] the scale of eq. (3), make the least squares minimise the
+   distance to the conic in pixels (see :func:`conic_distance_px`) rather than the algebraic
+   residual.
 4. **Features** ``s = (n_x, n_y)/(a_p n_z)`` of the fitted normal (eq. 17), oriented like the
    prediction.
 
@@ -38,7 +40,6 @@ from ..core.features import line_features
 from ..core.kernels import FloatArray
 from ..core.se3 import cross
 from ..sensors import Measurement
-from ..sensors.noise import fit_line_normals
 from .omni import render_lines_only
 from .style import LINES_ONLY_STYLE, RenderStyle, line_colors
 
@@ -93,11 +94,33 @@ def line_pixels(
     config: ExtractionConfig = ExtractionConfig(),
 ) -> list[tuple[FloatArray, FloatArray]]:
     """Step 1 (module doc): each line's pixel centres (P_i, 2) [px] and coverage weights (P_i,)."""
+    return [(c.uv, c.alpha) for c in _line_pixels(image, camera, n_pred, colors, config)]
+
+
+@dataclass(frozen=True)
+class _LinePixels:
+    """One line's pixels: centres uv (P, 2) [px], coverage alpha (P,), their unit rays d (P, 3)
+    (``camera.lift``) and the local scale g (P,) [px/rad] of eq. (3) at d (:func:`_scale_px`)."""
+
+    uv: FloatArray
+    alpha: FloatArray
+    rays: FloatArray
+    g: FloatArray
+
+
+def _line_pixels(
+    image: ArrayLike,
+    camera: ParaCatadioptricCamera,
+    n_pred: ArrayLike,
+    colors: ArrayLike | None,
+    config: ExtractionConfig,
+) -> list[_LinePixels]:
+    """:func:`line_pixels`, each line's pixels with their rays and scales (lifted once for all)."""
     img = np.ascontiguousarray(image, dtype=np.uint8)
     n_pred = np.atleast_2d(np.asarray(n_pred, dtype=float))
     N = len(n_pred)
     cols = (line_colors(N) if colors is None else np.asarray(colors)).astype(float)
-    empty = [(np.zeros((0, 2)), np.zeros(0)) for _ in range(N)]
+    empty = [_LinePixels(np.zeros((0, 2)), np.zeros(0), np.zeros((0, 3)), np.zeros(0)) for _ in range(N)]
     if N == 0:
         return empty
     # candidate pixels: grey level above min_alpha times the darkest line colour's grey level
@@ -108,23 +131,27 @@ def line_pixels(
     if found is None:
         return empty
     xy = found.reshape(-1, 2)
-    pix = img[xy[:, 1], xy[:, 0]].astype(float)
+    pix = img.reshape(-1, 3)[xy[:, 1] * img.shape[1] + xy[:, 0]].astype(float)
     uv = xy.astype(float)
     rays = camera.lift(uv)
-    unit_c = cols / np.linalg.norm(cols, axis=-1, keepdims=True)
-    cosine = (pix @ unit_c.T) / np.linalg.norm(pix, axis=-1, keepdims=True)  # (P, N)
+    g = _scale_px(camera, rays)
+    proj = pix @ cols.T  # (P, N): pixel . c_i
+    col_norm = np.linalg.norm(cols, axis=-1)
+    cosine = proj / (np.sqrt(np.einsum("pc,pc->p", pix, pix))[:, None] * col_norm)
     finite = np.all(np.isfinite(n_pred), axis=-1) & (np.linalg.norm(np.nan_to_num(n_pred), axis=-1) > 0)
-    dist = np.full((N, len(uv)), np.inf)
+    in_band = np.zeros((len(uv), N), dtype=bool)
     if finite.any():
-        dist[finite] = conic_distance_px(camera, n_pred[finite], rays)
-    score = np.where(dist.T <= config.search_band_px, cosine, -np.inf)
+        in_band[:, finite] = (conic_distance_px(camera, n_pred[finite], rays) <= config.search_band_px).T
+    score = np.where(in_band, cosine, -np.inf)
     best = np.argmax(score, axis=1)
-    ok = np.take_along_axis(score, best[:, None], axis=1)[:, 0] >= config.min_cosine
-    alpha = np.sum(pix * cols[best], axis=-1) / np.sum(cols[best] ** 2, axis=-1)
+    rows = np.arange(len(uv))
+    alpha = proj[rows, best] / (col_norm[best] ** 2)
+    ok = (score[rows, best] >= config.min_cosine) & (alpha >= config.min_alpha)
+    line = np.where(ok, best, -1)
     out = []
     for i in range(N):
-        sel = ok & (best == i) & (alpha >= config.min_alpha)
-        out.append((uv[sel], alpha[sel]))
+        sel = np.flatnonzero(line == i)
+        out.append(_LinePixels(uv[sel], alpha[sel], rays[sel], g[sel]))
     return out
 
 
@@ -141,24 +168,43 @@ def fit_normal_robust(
     NaN normal (and no inliers) when fewer than ``config.min_pixels`` pixels support the fit.
     """
     uv = np.asarray(uv, dtype=float).reshape(-1, 2)
-    w = np.asarray(weight, dtype=float).reshape(-1)
-    P = len(uv)
+    d = camera.lift(uv)
+    return _fit_rays(d, _scale_px(camera, d), np.asarray(weight, dtype=float).reshape(-1), rng, config, n_prior)
+
+
+def _fit_rays(
+    d: FloatArray,
+    g: FloatArray,
+    w: FloatArray,
+    rng: np.random.Generator,
+    config: ExtractionConfig,
+    n_prior: ArrayLike | None,
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Step 3 of :func:`fit_normal_robust` on the lifted rays d (P, 3), their scales g (P,)
+    [px/rad] and coverage weights w (P,)."""
+    P = len(d)
     nan = np.full(3, np.nan)
     if P < max(config.min_pixels, 2):
         return nan, np.zeros(P, dtype=bool)
-    d = camera.lift(uv)
-    g = _scale_px(camera, d)
     hyp = _hypotheses(d, rng, config.hypotheses, n_prior)
     sub = rng.choice(P, size=min(P, config.scoring_pixels), replace=False)
     res = np.abs(hyp @ d[sub].T) * g[sub]  # (H, S) pixel residuals (small-angle)
-    n = hyp[int(np.argmax(((res < config.inlier_px) * w[sub]).sum(axis=1)))]
-    inl = np.zeros(P, dtype=bool)
+    n = hyp[int(np.argmax((res < config.inlier_px) @ w[sub]))]
+    wg2 = w * g * g
     for _ in range(max(config.refits, 1)):
         inl = np.abs(d @ n) * g < config.inlier_px
-        if inl.sum() < config.min_pixels:
+        if np.count_nonzero(inl) < config.min_pixels:
             return nan, np.zeros(P, dtype=bool)
-        n = fit_line_normals(d[None], (w * g * g * inl)[None])[0]
+        n = _smallest_eigenvector((d * (wg2 * inl)[:, None]).T @ d)
     return n, np.abs(d @ n) * g < config.inlier_px
+
+
+def _smallest_eigenvector(S: FloatArray) -> FloatArray:
+    """Unit eigenvector of the smallest eigenvalue of the weighted scatter matrix
+    ``S = sum_k w_k d_k d_k^T`` (3, 3): the least-squares normal of ``n . d_k = 0`` (eq. 7), as in
+    :func:`paraservo_viz.sensors.noise.fit_line_normals` (which builds S by a three-operand einsum,
+    ~4x slower than this matmul for one line of 1500 rays)."""
+    return np.linalg.eigh(S)[1][:, 0]
 
 
 def _hypotheses(d: FloatArray, rng: np.random.Generator, count: int, n_prior: ArrayLike | None) -> FloatArray:
@@ -187,14 +233,14 @@ def measure_image(
     each line's inlier pixels (padded with NaN, ``mask`` False there) and ``s`` eq. (17) of the
     fitted normals (NaN for a line with too few pixels)."""
     n_pred = np.atleast_2d(np.asarray(n_pred, dtype=float))
-    found = line_pixels(image, camera, n_pred, colors, config)
+    found = _line_pixels(image, camera, n_pred, colors, config)
     normals, kept = [], []
-    for (uv, w), prior in zip(found, n_pred):
-        n, inl = fit_normal_robust(camera, uv, w, rng, config, prior)
+    for px, prior in zip(found, n_pred):
+        n, inl = _fit_rays(px.rays, px.g, px.alpha, rng, config, prior)
         if np.all(np.isfinite(n)) and np.all(np.isfinite(prior)) and n @ prior < 0:
             n = -n
         normals.append(n)
-        kept.append(uv[inl])
+        kept.append(px.uv[inl])
     N = len(n_pred)
     M = max([len(k) for k in kept] + [1])
     pixels = np.full((N, M, 2), np.nan)

@@ -144,6 +144,22 @@ def test_pixels_go_to_the_right_line_at_crossings(paper: Scenario) -> None:
         assert np.mean(np.argmin(d, axis=0) == i) > 0.97
 
 
+def test_measure_image_is_line_pixels_then_fit_normal_robust(paper: Scenario, run_poses: list[np.ndarray]) -> None:
+    """measure_image lifts each candidate pixel once and fits on those rays (issue 11, speed): it
+    must give what the public steps give, line_pixels then fit_normal_robust (which lifts the
+    pixels itself), with the same random stream, at every pose of the run, with and without noise."""
+    cam = paper.camera
+    for k, cMo in enumerate(run_poses):
+        n, u = paper.lines.in_camera(cMo)
+        img = render_lines_only(cam, n, u, jitter_px=float(k % 2), rng=np.random.default_rng(k))
+        m = measure_image(cam, img, n, np.random.default_rng(k))
+        rng = np.random.default_rng(k)
+        for i, ((uv, w), prior) in enumerate(zip(line_pixels(img, cam, n), n)):
+            normal, inliers = fit_normal_robust(cam, uv, w, rng, ExtractionConfig(), prior)
+            assert abs(abs(normal @ m.n_hat[i]) - 1.0) < 1e-12
+            assert np.array_equal(m.pixels[i][m.mask[i]], uv[inliers])
+
+
 def test_conic_distance_px_is_the_pixel_distance() -> None:
     cam = ParaCatadioptricCamera()
     n = np.array([0.3, -0.2, 0.8])
