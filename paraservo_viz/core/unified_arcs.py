@@ -1,0 +1,128 @@
+"""Which part of each line a camera sees, for any field given as a band of d_z (angles in rad).
+
+The generalisation of :mod:`.arcs` to every camera whose field is a band of angles from the +Z axis:
+a unit direction d is seen iff ``dz_lo <= d_z <= dz_hi`` (d_z = cos(angle from +Z)). For the
+paracatadioptric camera the band is ``((1 - R^2)/(1 + R^2), (1 - B^2)/(1 + B^2))`` (R, B its
+rim and blind ratios); for :class:`~.unified.UnifiedCamera` it is its ``dz_band``
+``(cos field_deg, cos blind_deg)``. A line (n, u) is seen along ``d(phi) = cos(phi) e0 + sin(phi) u``
+(:func:`~.arcs.arc_basis`, phi in (-pi/2, pi/2)), on which ``d_z(phi) = A cos(phi - phi0)``,
+``A = hypot(e0_z, u_z)``, ``phi0 = atan2(u_z, e0_z)``: the visible part is found in closed form.
+With the paracatadioptric band these functions give the bits of :mod:`.arcs`
+(tests/core/test_unified.py checks it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arcs import arc_basis, arc_directions
+from .kernels import FloatArray
+
+HALF_PI = 0.5 * np.pi
+#: The shifts of the arc intervals by a turn (see :func:`band_arc_intervals`).
+TURNS = np.array([0.0, -2.0 * np.pi, 0.0, 2.0 * np.pi])
+SLOTS = np.arange(1, 5)
+
+
+def band_visible(
+    n: ArrayLike, u: ArrayLike, dz_lo: float, dz_hi: float, phi_range: ArrayLike | None = None
+) -> NDArray[np.bool_]:
+    """Whether any part of each line (or segment, by ``phi_range`` (N, 2)) has d_z in [dz_lo, dz_hi]. (N,) bool.
+
+    The range of d_z on the arc (closed form, as :func:`~.arcs.visible`) is compared with the band.
+    An infinite line's arc runs from -u to +u, so d_z reaches values arbitrarily close to 0: when
+    the band contains 0 every infinite line is seen. A row of ``phi_range`` equal to (-pi/2, pi/2)
+    (an infinite line among segments) gets exactly the answer of ``phi_range=None``.
+    """
+    n = np.asarray(n, dtype=float)
+    u = np.asarray(u, dtype=float)
+    every_infinite_seen = dz_lo <= 0.0 <= dz_hi
+    if phi_range is None and every_infinite_seen:
+        return np.ones(n.shape[:-1], dtype=bool)
+    uz = u[..., 2]
+    ez = (u[..., 0] * n[..., 1] - u[..., 1] * n[..., 0]) / np.sqrt(np.sum(n * n, axis=-1))  # e0_z
+    amp = np.hypot(ez, uz)
+    # open arc (-pi/2, pi/2): end values -+u_z (not reached), extremum inside iff e0_z != 0
+    open_max = np.where(ez > 0, amp, np.abs(uz))
+    open_min = np.where(ez < 0, -amp, -np.abs(uz))
+    if phi_range is None:
+        dmax, dmin = open_max, open_min
+    else:
+        pr = np.asarray(phi_range, dtype=float)
+        lo, hi = pr[..., 0], pr[..., 1]
+        phi0 = np.arctan2(uz, ez)
+        d_lo = amp * np.cos(lo - phi0)
+        d_hi = amp * np.cos(hi - phi0)
+        dmax = np.where((phi0 >= lo) & (phi0 <= hi), amp, np.maximum(d_lo, d_hi))
+        anti = np.where(phi0 > 0, phi0 - np.pi, phi0 + np.pi)
+        dmin = np.where((anti >= lo) & (anti <= hi), -amp, np.minimum(d_lo, d_hi))
+        whole = (lo == -HALF_PI) & (hi == HALF_PI)  # the infinite lines among segments: as phi_range None
+        if whole.any():
+            seen = (open_max >= dz_lo) & (open_min <= dz_hi)
+            return np.where(whole, seen | every_infinite_seen, (dmax >= dz_lo) & (dmin <= dz_hi))
+    return (dmax >= dz_lo) & (dmin <= dz_hi)
+
+
+def band_arc_intervals(
+    n: ArrayLike,
+    u: ArrayLike,
+    dz_lo: float,
+    dz_hi: float,
+    phi_range: ArrayLike | None = None,
+    e0: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """The part of each line's arc with d_z in [dz_lo, dz_hi] as up to 4 disjoint phi intervals:
+    (start, length) (N, 4) [rad], as :func:`~.arcs.visible_arc_intervals`.
+
+    ``phi - phi0`` in ``+-[alpha, beta]``, ``alpha = acos(dz_hi/A)``, ``beta = acos(dz_lo/A)``
+    (arguments clipped to [-1, 1]), modulo 2 pi, intersected with the arc window (``phi_range``,
+    or the open half circle). Intervals of zero length are empty.
+    """
+    u = np.asarray(u, dtype=float)
+    if e0 is None:
+        e0, _ = arc_basis(n, u)
+    ez, uz = e0[:, 2], u[:, 2]
+    amp = np.maximum(np.hypot(ez, uz), 1e-300)
+    ends = np.arccos(np.clip(np.array([[dz_hi], [dz_lo]]) / amp, -1.0, 1.0))  # alpha, beta (2, N)
+    base = np.arctan2(uz, ez)[:, None] + TURNS  # phi0 and phi0 -+ 2 pi (N, 4)
+    lo = (ends[0], -ends[1])  # interval +[alpha, beta] and -[beta, alpha]
+    starts = base + np.stack([lo[0], lo[0], lo[1], lo[1]], axis=-1)
+    stops = base + np.stack([ends[1], ends[1], -ends[0], -ends[0]], axis=-1)
+    if phi_range is None:
+        w_lo, w_hi = -HALF_PI, HALF_PI
+    else:
+        pr = np.asarray(phi_range, dtype=float)
+        w_lo, w_hi = pr[:, :1], pr[:, 1:]
+    starts = np.maximum(starts, w_lo)
+    return starts, np.maximum(np.minimum(stops, w_hi) - starts, 0.0)
+
+
+def sample_band_arc(
+    n: ArrayLike,
+    u: ArrayLike,
+    dz_lo: float,
+    dz_hi: float,
+    count: int,
+    phi_range: ArrayLike | None = None,
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """``count`` directions per line spread evenly (in arc angle) over its part in the band: the
+    midpoints of ``count`` equal pieces of :func:`band_arc_intervals` laid end to end (in phi order),
+    as :func:`~.arcs.sample_visible_arc`. Rays (N, count, 3) and a mask (N, count), all False for a
+    line with nothing in the band.
+    """
+    u = np.asarray(u, dtype=float)
+    e0, _ = arc_basis(n, u)
+    N = len(u)
+    starts, length = band_arc_intervals(n, u, dz_lo, dz_hi, phi_range, e0)
+    rows = np.arange(N)[:, None]
+    order = np.argsort(starts, axis=-1)
+    starts, length = starts[rows, order], length[rows, order]
+    before = np.cumsum(length, axis=-1) - length  # arc length before each interval
+    total = before[:, -1] + length[:, -1]
+    t = ((np.arange(count) + 0.5) / count) * total[:, None]  # (N, count)
+    inside = (t[..., None] >= before[:, None, :]) & (length[:, None, :] > 0)
+    j = np.maximum((inside * SLOTS).max(axis=-1) - 1, 0)  # the last non-empty interval starting before t
+    phi = starts[rows, j] + (t - before[rows, j])
+    mask = np.broadcast_to((total > 0)[:, None], (N, count)).copy()
+    return arc_directions(n, u, np.where(mask, phi, 0.0), e0), mask
