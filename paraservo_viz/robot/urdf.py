@@ -1,0 +1,334 @@
+"""Robot models from URDF files: load, validate, extract the kinematic chain base -> end effector.
+
+``load_robot(urdf, end_effector)`` takes a path to any URDF file, or the NAME of a built-in robot,
+``assets/robots/NAME.urdf`` (:func:`builtin_robots` lists them: ``ur5e``, ``panda``). The assets
+folder is found from this file's location: ``<repo>/assets/robots`` with ``<repo>`` the folder
+holding the ``paraservo_viz`` package (a source checkout or an editable install), else
+``$PARASERVO_ROBOTS`` if set; :func:`robots_dir` gives the one found.
+
+Only the kinematics is read (yourdfpy with ``build_scene_graph=False, load_meshes=False``): mesh
+files, ``package://`` ones included, are neither resolved nor loaded here (the app's 3D view loads
+them). q follows yourdfpy's actuated-joint order (the URDF's joint order, fixed and mimic joints
+left out), in rad (revolute, continuous) or m (prismatic).
+
+Checks, each a one-line :class:`~paraservo_viz.errors.ScenarioError` on the scenario's key path:
+``robot.urdf`` (no such robot or file, unreadable or not a URDF, not a tree, unsupported joint:
+floating, planar, a mimic joint on the path, zero axis, non-unit prismatic axis, non-finite origin,
+limits NaN / infinite / lower > upper, negative velocity limit), ``robot.end_effector`` (not a link of the file),
+``robot.q0`` (wrong length, NaN or infinite entry, beyond a joint's position limit).
+A velocity limit of 0 (some files use it for "unspecified") counts as absent.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..core.kernels import FloatArray
+from ..errors import ScenarioError
+from .kinematics import JOINT_TYPES, KinematicChain
+
+#: Environment variable naming an extra folder of built-in ``NAME.urdf`` files.
+ROBOTS_ENV = "PARASERVO_ROBOTS"
+#: URDF files larger than this are refused before parsing.
+MAX_URDF_BYTES = 16 << 20
+#: Tolerance [rad or m] on q0 against a position limit (values read from text files).
+LIMIT_TOLERANCE = 1e-9
+
+
+def robots_dir() -> Path | None:
+    """The folder of the built-in robots (module docstring), or None if none is found."""
+    here = Path(__file__).resolve().parents[2] / "assets" / "robots"
+    if here.is_dir():
+        return here
+    env = os.environ.get(ROBOTS_ENV)
+    if env and Path(env).is_dir():
+        return Path(env)
+    return None
+
+
+def builtin_robots() -> tuple[str, ...]:
+    """Names of the built-in robots (``assets/robots/NAME.urdf``), sorted."""
+    folder = robots_dir()
+    return tuple(sorted(p.stem for p in folder.glob("*.urdf"))) if folder else ()
+
+
+def resolve_urdf(urdf: str | os.PathLike[str], where: str = "robot.urdf") -> Path:
+    """A built-in NAME or a path -> the URDF file. A plain name (no folder, no ``.urdf``) is looked
+    up among the built-ins first."""
+    text = os.fspath(urdf)
+    if not text.strip():
+        raise ScenarioError(where, "must name a built-in robot or a URDF file, got an empty string")
+    folder = robots_dir()
+    if folder is not None and os.sep not in text and "/" not in text and not text.endswith(".urdf"):
+        builtin = folder / f"{text}.urdf"
+        if builtin.is_file():
+            return builtin
+    path = Path(text).expanduser()
+    if path.is_file():
+        return path
+    names = ", ".join(builtin_robots()) or "none found"
+    raise ScenarioError(where, f"{text!r} is neither a built-in robot ({names}) nor a URDF file")
+
+
+@dataclass(frozen=True)
+class ChainJoint:
+    """One joint on the path base -> end effector. ``origin`` (4x4) places the joint frame in its
+    parent link's frame; ``axis`` unit, in the joint frame; ``q_index`` its entry in q (None: fixed);
+    limits in rad (m) and rad/s (m/s), None where the URDF has none."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: FloatArray
+    axis: FloatArray
+    q_index: int | None
+    lower: float | None
+    upper: float | None
+    velocity: float | None
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """A validated URDF: actuated joints in q order with their limits (``lower``/``upper`` [rad or m],
+    -inf/+inf where absent; ``max_velocity`` [rad/s or m/s], +inf where absent), the path to the end
+    effector and its compiled :class:`~paraservo_viz.robot.kinematics.KinematicChain`."""
+
+    name: str
+    path: Path
+    base_link: str
+    end_effector: str
+    links: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    joint_types: tuple[str, ...]
+    lower: FloatArray
+    upper: FloatArray
+    max_velocity: FloatArray
+    path_joints: tuple[ChainJoint, ...]
+    chain: KinematicChain
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    def check_q(self, q: ArrayLike, where: str = "robot.q0") -> FloatArray:
+        """A joint vector: n finite numbers within the position limits, as a float array."""
+        try:
+            a = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise ScenarioError(where, f"must be a list of {self.n_joints} numbers, got {q!r}") from None
+        if a.ndim != 1 or len(a) != self.n_joints:
+            got = f"{len(a)} values" if a.ndim == 1 else f"shape {a.shape}"
+            raise ScenarioError(
+                where, f"has {got}, {self.name} has {self.n_joints} actuated joints ({', '.join(self.joint_names)})"
+            )
+        for i, (x, lo, hi, name) in enumerate(zip(a.tolist(), self.lower, self.upper, self.joint_names)):
+            if not math.isfinite(x):
+                raise ScenarioError(f"{where}[{i}]", f"must be a finite number, got {x}")
+            if x < lo - LIMIT_TOLERANCE or x > hi + LIMIT_TOLERANCE:
+                side, limit = ("lower", lo) if x < lo else ("upper", hi)
+                raise ScenarioError(f"{where}[{i}]", f"{x:.6g} is beyond {name}'s {side} limit {limit:.6g}")
+        return a
+
+
+def load_robot(urdf: str | os.PathLike[str], end_effector: str | None = None) -> RobotModel:
+    """Load and validate a URDF (path or built-in NAME); ``end_effector`` a link name (default: the
+    link farthest from the base, if that is unique). Raises ScenarioError (module docstring)."""
+    path = resolve_urdf(urdf)
+    model = _parse(path)
+    joints = list(model.robot.joints)
+    links = tuple(link.name for link in model.robot.links)
+    label = path.name
+    base = _check_tree(joints, links, label)
+    for j in joints:
+        if j.type not in JOINT_TYPES:
+            kinds = ", ".join(JOINT_TYPES[:-1]) + " and " + JOINT_TYPES[-1]
+            raise ScenarioError(
+                "robot.urdf", f"{label}: joint {j.name!r} is {j.type}: only {kinds} joints are supported"
+            )
+    actuated = list(model.actuated_joints)
+    names = tuple(j.name for j in actuated)
+    lower, upper, vmax = _limits(actuated, label)
+    parent_joint = {j.child: j for j in joints}
+    if end_effector is None:
+        end_effector = _farthest_leaf(links, parent_joint, base, label)
+    if end_effector not in links:
+        shown = ", ".join(links) if len(links) <= 20 else ", ".join(links[:20]) + ", ..."
+        raise ScenarioError("robot.end_effector", f"link {end_effector!r} is not in {label} (links: {shown})")
+    path_joints = _path(end_effector, parent_joint, names, lower, upper, vmax, label)
+    chain = KinematicChain.build(
+        [j.origin for j in path_joints] or np.zeros((0, 4, 4)),
+        [j.axis for j in path_joints] or np.zeros((0, 3)),
+        tuple(j.type for j in path_joints),
+        tuple(j.q_index for j in path_joints),
+        len(names),
+    )
+    return RobotModel(
+        name=model.robot.name or path.stem,
+        path=path,
+        base_link=base,
+        end_effector=end_effector,
+        links=links,
+        joint_names=names,
+        joint_types=tuple(j.type for j in actuated),
+        lower=lower,
+        upper=upper,
+        max_velocity=vmax,
+        path_joints=path_joints,
+        chain=chain,
+    )
+
+
+def _parse(path: Path) -> Any:
+    """yourdfpy's model of the file (kinematics only), or a one-line ScenarioError."""
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise ScenarioError("robot.urdf", f"{path}: cannot be read ({exc.strerror})") from None
+    if size > MAX_URDF_BYTES:
+        raise ScenarioError("robot.urdf", f"{path}: {size} bytes, over the {MAX_URDF_BYTES >> 20} MiB limit")
+    try:
+        root = ElementTree.parse(path).getroot()  # well-formed XML first: yourdfpy would "recover" silently
+    except OSError as exc:
+        raise ScenarioError("robot.urdf", f"{path.name}: cannot be read ({exc.strerror or exc})") from None
+    except ElementTree.ParseError as exc:
+        raise ScenarioError("robot.urdf", f"{path.name}: not valid XML ({_first_line(exc)})") from None
+    if root.tag != "robot":
+        raise ScenarioError("robot.urdf", f"{path.name}: not a URDF (the root element is <{root.tag}>, not <robot>)")
+    import yourdfpy  # ~0.4 s of imports (trimesh): only when a robot is loaded
+
+    try:
+        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+    except Exception as exc:  # a malformed element (missing attribute, bad number): one line
+        raise ScenarioError("robot.urdf", f"{path.name}: not a valid URDF ({_first_line(exc)})") from None
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def _check_tree(joints: list[Any], links: tuple[str, ...], label: str) -> str:
+    """The links and joints form one tree: every joint names existing links, each link has at most
+    one parent joint, exactly one root. Returns the root (base) link."""
+    if not links:
+        raise ScenarioError("robot.urdf", f"{label}: has no <link>")
+    known = set(links)
+    children: set[str] = set()
+    for j in joints:
+        for role, link in (("parent", j.parent), ("child", j.child)):
+            if link not in known:
+                raise ScenarioError("robot.urdf", f"{label}: joint {j.name!r}: {role} link {link!r} is not defined")
+        if j.child in children:
+            raise ScenarioError("robot.urdf", f"{label}: link {j.child!r} has two parent joints: not a tree")
+        children.add(j.child)
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        which = ", ".join(roots) if roots else "none (a cycle)"
+        raise ScenarioError("robot.urdf", f"{label}: needs exactly one root link, found {which}")
+    return roots[0]
+
+
+def _limits(actuated: list[Any], label: str) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(lower, upper, max velocity) per actuated joint, +-inf where absent; refuses NaN, infinite
+    or inverted limits and negative velocities."""
+    n = len(actuated)
+    lower, upper, vmax = np.full(n, -np.inf), np.full(n, np.inf), np.full(n, np.inf)
+    for i, j in enumerate(actuated):
+        lim = j.limit
+        if lim is None:
+            continue
+        where = f"{label}: joint {j.name!r}"
+        for attr in ("lower", "upper", "velocity"):
+            v = getattr(lim, attr)
+            if v is not None and not math.isfinite(v):
+                raise ScenarioError("robot.urdf", f"{where}: limit {attr} = {v} must be finite (or absent)")
+        if j.type != "continuous":  # URDF: a continuous joint's lower/upper are ignored
+            if lim.lower is not None and lim.upper is not None and lim.lower > lim.upper:
+                raise ScenarioError("robot.urdf", f"{where}: lower limit {lim.lower} is above upper limit {lim.upper}")
+            if lim.lower is not None:
+                lower[i] = lim.lower
+            if lim.upper is not None:
+                upper[i] = lim.upper
+        if lim.velocity is not None:
+            if lim.velocity < 0:
+                raise ScenarioError("robot.urdf", f"{where}: velocity limit {lim.velocity} is negative")
+            if lim.velocity > 0:
+                vmax[i] = lim.velocity
+    return lower, upper, vmax
+
+
+def _farthest_leaf(links: tuple[str, ...], parent_joint: dict[str, Any], base: str, label: str) -> str:
+    """The link with the most joints between it and the base, if unique."""
+
+    def depth(link: str) -> int:
+        d = 0
+        while link in parent_joint and d <= len(links):
+            link = parent_joint[link].parent
+            d += 1
+        return d
+
+    depths = {name: depth(name) for name in links}
+    best = max(depths.values())
+    deepest = [name for name, d in depths.items() if d == best]
+    if len(deepest) != 1:
+        raise ScenarioError(
+            "robot.end_effector", f"{label}: name the end-effector link (candidates: {', '.join(deepest)})"
+        )
+    return deepest[0]
+
+
+def _path(
+    end_effector: str,
+    parent_joint: dict[str, Any],
+    names: tuple[str, ...],
+    lower: FloatArray,
+    upper: FloatArray,
+    vmax: FloatArray,
+    label: str,
+) -> tuple[ChainJoint, ...]:
+    """The joints from the base to ``end_effector``, base first, as :class:`ChainJoint`."""
+    out = []
+    link = end_effector
+    while link in parent_joint:
+        j = parent_joint[link]
+        if j.mimic is not None:
+            raise ScenarioError(
+                "robot.urdf", f"{label}: joint {j.name!r} on the path to {end_effector!r} mimics another: not supported"
+            )
+        origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+        axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
+        if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(axis))):
+            raise ScenarioError("robot.urdf", f"{label}: joint {j.name!r}: origin or axis is not finite")
+        norm = float(np.linalg.norm(axis))
+        if j.type != "fixed" and norm < 1e-9:
+            raise ScenarioError("robot.urdf", f"{label}: joint {j.name!r}: axis is zero")
+        if j.type == "prismatic" and abs(norm - 1.0) > 1e-6:  # q would not be metres along it
+            raise ScenarioError(
+                "robot.urdf", f"{label}: joint {j.name!r}: a prismatic axis must be a unit vector, |axis| = {norm:.6g}"
+            )
+        k = names.index(j.name) if j.type != "fixed" else None
+        out.append(
+            ChainJoint(
+                name=j.name,
+                type=j.type,
+                parent=j.parent,
+                child=j.child,
+                origin=origin,
+                axis=axis / norm if norm > 0 else axis,
+                q_index=k,
+                lower=None if k is None or not math.isfinite(lower[k]) else float(lower[k]),
+                upper=None if k is None or not math.isfinite(upper[k]) else float(upper[k]),
+                velocity=None if k is None or not math.isfinite(vmax[k]) else float(vmax[k]),
+            )
+        )
+        link = j.parent
+    return tuple(reversed(out))
