@@ -1,0 +1,222 @@
+"""What every command shares: the scenario options and their errors, the progress line, Ctrl-C."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ..errors import ParaservoError, ScenarioError
+
+log = logging.getLogger("paraservo_viz")
+EXIT_INTERRUPTED = 130
+#: Option that sets each scenario key: an error about the key names the option when it was given.
+OPTION_KEYS = {
+    "noise.pixels": "--noise",
+    "noise.seed": "--seed",
+    "control.dt": "--dt",
+    "control.gain": "--gain",
+    "control.interaction": "--mode",
+    "features": "--features",
+    "stop.max_steps": "--steps",
+    "perspective.fov_deg": "--fov",
+}
+#: Options of the scenario that render uses only with --trajectory.
+RUN_OPTIONS = ("noise", "seed", "mode", "gain", "dt", "features", "steps")
+IMAGE_EXTENSIONS = ("png", "jpg", "jpeg")
+
+
+def add_scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
+    p.add_argument("--noise", type=float, metavar="PX", help="image noise amplitude [px] (paper: 1)")
+    p.add_argument("--seed", type=int, help="random seed of the noise")
+    p.add_argument(
+        "--mode",
+        choices=("current", "desired", "mean", "all"),
+        help="interaction matrix used by the law ('all': basin only)",
+    )
+    p.add_argument("--gain", type=float, metavar="G", help="constant gain lambda [1/s]")
+    p.add_argument("--dt", type=float, metavar="S", help="control period [s]")
+    p.add_argument(
+        "--features",
+        choices=("analytic", "image"),
+        help="feature source: the model (+ noisy arc points) or the rendered image",
+    )
+
+
+def scenario_from_args(args: argparse.Namespace):
+    """The scenario named by --scenario with the command-line overrides applied (validated)."""
+    from ..sim import resolve_scenario
+
+    sc = resolve_scenario(args.scenario)
+    try:
+        sc = apply_options(sc, args)
+    except ScenarioError as exc:
+        raise option_error(exc, args) from None
+    for note in sc.lines.corrections:
+        print(f"note: {note}", file=sys.stderr)
+    return sc
+
+
+def given_options(args: argparse.Namespace) -> set[str]:
+    """The scenario options typed on the command line (``--noise``, ``--gain``, ...)."""
+    names = ("noise", "seed", "mode", "gain", "dt", "features", "steps", "fov")
+    return {f"--{n}" for n in names if getattr(args, n, None) is not None}
+
+
+def option_error(exc: ScenarioError, args: argparse.Namespace) -> ParaservoError:
+    """``exc`` naming the option the user typed (``--noise: ...``) instead of the scenario key
+    (``noise.pixels: ...``), when the value came from that option."""
+    option = OPTION_KEYS.get(exc.where)
+    if option is not None and option in given_options(args):
+        return ParaservoError(f"{option}: {exc.why}")
+    return exc
+
+
+def apply_options(sc, args: argparse.Namespace):
+    from ..control import ControlLaw
+
+    changes: dict = {}
+    if args.noise is not None:
+        changes["noise_px"] = args.noise
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.dt is not None:
+        changes["dt"] = args.dt
+    if args.features is not None:
+        changes["feature_source"] = args.features
+    if args.mode == "all" and args.command != "basin":
+        raise ParaservoError("--mode all is only for the basin command")
+    if (args.mode is not None and args.mode != "all") or args.gain is not None:
+        law = sc.control
+        changes["control"] = ControlLaw(
+            gain=law.gain if args.gain is None else args.gain,
+            interaction=law.interaction if args.mode in (None, "all") else args.mode,
+            sv_threshold=law.sv_threshold,
+            max_linear_speed=law.max_linear_speed,
+            max_angular_speed=law.max_angular_speed,
+        )
+    if getattr(args, "steps", None) is not None:
+        if args.steps < 1:
+            raise ParaservoError(f"--steps must be >= 1, got {args.steps}")
+        changes["max_steps"] = args.steps
+    return sc.replace(**changes) if changes else sc
+
+
+class StatusLine:
+    """The progress line on stderr: on a terminal rewritten in place (``\\r``) and ended by
+    :meth:`end` before anything else is printed; elsewhere (a log) one line per update."""
+
+    def __init__(self) -> None:
+        self.open = 0  # length of the line on screen, 0: none
+
+    def show(self, msg: str) -> None:
+        if sys.stderr.isatty():
+            print(f"\r{msg}{' ' * max(0, self.open - len(msg))}", end="", file=sys.stderr, flush=True)
+            self.open = max(len(msg), 1)
+        else:
+            print(msg, file=sys.stderr, flush=True)
+
+    def end(self) -> None:
+        if self.open:
+            print(file=sys.stderr, flush=True)
+            self.open = 0
+
+
+STATUS = StatusLine()
+
+
+def progress_printer() -> Callable[[int, int, float], None]:
+    start = time.perf_counter()
+    tty = sys.stderr.isatty()
+    last = [-1]
+
+    def show(k: int, total: int, err: float) -> None:
+        pct = 100 * k // max(total, 1)
+        if time.perf_counter() - start < 1.0 or (not tty and pct // 10 == last[0]):
+            return
+        last[0] = pct // 10
+        STATUS.show(f"step {k}/{total} ({pct}%) |e| = {err:.3e}")
+
+    return show
+
+
+class StopOnCtrlC:
+    """While active, the first Ctrl-C (SIGINT) only sets :attr:`asked` (the run stops at its next
+    step, keeping what was done); a second one raises KeyboardInterrupt as usual."""
+
+    def __init__(self) -> None:
+        self.asked = False
+        self._previous: Any = None
+
+    def __call__(self) -> bool:
+        return self.asked
+
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        self.asked = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    def __enter__(self) -> StopOnCtrlC:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._on_sigint)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def refuse_unused(args: argparse.Namespace) -> None:
+    """Options a command would ignore are refused, not silently dropped."""
+    if args.command == "basin":
+        if args.noise is not None and args.noise != 0:
+            raise ParaservoError(
+                "--noise: basin runs are noise-free (batched, analytic features): use simulate for a noisy run"
+            )
+        if args.features == "image":
+            raise ParaservoError(
+                "--features image: basin runs use analytic features (batched): use simulate --features image"
+            )
+    if args.command == "render" and not args.trajectory:
+        for name in RUN_OPTIONS:
+            if getattr(args, name, None) is not None:
+                raise ParaservoError(f"--{name}: only used with --trajectory (render draws one pose without a run)")
+
+
+def make_folder(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents; the folders created, outermost first."""
+    missing = []
+    p = folder
+    while not p.exists():
+        missing.append(p)
+        p = p.parent
+    missing.reverse()
+    try:
+        for p in missing:
+            p.mkdir()
+    except OSError as exc:
+        remove_folders(missing)
+        raise ParaservoError(f"--out {folder}: cannot create the folder ({exc.strerror or exc})") from None
+    return missing
+
+
+def remove_folders(created: list[Path]) -> None:
+    for p in reversed(created):
+        try:
+            p.rmdir()
+        except OSError:
+            pass
+
+
+def progress_bar() -> Callable[[int, int], None]:
+    def show(done: int, total: int) -> None:
+        filled = int(30 * done / max(total, 1))
+        STATUS.show(f"[{'#' * filled}{'.' * (30 - filled)}] {done}/{total} runs")
+
+    return show

@@ -1,0 +1,60 @@
+"""``render``: the omnidirectional image of a pose, or of a whole run (Fig. 3)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ..errors import ParaservoError
+from ..outputs import check_destination
+from .common import (
+    IMAGE_EXTENSIONS,
+    add_scenario_args,
+    refuse_unused,
+    scenario_from_args,
+)
+
+
+def register(sub: Any) -> None:
+    """Add the ``render`` command to the subparsers ``sub``."""
+    p = sub.add_parser("render", help="write the omnidirectional image of a pose (PNG or JPEG)")
+    add_scenario_args(p)
+    p.add_argument("--pose", default="initial", help="initial, desired, or tx,ty,tz,tux,tuy,tuz")
+    p.add_argument("--trajectory", action="store_true", help="simulate first and draw the whole run (paper Fig. 3)")
+    p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations of the --trajectory run")
+    p.add_argument("--out", default="omni.png", metavar="FILE.png|.jpg")
+    p.set_defaults(func=cmd_render)
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from ..core.se3 import pose_to_matrix
+    from ..imaging import make_sensor
+    from ..imaging.draw import encode_jpeg, encode_png
+    from ..imaging.omni import render_scenario
+    from ..imaging.style import FIGURE_STYLE, RenderStyle
+    from ..outputs import atomic_write
+    from ..sim import simulate
+    from ..sim.scenario import check_pose
+
+    refuse_unused(args)
+    out = check_destination(args.out, "--out", IMAGE_EXTENSIONS)
+    sc = scenario_from_args(args)
+    if args.pose == "initial":
+        pose = sc.initial_pose
+    elif args.pose == "desired":
+        pose = sc.desired_pose
+    else:
+        try:
+            values = [float(v) for v in args.pose.split(",")]
+        except ValueError:
+            raise ParaservoError(
+                f"--pose must be initial, desired or 6 comma-separated numbers, got {args.pose!r}"
+            ) from None
+        pose = check_pose(values, "--pose")
+    traj = simulate(sc, sensor=make_sensor(sc)) if args.trajectory else None
+    img = render_scenario(
+        sc, pose_to_matrix(pose), trajectory=traj, style=FIGURE_STYLE if traj is not None else RenderStyle()
+    )
+    atomic_write(out, encode_png(img) if out.suffix.lower() == ".png" else encode_jpeg(img, 95), "--out")
+    print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]})")
+    return 0
