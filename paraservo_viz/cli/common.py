@@ -32,8 +32,11 @@ RUN_OPTIONS = ("noise", "seed", "mode", "gain", "dt", "features", "steps")
 IMAGE_EXTENSIONS = ("png", "jpg", "jpeg")
 
 
-def add_scenario_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
+def add_scenario_args(p: argparse.ArgumentParser, scenario: bool = True) -> None:
+    """The scenario options of a run command (``scenario=False``: without ``--scenario``, for a
+    command whose positional argument names the scenario)."""
+    if scenario:
+        p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
     p.add_argument("--noise", type=float, metavar="PX", help="image noise amplitude [px] (paper: 1)")
     p.add_argument("--seed", type=int, help="random seed of the noise")
     p.add_argument(

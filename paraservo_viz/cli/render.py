@@ -1,4 +1,9 @@
-"""``render``: the omnidirectional image of a pose, or of a whole run (Fig. 3)."""
+"""``render``: the omnidirectional image of a pose, or of a whole run (Fig. 3).
+
+``--style live`` (default) is the app's OpenCV image (PNG or JPEG); ``--style figure`` the
+matplotlib figure for print (:mod:`paraservo_viz.imaging.omni_figure`: light background,
+labelled elevation rings and azimuths, legend, caption), as PDF, SVG or PNG.
+"""
 
 from __future__ import annotations
 
@@ -22,8 +27,14 @@ def register(sub: Any) -> None:
     p.add_argument("--pose", default="initial", help="initial, desired, or tx,ty,tz,tux,tuy,tuz")
     p.add_argument("--trajectory", action="store_true", help="simulate first and draw the whole run (paper Fig. 3)")
     p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations of the --trajectory run")
-    p.add_argument("--out", default="omni.png", metavar="FILE.png|.jpg")
+    p.add_argument("--style", choices=STYLES, default="live", help="live: the app's image; figure: for print")
+    p.add_argument("--out", default="omni.png", metavar="FILE.png|.jpg (live), .pdf|.svg|.png (figure)")
     p.set_defaults(func=cmd_render)
+
+
+#: ``--style`` values and the files each writes.
+STYLES = ("live", "figure")
+FIGURE_EXTENSIONS = ("pdf", "svg", "png")
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -37,7 +48,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     from ..sim.scenario import check_pose
 
     refuse_unused(args)
-    out = check_destination(args.out, "--out", IMAGE_EXTENSIONS)
+    out = check_destination(args.out, "--out", FIGURE_EXTENSIONS if args.style == "figure" else IMAGE_EXTENSIONS)
     sc = scenario_from_args(args)
     if args.pose == "initial":
         pose = sc.initial_pose
@@ -52,6 +63,14 @@ def cmd_render(args: argparse.Namespace) -> int:
             ) from None
         pose = check_pose(values, "--pose")
     traj = simulate(sc, sensor=make_sensor(sc)) if args.trajectory else None
+    if args.style == "figure":
+        from ..imaging.figures import figure_bytes
+        from ..imaging.omni_figure import omni_figure
+
+        fig = omni_figure(sc, pose_to_matrix(pose), trajectory=traj, step=0 if args.pose == "initial" else None)
+        atomic_write(out, figure_bytes(fig, out.suffix.lower().lstrip(".")), "--out")
+        print(f"wrote {args.out} (figure)")
+        return 0
     img = render_scenario(
         sc, pose_to_matrix(pose), trajectory=traj, style=FIGURE_STYLE if traj is not None else RenderStyle()
     )
