@@ -44,6 +44,7 @@ from .display import (
     GpuHint,
     ImageViews,
 )
+from .figures_download import figures_pdf
 from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D
@@ -187,6 +188,7 @@ class ServoApp:
             self.export_format = gui.add_dropdown("trajectory format", EXPORT_FORMATS, initial_value="csv")
             self.download = gui.add_button("Download trajectory")
             self.download_png = gui.add_button("Download image (PNG)")
+            self.download_figures = gui.add_button("Download figures (PDF)")
         with gui.add_folder("Display", expand_by_default=False):
             self.show_planes = gui.add_checkbox("interpretation planes", False)
             self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
@@ -235,6 +237,7 @@ class ServoApp:
         self.download_scenario.on_click(g(self._download_scenario))
         self.download.on_click(g(self._download_trajectory))
         self.download_png.on_click(g(self._download_image))
+        self.download_figures.on_click(g(self._download_figures))
         for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise, self.sensor_scale):
             handle.on_update(g(self._display_changed))
         self.image_layout.on_update(g(lambda e: self.image.set_layout(self.image_layout.value)))
@@ -397,6 +400,9 @@ class ServoApp:
         fmt = self.export_format.value
         data = export_bytes(self.session.trajectory(), fmt, self.session.scenario)
         event.client.send_file_download(f"trajectory.{fmt}", data, save_immediately=True)
+
+    def _download_figures(self, event: Any) -> None:
+        event.client.send_file_download("figures.pdf", figures_pdf(self.session), save_immediately=True)
 
     def _download_image(self, event: Any) -> None:
         event.client.send_file_download(

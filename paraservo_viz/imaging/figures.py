@@ -247,6 +247,18 @@ def figure_format(path: str | Path) -> str:
     return ext
 
 
+def pdf_pages(figures: Sequence[Figure]) -> bytes:
+    """Several figures as one PDF, a page each, deterministic (no dates)."""
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    buf = io.BytesIO()
+    with mpl.rc_context(RC), PdfPages(buf, metadata={"CreationDate": None, "ModDate": None, "Producer": None,
+                                                     "Creator": None}) as pdf:
+        for fig in figures:
+            pdf.savefig(fig)
+    return buf.getvalue()
+
+
 def figure_bytes(fig: Figure, fmt: str, dpi: int = 150) -> bytes:
     """The figure as PNG, PDF or SVG bytes, deterministic (no dates, fixed hash salt)."""
     if fmt not in FIGURE_FORMATS:
