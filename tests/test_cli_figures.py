@@ -71,3 +71,22 @@ def test_render_style_figure_writes_vector_files_and_checks_the_extension(capsys
     assert code == 2 and "unknown extension" in err
     code, _, err = _run(capsys, "render", "--out", str(tmp_path / "omni.pdf"))  # the live image is raster
     assert code == 2 and "unknown extension" in err
+
+
+def test_dpi_sets_the_png_resolution_and_is_checked(capsys, tmp_path):
+    import cv2
+
+    sizes = {}
+    for dpi in (60, 120):
+        out = tmp_path / f"omni{dpi}.png"
+        assert _run(capsys, "render", "--style", "figure", "--dpi", str(dpi), "--out", str(out))[0] == 0
+        sizes[dpi] = cv2.imread(str(out)).shape[:2]
+    assert sizes[120][0] == pytest.approx(2 * sizes[60][0], abs=2) and sizes[120][1] == pytest.approx(
+        2 * sizes[60][1], abs=2
+    )
+    for argv, words in (
+        (["plot", "paper", "--dpi", "5000", "--out", str(tmp_path / "a.png")], "--dpi: must be in 50..600"),
+        (["render", "--dpi", "100", "--out", str(tmp_path / "a.png")], "--dpi: only with --style figure"),
+    ):
+        code, _, err = _run(capsys, *argv)
+        assert code == 2 and words in _error_lines(err)[0]

@@ -32,6 +32,21 @@ RUN_OPTIONS = ("noise", "seed", "mode", "gain", "dt", "features", "steps")
 IMAGE_EXTENSIONS = ("png", "jpg", "jpeg")
 
 
+#: Resolution of PNG figures [dots per inch] (PDF and SVG are vector): the default and the range.
+DEFAULT_DPI = 150
+DPI_RANGE = (50, 600)
+
+
+def add_dpi_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--dpi", type=int, metavar="N", help=f"PNG figure resolution (default {DEFAULT_DPI})")
+
+
+def check_dpi(dpi: int | None) -> None:
+    """``--dpi`` in :data:`DPI_RANGE` (None: the default)."""
+    if dpi is not None and not DPI_RANGE[0] <= dpi <= DPI_RANGE[1]:
+        raise ParaservoError(f"--dpi: must be in {DPI_RANGE[0]}..{DPI_RANGE[1]}, got {dpi}")
+
+
 def add_scenario_args(p: argparse.ArgumentParser, scenario: bool = True) -> None:
     """The scenario options of a run command (``scenario=False``: without ``--scenario``, for a
     command whose positional argument names the scenario)."""

@@ -17,7 +17,15 @@ import numpy as np
 
 from ..errors import ParaservoError
 from ..outputs import check_destination
-from .common import STATUS, StopOnCtrlC, add_scenario_args, progress_printer, scenario_from_args
+from .common import (
+    STATUS,
+    StopOnCtrlC,
+    add_dpi_arg,
+    add_scenario_args,
+    check_dpi,
+    progress_printer,
+    scenario_from_args,
+)
 
 #: Trajectory files ``plot`` reads (a ``.json`` is a trajectory when its ``format`` says so).
 TRAJECTORY_FORMAT = "paraservo-viz trajectory"
@@ -33,6 +41,7 @@ def register(sub: Any) -> None:
     p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations (RUN a scenario)")
     p.add_argument("--what", default=",".join(PANELS), help=f"panels, comma-separated: {', '.join(PANELS)}")
     p.add_argument("--out", default="run.pdf", metavar="FILE.png|.pdf|.svg")
+    add_dpi_arg(p)
     p.set_defaults(func=cmd_plot)
 
 
@@ -89,6 +98,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from ..sim import simulate
 
     what = parse_panels(args.what)
+    check_dpi(args.dpi)
     out = check_destination(args.out, "--out", FIGURE_FORMATS)
     path = Path(args.run)
     if args.run != "paper" and path.exists() and _is_trajectory(path):
@@ -106,6 +116,6 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if not len(run.t):
         raise ParaservoError(f"{args.run}: the run has no step to plot")
     fig = run_figure(run, info, what)
-    atomic_write(out, figure_bytes(fig, out.suffix.lower().lstrip(".")), "--out")
+    atomic_write(out, figure_bytes(fig, out.suffix.lower().lstrip("."), args.dpi), "--out")
     print(f"wrote {out} ({', '.join(what)}; {len(run.t)} steps)", file=sys.stdout)
     return 0

@@ -14,7 +14,9 @@ from ..errors import ParaservoError
 from ..outputs import check_destination
 from .common import (
     IMAGE_EXTENSIONS,
+    add_dpi_arg,
     add_scenario_args,
+    check_dpi,
     refuse_unused,
     scenario_from_args,
 )
@@ -28,6 +30,7 @@ def register(sub: Any) -> None:
     p.add_argument("--trajectory", action="store_true", help="simulate first and draw the whole run (paper Fig. 3)")
     p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations of the --trajectory run")
     p.add_argument("--style", choices=STYLES, default="live", help="live: the app's image; figure: for print")
+    add_dpi_arg(p)
     p.add_argument("--out", default="omni.png", metavar="FILE.png|.jpg (live), .pdf|.svg|.png (figure)")
     p.set_defaults(func=cmd_render)
 
@@ -48,6 +51,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     from ..sim.scenario import check_pose
 
     refuse_unused(args)
+    check_dpi(args.dpi)
+    if args.dpi is not None and args.style != "figure":
+        raise ParaservoError("--dpi: only with --style figure (the live image has the camera's pixels)")
     out = check_destination(args.out, "--out", FIGURE_EXTENSIONS if args.style == "figure" else IMAGE_EXTENSIONS)
     sc = scenario_from_args(args)
     if args.pose == "initial":
@@ -68,7 +74,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         from ..imaging.omni_figure import omni_figure
 
         fig = omni_figure(sc, pose_to_matrix(pose), trajectory=traj, step=0 if args.pose == "initial" else None)
-        atomic_write(out, figure_bytes(fig, out.suffix.lower().lstrip(".")), "--out")
+        atomic_write(out, figure_bytes(fig, out.suffix.lower().lstrip("."), args.dpi), "--out")
         print(f"wrote {args.out} (figure)")
         return 0
     img = render_scenario(

@@ -259,8 +259,10 @@ def pdf_pages(figures: Sequence[Figure]) -> bytes:
     return buf.getvalue()
 
 
-def figure_bytes(fig: Figure, fmt: str, dpi: int = 150) -> bytes:
-    """The figure as PNG, PDF or SVG bytes, deterministic (no dates, fixed hash salt)."""
+def figure_bytes(fig: Figure, fmt: str, dpi: int | None = None) -> bytes:
+    """The figure as PNG, PDF or SVG bytes, deterministic (no dates, fixed hash salt); ``dpi``
+    [dots per inch] sets a PNG's resolution (default 150)."""
+    dpi = 150 if dpi is None else dpi
     if fmt not in FIGURE_FORMATS:
         raise ParaservoError(f"figure format must be one of {', '.join(FIGURE_FORMATS)}, got {fmt!r}")
     metadata = {
