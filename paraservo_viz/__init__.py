@@ -14,6 +14,7 @@ from .core.camera import ParaCatadioptricCamera
 from .core.features import conic_to_pixel, line_conic, line_features, line_interaction, stack_interaction
 from .core.lines import Lines, lines_from_points, normalize_pluecker, transform_lines
 from .core.se3 import exp_twist, integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
+from .core.unified import UnifiedCamera
 from .errors import DegenerateGeometryError, ParaservoError, ScenarioError
 from .sensors.noise import measure_features
 from .sim import Scenario, Simulator, Trajectory, load_scenario, simulate
@@ -30,6 +31,7 @@ __all__ = [
     "ScenarioError",
     "Simulator",
     "Trajectory",
+    "UnifiedCamera",
     "__version__",
     "conic_to_pixel",
     "control_law",

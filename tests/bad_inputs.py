@@ -38,7 +38,7 @@ def _k(i, j, v):
 
 # (change, expected key path in the message, expected words)
 BAD = [
-    ((("version",), 2), "version", "unsupported format version"),
+    ((("version",), 3), "version", "unsupported format version"),
     ((("version",), DELETE), "version", "missing"),
     ((("camera", "p"), 0), "camera.p", "> 0"),
     ((("camera", "p"), -0.1), "camera.p", "> 0"),

@@ -12,7 +12,7 @@ import viser.transforms as vtf
 from ..core.arcs import sample_visible_arc, segment_phi_range
 from ..core.lines import closest_point
 from ..core.se3 import inverse, pose_to_matrix
-from ..imaging.mesh import camera_body_mesh, mirror_mesh
+from ..imaging.mesh import camera_body_mesh, mirror_mesh, mirror_points, sensor_scale
 from ..imaging.style import line_colors
 from ..live.session import SessionState
 from ..sim import Scenario
@@ -112,16 +112,15 @@ class Scene3D:
             thickness_units="screen",
         )
         wxyz, pos = world_pose(pose_to_matrix(scenario.initial_pose))
-        self.camera = sc.add_frame(
-            "/camera", axes_length=3 * cam.a_p, axes_radius=0.1 * cam.a_p, wxyz=wxyz, position=pos
-        )
+        size = sensor_scale(cam)  # a_p for the paper's mirror
+        self.camera = sc.add_frame("/camera", axes_length=3 * size, axes_radius=0.1 * size, wxyz=wxyz, position=pos)
         mirror = mirror_mesh(cam)
         body = camera_body_mesh(cam)
         self.mirror = sc.add_mesh_trimesh("/camera/mirror", mirror)
         self.body = sc.add_mesh_trimesh("/camera/body", body)
         dwxyz, dpos = world_pose(pose_to_matrix(scenario.desired_pose))
         self.desired = sc.add_frame(
-            "/desired", axes_length=3 * cam.a_p, axes_radius=0.06 * cam.a_p, wxyz=dwxyz, position=dpos
+            "/desired", axes_length=3 * size, axes_radius=0.06 * size, wxyz=dwxyz, position=dpos
         )
         self.ghost = sc.add_mesh_simple(
             "/desired/ghost", mirror.vertices, mirror.faces, color=(120, 220, 140), opacity=0.35, side="double"
@@ -164,7 +163,9 @@ class Scene3D:
         ]
         self._segments = segs
         self._colors = colors
-        self._a_p = cam.a_p
+        self._a_p = size
+        #: what the 3D view shows of the camera model (the browser test reads it)
+        self.mirror_vertices = int(len(mirror.vertices))
         self._apply_sensor_scale()
 
     def set_sensor_scale(self, scale: float) -> None:
@@ -231,13 +232,14 @@ class Scene3D:
         self.planes.faces = faces.astype(np.uint32)
 
     def _update_curves(self, state: SessionState) -> None:
-        """The line images on the mirror surface (S_p, Fig. 1): mirror points a_p d/(1 + d_z)."""
+        """The line images on the mirror surface (S_p, Fig. 1): mirror points a_p d/(1 + d_z) (any
+        camera's mirror or lens: :func:`~paraservo_viz.imaging.mesh.mirror_points`)."""
         sc = state.scenario
         n_c, u_c = sc.lines.in_camera(state.cMo)
         ends = sc.lines.segments_in(state.cMo)
         pr = None if ends is None else segment_phi_range(n_c, u_c, ends[:, 0], ends[:, 1])
         rays, mask = sample_visible_arc(sc.camera, n_c, u_c, 96, pr)
-        pts = sc.camera.a_p * rays / (1.0 + rays[..., 2:3])
+        pts = mirror_points(sc.camera, rays)
         segs, cols = [], []
         for i in range(len(pts)):
             if mask[i].any():

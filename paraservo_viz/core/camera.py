@@ -40,10 +40,12 @@ MAX_RIM_RATIO = 10.0
 IMAGE_SIZE_RANGE = (16, 8192)
 
 
-def _check_K(K: FloatArray, a_p: float) -> None:
-    """K [px per metric image unit]: finite, upper triangular, ``K[2] = (0, 0, 1)``; focal terms
-    with the horizon circle ``K[i][i] a_p`` in :data:`HORIZON_PX_RANGE` px; ``|skew| <= K[0][0]``
-    (image axes at least 45 degrees apart)."""
+def check_K(K: FloatArray, a_p: float = 1.0, unit: str = "the horizon circle (K[i][i] a_p)") -> None:
+    """Intrinsics K [px per image unit] of any camera here: finite, upper triangular,
+    ``K[2] = (0, 0, 1)``; each focal term with ``K[i][i] a_p`` in :data:`HORIZON_PX_RANGE` px
+    (``a_p``: the image unit of the model, the paraboloid's a_p [m] or 1 for the unified model's
+    normalised points; ``unit`` names that radius in the message); ``|skew| <= K[0][0]``
+    (image axes at least 45 degrees apart). Raises ScenarioError naming the entry."""
     if K.shape != (3, 3) or not np.all(np.isfinite(K)):
         raise ScenarioError("camera.K", "must be a finite 3x3 matrix")
     if np.any(K[1, 0] != 0) or np.any(K[2, :2] != 0) or K[2, 2] != 1.0:
@@ -56,7 +58,7 @@ def _check_K(K: FloatArray, a_p: float) -> None:
         if not lo <= f * a_p <= hi:
             raise ScenarioError(
                 f"camera.K[{i}][{i}]",
-                f"focal length {f:g} px/m puts the horizon circle (K[{i}][{i}] a_p) at {f * a_p:.3g} px: "
+                f"focal length {f:g} puts {unit.replace('[i]', f'[{i}]')} at {f * a_p:.3g} px: "
                 f"it must be {lo:g}..{hi:g} px",
             )
     if abs(K[0, 1]) > K[0, 0]:
@@ -85,7 +87,7 @@ class ParaCatadioptricCamera:
     the camera sees its own reflection. Only rays whose image lies between the two are visible.
 
     Accepted (else :class:`ScenarioError` naming the key): ``p`` in :data:`P_RANGE` [m]; ``K``
-    [px per metric image unit] as :func:`_check_K`; ``image_size`` (width, height) in
+    [px per metric image unit] as :func:`check_K`; ``image_size`` (width, height) in
     :data:`IMAGE_SIZE_RANGE` [px]; ``0 <= blind_ratio < 1`` and ``blind_ratio < rim_ratio <= 10``
     [horizon radii].
     """
@@ -116,7 +118,7 @@ class ParaCatadioptricCamera:
                 "camera.rim_ratio", f"must be in (blind_ratio, {MAX_RIM_RATIO:g}] horizon radii, got {rim:g}"
             )
         K = default_K(2.0 * p, size) if self.K is None else np.array(self.K, dtype=float)
-        _check_K(K, 2.0 * p)
+        check_K(K, 2.0 * p)
         K.setflags(write=False)
         K_inv = np.linalg.inv(K)
         K_inv.setflags(write=False)
@@ -131,6 +133,13 @@ class ParaCatadioptricCamera:
     def a_p(self) -> float:
         """Mirror constant a_p = 2 p [m] (eq. 8); also the horizon radius in metric image units."""
         return 2.0 * self.p
+
+    @property
+    def dz_band(self) -> tuple[float, float]:
+        """(d_z at the rim, d_z at the blind centre) [dimensionless]: a unit direction is visible iff its
+        d_z is in the band; the direction imaged at radius ``R a_p`` has ``d_z = (1 - R^2)/(1 + R^2)``."""
+        r, b = self.rim_ratio, self.blind_ratio
+        return (1.0 - r * r) / (1.0 + r * r), (1.0 - b * b) / (1.0 + b * b)
 
     @property
     def rim_radius(self) -> float:

@@ -149,6 +149,7 @@ def interaction_entries(
 
 
 def stack_interaction(L: ArrayLike) -> FloatArray:
-    """Eq. (25): ``L = [L_1^T ... L_N^T]^T``; (..., N, 2, 6) -> (..., 2N, 6)."""
+    """Eq. (25): ``L = [L_1^T ... L_N^T]^T`` for k features per line (2 for eq. 17, 3 for the
+    sphere features of :mod:`.unified_features`); (..., N, k, 6) -> (..., kN, 6)."""
     L = np.asarray(L, dtype=float)
-    return L.reshape(L.shape[:-3] + (2 * L.shape[-3], 6))
+    return L.reshape(L.shape[:-3] + (L.shape[-3] * L.shape[-2], L.shape[-1]))

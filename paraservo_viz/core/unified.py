@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParaservoError, ScenarioError
-from .camera import ParaCatadioptricCamera, default_K
+from .camera import ParaCatadioptricCamera, check_K, default_K
 from .features import conic_to_pixel
 from .kernels import FloatArray
 from .unified_features import unified_line_conic
@@ -131,15 +131,6 @@ def undistort(m_d: ArrayLike, k: tuple[float, float, float, float]) -> FloatArra
     return np.where(ok[..., None], m, np.nan)
 
 
-def _check_K(K: FloatArray) -> None:
-    if K.shape != (3, 3) or not np.all(np.isfinite(K)):
-        raise ScenarioError("camera.K", "must be a finite 3x3 matrix")
-    if K[1, 0] != 0 or np.any(K[2, :2] != 0) or K[2, 2] != 1.0:
-        raise ScenarioError("camera.K", "must be upper triangular with K[2] = (0, 0, 1)")
-    if K[0, 0] <= 0 or K[1, 1] <= 0:
-        raise ScenarioError("camera.K", "focal terms K[0,0] and K[1,1] must be > 0 (K singular otherwise)")
-
-
 @dataclass(frozen=True, eq=False)
 class UnifiedCamera:
     """Unified central camera of mirror parameter ``xi`` (module docstring for the model).
@@ -158,7 +149,11 @@ class UnifiedCamera:
     field_deg: float | None = None
     blind_deg: float | None = None
     distortion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    #: (d, p) [m] of the hyperbolic mirror xi was computed from (:meth:`hyperbolic`), else None:
+    #: kept so that a scenario writes what it was given and the 3D view can draw that mirror.
+    mirror: tuple[float, float] | None = None
     K_inv: FloatArray = field(init=False, repr=False)
+    _distorted: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         xi = _real(self.xi, "camera.xi")
@@ -187,7 +182,7 @@ class UnifiedCamera:
         if not 0.0 <= blind < fov:
             raise ScenarioError("camera.blind_deg", f"must be in [0, field_deg = {fov:.6g}) deg, got {blind:g}")
         K = default_K(1.0, size) if self.K is None else np.array(self.K, dtype=float)
-        _check_K(K)
+        check_K(K, 1.0, "the unit circle |m| = 1 (K[i][i])")
         K.setflags(write=False)
         K_inv = np.linalg.inv(K)
         K_inv.setflags(write=False)
@@ -198,6 +193,7 @@ class UnifiedCamera:
             ("blind_deg", blind),
             ("K", K),
             ("K_inv", K_inv),
+            ("_distorted", any(v != 0.0 for v in dist)),
         ):
             object.__setattr__(self, name, value)
 
@@ -221,7 +217,7 @@ class UnifiedCamera:
             raise ScenarioError("camera.d", f"the foci distance must be > 0 m, got {d:g}")
         if p <= 0:
             raise ScenarioError("camera.p", f"the mirror parameter (latus rectum / 4) must be > 0 m, got {p:g}")
-        camera = cls(d / math.hypot(d, 2.0 * p), **kw)
+        camera = cls(d / math.hypot(d, 2.0 * p), mirror=(d, p), **kw)
         if camera.field_deg >= camera.mirror_limit_deg:  # type: ignore[operator]
             raise ScenarioError(
                 "camera.field_deg",
@@ -299,7 +295,8 @@ class UnifiedCamera:
 
     @property
     def distorted(self) -> bool:
-        return any(v != 0.0 for v in self.distortion)
+        """Whether a distortion coefficient is non-zero (the image is then no conic in pixels)."""
+        return self._distorted
 
     # ---- projection -----------------------------------------------------------------------------
     def project_metric(self, X: ArrayLike) -> FloatArray:
@@ -344,13 +341,19 @@ class UnifiedCamera:
         evaluated as ``(1 - xi^2 r^2)/(s + xi r^2)`` (no cancellation). NaN where ``s^2 < 0`` (xi > 1)."""
         m = np.asarray(m, dtype=float)
         xi = self.xi
-        r2 = np.sum(m * m, axis=-1)
+        x, y = m[..., 0], m[..., 1]
+        r2 = x * x + y * y
         s2 = 1.0 + (1.0 - xi * xi) * r2
-        with np.errstate(invalid="ignore"):
-            s = np.sqrt(np.where(s2 >= 0.0, s2, np.nan))
-        eta = (xi + s) / (1.0 + r2)
-        z = (1.0 - xi * xi * r2) / (s + xi * r2)
-        return np.concatenate([eta[..., None] * m, z[..., None]], axis=-1)
+        if xi <= 1.0:  # s2 >= 1: every point lifts
+            s = np.sqrt(s2)
+        else:
+            with np.errstate(invalid="ignore"):
+                s = np.sqrt(np.where(s2 >= 0.0, s2, np.nan))
+        t = xi * r2
+        out = np.empty(m.shape[:-1] + (3,))
+        out[..., :2] = m * ((xi + s) / (1.0 + r2))[..., None]  # eta m
+        out[..., 2] = (1.0 - xi * t) / (s + t)  # eta - xi
+        return out
 
     def lift(self, uv: ArrayLike) -> FloatArray:
         """Pixels (..., 2) -> unit rays (..., 3); ``lift(project(X)) = X/|X|`` in the validity region."""
@@ -376,16 +379,39 @@ class UnifiedCamera:
         return conic_to_pixel(self.line_conic(n), self.K)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready description (a scenario file's version-2 ``camera`` object)."""
+        """JSON-ready description (a scenario file's version-2 ``camera`` object): ``model``
+        ``hyperbolic`` with ``d``, ``p`` when the camera was built from a mirror, else ``unified`` with ``xi``."""
+        given = {"xi": self.xi} if self.mirror is None else {"d": self.mirror[0], "p": self.mirror[1]}
         return {
-            "model": "unified",
-            "xi": self.xi,
+            "model": "unified" if self.mirror is None else "hyperbolic",
+            **given,
             "K": np.asarray(self.K).tolist(),
             "image_size": list(self.image_size),
             "field_deg": self.field_deg,
             "blind_deg": self.blind_deg,
             "distortion": list(self.distortion),
         }
+
+
+#: A scenario's own central camera: the paper's paracatadioptric one or any unified (xi) camera
+#: (both have ``project``, ``lift``, ``dz_band``, ``K``, ``image_size``, ``to_dict``).
+CentralCamera = ParaCatadioptricCamera | UnifiedCamera
+
+
+def normalised_K(camera: CentralCamera) -> FloatArray:
+    """K in pixels per normalised image unit: a unified camera's own K, the paper's camera's
+    ``K diag(a_p, a_p, 1)`` (:meth:`UnifiedCamera.from_paracatadioptric`)."""
+    K = np.asarray(camera.K, dtype=float)
+    if isinstance(camera, ParaCatadioptricCamera):
+        return K @ np.diag([camera.a_p, camera.a_p, 1.0])
+    return K.copy()
+
+
+def unified_like(camera: CentralCamera, xi: float) -> UnifiedCamera:
+    """The unified camera of parameter ``xi`` with ``camera``'s image scale and size
+    (:func:`normalised_K`) and the default field for xi: at xi = 1 from the paper's default camera,
+    the same pixels. For comparing mirrors on one scenario (``basin --xi``, the app)."""
+    return UnifiedCamera(xi, K=normalised_K(camera), image_size=camera.image_size)
 
 
 def _matrix(v: Any, where: str) -> FloatArray:

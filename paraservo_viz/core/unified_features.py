@@ -78,10 +78,3 @@ def sphere_interaction(n: ArrayLike, u: ArrayLike) -> FloatArray:
     h = n / dist[..., None]
     P = np.eye(3) - h[..., :, None] * h[..., None, :]
     return np.concatenate([(P @ skew(u)) / dist[..., None, None], skew(h)], axis=-1)
-
-
-def stack_rows(L: ArrayLike) -> FloatArray:
-    """``[L_1^T ... L_N^T]^T`` for any number k of features per line: (..., N, k, 6) -> (..., kN, 6)
-    (:func:`~.features.stack_interaction` is its k = 2 case)."""
-    L = np.asarray(L, dtype=float)
-    return L.reshape(L.shape[:-3] + (L.shape[-3] * L.shape[-2], L.shape[-1]))

@@ -5,6 +5,7 @@ and the legend.
 
 from __future__ import annotations
 
+import json
 import threading
 from collections import OrderedDict
 from collections.abc import Callable
@@ -12,8 +13,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.camera import ParaCatadioptricCamera
-from .curves import elevation_radius, mean_focal_px, metric_circle
+from ..core.unified import CentralCamera, UnifiedCamera
+from .curves import elevation_radius, field_radii, mean_focal_px, metric_circle
 from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, put_text
 from .style import RenderStyle, line_colors, mix_rgb
 
@@ -23,14 +24,22 @@ _CACHE_LOCK = threading.Lock()
 _CACHE_SIZE = 16
 
 
-def camera_key(camera: ParaCatadioptricCamera) -> tuple:
-    """Hashable identity of a camera's imaging parameters (p, K, image size, rim, blind)."""
+def camera_key(camera: CentralCamera) -> tuple:
+    """Hashable identity of a camera's imaging parameters (its model and every parameter: p or xi,
+    K, image size, field, distortion)."""
+    if isinstance(camera, UnifiedCamera):
+        return ("unified", camera.K.tobytes(), json.dumps(camera.to_dict(), sort_keys=True))
     return (camera.p, camera.K.tobytes(), tuple(camera.image_size), camera.rim_ratio, camera.blind_ratio)
 
 
-def _radius_map(camera: ParaCatadioptricCamera) -> NDArray[np.float32]:
-    """Metric image radius ``|K^-1 u|`` of every pixel centre, (H, W) float32."""
+def _radius_map(camera: CentralCamera) -> NDArray[np.float32]:
+    """Metric image radius ``|K^-1 u|`` of every pixel centre, (H, W) float32 (a distorted unified
+    camera: the undistorted radius, inf where the distortion cannot be undone)."""
     w, h = camera.image_size
+    if isinstance(camera, UnifiedCamera) and camera.distorted:
+        uv = np.stack(np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float)), axis=-1)
+        r = np.linalg.norm(camera.pixel_to_metric(uv), axis=-1)
+        return np.where(np.isfinite(r), r, np.inf).astype(np.float32)
     Ki = camera.K_inv
     x = (
         Ki[0, 0] * np.arange(w, dtype=np.float32)[None, :]
@@ -43,14 +52,14 @@ def _radius_map(camera: ParaCatadioptricCamera) -> NDArray[np.float32]:
 
 def _coverage(signed_px: NDArray[np.float32]) -> NDArray[np.float32]:
     """Anti-aliased coverage of a pixel whose centre is ``signed_px`` pixels inside an edge."""
-    return np.clip(signed_px + 0.5, 0.0, 1.0)
+    return np.clip(np.nan_to_num(signed_px + 0.5, nan=0.0), 0.0, 1.0)  # NaN (inf - inf): not covered
 
 
-def _mirror_field(camera: ParaCatadioptricCamera, style: RenderStyle) -> Image:
+def _mirror_field(camera: CentralCamera, style: RenderStyle) -> Image:
     """The sensor's view of the mirror: dark surround, shaded usable disc, blind centre."""
     r = _radius_map(camera)
     f = np.float32(mean_focal_px(camera))
-    a, rim, blind = np.float32(camera.a_p), np.float32(camera.rim_radius), np.float32(camera.blind_radius)
+    rim, blind, a = (np.float32(v) for v in field_radii(camera))
     t = np.clip((r - blind) / max(rim - blind, 1e-12), 0.0, 1.0)[..., None] ** 1.3
     disc = (1.0 - t) * np.float32(style.mirror_center) + t * np.float32(style.mirror_edge)
     disc += _coverage((r - a) * f)[..., None] * np.float32(style.mirror_behind_tint)  # below the horizon
@@ -61,9 +70,9 @@ def _mirror_field(camera: ParaCatadioptricCamera, style: RenderStyle) -> Image:
     return np.clip(np.round(img), 0, 255).astype(np.uint8)
 
 
-def _draw_field_lines(img: Image, camera: ParaCatadioptricCamera, style: RenderStyle) -> None:
+def _draw_field_lines(img: Image, camera: CentralCamera, style: RenderStyle) -> None:
     """Rim, blind-centre lens rings, elevation circles, azimuth spokes and their labels."""
-    rim, blind, seg = camera.rim_radius, camera.blind_radius, style.curve_tolerance_px
+    (rim, blind, horizon), seg = field_radii(camera), style.curve_tolerance_px
     fs = 0.8 * style.font_scale
     if style.show_grid:
         for e in style.grid_elevations_deg:
@@ -84,9 +93,9 @@ def _draw_field_lines(img: Image, camera: ParaCatadioptricCamera, style: RenderS
                 d = np.array([np.cos(np.radians(az)), np.sin(np.radians(az))])
                 uv = camera.metric_to_pixel(inner * d)
                 put_text(img, f"{az}", (uv[0] - 4.0 * len(str(az)), uv[1] + 4), fs, style.label_color, backdrop=False)
-    if style.show_horizon:
-        draw_polylines(img, [metric_circle(camera, camera.a_p, seg)], style.horizon_color, 1)
-        uv = camera.metric_to_pixel(np.array([camera.a_p * np.cos(-0.3), camera.a_p * np.sin(-0.3)]))
+    if style.show_horizon and np.isfinite(horizon):
+        draw_polylines(img, [metric_circle(camera, horizon, seg)], style.horizon_color, 1)
+        uv = camera.metric_to_pixel(np.array([horizon * np.cos(-0.3), horizon * np.sin(-0.3)]))
         put_text(img, "horizon", (uv[0] + 4, uv[1] - 4), fs, style.label_color, backdrop=False)
     draw_polylines(img, [metric_circle(camera, rim, seg)], style.rim_color, 1)
     if blind > 0:
@@ -179,7 +188,7 @@ def _cached(key: tuple, build: Callable[[], Image]) -> Image:
     return img
 
 
-def _field(camera: ParaCatadioptricCamera, style: RenderStyle) -> Image:
+def _field(camera: CentralCamera, style: RenderStyle) -> Image:
     """Mirror field + rim, horizon, grid (the expensive part: per-pixel shading), cached."""
 
     def build() -> Image:
@@ -211,9 +220,7 @@ _FIELD_STYLE = (
 )
 
 
-def background(
-    camera: ParaCatadioptricCamera, style: RenderStyle, n_lines: int = 0, flags: tuple[str, ...] = ()
-) -> Image:
+def background(camera: CentralCamera, style: RenderStyle, n_lines: int = 0, flags: tuple[str, ...] = ()) -> Image:
     """The static part of the image (read-only, cached per camera, style and legend content):
     :func:`_field` plus the legend of ``n_lines`` lines and the overlays named in ``flags``
     (keys of :data:`LEGEND_LABELS`). Callers copy it before drawing on it."""

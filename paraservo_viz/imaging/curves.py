@@ -5,6 +5,14 @@ All pixel coordinates are subpixel floats; points that are NaN or farther than o
 outside the image are dropped (the polyline is broken there), so they are safe to convert to the
 fixed point of :mod:`.draw`. The full conic of a normal n is sampled as the image of the great
 circle ``n . d = 0`` of directions (eq. 7), exact when ``n_z -> 0``.
+
+Every central camera of the project is drawn: the paper's
+:class:`~paraservo_viz.core.camera.ParaCatadioptricCamera` (metric image units, a_p) and the
+:class:`~paraservo_viz.core.unified.UnifiedCamera` (normalised undistorted image units; its
+distortion, if any, is applied by ``metric_to_pixel``). Both see a band of angles from +Z, which
+images as circles about the centre in those units (:func:`field_radii`): a direction at angle
+theta from +Z images at ``r = sin(theta)/(cos(theta) + xi)`` (``a_p tan(theta/2)`` for the paper's
+camera, its xi = 1 case scaled by a_p).
 """
 
 from __future__ import annotations
@@ -15,25 +23,27 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..core.arcs import arc_basis, arc_directions, segment_phi_range, visible
-from ..core.camera import ParaCatadioptricCamera
 from ..core.kernels import FloatArray
 from ..core.lines import MIN_DISTANCE
 from ..core.se3 import cross
+from ..core.unified import CentralCamera, UnifiedCamera, distortion_jacobian
+from ..core.unified_features import unified_line_conic
 
 #: Bisection steps refining where a line's arc enters / leaves the mirror field (2^-10 of a step).
 _BISECTION_STEPS = 10
 
 
-def mean_focal_px(camera: ParaCatadioptricCamera) -> float:
+def mean_focal_px(camera: CentralCamera) -> float:
     """Geometric-mean focal length sqrt(fx fy) [px per metric unit]."""
     return float(np.sqrt(camera.K[0, 0] * camera.K[1, 1]))
 
 
-def image_bound_radius(camera: ParaCatadioptricCamera) -> float:
+def image_bound_radius(camera: CentralCamera) -> float:
     """Metric radius of a disc containing the whole image (its corners), with a 3% margin."""
     w, h = camera.image_size
     corners = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
-    return 1.03 * float(np.max(np.linalg.norm(camera.pixel_to_metric(corners), axis=-1)))
+    r = np.linalg.norm(camera.pixel_to_metric(corners), axis=-1)  # NaN where a distortion cannot be undone
+    return 1.03 * float(np.max(r)) if np.isfinite(r).all() else 1.03 * _unified_max_radius(camera)
 
 
 def chord_px(min_radius_px: float, tolerance_px: float) -> float:
@@ -42,12 +52,22 @@ def chord_px(min_radius_px: float, tolerance_px: float) -> float:
     return float(np.clip(np.sqrt(8.0 * max(tolerance_px, 1e-4) * max(min_radius_px, 1e-9)), 1.0, 16.0))
 
 
-def conic_chord_px(camera: ParaCatadioptricCamera, tolerance_px: float) -> float:
+def conic_chord_px(camera: CentralCamera, tolerance_px: float) -> float:
     """:func:`chord_px` for conics: eq. (10) circles have a metric radius ``a_p |n|/|n_z| >= a_p``,
     so in pixels a curvature radius >= ``a_p f_min^2 / f_max`` (K maps circles to ellipses;
     f_min, f_max the singular values of K's 2x2 block)."""
     K = camera.K
-    return _conic_chord(float(K[0, 0]), float(K[0, 1]), float(K[1, 1]), camera.a_p, float(tolerance_px))
+    bound = _conic_radius_bound(camera)
+    return _conic_chord(float(K[0, 0]), float(K[0, 1]), float(K[1, 1]), bound, float(tolerance_px))
+
+
+def _conic_radius_bound(camera: CentralCamera) -> float:
+    """A lower bound of the curvature radius of line images in image units: a_p for the paper's
+    circles; for the unified model the conics are flattest at xi = 0 (straight lines) and as round as
+    a_p = 1 circles at xi = 1: the bound ``0.5 min(1, 1/xi)`` (half the horizon radius) is used."""
+    if isinstance(camera, UnifiedCamera):
+        return 0.5 * min(1.0, 1.0 / camera.xi) if camera.xi > 0 else 0.5
+    return camera.a_p
 
 
 @functools.lru_cache(maxsize=64)
@@ -56,13 +76,66 @@ def _conic_chord(fx: float, skew: float, fy: float, a_p: float, tolerance_px: fl
     return chord_px(a_p * f[-1] ** 2 / f[0], tolerance_px)
 
 
-def _sample_count(camera: ParaCatadioptricCamera, radius: float, span: float, chord: float) -> int:
+def _sample_count(camera: CentralCamera, radius: float, span: float, chord: float) -> int:
     """Samples over ``span`` rad of a great circle so that chords imaged within metric ``radius``
     are at most ``chord`` px: the scale of eq. (3) is ``a_p / (1 + d_z)`` per radian, at most
     ``a_p (1 + rho^2)/2`` with ``rho = radius / a_p``."""
-    rho = radius / camera.a_p
-    px_per_rad = float(np.max(np.abs(camera.K[:2, :2]).sum(axis=1))) * camera.a_p * (1.0 + rho * rho) / 2.0
+    if isinstance(camera, UnifiedCamera):
+        px_per_rad = float(np.max(np.abs(camera.K[:2, :2]).sum(axis=1))) * _unified_rad_scale(camera, radius)
+    else:
+        rho = radius / camera.a_p
+        px_per_rad = float(np.max(np.abs(camera.K[:2, :2]).sum(axis=1))) * camera.a_p * (1.0 + rho * rho) / 2.0
     return int(np.clip(np.ceil(span * px_per_rad / max(chord, 0.25)), 16, 20000))
+
+
+#: Angles from +Z [rad] at which the unified model's image scale is tabulated (:func:`_unified_rad_scale`).
+_THETA = np.linspace(0.0, np.pi, 721)
+
+
+def _unified_table(camera: UnifiedCamera) -> tuple[FloatArray, FloatArray]:
+    """Normalised radius ``r = sin t/(cos t + xi)`` and the larger of the radial and tangential
+    scales ``(1 + xi cos t)/(cos t + xi)^2``, ``1/(cos t + xi)`` [per rad] at the tabulated angles
+    (NaN past the model's limit), times the distortion's largest stretch near that radius."""
+    xi = camera.xi
+    c = np.cos(_THETA)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        den = np.where(c + xi > 1e-9, c + xi, np.nan)
+        if xi > 1.0:
+            den = np.where(1.0 + xi * c > 1e-9, den, np.nan)
+        r = np.sin(_THETA) / den
+        scale = np.maximum((1.0 + xi * c) / (den * den), 1.0 / den)
+    if camera.distorted:
+        J = distortion_jacobian(np.stack([np.nan_to_num(r), np.zeros_like(r)], -1), camera.distortion)
+        scale = scale * np.linalg.norm(J, ord=2, axis=(-2, -1))
+    return r, scale
+
+
+def _unified_rad_scale(camera: UnifiedCamera, radius: float) -> float:
+    """The largest image scale [normalised units per rad] of directions imaged within ``radius``."""
+    r, scale = _unified_table(camera)
+    inside = np.isfinite(r) & (r <= radius)
+    return float(np.max(scale[inside])) if inside.any() else 1.0
+
+
+def _unified_max_radius(camera: UnifiedCamera) -> float:
+    """The largest normalised radius the model images (the image of its limit, capped at 1e3)."""
+    r, _ = _unified_table(camera)
+    return float(min(np.nanmax(r), 1e3))
+
+
+def field_radii(camera: CentralCamera) -> tuple[float, float, float]:
+    """(rim, blind centre, horizon) radii in image units of the camera's field: the paper's
+    ``rim_radius``, ``blind_radius``, ``a_p``; for the unified model the images of ``field_deg``,
+    ``blind_deg`` (``r = sin t/(cos t + xi)``) and of the horizon, ``1/xi`` (inf for xi = 0)."""
+    if isinstance(camera, UnifiedCamera):
+        xi = camera.xi
+
+        def radius(deg: float) -> float:
+            t = np.radians(deg)
+            return float(np.sin(t) / (np.cos(t) + xi))
+
+        return radius(camera.field_deg), radius(camera.blind_deg), (1.0 / xi if xi > 0 else float("inf"))
+    return camera.rim_radius, camera.blind_radius, camera.a_p
 
 
 def plane_direction(n: ArrayLike) -> FloatArray:
@@ -115,7 +188,7 @@ def _runs(points: FloatArray, keep: NDArray[np.bool_], closed: bool = False) -> 
     return [points[a:b] for a, b in _true_runs(keep) if b - a >= 2]
 
 
-def _in_bounds(camera: ParaCatadioptricCamera, uv: FloatArray) -> NDArray[np.bool_]:
+def _in_bounds(camera: CentralCamera, uv: FloatArray) -> NDArray[np.bool_]:
     """Finite pixels at most one image size outside the image (safe for int32 fixed point)."""
     w, h = camera.image_size
     m = float(max(w, h))
@@ -124,7 +197,7 @@ def _in_bounds(camera: ParaCatadioptricCamera, uv: FloatArray) -> NDArray[np.boo
         return (x > -m) & (x < w + m) & (y > -m) & (y < h + m)  # NaN compares False
 
 
-def bounded_runs(camera: ParaCatadioptricCamera, polylines: Polylines) -> Polylines:
+def bounded_runs(camera: CentralCamera, polylines: Polylines) -> Polylines:
     """Break polylines where points are NaN or far outside the image."""
     out: Polylines = []
     for p in polylines:
@@ -133,7 +206,7 @@ def bounded_runs(camera: ParaCatadioptricCamera, polylines: Polylines) -> Polyli
 
 
 # ---- curves of the model ----------------------------------------------------------------------
-def metric_circle(camera: ParaCatadioptricCamera, radius: float, tolerance_px: float = 0.05) -> FloatArray:
+def metric_circle(camera: CentralCamera, radius: float, tolerance_px: float = 0.05) -> FloatArray:
     """Closed pixel polyline of the metric circle of ``radius`` about the image centre (K applied)."""
     f = np.linalg.svd(camera.K[:2, :2], compute_uv=False)
     chord = chord_px(radius * f[-1] ** 2 / f[0], tolerance_px)
@@ -143,7 +216,7 @@ def metric_circle(camera: ParaCatadioptricCamera, radius: float, tolerance_px: f
 
 
 def conic_polylines(
-    camera: ParaCatadioptricCamera, n: ArrayLike, radius: float | None = None, tolerance_px: float = 0.05
+    camera: CentralCamera, n: ArrayLike, radius: float | None = None, tolerance_px: float = 0.05
 ) -> list[Polylines]:
     """Pixel polylines of the full conic (eq. 9-11) of each normal n (N, 3), clipped to the metric
     disc of ``radius`` (default: the whole image, :func:`image_bound_radius`).
@@ -171,7 +244,7 @@ def conic_polylines(
 
 
 def _refine_borders(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     n: FloatArray,
     u: FloatArray,
     lo: FloatArray,
@@ -191,7 +264,7 @@ def _refine_borders(
 
 
 def _arc_runs(
-    camera: ParaCatadioptricCamera, n: FloatArray, u: FloatArray, phi: FloatArray
+    camera: CentralCamera, n: FloatArray, u: FloatArray, phi: FloatArray
 ) -> tuple[NDArray[np.int64], list[FloatArray]]:
     """Visible runs of the sampled arc angles ``phi`` (N, M) of lines (n, u): the line index of
     each run and its angles, extended by the exact border angles (bisection) where the run ends
@@ -217,7 +290,7 @@ def _arc_runs(
 
 
 def line_arc_polylines(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     n: ArrayLike,
     u: ArrayLike,
     segments_c: ArrayLike | None = None,
@@ -253,7 +326,7 @@ def line_arc_polylines(
     if not len(idx):
         return out
     nn, uu = n[idx], u[idx]
-    m = _sample_count(camera, camera.rim_radius, np.pi, conic_chord_px(camera, tolerance_px))
+    m = _sample_count(camera, field_radii(camera)[0], np.pi, conic_chord_px(camera, tolerance_px))
     if pr is None:
         phi = np.broadcast_to(np.linspace(-0.5 * np.pi, 0.5 * np.pi, m), (len(idx), m))
     else:
@@ -273,13 +346,47 @@ def line_arc_polylines(
     return out
 
 
-def elevation_radius(camera: ParaCatadioptricCamera, elevation: float) -> float:
-    """Metric image radius of the directions at ``elevation`` [rad] above the plane Z = 0:
-    eq. (3) gives ``a_p cos(e)/(1 + sin(e)) = a_p tan(pi/4 - e/2)``."""
+def elevation_radius(camera: CentralCamera, elevation: float) -> float:
+    """Image radius of the directions at ``elevation`` [rad] above the plane Z = 0: eq. (3) gives
+    ``a_p cos(e)/(1 + sin(e)) = a_p tan(pi/4 - e/2)``; the unified model ``cos(e)/(sin(e) + xi)``
+    (NaN where ``sin(e) + xi <= 0``: no image)."""
+    if isinstance(camera, UnifiedCamera):
+        den = np.sin(elevation) + camera.xi
+        return float(np.cos(elevation) / den) if den > 0 else float("nan")
     return camera.a_p * float(np.tan(0.25 * np.pi - 0.5 * elevation))
 
 
-def conic_centres_px(camera: ParaCatadioptricCamera, s: ArrayLike) -> FloatArray:
-    """Pixel centres ``K (a_p^2 s, 1)`` of the conics of features s (..., 2): the metric centre of
-    eq. (10) is ``a_p (n_x, n_y)/n_z = a_p^2 s`` (``features.conic_circle``, eq. 17)."""
-    return camera.metric_to_pixel(camera.a_p * camera.a_p * np.asarray(s, dtype=float))
+def feature_scale(camera: CentralCamera) -> float:
+    """The a_p of the camera's ratio features ``s = (n_x, n_y)/(a_p n_z)``: the paper's a_p [m],
+    1 for the unified model (its features are ``(n_x, n_y)/n_z``)."""
+    return 1.0 if isinstance(camera, UnifiedCamera) else camera.a_p
+
+
+def conic_centres_px(camera: CentralCamera, s: ArrayLike) -> FloatArray:
+    """Pixel centres of the conics of features s (..., 2). The paper's camera: ``K (a_p^2 s, 1)``,
+    the metric centre of eq. (10) is ``a_p (n_x, n_y)/n_z = a_p^2 s`` (``features.conic_circle``,
+    eq. 17). The unified model: the conic's own centre (:func:`normal_conic_centres_px` of the
+    normal ``(s, 1)``)."""
+    s = np.asarray(s, dtype=float)
+    if isinstance(camera, UnifiedCamera):
+        return normal_conic_centres_px(camera, np.concatenate([s, np.ones(s.shape[:-1] + (1,))], axis=-1))
+    return camera.metric_to_pixel(camera.a_p * camera.a_p * s)
+
+
+def normal_conic_centres_px(camera: CentralCamera, n: ArrayLike) -> FloatArray:
+    """Pixel centres of the conics of normals n (..., 3). The paper's camera: eq. (10)'s circle
+    centre ``a_p (n_x, n_y)/n_z``. The unified model: the centre ``-A^-1 b`` of Omega
+    (``A`` its 2x2 block, ``b`` its last column's first two entries; = ``(n_x, n_y)/n_z`` at xi = 1),
+    NaN where the conic has none (a parabola, or a straight line at xi = 0: ``det A = 0``)."""
+    n = np.asarray(n, dtype=float)
+    if not isinstance(camera, UnifiedCamera):
+        return camera.metric_to_pixel(camera.a_p * n[..., :2] / n[..., 2:3])
+    W = unified_line_conic(n, camera.xi)
+    a, b, d = W[..., 0, 0], W[..., 0, 1], W[..., 1, 1]
+    bx, by = W[..., 0, 2], W[..., 1, 2]
+    det = a * d - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.abs(det) > 1e-12 * np.maximum(a * a + d * d, 1e-300)
+        det = np.where(scale, det, np.nan)
+        centre = np.stack([-(d * bx - b * by) / det, -(a * by - b * bx) / det], axis=-1)
+    return camera.metric_to_pixel(centre)

@@ -57,6 +57,13 @@ def make_sensor(scenario: Scenario, camera: str = "omni", fov_deg: float = DEFAU
     if scenario.feature_source == "analytic":
         return sensor
     if not isinstance(sensor, OmniLineSensor):
+        if sensor.name == "omni":  # the scenario's unified camera
+            raise ScenarioError(
+                "features",
+                "features from the image need the paper's paracatadioptric camera (its pixel-distance weights "
+                'assume the parabolic mirror\'s conformal image); use "analytic" features with a '
+                f"{scenario.camera.kind} camera",  # type: ignore[union-attr]
+            )
         raise ScenarioError("features", f"features from the image need the omni camera, not {camera}")
     return ImageLineSensor(scenario.camera)
 

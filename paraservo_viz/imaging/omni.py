@@ -1,4 +1,11 @@
-"""Synthetic paracatadioptric image with conic overlays (issue 3), OpenCV + numpy, no viser.
+"""Synthetic omnidirectional image with conic overlays (issue 3), OpenCV + numpy, no viser.
+
+Any central camera: the paper's paracatadioptric one (described below) or a unified (xi) camera,
+whose lines image as general conics (ellipses, parabolas, hyperbolas: ``UnifiedCamera.line_conic``),
+drawn the same way (sampled directions of each visible arc, projected with the camera's
+distortion), with the field disc, the horizon ``r = 1/xi`` and the elevation rings
+``r = cos e/(sin e + xi)`` of :func:`~.curves.field_radii`; conic centres are the conics' own
+centres (none for a parabola or, at xi = 0, a straight line).
 
 The image is what the camera of paper Section 2.1 sees: pixels ``u = K (x, y, 1)`` of the metric
 projection of eq. (3)-(4) (``ParaCatadioptricCamera.project``). It shows
@@ -45,13 +52,23 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..core.camera import ParaCatadioptricCamera
-from ..core.features import conic_circle, normals_from_features
+from ..core.features import normals_from_features
 from ..core.kernels import FloatArray
 from ..core.se3 import pose_to_matrix
+from ..core.unified import CentralCamera
 from ..sensors import Measurement
 from .background import LEGEND_LABELS, background, legend_box
-from .curves import Polylines, bounded_runs, conic_centres_px, conic_polylines, drawable_lines, line_arc_polylines
+from .curves import (
+    Polylines,
+    bounded_runs,
+    conic_centres_px,
+    conic_polylines,
+    drawable_lines,
+    feature_scale,
+    field_radii,
+    line_arc_polylines,
+    normal_conic_centres_px,
+)
 from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, put_text, subsample
 from .style import LINES_ONLY_STYLE, RGB, RenderStyle, line_colors
 
@@ -60,10 +77,10 @@ if TYPE_CHECKING:
 
 
 def _label_lines(
-    img: Image, camera: ParaCatadioptricCamera, arcs: list[Polylines], n: FloatArray, colors: list[RGB], fs: float
+    img: Image, camera: CentralCamera, arcs: list[Polylines], n: FloatArray, colors: list[RGB], fs: float
 ) -> None:
     """Line number next to the middle of each line's longest visible run, outside its conic."""
-    centres = camera.metric_to_pixel(conic_circle(n, camera.a_p)[0])
+    centres = normal_conic_centres_px(camera, n)
     for i, runs in enumerate(arcs):
         if not runs:
             continue
@@ -138,16 +155,13 @@ def _ghost_steps(trails: FloatArray, count: int) -> NDArray[np.int64]:
     return np.unique(np.argmax(below, axis=1)[hit])
 
 
-def _draw_trails(
-    img: Image, camera: ParaCatadioptricCamera, trails: FloatArray, pal: _Palette, style: RenderStyle
-) -> None:
+def _draw_trails(img: Image, camera: CentralCamera, trails: FloatArray, pal: _Palette, style: RenderStyle) -> None:
     """Ghost conics along the run (Fig. 3(b)) and the trail of conic centres (see module doc)."""
     K, N = trails.shape[:2]
     if style.trail_conics > 0 and K > 1:
         s = trails[_ghost_steps(trails, style.trail_conics)].reshape(-1, 2)
-        ghosts = conic_polylines(
-            camera, normals_from_features(s, camera.a_p), camera.rim_radius, 4.0 * style.curve_tolerance_px
-        )
+        normals = normals_from_features(s, feature_scale(camera))
+        ghosts = conic_polylines(camera, normals, field_radii(camera)[0], 4.0 * style.curve_tolerance_px)
         for j, runs in enumerate(ghosts):
             draw_polylines(img, runs, pal.ghost[j % N], 1)
     centres = conic_centres_px(camera, trails)
@@ -157,7 +171,7 @@ def _draw_trails(
 
 def _draw_conics(
     img: Image,
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     n: ArrayLike,
     colors: list[RGB],
     style: RenderStyle,
@@ -165,7 +179,7 @@ def _draw_conics(
     width: int,
 ) -> None:
     """Full conics of normals n (N, 3), solid or dashed (``dash_px``), clipped per the style."""
-    bound = camera.rim_radius if style.overlays_inside_rim else None
+    bound = field_radii(camera)[0] if style.overlays_inside_rim else None
     n = np.asarray(n, dtype=float).reshape(-1, 3)
     for i, runs in enumerate(conic_polylines(camera, n, bound, style.curve_tolerance_px)):
         draw_polylines(img, runs if dash_px is None else dashes(runs, dash_px), colors[i % len(colors)], width)
@@ -180,7 +194,7 @@ def _draw_noise(img: Image, pixels: ArrayLike, pal: _Palette, style: RenderStyle
 
 
 def render_image(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     lines: tuple[ArrayLike, ArrayLike],
     *,
     style: RenderStyle = RenderStyle(),
@@ -209,7 +223,7 @@ def render_image(
 
 
 def _render(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     lines: tuple[ArrayLike, ArrayLike],
     style: RenderStyle,
     desired: tuple[ArrayLike, ArrayLike] | None,
@@ -261,19 +275,19 @@ def _render(
 
 
 def _draw_feature_points(
-    img: Image, camera: ParaCatadioptricCamera, n_c: FloatArray, n_d: FloatArray | None, colors: list[RGB]
+    img: Image, camera: CentralCamera, n_c: FloatArray, n_d: FloatArray | None, colors: list[RGB]
 ) -> None:
-    """Conic centres (``features.conic_circle``, = ``a_p^2 s``) at the current pose (dots) and the
-    desired one (rings)."""
+    """Conic centres (``features.conic_circle``, = ``a_p^2 s``; the unified model: the conic's own
+    centre, none for a parabola or a straight line) at the current pose (dots) and the desired one (rings)."""
     if n_d is not None:
-        for i, uv in enumerate(camera.metric_to_pixel(conic_circle(n_d, camera.a_p)[0])):
+        for i, uv in enumerate(normal_conic_centres_px(camera, n_d)):
             draw_marker(img, uv, colors[i % len(colors)], filled=False)
-    for i, uv in enumerate(camera.metric_to_pixel(conic_circle(n_c, camera.a_p)[0])):
+    for i, uv in enumerate(normal_conic_centres_px(camera, n_c)):
         draw_marker(img, uv, colors[i], filled=True)
 
 
 def render_lines_only(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     n_c: ArrayLike,
     u_c: ArrayLike,
     *,

@@ -8,6 +8,9 @@ in degrees (directions at elevation e above the plane Z = 0 image at metric radi
 at the pose shown, the desired conic (dashed), the conic centres ``K (a_p^2 s, 1)`` (eq. 10, 17),
 their trail over a run (Fig. 3(b)), the fitted conics and noisy points when given, a legend with
 real symbols and a caption with the pose, the noise and the step.
+
+A unified (xi) camera is drawn alike (:mod:`.curves`): rings at ``cos e/(sin e + xi)``, the
+rim at ``field_deg``, the conics' own centres (none for a parabola or a straight line).
 """
 
 from __future__ import annotations
@@ -18,10 +21,19 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from numpy.typing import ArrayLike
 
-from ..core.features import conic_circle
 from ..core.se3 import matrix_to_pose, pose_to_matrix
+from ..core.unified import UnifiedCamera
 from ..sensors import Measurement
-from .curves import bounded_runs, conic_centres_px, conic_polylines, elevation_radius, line_arc_polylines, metric_circle
+from .curves import (
+    bounded_runs,
+    conic_centres_px,
+    conic_polylines,
+    elevation_radius,
+    field_radii,
+    line_arc_polylines,
+    metric_circle,
+    normal_conic_centres_px,
+)
 from .figures import RC, freeze_layout, note_below
 from .style import line_colors
 
@@ -58,7 +70,8 @@ def omni_figure(
     n_d, _ = scenario.lines.in_camera(pose_to_matrix(scenario.desired_pose))
     N = len(n_c)
     colours = [_rgb(c) for c in line_colors(N)]
-    rim, blind = cam.rim_radius, cam.blind_radius
+    rim, blind, _ = field_radii(cam)
+    unified = isinstance(cam, UnifiedCamera)
     with mpl.rc_context(RC | {"axes.grid": False}):
         fig = Figure(figsize=(6.6, 4.9), layout="constrained")
         ax = fig.add_subplot()
@@ -87,7 +100,10 @@ def omni_figure(
                 x, y = cam.metric_to_pixel(np.array([r * np.cos(-0.35), r * np.sin(-0.35)]))
                 label = "0° (horizon)" if e == 0 else f"{e:+.0f}°"
                 ax.text(x + 4, y - 4, label, fontsize=6.5, color="0.35", zorder=2)
-        rim_elevation = np.degrees(np.pi / 2 - 2 * np.arctan(cam.rim_ratio))  # inverse of elevation_radius
+        if unified:
+            rim_elevation = 90.0 - cam.field_deg
+        else:
+            rim_elevation = np.degrees(np.pi / 2 - 2 * np.arctan(cam.rim_ratio))  # inverse of elevation_radius
         x, y = cam.metric_to_pixel(np.array([rim * np.cos(0.6), rim * np.sin(0.6)]))
         ax.text(x + 3, y + 3, f"rim {rim_elevation:+.1f}°", fontsize=6.5, color="0.35", va="top", zorder=2)
         for az in np.arange(0.0, 360.0, AZIMUTH_STEP_DEG):  # azimuth atan2(Y, X) of the direction
@@ -117,7 +133,7 @@ def omni_figure(
                 p = pix[i][np.isfinite(pix[i]).all(-1)]
                 ax.plot(p[:, 0], p[:, 1], linestyle="none", marker=".", markersize=1.5, color=colours[i], zorder=6)
         for n, filled in ((n_d, False), (n_c, True)):
-            uv = cam.metric_to_pixel(conic_circle(n, cam.a_p)[0])
+            uv = normal_conic_centres_px(cam, n)
             for i, (x, y) in enumerate(uv):
                 if np.isfinite(x) and np.isfinite(y) and -20 < x < w + 20 and -20 < y < h + 20:
                     ax.plot(
@@ -144,7 +160,7 @@ def omni_figure(
                 markersize=4.5,
                 markeredgecolor="0.1",
                 linestyle="none",
-                label=r"conic centre $K\,(a_p^2 s, 1)$",
+                label="conic centre" if unified else r"conic centre $K\,(a_p^2 s, 1)$",
             ),
             Line2D(
                 [],
@@ -154,7 +170,7 @@ def omni_figure(
                 markersize=6.5,
                 markerfacecolor="none",
                 linestyle="none",
-                label=r"desired centre $K\,(a_p^2 s^*, 1)$",
+                label="desired centre" if unified else r"desired centre $K\,(a_p^2 s^*, 1)$",
             ),
         ]
         if trajectory is not None and len(trajectory):
@@ -169,5 +185,7 @@ def omni_figure(
         if step is not None:
             caption += f";  step {step}"
         note_below(fig, caption)
-        ax.set_title(title or f"{scenario.name}: paracatadioptric image ({w}x{h} px, a_p = {cam.a_p:g} m)", loc="left")
+        what = f"xi = {cam.xi:.4g}" if unified else f"a_p = {cam.a_p:g} m"
+        kind = f"{cam.kind} image" if unified else "paracatadioptric image"
+        ax.set_title(title or f"{scenario.name}: {kind} ({w}x{h} px, {what})", loc="left")
     return freeze_layout(fig)

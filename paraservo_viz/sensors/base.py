@@ -20,7 +20,9 @@ from ..core.kernels import FloatArray
 class Measurement:
     """Features measured by the simulated sensor at one pose.
 
-    ``s`` (N, 2) features [1/m]; ``n_hat`` (N, 3) fitted unit normals (sign of the true n);
+    ``s`` (N, k) features, k per line (2: the paper's ``(n_x, n_y)/(a_p n_z)`` [1/m], or the unified
+    camera's ``(n_x, n_y)/n_z`` [1]; 3: the unified camera's sphere features h [1]); ``n_hat`` (N, 3)
+    fitted unit normals (sign of the true n);
     ``pixels`` (N, M, 2) the (noisy) image points used, NaN where ``mask`` is False.
     """
 
@@ -39,10 +41,10 @@ class LineSensor(Protocol):
     feature_source: str
 
     def features(self, n: FloatArray, u: FloatArray) -> FloatArray:
-        """s (..., N, 2) of lines (n, u) in the camera frame."""
+        """s (..., N, k) of lines (n, u) in the camera frame (k features per line, 2 or 3)."""
 
     def interaction(self, n: FloatArray, u: FloatArray) -> FloatArray:
-        """L (..., N, 2, 6), ``s' = L T``."""
+        """L (..., N, k, 6), ``s' = L T``."""
 
     def error(self, s: FloatArray, s_star: FloatArray) -> FloatArray:
         """s - s* (wrapping angles where features have them)."""

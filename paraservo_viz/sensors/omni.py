@@ -12,7 +12,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.arcs import segment_phi_range, visible
+from ..core.arcs import BandCamera, segment_phi_range, visible
 from ..core.camera import ParaCatadioptricCamera
 from ..core.features import line_features, line_interaction
 from ..core.kernels import SCALAR_LINES, FloatArray
@@ -71,45 +71,12 @@ class OmniLineSensor:
     def usable(
         self, n: FloatArray, u: FloatArray, ends: FloatArray | None = None
     ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-        dist, ratio = _line_distance_ratio(n, n[..., 2])
-        ok = (dist >= MIN_DISTANCE) & (ratio >= NZ_FATAL) & visible(self.camera, n, u, self._phi_range(n, u, ends))
-        return ok, ratio < NZ_WARNING
+        return usable_lines(self.camera, n, u, self._phi_range(n, u, ends))
 
     def check(self, n: FloatArray, u: FloatArray, ends: FloatArray | None = None) -> list[str]:
         """Fatal: a line through the focus (n = 0), an interpretation plane through the mirror axis
-        (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING.
-
-        One pose (N, 3): the tests of :meth:`usable` (a few lines: line by line in Python floats,
-        the same bits).
-        """
-        n = np.asarray(n, dtype=float)
-        phi_range = self._phi_range(n, u, ends)
-        if len(n) <= SCALAR_LINES:
-            dist, ratio = (list(c) for c in zip(*(_distance_ratio_scalar(x, y, z, z) for x, y, z in n.tolist())))
-            seen = visible(self.camera, n, u, phi_range).tolist()
-            fatal = any(d < MIN_DISTANCE for d in dist) or any(r < NZ_FATAL for r in ratio) or not all(seen)
-        else:
-            dist_a, ratio_a = _line_distance_ratio(n, n[..., 2])
-            seen_a = visible(self.camera, n, u, phi_range)
-            fatal = np.count_nonzero((dist_a < MIN_DISTANCE) | (ratio_a < NZ_FATAL) | ~seen_a) > 0
-            dist, ratio, seen = dist_a.tolist(), ratio_a.tolist(), seen_a.tolist()
-        if fatal:
-            for i, d in enumerate(dist):
-                if d < MIN_DISTANCE:
-                    raise DegenerateGeometryError("passes through the mirror focus (n = 0): its image is degenerate", i)
-            for i, r in enumerate(ratio):
-                if r < NZ_FATAL:
-                    raise DegenerateGeometryError(
-                        "interpretation plane contains the mirror axis (n_z = 0): s is undefined", i
-                    )
-            raise DegenerateGeometryError(
-                "has no visible image (outside the mirror field or in the blind centre)", seen.index(False)
-            )
-        return [
-            f"line {i + 1}: interpretation plane near the mirror axis (n_z/|n| = {r:.3g}), features ill-conditioned"
-            for i, r in enumerate(ratio)
-            if r < NZ_WARNING
-        ]
+        (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING (:func:`check_lines`)."""
+        return check_lines(self.camera, n, u, self._phi_range(n, u, ends))
 
     def measure(
         self,
@@ -121,3 +88,62 @@ class OmniLineSensor:
         ends: FloatArray | None = None,
     ) -> Measurement:
         return measure_features(self.camera, n, u, noise_px, rng, points_per_line, self._phi_range(n, u, ends))
+
+
+def usable_lines(
+    camera: BandCamera, n: FloatArray, u: FloatArray, phi_range: FloatArray | None, axis: bool = True
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """(ok, near_singular) per line of any central camera (any leading axes): ``|n| >= MIN_DISTANCE``,
+    the arc (or segment, ``phi_range``) in the camera's field and, for features with the
+    ``n_z = 0`` singularity (``axis``), ``n_z/|n| >= NZ_FATAL``; near_singular: ``n_z/|n| < NZ_WARNING``."""
+    dist, ratio = _line_distance_ratio(n, n[..., 2])
+    if not axis:  # the sphere features have no n_z = 0 singularity
+        ratio = np.ones_like(dist)
+    ok = (dist >= MIN_DISTANCE) & (ratio >= NZ_FATAL) & visible(camera, n, u, phi_range)
+    return ok, ratio < NZ_WARNING
+
+
+def check_lines(
+    camera: BandCamera,
+    n: FloatArray,
+    u: FloatArray,
+    phi_range: FloatArray | None,
+    axis: bool = True,
+    centre: str = "mirror focus",
+    field: str = "mirror field",
+) -> list[str]:
+    """The warnings of one pose (N, 3) of any central camera, or DegenerateGeometryError for the
+    first unusable line (the tests of :func:`usable_lines`; ``centre`` and ``field`` name the
+    projection centre and the field in the messages). A few lines: line by line in Python
+    floats, the same bits."""
+    n = np.asarray(n, dtype=float)
+    if len(n) <= SCALAR_LINES:
+        rows = n.tolist()
+        dist, ratio = (list(c) for c in zip(*(_distance_ratio_scalar(x, y, z, z) for x, y, z in rows)))
+        if not axis:
+            ratio = [1.0] * len(rows)
+        seen = visible(camera, n, u, phi_range).tolist()
+        fatal = any(d < MIN_DISTANCE for d in dist) or any(r < NZ_FATAL for r in ratio) or not all(seen)
+    else:
+        ok, _ = usable_lines(camera, n, u, phi_range, axis)
+        fatal = not ok.all()
+        dist_a, ratio_a = _line_distance_ratio(n, n[..., 2])
+        ratio_a = ratio_a if axis else np.ones_like(dist_a)
+        dist, ratio, seen = dist_a.tolist(), ratio_a.tolist(), visible(camera, n, u, phi_range).tolist()
+    if fatal:
+        for i, d in enumerate(dist):
+            if d < MIN_DISTANCE:
+                raise DegenerateGeometryError(f"passes through the {centre} (n = 0): its image is degenerate", i)
+        for i, r in enumerate(ratio):
+            if r < NZ_FATAL:
+                raise DegenerateGeometryError(
+                    "interpretation plane contains the mirror axis (n_z = 0): s is undefined", i
+                )
+        raise DegenerateGeometryError(
+            f"has no visible image (outside the {field} or in the blind centre)", seen.index(False)
+        )
+    return [
+        f"line {i + 1}: interpretation plane near the mirror axis (n_z/|n| = {r:.3g}), features ill-conditioned"
+        for i, r in enumerate(ratio)
+        if r < NZ_WARNING
+    ]

@@ -4,7 +4,7 @@ any xi), behind :class:`~paraservo_viz.sensors.base.LineSensor`.
 Feature sets (:mod:`paraservo_viz.core.unified_features`): ``normal_ratio``, s = (n_x, n_y)/n_z
 (2 per line, L of eq. 18-21 with a_p = 1, undefined where n_z = 0), or ``sphere``, the unit normal
 h = n/|n| (3 per line, L_h with a depth-free rotation block, defined for every n != 0).
-Visibility: the camera's field as a d_z band (:mod:`paraservo_viz.core.unified_arcs`).
+Visibility: the camera's field as a d_z band (:mod:`paraservo_viz.core.arcs`).
 Noisy measurement: points sampled evenly on each visible arc are projected (with the camera's
 distortion), uniform noise in [-noise_px, noise_px] is added to each pixel coordinate, the points
 are lifted back to the sphere (iterative undistortion), and the plane through the origin is fitted
@@ -21,19 +21,17 @@ from numpy.typing import NDArray
 
 from ..core.arcs import segment_phi_range
 from ..core.kernels import FloatArray
-from ..core.lines import MIN_DISTANCE
 from ..core.unified import UnifiedCamera
-from ..core.unified_arcs import band_visible, sample_band_arc
 from ..core.unified_features import (
     sphere_features,
     sphere_interaction,
     unified_line_features,
     unified_line_interaction,
 )
-from ..errors import DegenerateGeometryError, ScenarioError
+from ..errors import ScenarioError
 from .base import Measurement
-from .noise import fit_line_normals
-from .omni import NZ_FATAL, NZ_WARNING
+from .noise import measure_features
+from .omni import check_lines, usable_lines
 
 #: The selectable feature sets, and the number of features per line of each.
 FEATURE_SETS: dict[str, int] = {"normal_ratio": 2, "sphere": 3}
@@ -75,45 +73,19 @@ class UnifiedLineSensor:
     def _phi_range(n: FloatArray, u: FloatArray, ends: FloatArray | None) -> FloatArray | None:
         return None if ends is None else segment_phi_range(n, u, ends[..., 0, :], ends[..., 1, :])
 
-    def _tests(
-        self, n: FloatArray, u: FloatArray, ends: FloatArray | None
-    ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
-        """|n| [m], n_z/|n| (1 for the sphere features, which have no such singularity), visible."""
-        n = np.asarray(n, dtype=float)
-        dist = np.linalg.norm(n, axis=-1)
-        if self.feature_set == "normal_ratio":
-            ratio = np.abs(n[..., 2]) / np.maximum(dist, 1e-300)
-        else:
-            ratio = np.ones_like(dist)
-        lo, hi = self.camera.dz_band
-        seen = band_visible(n, u, lo, hi, self._phi_range(n, u, ends))  # elementwise: any leading axes
-        return dist, ratio, seen
-
     def usable(
         self, n: FloatArray, u: FloatArray, ends: FloatArray | None = None
     ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-        dist, ratio, seen = self._tests(n, u, ends)
-        return (dist >= MIN_DISTANCE) & (ratio >= NZ_FATAL) & seen, ratio < NZ_WARNING
+        return usable_lines(self.camera, n, u, self._phi_range(n, u, ends), self.feature_set == "normal_ratio")
 
     def check(self, n: FloatArray, u: FloatArray, ends: FloatArray | None = None) -> list[str]:
         """Fatal: a line through the viewpoint (n = 0), for the ratio features an interpretation
-        plane through the mirror axis (n_z = 0), a line with no visible image. Warning: n_z/|n| < NZ_WARNING."""
-        dist, ratio, seen = self._tests(n, u, ends)
-        for i in np.flatnonzero(dist < MIN_DISTANCE):
-            raise DegenerateGeometryError("passes through the viewpoint (n = 0): its image is degenerate", int(i))
-        for i in np.flatnonzero(ratio < NZ_FATAL):
-            raise DegenerateGeometryError(
-                "interpretation plane contains the mirror axis (n_z = 0): s is undefined", int(i)
-            )
-        for i in np.flatnonzero(~seen):
-            raise DegenerateGeometryError(
-                "has no visible image (outside the camera's field or in the blind centre)", int(i)
-            )
-        return [
-            f"line {i + 1}: interpretation plane near the mirror axis (n_z/|n| = {r:.3g}), features ill-conditioned"
-            for i, r in enumerate(ratio.tolist())
-            if r < NZ_WARNING
-        ]
+        plane through the mirror axis (n_z = 0), a line with no visible image. Warning: n_z/|n| <
+        NZ_WARNING (:func:`~paraservo_viz.sensors.omni.check_lines`)."""
+        axis = self.feature_set == "normal_ratio"
+        return check_lines(
+            self.camera, n, u, self._phi_range(n, u, ends), axis, centre="viewpoint", field="camera's field"
+        )
 
     def measure(
         self,
@@ -126,19 +98,14 @@ class UnifiedLineSensor:
     ) -> Measurement:
         """Noisy image points of each visible arc -> lift -> plane fit -> features of the fitted normal.
 
-        Points whose noisy pixel has no lift (outside the lift's domain for xi > 1, or where the
-        distortion cannot be inverted) are dropped from the fit (``mask`` False).
+        (:func:`~paraservo_viz.sensors.noise.measure_features`). Points whose noisy pixel has no lift
+        (outside the lift's domain for xi > 1, or where the distortion cannot be inverted) are
+        dropped from the fit (``mask`` False).
         """
-        n = np.asarray(n, dtype=float)
-        cam = self.camera
-        rays, mask = sample_band_arc(n, u, *cam.dz_band, points_per_line, self._phi_range(n, u, ends))
-        uv = cam.project(rays)
-        if noise_px > 0:
-            uv = uv + rng.uniform(-noise_px, noise_px, size=uv.shape)
-        lifted = cam.lift(uv)
-        mask = mask & np.all(np.isfinite(lifted), axis=-1)
-        n_hat = fit_line_normals(np.where(mask[..., None], lifted, 0.0), mask)
-        sign = np.sign(np.sum(n_hat * n, axis=-1))
-        n_hat = n_hat * np.where(sign == 0, 1.0, sign)[:, None]
-        uv = np.where(mask[..., None], uv, np.nan)
-        return Measurement(s=self.features(n_hat, u), n_hat=n_hat, pixels=uv, mask=mask)
+        return measure_features(
+            self.camera, n, u, noise_px, rng, points_per_line, self._phi_range(n, u, ends), self.features_of_normals
+        )
+
+    def features_of_normals(self, n_hat: FloatArray) -> FloatArray:
+        """The features of fitted normals (N, 3) (u does not enter either feature set)."""
+        return unified_line_features(n_hat) if self.feature_set == "normal_ratio" else sphere_features(n_hat)

@@ -11,7 +11,13 @@ numpy arrays and back: for one pose of a few lines that glue costs more than the
 on the same values: it gives the general path's bits (tests/sim/test_simulator.py compares them
 step by step), so the batched simulator still agrees with the single one bit for bit.
 
-It covers: the omnidirectional sensor, analytic features (no noise), infinite lines, at most
+It covers: the scenario's central camera with the ratio features (the paper's
+:class:`~paraservo_viz.sensors.OmniLineSensor`, ``s = (n_x, n_y)/(a_p n_z)``, or a
+:class:`~paraservo_viz.sensors.UnifiedLineSensor` of any xi with ``normal_ratio`` features,
+``s = (n_x, n_y)/n_z``: the same arithmetic with a_p = 1), a field that sees every infinite line
+(its d_z band contains 0, the horizon; otherwise each line's visibility is tested in closed form,
+as :func:`~paraservo_viz.core.arcs.band_visible`, and a line within 1e-12 of the band's edge or
+outside it goes to the layers), analytic features (no noise), infinite lines, at most
 :data:`~paraservo_viz.core.kernels.SCALAR_LINES` of them, a constant gain, no saturation, any of the
 three interaction modes. At a pose where anything would need a word (a line near or at a
 degeneracy, cond(L) not certified below the warning level), :meth:`evaluate` returns None and
@@ -30,9 +36,12 @@ from ..control.normal_equations import NORMAL_EQUATIONS, sqrt_or_nan
 from ..core.features import interaction_entries
 from ..core.kernels import SCALAR_LINES, FloatArray
 from ..core.lines import MIN_DISTANCE, frame_change_entries
-from ..sensors import LineSensor, OmniLineSensor
+from ..sensors import LineSensor, OmniLineSensor, UnifiedLineSensor
 from ..sensors.omni import NZ_WARNING
 from .scenario import Scenario
+
+#: Visibility margin [d_z] of the fast path's closed-form test (the layers decide closer to the edge).
+BAND_MARGIN = 1e-12
 
 
 class FastPathResult(NamedTuple):
@@ -48,11 +57,14 @@ class OmniFastPath:
     """The fast path for one scenario and its desired features (built by the simulator whenever
     they change); ``OmniFastPath.build`` gives None where it does not apply."""
 
-    __slots__ = ("a_p", "mode", "gain", "limit", "sv_threshold", "rows", "s_star", "L_star")
+    __slots__ = ("a_p", "band", "mode", "gain", "limit", "sv_threshold", "rows", "s_star", "L_star")
 
-    def __init__(self, scenario: Scenario, s_star: FloatArray, L_star: FloatArray) -> None:
+    def __init__(self, scenario: Scenario, s_star: FloatArray, L_star: FloatArray, a_p: float) -> None:
         law = scenario.control
-        self.a_p = scenario.camera.a_p
+        self.a_p = a_p
+        dz_lo, dz_hi = scenario.camera.dz_band
+        #: None when every infinite line is seen (the band contains the horizon d_z = 0)
+        self.band = None if dz_lo <= 0.0 <= dz_hi else (dz_lo + BAND_MARGIN, dz_hi - BAND_MARGIN)
         self.mode = law.interaction
         self.gain = float(law.gain)  # type: ignore[arg-type]
         self.sv_threshold = law.sv_threshold
@@ -66,26 +78,29 @@ class OmniFastPath:
         cls, scenario: Scenario, sensor: LineSensor, s_star: FloatArray, L_star: FloatArray
     ) -> OmniFastPath | None:
         law, cam = scenario.control, scenario.camera
+        if isinstance(sensor, OmniLineSensor):
+            a_p = sensor.camera.a_p
+        elif isinstance(sensor, UnifiedLineSensor) and sensor.feature_set == "normal_ratio":
+            a_p = 1.0  # s = (n_x, n_y)/n_z: line_features(n, 1.0), bit for bit
+        else:
+            return None
         applies = (
-            isinstance(sensor, OmniLineSensor)
-            and sensor.camera is cam
+            sensor.camera is cam
             and scenario.feature_source == "analytic"
             and scenario.noise_px == 0
             and scenario.lines.segments is None
             and len(scenario.lines) <= SCALAR_LINES
-            and cam.rim_ratio >= 1.0
-            and cam.blind_ratio <= 1.0  # every infinite line is then visible
             and not isinstance(law.gain, AdaptiveGain)
             and law.max_linear_speed is None
             and law.max_angular_speed is None
         )
-        return cls(scenario, s_star, L_star) if applies else None
+        return cls(scenario, s_star, L_star, a_p) if applies else None
 
     def evaluate(self, cMo: FloatArray) -> FastPathResult | None:
         """s, the error and the law at pose cMo (4, 4); None where the general path must decide."""
         c = cMo.reshape(16).tolist()
         pose = c[0:3] + c[4:7] + c[8:11] + [c[3], c[7], c[11]]
-        a_p, s_star, L_star, mode = self.a_p, self.s_star, self.L_star, self.mode
+        a_p, s_star, L_star, mode, band = self.a_p, self.s_star, self.L_star, self.mode, self.band
         s: list[float] = []
         e: list[float] = []
         aug: list[list[float]] = []
@@ -94,7 +109,12 @@ class OmniFastPath:
             dist = math.sqrt((nx * nx + ny * ny) + nz * nz)  # as OmniLineSensor.check
             if dist < MIN_DISTANCE or abs(nz) / max(dist, 1e-300) < NZ_WARNING:
                 return None
-            sx, sy = nx / (a_p * nz), ny / (a_p * nz)  # eq. (17), as line_features
+            if band is not None:  # d_z on the open arc: as band_visible, with a margin
+                ez = (ux * ny - uy * nx) / dist
+                amp = math.hypot(ez, uz)
+                if not ((amp if ez > 0 else abs(uz)) >= band[0] and (-amp if ez < 0 else -abs(uz)) <= band[1]):
+                    return None
+            sx, sy = nx / (a_p * nz), ny / (a_p * nz)  # eq. (17), as line_features (a_p = 1: unified)
             ex, ey = sx - s_star[2 * i], sy - s_star[2 * i + 1]
             s += (sx, sy)
             e += (ex, ey)

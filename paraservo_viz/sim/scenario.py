@@ -1,7 +1,7 @@
 """Scenarios: lines, camera, initial and desired poses, control law and sensor settings.
 
 ``Scenario.paper()`` is the simulation of the paper's Section 4. Scenario files (JSON, format
-version 1, documented in README.md; example: ``assets/paper_scenario.json``) are read by
+versions 1 and 2, documented in README.md; example: ``assets/paper_scenario.json``) are read by
 :mod:`.scenario_file`. Every invalid input raises :class:`ScenarioError` whose one-line message
 names the key path and the reason.
 """
@@ -20,10 +20,18 @@ from ..control import AdaptiveGain, ControlLaw
 from ..core.camera import ParaCatadioptricCamera
 from ..core.kernels import FloatArray
 from ..core.lines import Lines, normalize_pluecker
+from ..core.unified import CentralCamera, UnifiedCamera
 from ..errors import ScenarioError
+from .robot_config import RobotConfig
 from .validate import check_camera, check_integer, check_range, numbers, printable, short
 
 FORMAT_VERSION = 1
+#: The format versions read: 1 (the paper's camera, a free-flying camera) and 2, which adds the
+#: camera models (``camera.model``: :mod:`.camera_config`) and the ``robot`` key (:mod:`.robot_config`).
+#: A scenario is written as version 1 when it needs nothing of version 2.
+FORMAT_VERSIONS = (1, 2)
+#: Format version of a file with a "robot" key (an eye-in-hand arm: :mod:`.robot_config`).
+ROBOT_FORMAT_VERSION = 2
 #: Scenario files larger than this are refused before parsing.
 MAX_FILE_BYTES = 1 << 20
 MAX_LINES = 1000
@@ -34,7 +42,9 @@ FEATURE_SOURCES: tuple[str, ...] = ("analytic", "image")
 MIN_DT, MAX_DT = 1e-6, 1.0
 MAX_NOISE_PX = 50.0
 MAX_STEPS = 10_000_000
-#: stop.tolerance on |s - s*| [1/m, the unit of s]: above it a run may "converge" before moving.
+#: stop.tolerance on |s - s*| in the units of the sensor's own features (1/m for the paper's camera,
+#: dimensionless for a unified camera, whose s = (n_x, n_y)/n_z is a_p times the paper's): above it a
+#: run may "converge" before moving.
 MAX_TOLERANCE = 1.0
 MAX_NAME = 200
 
@@ -73,7 +83,8 @@ class Scenario:
     """Everything a servo run needs. Poses are cMo vectors (t [m], theta u [rad]); dt in s."""
 
     lines: Lines
-    camera: ParaCatadioptricCamera = field(default_factory=ParaCatadioptricCamera)
+    #: the paper's paracatadioptric camera or any unified (xi) central camera
+    camera: CentralCamera = field(default_factory=ParaCatadioptricCamera)
     initial_pose: FloatArray = field(default_factory=lambda: np.array(PAPER_INITIAL_POSE))
     desired_pose: FloatArray = field(default_factory=lambda: np.array(PAPER_DESIRED_POSE))
     control: ControlLaw = field(default_factory=ControlLaw)
@@ -85,8 +96,12 @@ class Scenario:
     stop_tolerance: float = 1e-9
     max_steps: int = 5000
     name: str = "custom"
+    #: the eye-in-hand arm (None: a free-flying camera); with it initial_pose is the camera pose of q0
+    robot: RobotConfig | None = None
 
     def __post_init__(self) -> None:
+        if self.robot is not None:
+            object.__setattr__(self, "initial_pose", self.robot.initial_pose)
         if len(self.lines) < 3:
             raise ScenarioError(
                 "lines", f"at least 3 lines are needed to control 6 DOF (rank 2 each), got {len(self.lines)}"
@@ -94,6 +109,8 @@ class Scenario:
         if len(self.lines) > MAX_LINES:
             raise ScenarioError("lines", f"at most {MAX_LINES} lines, got {len(self.lines)}")
         _check_duplicates(self.lines)
+        if not isinstance(self.camera, (ParaCatadioptricCamera, UnifiedCamera)):
+            raise ScenarioError("camera", f"must be a central camera, got {type(self.camera).__name__}")
         check_camera(self.camera)
         object.__setattr__(self, "initial_pose", check_pose(self.initial_pose, "initial_pose"))
         object.__setattr__(self, "desired_pose", check_pose(self.desired_pose, "desired_pose"))
@@ -135,8 +152,8 @@ class Scenario:
         ]
         g = self.control.gain
         gain: Any = dataclasses.asdict(g) if isinstance(g, AdaptiveGain) else g
-        return {
-            "version": FORMAT_VERSION,
+        d = {
+            "version": FORMAT_VERSION if isinstance(self.camera, ParaCatadioptricCamera) else FORMAT_VERSIONS[-1],
             "name": self.name,
             "camera": self.camera.to_dict(),
             "lines": lines,
@@ -154,6 +171,14 @@ class Scenario:
             "features": self.feature_source,
             "stop": {"tolerance": self.stop_tolerance, "max_steps": self.max_steps},
         }
+        return d if self.robot is None else self._with_robot(d)
+
+    def _with_robot(self, d: dict[str, Any]) -> dict[str, Any]:
+        """With an arm: format version 2, the ``robot`` key and no ``initial_pose`` (it follows from q0)."""
+        d = {k: v for k, v in d.items() if k != "initial_pose"}
+        d["version"] = max(d["version"], ROBOT_FORMAT_VERSION)
+        d["robot"] = self.robot.to_dict()  # type: ignore[union-attr]
+        return d
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), indent=2)

@@ -1,4 +1,4 @@
-"""Scenario files: JSON, format version 1 (README "Scenario files"), read and validated.
+"""Scenario files: JSON, format versions 1 and 2 (README "Scenario files"), read and validated.
 
 Every invalid input raises :class:`~paraservo_viz.errors.ScenarioError` whose one-line message
 names the file, the key path and the reason (control characters of file names and keys escaped).
@@ -12,8 +12,6 @@ at the initial and desired poses (else the message names the keys that decide it
 from __future__ import annotations
 
 import json
-import os
-import stat
 from pathlib import Path
 from typing import Any
 
@@ -25,9 +23,19 @@ from ..core.camera import ParaCatadioptricCamera
 from ..core.lines import Lines, lines_from_points, normalize_pluecker
 from ..core.se3 import pose_to_matrix
 from ..errors import DegenerateGeometryError, ScenarioError
-from ..sensors import OmniLineSensor
-from .scenario import FORMAT_VERSION, MAX_FILE_BYTES, MAX_LINES, Scenario, check_name, check_pose
-from .validate import check_range, numbers, parse_int, printable, short
+from ..sensors import camera_sensor
+from .camera_config import camera_from_json
+from .robot_config import RobotConfig, robot_from_json
+from .scenario import (
+    FORMAT_VERSIONS,
+    MAX_FILE_BYTES,
+    MAX_LINES,
+    ROBOT_FORMAT_VERSION,
+    Scenario,
+    check_name,
+    check_pose,
+)
+from .validate import check_range, numbers, parse_int, printable, read_regular_file, short
 
 
 def scenario_from_dict(d: Any) -> Scenario:
@@ -35,52 +43,24 @@ def scenario_from_dict(d: Any) -> Scenario:
     return _from_dict(d)
 
 
-def scenario_from_json(text: str | bytes, source: str = "scenario") -> Scenario:
-    """Parse scenario JSON text; ``source`` prefixes error messages (e.g. the file name, escaped)."""
+def scenario_from_json(text: str | bytes, source: str = "scenario", base_dir: str | Path | None = None) -> Scenario:
+    """Parse scenario JSON text; ``source`` prefixes error messages (e.g. the file name, escaped);
+    ``base_dir``: the folder relative paths (``robot.urdf``) are taken from (default: the working one)."""
     try:
-        return _from_dict(parse_json(text))
+        return _from_dict(parse_json(text), None if base_dir is None else Path(base_dir))
     except ScenarioError as exc:
         src = printable(str(source))
         raise ScenarioError(f"{src}: {printable(exc.where)}" if exc.where else src, printable(exc.why)) from None
 
 
-#: What a path that is not a regular file is, for the message (``stat.S_IS*`` tests).
-_FILE_KINDS = (
-    (stat.S_ISDIR, "a directory"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-    (stat.S_ISFIFO, "a FIFO (named pipe)"),
-    (stat.S_ISSOCK, "a socket"),
-)
-
-
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario file: a regular file of at most :data:`MAX_FILE_BYTES` bytes.
 
-    ``os.stat`` first: a directory, device (``/dev/zero``, ``/dev/urandom``), FIFO or socket is
-    refused without being opened (a FIFO would block, a device never ends); then at most
-    ``MAX_FILE_BYTES + 1`` bytes are read (a file that grows after the stat is still bounded).
+    A directory, device, FIFO or socket is refused unopened (:func:`~.validate.read_regular_file`).
     """
     p = Path(path)
-    name = printable(str(p))
-
-    def regular(mode: int) -> None:
-        if not stat.S_ISREG(mode):
-            kind = next((what for test, what in _FILE_KINDS if test(mode)), "not a regular file")
-            raise ScenarioError(name, f"is {kind}, not a scenario file")
-
-    try:
-        regular(os.stat(p).st_mode)
-        # non-blocking open and fstat: a path swapped for a FIFO after the stat cannot block either
-        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with open(fd, "rb") as f:
-            regular(os.fstat(fd).st_mode)
-            data = f.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise ScenarioError(name, f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > MAX_FILE_BYTES:
-        raise ScenarioError(name, f"file is over the {MAX_FILE_BYTES} byte limit")
-    return scenario_from_json(data, source=str(p))
+    data = read_regular_file(p, MAX_FILE_BYTES, printable(str(p)))
+    return scenario_from_json(data, source=str(p), base_dir=p.parent)
 
 
 def save_scenario(scenario: Scenario, path: str | Path) -> None:
@@ -166,33 +146,26 @@ class _Obj:
         return _Obj(self.get(k, {}), self.at(k), keys)
 
 
-def _from_dict(d: Any) -> Scenario:
+def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
     top = _Obj(
         d,
         "",
-        ("version", "name", "camera", "lines", "initial_pose", "desired_pose", "control", "noise", "features", "stop"),
-    )
+        (
+            "version", "name", "camera", "lines", "initial_pose", "desired_pose", "control", "noise", "features",
+            "stop", "robot",
+        ),
+    )  # fmt: skip
     version = top.get("version", required=True)
-    if version != FORMAT_VERSION or isinstance(version, bool):
+    if version not in FORMAT_VERSIONS or isinstance(version, bool):
         raise ScenarioError(
-            "version", f"unsupported format version {short(version)} (this program reads version {FORMAT_VERSION})"
+            "version",
+            f"unsupported format version {short(version)} (this program reads versions "
+            f"{', '.join(map(str, FORMAT_VERSIONS))})",
         )
     name = check_name(top.get("name", "custom"))
+    robot = _robot_key(top, version, base_dir)
 
-    cam = top.sub("camera", ("p", "K", "image_size", "rim_ratio", "blind_ratio"))
-    K = cam.get("K", None)
-    size = cam.get("image_size", [800, 800])
-    if not (
-        isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in size)
-    ):
-        raise ScenarioError("camera.image_size", f"must be [width, height] integers, got {short(size)}")
-    camera = ParaCatadioptricCamera(
-        p=cam.number("p"),
-        K=None if K is None else numbers(K, "camera.K", (3, 3)),
-        image_size=tuple(size),
-        rim_ratio=cam.number("rim_ratio", 1.25),
-        blind_ratio=cam.number("blind_ratio", 0.15),
-    )
+    camera = camera_from_json(top.get("camera", {}), version, base_dir)
 
     raw_lines = top.get("lines", required=True)
     if not isinstance(raw_lines, list):
@@ -226,7 +199,9 @@ def _from_dict(d: Any) -> Scenario:
     sc = Scenario(
         lines=lines,
         camera=camera,
-        initial_pose=check_pose(top.get("initial_pose", required=True), "initial_pose"),
+        initial_pose=(
+            robot.initial_pose if robot else check_pose(top.get("initial_pose", required=True), "initial_pose")
+        ),
         desired_pose=check_pose(top.get("desired_pose", required=True), "desired_pose"),
         control=law,
         dt=ctl.number("dt", 0.02),
@@ -237,9 +212,21 @@ def _from_dict(d: Any) -> Scenario:
         stop_tolerance=stop.number("tolerance", 1e-9),
         max_steps=stop.integer("max_steps", 5000),
         name=name,
+        robot=robot,
     )
     check_images(sc)
     return sc
+
+
+def _robot_key(top: _Obj, version: Any, base_dir: Path | None) -> RobotConfig | None:
+    """The ``robot`` key (format version 2), or None; ``initial_pose`` is refused beside it."""
+    if "robot" not in top.d:
+        return None
+    if version != ROBOT_FORMAT_VERSION:
+        raise ScenarioError("version", f'a scenario with a "robot" key is format version {ROBOT_FORMAT_VERSION}')
+    if "initial_pose" in top.d:
+        raise ScenarioError("initial_pose", 'not allowed with "robot": the initial camera pose follows from robot.q0')
+    return robot_from_json(top.d["robot"], base_dir)
 
 
 def _lines_from_json(raw: list[Any]) -> Lines:
@@ -275,9 +262,14 @@ MAX_SLOPE = 1e6
 def check_images(scenario: Scenario) -> None:
     """Refuse a scenario whose own geometry leaves a line without a usable image (omni camera) at
     the initial or the desired pose, naming the keys that decide it: the pose, the line and, for a
-    line outside the mirror field or in the blind centre, ``camera.rim_ratio/blind_ratio``."""
-    sensor = OmniLineSensor(scenario.camera)
+    line outside the mirror field or in the blind centre, ``camera.rim_ratio/blind_ratio`` (a
+    unified camera: ``camera.field_deg/blind_deg``)."""
+    sensor = camera_sensor("omni", scenario.camera)
+    field_keys = (
+        "rim_ratio/blind_ratio" if isinstance(scenario.camera, ParaCatadioptricCamera) else "field_deg/blind_deg"
+    )
     for key, pose in (("desired_pose", scenario.desired_pose), ("initial_pose", scenario.initial_pose)):
+        key = "robot.q0" if key == "initial_pose" and scenario.robot is not None else key
         cMo = pose_to_matrix(pose)
         n_c, u_c = scenario.lines.in_camera(cMo)
         try:
@@ -286,5 +278,5 @@ def check_images(scenario: Scenario) -> None:
             i = 0 if exc.index is None else exc.index
             keys = f"{key} or lines[{i}]"
             if "visible" in exc.why:
-                keys = f"camera.rim_ratio/blind_ratio, {keys}"
+                keys = f"camera.{field_keys}, {keys}"
             raise ScenarioError(keys, f"line {i + 1}: {exc.why} at the {key.split('_')[0]} pose") from None

@@ -2,7 +2,7 @@
 naming the key path (or option) and the reason. Shared by the scenario model and its file reader.
 
 Ranges checked here (units in brackets), beyond the camera's own checks
-(:class:`~paraservo_viz.core.camera.ParaCatadioptricCamera`):
+(:class:`~paraservo_viz.core.camera.ParaCatadioptricCamera`, :class:`~paraservo_viz.core.unified.UnifiedCamera`):
 
 * the principal point ``(K[0][2], K[1][2])`` [px] within one image size of the image:
   ``[-w, 2w] x [-h, 2h]`` (a real lens centres it near the middle of the sensor);
@@ -14,12 +14,15 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..core.camera import ParaCatadioptricCamera
 from ..core.kernels import FloatArray
+from ..core.unified import CentralCamera
 from ..errors import ScenarioError
 
 #: Integers with more digits than this do not fit in a float (max ~1.8e308).
@@ -110,9 +113,47 @@ def check_integer(v: Any, where: str, lo: int, hi: int) -> int:
     return int(v)
 
 
-def check_camera(camera: ParaCatadioptricCamera) -> None:
+def check_camera(camera: CentralCamera) -> None:
     """The scenario-level ranges of the camera (module docstring): the principal point."""
     w, h = camera.image_size
     for where, c, size in (("camera.K[0][2]", camera.K[0, 2], w), ("camera.K[1][2]", camera.K[1, 2], h)):
         if not -size <= c <= 2 * size:
             raise ScenarioError(where, f"principal point {c:g} px is over one image size ({size} px) outside the image")
+
+
+#: What a path that is not a regular file is, for the message (``stat.S_IS*`` tests).
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def read_regular_file(path: str | Path, max_bytes: int, name: str, what: str = "a scenario file") -> bytes:
+    """The bytes of a regular file of at most ``max_bytes``, else ScenarioError(``name``, reason)
+    (``what`` the file should be, for the message).
+
+    ``os.stat`` first: a directory, device (``/dev/zero``, ``/dev/urandom``), FIFO or socket is
+    refused without being opened (a FIFO would block, a device never ends); then at most
+    ``max_bytes + 1`` bytes are read (a file that grows after the stat is still bounded).
+    """
+
+    def regular(mode: int) -> None:
+        if not stat.S_ISREG(mode):
+            kind = next((what for test, what in _FILE_KINDS if test(mode)), "not a regular file")
+            raise ScenarioError(name, f"is {kind}, not {what}")
+
+    try:
+        regular(os.stat(path).st_mode)
+        # non-blocking open and fstat: a path swapped for a FIFO after the stat cannot block either
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with open(fd, "rb") as f:
+            regular(os.fstat(fd).st_mode)
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise ScenarioError(name, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:
+        raise ScenarioError(name, f"file is over the {max_bytes} byte limit")
+    return data

@@ -8,14 +8,13 @@ import pytest
 from geometry import random_lines, random_pose
 
 from paraservo_viz import ParaCatadioptricCamera, ParaservoError, ScenarioError, pose_to_matrix, transform_lines
-from paraservo_viz.core.features import normal_interaction
+from paraservo_viz.core.features import normal_interaction, stack_interaction
 from paraservo_viz.core.lines import points_on_lines
 from paraservo_viz.core.se3 import integrate_twist, skew
 from paraservo_viz.core.unified import UnifiedCamera, undistort
 from paraservo_viz.core.unified_features import (
     sphere_features,
     sphere_interaction,
-    stack_rows,
     unified_line_conic,
     unified_line_features,
     unified_line_interaction,
@@ -253,7 +252,7 @@ def test_ratio_interaction_matches_finite_differences(seed):
     fd = _fd(lambda nc, uc: unified_line_features(nc), n_w, u_w, cMo)
     rel = np.abs(fd - L) / np.abs(L).max(axis=(1, 2), keepdims=True)
     assert rel.max() < 1e-6
-    assert np.array_equal(stack_rows(L[None]), L.reshape(1, 16, 6))
+    assert np.array_equal(stack_interaction(L[None]), L.reshape(1, 16, 6))
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -270,7 +269,7 @@ def test_sphere_interaction_matches_finite_differences(seed):
     assert np.allclose(L[..., 3:], skew(h), atol=1e-15)  # the rotation block is [h]x: depth-free
     assert np.allclose(sphere_interaction(2.5 * n, u)[..., :3], L[..., :3] / 2.5)  # translation block ~ 1/|n|
     assert all(np.linalg.matrix_rank(Li) == 2 for Li in L)  # h is on the sphere: 2 DOF per line
-    assert np.linalg.matrix_rank(stack_rows(L[:3])) == 6
+    assert np.linalg.matrix_rank(stack_interaction(L[:3])) == 6
 
 
 def test_defaults_and_field():
@@ -317,7 +316,7 @@ def test_defaults_and_field():
         ({"xi": 0.8, "distortion": (0.1, 0.2)}, "camera.distortion: must be 4 numbers"),
         ({"xi": 0.8, "distortion": (0.1, 0.2, 0, float("inf"))}, "camera.distortion: must be a finite"),
         ({"xi": 0.8, "K": np.eye(2)}, "camera.K: must be a finite 3x3"),
-        ({"xi": 0.8, "K": [[300, 0, 1], [0, -3, 1], [0, 0, 1]]}, "camera.K: focal terms"),
+        ({"xi": 0.8, "K": [[300, 0, 1], [0, -3, 1], [0, 0, 1]]}, r"camera.K\[1\]\[1\]: focal length must be > 0"),
         ({"xi": 0.8, "K": [[300, 0, 1], [1, 300, 1], [0, 0, 1]]}, "camera.K: must be upper triangular"),
     ],
 )

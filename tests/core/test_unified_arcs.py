@@ -7,9 +7,9 @@ from geometry import random_lines
 
 from paraservo_viz import ParaCatadioptricCamera
 from paraservo_viz.core import arcs
+from paraservo_viz.core.arcs import band_arc_intervals, band_visible, sample_band_arc
 from paraservo_viz.core.lines import closest_point
 from paraservo_viz.core.unified import UnifiedCamera
-from paraservo_viz.core.unified_arcs import band_arc_intervals, band_visible, sample_band_arc
 
 CAMERAS = [
     UnifiedCamera(0.0),

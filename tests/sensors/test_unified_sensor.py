@@ -6,10 +6,10 @@ import pytest
 
 from paraservo_viz import ControlLaw, DegenerateGeometryError, ScenarioError, Simulator, simulate
 from paraservo_viz.control import control_law
+from paraservo_viz.core.features import stack_interaction
 from paraservo_viz.core.lines import closest_point
 from paraservo_viz.core.se3 import integrate_twist, pose_error, pose_to_matrix
 from paraservo_viz.core.unified import UnifiedCamera
-from paraservo_viz.core.unified_features import stack_rows
 from paraservo_viz.sensors import OmniLineSensor
 from paraservo_viz.sensors.unified import UnifiedLineSensor
 
@@ -148,13 +148,15 @@ def _servo_sphere(sc, sensor, steps, noise_px=0.0):
     cdMo = pose_to_matrix(sc.desired_pose)
     n_d, u_d = sc.lines.in_camera(cdMo)
     s_star = sensor.features(n_d, u_d).reshape(-1)
-    L_star = stack_rows(sensor.interaction(n_d, u_d))
+    L_star = stack_interaction(sensor.interaction(n_d, u_d))
     cMo = pose_to_matrix(sc.initial_pose)
     for _ in range(steps):
         n, u = sc.lines.in_camera(cMo)
         sensor.check(n, u)
         s = sensor.features(n, u) if noise_px == 0 else sensor.measure(n, u, noise_px, rng).s
-        out = control_law(sc.control, sensor.error(s.reshape(-1), s_star), stack_rows(sensor.interaction(n, u)), L_star)
+        out = control_law(
+            sc.control, sensor.error(s.reshape(-1), s_star), stack_interaction(sensor.interaction(n, u)), L_star
+        )
         cMo = integrate_twist(cMo, out.T, sc.dt)
     te, re = pose_error(cMo, cdMo)
     return float(te), float(re)
