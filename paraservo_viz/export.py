@@ -3,7 +3,8 @@
 * CSV: one header row, one row per step: ``t``, pose ``tx..tuz`` (cMo), twist ``vx..wz``,
   features ``s{i}_x, s{i}_y``, errors ``e{i}_x, e{i}_y`` (lines numbered from 1, as in the images
   and messages), ``error_norm``, ``rank`` (an integer), ``cond``, ``gain``. Floats are written
-  with 17 significant digits, so they read back bit for bit. A file written by
+  with 17 significant digits, so they read back bit for bit. With an arm, ``q1..qn`` [rad or m] and
+  ``qdot1..qdotn`` [rad/s or m/s] (the joints at t, their velocities from t) follow the twist. A file written by
   :func:`write_trajectory` gets a side-car ``FILE.csv.meta.json`` (:func:`sidecar_path`): the
   metadata below, with the unit of every column.
 * JSON: ``{"format", "version", "package_version", "scenario", "noise", "summary", "units", ...,
@@ -57,27 +58,41 @@ FEATURE_UNITS_NOTE = (
 )
 
 
-def csv_columns(n_lines: int) -> list[str]:
-    """Header of the CSV export for ``n_lines`` lines (lines numbered from 1: ``s1_x``, ``e1_x``...)."""
+def csv_columns(n_lines: int, n_joints: int = 0) -> list[str]:
+    """Header of the CSV export for ``n_lines`` lines (lines numbered from 1: ``s1_x``, ``e1_x``...)
+    and an arm of ``n_joints`` joints (``q1..qn``, ``qdot1..qdotn``, joints numbered from 1)."""
     s = [f"s{i}_{c}" for i in range(1, n_lines + 1) for c in ("x", "y")]
     e = [f"e{i}_{c}" for i in range(1, n_lines + 1) for c in ("x", "y")]
-    return ["t", *POSE_COLUMNS, *TWIST_COLUMNS, *s, *e, "error_norm", "rank", "cond", "gain"]
+    q = [f"q{i}" for i in range(1, n_joints + 1)] + [f"qdot{i}" for i in range(1, n_joints + 1)]
+    return ["t", *POSE_COLUMNS, *TWIST_COLUMNS, *q, *s, *e, "error_norm", "rank", "cond", "gain"]
 
 
-def column_units(n_lines: int) -> dict[str, str]:
-    """``{column: unit}`` in :func:`csv_columns` order."""
-    return {c: UNITS[c] if c in UNITS else UNITS[c[0]] for c in csv_columns(n_lines)}
+def column_units(n_lines: int, joint_units: tuple[str, ...] = ()) -> dict[str, str]:
+    """``{column: unit}`` in :func:`csv_columns` order; ``joint_units``: "rad" or "m" per joint."""
+    joints = {f"q{i}": u for i, u in enumerate(joint_units, 1)} | {
+        f"qdot{i}": f"{u}/s" for i, u in enumerate(joint_units, 1)
+    }
+    return {
+        c: joints[c] if c in joints else UNITS[c] if c in UNITS else UNITS[c[0]]
+        for c in csv_columns(n_lines, len(joint_units))
+    }
+
+
+def _columns_of(tr: Trajectory) -> list[str]:
+    return csv_columns(len(tr.s_star) // 2, len(tr.joint_names) if tr.q is not None else 0)
 
 
 def trajectory_table(tr: Trajectory) -> np.ndarray:
     """All per-step values as one (K, columns) float array, in :func:`csv_columns` order."""
     K = len(tr)
+    joints = [tr.q, tr.qdot] if tr.q is not None and tr.qdot is not None else []
     return (
         np.column_stack(
             [
                 tr.t,
                 tr.pose.reshape(K, 6),
                 tr.twist.reshape(K, 6),
+                *joints,
                 tr.s,
                 tr.error,
                 tr.error_norm,
@@ -87,7 +102,7 @@ def trajectory_table(tr: Trajectory) -> np.ndarray:
             ]
         )
         if K
-        else np.zeros((0, len(csv_columns(len(tr.s_star) // 2))))
+        else np.zeros((0, len(_columns_of(tr))))
     )
 
 
@@ -120,16 +135,17 @@ def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
             "s_star": tr.s_star.tolist(),
             "final_pose": tr.final_pose.tolist(),
             "desired_pose": tr.desired_pose.tolist(),
-            "columns": csv_columns(n_lines),
-            "units": column_units(n_lines),
+            "columns": _columns_of(tr),
+            "units": column_units(n_lines, tr.joint_units if tr.q is not None else ()),
             "units_note": FEATURE_UNITS_NOTE,
+            **({"joints": list(tr.joint_names)} if tr.q is not None else {}),
         }
     )
 
 
 def _write_csv(tr: Trajectory, f: IO[str]) -> None:
     """The CSV rows, written one by one (the table is never held as text)."""
-    columns = csv_columns(len(tr.s_star) // 2)
+    columns = _columns_of(tr)
     rank = columns.index("rank")
     w = csv.writer(f, lineterminator="\n")
     w.writerow(columns)
@@ -147,13 +163,13 @@ def to_csv(tr: Trajectory) -> str:
 
 def to_json(tr: Trajectory, scenario: Scenario | None = None) -> str:
     d = metadata(tr, scenario)
-    d["arrays"] = {name: _json_array(getattr(tr, name)) for name in Trajectory.ARRAYS}
+    d["arrays"] = {name: _json_array(getattr(tr, name)) for name in tr.array_names}
     return json.dumps(d, allow_nan=False)
 
 
 def to_npz(tr: Trajectory, scenario: Scenario | None = None) -> bytes:
     buf = io.BytesIO()
-    arrays = {name: np.asarray(getattr(tr, name)) for name in Trajectory.ARRAYS}
+    arrays = {name: np.asarray(getattr(tr, name)) for name in tr.array_names}
     np.savez_compressed(
         buf,
         **arrays,
@@ -230,8 +246,8 @@ def read_table(path: str | Path) -> dict[str, np.ndarray]:
         columns = d["columns"]
     else:
         with np.load(path) as z:
-            arrays = {k: z[k].astype(float) for k in Trajectory.ARRAYS}
+            arrays = {k: z[k].astype(float) for k in Trajectory.ALL_ARRAYS if k in z.files}
             columns = json.loads(str(z["metadata"]))["columns"]
     K = len(arrays["t"])
-    table = np.column_stack([arrays[k].reshape(K, -1) for k in Trajectory.ARRAYS])
+    table = np.column_stack([arrays[k].reshape(K, -1) for k in Trajectory.ALL_ARRAYS if k in arrays])
     return {h: table[:, i] for i, h in enumerate(columns)}

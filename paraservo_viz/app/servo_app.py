@@ -47,7 +47,9 @@ from .display import (
 from .figures_download import figures_pdf
 from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots
+from .robot_panel import RobotPanel
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D
+from .sensor_panel import SensorPanel
 
 log = logging.getLogger("paraservo_viz.app")
 
@@ -175,6 +177,7 @@ class ServoApp:
             self.servo_camera = gui.add_dropdown("servo camera", CAMERAS, initial_value="omni")
             self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
             self.show_perspective = gui.add_checkbox("show perspective image", False)
+            self.sensor_panel = SensorPanel(gui, self.session, self._camera_model_changed, g)
         with gui.add_folder("Desired pose (cMo*)"):
             self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)
             self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)
@@ -212,6 +215,8 @@ class ServoApp:
                 "control panel width [px]", *CONTROL_WIDTH_RANGE, step=10.0, initial_value=CONTROL_WIDTH
             )
         self.plots = Plots(gui, len(sc.lines))
+        with gui.add_folder("Robot", expand_by_default=False):
+            self.robot = RobotPanel(self.server, self.session, self._load, g)
         with gui.add_folder("Convergence basin", expand_by_default=False):
             self.basin = BasinPanel(gui, self.session, self._notify, self._guard, fov_deg=lambda: float(self.fov.value))
 
@@ -287,6 +292,12 @@ class ServoApp:
                 self.fov.value = float(sensor.camera.fov_deg)
             else:
                 self.servo_camera.value = "omni"
+            self.sensor_panel.sync()
+
+    def _camera_model_changed(self) -> None:
+        """The Sensor folder changed the camera model: the 3D view's mirror follows."""
+        self.scene.build(self.session.scenario)
+        self._scene_revision = -1
 
     def _law_changed(self, event: Any) -> None:
         current = self.session.scenario.control.gain
@@ -383,6 +394,7 @@ class ServoApp:
             self.plots.build(len(scenario.lines))
         else:
             self.scene.set_gizmo(self.session.state().cdMo)
+        self.robot.build(scenario)
         self._sync_gui()
 
     def _uploaded(self, event: Any) -> None:
@@ -495,6 +507,7 @@ class ServoApp:
                 ):
                     last_scene = now
                     self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
+                    self.robot.update(state)
                     self.status.content = status_markdown(state, self.session.pose_error())
                     self._scene_revision = state.revision
                 if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:

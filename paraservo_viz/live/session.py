@@ -23,9 +23,11 @@ import numpy as np
 
 from ..errors import DegenerateGeometryError, ParaservoError, ScenarioError
 from ..imaging import make_sensor, sensor_like
+from ..robot import ArmStep
 from ..sensors import LineSensor
 from ..sim import Scenario, Simulator, Step, Trajectory
 from ..sim.monitor import DivergenceWatch
+from ..sim.simulator import ReachWatch
 from .recording import DEFAULT_CAPACITY, Recorder
 
 log = logging.getLogger("paraservo_viz.session")
@@ -52,6 +54,9 @@ class SessionState:
     recorded: int
     revision: int
     warnings: tuple[str, ...] = field(default=())
+    #: with an arm: the joints [rad or m] at k and the arm's last step (damping, velocity scale, stops)
+    q: np.ndarray | None = None
+    arm_step: ArmStep | None = None
 
 
 class ServoSession:
@@ -60,7 +65,7 @@ class ServoSession:
     def __init__(self, scenario: Scenario, capacity: int = DEFAULT_CAPACITY) -> None:
         self._lock = threading.RLock()
         self._sim = Simulator(scenario, make_sensor(scenario))
-        self._recorder = Recorder(len(scenario.lines), capacity)
+        self._recorder = Recorder.for_scenario(scenario, capacity)
         self._running = False
         self._speed = 1.0
         self._message: str | None = None
@@ -70,6 +75,7 @@ class ServoSession:
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
         self._watch = DivergenceWatch()
+        self._reach = ReachWatch()
         self._evaluate_now()
 
     # ---- loop -----------------------------------------------------------------------------------
@@ -144,12 +150,16 @@ class ServoSession:
             self._evaluate_now()
 
     def restart_from_current(self) -> None:
-        """Make the current pose the new start (time 0, recording cleared), keeping the target."""
+        """Make the current pose (with an arm: the current joints) the new start (time 0, recording
+        cleared), keeping the target."""
         with self._lock:
             pose = self._sim.pose
             self._running = False
             self._message = None
-            self._sim.reset(pose=pose)
+            if self._sim.arm is not None:
+                self._sim.reset(q=self._sim.q)
+            else:
+                self._sim.reset(pose=pose)
             self._recorder.clear()
             self._evaluate_now()
 
@@ -176,6 +186,8 @@ class ServoSession:
             except ParaservoError:
                 self._sim.reconfigure(old, old_sensor)
                 raise
+            if Recorder.for_scenario(new, 4).joint_names != self._recorder.joint_names:  # another arm: new columns
+                self._recorder = Recorder.for_scenario(new, self._recorder.capacity)
             self._evaluate_now()
 
     def set_sensor(self, sensor: LineSensor) -> None:
@@ -198,7 +210,7 @@ class ServoSession:
             self._running = False
             self._message = None
             self._sim = new
-            self._recorder = Recorder(len(scenario.lines), self._recorder.capacity)
+            self._recorder = Recorder.for_scenario(scenario, self._recorder.capacity)
             self._evaluate_now()
 
     # ---- reading ------------------------------------------------------------------------------
@@ -233,6 +245,8 @@ class ServoSession:
                 recorded=len(self._recorder),
                 revision=self._revision,
                 warnings=warnings,
+                q=sim.q.copy() if sim.arm is not None else None,
+                arm_step=sim.last_arm_step,
             )
 
     def trajectory(self) -> Trajectory:
@@ -276,6 +290,7 @@ class ServoSession:
             self._last = None
             self._message = str(exc)
         self._watch.reset(self._last.error_norm if self._last is not None else None)
+        self._reach.reset()
         self._bump()
 
     def _step_locked(self) -> Step | None:
@@ -288,6 +303,8 @@ class ServoSession:
         self._recorder.append(st, sim.s_star)
         self._last = st
         why = self._watch.update(st.error_norm)
+        if why is None and sim.last_arm_step is not None and sim.arm is not None:
+            why = self._reach.update(sim.last_arm_step, st.error_norm, sim.arm)
         if why is not None:
             self._pause_locked(f"paused: {why}")
         self._bump()

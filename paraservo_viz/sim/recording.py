@@ -18,6 +18,7 @@ import numpy as np
 
 from ..control import PseudoInverse, condition_numbers
 from ..core.se3 import matrix_to_pose
+from .scenario import Scenario
 from .trajectory import RunTotals, Step, Trajectory
 
 #: Default capacity in rows (368 bytes per row with 3 lines: 100k rows = 35 MB at most).
@@ -28,27 +29,51 @@ MEMORY_BUDGET = 64 << 20
 _COND_BLOCK = 256
 
 
-def row_bytes(n_lines: int) -> int:
-    """Bytes of one recorded row with ``n_lines`` lines: k, t, cMo (16), twist (6), |e|, rank,
-    cond, gain and s, e, s* (2N each), 8 bytes each."""
-    return 8 * (28 + 6 * n_lines)
+def row_bytes(n_lines: int, n_joints: int = 0) -> int:
+    """Bytes of one recorded row with ``n_lines`` lines (and an arm of ``n_joints`` joints): k, t,
+    cMo (16), twist (6), |e|, rank, cond, gain, s, e, s* (2N each) and q, qdot (n each), 8 bytes each."""
+    return 8 * (28 + 6 * n_lines + 2 * n_joints)
 
 
-def default_capacity(n_lines: int) -> int:
+def default_capacity(n_lines: int, n_joints: int = 0) -> int:
     """Rows a recording of ``n_lines`` lines keeps by default: :data:`DEFAULT_CAPACITY`, fewer
     when that would take more than :data:`MEMORY_BUDGET` (at least 1000)."""
-    return int(min(DEFAULT_CAPACITY, max(1000, MEMORY_BUDGET // row_bytes(n_lines))))
+    return int(min(DEFAULT_CAPACITY, max(1000, MEMORY_BUDGET // row_bytes(n_lines, n_joints))))
 
 
 class Recorder:
-    """Append-only, capacity-bounded store of :class:`Step` rows. Not thread-safe (the session locks)."""
+    """Append-only, capacity-bounded store of :class:`Step` rows. Not thread-safe (the session locks).
+    ``joint_names`` / ``joint_units``: the arm's joints (rad or m each); with them every row holds
+    the step's q and qdot too."""
 
-    def __init__(self, n_lines: int, capacity: int = DEFAULT_CAPACITY) -> None:
+    def __init__(
+        self,
+        n_lines: int,
+        capacity: int = DEFAULT_CAPACITY,
+        joint_names: tuple[str, ...] = (),
+        joint_units: tuple[str, ...] = (),
+    ) -> None:
         if capacity < 4:
             raise ValueError("capacity must be >= 4")
         self.capacity = capacity
         self.n_lines = n_lines
+        self.joint_names, self.joint_units = tuple(joint_names), tuple(joint_units)
         self.clear()
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario, capacity: int | None = None) -> Recorder:
+        """A recorder for a scenario's runs (its lines, its arm's joints); ``capacity`` default:
+        :func:`default_capacity`."""
+        n_lines = len(scenario.lines)
+        names: tuple[str, ...] = ()
+        units: tuple[str, ...] = ()
+        if scenario.robot is not None:
+            robot = scenario.robot.arm.robot
+            names = robot.joint_names
+            units = tuple("m" if kind == "prismatic" else "rad" for kind in robot.joint_types)
+        if capacity is None:
+            capacity = default_capacity(n_lines, len(names))
+        return cls(n_lines, capacity, names, units)
 
     def clear(self) -> None:
         c, n2 = self.capacity, 2 * self.n_lines
@@ -63,6 +88,8 @@ class Recorder:
         self._cond = np.zeros(c)
         self._gain = np.zeros(c)
         self._s_star = np.zeros((c, n2))
+        self._q = np.zeros((c, len(self.joint_names)))
+        self._qdot = np.zeros((c, len(self.joint_names)))
         self._pending: list[tuple[int, PseudoInverse]] = []
         self.size = 0
         self.decimated = 0
@@ -87,6 +114,8 @@ class Recorder:
             self._cond,
             self._gain,
             self._s_star,
+            self._q,
+            self._qdot,
         )
 
     def append(self, st: Step, s_star: np.ndarray) -> None:
@@ -105,6 +134,9 @@ class Recorder:
         self._pending.append((i, st.control.pinv))
         self._gain[i] = st.control.gain
         self._s_star[i] = s_star
+        if self.joint_names:
+            self._q[i] = st.q
+            self._qdot[i] = st.qdot
         self.size += 1
         self.appended += 1
         if self.min_rank is None or rank < self.min_rank:
@@ -141,7 +173,8 @@ class Recorder:
         )
 
     def series(self, name: str, last: int | None = None) -> np.ndarray:
-        """A view of one recorded column: k, t, twist, s, error, error_norm, rank, cond, gain, s_star."""
+        """A view of one recorded column: k, t, twist, s, error, error_norm, rank, cond, gain, s_star,
+        q, qdot."""
         if name == "cond":
             self._flush()
         col = getattr(self, f"_{name}")[: self.size]
@@ -192,4 +225,8 @@ class Recorder:
             stop_reason=stop_reason,
             events=events,
             totals=totals,
+            q=self._q[:n].copy() if self.joint_names else None,
+            qdot=self._qdot[:n].copy() if self.joint_names else None,
+            joint_names=self.joint_names,
+            joint_units=self.joint_units,
         )

@@ -1,9 +1,13 @@
-"""The simulated robot: a free-flying camera servoed from its line features (ViSP's vpSimulatorCamera).
+"""The simulated robot: a free-flying camera servoed from its line features (ViSP's vpSimulatorCamera),
+or the camera carried by a robot arm (eye-in-hand, ViSP's vpSimulatorViper850).
 
 :class:`Simulator` is a handle on one running servo (pose, desired features, random stream);
 :func:`simulate` runs a scenario to convergence and returns a :class:`Trajectory`.
 Each step k: measure s_k at cMo_k, evaluate T_k = -lambda L^+ (s_k - s*), then move the camera
-exactly: ``cMo_{k+1} = exp(T_k dt)^-1 cMo_k``.
+exactly: ``cMo_{k+1} = exp(T_k dt)^-1 cMo_k``. With an arm (``scenario.robot``) the state is q:
+``cMo_k = (wMb bMe(q_k) eMc)^-1`` exactly, ``qdot_k = J_c(q_k)^+ T_k`` (damped least squares,
+velocity and position limits: :class:`~paraservo_viz.robot.Arm`), ``q_{k+1} = q_k + qdot_k dt``;
+:class:`ReachWatch` stops a run whose target the arm cannot reach.
 """
 
 from __future__ import annotations
@@ -19,15 +23,61 @@ from ..core.features import stack_interaction
 from ..core.kernels import FloatArray
 from ..core.se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
 from ..errors import DegenerateGeometryError, ParaservoError
-from ..sensors import LineSensor, Measurement, OmniLineSensor
+from ..robot import Arm, ArmStep
+from ..sensors import LineSensor, Measurement, camera_sensor
 from .fast_path import OmniFastPath
 from .monitor import DivergenceWatch, WarningLog
-from .recording import Recorder, default_capacity
+from .recording import Recorder
 from .scenario import Scenario
 from .trajectory import Step, Trajectory
 
 #: cond(L) above this is reported as ill-conditioned (the paper's scenario stays near 15).
 COND_WARNING = 1e4
+#: An arm held (a joint stopped at a limit, or damped) for this many consecutive steps...
+REACH_STEPS = 100
+#: ... while |e| fell by less than this fraction over them: the target is unreachable.
+REACH_PROGRESS = 0.01
+
+
+class ReachWatch:
+    """An unreachable target, from the arm's steps (:meth:`update`): at each of ``steps`` consecutive
+    steps a joint was stopped at a position limit (or the damping of a singularity was on), and |e|
+    fell by less than ``progress`` (relative) over them. A converging servo loses a fraction
+    ``1 - exp(-lambda dt steps)`` of |e| over them (86 % with the defaults lambda = 0.5 /s, dt = 0.02 s);
+    an arm held at a limit keeps ~all of it."""
+
+    def __init__(self, steps: int = REACH_STEPS, progress: float = REACH_PROGRESS) -> None:
+        self.steps, self.progress = steps, progress
+        self.reset()
+
+    def reset(self) -> None:
+        self._held = 0
+        self._start = math.inf
+
+    def update(self, arm_step: ArmStep, error_norm: float, arm: Arm) -> str | None:
+        """The reason (``target unreachable: elbow_joint at its upper limit 3.142 ...``) once the rule holds."""
+        stopped, damping = arm_step.motion.stopped, arm_step.velocities.damping
+        if not stopped and damping <= 0.0:
+            self._held = 0
+            return None
+        if self._held == 0:
+            self._start = error_norm
+        self._held += 1
+        if self._held < self.steps:
+            return None
+        self._held = 0
+        if error_norm < (1.0 - self.progress) * self._start:
+            return None
+        why = f"|e| = {error_norm:.3g} not decreasing over {self.steps} steps"
+        if stopped:
+            i = arm.joint_names.index(stopped[0])
+            upper = float(arm_step.q[i]) >= float(arm.upper[i])
+            side, limit = ("upper", float(arm.upper[i])) if upper else ("lower", float(arm.lower[i]))
+            return f"target unreachable: {stopped[0]} at its {side} limit {limit:.4g} ({why})"
+        return (
+            f"target unreachable: near a singularity, sigma_min(J_c) = {arm_step.velocities.sigma_min:.3g} "
+            f"(damped least squares; {why})"
+        )
 
 
 def error_norm(error: FloatArray) -> FloatArray:
@@ -83,19 +133,30 @@ class Simulator:
 
     def __init__(self, scenario: Scenario, sensor: LineSensor | None = None, use_fast_path: bool = True) -> None:
         self._scenario = scenario
-        self.sensor = _checked_sensor(scenario, sensor if sensor is not None else OmniLineSensor(scenario.camera))
+        sensor = sensor if sensor is not None else camera_sensor("omni", scenario.camera)
+        self.sensor = _checked_sensor(scenario, sensor)
         self.use_fast_path = use_fast_path
         self.fast_path: OmniFastPath | None = None
+        self.arm = scenario.robot.arm if scenario.robot is not None else None
+        #: the arm's last step (velocities, damping, limits), None before the first or without an arm
+        self.last_arm_step: ArmStep | None = None
         self.reset()
 
     @property
     def scenario(self) -> Scenario:
         return self._scenario
 
-    def reset(self, pose: FloatArray | None = None) -> None:
-        """Back to the scenario's initial pose (or ``pose``), time 0, random stream reseeded."""
+    def reset(self, pose: FloatArray | None = None, q: FloatArray | None = None) -> None:
+        """Back to the scenario's initial pose (or ``pose``), time 0, random stream reseeded. With an arm
+        the start is q0 (or ``q``, checked against the limits); ``pose`` is then refused."""
         sc = self._scenario
-        self.cMo = pose_to_matrix(sc.initial_pose if pose is None else pose)
+        if self.arm is not None:
+            if pose is not None:
+                raise ParaservoError("the camera is carried by an arm: reset it to joint values q, not to a pose")
+            self._set_q(sc.robot.q0 if q is None else self.arm.check_q(q, "q"))  # type: ignore[union-attr]
+        else:
+            self.cMo = pose_to_matrix(sc.initial_pose if pose is None else pose)
+        self.last_arm_step = None
         self.k = 0
         self.t = 0.0
         self.rng = np.random.default_rng(sc.seed)
@@ -106,11 +167,34 @@ class Simulator:
         ``sensor`` replaces the sensor (default: the same one, on the new omni camera if it changed)."""
         if sensor is None:
             sensor = self.sensor
-            if scenario.camera is not self._scenario.camera and isinstance(sensor, OmniLineSensor):
-                sensor = dataclasses.replace(sensor, camera=scenario.camera)
+            if scenario.camera is not self._scenario.camera and sensor.name == "omni":
+                if type(sensor.camera) is type(scenario.camera):  # type: ignore[attr-defined]
+                    sensor = dataclasses.replace(sensor, camera=scenario.camera)
+                else:  # the camera model changed
+                    sensor = camera_sensor("omni", scenario.camera)
         self.sensor = _checked_sensor(scenario, sensor)
-        self._scenario = scenario
+        old, self._scenario = self._scenario, scenario
+        if scenario.robot is not old.robot:
+            self._adopt_arm(scenario)
         self._update_desired()
+
+    def _adopt_arm(self, scenario: Scenario) -> None:
+        """A new arm (or none): the joints keep their values if the new arm takes them, else go to its q0."""
+        self.arm = scenario.robot.arm if scenario.robot is not None else None
+        self.last_arm_step = None
+        if self.arm is None:
+            return
+        q = getattr(self, "q", None)
+        try:
+            q = self.arm.check_q(q, "q") if q is not None else scenario.robot.q0  # type: ignore[union-attr]
+        except ParaservoError:
+            q = scenario.robot.q0  # type: ignore[union-attr]
+        self._set_q(q)
+
+    def _set_q(self, q: FloatArray) -> None:
+        """The arm's joints [rad or m] and what follows from them: cMo = cMw(q) and J_c(q)."""
+        self.q = np.array(q, dtype=float)
+        self.cMo, self._J = self.arm.camera_state(self.q)  # type: ignore[union-attr]
 
     def set_sensor(self, sensor: LineSensor) -> None:
         """Servo with another camera model from the current pose (s*, L* recomputed for it).
@@ -192,11 +276,18 @@ class Simulator:
         return None
 
     def step(self) -> Step:
-        """One iteration: evaluate at the current pose, then move the camera by exp(T dt)."""
+        """One iteration: evaluate at the current pose, then move the camera by exp(T dt) (with an arm:
+        q by qdot dt, ``qdot = J_c^+ T`` within the limits; the step gains q, qdot and the arm's warnings)."""
         st = self.evaluate()
         if not all(map(math.isfinite, st.control.T.tolist())):
             raise DegenerateGeometryError("the control law gave a non-finite velocity; the step was refused")
-        self.cMo = integrate_twist(self.cMo[None], st.control.T[None], self._scenario.dt)[0]
+        if self.arm is not None:
+            a = self.arm.servo_step(st.control.T, self.q, self._scenario.dt, self._J)
+            st = dataclasses.replace(st, q=self.q, qdot=a.qdot, warnings=st.warnings + a.warnings)
+            self.last_arm_step = a
+            self._set_q(a.q)
+        else:
+            self.cMo = integrate_twist(self.cMo[None], st.control.T[None], self._scenario.dt)[0]
         self.k += 1
         self.t = self.k * self._scenario.dt
         return st
@@ -236,10 +327,10 @@ def simulate(
     sim = Simulator(scenario, sensor)
     total = scenario.max_steps if steps is None else steps
     every = max(1, min(1000, total // 100))
-    n_lines = len(scenario.lines)
-    recorder = Recorder(n_lines, default_capacity(n_lines) if capacity is None else capacity)
+    recorder = Recorder.for_scenario(scenario, capacity)
     log = WarningLog()
     watch = DivergenceWatch()
+    reach = ReachWatch()
     stop_reason = f"reached {total} steps"
     for k in range(total):
         if should_stop is not None and should_stop():
@@ -259,6 +350,8 @@ def simulate(
             stop_reason = f"converged: |e| < {scenario.stop_tolerance:g}"
             break
         why = watch.update(st.error_norm)
+        if why is None and sim.last_arm_step is not None:
+            why = reach.update(sim.last_arm_step, st.error_norm, sim.arm)
         if why is not None:
             stop_reason = f"{why} at step {k}"
             break

@@ -49,7 +49,8 @@ class RunTotals:
 
 @dataclass(frozen=True, slots=True)
 class Step:
-    """One servo iteration at time t: pose cMo (vector), features, error, twist and L report."""
+    """One servo iteration at time t: pose cMo (vector), features, error, twist and L report; with an
+    arm, the joint values q at t [rad or m] and the joint velocities qdot applied from t [rad/s or m/s]."""
 
     k: int
     t: float
@@ -60,6 +61,8 @@ class Step:
     control: ControlOutput
     measurement: Measurement | None
     warnings: tuple[str, ...]
+    q: FloatArray | None = None
+    qdot: FloatArray | None = None
 
     @property
     def T(self) -> FloatArray:
@@ -78,6 +81,9 @@ class Trajectory:
     ``pose[k]`` is cMo at ``t[k]`` and ``twist[k]`` the velocity applied from there;
     ``final_pose`` is cMo after the last step. ``totals``: the whole run's figures when the
     arrays hold only some of its steps (a capped recording); None: the arrays hold every step.
+    With an arm (eye-in-hand): ``q[k]`` (K, n) the joints at ``t[k]`` [rad or m], ``qdot[k]`` the
+    joint velocities applied from there [rad/s or m/s], ``joint_names`` and ``joint_units`` ("rad"
+    or "m" per joint); without one q and qdot are None.
     """
 
     t: FloatArray
@@ -95,8 +101,19 @@ class Trajectory:
     stop_reason: str
     events: list[str] = field(default_factory=list)
     totals: RunTotals | None = None
+    q: FloatArray | None = None
+    qdot: FloatArray | None = None
+    joint_names: tuple[str, ...] = ()
+    joint_units: tuple[str, ...] = ()
 
     ARRAYS = ("t", "pose", "twist", "s", "error", "error_norm", "rank", "cond", "gain")
+    #: every per-step array in the exports' column order (q and qdot only with an arm)
+    ALL_ARRAYS = ("t", "pose", "twist", "q", "qdot", "s", "error", "error_norm", "rank", "cond", "gain")
+
+    @property
+    def array_names(self) -> tuple[str, ...]:
+        """The per-step arrays this run has, in the exports' column order."""
+        return self.ALL_ARRAYS if self.q is not None else self.ARRAYS
 
     def __len__(self) -> int:
         return len(self.t)

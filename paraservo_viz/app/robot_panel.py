@@ -1,0 +1,228 @@
+"""The app's "Robot" folder and the arm in the 3D view (eye-in-hand, issue 15).
+
+* 3D: the scenario's arm drawn by viser's :class:`~viser.extras.ViserUrdf` under the frame
+  ``/robot`` placed at the base pose wMb, its joints set to the session's q at every 3D tick (the
+  mirror and camera body, drawn by :mod:`.scene` at cMo, sit at ``wMb bMe(q) eMc`` by construction:
+  the simulator's cMo is the forward kinematics of q).
+* GUI: free camera / arm, the arm (a built-in URDF or an uploaded one), the joint limits on/off,
+  one q0 slider per joint (changing q0 restarts the run from it), and a joint table: q against its
+  limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and the velocity scale.
+
+An unreachable target pauses the session (``paused: target unreachable: elbow_joint at its upper
+limit ...``): the app's pause notification and status line report it.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+from viser.extras import ViserUrdf
+
+from ..core.se3 import inverse, matrix_to_pose, pose_to_matrix
+from ..errors import ParaservoError
+from ..live.session import ServoSession, SessionState
+from ..robot import Arm, builtin_robots
+from ..sim import Scenario
+from ..sim.robot_config import RobotConfig
+
+log = logging.getLogger("paraservo_viz.app")
+
+FREE, ARM = "free camera", "arm"
+#: A well-conditioned start of each built-in arm (its "ready" configuration) [rad].
+HOME_Q = {
+    "ur5e": (3.2363, -2.3979, 0.7426, 0.5073, -2.072, -1.7615),
+    "panda": (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785),
+}
+#: The camera 10 cm beyond the flange, along its axis.
+DEFAULT_EMC = (0.0, 0.0, 0.1, 0.0, 0.0, 0.0)
+UPLOADED = "uploaded URDF"
+
+
+def placed_robot(scenario: Scenario, urdf: str, q0: np.ndarray | None = None, limits: bool = True) -> RobotConfig:
+    """An arm whose base is placed so that q0 (default: its home) puts the camera at the scenario's
+    current initial pose: ``wMb = wMc (bMc(q0))^-1``."""
+    probe = Arm.load(urdf, eMc=DEFAULT_EMC)
+    if q0 is None:
+        name = Path(urdf).stem if urdf not in builtin_robots() else urdf
+        home = HOME_Q.get(name)
+        lo, hi = np.nan_to_num(probe.lower, neginf=-np.pi), np.nan_to_num(probe.upper, posinf=np.pi)
+        q0 = np.array(home) if home is not None and len(home) == probe.n_joints else (lo + hi) / 2
+    wMc = inverse(pose_to_matrix(scenario.initial_pose))
+    wMb = wMc @ probe.camera_pose(q0)  # camera_pose = cMb with the base at the world origin
+    return RobotConfig(urdf=urdf, q0=np.asarray(q0, float), eMc=np.array(DEFAULT_EMC),
+                       base_pose=matrix_to_pose(wMb), limits=limits)  # fmt: skip
+
+
+class RobotPanel:
+    """The Robot folder's controls, the arm's 3D nodes and its joint table."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        session: ServoSession,
+        load: Callable[[Scenario], None],
+        guard: Callable[[Callable[..., Any]], Callable[..., Any]],
+    ) -> None:
+        self.server, self.session, self._load = server, session, load
+        self._lock = threading.RLock()
+        self._urdf: ViserUrdf | None = None
+        self._frame: viser.FrameHandle | None = None
+        self._drawn: RobotConfig | None = None
+        self._upload_dir = Path(tempfile.mkdtemp(prefix="paraservo-urdf-"))
+        gui = server.gui
+        sc = session.scenario
+        self.mode = gui.add_dropdown("carrier", (FREE, ARM), initial_value=ARM if sc.robot else FREE)
+        names = (*builtin_robots(), UPLOADED)
+        self.arm_name = gui.add_dropdown("arm", names, initial_value=names[0])
+        self.upload = gui.add_upload_button("upload URDF", mime_type=".urdf")
+        self.limits = gui.add_checkbox("joint limits", True)
+        self.table = gui.add_markdown("")
+        self._sliders: list[viser.GuiInputHandle] = []
+        self._slider_folder = gui.add_folder("q0 [rad]", expand_by_default=False)
+        self.mode.on_update(guard(self._mode_changed))
+        self.arm_name.on_update(guard(self._arm_changed))
+        self.limits.on_update(guard(self._limits_changed))
+        self.upload.on_upload(guard(self._uploaded))
+        self._uploaded_path: Path | None = None
+        self.build(sc)
+
+    # ---- scenario -> view ---------------------------------------------------------------------------
+    def build(self, scenario: Scenario) -> None:
+        """(Re)draw the arm and the controls of a (new) scenario."""
+        with self._lock:
+            robot = scenario.robot
+            if robot is not self._drawn:
+                self._draw(robot)
+            self.mode.value = ARM if robot else FREE
+            if robot is not None:
+                self.limits.value = robot.limits
+                if robot.urdf in builtin_robots():
+                    self.arm_name.value = robot.urdf
+            self._build_sliders(robot)
+
+    def _draw(self, robot: RobotConfig | None) -> None:
+        self._urdf = None  # its nodes are children of /robot: removed with it
+        if self._frame is not None:
+            self._frame.remove()
+            self._frame = None
+        self._drawn = robot
+        if robot is None:
+            return
+        wMb = pose_to_matrix(robot.base_pose)
+        self._frame = self.server.scene.add_frame(
+            "/robot",
+            wxyz=tuple(vtf.SO3.from_matrix(wMb[:3, :3]).wxyz),
+            position=tuple(wMb[:3, 3]),
+            show_axes=False,
+        )
+        self._urdf = ViserUrdf(self.server, robot.arm.robot.path, root_node_name="/robot")
+        self._urdf.update_cfg(robot.q0)
+
+    def _build_sliders(self, robot: RobotConfig | None) -> None:
+        for s in self._sliders:
+            s.remove()
+        self._sliders = []
+        if robot is None:
+            return
+        arm = robot.arm
+        with self._slider_folder:
+            for i, name in enumerate(arm.joint_names):
+                lo = float(arm.lower[i]) if np.isfinite(arm.lower[i]) else -np.pi
+                hi = float(arm.upper[i]) if np.isfinite(arm.upper[i]) else np.pi
+                s = self.server.gui.add_slider(name, min=lo, max=hi, step=1e-3, initial_value=float(robot.q0[i]))
+                s.on_update(self._q0_moved)
+                self._sliders.append(s)
+
+    def update(self, state: SessionState) -> None:
+        """Each 3D tick: the arm at the session's q, the joint table."""
+        with self._lock:
+            robot = state.scenario.robot
+            if robot is not self._drawn:
+                self._draw(robot)
+            if robot is None or state.q is None:
+                self.table.content = "free-flying camera (vpSimulatorCamera)"
+                return
+            if self._urdf is not None:
+                self._urdf.update_cfg(state.q)
+            self.table.content = joint_table(robot, state)
+
+    # ---- callbacks ------------------------------------------------------------------------------------
+    def _mode_changed(self, event: Any) -> None:
+        sc = self.session.scenario
+        want_arm = self.mode.value == ARM
+        if want_arm == (sc.robot is not None):
+            return
+        self._load(sc.replace(robot=self._new_robot(sc) if want_arm else None))
+
+    def _new_robot(self, sc: Scenario) -> RobotConfig:
+        if self.arm_name.value == UPLOADED:
+            if self._uploaded_path is None:
+                raise ParaservoError("upload a URDF first (Robot folder: upload URDF)")
+            return placed_robot(sc, str(self._uploaded_path), limits=bool(self.limits.value))
+        example = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
+        if self.arm_name.value == "ur5e" and example.is_file():  # the example's placement: it converges
+            from ..sim.scenario_file import load_scenario
+
+            return load_scenario(example).robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
+        return placed_robot(sc, self.arm_name.value, limits=bool(self.limits.value))
+
+    def _arm_changed(self, event: Any) -> None:
+        sc = self.session.scenario
+        if sc.robot is None or self.arm_name.value == sc.robot.urdf:
+            return
+        if self.arm_name.value == UPLOADED and self._uploaded_path is None:
+            return  # chosen before an upload: wait for it
+        self._load(sc.replace(robot=self._new_robot(sc)))
+
+    def _limits_changed(self, event: Any) -> None:
+        sc = self.session.scenario
+        if sc.robot is not None and sc.robot.limits != bool(self.limits.value):
+            self.session.update(robot=sc.robot.replace(limits=bool(self.limits.value)))
+
+    def _q0_moved(self, event: Any) -> None:
+        sc = self.session.scenario
+        if sc.robot is None or len(self._sliders) != sc.robot.arm.n_joints:
+            return
+        q0 = np.array([float(s.value) for s in self._sliders])
+        if np.array_equal(q0, sc.robot.q0):
+            return
+        try:
+            self._load(sc.replace(robot=sc.robot.replace(q0=q0)))
+        except ParaservoError as exc:  # e.g. a line without an image from there: keep the old start
+            log.info("q0 refused: %s", exc)
+
+    def _uploaded(self, event: Any) -> None:
+        f = event.target.value
+        name = Path(f.name).name or "robot.urdf"
+        if not name.endswith(".urdf"):
+            raise ParaservoError(f"{name}: not a .urdf file")
+        path = self._upload_dir / name
+        path.write_bytes(f.content)
+        robot = placed_robot(self.session.scenario, str(path), limits=bool(self.limits.value))
+        self._uploaded_path = path
+        self.arm_name.value = UPLOADED
+        self._load(self.session.scenario.replace(robot=robot))
+
+
+def joint_table(robot: RobotConfig, state: SessionState) -> str:
+    """Markdown: each joint's q against its limits and its qdot; sigma_min, damping and scale."""
+    arm = robot.arm
+    a = state.arm_step
+    qdot = a.qdot if a is not None else np.zeros(arm.n_joints)
+    rows = ["| joint | q | lower | upper | qdot |", "| --- | --- | --- | --- | --- |"]
+    for i, name in enumerate(arm.joint_names):
+        q, lo, hi = float(state.q[i]), float(arm.lower[i]), float(arm.upper[i])
+        at = " **at limit**" if q <= lo or q >= hi else ""
+        rows.append(f"| {name} | {q:+.4f}{at} | {lo:+.3f} | {hi:+.3f} | {float(qdot[i]):+.4f} |")
+    if a is not None:
+        v = a.velocities
+        rows.append(f"\nsigma_min(J_c) = {v.sigma_min:.3g}, damping = {v.damping:.3g}, velocity scale = {v.scale:.3g}")
+    return "\n".join(rows)
