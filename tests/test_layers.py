@@ -48,7 +48,7 @@ THIRD_PARTY = {
     "sensors": {"numpy"},
     "control": {"numpy"},
     "robot": {"numpy", "yourdfpy"},
-    "sim": {"numpy"},
+    "sim": {"numpy", "yaml", "dask", "distributed"},  # lazily: yaml (calibration files), dask (sim/executors.py)
     "imaging": {"numpy", "cv2", "trimesh", "matplotlib"},
     "live": {"numpy"},
     "app": {"numpy", "viser"},

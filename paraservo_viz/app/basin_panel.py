@@ -1,5 +1,6 @@
-"""The app's "Convergence basin" panel: a small basin map computed in a separate process, so the
-live servo (and the GIL) are never stalled, then shown as a chart."""
+"""The app's "Convergence basin" panel: a small basin map computed off the server process, so the
+live servo (and the GIL) are never stalled, then shown as a chart. The job process runs the sweep
+engine (:mod:`paraservo_viz.sim.sweep`) on local processes, one per core."""
 
 from __future__ import annotations
 
@@ -13,19 +14,29 @@ from typing import Any
 import numpy as np
 import viser
 
-from ..imaging.charts import rate_curves
+from ..imaging.basin_figures import rate_curves
+from ..imaging.figures import figure_rgb
 from ..live.session import ServoSession
 from ..sensors import CAMERAS
 from ..sim import scenario_from_json
 from ..sim.basin import BasinConfig, run_basin
+from ..sim.executors import make_executor
 
 log = logging.getLogger("paraservo_viz.app")
 
 
-def basin_job(scenario_json: str, config: dict[str, Any]) -> tuple[np.ndarray, dict[str, float]]:
-    """Run in the worker process: (rate-curves chart RGB, success rate per camera/mode)."""
-    res = run_basin(scenario_from_json(scenario_json), BasinConfig(**config))
-    return rate_curves(res, width=760, height=330), res.summary()
+def basin_job(
+    scenario_json: str, config: dict[str, Any], workers: int | None = None
+) -> tuple[np.ndarray, dict[str, float]]:
+    """Run in the job process: (rate-curves chart RGB, success rate per camera/mode), on the sweep
+    engine with ``workers`` local processes (default: every core; the results do not depend on it)."""
+    executor = make_executor(workers)
+    chunk = max(32, -(-int(config["samples"]) // executor.workers))  # one chunk per worker and camera
+    try:
+        res = run_basin(scenario_from_json(scenario_json), BasinConfig(**config), executor=executor, chunk=chunk)
+    finally:
+        executor.close()
+    return figure_rgb(rate_curves(res), dpi=105), res.summary()
 
 
 class BasinPanel:

@@ -21,12 +21,12 @@ from collections.abc import Sequence
 
 from ..console import EXIT_BAD_INPUT, Parser, log_path, setup_logging
 from ..errors import ParaservoError
-from . import basin, compare, plot, render, simulate
+from . import basin, compare, plot, render, simulate, sweep
 from .common import EXIT_INTERRUPTED, STATUS
 
 log = logging.getLogger("paraservo_viz")
 #: The commands, in the order ``--help`` lists them.
-COMMANDS = (simulate, render, plot, compare, basin)
+COMMANDS = (simulate, render, plot, compare, basin, sweep)
 
 
 def build_parser() -> Parser:

@@ -13,11 +13,11 @@ from .common import (
     add_scenario_args,
     make_folder,
     option_error,
-    progress_bar,
     refuse_unused,
     remove_folders,
     scenario_from_args,
 )
+from .sweep import add_executor_args, check_executor_args, make_executor_from_args, rate_progress
 
 
 def register(sub: Any) -> None:
@@ -30,16 +30,46 @@ def register(sub: Any) -> None:
     p.add_argument("--camera", choices=("omni", "perspective", "both"), default="both")
     p.add_argument("--fov", type=float, default=100.0, help="perspective field of view [deg]")
     p.add_argument("--bins", type=int, default=6)
+    p.add_argument(
+        "--xi", default=None, metavar="LIST", help="run the omni camera as UnifiedCamera(xi) for each value: 0,0.5,1"
+    )
     p.add_argument("--steps", type=int, default=3000, help="iterations per run")
+    add_executor_args(p)
     p.add_argument("--out", default="basin", metavar="DIR", help="folder of the files (created after the runs)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_basin)
 
 
+def xi_values(text: str | None, scenario: Any) -> tuple[float, ...]:
+    """``--xi 0,0.5,0.8,1`` -> (0.0, 0.5, 0.8, 1.0); each checked now (range, and the scenario's
+    lines seen at its desired pose by that camera), before any run. None -> ()."""
+    from ..core.unified import unified_like
+    from ..errors import DegenerateGeometryError
+    from ..sim import Simulator
+
+    if text is None:
+        return ()
+    values: list[float] = []
+    for item in text.split(","):
+        try:
+            xi = float(item)
+        except ValueError:
+            raise ScenarioError("xi", f"must be numbers separated by commas, got {item.strip()!r}") from None
+        if not 0.0 <= xi <= 10.0:  # also NaN
+            raise ScenarioError("xi", f"each value must be in [0, 10], got {item.strip()}")
+        try:
+            Simulator(scenario.replace(camera=unified_like(scenario.camera, xi), noise_px=0.0))
+        except DegenerateGeometryError as exc:
+            raise ScenarioError("xi", f"{item.strip()}: {exc}") from None
+        values.append(xi)
+    if len(set(values)) != len(values):
+        raise ScenarioError("xi", f"a value is given twice: {text}")
+    return tuple(values)
+
+
 def cmd_basin(args: argparse.Namespace) -> int:
     from ..control import INTERACTION_MODES
-    from ..imaging.charts import heatmaps, rate_curves
-    from ..imaging.draw import encode_png
+    from ..imaging.basin_figures import basin_figure_files
     from ..sensors import CAMERAS, camera_sensor
     from ..sim.basin import BasinConfig, basin_files, run_basin
 
@@ -58,19 +88,27 @@ def cmd_basin(args: argparse.Namespace) -> int:
             fov_deg=args.fov,
             steps=args.steps,
             bins=args.bins,
+            xis=xi_values(args.xi, sc),
         )
         for camera in cameras:
             camera_sensor(camera, sc.camera, args.fov)
     except ScenarioError as exc:
-        if exc.where in ("samples", "max-translation", "max-rotation", "bins", "camera", "mode"):
+        if exc.where in ("samples", "max-translation", "max-rotation", "bins", "camera", "mode", "xi"):
             raise ParaservoError(f"--{exc.where}: {exc.why}") from None
         raise option_error(exc, args) from None
+    if not 1 <= args.chunk <= 1_000_000:
+        raise ParaservoError(f"--chunk: must be in 1..1000000 runs, got {args.chunk}")
+    check_executor_args(args)
     out = check_folder(args.out, "--out")
-    res = run_basin(sc, cfg, progress_bar())
+    executor = make_executor_from_args(args)
+    try:
+        show = rate_progress()
+        res = run_basin(sc, cfg, lambda done, total: show(done, total, 0), executor, args.chunk)
+    finally:
+        executor.close()
     STATUS.end()
     files: dict[str, Any] = dict(basin_files(res, sc))
-    files["basin_heatmap.png"] = encode_png(heatmaps(res))
-    files["basin_rates.png"] = encode_png(rate_curves(res))
+    files.update(basin_figure_files(res))
     created = make_folder(out)
     try:
         write_files([(out / name, content) for name, content in files.items()], "--out")

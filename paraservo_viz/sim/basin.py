@@ -25,15 +25,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control import INTERACTION_MODES
+from ..core.unified import XI_MAX, unified_like
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import Writer, json_safe, json_text, text_writer, write_files
-from ..sensors import CAMERAS, camera_sensor
+from ..sensors import CAMERAS
 from ..version import __version__
-from .batch import STATUS_NAMES, random_initial_poses, simulate_batch
+from .batch import STATUS_NAMES
 from .scenario import Scenario
+from .sweep import SweepDesign, SweepResult, point_labels, run_sweep
 from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 
-CHUNK = 2000
+CHUNK = 4096
 
 
 @dataclass(frozen=True)
@@ -51,8 +53,17 @@ class BasinConfig:
     translation_tol: float = POSE_TOLERANCE_M
     rotation_tol: float = POSE_TOLERANCE_RAD
     bins: int = 6
+    #: ``basin --xi``: run the omni camera as ``UnifiedCamera(xi)`` for each value (the scenario's
+    #: image scale, default field for xi: :func:`~paraservo_viz.core.unified.unified_like`), keyed
+    #: ``unified xi=X``; empty: the scenario's own camera
+    xis: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
+        for xi in self.xis:
+            if not (isinstance(xi, (int, float)) and 0.0 <= xi <= XI_MAX):
+                raise ScenarioError("xi", f"each value must be in [0, {XI_MAX:g}], got {xi!r}")
+        if self.xis and "omni" not in self.cameras:
+            raise ScenarioError("xi", "the xi values are for the omni camera: not with --camera perspective")
         if not 1 <= self.samples <= 1_000_000:
             raise ScenarioError("samples", f"must be in 1..1000000, got {self.samples}")
         for name, hi in (("max_translation", 10.0), ("max_rotation", np.pi)):
@@ -110,42 +121,102 @@ class BasinResult:
 
 
 def run_basin(
-    scenario: Scenario, config: BasinConfig, progress: Callable[[int, int], None] | None = None
+    scenario: Scenario,
+    config: BasinConfig,
+    progress: Callable[[int, int], None] | None = None,
+    executor: Any = None,
+    chunk: int = CHUNK,
 ) -> BasinResult:
-    """Sample ``config.samples`` starts around the desired pose and run every camera and mode."""
-    rng = np.random.default_rng(config.seed)
-    poses, t_mag, r_mag = random_initial_poses(
-        scenario.desired_pose, config.samples, config.max_translation, config.max_rotation, rng
+    """Sample ``config.samples`` starts around the desired pose and run every camera and mode, on
+    the sweep engine (:func:`~paraservo_viz.sim.sweep.run_sweep`; ``executor`` default: this
+    process): start i is drawn from its own stream (sweep seed ``config.seed``, index i), so the
+    result does not depend on the executor or the chunk size."""
+    if config.xis:
+        return _run_basin_xis(scenario, config, progress, executor, chunk)
+    design = SweepDesign(
+        samples=config.samples,
+        max_translation=config.max_translation,
+        max_rotation=config.max_rotation,
+        cameras=config.cameras,
+        modes=config.modes,
+        fovs=(config.fov_deg,),
+        seeds=(config.seed,),
+        steps=config.steps,
+        chunk=chunk,
+        translation_tol=config.translation_tol,
+        rotation_tol=config.rotation_tol,
     )
-    result = BasinResult(config, t_mag, r_mag)
-    jobs = [(c, m) for c in config.cameras for m in config.modes]
-    total = len(jobs) * config.samples
-    done = 0
-    for camera, mode in jobs:
-        sc = scenario.replace(
-            noise_px=0.0, control=dataclasses.replace(scenario.control, interaction=mode), max_steps=config.steps
-        )
-        sensor = camera_sensor(camera, sc.camera, config.fov_deg)
-        parts = []
-        for start in range(0, config.samples, CHUNK):
-            try:
-                parts.append(simulate_batch(sc, poses[start : start + CHUNK], sensor))
-            except ParaservoError as exc:
-                raise ParaservoError(f"{camera}/{mode}: {exc}") from None
-            done += len(poses[start : start + CHUNK])
-            if progress is not None:
-                progress(done, total)
-        cat = {
-            name: np.concatenate([getattr(p, name) for p in parts])
-            for name in ("status", "steps", "error_norm", "translation_error", "rotation_error")
-        }
-        cat["success"] = np.concatenate([p.success(config.translation_tol, config.rotation_tol) for p in parts])
-        result.runs[(camera, mode)] = cat
+    show = None if progress is None else (lambda done, total, before: progress(done, total))
+    result = basin_from_sweep(run_sweep(scenario, design, executor, None, show), config.bins)
+    result.config = config
     return result
 
 
+def xi_camera_name(xi: float) -> str:
+    """The camera key of ``basin --xi`` runs: ``unified xi=0.8``."""
+    return f"unified xi={xi:g}"
+
+
+def _run_basin_xis(
+    scenario: Scenario, config: BasinConfig, progress: Callable[[int, int], None] | None, executor: Any, chunk: int
+) -> BasinResult:
+    """:func:`run_basin` with the omni camera replaced by ``UnifiedCamera(xi)`` for each of ``config.xis``
+    (the same starts for every xi; the perspective camera, if asked for, once)."""
+    runs = [
+        (scenario.replace(camera=unified_like(scenario.camera, xi)), ("omni",), xi_camera_name(xi)) for xi in config.xis
+    ]
+    if "perspective" in config.cameras:
+        runs.append((scenario, ("perspective",), "perspective"))
+    total = len(runs) * len(config.modes) * config.samples
+    result: BasinResult | None = None
+    for j, (sc, cameras, name) in enumerate(runs):
+        done = j * len(config.modes) * config.samples
+        show = None if progress is None else (lambda k, _n, done=done: progress(done + k, total))
+        part = run_basin(sc, dataclasses.replace(config, cameras=cameras, xis=()), show, executor, chunk)
+        if result is None:
+            result = BasinResult(config, part.translation, part.rotation)
+        result.runs.update({(name, mode): r for (_, mode), r in part.runs.items()})
+    assert result is not None
+    return result
+
+
+def basin_from_sweep(sweep: SweepResult, bins: int = 6) -> BasinResult:
+    """The runs of a sweep as a :class:`BasinResult` (its tables and figures): one entry per grid point, keyed
+    (camera, mode and the other values that vary); every point has the same starts. Only for
+    random magnitudes (no ``translations`` / ``rotations`` lists)."""
+    d = sweep.design
+    if d.translations or d.rotations:
+        raise ParaservoError("basin figures need random displacements (no --translation / --rotation lists)")
+    per = len(d.seeds) * d.samples
+    cfg = BasinConfig(
+        samples=min(per, 1_000_000),
+        max_translation=d.max_translation,
+        max_rotation=d.max_rotation,
+        cameras=tuple(dict.fromkeys(d.cameras)),
+        modes=tuple(dict.fromkeys(d.modes)),
+        seed=d.seeds[0],
+        steps=d.steps,
+        translation_tol=d.translation_tol,
+        rotation_tol=d.rotation_tol,
+        bins=bins,
+    )
+    t = sweep.table
+    res = BasinResult(cfg, t["translation_m"][:per], t["rotation_rad"][:per])
+    for i, (p, label) in enumerate(zip(d.points, point_labels(d))):
+        rows = slice(i * per, (i + 1) * per)
+        res.runs[(p["camera"], label.split(" / ", 1)[1])] = {
+            "status": t["status"][rows],
+            "steps": t["steps"][rows],
+            "error_norm": t["final_error_norm"][rows],
+            "translation_error": t["translation_error_m"][rows],
+            "rotation_error": t["rotation_error_rad"][rows],
+            "success": t["success"][rows],
+        }
+    return res
+
+
 SAMPLE_COLUMNS = {
-    "camera": "omni or perspective",
+    "camera": "omni or perspective (basin --xi: unified xi=X)",
     "mode": "interaction matrix: current, desired or mean",
     "sample": "index of the initial pose (from 0; the same poses for every camera and mode)",
     "translation_m": "m",
@@ -218,6 +289,7 @@ def basin_metadata(result: BasinResult, scenario: Scenario | None = None) -> dic
                 "max_translation_m": cfg.max_translation,
                 "max_rotation_rad": cfg.max_rotation,
                 "cameras": list(cfg.cameras),
+                "xi": list(cfg.xis),
                 "modes": list(cfg.modes),
                 "fov_deg": cfg.fov_deg,
                 "steps": cfg.steps,

@@ -9,8 +9,9 @@ and its matrix products and LAPACK calls are per scenario. Runs are stepped in c
 :data:`CHUNK` scenarios, dropping the ones that stop. A scenario
 stops, as :func:`~paraservo_viz.sim.simulator.simulate` would, when |e| falls under the tolerance
 (after that step's motion), when a line is lost or degenerate (before moving), or when the velocity
-is not finite. The batch runs noise-free (analytic features): noise needs one random stream per
-scenario, which is what the single simulator is for.
+is not finite. With image noise (``noise_px > 0``) each run draws from its own generator,
+``np.random.default_rng(seeds[b])`` as the single simulator's, through the sensor's noise model
+batched over scenarios (:func:`~paraservo_viz.sim.batch_noise.measure_batch`): the same numbers.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from numpy.typing import NDArray
 from ..core.kernels import FloatArray
 from ..core.se3 import exp_twist, integrate_twist, inverse, matrix_to_pose, pose_error, pose_to_matrix
 from ..errors import ParaservoError
-from ..sensors import LineSensor, OmniLineSensor
+from ..sensors import LineSensor, camera_sensor
+from .batch_noise import measure_batch
+from .batch_step import BatchStep
 from .scenario import Scenario
 from .simulator import Simulator, error_norm, law_step
 from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD, pose_reached
@@ -61,8 +64,12 @@ class BatchResult:
 
 
 #: Scenarios stepped together: large enough that numpy's per-call cost (~1 us) is shared by many,
-#: small enough that the per-step arrays stay in cache (the runs are independent).
-CHUNK = 2048
+#: small enough that the per-step arrays stay in cache (the runs are independent; bench/batch.py:
+#: 0.60 / 0.50 / 0.43 us per scenario-iteration at 1024 / 2048 / 4096 here).
+CHUNK = 4096
+#: Fewer running scenarios than this take the composed path (numpy's per-call cost would dominate
+#: the fast step's; the same bits either way).
+FAST_MIN = 32
 
 
 def _keep_freed_memory() -> None:
@@ -83,12 +90,17 @@ def simulate_batch(
     initial_poses: FloatArray,
     sensor: LineSensor | None = None,
     steps: int | None = None,
+    seeds: NDArray[np.int64] | None = None,
 ) -> BatchResult:
-    """Run ``scenario`` from each of ``initial_poses`` (B, 6) to its desired pose, all at once."""
+    """Run ``scenario`` from each of ``initial_poses`` (B, 6) to its desired pose, all at once.
+
+    ``seeds`` (B,): the noise seed of each run (default: the scenario's seed for all); used only
+    when ``scenario.noise_px > 0``.
+    """
     poses = np.asarray(initial_poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or not np.all(np.isfinite(poses)):
         raise ParaservoError("initial_poses must be a finite (B, 6) array of pose vectors")
-    sensor = sensor if sensor is not None else OmniLineSensor(scenario.camera)
+    sensor = sensor if sensor is not None else camera_sensor("omni", scenario.camera)
     ref = Simulator(scenario.replace(noise_px=0.0), sensor)  # s*, L* and their checks
     B = len(poses)
     if B > 256:
@@ -98,9 +110,16 @@ def simulate_batch(
     status = np.zeros(B, dtype=np.int64)
     taken = np.zeros(B, dtype=np.int64)
     last_norm = np.full(B, np.nan)
+    generators = None
+    if scenario.noise_px > 0:
+        seeds = np.full(B, scenario.seed) if seeds is None else np.asarray(seeds)
+        if seeds.shape != (B,):
+            raise ParaservoError(f"seeds must have one seed per initial pose ({B}), got shape {seeds.shape}")
+        generators = [np.random.default_rng(int(s)) for s in seeds]
     for start in range(0, B, CHUNK):
         part = slice(start, min(start + CHUNK, B))
-        _run(scenario, sensor, ref, total, cMo[part], status[part], taken[part], last_norm[part])
+        gens = None if generators is None else generators[part]
+        _run(scenario, sensor, ref, total, cMo[part], status[part], taken[part], last_norm[part], gens)
     status[status == RUNNING] = MAX_STEPS
     te, re = pose_error(cMo, ref.cdMo)
     return BatchResult(matrix_to_pose(cMo), taken, status, last_norm, te, re)
@@ -115,6 +134,7 @@ def _run(
     status: NDArray[np.int64],
     taken: NDArray[np.int64],
     last_norm: FloatArray,
+    generators: list[np.random.Generator] | None = None,
 ) -> None:
     """Step the runs of one chunk, in place (views of the batch's arrays), until all have stopped.
 
@@ -124,29 +144,45 @@ def _run(
     lines, law, dt, tol = scenario.lines, scenario.control, scenario.dt, scenario.stop_tolerance
     index = np.arange(len(cMo))
     M = cMo.copy()
+    fast = BatchStep.build(scenario, sensor, ref.fast_path) if generators is None else None
     for _ in range(total):
         if not len(index):
             break
-        n_c, u_c = lines.in_camera(M)
-        ok, _ = sensor.usable(n_c, u_c, lines.segments_in(M))
-        seen = ok.all(axis=-1)
+        quick = fast is not None and len(index) >= FAST_MIN
+        if quick:  # the common case, laid out for the batch (the same bits)
+            entries, seen = fast.lines(M)
+        else:
+            n_c, u_c = lines.in_camera(M)
+            ok, _ = sensor.usable(n_c, u_c, lines.segments_in(M))
+            seen = ok.all(axis=-1)
         if np.count_nonzero(seen) < len(index):  # lost or degenerate: stop before moving
             status[index[~seen]] = LOST
             cMo[index[~seen]] = M[~seen]
-            index, M, n_c, u_c = index[seen], M[seen], n_c[seen], u_c[seen]
+            index, M = index[seen], M[seen]
+            if quick:
+                entries = [x[:, seen] for x in entries]
+            else:
+                n_c, u_c = n_c[seen], u_c[seen]
             if not len(index):
                 break
-        s = sensor.features(n_c, u_c).reshape(len(index), -1)
-        error, _, out = law_step(sensor, law, n_c, u_c, s, ref.s_star, ref.L_star)
-        T = out.T
+        if quick:
+            T, norm = fast.law(entries)
+        elif generators is None:
+            s = sensor.features(n_c, u_c).reshape(len(index), -1)
+        else:  # noisy arc points, each run from its own stream
+            ends = lines.segments_in(M)
+            gens = [generators[i] for i in index]
+            s = measure_batch(sensor, n_c, u_c, scenario.noise_px, gens, scenario.points_per_line, ends)
+        if not quick:
+            error, _, out = law_step(sensor, law, n_c, u_c, s, ref.s_star, ref.L_star)
+            T, norm = out.T, error_norm(error)
         finite = np.isfinite(T).all(axis=-1)
         if np.count_nonzero(finite) < len(index):  # the step is refused, the run stops
             status[index[~finite]] = NONFINITE
             cMo[index[~finite]] = M[~finite]
-            index, M, T, error = index[finite], M[finite], T[finite], error[finite]
+            index, M, T, norm = index[finite], M[finite], T[finite], norm[finite]
         M = integrate_twist(M, T, dt)
         taken[index] += 1
-        norm = error_norm(error)
         last_norm[index] = norm
         done = norm < tol
         if np.count_nonzero(done):  # converged after this step's motion
@@ -171,11 +207,16 @@ def random_initial_poses(
 
     t_mag = rng.uniform(0.0, max_translation, count)
     r_mag = rng.uniform(0.0, max_rotation, count)
+    r_dir = directions()
+    return displaced_poses(desired_pose, directions() * t_mag[:, None], r_dir * r_mag[:, None]), t_mag, r_mag
+
+
+def displaced_poses(desired_pose: FloatArray, translation: FloatArray, rotation: FloatArray) -> FloatArray:
+    """cMo (count, 6) of cameras moved from the desired pose by ``translation`` (count, 3) [m] and
+    the rotation vector ``rotation`` (count, 3) [rad], both in the desired camera frame."""
+    count = len(translation)
     # cdMc: the current camera in the desired frame; cMo = cdMc^-1 cdMo
     cdMc = np.tile(np.eye(4), (count, 1, 1))
-    cdMc[:, :3, :3] = exp_twist(np.concatenate([np.zeros((count, 3)), directions() * r_mag[:, None]], axis=1), 1.0)[
-        :, :3, :3
-    ]
-    cdMc[:, :3, 3] = directions() * t_mag[:, None]
-    cMo = inverse(cdMc) @ pose_to_matrix(desired_pose)
-    return matrix_to_pose(cMo), t_mag, r_mag
+    cdMc[:, :3, :3] = exp_twist(np.concatenate([np.zeros((count, 3)), rotation], axis=1), 1.0)[:, :3, :3]
+    cdMc[:, :3, 3] = translation
+    return matrix_to_pose(inverse(cdMc) @ pose_to_matrix(desired_pose))

@@ -105,3 +105,67 @@ def test_few_and_many_lines_give_the_same_bits(paper):
             assert np.array_equal(n1[0], n_c[i]) and np.array_equal(u1[0], u_c[i])
             assert np.array_equal(line_interaction(n1, u1, 0.05)[0], L[i])
             assert np.array_equal(line_features(n1, 0.05)[0], s[i])
+
+
+def _noisy_single(sc, pose, seed, sensor=None):
+    """The single noisy simulator stepped by hand: (final pose, steps, last |e|, stopped on a lost line)."""
+    from paraservo_viz import Simulator
+    from paraservo_viz.errors import DegenerateGeometryError
+
+    sim = Simulator(sc.replace(initial_pose=pose, seed=int(seed)), sensor)
+    norm, lost = np.nan, False
+    for _ in range(sc.max_steps):
+        try:
+            st = sim.step()
+        except DegenerateGeometryError:
+            lost = True
+            break
+        norm = st.error_norm
+        if norm < sc.stop_tolerance:
+            break
+    return sim.pose, sim.k, norm, lost
+
+
+@pytest.mark.parametrize("camera", ["omni", "perspective"])
+def test_noisy_batch_is_the_single_noisy_simulator(paper, camera):
+    """Noise at scale: each batched run draws from default_rng(its seed) as Simulator does."""
+    from paraservo_viz.sensors import camera_sensor
+
+    sensor = camera_sensor(camera, paper.camera, 100.0)
+    sc = paper.replace(noise_px=1.0, max_steps=120, points_per_line=20)
+    poses, _, _ = random_initial_poses(sc.desired_pose, 5, 0.2, 0.3, np.random.default_rng(7))
+    seeds = np.array([3, 11, 2**40 + 5, 0, 9])
+    res = simulate_batch(sc, poses, sensor, seeds=seeds)
+    for i in range(len(poses)):
+        pose, k, norm, lost = _noisy_single(sc, poses[i], seeds[i], sensor)
+        assert res.steps[i] == k, i
+        assert np.array_equal(res.final_pose[i], pose), i
+        assert res.error_norm[i] == norm or (np.isnan(norm) and np.isnan(res.error_norm[i])), i
+        assert (res.status[i] == LOST) == lost
+    other = simulate_batch(sc, poses[::-1], sensor, seeds=seeds[::-1])  # order and batch make no difference
+    assert np.array_equal(other.final_pose[::-1], res.final_pose)
+    noise_free = simulate_batch(sc.replace(noise_px=0.0), poses, sensor)
+    assert not np.array_equal(noise_free.final_pose, res.final_pose)
+
+
+@pytest.mark.parametrize("mode", ["current", "desired", "mean"])
+def test_fast_batch_step_keeps_the_bits_from_wide_starts(paper, mode, monkeypatch):
+    """The batch's contiguous-layout step (sim/batch_step.py, from FAST_MIN running scenarios) is
+    taken for the paper's case and matches the single simulator, also where runs drift far off and
+    the law falls back to its second bound or the SVD."""
+    from paraservo_viz.sim import batch_step
+    from paraservo_viz.sim.batch import FAST_MIN
+
+    calls = []
+    law = batch_step.BatchStep.law
+    monkeypatch.setattr(batch_step.BatchStep, "law", lambda self, e: calls.append(e[0].shape[1]) or law(self, e))
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(interaction=mode), max_steps=300)
+    near, _, _ = random_initial_poses(sc.desired_pose, FAST_MIN, 0.1, 0.2, np.random.default_rng(10))
+    wide, _, _ = random_initial_poses(sc.desired_pose, 8, 0.8, 1.5, np.random.default_rng(11))
+    poses = np.concatenate([near, wide])
+    res = simulate_batch(sc, poses)
+    for i in range(len(poses)):  # stepped by hand: simulate() would also stop on divergence
+        pose, k, norm, lost = _noisy_single(sc, poses[i], 0)
+        assert res.steps[i] == k and np.array_equal(res.final_pose[i], pose) and res.error_norm[i] == norm, i
+    assert len(calls) == 300 and min(calls) == FAST_MIN + 8
+    assert res.translation_error.min() < 0.02 and res.translation_error.max() > 0.1  # closing in, and far off

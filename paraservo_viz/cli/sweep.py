@@ -1,0 +1,189 @@
+"""``sweep``: a grid of runs (gains, modes, noise, cameras, fields of view, seeds, start displacements)
+on local processes or a Dask cluster, resumable (:mod:`paraservo_viz.sim.sweep`).
+
+Also the executor options shared with ``basin`` (:func:`add_executor_args`, :func:`make_executor_from_args`)
+and the progress line with runs/s and the time left (:func:`rate_progress`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+from ..errors import ParaservoError, ScenarioError
+from ..outputs import check_folder, json_safe, write_files
+from .common import STATUS
+
+
+def add_executor_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, metavar="N", help="local processes (default: every core; 1: this one)")
+    p.add_argument(
+        "--dask", metavar="ADDR", help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://HOST:8786"
+    )
+    p.add_argument("--chunk", type=int, default=4096, metavar="RUNS", help="runs per chunk (default 4096)")
+
+
+def check_executor_args(args: argparse.Namespace) -> None:
+    """The executor options, refused before any work (one line each)."""
+    from ..sim.executors import check_dask_address, dask_modules
+
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise ParaservoError(f"--workers: must be in 1..1024, got {args.workers}")
+    if args.dask is not None:
+        check_dask_address(args.dask)
+        dask_modules()
+
+
+def make_executor_from_args(args: argparse.Namespace) -> Any:
+    from ..sim.executors import make_executor
+
+    return make_executor(args.workers, args.dask)
+
+
+def rate_progress() -> Callable[[int, int, int], None]:
+    """``show(done, total, before)``: runs done, runs/s since the start, time left."""
+    start = time.perf_counter()
+    tty = sys.stderr.isatty()
+    last = [-1.0]
+
+    def show(done: int, total: int, before: int) -> None:
+        now = time.perf_counter()
+        if done < total and now - last[0] < (0.2 if tty else 10.0):
+            return
+        last[0] = now
+        rate = (done - before) / max(now - start, 1e-9)
+        left = (total - done) / rate if rate > 0 else float("inf")
+        eta = "?" if left == float("inf") else f"{left:.0f} s" if left < 120 else f"{left / 60:.1f} min"
+        filled = int(30 * done / max(total, 1))
+        STATUS.show(f"[{'#' * filled}{'.' * (30 - filled)}] {done}/{total} runs, {rate:.0f} runs/s, ETA {eta}")
+
+    return show
+
+
+def _floats(name: str, unit: str = "") -> Callable[[str], tuple[float, ...]]:
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(",") if v.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--{name}: expected numbers{unit} separated by commas, got {text!r}"
+            ) from None
+        if not values:
+            raise argparse.ArgumentTypeError(f"--{name}: no value in {text!r}")
+        return values
+
+    return parse
+
+
+def _words(text: str) -> tuple[str, ...]:
+    return tuple(v.strip() for v in text.split(",") if v.strip())
+
+
+def _ints(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seed: expected integers separated by commas, got {text!r}") from None
+
+
+def register(sub: Any) -> None:
+    """Add the ``sweep`` command to the subparsers ``sub``."""
+    p = sub.add_parser("sweep", help="a grid of batched runs on local processes or Dask, resumable")
+    p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
+    p.add_argument("--samples", type=int, default=100, help="starts per seed (default 100)")
+    p.add_argument("--max-translation", type=float, default=0.3, metavar="M", help="random starts up to M [m]")
+    p.add_argument("--max-rotation", type=float, default=0.6, metavar="R", help="random starts up to R [rad]")
+    p.add_argument("--translation", type=_floats("translation", " [m]"), metavar="M,..", help="exact magnitudes [m]")
+    p.add_argument("--rotation", type=_floats("rotation", " [rad]"), metavar="R,..", help="exact magnitudes [rad]")
+    p.add_argument("--camera", type=_words, default=("omni",), metavar="C,..", help="omni, perspective")
+    p.add_argument("--mode", type=_words, default=None, metavar="M,..", help="current, desired, mean")
+    p.add_argument("--gain", type=_floats("gain", " [1/s]"), metavar="G,..", help="constant gains [1/s]")
+    p.add_argument("--noise", type=_floats("noise", " [px]"), default=(0.0,), metavar="PX,..", help="[px]")
+    p.add_argument("--fov", type=_floats("fov", " [deg]"), default=(100.0,), metavar="DEG,..", help="perspective")
+    p.add_argument("--seed", type=_ints, default=(0,), metavar="S,..", help="sweep seeds (starts and noise)")
+    p.add_argument("--steps", type=int, default=3000, help="iterations per run")
+    p.add_argument("--bins", type=int, default=6, help="displacement bins of the basin figures")
+    add_executor_args(p)
+    p.add_argument("--out", default="sweep", metavar="DIR", help="folder of the chunks and tables (resumable)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_sweep)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from ..sim import resolve_scenario
+    from ..sim.sweep import SweepDesign, run_sweep, sweep_files
+
+    sc = resolve_scenario(args.scenario)
+    try:
+        design = SweepDesign(
+            samples=args.samples,
+            max_translation=args.max_translation,
+            max_rotation=args.max_rotation,
+            translations=args.translation or (),
+            rotations=args.rotation or (),
+            cameras=args.camera,
+            modes=args.mode or (sc.control.interaction,),
+            gains=args.gain or (None,),
+            noises=args.noise,
+            fovs=args.fov,
+            seeds=args.seed,
+            steps=args.steps,
+            chunk=args.chunk,
+        )
+        from ..sensors import camera_sensor
+
+        for camera in design.cameras:
+            for fov in design.fovs:
+                camera_sensor(camera, sc.camera, fov)
+    except ScenarioError as exc:
+        raise ParaservoError(f"--{exc.where}: {exc.why}") from None
+    if not 1 <= args.bins <= 50:
+        raise ParaservoError(f"--bins: must be in 1..50, got {args.bins}")
+    check_executor_args(args)
+    out = check_folder(args.out, "--out")
+    from ..sim.sweep import ChunkStore
+
+    done = ChunkStore(out, sc, design).open()  # another sweep's folder: refused before any work
+    executor = make_executor_from_args(args)
+    n_chunks = len(design.chunks())
+    try:
+        if done:
+            print(f"resuming: {len(done)} of {n_chunks} chunks already in {out}", file=sys.stderr)
+        res = run_sweep(sc, design, executor, out, rate_progress())
+    except KeyboardInterrupt:
+        executor.close()
+        STATUS.end()
+        kept = ChunkStore(out, sc, design).open()
+        print(f"kept {len(kept)} of {n_chunks} chunks in {out}: run the same command to resume", file=sys.stderr)
+        raise
+    finally:
+        executor.close()
+    STATUS.end()
+    files = dict(sweep_files(res, sc))
+    if not design.translations and not design.rotations:
+        files.update(_basin_files(res, sc, args.bins))
+    write_files([(out / name, content) for name, content in files.items()], "--out")
+    summary = res.summary()
+    if args.json:
+        print(json.dumps(json_safe({"success_rate": summary, "runs": design.runs, "out": str(out)}), allow_nan=False))
+    else:
+        per = len(design.seeds) * design.samples
+        for k, v in summary.items():
+            print(f"{k:32} success {v * 100:5.1f}% of {per}")
+        print(f"{design.runs} runs on {executor.name}; wrote {out}/{', '.join(files)}")
+    return 0
+
+
+def _basin_files(res: Any, sc: Any, bins: int) -> dict[str, Any]:
+    """The basin tables and figures of a sweep of random starts."""
+    from ..imaging.basin_figures import basin_figure_files
+    from ..sim.basin import basin_files, basin_from_sweep
+
+    basin = basin_from_sweep(res, bins)
+    files: dict[str, Any] = dict(basin_files(basin, sc))
+    files.update(basin_figure_files(basin))
+    return files

@@ -1,0 +1,232 @@
+"""Where the chunks of a sweep run: one thin interface, :class:`Executor` (a map over chunks whose
+results come back as they finish), and three engines behind it.
+
+* :class:`InlineExecutor`: this process (1 worker, nothing started).
+* :class:`LocalExecutor`: N local processes (``concurrent.futures.ProcessPoolExecutor``, forkserver
+  context, spawn where there is none; embedded, no setup). A worker that dies (killed, out of
+  memory, ``os._exit``) breaks the pool: it is started again and the chunks that were in flight are
+  submitted again, each at most :data:`RETRIES` times.
+* :class:`DaskExecutor`: a Dask cluster (the optional extra ``[cluster]``: ``dask`` and
+  ``distributed``), a ``LocalCluster`` started here or an existing scheduler at ``tcp://HOST:PORT``.
+  Dask re-runs the chunks of a worker that died (its nanny starts a new one) and retries a failed
+  chunk :data:`RETRIES` times.
+
+Another engine (e.g. Ray) needs only ``map_unordered`` and ``close``. The results do not depend on
+the engine: a chunk's runs are seeded from the sweep seed and their indices (:mod:`.sweep`).
+Workers ignore SIGINT: Ctrl-C reaches the parent only, which stops the engine (:meth:`close`).
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import re
+import signal
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+from ..errors import ParaservoError
+
+log = logging.getLogger("paraservo_viz")
+#: Times a chunk is run again after its worker died (local pool) or it failed (Dask).
+RETRIES = 3
+#: ``tcp://HOST:PORT`` (or tls://) of a Dask scheduler.
+DASK_ADDRESS = re.compile(r"^(tcp|tls)://[A-Za-z0-9_.\-]+:\d{1,5}$|^(tcp|tls)://\[[0-9A-Fa-f:]+\]:\d{1,5}$")
+#: One BLAS thread per worker process, as Dask's workers: a worker is one core's share, and the
+#: batch's many tiny matrix products only lose when BLAS threads compete with the other workers
+#: (2 workers on 2 cores: 1.04x the speed of one with OpenBLAS's default threads, 1.96x with one).
+SINGLE_THREADED = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+#: Seconds to wait for a Dask scheduler before giving up.
+CONNECT_TIMEOUT_S = 5.0
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class Executor(Protocol):
+    """A map over chunks: ``map_unordered(fn, tasks)`` yields ``(position in tasks, fn(task))`` as
+    each finishes; ``close()`` stops what is still running (also after Ctrl-C)."""
+
+    workers: int
+    name: str
+
+    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]: ...
+
+    def close(self) -> None: ...
+
+
+class InlineExecutor:
+    """Every chunk in this process, in order."""
+
+    workers = 1
+    name = "1 process (inline)"
+
+    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        for i, task in enumerate(tasks):
+            yield i, fn(task)
+
+    def close(self) -> None:
+        pass
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _context() -> Any:
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+class LocalExecutor:
+    """``workers`` local processes; at most 2 chunks per worker in flight (bounded memory)."""
+
+    def __init__(self, workers: int, retries: int = RETRIES) -> None:
+        if workers < 1:
+            raise ParaservoError(f"--workers must be >= 1, got {workers}")
+        self.workers = workers
+        self.retries = retries
+        self.name = f"{workers} local process{'es' if workers > 1 else ''}"
+        self.restarts = 0
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        for name in SINGLE_THREADED:  # read by the workers' BLAS when numpy loads (the user's value wins)
+            os.environ.setdefault(name, "1")
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=_context(), initializer=_ignore_sigint)
+
+    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        queue = list(range(len(tasks)))[::-1]  # next task at the end
+        attempts = [0] * len(tasks)
+        running: dict[Future, int] = {}
+        self._pool = self._pool or self._new_pool()
+        while queue or running:
+            while queue and len(running) < 2 * self.workers:
+                i = queue.pop()
+                running[self._pool.submit(fn, tasks[i])] = i
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            broken = []
+            for f in done:
+                i = running.pop(f)
+                try:
+                    result = f.result()
+                except BrokenProcessPool:
+                    broken.append(i)
+                    continue
+                yield i, result
+            if broken:  # a worker died: every chunk in flight is lost with the pool
+                lost = broken + list(running.values())
+                running.clear()
+                self._kill()
+                self.restarts += 1
+                for i in lost:
+                    attempts[i] += 1
+                    if attempts[i] > self.retries:
+                        raise ParaservoError(f"chunk {i}: its worker died {attempts[i]} times; giving up")
+                log.warning("a worker died: chunks %s run again", sorted(lost))
+                queue.extend(sorted(lost, reverse=True))
+                self._pool = self._new_pool()
+
+    def _kill(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        # the pool's processes: stopped now rather than after their current chunk
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            if p.is_alive():
+                p.terminate()
+        for p in processes:
+            p.join(timeout=5)
+
+    def close(self) -> None:
+        self._kill()
+
+
+def dask_modules() -> Any:
+    """``distributed``, or :class:`ParaservoError` (one line) when the optional extra is missing."""
+    try:
+        import dask  # noqa: F401
+        import distributed
+    except ImportError:
+        raise ParaservoError(
+            "--dask: needs the optional packages dask and distributed: pip install 'paraservo-viz[cluster]'"
+        ) from None
+    return distributed
+
+
+def check_dask_address(address: str) -> None:
+    """``local`` or ``tcp://HOST:PORT``, else :class:`ParaservoError` naming what was typed."""
+    if address != "local" and not DASK_ADDRESS.match(address):
+        raise ParaservoError(f"--dask {address!r}: expected 'local' or a scheduler address tcp://HOST:8786")
+
+
+class DaskExecutor:
+    """Chunks on a Dask cluster: ``address`` ``local`` (a ``LocalCluster`` of ``workers`` processes,
+    one thread each, stopped by :meth:`close`) or a scheduler's ``tcp://HOST:PORT``."""
+
+    def __init__(self, address: str = "local", workers: int | None = None, retries: int = RETRIES) -> None:
+        check_dask_address(address)
+        distributed = dask_modules()
+        self.retries = retries
+        self._cluster = None
+        if address == "local":
+            n = workers or available_cores()
+            self._cluster = distributed.LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            self._client = distributed.Client(self._cluster)
+            self.name = f"Dask LocalCluster of {n} workers"
+        else:
+            try:
+                self._client = distributed.Client(address, timeout=CONNECT_TIMEOUT_S)
+            except (OSError, TimeoutError) as exc:
+                raise ParaservoError(
+                    f"--dask {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s ({exc})"
+                ) from None
+            self.name = f"Dask cluster at {address}"
+        self._as_completed = distributed.as_completed
+        self.workers = max(1, sum(w.get("nthreads", 1) for w in self._client.scheduler_info()["workers"].values()))
+
+    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        futures = self._client.map(fn, list(tasks), retries=self.retries, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for f in self._as_completed(futures):
+                result = f.result()
+                i = index[f.key]
+                f.release()
+                yield i, result
+        finally:
+            for f in futures:
+                if not f.done():
+                    f.cancel()
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(workers: int | None = None, dask: str | None = None) -> Executor:
+    """The engine the options ask for: ``dask`` (``local`` or an address) or ``workers`` local
+    processes (default: every core; 1: this process)."""
+    if dask is not None:
+        return DaskExecutor(dask, workers)
+    n = available_cores() if workers is None else workers
+    if n < 1:
+        raise ParaservoError(f"--workers must be >= 1, got {n}")
+    return InlineExecutor() if n == 1 else LocalExecutor(n)

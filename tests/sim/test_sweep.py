@@ -1,0 +1,221 @@
+"""The sweep engine (issue 14): the same bits on every executor and chunk size, resume, a dead
+worker's chunk run again, and the one-line refusals of the sweep and basin commands."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from paraservo_viz.errors import ParaservoError
+from paraservo_viz.sim.executors import DaskExecutor, LocalExecutor
+from paraservo_viz.sim.sweep import MANIFEST, SweepDesign, run_sweep
+
+DESIGN = SweepDesign(samples=9, cameras=("omni", "perspective"), noises=(0.0, 1.0), steps=40, chunk=4)
+
+
+def _same(a, b):
+    assert a.table.keys() == b.table.keys()
+    for k in a.table:
+        assert np.array_equal(a.table[k], b.table[k], equal_nan=a.table[k].dtype.kind == "f"), k
+
+
+@pytest.fixture(scope="module")
+def reference(paper):
+    return run_sweep(paper, DESIGN)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    from paraservo_viz import Scenario
+
+    return Scenario.paper()
+
+
+def test_runs_are_independent_of_the_chunk_size(paper, reference):
+    for chunk in (1, 5, 1000):
+        _same(reference, run_sweep(paper, SweepDesign(**{**DESIGN.to_dict(), "chunk": chunk})))
+    t = reference.table
+    assert len(t["run"]) == DESIGN.runs == 36
+    assert set(t["camera"]) == {"omni", "perspective"} and set(t["noise_px"]) == {0.0, 1.0}
+    # the same starts for every point; noisy and noise-free runs differ
+    assert np.array_equal(t["translation_m"][:9], t["translation_m"][27:])
+    assert not np.array_equal(t["final_error_norm"][:9], t["final_error_norm"][9:18])
+
+
+def test_chunks_above_and_below_the_fast_step_agree(paper):
+    """40 runs in one chunk take the batch's fast step (>= FAST_MIN running), in chunks of 6 the
+    composed path: the same bits."""
+    one = SweepDesign(samples=40, modes=("current", "mean"), steps=30, chunk=40)
+    _same(run_sweep(paper, one), run_sweep(paper, SweepDesign(**{**one.to_dict(), "chunk": 6})))
+
+
+def test_a_run_is_the_single_batch_run_of_its_start(paper, reference):
+    """Row i: simulate_batch from the start drawn for (seed, sample), with its noise seed."""
+    from paraservo_viz.sensors import camera_sensor
+    from paraservo_viz.sim.batch import displaced_poses, simulate_batch
+    from paraservo_viz.sim.sweep import point_scenario, sample_draws
+
+    t = reference.table
+    i = 9 + 4  # point 1 (omni, 1 px noise), sample 4
+    d = sample_draws(0, 4, 5)
+    sc = point_scenario(paper, DESIGN.points[1], DESIGN.steps)
+    pose = displaced_poses(sc.desired_pose, d["dir_t"] * t["translation_m"][i], d["dir_r"] * t["rotation_rad"][i])
+    res = simulate_batch(sc, pose, camera_sensor("omni", sc.camera), seeds=d["noise_seed"])
+    assert res.error_norm[0] == t["final_error_norm"][i] and res.steps[0] == t["steps"][i]
+
+
+def test_two_local_workers_give_the_same_bits(paper, reference):
+    ex = LocalExecutor(2)
+    try:
+        _same(reference, run_sweep(paper, SweepDesign(**{**DESIGN.to_dict(), "chunk": 3}), ex))
+    finally:
+        ex.close()
+
+
+def test_dask_local_cluster_gives_the_same_bits(paper, reference):
+    pytest.importorskip("distributed")
+    ex = DaskExecutor("local", 2)
+    try:
+        _same(reference, run_sweep(paper, DESIGN, ex))
+    finally:
+        ex.close()
+
+
+def test_resume_skips_the_chunks_done(paper, reference, tmp_path):
+    class Interrupt:
+        """Runs chunks in this process and raises KeyboardInterrupt after ``after`` of them."""
+
+        workers, name = 1, "test"
+
+        def __init__(self, after):
+            self.after, self.calls = after, 0
+
+        def map_unordered(self, fn, tasks):
+            for i, task in enumerate(tasks):
+                if self.calls == self.after:
+                    raise KeyboardInterrupt
+                self.calls += 1
+                yield i, fn(task)
+
+        def close(self):
+            pass
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(paper, DESIGN, Interrupt(3), tmp_path)
+    meta = json.loads((tmp_path / MANIFEST).read_text())
+    assert meta["done"] == [0, 1, 2] and not meta["complete"]
+    assert len(list((tmp_path / "chunks").iterdir())) == 3
+    again = Interrupt(100)
+    _same(reference, run_sweep(paper, DESIGN, again, tmp_path))
+    assert again.calls == len(DESIGN.chunks()) - 3
+    assert json.loads((tmp_path / MANIFEST).read_text())["complete"]
+    with pytest.raises(ParaservoError, match="other options"):
+        run_sweep(paper, SweepDesign(**{**DESIGN.to_dict(), "steps": 41}), None, tmp_path)
+
+
+def die_once(task):
+    """os._exit()s the worker the first time it sees task 2 (a marker file remembers)."""
+    value, marker = task
+    if value == 2 and not os.path.exists(marker):
+        Path(marker).write_text("died")
+        os._exit(1)
+    return value * value
+
+
+def test_a_dead_workers_chunk_is_run_again(tmp_path):
+    marker = str(tmp_path / "marker")
+    ex = LocalExecutor(2)
+    try:
+        got = dict(ex.map_unordered(die_once, [(v, marker) for v in range(6)]))
+    finally:
+        ex.close()
+    assert got == {v: v * v for v in range(6)}
+    assert ex.restarts >= 1 and Path(marker).exists()
+
+
+def _cli(*args, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", "paraservo_viz", *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["sweep", "--workers", "0"], "--workers"),
+        (["sweep", "--dask", "nowhere"], "--dask 'nowhere'"),
+        (["sweep", "--gain", "1,x"], "--gain"),
+        (["sweep", "--camera", "fisheye"], "--camera"),
+        (["sweep", "--chunk", "0"], "--chunk"),
+        (["basin", "--workers", "-2"], "--workers"),
+        (["basin", "--dask", "http://x:1"], "--dask"),
+    ],
+)
+def test_bad_sweep_options_exit_2_with_one_line(args, says, tmp_path):
+    r = _cli(*args, "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if not ln.startswith("note:")]
+    assert len(lines) == 1 and says in lines[0], r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreachable_scheduler_is_one_line(tmp_path):
+    pytest.importorskip("distributed")
+    r = _cli("sweep", "--dask", "tcp://127.0.0.1:9", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "no Dask scheduler" in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_sweep_command_resumes_and_refuses_other_options(tmp_path):
+    out = tmp_path / "s"
+    args = ("sweep", "--samples", "4", "--steps", "30", "--chunk", "2", "--workers", "1", "--out", str(out))
+    r = _cli(*args, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    for name in ("sweep_runs.csv", "sweep_runs.npz", "sweep.meta.json", "basin_heatmap.png", MANIFEST):
+        assert (out / name).exists(), name
+    r = _cli(*args, cwd=tmp_path)
+    assert r.returncode == 0 and "resuming: 2 of 2 chunks" in r.stderr
+    r = _cli(*args[:-2], "--noise", "1", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 2 and "other options" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "s"
+    args = ["sweep", "--samples", "400", "--steps", "400", "--chunk", "40", "--workers", "2", "--out", str(out)]
+    p = subprocess.Popen(
+        [sys.executable, "-m", "paraservo_viz", *args], stderr=subprocess.PIPE, text=True, cwd=tmp_path
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if json.loads((out / MANIFEST).read_text())["done"]:
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "kept" in err and err.strip().endswith("interrupted"), err
+    meta = json.loads((out / MANIFEST).read_text())
+    assert 1 <= len(meta["done"]) < 10 and not meta["complete"]
+    for i in meta["done"]:  # every chunk listed is there and complete
+        with np.load(out / "chunks" / f"c{i:06d}.npz") as z:
+            assert len(z["steps"]) == 40
+    r = _cli(*args[:-4], "--workers", "1", "--out", str(out), cwd=tmp_path)  # resume on another executor
+    assert r.returncode == 0 and f"resuming: {len(meta['done'])} of 10 chunks" in r.stderr, r.stderr
+
+
+def test_missing_dask_is_one_clear_line(monkeypatch):
+    from paraservo_viz.sim.executors import make_executor
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if the [cluster] extra were not installed
+    with pytest.raises(ParaservoError, match=r"pip install 'paraservo-viz\[cluster\]'"):
+        make_executor(dask="local")
