@@ -400,7 +400,8 @@ def test_basin_files_carry_units_and_settings(tmp_path):
     r = cli("basin", "--samples", "6", "--bins", "2", "--steps", "300", "--seed", "2", "--fov", "90", "--out", str(out))
     assert r.returncode == 0, r.stderr
     assert sorted(os.listdir(out)) == sorted(
-        ["basin.meta.json", "basin_samples.csv", "basin_rates.csv", "basin_heatmap.png", "basin_rates.png"]
+        ["basin.meta.json", "basin_samples.csv", "basin_rates.csv"]
+        + [f"basin_{name}.{ext}" for name in ("heatmap", "rates") for ext in ("png", "pdf")]
     )
     meta = json.loads((out / "basin.meta.json").read_text())
     cfg = meta["config"]

@@ -6,7 +6,7 @@
 * :mod:`.image_features`, :mod:`.image_sensor`: features measured from the rendered image, and
   :func:`make_sensor`, the one factory of a scenario's sensor;
 * :mod:`.figures`, :mod:`.basin_figures`, :mod:`.omni_figure`: publication figures (matplotlib);
-  :mod:`.charts`: basin charts drawn with OpenCV; :mod:`.mesh`: the mirror and camera meshes of
+  :mod:`.mesh`: the mirror and camera meshes of
   the 3D view (trimesh).
 
 May import: numpy, OpenCV, trimesh, matplotlib, and every layer below (core, sensors, control,

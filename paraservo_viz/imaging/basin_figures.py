@@ -17,7 +17,7 @@ from matplotlib.ticker import MaxNLocator, PercentFormatter
 
 from ..core.kernels import FloatArray
 from ..sim.basin import BasinResult
-from .figures import RC, freeze_layout, note_below
+from .figures import RC, figure_bytes, freeze_layout, note_below
 
 #: z of the two-sided 95 % normal quantile, for the Wilson intervals.
 Z95 = 1.959963984540054
@@ -152,3 +152,10 @@ def rate_curves(result: BasinResult) -> Figure:
             f"success rate per bin ({cfg.samples} starts, {cfg.bins} bins; bands: 95 % Wilson intervals)", fontsize=9.0
         )
     return freeze_layout(fig)
+
+
+def basin_figure_files(result: BasinResult, dpi: int | None = None) -> dict[str, bytes]:
+    """The figures ``basin`` and ``sweep`` write: ``basin_heatmap`` and ``basin_rates``, each as
+    PNG (``dpi``) and PDF."""
+    figures = {"basin_heatmap": heatmaps(result), "basin_rates": rate_curves(result)}
+    return {f"{name}.{fmt}": figure_bytes(fig, fmt, dpi) for name, fig in figures.items() for fmt in ("png", "pdf")}

@@ -247,13 +247,26 @@ def figure_format(path: str | Path) -> str:
     return ext
 
 
+def figure_rgb(fig: Figure, dpi: int = 100) -> np.ndarray:
+    """The figure as an (H, W, 3) uint8 RGB image (for a GUI image), drawn by Agg at ``dpi``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    with mpl.rc_context(RC):
+        fig.set_dpi(dpi)
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
 def pdf_pages(figures: Sequence[Figure]) -> bytes:
     """Several figures as one PDF, a page each, deterministic (no dates)."""
     from matplotlib.backends.backend_pdf import PdfPages
 
     buf = io.BytesIO()
-    with mpl.rc_context(RC), PdfPages(buf, metadata={"CreationDate": None, "ModDate": None, "Producer": None,
-                                                     "Creator": None}) as pdf:
+    with (
+        mpl.rc_context(RC),
+        PdfPages(buf, metadata={"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}) as pdf,
+    ):
         for fig in figures:
             pdf.savefig(fig)
     return buf.getvalue()

@@ -92,7 +92,7 @@ def test_desired_rotation_over_pi_is_refused(app, ui, recorded):
 
 def test_malformed_upload_is_refused(app, ui, recorded):
     ui.expand_folder("Scenario and export", "Download trajectory")
-    upload = ui.page.locator("input[type=file]")
+    upload = ui.page.locator("input[type=file][accept='application/json']")
     upload.set_input_files(
         files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b'{"version": 1, "lines": [ oops'}]
     )

@@ -7,14 +7,13 @@ bytes of the GUI images fetched from their blob: URLs inside the page).
 
 from __future__ import annotations
 
-import base64
 import os
 import re
 import time
 
-import cv2
 import numpy as np
 import pytest
+from pages import gui_image, mean_diff, shown_image
 
 from paraservo_viz.sensors import OmniLineSensor
 from paraservo_viz.sensors.perspective import PerspectiveLineSensor, image_segment
@@ -47,32 +46,10 @@ def omni_again(app):
 
 
 # ---- page helpers -----------------------------------------------------------------------------
-_FETCH_B64 = """async (img) => {
-  const u = new Uint8Array(await (await fetch(img.src)).arrayBuffer());
-  let s = ''; for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode.apply(null, u.subarray(i, i + 0x8000));
-  return [img.src, btoa(s)];
-}"""
-
-
-def gui_image(ui, label: str):
-    """The <img> of the GUI image labelled ``label`` (its container's text is the label)."""
-    return ui.page.locator(f"xpath=//img[starts-with(@src, 'blob:')][normalize-space(../..)='{label}']")
 
 
 def blob_images(ui) -> int:
     return ui.page.locator("img[src^='blob:']").count()
-
-
-def shown_image(ui, label: str) -> tuple[str, np.ndarray]:
-    """(src, RGB pixels) of the image the page shows under ``label``: the bytes of its blob: URL,
-    fetched inside the page and decoded here."""
-    src, b64 = gui_image(ui, label).evaluate(_FETCH_B64)
-    bgr = cv2.imdecode(np.frombuffer(base64.b64decode(b64), np.uint8), cv2.IMREAD_COLOR)
-    return src, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-
-
-def mean_diff(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.abs(a.astype(int) - b.astype(int)).mean()) if a.shape == b.shape else float("inf")
 
 
 def banner(img: np.ndarray) -> float:

@@ -117,7 +117,7 @@ def test_uploaded_gain_beyond_the_slider_is_shown_and_kept(app, ui):
 
     fast = Scenario.paper().replace(control=ControlLaw(gain=12.0), name="fast")
     ui.expand_folder("Scenario and export", "Download trajectory")
-    ui.page.locator("input[type=file]").set_input_files(
+    ui.page.locator("input[type=file][accept='application/json']").set_input_files(
         files=[{"name": "fast.json", "mimeType": "application/json", "buffer": fast.to_json().encode()}]
     )
     ui.wait(lambda: app.session.scenario.name == "fast", what="the upload to load")

@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from conftest import SCENE_HZ
+from pages import SCENE_HZ
 
 from paraservo_viz.app.display import IMAGE_LAYOUTS, NO_GPU_SCENE_HZ
 

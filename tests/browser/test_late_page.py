@@ -16,7 +16,7 @@ import re
 
 import cv2
 import numpy as np
-from test_compare import mean_diff, shown_image
+from pages import mean_diff, shown_image
 
 from paraservo_viz.core.se3 import inverse
 

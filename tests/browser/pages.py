@@ -1,0 +1,258 @@
+"""Helpers of the browser tests (not fixtures): Chromium settings, the page wrapper :class:`Ui`,
+waiting, colour conversion and image reading. The fixtures are in ``conftest.py``; tests import
+helpers from here (``from pages import ...``), never from a conftest module."""
+
+from __future__ import annotations
+
+import base64
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from playwright.sync_api import Browser, Locator, Page
+
+from paraservo_viz.app import ServoApp
+from paraservo_viz.sim.scenario import Scenario
+
+CHROMIUM = os.environ.get("PARASERVO_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+]
+VIEWPORT = {"width": 1280, "height": 800}
+SCENE_HZ = 1.0
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "browser"
+
+
+def wait_for(pred: Callable[[], Any], timeout: float = 10.0, what: str = "condition", interval: float = 0.02) -> Any:
+    """Poll ``pred`` until it returns something truthy (returned) or fail after ``timeout`` s."""
+    t0 = time.monotonic()
+    while True:
+        value = pred()
+        if value:
+            return value
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"timed out after {timeout:.1f} s waiting for {what} (last value: {value!r})")
+        time.sleep(interval)
+
+
+# ---- colours as the 3D view shows them ------------------------------------------------------
+_ACES_IN = np.array([[0.59719, 0.35458, 0.04823], [0.07600, 0.90834, 0.01566], [0.02840, 0.13383, 0.83777]])
+_ACES_OUT = np.array([[1.60475, -0.53108, -0.07367], [-0.10208, 1.10813, -0.00605], [-0.00327, -0.07276, 1.07602]])
+
+
+def displayed_rgb(rgb: Any) -> np.ndarray:
+    """The on-screen colour of an (unlit) sRGB colour in viser's 3D view.
+
+    viser's canvas is react-three-fiber's default: colours are linearised, tone mapped with
+    three.js' ACES filmic curve (exposure 1) and written as sRGB. This is three.js'
+    ``ACESFilmicToneMapping`` in numpy; it reproduces the rendered pixels within 1 level.
+    """
+    c = np.asarray(rgb, dtype=float) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    v = (lin / 0.6) @ _ACES_IN.T
+    v = (v * (v + 0.0245786) - 0.000090537) / (v * (0.983729 * v + 0.4329510) + 0.238081)
+    v = np.clip(v @ _ACES_OUT.T, 0.0, 1.0)
+    s = np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)
+    return np.round(255.0 * s).astype(int)
+
+
+# ---- page helpers -----------------------------------------------------------------------------
+_START_SRC_LOG = """() => {
+  const seen = new Set();
+  const record = () => { for (const img of document.querySelectorAll("img[src^='blob:']")) seen.add(img.src); };
+  if (window.__srcObserver) window.__srcObserver.disconnect();
+  window.__srcObserver = new MutationObserver(record);
+  window.__srcObserver.observe(document.body, {subtree: true, childList: true, attributes: true, attributeFilter: ["src"]});
+  record();
+  window.__srcSeen = seen;
+  window.__srcT0 = performance.now();
+}"""
+_READ_SRC_LOG = "() => { window.__srcObserver.disconnect(); return [window.__srcSeen.size - 1, (performance.now() - window.__srcT0) / 1000]; }"
+
+_PROJECT = """([name, local]) => {
+  const m = window.__viserMutable, cam = m.camera, node = m.nodeRefFromName[name];
+  const v = new cam.position.constructor(local[0], local[1], local[2]);
+  node.localToWorld(v); v.project(cam);
+  const r = m.canvas.getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
+
+# The "Software WebGL rendering detected" toast (SwiftShader) covers the top-left of the canvas;
+# it appears ~1.5 s after connecting. Close it (its own close button) as soon as it shows.
+_CLOSE_SOFTWARE_GL_TOAST = """
+new MutationObserver(() => {
+  for (const n of document.querySelectorAll('.mantine-Notification-root')) {
+    const b = n.querySelector('button');
+    if (b && !b.dataset.autoClosed && n.textContent.includes('Software WebGL')) { b.dataset.autoClosed = '1'; b.click(); }
+  }
+}).observe(document, {subtree: true, childList: true});
+"""
+
+_TWO_FRAMES = "() => new Promise(r => { window.__viserMutable.requestRender(); requestAnimationFrame(() => requestAnimationFrame(() => requestAnimationFrame(r))); })"
+
+
+class Ui:
+    """One connected page and the selectors that work with viser 1.1.1."""
+
+    def __init__(self, page: Page, app: ServoApp, client_id: int, name: str) -> None:
+        self.page = page
+        self.app = app
+        self.client_id = client_id
+        self.name = name
+
+    # -- locators
+    def button(self, label: str) -> Locator:
+        return self.page.get_by_role("button", name=label, exact=True)
+
+    def row_inputs(self, label: str) -> Locator:
+        """The <input>s of a GUI row (a vector3 has 3; a slider has its number box)."""
+        return self.page.locator(f"xpath=//label[normalize-space()='{label}']/ancestor::div[2]//input")
+
+    def slider_thumb(self, label: str) -> Locator:
+        return self.page.locator(f"xpath=//label[normalize-space()='{label}']/ancestor::div[2]//*[@role='slider']")
+
+    def notification(self, title: str, text: str | None = None) -> Locator:
+        loc = self.page.locator(".mantine-Notification-root").filter(has_text=title)
+        return loc.filter(has_text=text) if text else loc
+
+    def expand_folder(self, label: str, then_visible: str) -> None:
+        if not self.button(then_visible).is_visible():
+            self.page.get_by_text(label, exact=True).click()
+        self.button(then_visible).wait_for(state="visible")
+
+    def select(self, dropdown: str, option: str) -> None:
+        self.page.get_by_role("combobox", name=dropdown, exact=True).click()
+        self.page.get_by_role("option", name=option, exact=True).click()
+
+    # -- reading the page
+    def status_step(self) -> int | None:
+        """The step counter of the status markdown as the page shows it."""
+        m = self.page.evaluate(
+            r"() => document.body.innerText.match(/(running|paused)\*{0,2} \(x[\d.]+\) - step (\d+), t = /)"
+        )
+        return int(m[2]) if m else None
+
+    def status_text(self) -> str:
+        """The whole status markdown (all its lines) as the page shows it."""
+        return self.page.evaluate(r"""() => { const re = /(running|paused)\*{0,2} \(x[\d.]+\) - step \d+, t = /;
+            const p = [...document.querySelectorAll('p')].find(e => re.test(e.innerText));
+            return p ? p.innerText.trim() : ''; }""")
+
+    def image_src(self) -> str | None:
+        return self.page.evaluate(
+            "() => { const i = document.querySelector(\"img[src^='blob:']\"); return i ? i.src : null; }"
+        )
+
+    def start_counting_images(self) -> None:
+        """Start logging the distinct blob: srcs of the omni image (every change, via a MutationObserver)."""
+        self.page.evaluate(_START_SRC_LOG)
+
+    def counted_images(self) -> tuple[int, float]:
+        """(distinct new image srcs, seconds) since :meth:`start_counting_images` (page clock)."""
+        n, dt = self.page.evaluate(_READ_SRC_LOG)
+        return int(n), float(dt)
+
+    def project(self, node: str, local: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[float, float]:
+        """Page coordinates of a point given in a scene node's local frame."""
+        x, y = self.page.evaluate(_PROJECT, [node, list(local)])
+        return float(x), float(y)
+
+    def rendered(self) -> None:
+        """Ask the 3D view for a render and wait until frames have been drawn."""
+        self.page.evaluate(_TWO_FRAMES)
+
+    def canvas_rgb(self) -> np.ndarray:
+        """Screenshot of the page (RGB uint8); the 3D canvas fills the whole viewport."""
+        self.dismiss_toasts()
+        img = cv2.imdecode(np.frombuffer(self.page.screenshot(), np.uint8), cv2.IMREAD_COLOR)
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+    def panel_left(self) -> float:
+        """x of the control panel's left edge (the canvas is visible left of it)."""
+        box = self.page.get_by_text("Connected", exact=True).bounding_box()
+        assert box is not None
+        return box["x"] - 40.0
+
+    # -- actions
+    def dismiss_toasts(self) -> None:
+        """Wait until the Software-WebGL toast (closed automatically, see connect()) is gone."""
+        self.page.locator('.mantine-Notification-root:has-text("Software WebGL")').first.wait_for(state="detached")
+
+    def shot(self, name: str) -> Path:
+        """Save a screenshot for the reviewer (test-artifacts/browser/NAME.png)."""
+        self.dismiss_toasts()
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        path = ARTIFACTS / f"{name}.png"
+        self.page.screenshot(path=str(path))
+        return path
+
+    def artifact(self, name: str) -> Path:
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        return ARTIFACTS / name
+
+    @staticmethod
+    def wait(pred: Callable[[], Any], timeout: float = 10.0, what: str = "condition") -> Any:
+        return wait_for(pred, timeout=timeout, what=what)
+
+    displayed_rgb = staticmethod(displayed_rgb)
+
+
+def restore(app: ServoApp) -> None:
+    """Back to the app's start state: paper scenario, paused at step 0, empty recording, x1."""
+    app.session.pause()
+    app._load(Scenario.paper())  # the same path as "Load preset": session, 3D scene and controls
+    app.session.set_speed(1.0)
+    app.speed.value = 1.0  # server-side .value runs callbacks with client=None: ignored by the app
+    app.export_format.value = "csv"
+    app.last_error = None
+    assert app.session.state().k == 0 and app.session.state().recorded == 0
+
+
+def connect(browser: Browser, app: ServoApp, name: str) -> tuple[Ui, Any]:
+    """Open a page in a new context and wait until the server has registered its client."""
+    before = set(app.server.get_clients())
+    ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
+    page = ctx.new_page()
+    page.set_default_timeout(15_000)
+    page.goto(app.url)
+    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=30, what="the page's viser client")
+    ui = Ui(page, app, next(iter(new)), name)
+    page.wait_for_selector("img[src^='blob:']", state="attached")  # the omni image is there
+    return ui, ctx
+
+
+def gui_image(ui, label: str):
+    """The <img> of the GUI image labelled ``label`` (its container's text is the label)."""
+    return ui.page.locator(f"xpath=//img[starts-with(@src, 'blob:')][normalize-space(../..)='{label}']")
+
+
+def shown_image(ui, label: str) -> tuple[str, np.ndarray]:
+    """(src, RGB pixels) of the image the page shows under ``label``: the bytes of its blob: URL,
+    fetched inside the page and decoded here."""
+    src, b64 = gui_image(ui, label).evaluate(_FETCH_B64)
+    bgr = cv2.imdecode(np.frombuffer(base64.b64decode(b64), np.uint8), cv2.IMREAD_COLOR)
+    return src, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def mean_diff(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a.astype(int) - b.astype(int)).mean()) if a.shape == b.shape else float("inf")
+
+
+_FETCH_B64 = """async (img) => {
+  const u = new Uint8Array(await (await fetch(img.src)).arrayBuffer());
+  let s = ''; for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode.apply(null, u.subarray(i, i + 0x8000));
+  return [img.src, btoa(s)];
+}"""
