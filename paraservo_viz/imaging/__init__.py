@@ -13,6 +13,6 @@ May import: numpy, OpenCV, trimesh, matplotlib, and every layer below (core, sen
 sim). No viser.
 """
 
-from .image_sensor import ImageLineSensor, make_sensor, sensor_like
+from .image_sensor import ImageLineSensor, ImageUnifiedLineSensor, make_sensor, sensor_like
 
-__all__ = ["ImageLineSensor", "make_sensor", "sensor_like"]
+__all__ = ["ImageLineSensor", "ImageUnifiedLineSensor", "make_sensor", "sensor_like"]

@@ -15,12 +15,18 @@ each line i, with a predicted normal ``n_i`` giving the search region:
    minimal samples of 2 rays (``n = d_1 x d_2``, plus the prediction as one hypothesis), scored
    by the weighted count of pixels within ``inlier_px`` of the hypothesis' conic; then weighted
    least squares on the inliers (the scatter-matrix fit of ``sensors.noise.fit_line_normals``),
-   inliers re-selected and refit ``refits`` times. The weights ``alpha * g^2``, with
-   ``g = f a_p / (1 + d_z)`` [px/rad] the scale of eq. (3), make the least squares minimise the
-   distance to the conic in pixels (see :func:`conic_distance_px`) rather than the algebraic
-   residual.
-4. **Features** ``s = (n_x, n_y)/(a_p n_z)`` of the fitted normal (eq. 17), oriented like the
-   prediction.
+   inliers re-selected and refit ``refits`` times. The weights ``alpha * g^2``, with g [px/rad]
+   the pixels per radian of angle off the line's great circle (:func:`conic_distance_px`), make the
+   least squares minimise the distance to the conic in pixels rather than the algebraic residual.
+4. **Features** of the fitted normal, oriented like the prediction: ``s = (n_x, n_y)/(a_p n_z)``
+   (eq. 17) for the paper's camera, the sensor's own (``features``) for a unified camera.
+
+Any central camera (issue 12): the paper's :class:`ParaCatadioptricCamera` or a
+:class:`~paraservo_viz.core.unified.UnifiedCamera` (any xi, with or without distortion). Only g
+depends on the model: the parabolic projection is conformal, ``g = f a_p / (1 + d_z)`` whatever the
+direction; the unified one is not (per radian, radial scale ``(1 + xi d_z)/(d_z + xi)^2``,
+tangential ``1/(d_z + xi)``), so g is taken across the line's image at each ray
+(:func:`normal_scale_px`) and depends on the normal too.
 
 Only the lines-only image is meant as input: overlays in line colours (conics, trails) or a grey
 background would be picked up as line pixels.
@@ -29,6 +35,7 @@ background would be picked up as line pixels.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -39,6 +46,8 @@ from ..core.camera import ParaCatadioptricCamera
 from ..core.features import line_features
 from ..core.kernels import FloatArray
 from ..core.se3 import cross
+from ..core.unified import CentralCamera, UnifiedCamera, distortion_jacobian
+from ..core.unified_features import unified_line_features
 from ..sensors import Measurement
 from .omni import render_lines_only
 from .style import LINES_ONLY_STYLE, RenderStyle, line_colors
@@ -66,29 +75,71 @@ class ExtractionConfig:
     min_pixels: int = 12
 
 
-def _scale_px(camera: ParaCatadioptricCamera, rays: FloatArray) -> FloatArray:
-    """Local scale ``g = f a_p / (1 + d_z)`` [px/rad] of eq. (3) at unit rays d (f = sqrt(fx fy))."""
-    f = float(np.sqrt(camera.K[0, 0] * camera.K[1, 1]))
-    return f * camera.a_p / np.maximum(1.0 + rays[..., 2], 1e-9)
+def _scale_px(camera: CentralCamera, rays: FloatArray, n: FloatArray | None = None) -> FloatArray:
+    """Pixels per radian g across the image of the great circle ``n . d = 0`` at unit rays d (P, 3):
+    the paper's camera ``g = f a_p / (1 + d_z)`` (eq. 3, conformal: n does not enter, f =
+    sqrt(fx fy)), (P,); a unified camera :func:`normal_scale_px` (n (3,) -> (P,), (N, 3) -> (N, P))."""
+    if isinstance(camera, ParaCatadioptricCamera):
+        f = float(np.sqrt(camera.K[0, 0] * camera.K[1, 1]))
+        return f * camera.a_p / np.maximum(1.0 + rays[..., 2], 1e-9)
+    if n is None:
+        raise ValueError("a unified camera's pixel scale depends on the line's normal n")
+    return normal_scale_px(camera, n, rays)
 
 
-def conic_distance_px(camera: ParaCatadioptricCamera, n: ArrayLike, rays: ArrayLike) -> FloatArray:
-    """Approximate pixel distance from the images of unit rays (P, 3) to the conic of each normal.
+def _pixel_velocity(camera: UnifiedCamera, rays: FloatArray, m: FloatArray, v: FloatArray) -> FloatArray:
+    """d u / d d along tangent vectors v (..., 3) at unit rays d [px/rad] (m the rays' normalised
+    points): ``dm = (v_xy - m v_z)/(d_z + xi)`` (|d| = 1 fixed), then the distortion's Jacobian, then K."""
+    dm = (v[..., :2] - m * v[..., 2:3]) / np.maximum(rays[..., 2:3] + camera.xi, 1e-12)
+    if camera.distorted:
+        dm = np.einsum("...ij,...j->...i", distortion_jacobian(m, camera.distortion), dm)
+    K = camera.K
+    return np.stack([K[0, 0] * dm[..., 0] + K[0, 1] * dm[..., 1], K[1, 1] * dm[..., 1]], axis=-1)
 
-    The ray's angle to the interpretation plane is ``asin(|n . d|)/|n|`` and eq. (3) maps angles
-    at d to pixels with scale ``g = f a_p / (1 + d_z)``: distance ~ g asin(|n . d|/|n|) (first
-    order in the distance; exact for a pixel-isotropic K). n (3,) or (N, 3) -> (P,) or (N, P).
+
+def normal_scale_px(camera: UnifiedCamera, n: ArrayLike, rays: ArrayLike) -> FloatArray:
+    """Pixels per radian across the image of the great circle ``n . d = 0`` at unit rays d (P, 3):
+    ``g = A / |J t|``, with t = unit(n x d) the circle's tangent, J the pixel Jacobian of the
+    projection on the sphere (:func:`_pixel_velocity`: K, distortion) and
+    ``A = fx fy det(J_dist) (1 + xi d_z)/(d_z + xi)^3`` its area scale [px^2/sr] (the product of
+    the radial ``(1 + xi d_z)/(d_z + xi)^2`` and tangential ``1/(d_z + xi)`` scales): an angle delta
+    off the circle moves the image by ``g delta`` px across the curve. n (3,) -> (P,), (N, 3) -> (N, P)."""
+    n = np.asarray(n, dtype=float)
+    d = np.asarray(rays, dtype=float)
+    if n.ndim == 2:
+        d = np.broadcast_to(d, (len(n),) + d.shape)
+        n = n[:, None, :]
+    xi = camera.xi
+    dz = d[..., 2]
+    den = np.maximum(dz + xi, 1e-12)
+    m = d[..., :2] / den[..., None]
+    area = camera.K[0, 0] * camera.K[1, 1] * (1.0 + xi * dz) / den**3
+    if camera.distorted:
+        J = distortion_jacobian(m, camera.distortion)
+        area = area * (J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0])
+    t = cross(np.broadcast_to(n, d.shape), d)
+    t = t / np.maximum(np.linalg.norm(t, axis=-1, keepdims=True), 1e-300)
+    speed = np.linalg.norm(_pixel_velocity(camera, d, m, t), axis=-1)
+    return np.abs(area) / np.maximum(speed, 1e-12)
+
+
+def conic_distance_px(camera: CentralCamera, n: ArrayLike, rays: ArrayLike) -> FloatArray:
+    """Approximate pixel distance from the images of unit rays (P, 3) to the image of each normal's
+    line: the ray's angle to the interpretation plane ``asin(|n . d|/|n|)`` times the pixels per
+    radian g across the line's image at d (:func:`_scale_px`; the paper's camera: eq. 3,
+    ``g = f a_p / (1 + d_z)``, exact for a pixel-isotropic K). First order in the distance.
+    n (3,) or (N, 3) -> (P,) or (N, P).
     """
     n = np.asarray(n, dtype=float)
     rays = np.asarray(rays, dtype=float)
     unit = n / np.linalg.norm(n, axis=-1, keepdims=True)
     c = np.abs(rays @ unit.T).T if unit.ndim == 2 else np.abs(rays @ unit)
-    return _scale_px(camera, rays) * np.arcsin(np.minimum(c, 1.0))
+    return _scale_px(camera, rays, unit) * np.arcsin(np.minimum(c, 1.0))
 
 
 def line_pixels(
     image: ArrayLike,
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     n_pred: ArrayLike,
     colors: ArrayLike | None = None,
     config: ExtractionConfig = ExtractionConfig(),
@@ -100,7 +151,8 @@ def line_pixels(
 @dataclass(frozen=True)
 class _LinePixels:
     """One line's pixels: centres uv (P, 2) [px], coverage alpha (P,), their unit rays d (P, 3)
-    (``camera.lift``) and the local scale g (P,) [px/rad] of eq. (3) at d (:func:`_scale_px`)."""
+    (``camera.lift``) and the scale g (P,) [px/rad] across the predicted line's image at d
+    (:func:`_scale_px`)."""
 
     uv: FloatArray
     alpha: FloatArray
@@ -110,7 +162,7 @@ class _LinePixels:
 
 def _line_pixels(
     image: ArrayLike,
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     n_pred: ArrayLike,
     colors: ArrayLike | None,
     config: ExtractionConfig,
@@ -134,7 +186,6 @@ def _line_pixels(
     pix = img.reshape(-1, 3)[xy[:, 1] * img.shape[1] + xy[:, 0]].astype(float)
     uv = xy.astype(float)
     rays = camera.lift(uv)
-    g = _scale_px(camera, rays)
     proj = pix @ cols.T  # (P, N): pixel . c_i
     col_norm = np.linalg.norm(cols, axis=-1)
     cosine = proj / (np.sqrt(np.einsum("pc,pc->p", pix, pix))[:, None] * col_norm)
@@ -151,12 +202,12 @@ def _line_pixels(
     out = []
     for i in range(N):
         sel = np.flatnonzero(line == i)
-        out.append(_LinePixels(uv[sel], alpha[sel], rays[sel], g[sel]))
+        out.append(_LinePixels(uv[sel], alpha[sel], rays[sel], _scale_px(camera, rays[sel], n_pred[i])))
     return out
 
 
 def fit_normal_robust(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     uv: ArrayLike,
     weight: ArrayLike,
     rng: np.random.Generator,
@@ -169,34 +220,40 @@ def fit_normal_robust(
     """
     uv = np.asarray(uv, dtype=float).reshape(-1, 2)
     d = camera.lift(uv)
-    return _fit_rays(d, _scale_px(camera, d), np.asarray(weight, dtype=float).reshape(-1), rng, config, n_prior)
+    g = _scale_px(camera, d) if isinstance(camera, ParaCatadioptricCamera) else None
+    return _fit_rays(camera, d, g, np.asarray(weight, dtype=float).reshape(-1), rng, config, n_prior)
 
 
 def _fit_rays(
+    camera: CentralCamera,
     d: FloatArray,
-    g: FloatArray,
+    g: FloatArray | None,
     w: FloatArray,
     rng: np.random.Generator,
     config: ExtractionConfig,
     n_prior: ArrayLike | None,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Step 3 of :func:`fit_normal_robust` on the lifted rays d (P, 3), their scales g (P,)
-    [px/rad] and coverage weights w (P,)."""
+    """Step 3 of :func:`fit_normal_robust` on the lifted rays d (P, 3), coverage weights w (P,)
+    and, for the paper's (conformal) camera, the scales g (P,) [px/rad]. For a unified camera
+    (g None) the scale depends on the normal: each hypothesis is scored with its own and every
+    refit re-weights with the current normal's."""
     P = len(d)
     nan = np.full(3, np.nan)
     if P < max(config.min_pixels, 2):
         return nan, np.zeros(P, dtype=bool)
     hyp = _hypotheses(d, rng, config.hypotheses, n_prior)
     sub = rng.choice(P, size=min(P, config.scoring_pixels), replace=False)
-    res = np.abs(hyp @ d[sub].T) * g[sub]  # (H, S) pixel residuals (small-angle)
+    g_sub = _scale_px(camera, d[sub], hyp) if g is None else g[sub]
+    res = np.abs(hyp @ d[sub].T) * g_sub  # (H, S) pixel residuals (small-angle)
     n = hyp[int(np.argmax((res < config.inlier_px) @ w[sub]))]
-    wg2 = w * g * g
     for _ in range(max(config.refits, 1)):
-        inl = np.abs(d @ n) * g < config.inlier_px
+        g_n = _scale_px(camera, d, n) if g is None else g
+        inl = np.abs(d @ n) * g_n < config.inlier_px
         if np.count_nonzero(inl) < config.min_pixels:
             return nan, np.zeros(P, dtype=bool)
-        n = _smallest_eigenvector((d * (wg2 * inl)[:, None]).T @ d)
-    return n, np.abs(d @ n) * g < config.inlier_px
+        n = _smallest_eigenvector((d * (w * g_n * g_n * inl)[:, None]).T @ d)
+    g_n = _scale_px(camera, d, n) if g is None else g
+    return n, np.abs(d @ n) * g_n < config.inlier_px
 
 
 def _smallest_eigenvector(S: FloatArray) -> FloatArray:
@@ -221,22 +278,26 @@ def _hypotheses(d: FloatArray, rng: np.random.Generator, count: int, n_prior: Ar
 
 
 def measure_image(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     image: ArrayLike,
     n_pred: ArrayLike,
     rng: np.random.Generator,
     *,
     colors: ArrayLike | None = None,
     config: ExtractionConfig = ExtractionConfig(),
+    features: Callable[[FloatArray], FloatArray] | None = None,
 ) -> Measurement:
     """Steps 1-4 (module doc) on a lines-only image: a :class:`Measurement` whose ``pixels`` are
-    each line's inlier pixels (padded with NaN, ``mask`` False there) and ``s`` eq. (17) of the
-    fitted normals (NaN for a line with too few pixels)."""
+    each line's inlier pixels (padded with NaN, ``mask`` False there) and ``s`` the features of the
+    fitted normals (NaN for a line with too few pixels): ``features`` (fitted normals (N, 3) -> s),
+    by default eq. (17) ``(n_x, n_y)/(a_p n_z)`` for the paper's camera, ``(n_x, n_y)/n_z`` for a
+    unified one."""
     n_pred = np.atleast_2d(np.asarray(n_pred, dtype=float))
     found = _line_pixels(image, camera, n_pred, colors, config)
+    conformal = isinstance(camera, ParaCatadioptricCamera)
     normals, kept = [], []
     for px, prior in zip(found, n_pred):
-        n, inl = _fit_rays(px.rays, px.g, px.alpha, rng, config, prior)
+        n, inl = _fit_rays(camera, px.rays, px.g if conformal else None, px.alpha, rng, config, prior)
         if np.all(np.isfinite(n)) and np.all(np.isfinite(prior)) and n @ prior < 0:
             n = -n
         normals.append(n)
@@ -250,12 +311,17 @@ def measure_image(
         mask[i, : len(k)] = True
     n_hat = np.array(normals).reshape(N, 3)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = line_features(n_hat, camera.a_p)
+        if features is not None:
+            s = features(n_hat)
+        elif conformal:
+            s = line_features(n_hat, camera.a_p)  # type: ignore[union-attr]
+        else:
+            s = unified_line_features(n_hat)
     return Measurement(s=s, n_hat=n_hat, pixels=pixels, mask=mask)
 
 
 def measure_features_from_image(
-    camera: ParaCatadioptricCamera,
+    camera: CentralCamera,
     n_c: ArrayLike,
     u_c: ArrayLike,
     rng: np.random.Generator,
@@ -264,10 +330,12 @@ def measure_features_from_image(
     segments_c: ArrayLike | None = None,
     style: RenderStyle | None = None,
     config: ExtractionConfig = ExtractionConfig(),
+    features: Callable[[FloatArray], FloatArray] | None = None,
 ) -> Measurement:
     """Render the lines-only image of lines ``(n_c, u_c)`` (camera frame) with every polyline
     vertex moved by uniform noise in [-noise_px, noise_px] px (the paper's Section 4 noise, as
-    image noise), then :func:`measure_image` with the true normals as the search prediction.
+    image noise), then :func:`measure_image` (``features`` passed on) with the true normals as the
+    search prediction.
 
     ``style`` defaults to :data:`paraservo_viz.imaging.style.LINES_ONLY_STYLE` (1 px lines); the inlier
     threshold and the search band are widened by ``noise_px``.
@@ -279,4 +347,4 @@ def measure_features_from_image(
         config = dataclasses.replace(
             config, inlier_px=config.inlier_px + noise_px, search_band_px=config.search_band_px + noise_px
         )
-    return measure_image(camera, img, n_c, rng, config=config)
+    return measure_image(camera, img, n_c, rng, config=config, features=features)

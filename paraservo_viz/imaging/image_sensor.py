@@ -2,7 +2,8 @@
 
 :class:`ImageLineSensor` is the paper's omni sensor whose features are measured from the rendered
 image itself (:mod:`.image_features`: the lines-only image, line pixels by colour, RANSAC and the
-constrained fit), with the Section 4 pixel noise applied to the drawn curves.
+constrained fit), with the Section 4 pixel noise applied to the drawn curves;
+:class:`ImageUnifiedLineSensor` the same for a unified (xi) camera, with its feature set.
 
 :func:`make_sensor` maps a scenario and a camera name to its sensor: the camera table of
 :func:`paraservo_viz.sensors.camera_sensor`, measured analytically or from the image as the
@@ -18,7 +19,14 @@ import numpy as np
 
 from ..core.kernels import FloatArray
 from ..errors import DegenerateGeometryError, ScenarioError
-from ..sensors import LineSensor, Measurement, OmniLineSensor, PerspectiveLineSensor, camera_sensor
+from ..sensors import (
+    LineSensor,
+    Measurement,
+    OmniLineSensor,
+    PerspectiveLineSensor,
+    UnifiedLineSensor,
+    camera_sensor,
+)
 from ..sensors.factory import DEFAULT_FOV_DEG
 from .image_features import measure_features_from_image
 
@@ -44,10 +52,37 @@ class ImageLineSensor(OmniLineSensor):
         """Features of the lines (n, u) (camera frame) measured from their rendered image with
         ``noise_px`` [px] of vertex noise (``points_per_line`` does not apply: every line pixel counts).
         Raises DegenerateGeometryError for a line with too few pixels."""
-        meas = measure_features_from_image(self.camera, n, u, rng, noise_px=noise_px, segments_c=ends)
-        for i in np.flatnonzero(~np.all(np.isfinite(meas.s), axis=-1)):
-            raise DegenerateGeometryError("too few image pixels to measure its conic", int(i))
-        return meas
+        return _checked(measure_features_from_image(self.camera, n, u, rng, noise_px=noise_px, segments_c=ends))
+
+
+@dataclass(frozen=True, eq=False)
+class ImageUnifiedLineSensor(UnifiedLineSensor):
+    """:class:`UnifiedLineSensor` (any xi, distortion, either feature set) whose ``measure`` extracts
+    the features from the rendered image."""
+
+    feature_source: ClassVar[str] = "image"
+
+    def measure(
+        self,
+        n: FloatArray,
+        u: FloatArray,
+        noise_px: float,
+        rng: np.random.Generator,
+        points_per_line: int = 50,
+        ends: FloatArray | None = None,
+    ) -> Measurement:
+        """:meth:`ImageLineSensor.measure` with this sensor's features of the fitted normals."""
+        meas = measure_features_from_image(
+            self.camera, n, u, rng, noise_px=noise_px, segments_c=ends, features=self.features_of_normals
+        )
+        return _checked(meas)
+
+
+def _checked(meas: Measurement) -> Measurement:
+    """``meas``, or DegenerateGeometryError for the first line whose features are not finite."""
+    for i in np.flatnonzero(~np.all(np.isfinite(meas.s), axis=-1)):
+        raise DegenerateGeometryError("too few image pixels to measure its conic", int(i))
+    return meas
 
 
 def make_sensor(scenario: Scenario, camera: str = "omni", fov_deg: float = DEFAULT_FOV_DEG) -> LineSensor:
@@ -56,14 +91,9 @@ def make_sensor(scenario: Scenario, camera: str = "omni", fov_deg: float = DEFAU
     sensor = camera_sensor(camera, scenario.camera, fov_deg)
     if scenario.feature_source == "analytic":
         return sensor
+    if isinstance(sensor, UnifiedLineSensor):  # the scenario's own unified camera
+        return ImageUnifiedLineSensor(sensor.camera, sensor.feature_set, sensor.name)
     if not isinstance(sensor, OmniLineSensor):
-        if sensor.name == "omni":  # the scenario's unified camera
-            raise ScenarioError(
-                "features",
-                "features from the image need the paper's paracatadioptric camera (its pixel-distance weights "
-                'assume the parabolic mirror\'s conformal image); use "analytic" features with a '
-                f"{scenario.camera.kind} camera",  # type: ignore[union-attr]
-            )
         raise ScenarioError("features", f"features from the image need the omni camera, not {camera}")
     return ImageLineSensor(scenario.camera)
 

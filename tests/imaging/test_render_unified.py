@@ -3,13 +3,11 @@ with the field disc, horizon r = 1/xi and elevation rings of the model; conic ce
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from test_render import LINES_ONLY  # lines only: nothing can cover or imitate a line pixel
 
-from paraservo_viz import ParaCatadioptricCamera, Scenario, ScenarioError, UnifiedCamera, simulate
+from paraservo_viz import ParaCatadioptricCamera, Scenario, UnifiedCamera, simulate
 from paraservo_viz.core.arcs import sample_visible_arc
 from paraservo_viz.core.se3 import pose_to_matrix
 from paraservo_viz.imaging import make_sensor
@@ -146,12 +144,6 @@ def test_full_overlay_render_of_a_unified_scenario():
     meas = make_sensor(sc).measure(*sc.lines.in_camera(pose_to_matrix(tr.final_pose)), 1.0, np.random.default_rng(0))
     img = render_scenario(sc, pose_to_matrix(tr.final_pose), trajectory=tr, measurement=meas, style=FIGURE_STYLE)
     assert img.shape == (800, 800, 3) and img.std() > 10
-
-
-def test_image_features_are_refused_for_a_unified_camera():
-    sc = Scenario.paper().replace(camera=UnifiedCamera(0.8))
-    with pytest.raises(ScenarioError, match="features: features from the image need the paper's paracatadioptric"):
-        make_sensor(dataclasses.replace(sc, feature_source="image"))
 
 
 @pytest.mark.parametrize("name", ["xi0.3", "hyperbolic"])
