@@ -6,7 +6,8 @@ Prints microseconds per iteration (best of several repeats, so robust to other j
 * the free camera's servo step (``Simulator.step`` on the paper's scenario, noise-free);
 * the servo iteration with the arm: cMw(q) + J_c(q), the same control law at that pose
   (``Simulator.evaluate``), then the arm step; and its ratio to the free camera's (target: < 2);
-then the wall time of the arm servo to convergence (|e| < 1e-9) from a q0 near the desired pose.
+the real ``Simulator.step`` of ``assets/robot_scenario.json`` (noise-free) and its ratio to the free
+camera's; then the wall time of the arm servo to convergence (|e| < 1e-9) from a q0 near the desired pose.
 Run: python bench/robot_step.py
 """
 
@@ -14,16 +15,18 @@ from __future__ import annotations
 
 import time
 import timeit
+from pathlib import Path
 
 import numpy as np
 
-from paraservo_viz import Scenario, Simulator
+from paraservo_viz import Scenario, Simulator, load_scenario
 from paraservo_viz.core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from paraservo_viz.robot import Arm
 
 Q_DESIRED = np.array([0.3, -1.2, 1.5, -1.9, -1.4, 0.4])
 Q_OFFSET = np.array([0.06, -0.05, 0.08, 0.05, -0.06, 0.1])
 EMC = [0.0, 0.0, 0.1, 0.0, 0.0, 0.0]
+ROBOT_SCENARIO = Path(__file__).resolve().parents[1] / "assets" / "robot_scenario.json"
 
 
 def best_us(fn, number: int, repeat: int = 15) -> float:
@@ -74,7 +77,11 @@ def main() -> None:
     arm_us = best_us(servo.iteration, 2000)
     print(f"free camera servo step (paper, noise-free): {free_us:.1f} us/iteration")
     print(f"servo iteration with the UR5e:              {arm_us:.1f} us/iteration")
-    print(f"ratio arm / free camera:                    {arm_us / free_us:.2f} (target < 2)\n")
+    print(f"ratio arm / free camera:                    {arm_us / free_us:.2f} (target < 2)")
+    robot = Simulator(load_scenario(ROBOT_SCENARIO).replace(noise_px=0.0))
+    robot_us = best_us(lambda: robot.step() if robot.k < 1000 else robot.reset(), 2000)
+    print(f"Simulator.step, {ROBOT_SCENARIO.name} (noise-free):  {robot_us:.1f} us/iteration")
+    print(f"ratio Simulator.step arm / free camera:     {robot_us / free_us:.2f} (target < 2)\n")
     for label, make in (
         ("free camera", lambda: Simulator(paper).step),
         ("UR5e", lambda: ArmServo(paper, arm_for(paper, "ur5e", Q_DESIRED), Q_DESIRED + Q_OFFSET).iteration),

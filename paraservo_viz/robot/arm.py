@@ -30,6 +30,7 @@ Results are small frozen objects: :class:`JointVelocities`, :class:`JointStep`, 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 from dataclasses import dataclass
@@ -41,6 +42,7 @@ from ..core.kernels import FloatArray
 from ..core.se3 import inverse, pose_to_matrix
 from ..errors import ScenarioError
 from .kinematics import KinematicChain, camera_kinematics
+from .single_q import camera_state_function
 from .urdf import RobotModel, load_robot
 
 #: epsilon of the damping rule: sigma_min(J_c) below it is "near a singularity" (warned, damped).
@@ -52,13 +54,23 @@ MAX_DAMPING = 0.04
 @dataclass(frozen=True)
 class JointVelocities:
     """``qdot`` [rad/s] for a camera twist: the damping lambda used (0: the exact pseudo-inverse), the
-    common velocity-limit ``scale`` (1: none), sigma_min of J_c and the warnings."""
+    common velocity-limit ``scale`` (1: none), the warnings and :attr:`sigma_min` of J_c (computed
+    on first access from ``J_c`` when the step did not need it)."""
 
     qdot: FloatArray
     damping: float
     scale: float
-    sigma_min: float
     warnings: tuple[str, ...] = ()
+    known_sigma_min: float | None = dataclasses.field(default=None, repr=False)
+    J_c: FloatArray | None = dataclasses.field(default=None, repr=False)
+
+    @functools.cached_property
+    def sigma_min(self) -> float:
+        """The smallest singular value of J_c (units of :attr:`Arm.singular_threshold`)."""
+        if self.known_sigma_min is not None:
+            return self.known_sigma_min
+        S = np.linalg.svd(self.J_c, compute_uv=False)
+        return float(S[-1]) if len(S) else 0.0
 
     @property
     def singular(self) -> bool:
@@ -126,6 +138,7 @@ class Arm:
         object.__setattr__(self, "_vmax", self.robot.max_velocity.tolist())
         object.__setattr__(self, "_bMw", inverse(self.wMb))
         object.__setattr__(self, "_tip_eMc", self.robot.chain.tip @ self.eMc)
+        object.__setattr__(self, "_one_q", camera_state_function(self.robot.chain, self._tip_eMc, self.wMb))
 
     @classmethod
     def load(
@@ -189,7 +202,12 @@ class Arm:
     # ---- kinematics --------------------------------------------------------------------------------
     def camera_state(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """``(cMw(q), J_c(q))`` in one pass: what one servo iteration needs (the sensor sees the world
-        from cMw, :meth:`joint_velocities` takes J_c)."""
+        from cMw, :meth:`joint_velocities` takes J_c). One q runs in Python floats (:mod:`.single_q`),
+        a batch (..., n) on arrays (:func:`~.kinematics.camera_kinematics`)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape == (self.chain.n_q,):
+            cMw, J = self._one_q(q.tolist())  # type: ignore[attr-defined]
+            return np.array(cMw).reshape(4, 4), np.array(J).reshape(6, self.chain.n_q)
         cMb, J = camera_kinematics(self.chain, q, self.eMc, self._tip_eMc)
         return cMb @ self._bMw, J
 
@@ -211,6 +229,9 @@ class Arm:
         ``J_c``: the Jacobian at q if already computed (:meth:`camera_state`)."""
         J = self.camera_jacobian(q) if J_c is None else J_c
         T = np.asarray(T, dtype=float).reshape(6)
+        qdot = _certified_pseudo_inverse(J, T, self.singular_threshold)
+        if qdot is not None:
+            return self._velocity_limits(qdot, 0.0, None, [], J)
         U, S, Vt = np.linalg.svd(J, full_matrices=False)
         sigma_min = float(S[-1]) if len(S) else 0.0
         eps = self.singular_threshold
@@ -228,6 +249,12 @@ class Arm:
                 f"near a singularity: sigma_min(J_c) = {sigma_min:.3g} < {eps:.3g}; "
                 f"damped least squares, lambda = {damping:.3g}"
             )
+        return self._velocity_limits(qdot, damping, sigma_min, warnings, J)
+
+    def _velocity_limits(
+        self, qdot: FloatArray, damping: float, sigma_min: float | None, warnings: list[str], J: FloatArray
+    ) -> JointVelocities:
+        """:class:`JointVelocities` after the common velocity-limit scale (module docstring)."""
         scale = 1.0
         if self.velocity_limits:
             ratios = [abs(x) / v for x, v in zip(qdot.tolist(), self._vmax)]
@@ -239,7 +266,7 @@ class Arm:
                     f"joint velocities scaled by {scale:.3g} ({self.joint_names[worst]} at its limit "
                     f"{self._vmax[worst]:.4g} rad/s)"
                 )
-        return JointVelocities(qdot, damping, scale, sigma_min, tuple(warnings))
+        return JointVelocities(qdot, damping, scale, tuple(warnings), sigma_min, J)
 
     def step(self, q: ArrayLike, qdot: ArrayLike, dt: float) -> JointStep:
         """Integrate q exactly over dt [s] with constant qdot; a joint reaching a position limit stops
@@ -268,3 +295,23 @@ class Arm:
         with the position limits."""
         v = self.joint_velocities(T, q, J_c)
         return ArmStep(v, self.step(q, v.qdot, dt))
+
+
+def _certified_pseudo_inverse(J: FloatArray, T: FloatArray, eps: float) -> FloatArray | None:
+    """``J^+ T`` when sigma_min(J) >= eps > 0 is certified cheaply, else None (then the SVD decides).
+
+    J (6, n), n >= 6, full row rank: ``J^+ = J^-1`` (n = 6) or ``J^T (J J^T)^-1``. The certificate:
+    ``sigma_min(J) >= 1 / |J^-1|_F`` (``sigma_min^2 >= 1 / |(J J^T)^-1|_F``), which is within a factor
+    sqrt(6) of sigma_min: between eps and ~2.5 eps the SVD path is taken (same result, slower).
+    """
+    if eps <= 0.0 or J.shape[0] != 6 or J.shape[1] < 6:
+        return None
+    square = J.shape[1] == 6
+    try:
+        inv = np.linalg.inv(J if square else J @ J.T)
+    except np.linalg.LinAlgError:
+        return None
+    bound = math.fsum(x * x for x in inv.ravel().tolist())  # |inv|_F^2
+    if not bound * (eps**2 if square else eps**4) <= 1.0:  # also refuses nan
+        return None
+    return inv @ T if square else J.T @ (inv @ T)
