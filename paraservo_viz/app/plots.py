@@ -38,50 +38,35 @@ def _hex(rgb: np.ndarray) -> str:
     return f"#{r:02x}{g:02x}{b:02x}"
 
 
-def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | None:
-    """The four charts' columns from the last :data:`PLOT_WINDOW` recorded steps, decimated to
-    :data:`PLOT_POINTS`: ``{"errors": (t, e1x, e1y, ...), "v": (t, vx, vy, vz), "w": (t, wx, wy, wz),
-    "norm": (t, |e|)}`` with t [s], e [1/m], v [m/s], w [rad/s]; None before two steps.
-
-    The columns are read one by one while the servo may append rows: they are read again until
-    t is the same before and after (else the errors would be plotted a few steps off their t)."""
+def consistent_recent(session: ServoSession, names: tuple[str, ...], last: int) -> tuple[np.ndarray, ...]:
+    """The last ``last`` recorded values of the columns ``names`` ("t" first), read again (up to 5
+    times) until t is the same before and after: the servo may append rows between two reads."""
     for _ in range(5):
-        t = session.recent("t", PLOT_WINDOW)
-        err = session.recent("error", PLOT_WINDOW)
-        twist = session.recent("twist", PLOT_WINDOW)
-        norm = session.recent("error_norm", PLOT_WINDOW)
-        if np.array_equal(t, session.recent("t", PLOT_WINDOW)):
+        cols = tuple(session.recent(n, last) for n in names)
+        if np.array_equal(cols[0], session.recent(names[0], last)):
             break
-    if len(t) < 2 or not (len(t) == len(err) == len(twist) == len(norm)):
-        return None
-    idx = np.unique(np.linspace(0, len(t) - 1, min(len(t), PLOT_POINTS)).astype(int))
-    t, err, twist, norm = t[idx], err[idx], twist[idx], np.maximum(norm[idx], 1e-16)
-    return {
-        "errors": (t, *err.T),
-        "v": (t, *twist[:, :3].T),
-        "w": (t, *twist[:, 3:].T),
-        "norm": (t, norm),
-    }
+    return cols
 
 
-class Plots:
-    """The "Plots" folder and every connected browser's charts in it."""
+def decimated(n: int) -> np.ndarray:
+    """Indices of at most :data:`PLOT_POINTS` rows spread evenly over ``n`` (first and last kept)."""
+    return np.unique(np.linspace(0, n - 1, min(n, PLOT_POINTS)).astype(int))
 
-    def __init__(self, gui: viser.GuiApi, n_lines: int) -> None:
-        self.gui = gui
-        self.folder = gui.add_folder("Plots")
+
+class BrowserCharts:
+    """Charts of one kind in a server folder, one set per connected browser (see the module doc:
+    shared charts reach a late page broken). Subclasses make a browser's set in :meth:`_create`
+    (inside :attr:`folder`, from :attr:`_latest` or placeholders)."""
+
+    def __init__(self, folder: viser.GuiFolderHandle) -> None:
+        self.folder = folder
         self._lock = threading.RLock()  # attach/detach (connect callbacks), build (GUI), update (viewer)
         self._charts: dict[int, dict[str, viser.GuiUplotHandle]] = {}
         self._clients: dict[int, viser.ClientHandle] = {}
         self._latest: dict[str, tuple[np.ndarray, ...]] | None = None
-        self._n_lines = n_lines
-
-    @property
-    def n_lines(self) -> int:
-        return self._n_lines
 
     def charts(self, client_id: int) -> dict[str, viser.GuiUplotHandle]:
-        """One browser's chart handles by name (errors, v, w, norm); empty if it has none."""
+        """One browser's chart handles by name; empty if it has none."""
         with self._lock:
             return dict(self._charts.get(client_id, {}))
 
@@ -96,10 +81,9 @@ class Plots:
             self._clients.pop(client.client_id, None)
             self._charts.pop(client.client_id, None)  # its GUI went with its connection
 
-    def build(self, n_lines: int) -> None:
-        """New charts for a scenario with ``n_lines`` lines, in every browser (empty until the next update)."""
+    def _recreate(self) -> None:
+        """Remove every browser's charts and make them anew (a new layout; empty until the next update)."""
         with self._lock:
-            self._n_lines = n_lines
             self._latest = None
             for client in list(self._clients.values()):
                 for h in self._charts.pop(client.client_id, {}).values():
@@ -109,6 +93,55 @@ class Plots:
                         pass
                 self._create(client)
 
+    def _push(self, data: dict[str, tuple[np.ndarray, ...]]) -> None:
+        """New data for every browser's charts (the caller holds the lock)."""
+        self._latest = data
+        for charts in self._charts.values():
+            for name, h in charts.items():
+                h.data = data[name]
+
+    def _create(self, client: viser.ClientHandle) -> None:
+        raise NotImplementedError
+
+
+def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | None:
+    """The four charts' columns from the last :data:`PLOT_WINDOW` recorded steps, decimated to
+    :data:`PLOT_POINTS`: ``{"errors": (t, e1x, e1y, ...), "v": (t, vx, vy, vz), "w": (t, wx, wy, wz),
+    "norm": (t, |e|)}`` with t [s], e [1/m], v [m/s], w [rad/s]; None before two steps.
+
+    The columns are read one by one while the servo may append rows: they are read again until
+    t is the same before and after (else the errors would be plotted a few steps off their t)."""
+    t, err, twist, norm = consistent_recent(session, ("t", "error", "twist", "error_norm"), PLOT_WINDOW)
+    if len(t) < 2 or not (len(t) == len(err) == len(twist) == len(norm)):
+        return None
+    idx = decimated(len(t))
+    t, err, twist, norm = t[idx], err[idx], twist[idx], np.maximum(norm[idx], 1e-16)
+    return {
+        "errors": (t, *err.T),
+        "v": (t, *twist[:, :3].T),
+        "w": (t, *twist[:, 3:].T),
+        "norm": (t, norm),
+    }
+
+
+class Plots(BrowserCharts):
+    """The "Plots" folder and every connected browser's charts in it."""
+
+    def __init__(self, gui: viser.GuiApi, n_lines: int) -> None:
+        super().__init__(gui.add_folder("Plots"))
+        self.gui = gui
+        self._n_lines = n_lines
+
+    @property
+    def n_lines(self) -> int:
+        return self._n_lines
+
+    def build(self, n_lines: int) -> None:
+        """New charts for a scenario with ``n_lines`` lines, in every browser (empty until the next update)."""
+        with self._lock:
+            self._n_lines = n_lines
+            self._recreate()
+
     def update(self, session: ServoSession) -> None:
         """Push the recording's last steps to every browser's charts."""
         data = chart_data(session)
@@ -117,10 +150,7 @@ class Plots:
         with self._lock:
             if len(data["errors"]) != 1 + 2 * self._n_lines:  # a scenario with other lines is being loaded
                 return
-            self._latest = data
-            for charts in self._charts.values():
-                for name, h in charts.items():
-                    h.data = data[name]
+            self._push(data)
 
     def _create(self, client: viser.ClientHandle) -> None:
         n = self._n_lines

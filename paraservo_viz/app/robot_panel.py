@@ -5,8 +5,9 @@
   mirror and camera body, drawn by :mod:`.scene` at cMo, sit at ``wMb bMe(q) eMc`` by construction:
   the simulator's cMo is the forward kinematics of q).
 * GUI: free camera / arm, the arm (a built-in URDF or an uploaded one), the joint limits on/off,
-  one q0 slider per joint (changing q0 restarts the run from it), and a joint table: q against its
-  limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and the velocity scale.
+  one q0 slider per joint (changing q0 restarts the run from it), a joint table: q against its
+  limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and the velocity scale, and
+  the joint charts (:mod:`.joint_plots`: q and qdot over time against their limits, per browser).
 
 An unreachable target pauses the session (``paused: target unreachable: elbow_joint at its upper
 limit ...``): the app's pause notification and status line report it.
@@ -32,6 +33,7 @@ from ..live.session import ServoSession, SessionState
 from ..robot import Arm, builtin_robots
 from ..sim import Scenario
 from ..sim.robot_config import RobotConfig
+from .joint_plots import JointPlots
 
 log = logging.getLogger("paraservo_viz.app")
 
@@ -87,6 +89,7 @@ class RobotPanel:
         self.table = gui.add_markdown("")
         self._sliders: list[viser.GuiInputHandle] = []
         self._slider_folder = gui.add_folder("q0 [rad]", expand_by_default=False)
+        self.joint_plots = JointPlots(gui, sc.robot)  # the viewer feeds it, each browser gets its charts
         self.mode.on_update(guard(self._mode_changed))
         self.arm_name.on_update(guard(self._arm_changed))
         self.limits.on_update(guard(self._limits_changed))
@@ -107,6 +110,7 @@ class RobotPanel:
                 if robot.urdf in builtin_robots():
                     self.arm_name.value = robot.urdf
             self._build_sliders(robot)
+            self.joint_plots.build(robot)
 
     def _draw(self, robot: RobotConfig | None) -> None:
         self._urdf = None  # its nodes are children of /robot: removed with it

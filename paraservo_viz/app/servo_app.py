@@ -78,6 +78,7 @@ class ServoApp:
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
         self.server.on_client_disconnect(self.plots.detach)
+        self.server.on_client_disconnect(self.robot.joint_plots.detach)
 
     # ---- lifecycle ----------------------------------------------------------------------------
     @property
@@ -440,6 +441,7 @@ class ServoApp:
         client.camera.look_at = (0.0, 0.0, -0.3)
         client.camera.up_direction = (0.0, 0.0, -1.0)
         self.plots.attach(client)  # its own charts (see .plots: shared ones reach a late page broken)
+        self.robot.joint_plots.attach(client)  # and its joint charts (with an arm)
 
     # ---- viewer -------------------------------------------------------------------------------
     def render(self, state: SessionState) -> np.ndarray:
@@ -513,6 +515,7 @@ class ServoApp:
                 if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:
                     last_plot = now
                     self.plots.update(self.session)
+                    self.robot.joint_plots.update(self.session)
                     self._plot_revision = state.revision
             except Exception:
                 log.exception("viewer error")  # keep drawing; the servo is unaffected

@@ -315,3 +315,41 @@ def test_chart_data_starts_at_zero_and_keeps_its_columns_aligned(app):
     rec = s.trajectory()
     assert np.array_equal(t, rec.t) and np.array_equal(e1x, rec.error[:, 0])
     assert all(np.array_equal(data[k][0], t) for k in ("v", "w", "norm"))
+
+
+def test_joint_charts_are_the_recorded_q_and_qdot_with_their_limits_and_absent_for_the_free_camera():
+    """Issue 15: the Robot folder's joint charts plot the recording's q and qdot columns against
+    flat limit series (URDF lower/upper [rad], +-max velocity [rad/s]); the free camera has none."""
+    from paraservo_viz.app.joint_plots import joint_chart_data
+    from paraservo_viz.sim.scenario_file import load_scenario
+
+    a = ServoApp(AppConfig(port=0), scenario=load_scenario(ROOT / "assets" / "robot_scenario.json"))
+    try:
+        s, jp = a.session, a.robot.joint_plots
+        assert jp.folder.visible and joint_chart_data(s, s.scenario.robot) is None  # nothing recorded yet
+        for _ in range(60):
+            s.step()
+        arm = s.scenario.robot.arm
+        data = joint_chart_data(s, s.scenario.robot)
+        rec = s.trajectory()
+        n = arm.n_joints
+        assert len(data["q"]) == len(data["qdot"]) == 1 + 3 * n  # t, then each joint with its two limits
+        t = data["q"][0]
+        assert len(t) == 60 and np.array_equal(t, rec.t) and np.array_equal(data["qdot"][0], rec.t)
+        for i in range(n):
+            q, lo, hi = data["q"][1 + 3 * i : 4 + 3 * i]
+            assert np.array_equal(q, rec.q[:, i]) and np.ptp(q) > 0  # the joint moves
+            assert np.all(lo == arm.lower[i]) and np.all(hi == arm.upper[i])
+            qdot, vlo, vhi = data["qdot"][1 + 3 * i : 4 + 3 * i]
+            assert np.array_equal(qdot, rec.qdot[:, i])
+            assert np.all(vlo == -arm.max_velocity[i]) and np.all(vhi == arm.max_velocity[i])
+        # the free camera: no data, the folder hidden; back to the arm: shown again
+        a._load(s.scenario.replace(robot=None, initial_pose=s.scenario.initial_pose))
+        s.step()
+        s.step()
+        assert joint_chart_data(s, s.scenario.robot) is None and not jp.folder.visible
+        jp.update(s)  # the viewer's call is harmless without an arm
+        a._load(load_scenario(ROOT / "assets" / "robot_scenario.json"))
+        assert jp.folder.visible and jp.robot is s.scenario.robot
+    finally:
+        a.stop()

@@ -4,6 +4,7 @@ current q."""
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -73,6 +74,64 @@ def test_the_arm_is_drawn_moves_with_the_servo_and_a_late_page_sees_the_present(
                 what="the late page's arm at the current q",
             )
             assert np.linalg.norm(world(late.page, "/camera") - expected) < 1e-4
+        finally:
+            ctx2.close()
+    finally:
+        ctx.close()
+
+
+#: viser's e2e testpoint, the joint charts only (their first series after t is q1 or qdot1): the
+#: first data series' label, the last x, the x range and the number of series
+_JOINT_CHARTS = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).map(({chart}) => chart)
+  .filter(c => /^q(dot)?1 \\[/.test(c.series[1].label)).map(c =>
+  [c.series[1].label, c.data[0][c.data[0].length - 1], c.scales.x.min, c.scales.x.max, c.series.length])"""
+
+#: for each joint chart: scrolled into view, is the middle of its plot area the chart itself (not
+#: clipped away, e.g. by a folder left 0 px high)?
+_JOINT_CHARTS_SEEN = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).map(({chart}) => chart)
+  .filter(c => /^q(dot)?1 \\[/.test(c.series[1].label)).map(c => {
+    c.over.scrollIntoView({block: 'center'}); const r = c.over.getBoundingClientRect();
+    return r.width > 0 && r.height > 0 && c.root.contains(document.elementFromPoint(r.x + r.width / 2, r.y + r.height / 2)); })"""
+
+
+def check_joint_charts(ui, app) -> None:
+    """The page's two joint charts (Robot folder) hold q / qdot up to the status line's t and show it all."""
+    st = app.session.state()
+    ui.expand_folder("Robot", "upload URDF")
+    wait_for(lambda: ui.status_step() == st.k, timeout=20, what="the page's status at the server's step")
+    m = re.search(r"t = ([\d.]+) s", ui.status_text())
+    assert m, ui.status_text()
+    t = float(m[1])
+    last_t = float(app.session.recent("t", 1)[0])  # the last recorded step (q at t, qdot from t)
+    assert abs(t - st.t) < 0.005 and 0.0 <= t - last_t <= app.session.scenario.dt + 0.005
+    n = app.session.scenario.robot.arm.n_joints
+    charts = wait_for(
+        lambda: (c := ui.page.evaluate(_JOINT_CHARTS)) and len(c) == 2 and all(abs(e - last_t) < 1e-9 for _, e, *_ in c) and c,
+        timeout=20,
+        what="two joint charts ending at the last step",
+    )
+    assert sorted(c[0] for c in charts) == ["q1 [rad]", "qdot1 [rad/s]"], charts
+    for _label, end, lo, hi, n_series in charts:
+        assert n_series == 1 + 3 * n  # t, each joint and its two limits
+        assert lo <= 1e-9 and abs(hi - end) < 1e-9, charts  # the whole run in view (no frozen zoom)
+    wait_for(lambda: ui.page.evaluate(_JOINT_CHARTS_SEEN) == [True, True], timeout=10, what="both joint charts on screen")
+
+
+def test_the_joint_charts_show_q_and_qdot_up_to_the_present_also_on_a_late_page(browser, robot_app):
+    app = robot_app
+    app.session.reset()
+    ui, ctx = connect(browser, app, "robot-joints")
+    try:
+        app.session.set_speed(10.0)
+        app.session.run()
+        wait_for(lambda: app.session.state().k > 300, timeout=60, what="300 servo steps")
+        late, ctx2 = connect(browser, app, "robot-joints-late")  # opens while the servo runs
+        try:
+            wait_for(lambda: app.session.state().k > 500, timeout=60, what="the servo to run on")
+            app.session.pause()
+            check_joint_charts(ui, app)
+            check_joint_charts(late, app)
+            late.shot("robot_joint_charts")
         finally:
             ctx2.close()
     finally:
