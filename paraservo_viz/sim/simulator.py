@@ -284,8 +284,17 @@ class Simulator:
         if self.arm is not None:
             a = self.arm.servo_step(st.control.T, self.q, self._scenario.dt, self._J)
             st = Step(  # built directly: dataclasses.replace costs ~2 us, a tenth of a step
-                st.k, st.t, st.cMo, st.s, st.error, st.error_norm, st.control, st.measurement,
-                st.warnings + a.warnings, self.q, a.qdot,
+                st.k,
+                st.t,
+                st.cMo,
+                st.s,
+                st.error,
+                st.error_norm,
+                st.control,
+                st.measurement,
+                st.warnings + a.warnings,
+                self.q,
+                a.qdot,
             )
             self.last_arm_step = a
             self._set_q(a.q)

@@ -106,7 +106,12 @@ def check_joint_charts(ui, app) -> None:
     assert abs(t - st.t) < 0.005 and 0.0 <= t - last_t <= app.session.scenario.dt + 0.005
     n = app.session.scenario.robot.arm.n_joints
     charts = wait_for(
-        lambda: (c := ui.page.evaluate(_JOINT_CHARTS)) and len(c) == 2 and all(abs(e - last_t) < 1e-9 for _, e, *_ in c) and c,
+        lambda: (
+            (c := ui.page.evaluate(_JOINT_CHARTS))
+            and len(c) == 2
+            and all(abs(e - last_t) < 1e-9 for _, e, *_ in c)
+            and c
+        ),
         timeout=20,
         what="two joint charts ending at the last step",
     )
@@ -114,7 +119,9 @@ def check_joint_charts(ui, app) -> None:
     for _label, end, lo, hi, n_series in charts:
         assert n_series == 1 + 3 * n  # t, each joint and its two limits
         assert lo <= 1e-9 and abs(hi - end) < 1e-9, charts  # the whole run in view (no frozen zoom)
-    wait_for(lambda: ui.page.evaluate(_JOINT_CHARTS_SEEN) == [True, True], timeout=10, what="both joint charts on screen")
+    wait_for(
+        lambda: ui.page.evaluate(_JOINT_CHARTS_SEEN) == [True, True], timeout=10, what="both joint charts on screen"
+    )
 
 
 def test_the_joint_charts_show_q_and_qdot_up_to_the_present_also_on_a_late_page(browser, robot_app):
