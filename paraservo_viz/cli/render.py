@@ -24,7 +24,7 @@ from .common import (
 
 def register(sub: Any) -> None:
     """Add the ``render`` command to the subparsers ``sub``."""
-    p = sub.add_parser("render", help="write the omnidirectional image of a pose (PNG or JPEG)")
+    p = sub.add_parser("render", help="the omni image of a pose or a run (PNG, JPEG; --style figure: PDF, SVG)")
     add_scenario_args(p)
     p.add_argument("--pose", default="initial", help="initial, desired, or tx,ty,tz,tux,tuy,tuz")
     p.add_argument("--trajectory", action="store_true", help="simulate first and draw the whole run (paper Fig. 3)")
