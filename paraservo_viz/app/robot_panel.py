@@ -9,12 +9,17 @@
   limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and the velocity scale, and
   the joint charts (:mod:`.joint_plots`: q and qdot over time against their limits, per browser).
 
+Meshes (``package://`` included) are resolved by :func:`paraservo_viz.robot.mesh_path`
+(:func:`visual_urdf`); when one does not resolve, the arm is drawn as before (ViserUrdf's own file
+lookup) and the log says so once per file.
+
 An unreachable target pauses the session (``paused: target unreachable: elbow_joint at its upper
 limit ...``): the app's pause notification and status line report it.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import tempfile
 import threading
@@ -30,7 +35,7 @@ from viser.extras import ViserUrdf
 from ..core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from ..errors import ParaservoError
 from ..live.session import ServoSession, SessionState
-from ..robot import Arm, builtin_robots
+from ..robot import Arm, builtin_robots, load_with_meshes
 from ..sim import Scenario
 from ..sim.robot_config import RobotConfig
 from .joint_plots import JointPlots
@@ -46,6 +51,36 @@ HOME_Q = {
 #: The camera 10 cm beyond the flange, along its axis.
 DEFAULT_EMC = (0.0, 0.0, 0.1, 0.0, 0.0, 0.0)
 UPLOADED = "uploaded URDF"
+_warned_meshes: set[str] = set()  # URDF files whose unresolved meshes were logged
+
+
+def visual_urdf(path: Path) -> Any | None:
+    """The yourdfpy URDF of ``path`` with its visual meshes loaded by
+    :func:`~paraservo_viz.robot.load_with_meshes` (``package://`` via ``$ROS_PACKAGE_PATH``,
+    example-robot-data, the URDF's parent folders), for ViserUrdf; None (logged once per file) when a
+    mesh does not resolve or the file cannot be read. The last two files loaded are kept."""
+    try:
+        st = path.stat()
+        return _visual_urdf(str(path.resolve()), st.st_mtime_ns, st.st_size)
+    except Exception as exc:  # a URDF yourdfpy or trimesh cannot read: the caller draws it as before
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        _warn_once(str(path), f"{path.name}: meshes not loaded ({first}): drawn as before")
+        return None
+
+
+@functools.lru_cache(maxsize=2)
+def _visual_urdf(path: str, mtime_ns: int, size: int) -> Any | None:
+    model, missing = load_with_meshes(path)
+    if missing:
+        more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
+        _warn_once(path, f"{Path(path).name}: mesh {missing[0]!r}{more} not found: drawn as before")
+    return model
+
+
+def _warn_once(key: str, message: str) -> None:
+    if key not in _warned_meshes:
+        _warned_meshes.add(key)
+        log.warning("%s", message)
 
 
 def placed_robot(scenario: Scenario, urdf: str, q0: np.ndarray | None = None, limits: bool = True) -> RobotConfig:
@@ -127,7 +162,9 @@ class RobotPanel:
             position=tuple(wMb[:3, 3]),
             show_axes=False,
         )
-        self._urdf = ViserUrdf(self.server, robot.arm.robot.path, root_node_name="/robot")
+        path = robot.arm.robot.path
+        meshed = visual_urdf(path)
+        self._urdf = ViserUrdf(self.server, path if meshed is None else meshed, root_node_name="/robot")
         self._urdf.update_cfg(robot.q0)
 
     def _build_sliders(self, robot: RobotConfig | None) -> None:

@@ -4,7 +4,14 @@
 ``assets/robots/NAME.urdf`` (:func:`builtin_robots` lists them: ``ur5e``, ``panda``). The assets
 folder is found from this file's location: ``<repo>/assets/robots`` with ``<repo>`` the folder
 holding the ``paraservo_viz`` package (a source checkout or an editable install), else
-``$PARASERVO_ROBOTS`` if set; :func:`robots_dir` gives the one found.
+``$PARASERVO_ROBOTS`` if set; :func:`robots_dir` gives the one found. ``example-robot-data:NAME``
+(``panda``, ``ur5``) names a URDF of the optional ``example-robot-data`` package
+(``pip install 'paraservo-viz[robots]'``), found by :func:`example_robot_data_dir`.
+
+Mesh files: :func:`mesh_path` resolves ``package://PKG/rel/path`` (and relative or ``file://`` names)
+through the roots of :func:`package_roots`: ``$ROS_PACKAGE_PATH``, the example-robot-data share
+folder, the URDF's own folder and its parents; a root holds ``PKG/`` or is itself named ``PKG``.
+:func:`filename_handler` wraps it for yourdfpy (the app loads the meshes with it).
 
 Only the kinematics is read (yourdfpy with ``build_scene_graph=False, load_meshes=False``): mesh
 files, ``package://`` ones included, are neither resolved nor loaded here (the app's 3D view loads
@@ -21,8 +28,12 @@ A velocity limit of 0 (some files use it for "unspecified") counts as absent.
 
 from __future__ import annotations
 
+import importlib.metadata
+import importlib.util
 import math
 import os
+import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,6 +52,15 @@ ROBOTS_ENV = "PARASERVO_ROBOTS"
 MAX_URDF_BYTES = 16 << 20
 #: Tolerance [rad or m] on q0 against a position limit (values read from text files).
 LIMIT_TOLERANCE = 1e-9
+#: Environment variable listing package roots (os.pathsep-separated), as in ROS.
+PACKAGE_PATH_ENV = "ROS_PACKAGE_PATH"
+#: ``robot.urdf`` prefix naming a URDF of the optional example-robot-data package.
+EXAMPLE_ROBOT_DATA = "example-robot-data"
+#: example-robot-data's URDFs, relative to its ``share/example-robot-data/robots`` folder.
+EXAMPLE_ROBOTS = {"panda": "panda_description/urdf/panda.urdf", "ur5": "ur_description/urdf/ur5_robot.urdf"}
+#: How many parent folders of a URDF are searched for ``package://`` packages.
+PARENT_LEVELS = 6
+_ROBOTS_SHARE = ("share", EXAMPLE_ROBOT_DATA, "robots")
 
 
 def robots_dir() -> Path | None:
@@ -60,12 +80,135 @@ def builtin_robots() -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in folder.glob("*.urdf"))) if folder else ()
 
 
+def example_robot_data_dir() -> Path | None:
+    """example-robot-data's ``share/example-robot-data/robots`` folder, or None if the package is
+    not installed. Found without importing it: the distribution's files (a cmeel wheel installs them
+    under ``site-packages/cmeel.prefix``), the ancestors of its ``example_robot_data`` module, then
+    ``sys.prefix/share`` (a conda or system install)."""
+    candidates: list[Path] = []
+    try:
+        dist = importlib.metadata.distribution(EXAMPLE_ROBOT_DATA)
+        candidates.append(Path(str(dist.locate_file(Path("cmeel.prefix", *_ROBOTS_SHARE)))))
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    try:
+        spec = importlib.util.find_spec("example_robot_data")  # a top-level name: nothing is imported
+    except (ImportError, ValueError):
+        spec = None
+    if spec is not None and spec.origin:
+        candidates += [parent.joinpath(*_ROBOTS_SHARE) for parent in Path(spec.origin).parents[:6]]
+    candidates.append(Path(sys.prefix).joinpath(*_ROBOTS_SHARE))
+    return next((c for c in candidates if c.is_dir()), None)
+
+
+def is_robot_name(urdf: str) -> bool:
+    """True for a robot NAME (a built-in, or ``example-robot-data:NAME``), False for a file path."""
+    return urdf in builtin_robots() or urdf.startswith(f"{EXAMPLE_ROBOT_DATA}:")
+
+
+def _example_robot(text: str, where: str) -> Path:
+    """``example-robot-data:NAME`` -> the package's URDF, or a one-line ScenarioError."""
+    name = text.split(":", 1)[1]
+    if name not in EXAMPLE_ROBOTS:
+        known = ", ".join(f"{EXAMPLE_ROBOT_DATA}:{n}" for n in EXAMPLE_ROBOTS)
+        raise ScenarioError(where, f"{text!r}: unknown example-robot-data robot (known: {known})")
+    folder = example_robot_data_dir()
+    if folder is None:
+        raise ScenarioError(
+            where, f"{text!r} needs the example-robot-data package: pip install 'paraservo-viz[robots]'"
+        )
+    path = folder / EXAMPLE_ROBOTS[name]
+    if not path.is_file():
+        raise ScenarioError(where, f"{text!r}: {path} is missing from the installed example-robot-data")
+    return path
+
+
+def package_roots(urdf_path: str | os.PathLike[str] | None = None) -> list[Path]:
+    """The folders searched for ``package://PKG/...``, in order: each ``$ROS_PACKAGE_PATH`` entry,
+    example-robot-data's ``share`` and ``share/example-robot-data/robots`` folders (if installed),
+    the URDF's folder and its parents (:data:`PARENT_LEVELS` of them). Folders that do not exist
+    are left out."""
+    roots = [Path(p).expanduser() for p in os.environ.get(PACKAGE_PATH_ENV, "").split(os.pathsep) if p.strip()]
+    erd = example_robot_data_dir()
+    if erd is not None:
+        roots += [erd.parents[1], erd]
+    if urdf_path is not None:
+        folder = Path(urdf_path).expanduser().resolve().parent
+        roots += [folder, *folder.parents[:PARENT_LEVELS]]
+    seen: set[Path] = set()
+    out = []
+    for r in roots:
+        if r not in seen and r.is_dir():
+            seen.add(r)
+            out.append(r)
+    return out
+
+
+def mesh_path(filename: str, urdf_path: str | os.PathLike[str]) -> Path | None:
+    """The file a URDF ``<mesh filename=...>`` names, or None if it does not exist.
+
+    ``package://PKG/rel`` is ``R/PKG/rel`` (or ``R/rel`` when R is named PKG) for the first root R of
+    :func:`package_roots` where that file exists (``rel`` may not leave the package folder);
+    ``file://ABS`` and absolute paths are taken as they are; other names are relative to the URDF's
+    folder."""
+    if filename.startswith("package://"):
+        pkg, _, rel = filename[len("package://") :].partition("/")
+        if not pkg or not rel:
+            return None
+        for root in package_roots(urdf_path):
+            folder = root if root.name == pkg else root / pkg
+            candidate = (folder / rel).resolve()
+            if candidate.is_file() and candidate.is_relative_to(folder.resolve()):
+                return candidate
+        return None
+    if filename.startswith("file://"):
+        filename = filename[len("file://") :]
+    path = Path(filename).expanduser()
+    if not path.is_absolute():
+        path = Path(urdf_path).expanduser().resolve().parent / path
+    return path.resolve() if path.is_file() else None
+
+
+def filename_handler(urdf_path: str | os.PathLike[str], missing: list[str] | None = None) -> Callable[[str], str]:
+    """A yourdfpy ``filename_handler`` built on :func:`mesh_path`: the resolved file, or the name
+    unchanged (yourdfpy then skips it) and appended to ``missing`` if given."""
+
+    def handler(fname: str) -> str:
+        found = mesh_path(fname, urdf_path)
+        if found is None:
+            if missing is not None:
+                missing.append(fname)
+            return fname
+        return str(found)
+
+    return handler
+
+
+def load_with_meshes(path: str | os.PathLike[str]) -> tuple[Any | None, tuple[str, ...]]:
+    """``(yourdfpy URDF with its visual meshes loaded through mesh_path, ())`` for a viewer, or
+    ``(None, names)`` with the visual mesh names that do not resolve (nothing is loaded then).
+    Raises ScenarioError (as :func:`load_robot`) for a file that is not a URDF."""
+    path = Path(path)
+    bare = _parse(path)
+    names = [v.geometry.mesh.filename for link in bare.robot.links for v in link.visuals
+             if v.geometry is not None and v.geometry.mesh is not None]  # fmt: skip
+    missing = tuple(n for n in names if mesh_path(n, path) is None)
+    if missing:
+        return None, missing
+    import yourdfpy
+
+    handler = filename_handler(path)
+    return yourdfpy.URDF.load(str(path), filename_handler=handler, load_meshes=True, build_scene_graph=True), ()
+
+
 def resolve_urdf(urdf: str | os.PathLike[str], where: str = "robot.urdf") -> Path:
-    """A built-in NAME or a path -> the URDF file. A plain name (no folder, no ``.urdf``) is looked
-    up among the built-ins first."""
+    """A built-in NAME, ``example-robot-data:NAME`` or a path -> the URDF file. A plain name (no
+    folder, no ``.urdf``) is looked up among the built-ins first."""
     text = os.fspath(urdf)
     if not text.strip():
         raise ScenarioError(where, "must name a built-in robot or a URDF file, got an empty string")
+    if text.startswith(f"{EXAMPLE_ROBOT_DATA}:"):
+        return _example_robot(text, where)
     folder = robots_dir()
     if folder is not None and os.sep not in text and "/" not in text and not text.endswith(".urdf"):
         builtin = folder / f"{text}.urdf"

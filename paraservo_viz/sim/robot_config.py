@@ -29,7 +29,7 @@ import numpy as np
 from ..core.kernels import FloatArray
 from ..core.se3 import matrix_to_pose
 from ..errors import ScenarioError
-from ..robot import Arm, builtin_robots
+from ..robot import Arm, is_robot_name
 from .validate import numbers, printable, short
 
 #: Keys of the ``"robot"`` object.
@@ -88,7 +88,7 @@ class RobotConfig:
     @property
     def urdf_path(self) -> str:
         """The URDF to load: a built-in name as is, a relative path joined to :attr:`base_dir`."""
-        if self.urdf in builtin_robots() or self.base_dir is None or Path(self.urdf).expanduser().is_absolute():
+        if is_robot_name(self.urdf) or self.base_dir is None or Path(self.urdf).expanduser().is_absolute():
             return self.urdf
         return str(self.base_dir / self.urdf)
 
@@ -104,7 +104,7 @@ class RobotConfig:
     def to_dict(self) -> dict[str, Any]:
         """The ``"robot"`` JSON object: a built-in by its name, a file by its absolute path (so that
         the saved scenario loads from any folder)."""
-        urdf = self.urdf if self.urdf in builtin_robots() else str(Path(self.urdf_path).expanduser().resolve())
+        urdf = self.urdf if is_robot_name(self.urdf) else str(Path(self.urdf_path).expanduser().resolve())
         return {
             "urdf": urdf,
             "end_effector": self.end_effector,
