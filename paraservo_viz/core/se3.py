@@ -57,8 +57,10 @@ def _exp_coefficients(theta: FloatArray) -> tuple[FloatArray, FloatArray, FloatA
     if theta.ndim == 0:
         return tuple(np.float64(x) for x in _exp_coefficients_scalar(float(theta)))  # type: ignore[return-value]
     small = theta < _SMALL_ANGLE
-    t = np.where(small, 1.0, theta)
     t2 = theta * theta
+    if small.all():  # the same values as the np.where below, without the unused sin and cos
+        return 1.0 - t2 / 6.0, 0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0
+    t = np.where(small, 1.0, theta)
     st, ct = np.sin(t), np.cos(t)
     a = np.where(small, 1.0 - t2 / 6.0, st / t)
     b = np.where(small, 0.5 - t2 / 24.0, (1.0 - ct) / (t * t))

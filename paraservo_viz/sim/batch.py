@@ -182,8 +182,12 @@ def _run(
             cMo[index[~finite]] = M[~finite]
             index, M, T, norm = index[finite], M[finite], T[finite], norm[finite]
         M = integrate_twist(M, T, dt)
-        taken[index] += 1
-        last_norm[index] = norm
+        if len(index) == len(cMo):  # nobody stopped yet: index is arange, no gather needed
+            taken += 1
+            last_norm[:] = norm
+        else:
+            taken[index] += 1
+            last_norm[index] = norm
         done = norm < tol
         if np.count_nonzero(done):  # converged after this step's motion
             status[index[done]] = CONVERGED
