@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..imaging.omni import format_status, render_image
+from ..imaging.omni import format_status, render_scenario
 from ..imaging.perspective import render_perspective
 from ..imaging.style import RenderStyle
 from ..live.session import ServoSession, SessionState
@@ -19,23 +19,14 @@ TRAIL_POINTS = 400
 def omni_image(session: ServoSession, state: SessionState, style: RenderStyle) -> np.ndarray:
     """The omnidirectional image of a session state, with every overlay."""
     sc = state.scenario
-    n_c, u_c = sc.lines.in_camera(state.cMo)
-    desired = sc.lines.in_camera(state.cdMo)
     trails = None
     if state.recorded > 1:
         s = session.recent("s", TRAIL_STEPS)
         idx = np.unique(np.linspace(0, len(s) - 1, min(len(s), TRAIL_POINTS)).astype(int))
-        trails = s[idx].reshape(len(idx), len(n_c), 2)
+        trails = s[idx].reshape(len(idx), len(sc.lines), 2)
     measurement = state.last.measurement if state.last is not None else None
-    return render_image(
-        sc.camera,
-        (n_c, u_c),
-        style=style,
-        desired=desired,
-        measurement=measurement,
-        feature_trails=trails,
-        segments_c=sc.lines.segments_in(state.cMo),
-        status_text=status_line(state),
+    return render_scenario(
+        sc, state.cMo, feature_trails=trails, measurement=measurement, style=style, status_text=status_line(state)
     )
 
 

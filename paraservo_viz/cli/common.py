@@ -230,11 +230,3 @@ def remove_folders(created: list[Path]) -> None:
             p.rmdir()
         except OSError:
             pass
-
-
-def progress_bar() -> Callable[[int, int], None]:
-    def show(done: int, total: int) -> None:
-        filled = int(30 * done / max(total, 1))
-        STATUS.show(f"[{'#' * filled}{'.' * (30 - filled)}] {done}/{total} runs")
-
-    return show

@@ -12,12 +12,14 @@ scenario's ``feature_source`` says. The CLI, the live session and the app build 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from ..core.kernels import FloatArray
+from ..core.unified import CentralCamera
 from ..errors import DegenerateGeometryError, ScenarioError
 from ..sensors import (
     LineSensor,
@@ -34,11 +36,15 @@ if TYPE_CHECKING:
     from ..sim import Scenario
 
 
-@dataclass(frozen=True, eq=False)
-class ImageLineSensor(OmniLineSensor):
-    """:class:`OmniLineSensor` whose ``measure`` extracts the features from the rendered image."""
+class _MeasuredFromImage:
+    """``measure`` of the image sensors: features extracted from the rendered image of the lines."""
 
     feature_source: ClassVar[str] = "image"
+    camera: CentralCamera
+
+    def _normal_features(self) -> Callable[[FloatArray], FloatArray] | None:
+        """Features of fitted normals (None: the paper's eq. 17)."""
+        return None
 
     def measure(
         self,
@@ -52,30 +58,24 @@ class ImageLineSensor(OmniLineSensor):
         """Features of the lines (n, u) (camera frame) measured from their rendered image with
         ``noise_px`` [px] of vertex noise (``points_per_line`` does not apply: every line pixel counts).
         Raises DegenerateGeometryError for a line with too few pixels."""
-        return _checked(measure_features_from_image(self.camera, n, u, rng, noise_px=noise_px, segments_c=ends))
+        meas = measure_features_from_image(
+            self.camera, n, u, rng, noise_px=noise_px, segments_c=ends, features=self._normal_features()
+        )
+        return _checked(meas)
 
 
 @dataclass(frozen=True, eq=False)
-class ImageUnifiedLineSensor(UnifiedLineSensor):
+class ImageLineSensor(_MeasuredFromImage, OmniLineSensor):
+    """:class:`OmniLineSensor` whose ``measure`` extracts the features from the rendered image."""
+
+
+@dataclass(frozen=True, eq=False)
+class ImageUnifiedLineSensor(_MeasuredFromImage, UnifiedLineSensor):
     """:class:`UnifiedLineSensor` (any xi, distortion, either feature set) whose ``measure`` extracts
-    the features from the rendered image."""
+    the features from the rendered image, with this sensor's features of the fitted normals."""
 
-    feature_source: ClassVar[str] = "image"
-
-    def measure(
-        self,
-        n: FloatArray,
-        u: FloatArray,
-        noise_px: float,
-        rng: np.random.Generator,
-        points_per_line: int = 50,
-        ends: FloatArray | None = None,
-    ) -> Measurement:
-        """:meth:`ImageLineSensor.measure` with this sensor's features of the fitted normals."""
-        meas = measure_features_from_image(
-            self.camera, n, u, rng, noise_px=noise_px, segments_c=ends, features=self.features_of_normals
-        )
-        return _checked(meas)
+    def _normal_features(self) -> Callable[[FloatArray], FloatArray] | None:
+        return self.features_of_normals
 
 
 def _checked(meas: Measurement) -> Measurement:

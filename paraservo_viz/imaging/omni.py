@@ -320,16 +320,18 @@ def render_scenario(
     cMo: ArrayLike,
     *,
     trajectory: Trajectory | None = None,
+    feature_trails: ArrayLike | None = None,
     measurement: Measurement | None = None,
     style: RenderStyle = RenderStyle(),
     status_text: str | None = None,
 ) -> Image:
     """:func:`render_image` of a scenario's lines at pose ``cMo`` (4, 4), with the desired conics
-    of ``scenario.desired_pose`` and, given a trajectory, the trails of its features (Fig. 3)."""
+    of ``scenario.desired_pose`` and the trails of the features s (K, N, 2) of ``feature_trails``
+    or, given a trajectory, of its whole run (Fig. 3)."""
     n_c, u_c = scenario.lines.in_camera(cMo)
     desired = scenario.lines.in_camera(pose_to_matrix(scenario.desired_pose))
-    trails = None
-    if trajectory is not None and len(trajectory):
+    trails = feature_trails
+    if trails is None and trajectory is not None and len(trajectory):
         trails = np.asarray(trajectory.s, dtype=float).reshape(len(trajectory), len(n_c), 2)
     return render_image(
         scenario.camera,
