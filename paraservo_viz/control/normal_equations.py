@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ..core.kernels import Entry, FloatArray
 from .pinv import pseudo_inverse
-from .straight_line import straight_line
+from .straight_line import straight_line, straight_line_arrays
 
 #: cond(L) up to which the law solves the normal equations: their relative error grows like
 #: cond(L)^2 * 1.1e-16, so it stays below ~1e-8; above it (or above 0.5/sv_threshold, where the SVD
@@ -87,6 +87,23 @@ def normal_equations_kernel(entries: list[Entry], sqrt: Callable[[Entry], Entry]
 
 #: :func:`normal_equations_kernel` compiled to straight-line code: ``NORMAL_EQUATIONS(sqrt, *entries)``.
 NORMAL_EQUATIONS = straight_line(normal_equations_kernel, 42)
+#: The same for a batch: ``NORMAL_EQUATIONS_ARRAYS(*entries)`` with each entry a (B,) array (any
+#: strides) -> (9, B), the outputs as rows; the same bits as :data:`NORMAL_EQUATIONS` per scenario
+#: where M^T M is positive definite (np.sqrt: see :func:`sqrt_or_nan_array`).
+NORMAL_EQUATIONS_ARRAYS = straight_line_arrays(normal_equations_kernel, 42)
+#: Batches smaller than this run :data:`NORMAL_EQUATIONS` on floats per scenario (the array form's
+#: ~170 ufunc calls cost ~50 us whatever B; one scenario on floats ~4 us; the same bits).
+FLOAT_LOOP_MAX = 8
+
+
+def solve_normal_equations(normal: FloatArray) -> FloatArray:
+    """:func:`normal_equations_kernel` on each [M^T M | M^T e] of ``normal`` (B, 6, 7) -> (9, B):
+    x (6 rows), trace, bound, det (floats per scenario for a small batch, else arrays)."""
+    B = len(normal)
+    if B < FLOAT_LOOP_MAX:
+        return np.array([NORMAL_EQUATIONS(sqrt_or_nan, *m) for m in normal.reshape(B, 42).tolist()]).reshape(B, 9).T
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return NORMAL_EQUATIONS_ARRAYS(*normal.reshape(B, 42).T)
 
 
 def certified_cond_limit(sv_threshold: float) -> float:
@@ -125,9 +142,8 @@ def least_squares(
             return x, None, normal[..., :6]
         trace, bound, det = (np.array([v]) for v in out[6:])
     else:
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            out = NORMAL_EQUATIONS(sqrt_or_nan_array, *normal.reshape(B, 42).T)
-        x = np.stack(out[:6], axis=-1)
+        out = solve_normal_equations(normal)
+        x = out[:6].T.copy()
         trace, bound, det = out[6:]
     ok = bound < limit * det
     rest = np.flatnonzero(~ok & (det > 0.0))  # the second bound, where the first one is not enough

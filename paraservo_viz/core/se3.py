@@ -270,12 +270,58 @@ def _exp_entries(
     )
 
 
+def compose_entries(a: tuple[Entry, ...] | list[Entry], b: tuple[Entry, ...] | list[Entry]) -> tuple[Entry, ...]:
+    """The first 12 entries (row-major: R | t) of the rigid-transform product ``A B``, from those
+    of A and B: ``(R_a R_b, R_a t_b + t_a)``, written out (Python floats for one pose, arrays
+    for a batch, the same IEEE operations either way: bit-equal results). Each sum runs over
+    k = 0, 1, 2 in order, then adds t_a."""
+    a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23 = a
+    b00, b01, b02, b03, b10, b11, b12, b13, b20, b21, b22, b23 = b
+    return (
+        a00 * b00 + a01 * b10 + a02 * b20,
+        a00 * b01 + a01 * b11 + a02 * b21,
+        a00 * b02 + a01 * b12 + a02 * b22,
+        a00 * b03 + a01 * b13 + a02 * b23 + a03,
+        a10 * b00 + a11 * b10 + a12 * b20,
+        a10 * b01 + a11 * b11 + a12 * b21,
+        a10 * b02 + a11 * b12 + a12 * b22,
+        a10 * b03 + a11 * b13 + a12 * b23 + a13,
+        a20 * b00 + a21 * b10 + a22 * b20,
+        a20 * b01 + a21 * b11 + a22 * b21,
+        a20 * b02 + a21 * b12 + a22 * b22,
+        a20 * b03 + a21 * b13 + a22 * b23 + a23,
+    )
+
+
+def integrate_entries(
+    pose: list[Entry] | tuple[Entry, ...], T: list[Entry] | tuple[Entry, ...], dt: Entry
+) -> tuple[Entry, ...]:
+    """:func:`integrate_twist` on entries: the 12 entries (R | t, row-major) of ``exp(T (-dt)) cMo``
+    from those of cMo and the 6 of T (Python floats for one pose, arrays for a batch: the same
+    bits)."""
+    v = [x * -dt for x in T]
+    if isinstance(v[3], float):
+        a, b, c = _exp_coefficients_scalar(math.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]))
+    else:
+        a, b, c = _exp_coefficients(np.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]))
+    return compose_entries(_exp_entries(*v, a, b, c), pose)
+
+
 def integrate_twist(cMo: ArrayLike, T: ArrayLike, dt: float | ArrayLike) -> FloatArray:
     """Camera motion over dt with constant twist T: ``cMo <- exp(T dt)^-1 cMo = exp(-T dt) cMo`` (exact;
-    computed as exp(T (-dt)), the same bits as exp((-T) dt), one matrix product per pose)."""
-    return exp_twist(T, -dt if isinstance(dt, (int, float)) else -np.asarray(dt, dtype=float)) @ np.asarray(
-        cMo, dtype=float
-    )
+    computed as exp(T (-dt)), the same bits as exp((-T) dt); the product written out,
+    :func:`compose_entries`). cMo (..., 4, 4), T (..., 6) [m/s, rad/s], dt [s]."""
+    cMo = np.asarray(cMo, dtype=float)
+    T = np.asarray(T, dtype=float)
+    if T.size == 6 and cMo.size == 16 and isinstance(dt, (int, float)):  # one pose: Python floats
+        out = integrate_entries(cMo.ravel().tolist()[:12], T.ravel().tolist(), float(dt))
+        shape = cMo.shape if cMo.ndim - 2 >= T.ndim - 1 else T.shape[:-1] + (4, 4)
+        return np.array(out + (0.0, 0.0, 0.0, 1.0)).reshape(shape)
+    d = float(dt) if isinstance(dt, (int, float)) else np.asarray(dt, dtype=float)
+    lead = np.broadcast_shapes(T.shape[:-1], cMo.shape[:-2], np.shape(d))
+    P = cMo.reshape(cMo.shape[:-2] + (16,))
+    out = integrate_entries([P[..., k] for k in range(12)], [T[..., i] for i in range(6)], d)
+    return _stack(out + (0.0, 0.0, 0.0, 1.0), lead, (4, 4), False)
 
 
 def pose_error(cMo: ArrayLike, cdMo: ArrayLike) -> tuple[FloatArray, FloatArray]:

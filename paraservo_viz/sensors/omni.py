@@ -27,20 +27,32 @@ NZ_WARNING = 0.05
 NZ_FATAL = 1e-6
 
 
-def _line_distance_ratio(n: FloatArray, axis_component: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """|n| (the line's distance to the focus [m]) and |axis_component| / |n|, for n (..., 3).
+def distance_ratio(
+    nx: FloatArray, ny: FloatArray, nz: FloatArray, axis_component: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """|n| [m] and |axis_component| / |n| from the components of n (arrays of any one shape).
 
     The squares are summed written out (not np.sum), so that one pose and a batch of poses,
     whose arrays are laid out differently, get the same bits (and :func:`_distance_ratio_scalar`
     the same for one line in Python floats).
     """
-    sq = n * n
-    dist = np.sqrt((sq[..., 0] + sq[..., 1]) + sq[..., 2])
+    dist = np.sqrt((nx * nx + ny * ny) + nz * nz)
     return dist, np.abs(axis_component) / np.maximum(dist, 1e-300)
 
 
+def near_axis_ok(
+    nx: FloatArray, ny: FloatArray, nz: FloatArray, axis: bool = True
+) -> tuple[NDArray[np.bool_], FloatArray]:
+    """The tests of :func:`usable_lines` other than visibility, on the components of n: ``|n| >=
+    MIN_DISTANCE`` and (``axis``) ``n_z/|n| >= NZ_FATAL``; returns (ok, n_z/|n|, 1 without axis)."""
+    dist, ratio = distance_ratio(nx, ny, nz, nz)
+    if not axis:  # the sphere features have no n_z = 0 singularity
+        ratio = np.ones_like(dist)
+    return (dist >= MIN_DISTANCE) & (ratio >= NZ_FATAL), ratio
+
+
 def _distance_ratio_scalar(nx: float, ny: float, nz: float, axis_component: float) -> tuple[float, float]:
-    """:func:`_line_distance_ratio` of one line in Python floats."""
+    """:func:`distance_ratio` of one line in Python floats."""
     dist = math.sqrt((nx * nx + ny * ny) + nz * nz)
     return dist, abs(axis_component) / max(dist, 1e-300)
 
@@ -96,11 +108,8 @@ def usable_lines(
     """(ok, near_singular) per line of any central camera (any leading axes): ``|n| >= MIN_DISTANCE``,
     the arc (or segment, ``phi_range``) in the camera's field and, for features with the
     ``n_z = 0`` singularity (``axis``), ``n_z/|n| >= NZ_FATAL``; near_singular: ``n_z/|n| < NZ_WARNING``."""
-    dist, ratio = _line_distance_ratio(n, n[..., 2])
-    if not axis:  # the sphere features have no n_z = 0 singularity
-        ratio = np.ones_like(dist)
-    ok = (dist >= MIN_DISTANCE) & (ratio >= NZ_FATAL) & visible(camera, n, u, phi_range)
-    return ok, ratio < NZ_WARNING
+    ok, ratio = near_axis_ok(n[..., 0], n[..., 1], n[..., 2], axis)
+    return ok & visible(camera, n, u, phi_range), ratio < NZ_WARNING
 
 
 def check_lines(
@@ -127,7 +136,7 @@ def check_lines(
     else:
         ok, _ = usable_lines(camera, n, u, phi_range, axis)
         fatal = not ok.all()
-        dist_a, ratio_a = _line_distance_ratio(n, n[..., 2])
+        dist_a, ratio_a = distance_ratio(n[..., 0], n[..., 1], n[..., 2], n[..., 2])
         ratio_a = ratio_a if axis else np.ones_like(dist_a)
         dist, ratio, seen = dist_a.tolist(), ratio_a.tolist(), visible(camera, n, u, phi_range).tolist()
     if fatal:

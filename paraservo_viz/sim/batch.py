@@ -138,50 +138,69 @@ def _run(
 ) -> None:
     """Step the runs of one chunk, in place (views of the batch's arrays), until all have stopped.
 
-    ``index`` maps the rows of the running poses ``M`` to the chunk's runs; rows are dropped only
-    when a run stops, so most steps gather nothing.
+    ``index`` maps the running poses to the chunk's runs; rows are dropped only when a run stops,
+    so most steps gather nothing. The fast step holds the poses as 12 rows (:class:`BatchStep`),
+    the composed path as matrices ``M`` (B, 4, 4); the fast step hands over when fewer than
+    :data:`FAST_MIN` runs are left.
     """
     lines, law, dt, tol = scenario.lines, scenario.control, scenario.dt, scenario.stop_tolerance
     index = np.arange(len(cMo))
-    M = cMo.copy()
     fast = BatchStep.build(scenario, sensor, ref.fast_path) if generators is None else None
+    rows = fast.rows(cMo) if fast is not None and len(index) >= FAST_MIN else None
+    M = cMo.copy() if rows is None else None
+
+    def stop(which: NDArray[np.bool_], code: int) -> None:
+        """Record the runs ``which`` (a mask of the running ones) as stopped with ``code``, keep the rest."""
+        nonlocal index, rows, M
+        status[index[which]] = code
+        keep = ~which
+        if rows is None:
+            cMo[index[which]] = M[which]
+            M = M[keep]
+        else:
+            cMo[index[which]] = BatchStep.matrices([x[which] for x in rows])
+            rows = [x[keep] for x in rows]
+        index = index[keep]
+
     for _ in range(total):
         if not len(index):
             break
-        quick = fast is not None and len(index) >= FAST_MIN
-        if quick:  # the common case, laid out for the batch (the same bits)
-            entries, seen = fast.lines(M)
+        if rows is not None and len(index) < FAST_MIN:  # few runs left: the composed path (same bits)
+            M, rows = BatchStep.matrices(rows), None
+        if rows is not None:  # the common case, laid out for the batch (the same bits)
+            entries, seen = fast.lines(rows)
         else:
             n_c, u_c = lines.in_camera(M)
             ok, _ = sensor.usable(n_c, u_c, lines.segments_in(M))
             seen = ok.all(axis=-1)
         if np.count_nonzero(seen) < len(index):  # lost or degenerate: stop before moving
-            status[index[~seen]] = LOST
-            cMo[index[~seen]] = M[~seen]
-            index, M = index[seen], M[seen]
-            if quick:
+            stop(~seen, LOST)
+            if rows is not None:
                 entries = [x[:, seen] for x in entries]
             else:
                 n_c, u_c = n_c[seen], u_c[seen]
             if not len(index):
                 break
-        if quick:
-            T, norm = fast.law(entries)
-        elif generators is None:
-            s = sensor.features(n_c, u_c).reshape(len(index), -1)
-        else:  # noisy arc points, each run from its own stream
-            ends = lines.segments_in(M)
-            gens = [generators[i] for i in index]
-            s = measure_batch(sensor, n_c, u_c, scenario.noise_px, gens, scenario.points_per_line, ends)
-        if not quick:
+        if rows is not None:
+            T, norm = fast.law(entries)  # T (6, B)
+            finite = np.isfinite(T).all(axis=0)
+        else:
+            if generators is None:
+                s = sensor.features(n_c, u_c).reshape(len(index), -1)
+            else:  # noisy arc points, each run from its own stream
+                ends = lines.segments_in(M)
+                gens = [generators[i] for i in index]
+                s = measure_batch(sensor, n_c, u_c, scenario.noise_px, gens, scenario.points_per_line, ends)
             error, _, out = law_step(sensor, law, n_c, u_c, s, ref.s_star, ref.L_star)
             T, norm = out.T, error_norm(error)
-        finite = np.isfinite(T).all(axis=-1)
+            finite = np.isfinite(T).all(axis=-1)
         if np.count_nonzero(finite) < len(index):  # the step is refused, the run stops
-            status[index[~finite]] = NONFINITE
-            cMo[index[~finite]] = M[~finite]
-            index, M, T, norm = index[finite], M[finite], T[finite], norm[finite]
-        M = integrate_twist(M, T, dt)
+            stop(~finite, NONFINITE)
+            T, norm = (T[:, finite], norm[finite]) if rows is not None else (T[finite], norm[finite])
+        if rows is not None:
+            rows = fast.integrate(rows, T, dt)
+        else:
+            M = integrate_twist(M, T, dt)
         if len(index) == len(cMo):  # nobody stopped yet: index is arange, no gather needed
             taken += 1
             last_norm[:] = norm
@@ -190,10 +209,9 @@ def _run(
             last_norm[index] = norm
         done = norm < tol
         if np.count_nonzero(done):  # converged after this step's motion
-            status[index[done]] = CONVERGED
-            cMo[index[done]] = M[done]
-            index, M = index[~done], M[~done]
-    cMo[index] = M
+            stop(done, CONVERGED)
+    if len(index):
+        cMo[index] = M if rows is None else BatchStep.matrices(rows)
 
 
 def random_initial_poses(

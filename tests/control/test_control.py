@@ -143,6 +143,34 @@ def test_straight_line_kernel_is_the_loops(rng):
     assert all(a[0] == b for a, b in zip(compiled, C.NORMAL_EQUATIONS(C.sqrt_or_nan, *entries)))
 
 
+def test_array_form_is_the_float_form_bit_for_bit(rng):
+    """The batch's compiled form (one block, ufuncs writing into reused rows) gives exactly the
+    float form's numbers per scenario, for well and badly conditioned and indefinite matrices,
+    any strides; its rows really are reused (fewer rows than operations)."""
+    from paraservo_viz.control import normal_equations as C
+
+    Ls = [rng.normal(size=(6, 6)) for _ in range(30)]
+    Ls += [_with_singular_values(rng, [1, 0.5, 0.1, 0.03, 0.01, 1e-7]) for _ in range(5)]
+    aug = np.concatenate([np.array(Ls), rng.normal(size=(len(Ls), 6, 1))], axis=-1)
+    normal = np.matmul(np.swapaxes(aug[..., :6], -1, -2), aug)
+    normal[-3:] = rng.normal(size=(3, 6, 7))  # not positive definite: nan from the first bad pivot
+    with np.errstate(all="ignore"):
+        block = C.NORMAL_EQUATIONS_ARRAYS(*normal.reshape(-1, 42).T)  # strided inputs
+        again = C.NORMAL_EQUATIONS_ARRAYS(*np.ascontiguousarray(normal.reshape(-1, 42).T))
+    assert block.shape == (9, len(normal)) and np.array_equal(block, again, equal_nan=True)
+    for i, m in enumerate(normal.reshape(-1, 42).tolist()):
+        one = np.array(C.NORMAL_EQUATIONS(C.sqrt_or_nan, *m))
+        if i < len(Ls):
+            assert np.array_equal(block[:, i], one, equal_nan=True), i
+        else:  # nan in both (np.sqrt of a negative pivot, sqrt_or_nan of it)
+            assert np.isnan(one[:6]).any() and np.isnan(block[:6, i]).any(), i
+    small = C.solve_normal_equations(normal[:5])  # the float loop
+    large = C.solve_normal_equations(normal[: C.FLOAT_LOOP_MAX + 3])  # the array form
+    assert len(normal[:5]) < C.FLOAT_LOOP_MAX and np.array_equal(small, large[:, :5])
+    f = C.NORMAL_EQUATIONS_ARRAYS
+    assert 9 <= f.block_rows < f.operations / 3  # ~170 operations in far fewer rows
+
+
 def test_cond_report_certified_bound_and_batched_conds(rng):
     """The certified bound answers "cond > 1e4?" without an eigen-decomposition and is right;
     condition_numbers over many steps' reports gives each report's own cond, bit for bit."""

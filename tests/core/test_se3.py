@@ -94,3 +94,25 @@ def test_one_and_many_are_bit_for_bit_equal(rng):
     for i in range(200):
         assert np.array_equal(se3.exp_twist(T[i], 0.02), E[i])
         assert np.array_equal(se3.integrate_twist(M[0][None], T[i][None], 0.02)[0], moved[i])
+
+
+def test_compose_entries_is_the_matrix_product(rng):
+    """The written-out product of two rigid transforms (R | t entries) is A @ B to rounding, gives
+    the same bits on floats and on arrays, and integrate_twist with it is exp(-T dt) @ cMo to
+    rounding, for a scalar dt and per-pose dts alike."""
+    A = se3.pose_to_matrix(rng.normal(size=(50, 6)))
+    B = se3.pose_to_matrix(rng.normal(size=(50, 6)))
+    rows = se3.compose_entries(
+        [A.reshape(-1, 16)[:, k] for k in range(12)], [B.reshape(-1, 16)[:, k] for k in range(12)]
+    )
+    product = np.stack(rows, axis=-1).reshape(-1, 3, 4)
+    assert np.max(np.abs(product - (A @ B)[:, :3])) < 1e-14
+    for i in range(50):
+        one = se3.compose_entries(A[i].reshape(16)[:12].tolist(), B[i].reshape(16)[:12].tolist())
+        assert all(isinstance(x, float) for x in one) and np.array_equal(one, product[i].reshape(12))
+    T = rng.normal(size=(50, 6))
+    moved = se3.integrate_twist(A, T, 0.05)
+    assert np.max(np.abs(moved - se3.exp_twist(T, -0.05) @ A)) < 1e-14
+    assert np.array_equal(moved[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (50, 1)))
+    assert np.array_equal(se3.integrate_twist(A, T, np.full(50, 0.05)), moved)
+    assert np.array_equal(se3.integrate_twist(A[0], T[0], 0.05), moved[0])

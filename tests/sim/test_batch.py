@@ -169,3 +169,65 @@ def test_fast_batch_step_keeps_the_bits_from_wide_starts(paper, mode, monkeypatc
         assert res.steps[i] == k and np.array_equal(res.final_pose[i], pose) and res.error_norm[i] == norm, i
     assert len(calls) == 300 and min(calls) == FAST_MIN + 8
     assert res.translation_error.min() < 0.02 and res.translation_error.max() > 0.1  # closing in, and far off
+
+
+def test_fast_batch_step_stops_runs_and_hands_over(paper, monkeypatch):
+    """In the fast step's row layout, runs that lose a line at once (the camera on a line) stop
+    unmoved, runs that converge at different steps stop with the single simulator's bits, and
+    the last FAST_MIN - 1 runs finish on the composed path with the same bits."""
+    from paraservo_viz.core.se3 import cross, matrix_to_pose
+    from paraservo_viz.sim import batch_step
+    from paraservo_viz.sim.batch import FAST_MIN
+
+    calls = []
+    law = batch_step.BatchStep.law
+    monkeypatch.setattr(batch_step.BatchStep, "law", lambda self, e: calls.append(e[0].shape[1]) or law(self, e))
+    sc = paper.replace(noise_px=0.0, stop_tolerance=1e-4, max_steps=3000)
+    near, _, _ = random_initial_poses(sc.desired_pose, FAST_MIN + 10, 0.15, 0.3, np.random.default_rng(12))
+    cdMo = pose_to_matrix(sc.desired_pose)
+    on_line = []
+    for i in (0, 1):  # the camera centre on line i (its closest point to the world origin): n = 0
+        n, u = sc.lines.n[i], sc.lines.u[i]
+        M = cdMo.copy()
+        M[:3, 3] = -M[:3, :3] @ (cross(u, n) / (u @ u))
+        on_line.append(matrix_to_pose(M))
+    poses = np.concatenate([near[:5], on_line, near[5:]])
+    res = simulate_batch(sc, poses)
+    assert list(res.status[5:7]) == [LOST, LOST] and list(res.steps[5:7]) == [0, 0]
+    assert np.allclose(res.final_pose[5:7], poses[5:7], atol=1e-12)
+    runs = [i for i in range(len(poses)) if i not in (5, 6)]
+    for i in runs:
+        pose, k, norm, _ = _noisy_single(sc, poses[i], 0)
+        assert res.status[i] == CONVERGED and res.steps[i] == k, i
+        assert np.array_equal(res.final_pose[i], pose) and res.error_norm[i] == norm, i
+    assert calls[0] == len(runs) and min(calls) == FAST_MIN  # the fast step, shrinking as runs stop
+    assert len(calls) < res.steps.max() and len(set(res.steps[runs])) > 5  # then the composed path
+
+
+@pytest.mark.parametrize("xi", [None, 0.3], ids=["paper", "xi0.3"])
+def test_fast_batch_usability_is_the_sensors(paper, xi):
+    """The fast step's usable-line test is the sensor's (dist, n_z/|n| and, for a field that does
+    not reach the horizon, the arc against the band; skipped where the field sees every infinite
+    line, as the single fast path does) at wide, lost and out-of-field poses; rows round-trip."""
+    from paraservo_viz import Simulator, UnifiedCamera
+    from paraservo_viz.core.se3 import cross
+    from paraservo_viz.sensors import camera_sensor
+    from paraservo_viz.sim.batch_step import BatchStep
+
+    sc = paper.replace(noise_px=0.0) if xi is None else paper.replace(camera=UnifiedCamera(xi), noise_px=0.0)
+    sensor = camera_sensor("omni", sc.camera)
+    step = BatchStep.build(sc, sensor, Simulator(sc, sensor).fast_path)
+    assert (step.fast.band is None) == (xi is None)
+    poses, _, _ = random_initial_poses(sc.desired_pose, 400, 2.0, 3.0, np.random.default_rng(13))
+    poses[:3] = [[0.0, 0.0, -1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, np.pi / 2, 0.0, 0.0]]
+    cMo = pose_to_matrix(poses)
+    for i in (0, 1):  # the camera centre on line i: n = 0
+        n, u = sc.lines.n[i], sc.lines.u[i]
+        cMo[3 + i, :3, 3] = -cMo[3 + i, :3, :3] @ (cross(u, n) / (u @ u))
+    rows = BatchStep.rows(cMo)
+    assert np.array_equal(BatchStep.matrices(rows), cMo)
+    _, seen = step.lines(rows)
+    n_c, u_c = sc.lines.in_camera(cMo)
+    ok, _ = sensor.usable(n_c, u_c)
+    assert np.array_equal(seen, ok.all(axis=-1))
+    assert 2 <= np.count_nonzero(~seen) < len(seen) / 2
