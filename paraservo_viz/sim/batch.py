@@ -64,8 +64,9 @@ class BatchResult:
 
 
 #: Scenarios stepped together: large enough that numpy's per-call cost (~1 us) is shared by many,
-#: small enough that the per-step arrays stay in cache (the runs are independent; bench/batch.py:
-#: 0.60 / 0.50 / 0.43 us per scenario-iteration at 1024 / 2048 / 4096 here).
+#: small enough that the per-step arrays stay in cache (the runs are independent; steady CPU time
+#: per scenario-iteration here: 0.47 / 0.38 / 0.32 / 0.30 / 0.32 us at 1024 / 2048 / 4096 / 8192 /
+#: 16384; 4096 is also the sweep's chunk, its unit of resumable work).
 CHUNK = 4096
 #: Fewer running scenarios than this take the composed path (numpy's per-call cost would dominate
 #: the fast step's; the same bits either way).
