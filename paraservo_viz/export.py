@@ -1,8 +1,12 @@
 """Export of recorded trajectories: CSV, JSON and NPZ holding the same numbers.
 
 * CSV: one header row, one row per step: ``t``, pose ``tx..tuz`` (cMo), twist ``vx..wz``,
-  features ``s{i}_x, s{i}_y``, errors ``e{i}_x, e{i}_y`` (lines numbered from 1, as in the images
-  and messages), ``error_norm``, ``rank`` (an integer), ``cond``, ``gain``. Floats are written
+  features ``s{i}_x, s{i}_y`` (and ``s{i}_z`` for a sensor of 3 features per line: the unified
+  camera's sphere features), errors ``e{i}_x, e{i}_y`` (``e{i}_z``) (lines numbered from 1, as in
+  the images and messages), ``error_norm``, ``rank`` (an integer), ``cond``, ``gain``. The feature
+  columns' units are the sensor's (:class:`~paraservo_viz.sensors.FeatureUnits`: 1/m for the
+  paper's camera, 1 for the unified camera's, rho [1] and theta [rad] for the perspective one),
+  given with the definition in the metadata's ``units``, ``features`` and ``units_note``. Floats are written
   with 17 significant digits, so they read back bit for bit. With an arm, ``q1..qn`` [rad or m] and
   ``qdot1..qdotn`` [rad/s or m/s] (the joints at t, their velocities from t) follow the twist. A file written by
   :func:`write_trajectory` gets a side-car ``FILE.csv.meta.json`` (:func:`sidecar_path`): the
@@ -28,6 +32,8 @@ import numpy as np
 
 from .errors import ParaservoError
 from .outputs import check_destination, json_safe, json_text, text_writer, write_files
+from .sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
+from .sensors.base import COLUMN_AXES
 from .sim import Scenario, Trajectory
 from .version import __version__
 
@@ -38,7 +44,8 @@ TWIST_COLUMNS = ("vx", "vy", "vz", "wx", "wy", "wz")
 EXPORT_FORMATS = ("csv", "json", "npz")
 
 
-#: Units of the columns (features and errors: the omni camera's s = (n_x, n_y) / (a_p n_z)).
+#: Units of the columns other than the features' (``s``, ``e``, ``error_norm``: here the paper's
+#: camera's; :func:`column_units` takes them from the sensor's :class:`FeatureUnits`).
 UNITS = {
     "t": "s",
     **dict.fromkeys(POSE_COLUMNS[:3], "m"),
@@ -52,34 +59,48 @@ UNITS = {
     "cond": "1",
     "gain": "1/s",
 }
-FEATURE_UNITS_NOTE = (
-    "s and e: 1/m for the omnidirectional camera (s = (n_x, n_y) / (a_p n_z)); "
-    "for a perspective camera (rho [1], theta [rad])"
-)
 
 
-def csv_columns(n_lines: int, n_joints: int = 0) -> list[str]:
-    """Header of the CSV export for ``n_lines`` lines (lines numbered from 1: ``s1_x``, ``e1_x``...)
-    and an arm of ``n_joints`` joints (``q1..qn``, ``qdot1..qdotn``, joints numbered from 1)."""
-    s = [f"s{i}_{c}" for i in range(1, n_lines + 1) for c in ("x", "y")]
-    e = [f"e{i}_{c}" for i in range(1, n_lines + 1) for c in ("x", "y")]
+def csv_columns(n_lines: int, n_joints: int = 0, per_line: int = 2) -> list[str]:
+    """Header of the CSV export for ``n_lines`` lines of ``per_line`` features (lines numbered
+    from 1: ``s1_x``, ``s1_y`` (``s1_z``), ``e1_x``...) and an arm of ``n_joints`` joints
+    (``q1..qn``, ``qdot1..qdotn``, joints numbered from 1)."""
+    axes = COLUMN_AXES[:per_line]
+    s = [f"s{i}_{c}" for i in range(1, n_lines + 1) for c in axes]
+    e = [f"e{i}_{c}" for i in range(1, n_lines + 1) for c in axes]
     q = [f"q{i}" for i in range(1, n_joints + 1)] + [f"qdot{i}" for i in range(1, n_joints + 1)]
     return ["t", *POSE_COLUMNS, *TWIST_COLUMNS, *q, *s, *e, "error_norm", "rank", "cond", "gain"]
 
 
-def column_units(n_lines: int, joint_units: tuple[str, ...] = ()) -> dict[str, str]:
-    """``{column: unit}`` in :func:`csv_columns` order; ``joint_units``: "rad" or "m" per joint."""
+def column_units(
+    n_lines: int, joint_units: tuple[str, ...] = (), features: FeatureUnits = PARACATADIOPTRIC_FEATURES
+) -> dict[str, str]:
+    """``{column: unit}`` in :func:`csv_columns` order; ``joint_units``: "rad" or "m" per joint;
+    ``features``: the sensor's (the unit of each feature component, and of |e|)."""
     joints = {f"q{i}": u for i, u in enumerate(joint_units, 1)} | {
         f"qdot{i}": f"{u}/s" for i, u in enumerate(joint_units, 1)
     }
+    per_axis = dict(zip(features.columns, features.units))
+    named = UNITS | {"error_norm": features.norm_unit}
     return {
-        c: joints[c] if c in joints else UNITS[c] if c in UNITS else UNITS[c[0]]
-        for c in csv_columns(n_lines, len(joint_units))
+        c: joints[c] if c in joints else named[c] if c in named else per_axis[c[-1]]
+        for c in csv_columns(n_lines, len(joint_units), features.per_line)
     }
 
 
 def _columns_of(tr: Trajectory) -> list[str]:
-    return csv_columns(len(tr.s_star) // 2, len(tr.joint_names) if tr.q is not None else 0)
+    return csv_columns(tr.n_lines, len(tr.joint_names) if tr.q is not None else 0, tr.feature_units.per_line)
+
+
+def features_of(meta: Any) -> FeatureUnits:
+    """The features of an export from its metadata (``features``; an export written before that
+    key existed: the paper's camera, as its ``units`` said)."""
+    if isinstance(meta, dict) and isinstance(meta.get("features"), dict):
+        try:
+            return FeatureUnits.from_dict(meta["features"])
+        except (KeyError, TypeError, ValueError):
+            pass
+    return PARACATADIOPTRIC_FEATURES
 
 
 def trajectory_table(tr: Trajectory) -> np.ndarray:
@@ -117,7 +138,6 @@ def _json_array(a: np.ndarray) -> list:
 
 def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
     """The header of every export (JSON-safe: non-finite summary values are None)."""
-    n_lines = len(tr.s_star) // 2
     totals = tr.totals
     return json_safe(
         {
@@ -136,8 +156,9 @@ def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
             "final_pose": tr.final_pose.tolist(),
             "desired_pose": tr.desired_pose.tolist(),
             "columns": _columns_of(tr),
-            "units": column_units(n_lines, tr.joint_units if tr.q is not None else ()),
-            "units_note": FEATURE_UNITS_NOTE,
+            "units": column_units(tr.n_lines, tr.joint_units if tr.q is not None else (), tr.feature_units),
+            "units_note": tr.feature_units.note,
+            "features": tr.feature_units.to_dict(),
             **({"joints": list(tr.joint_names)} if tr.q is not None else {}),
         }
     )

@@ -413,3 +413,62 @@ def test_basin_files_carry_units_and_settings(tmp_path):
     assert {"bin_centre_m", "bin_centre_rad"} <= set(rates[0])
     for row in rates:
         assert (row["bin_centre_m"] == "") != (row["bin_centre_rad"] == ""), row
+
+
+def test_unstable_gain_is_named_before_the_run(tmp_path):
+    """lambda dt >= 2: one warning line at load, before the run (not repeated after it); the run
+    itself stops when the camera flies off; sweep names each such gain of its grid."""
+    r = cli("simulate", "--noise", "0", "--gain", "120")
+    assert r.returncode == 0, r.stderr
+    lines = [x for x in r.stderr.splitlines() if "lambda dt" in x]
+    assert lines == [
+        "warning: lambda dt = 2.4 (gain 120 1/s, dt 0.02 s) >= 2: the sampled loop cannot converge "
+        "(near the target e_(k+1) = (1 - lambda dt) e_k and |1 - lambda dt| >= 1): lower the gain or dt"
+    ]
+    assert "Traceback" not in r.stderr and "diverging (the camera flew" in r.stdout
+    r = cli(
+        "sweep",
+        "--gain",
+        "0.5,120,0.5",
+        "--samples",
+        "4",
+        "--steps",
+        "20",
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path / "s"),
+    )
+    assert r.returncode == 0, r.stderr
+    assert [x for x in r.stderr.splitlines() if "lambda dt" in x] == lines
+    quiet = cli("simulate", "--noise", "0", "--steps", "5")
+    assert quiet.returncode == 0 and "lambda dt" not in quiet.stderr
+
+
+def test_settle_option_ends_noisy_runs_at_their_floor(tmp_path):
+    r = cli("simulate", "--settle", "--json")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["stop_reason"].startswith("settled (mean |e|") and summary["steps"] < 2000
+    assert summary["translation_error_m"] < 1e-3
+    r = cli(
+        "sweep",
+        "--settle",
+        "--noise",
+        "1",
+        "--samples",
+        "8",
+        "--steps",
+        "3000",
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path / "s"),
+    )
+    assert r.returncode == 0, r.stderr
+    import csv
+
+    with open(tmp_path / "s" / "sweep_runs.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 8 and {r["status"] for r in rows} == {"settled"}
+    assert max(int(r["steps"]) for r in rows) < 3000

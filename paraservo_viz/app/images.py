@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..imaging.curves import feature_scale
 from ..imaging.omni import format_status, render_scenario
 from ..imaging.perspective import render_perspective
 from ..imaging.style import RenderStyle
 from ..live.session import ServoSession, SessionState
-from ..sensors import PerspectiveCamera, PerspectiveLineSensor
+from ..sensors import PerspectiveCamera, PerspectiveLineSensor, feature_normals
 
 #: Trail of feature points drawn in the image (last steps, decimated).
 TRAIL_STEPS = 4000
@@ -17,16 +18,19 @@ TRAIL_POINTS = 400
 
 
 def omni_image(session: ServoSession, state: SessionState, style: RenderStyle) -> np.ndarray:
-    """The omnidirectional image of a session state, with every overlay."""
+    """The omnidirectional image of a session state, with every overlay (the trails drawn from the
+    normals of the recorded features, whatever the sensor: ``sensors.feature_normals``)."""
     sc = state.scenario
     trails = None
     if state.recorded > 1:
-        s = session.recent("s", TRAIL_STEPS)
+        features = session.feature_units
+        s, kind = session.recent("s", TRAIL_STEPS), session.recent("kind", TRAIL_STEPS)
         idx = np.unique(np.linspace(0, len(s) - 1, min(len(s), TRAIL_POINTS)).astype(int))
-        trails = s[idx].reshape(len(idx), len(sc.lines), 2)
+        if len(s) == len(kind) and s.shape[1] == features.per_line * len(sc.lines):  # else a load is under way
+            trails = feature_normals(features, s[idx], feature_scale(sc.camera), kind[idx])
     measurement = state.last.measurement if state.last is not None else None
     return render_scenario(
-        sc, state.cMo, feature_trails=trails, measurement=measurement, style=style, status_text=status_line(state)
+        sc, state.cMo, normal_trails=trails, measurement=measurement, style=style, status_text=status_line(state)
     )
 
 

@@ -13,6 +13,7 @@ that is already connected mounts into a laid-out panel and shows its data.
 from __future__ import annotations
 
 import threading
+import warnings
 
 import numpy as np
 import viser
@@ -20,6 +21,7 @@ import viser.uplot as uplot
 
 from ..imaging.style import line_colors
 from ..live.session import ServoSession
+from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
 
 #: Points per chart (the recording is decimated for display; the export has every step).
 PLOT_POINTS = 600
@@ -83,7 +85,11 @@ class BrowserCharts:
 
     def _recreate(self) -> None:
         """Remove every browser's charts and make them anew (a new layout; empty until the next update)."""
-        with self._lock:
+        with self._lock, warnings.catch_warnings():
+            # a browser that left but is not detached yet: viser warns that its handles are gone and
+            # that messages to it will not arrive; its detach follows
+            warnings.filterwarnings("ignore", "Attempted to remove an already removed", UserWarning)
+            warnings.filterwarnings("ignore", "Queued a .* on a closed connection", UserWarning)
             self._latest = None
             for client in list(self._clients.values()):
                 for h in self._charts.pop(client.client_id, {}).values():
@@ -107,7 +113,8 @@ class BrowserCharts:
 def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | None:
     """The four charts' columns from the last :data:`PLOT_WINDOW` recorded steps, decimated to
     :data:`PLOT_POINTS`: ``{"errors": (t, e1x, e1y, ...), "v": (t, vx, vy, vz), "w": (t, wx, wy, wz),
-    "norm": (t, |e|)}`` with t [s], e [1/m], v [m/s], w [rad/s]; None before two steps.
+    "norm": (t, |e|)}`` with t [s], e and |e| in the sensor's units (``session.feature_units``: k
+    columns per line), v [m/s], w [rad/s]; None before two steps.
 
     The columns are read one by one while the servo may append rows: they are read again until
     t is the same before and after (else the errors would be plotted a few steps off their t)."""
@@ -127,36 +134,48 @@ def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | Non
 class Plots(BrowserCharts):
     """The "Plots" folder and every connected browser's charts in it."""
 
-    def __init__(self, gui: viser.GuiApi, n_lines: int) -> None:
+    def __init__(self, gui: viser.GuiApi, n_lines: int, features: FeatureUnits = PARACATADIOPTRIC_FEATURES) -> None:
         super().__init__(gui.add_folder("Plots"))
         self.gui = gui
         self._n_lines = n_lines
+        self._features = features
 
     @property
     def n_lines(self) -> int:
         return self._n_lines
 
-    def build(self, n_lines: int) -> None:
-        """New charts for a scenario with ``n_lines`` lines, in every browser (empty until the next update)."""
+    @property
+    def features(self) -> FeatureUnits:
+        """The features the charts show (their series and units)."""
+        return self._features
+
+    def build(self, n_lines: int, features: FeatureUnits | None = None) -> None:
+        """New charts for a scenario with ``n_lines`` lines (and ``features``, default: the same),
+        in every browser (empty until the next update)."""
         with self._lock:
             self._n_lines = n_lines
+            self._features = self._features if features is None else features
             self._recreate()
 
     def update(self, session: ServoSession) -> None:
-        """Push the recording's last steps to every browser's charts."""
+        """Push the recording's last steps to every browser's charts (new charts first when the
+        session's features changed: other series or units)."""
+        features = session.feature_units
+        if features != self._features:
+            self.build(self._n_lines, features)
         data = chart_data(session)
         if data is None:
             return
         with self._lock:
-            if len(data["errors"]) != 1 + 2 * self._n_lines:  # a scenario with other lines is being loaded
+            if len(data["errors"]) != 1 + features.per_line * self._n_lines:  # other lines are being loaded
                 return
             self._push(data)
 
     def _create(self, client: viser.ClientHandle) -> None:
-        n = self._n_lines
+        n, f = self._n_lines, self._features
         zeros = np.zeros(2)
         data = self._latest or {
-            "errors": (zeros,) * (1 + 2 * n),
+            "errors": (zeros,) * (1 + f.per_line * n),
             "v": (zeros,) * 4,
             "w": (zeros,) * 4,
             "norm": (zeros, np.ones(2)),
@@ -164,15 +183,17 @@ class Plots(BrowserCharts):
         colors = [_hex(c) for c in line_colors(n)]
         err_series = [uplot.Series(label="t [s]")]
         for i in range(n):
-            err_series.append(uplot.Series(label=f"e{i + 1}x", stroke=colors[i], width=1.5))
-            err_series.append(uplot.Series(label=f"e{i + 1}y", stroke=colors[i], width=1.5, dash=(5, 4)))
+            for j, c in enumerate(f.components):  # solid, dashed, dotted
+                label = f"e{i + 1}{c}" if len(c) == 1 else f"e{i + 1} {c}"
+                style = {"dash": ((5, 4), (1, 3))[j - 1]} if j else {}
+                err_series.append(uplot.Series(label=label, stroke=colors[i], width=1.5, **style))
         gui = client.gui
         with self.folder:  # a client's element in a server folder (the lock keeps one `with` at a time)
             charts = {
                 "errors": gui.add_uplot(
                     data["errors"],
                     tuple(err_series),
-                    title="feature errors s - s* [1/m] (Fig. 5)",
+                    title=f"feature errors s - s* [{f.unit_label}] (Fig. 5)",
                     scales=X_SCALE,
                     aspect=1.6,
                 ),
@@ -197,7 +218,7 @@ class Plots(BrowserCharts):
                 "norm": gui.add_uplot(
                     data["norm"],
                     (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
-                    title="|s - s*| (log scale)",
+                    title=f"|s - s*| [{f.norm_unit}] (log scale)",
                     scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)},
                     aspect=1.8,
                 ),

@@ -24,11 +24,12 @@ OPTION_KEYS = {
     "control.gain": "--gain",
     "control.interaction": "--mode",
     "features": "--features",
+    "camera.feature_set": "--feature-set",
     "stop.max_steps": "--steps",
     "perspective.fov_deg": "--fov",
 }
 #: Options of the scenario that render uses only with --trajectory.
-RUN_OPTIONS = ("noise", "seed", "mode", "gain", "dt", "features", "steps")
+RUN_OPTIONS = ("noise", "seed", "mode", "gain", "dt", "features", "feature_set", "steps", "settle")
 IMAGE_EXTENSIONS = ("png", "jpg", "jpeg")
 
 
@@ -66,6 +67,23 @@ def add_scenario_args(p: argparse.ArgumentParser, scenario: bool = True) -> None
         choices=("analytic", "image"),
         help="feature source: the model (+ noisy arc points) or the rendered image",
     )
+    p.add_argument(
+        "--feature-set",
+        metavar="normal_ratio|sphere",
+        help="the unified camera's features (scenario key camera.feature_set): (n_x, n_y)/n_z (default) "
+        "or the sphere normal h (3 per line)",
+    )
+    add_settle_arg(p)
+
+
+def add_settle_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--settle",
+        action="store_const",
+        const=True,
+        help="stop a run once |e| settles (no progress over 3 time constants; scenario key stop.settle): "
+        "noisy runs end at their noise floor instead of the step limit",
+    )
 
 
 def scenario_from_args(args: argparse.Namespace):
@@ -79,13 +97,24 @@ def scenario_from_args(args: argparse.Namespace):
         raise option_error(exc, args) from None
     for note in sc.lines.corrections:
         print(f"note: {note}", file=sys.stderr)
+    print_control_warnings(sc.control, sc.dt)
     return sc
+
+
+def print_control_warnings(law, dt: float) -> list[str]:
+    """Print (and return) what the gain and dt say before a run (``warning: lambda dt = ...``)."""
+    from ..sim.monitor import control_warnings
+
+    found = control_warnings(law, dt)
+    for w in found:
+        print(f"warning: {w}", file=sys.stderr)
+    return found
 
 
 def given_options(args: argparse.Namespace) -> set[str]:
     """The scenario options typed on the command line (``--noise``, ``--gain``, ...)."""
-    names = ("noise", "seed", "mode", "gain", "dt", "features", "steps", "fov")
-    return {f"--{n}" for n in names if getattr(args, n, None) is not None}
+    names = ("noise", "seed", "mode", "gain", "dt", "features", "feature_set", "steps", "fov", "settle")
+    return {f"--{n.replace('_', '-')}" for n in names if getattr(args, n, None) is not None}
 
 
 def option_error(exc: ScenarioError, args: argparse.Namespace) -> ParaservoError:
@@ -109,6 +138,10 @@ def apply_options(sc, args: argparse.Namespace):
         changes["dt"] = args.dt
     if args.features is not None:
         changes["feature_source"] = args.features
+    if getattr(args, "feature_set", None) is not None:
+        changes["feature_set"] = args.feature_set
+    if getattr(args, "settle", None):
+        changes["settle"] = True
     if args.mode == "all" and args.command != "basin":
         raise ParaservoError("--mode all is only for the basin command")
     if (args.mode is not None and args.mode != "all") or args.gain is not None:
@@ -204,7 +237,9 @@ def refuse_unused(args: argparse.Namespace) -> None:
     if args.command == "render" and not args.trajectory:
         for name in RUN_OPTIONS:
             if getattr(args, name, None) is not None:
-                raise ParaservoError(f"--{name}: only used with --trajectory (render draws one pose without a run)")
+                raise ParaservoError(
+                    f"--{name.replace('_', '-')}: only used with --trajectory (render draws one pose without a run)"
+                )
 
 
 def make_folder(folder: Path) -> list[Path]:

@@ -62,7 +62,7 @@ def _is_trajectory(path: Path) -> bool:
 
 def _read_trajectory(path: Path):
     """(RunData, RunInfo) of an exported trajectory; one-line errors for a file that is not one."""
-    from ..export import read_table, sidecar_path
+    from ..export import features_of, read_table, sidecar_path
     from ..imaging.figures import RunData, RunInfo
     from ..sim.scenario_file import scenario_from_dict
 
@@ -81,7 +81,7 @@ def _read_trajectory(path: Path):
         raise ParaservoError(f"{path}: not a readable paraservo-viz trajectory ({type(exc).__name__})") from None
     if not isinstance(meta, dict) or meta.get("format") != TRAJECTORY_FORMAT or "desired_pose" not in meta:
         raise ParaservoError(f"{path}: not a paraservo-viz trajectory (no format / desired_pose in its metadata)")
-    run = RunData.from_columns(table, meta["desired_pose"])
+    run = RunData.from_columns(table, meta["desired_pose"], features_of(meta))
     info = RunInfo(name=path.name, stop_reason=str(meta.get("stop_reason", "")))
     if isinstance(meta.get("scenario"), dict):
         try:
@@ -102,7 +102,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
     out = check_destination(args.out, "--out", FIGURE_FORMATS)
     path = Path(args.run)
     if args.run != "paper" and path.exists() and _is_trajectory(path):
-        typed = [f"--{n}" for n in ("noise", "seed", "mode", "gain", "dt", "features", "steps") if getattr(args, n)]
+        names = ("noise", "seed", "mode", "gain", "dt", "features", "feature_set", "steps")
+        typed = [f"--{n.replace('_', '-')}" for n in names if getattr(args, n)]
         if typed:
             raise ParaservoError(f"{typed[0]}: only for a scenario RUN (a trajectory is plotted as recorded)")
         run, info = _read_trajectory(path)

@@ -45,8 +45,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     with StopOnCtrlC() as ctrl_c:
         tr = simulate(sc, sensor=sensor, progress=progress_printer(), should_stop=ctrl_c)
     STATUS.end()
+    from ..sim.monitor import control_warnings
+
+    shown = set(control_warnings(sc.control, sc.dt))  # printed at load (scenario_from_args)
     for ev in tr.events:
-        print(f"warning: {ev}", file=sys.stderr)
+        if ev not in shown:
+            print(f"warning: {ev}", file=sys.stderr)
     if args.out is not None:
         write_trajectory(tr, args.out, sc, option="--out")
     summary = tr.summary()

@@ -12,11 +12,12 @@ import json
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import check_folder, json_safe, write_files
-from .common import STATUS
+from .common import STATUS, add_settle_arg, print_control_warnings
 
 
 def add_executor_args(p: argparse.ArgumentParser) -> None:
@@ -107,6 +108,7 @@ def register(sub: Any) -> None:
     p.add_argument("--seed", type=_ints, default=(0,), metavar="S,..", help="sweep seeds (starts and noise)")
     p.add_argument("--steps", type=int, default=3000, help="iterations per run")
     p.add_argument("--bins", type=int, default=6, help="displacement bins of the basin figures")
+    add_settle_arg(p)
     add_executor_args(p)
     p.add_argument("--out", default="sweep", metavar="DIR", help="folder of the chunks and tables (resumable)")
     p.add_argument("--json", action="store_true")
@@ -118,6 +120,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..sim.sweep import SweepDesign, run_sweep, sweep_files
 
     sc = resolve_scenario(args.scenario)
+    if args.settle:
+        sc = sc.replace(settle=True)
     try:
         design = SweepDesign(
             samples=args.samples,
@@ -141,6 +145,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 camera_sensor(camera, sc.camera, fov)
     except ScenarioError as exc:
         raise ParaservoError(f"--{exc.where}: {exc.why}") from None
+    for gain in dict.fromkeys(design.gains):  # what each gain and dt say, before any work
+        print_control_warnings(sc.control if gain is None else replace(sc.control, gain=gain), sc.dt)
     if not 1 <= args.bins <= 50:
         raise ParaservoError(f"--bins: must be in 1..50, got {args.bins}")
     check_executor_args(args)

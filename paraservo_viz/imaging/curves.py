@@ -18,6 +18,7 @@ camera, its xi = 1 case scaled by a_p).
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +29,10 @@ from ..core.lines import MIN_DISTANCE
 from ..core.se3 import cross
 from ..core.unified import CentralCamera, UnifiedCamera, distortion_jacobian
 from ..core.unified_features import unified_line_conic
+from ..sensors import feature_normals
+
+if TYPE_CHECKING:
+    from ..sim import Trajectory
 
 #: Bisection steps refining where a line's arc enters / leaves the mirror field (2^-10 of a step).
 _BISECTION_STEPS = 10
@@ -360,6 +365,13 @@ def feature_scale(camera: CentralCamera) -> float:
     """The a_p of the camera's ratio features ``s = (n_x, n_y)/(a_p n_z)``: the paper's a_p [m],
     1 for the unified model (its features are ``(n_x, n_y)/n_z``)."""
     return 1.0 if isinstance(camera, UnifiedCamera) else camera.a_p
+
+
+def trajectory_normals(camera: CentralCamera, trajectory: Trajectory) -> FloatArray:
+    """The interpretation-plane normals (K, N, 3) of a run's recorded features, whatever its
+    sensor (:func:`~paraservo_viz.sensors.feature_normals` of its ``feature_units``; the paper's
+    features with the ``a_p`` of ``camera``): what the trails of past conics are drawn from."""
+    return feature_normals(trajectory.feature_units, trajectory.s, feature_scale(camera), trajectory.feature_kind)
 
 
 def conic_centres_px(camera: CentralCamera, s: ArrayLike) -> FloatArray:

@@ -26,6 +26,7 @@ from matplotlib.figure import Figure
 from ..core.kernels import FloatArray
 from ..core.se3 import pose_error, pose_to_matrix
 from ..errors import ParaservoError
+from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
 from .style import line_colors
 
 #: The panels ``plot --what`` knows, in drawing order: key -> (title, number of axes).
@@ -99,8 +100,9 @@ class RunInfo:
 
 @dataclass(frozen=True)
 class RunData:
-    """Per-step arrays of a run (K steps, N lines): t [s], twist (K, 6) [m/s, rad/s], error
-    (K, 2N) = s - s* [1/m], error_norm (K,) [1/m], pose (K, 6) cMo, desired_pose (6,)."""
+    """Per-step arrays of a run (K steps, N lines of k features): t [s], twist (K, 6) [m/s, rad/s],
+    error (K, k N) = s - s* and error_norm (K,) in the units of ``features`` (the sensor's: 1/m for
+    the paper's camera), pose (K, 6) cMo, desired_pose (6,)."""
 
     t: FloatArray
     twist: FloatArray
@@ -108,33 +110,40 @@ class RunData:
     error_norm: FloatArray
     pose: FloatArray
     desired_pose: FloatArray
+    features: FeatureUnits = PARACATADIOPTRIC_FEATURES
 
     @property
     def n_lines(self) -> int:
-        return self.error.shape[1] // 2
+        return self.error.shape[1] // self.features.per_line
 
     @classmethod
     def from_trajectory(cls, tr) -> RunData:
         """From a :class:`~paraservo_viz.sim.trajectory.Trajectory`."""
-        return cls(tr.t, tr.twist, tr.error, tr.error_norm, tr.pose, tr.desired_pose)
+        return cls(tr.t, tr.twist, tr.error, tr.error_norm, tr.pose, tr.desired_pose, tr.feature_units)
 
     @classmethod
-    def from_columns(cls, table: Mapping[str, np.ndarray], desired_pose: Sequence[float]) -> RunData:
+    def from_columns(
+        cls,
+        table: Mapping[str, np.ndarray],
+        desired_pose: Sequence[float],
+        features: FeatureUnits = PARACATADIOPTRIC_FEATURES,
+    ) -> RunData:
         """From an exported table (``export.read_table``): columns ``t``, ``tx..tuz``, ``vx..wz``,
-        ``e{i}_x``, ``e{i}_y`` (lines numbered from 0 or from 1), ``error_norm``."""
+        ``e{i}_x``, ``e{i}_y`` (and ``e{i}_z`` with 3 features per line; lines numbered from 0 or
+        from 1), ``error_norm``; ``features`` the export's (``export.features_of`` its metadata)."""
+        axes = features.columns
         try:
             t = np.asarray(table["t"], dtype=float)
             pose = np.column_stack([table[k] for k in ("tx", "ty", "tz", "tux", "tuy", "tuz")])
             twist = np.column_stack([table[k] for k in ("vx", "vy", "vz", "wx", "wy", "wz")])
-            names = sorted(
-                (k for k in table if k.startswith("e") and k[-2:] in ("_x", "_y") and k[1:-2].isdigit()),
-                key=lambda k: (int(k[1:-2]), k[-1]),
+            lines = sorted({int(k[1:-2]) for k in table if k.startswith("e") and k[-2] == "_" and k[1:-2].isdigit()})
+            error = (
+                np.column_stack([table[f"e{i}_{c}"] for i in lines for c in axes]) if lines else np.zeros((len(t), 0))
             )
-            error = np.column_stack([table[k] for k in names]) if names else np.zeros((len(t), 0))
             norm = np.asarray(table["error_norm"], dtype=float)
         except KeyError as exc:
             raise ParaservoError(f"the trajectory has no column {exc.args[0]!r}: not a paraservo-viz export?") from None
-        return cls(t, twist, error, norm, pose, np.asarray(desired_pose, dtype=float))
+        return cls(t, twist, error, norm, pose, np.asarray(desired_pose, dtype=float), features)
 
     def pose_errors(self) -> tuple[FloatArray, FloatArray]:
         """(translation [m], rotation [rad]) of each step's pose from the desired one."""
@@ -160,13 +169,36 @@ def _legend_right(ax: Axes) -> None:
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, borderaxespad=0.0)
 
 
+#: Line styles of a line's feature components (e_x solid, e_y dashed, e_z dotted, as in Fig. 5).
+_COMPONENT_STYLES = ("-", "--", ":")
+
+
+def _symbol(component: str) -> str:
+    """Mathtext of a feature component: ``x``, ``\\rho``, ``\\theta``; ``x/\\rho`` of mixed features."""
+    return "/".join(c if len(c) == 1 else "\\" + c for c in component.split("/"))
+
+
+def _unit_label(features: FeatureUnits) -> str:
+    """The y unit of the feature errors: ``1/m``, ``1``, or ``$\\rho$: 1, $\\theta$: rad``."""
+    if len(set(features.units)) == 1:
+        return features.units[0]
+    return ", ".join(f"${_symbol(c)}$: {u}" for c, u in zip(features.components, features.units))
+
+
 def _errors(ax: Axes, run: RunData) -> None:
     colours = line_colors(run.n_lines)
+    f = run.features
     for i in range(run.n_lines):
         c = _rgb(colours[i])
-        ax.plot(run.t, run.error[:, 2 * i], color=c, label=f"line {i + 1}: $e_x$")
-        ax.plot(run.t, run.error[:, 2 * i + 1], color=c, linestyle="--", label=f"line {i + 1}: $e_y$")
-    ax.set_ylabel(r"$s - s^*$ [1/m]")
+        for j, comp in enumerate(f.components):
+            ax.plot(
+                run.t,
+                run.error[:, f.per_line * i + j],
+                color=c,
+                linestyle=_COMPONENT_STYLES[j],
+                label=f"line {i + 1}: $e_{comp if len(comp) == 1 else '{' + _symbol(comp) + '}'}$",
+            )
+    ax.set_ylabel(f"$s - s^*$ [{_unit_label(f)}]")
 
 
 def _velocities(axes: Sequence[Axes], run: RunData) -> None:
@@ -179,7 +211,7 @@ def _velocities(axes: Sequence[Axes], run: RunData) -> None:
 
 def _norm(ax: Axes, run: RunData) -> None:
     ax.semilogy(run.t, np.where(run.error_norm > 0, run.error_norm, np.nan), color="0.15", label=r"$\|s - s^*\|$")
-    ax.set_ylabel(r"$\|s - s^*\|$ [1/m]")
+    ax.set_ylabel(f"$\\|s - s^*\\|$ [{run.features.norm_unit}]")
     _legend_right(ax)
 
 

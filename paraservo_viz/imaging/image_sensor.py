@@ -87,8 +87,9 @@ def _checked(meas: Measurement) -> Measurement:
 
 def make_sensor(scenario: Scenario, camera: str = "omni", fov_deg: float = DEFAULT_FOV_DEG) -> LineSensor:
     """The sensor of ``scenario`` for servo camera ``camera`` (``omni`` or ``perspective``, field
-    of view ``fov_deg`` [deg]), measuring the scenario's ``feature_source``."""
-    sensor = camera_sensor(camera, scenario.camera, fov_deg)
+    of view ``fov_deg`` [deg]), measuring the scenario's ``feature_source``; the omni camera with
+    the scenario's ``feature_set``."""
+    sensor = camera_sensor(camera, scenario.camera, fov_deg, scenario.feature_set)
     if scenario.feature_source == "analytic":
         return sensor
     if isinstance(sensor, UnifiedLineSensor):  # the scenario's own unified camera

@@ -33,8 +33,10 @@ disc are kept, so no coordinate is ever huge.
 
 Feature points: ``s = (n_x, n_y)/(a_p n_z)`` (eq. 17) is not an image point; the conic's metric
 centre is ``a_p (n_x, n_y)/n_z = a_p^2 s`` (``features.conic_circle``). The trail drawn is the
-trail of the conic centres ``K (a_p^2 s, 1)`` [px]; parts of it may lie outside the image (then
-they are clipped; in the paper scenario the centres reach 1.8 a_p, beyond the 800 px frame), which
+trail of the conic centres ``K (a_p^2 s, 1)`` [px] (of any camera: the centres of the conics of
+the past normals, which any sensor's features give back: ``sensors.feature_normals``); parts of
+it may lie outside the image (then they are clipped; in the paper scenario the centres reach
+1.8 a_p, beyond the 800 px frame), which
 is why :data:`FIGURE_STYLE` also draws ghost conics along the run (off in the default style, which
 is tuned for streaming).
 
@@ -61,13 +63,13 @@ from .background import LEGEND_LABELS, background, legend_box
 from .curves import (
     Polylines,
     bounded_runs,
-    conic_centres_px,
     conic_polylines,
     drawable_lines,
     feature_scale,
     field_radii,
     line_arc_polylines,
     normal_conic_centres_px,
+    trajectory_normals,
 )
 from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, put_text, subsample
 from .style import LINES_ONLY_STYLE, RGB, RenderStyle, line_colors
@@ -156,15 +158,15 @@ def _ghost_steps(trails: FloatArray, count: int) -> NDArray[np.int64]:
 
 
 def _draw_trails(img: Image, camera: CentralCamera, trails: FloatArray, pal: _Palette, style: RenderStyle) -> None:
-    """Ghost conics along the run (Fig. 3(b)) and the trail of conic centres (see module doc)."""
+    """Ghost conics along the run (Fig. 3(b)) and the trail of conic centres (see module doc), of
+    past normals ``trails`` (K, N, 3)."""
     K, N = trails.shape[:2]
     if style.trail_conics > 0 and K > 1:
-        s = trails[_ghost_steps(trails, style.trail_conics)].reshape(-1, 2)
-        normals = normals_from_features(s, feature_scale(camera))
+        normals = trails[_ghost_steps(trails, style.trail_conics)].reshape(-1, 3)
         ghosts = conic_polylines(camera, normals, field_radii(camera)[0], 4.0 * style.curve_tolerance_px)
         for j, runs in enumerate(ghosts):
             draw_polylines(img, runs, pal.ghost[j % N], 1)
-    centres = conic_centres_px(camera, trails)
+    centres = normal_conic_centres_px(camera, trails)
     for i in range(N):
         draw_polylines(img, bounded_runs(camera, [centres[:, i]]), pal.trail[i], 1)
 
@@ -203,6 +205,7 @@ def render_image(
     feature_trails: ArrayLike | None = None,
     segments_c: ArrayLike | None = None,
     status_text: str | None = None,
+    normal_trails: ArrayLike | None = None,
 ) -> Image:
     """The camera's image (H, W, 3) uint8 RGB of lines ``(n_c, u_c)`` (N, 3) in the camera frame.
 
@@ -211,7 +214,10 @@ def render_image(
       estimated conics (eq. 9-11 of n_hat), dotted.
     * ``feature_trails``: (K, N, 2) past features s [1/m] (eq. 17) -> trail of the conic centres
       ``K (a_p^2 s, 1)`` [px] (the metric centre of eq. 10 is ``a_p^2 s``, see
-      ``features.conic_circle``) and ``style.trail_conics`` ghost conics.
+      ``features.conic_circle``) and ``style.trail_conics`` ghost conics; for the unified camera
+      its ``(n_x, n_y)/n_z``.
+    * ``normal_trails``: (K, N, 3) past interpretation-plane normals (any sensor's: see
+      ``sensors.feature_normals``), instead of ``feature_trails``: the same trail and ghosts.
     * ``segments_c``: (N, 2, 3) camera-frame segment end points [m] -> only their part of the arc.
     * ``status_text``: one line at the bottom (e.g. :func:`format_status`).
 
@@ -219,7 +225,11 @@ def render_image(
     in the blind centre draw what is visible (possibly nothing).
     """
     with np.errstate(all="ignore"):  # garbage in (NaN, inf, 1e300) is clipped, not warned about
-        return _render(camera, lines, style, desired, measurement, feature_trails, segments_c, status_text)
+        if normal_trails is None and feature_trails is not None:
+            s = np.asarray(feature_trails, dtype=float)
+            s = s.reshape(s.shape[0], -1, 2) if s.ndim >= 2 else s.reshape(1, -1, 2)  # (K, N, 2) or (K, 2N)
+            normal_trails = normals_from_features(s, feature_scale(camera))
+        return _render(camera, lines, style, desired, measurement, normal_trails, segments_c, status_text)
 
 
 def _render(
@@ -228,17 +238,17 @@ def _render(
     style: RenderStyle,
     desired: tuple[ArrayLike, ArrayLike] | None,
     measurement: Measurement | None,
-    feature_trails: ArrayLike | None,
+    normal_trails: ArrayLike | None,
     segments_c: ArrayLike | None,
     status_text: str | None,
 ) -> Image:
-    """:func:`render_image` (the same arguments)."""
+    """:func:`render_image` (the same arguments; the trails as normals)."""
     u_c = np.asarray(lines[1], dtype=float).reshape(-1, 3)
     n_c = np.asarray(lines[0], dtype=float).reshape(-1, 3)
     n_c = np.where(drawable_lines(n_c, u_c)[:, None], n_c, np.nan)  # an undefined line draws nothing at all
     N = len(n_c)
     pal = _palette(N, style)
-    trails = None if feature_trails is None or N == 0 else np.asarray(feature_trails, dtype=float).reshape(-1, N, 2)
+    trails = None if normal_trails is None or N == 0 else np.asarray(normal_trails, dtype=float).reshape(-1, N, 3)
     ov = _Overlays(
         conic=style.show_conics and N > 0,
         desired=style.show_desired and desired is not None and N > 0,
@@ -324,22 +334,24 @@ def render_scenario(
     measurement: Measurement | None = None,
     style: RenderStyle = RenderStyle(),
     status_text: str | None = None,
+    normal_trails: ArrayLike | None = None,
 ) -> Image:
     """:func:`render_image` of a scenario's lines at pose ``cMo`` (4, 4), with the desired conics
-    of ``scenario.desired_pose`` and the trails of the features s (K, N, 2) of ``feature_trails``
-    or, given a trajectory, of its whole run (Fig. 3)."""
+    of ``scenario.desired_pose`` and the trails of the features s (K, N, 2) of ``feature_trails``,
+    of the normals (K, N, 3) of ``normal_trails`` or, given a trajectory, of its whole run (Fig. 3;
+    whatever its sensor: :func:`trajectory_normals`)."""
     n_c, u_c = scenario.lines.in_camera(cMo)
     desired = scenario.lines.in_camera(pose_to_matrix(scenario.desired_pose))
-    trails = feature_trails
-    if trails is None and trajectory is not None and len(trajectory):
-        trails = np.asarray(trajectory.s, dtype=float).reshape(len(trajectory), len(n_c), 2)
+    if feature_trails is None and normal_trails is None and trajectory is not None and len(trajectory):
+        normal_trails = trajectory_normals(scenario.camera, trajectory)
     return render_image(
         scenario.camera,
         (n_c, u_c),
         style=style,
         desired=desired,
         measurement=measurement,
-        feature_trails=trails,
+        feature_trails=feature_trails,
         segments_c=scenario.lines.segments_in(cMo),
         status_text=status_text,
+        normal_trails=normal_trails,
     )

@@ -26,13 +26,13 @@ from ..core.unified import UnifiedCamera
 from ..sensors import Measurement
 from .curves import (
     bounded_runs,
-    conic_centres_px,
     conic_polylines,
     elevation_radius,
     field_radii,
     line_arc_polylines,
     metric_circle,
     normal_conic_centres_px,
+    trajectory_normals,
 )
 from .figures import RC, freeze_layout, note_below
 from .style import line_colors
@@ -119,8 +119,7 @@ def omni_figure(
         for i, runs in enumerate(conic_polylines(cam, n_d, bound)):
             _polylines(ax, runs, color=colours[i], linewidth=0.9, linestyle=(0, (4, 3)), zorder=3)
         if trajectory is not None and len(trajectory):
-            s = np.asarray(trajectory.s, dtype=float).reshape(len(trajectory), N, 2)
-            centres = conic_centres_px(cam, s)
+            centres = normal_conic_centres_px(cam, trajectory_normals(cam, trajectory))  # any sensor's features
             for i in range(N):
                 _polylines(ax, bounded_runs(cam, [centres[:, i]]), color=colours[i], linewidth=0.8, alpha=0.8, zorder=4)
         for i, runs in enumerate(line_arc_polylines(cam, n_c, u_c, scenario.lines.segments_in(cMo))):

@@ -24,9 +24,9 @@ import numpy as np
 from ..errors import DegenerateGeometryError, ParaservoError, ScenarioError
 from ..imaging import make_sensor, sensor_like
 from ..robot import ArmStep
-from ..sensors import LineSensor
+from ..sensors import FeatureUnits, LineSensor
 from ..sim import Scenario, Simulator, Step, Trajectory
-from ..sim.monitor import DivergenceWatch
+from ..sim.monitor import DivergenceWatch, control_warnings, origin_distance
 from ..sim.simulator import ReachWatch
 from .recording import DEFAULT_CAPACITY, Recorder
 
@@ -65,7 +65,7 @@ class ServoSession:
     def __init__(self, scenario: Scenario, capacity: int = DEFAULT_CAPACITY) -> None:
         self._lock = threading.RLock()
         self._sim = Simulator(scenario, make_sensor(scenario))
-        self._recorder = Recorder.for_scenario(scenario, capacity)
+        self._recorder = Recorder.for_scenario(scenario, capacity, self._sim.sensor)
         self._running = False
         self._speed = 1.0
         self._message: str | None = None
@@ -180,14 +180,16 @@ class ServoSession:
         with self._lock:
             old, old_sensor = self._sim.scenario, self._sim.sensor
             new = old.replace(**changes)
-            sensor = None if new.feature_source == old.feature_source else sensor_like(old_sensor, new)
+            same = (new.feature_source, new.feature_set) == (old.feature_source, old.feature_set)
+            sensor = None if same else sensor_like(old_sensor, new)
             try:
                 self._sim.reconfigure(new, sensor)
             except ParaservoError:
                 self._sim.reconfigure(old, old_sensor)
                 raise
             if Recorder.for_scenario(new, 4).joint_names != self._recorder.joint_names:  # another arm: new columns
-                self._recorder = Recorder.for_scenario(new, self._recorder.capacity)
+                self._recorder = Recorder.for_scenario(new, self._recorder.capacity, self._sim.sensor)
+            self._adopt_features()
             self._evaluate_now()
 
     def set_sensor(self, sensor: LineSensor) -> None:
@@ -195,6 +197,7 @@ class ServoSession:
         with self._lock:
             self._sim.set_sensor(sensor)
             self._message = None  # a pause reason of the other camera no longer applies
+            self._adopt_features()
             self._evaluate_now()
 
     @property
@@ -210,7 +213,7 @@ class ServoSession:
             self._running = False
             self._message = None
             self._sim = new
-            self._recorder = Recorder.for_scenario(scenario, self._recorder.capacity)
+            self._recorder = Recorder.for_scenario(scenario, self._recorder.capacity, new.sensor)
             self._evaluate_now()
 
     # ---- reading ------------------------------------------------------------------------------
@@ -228,7 +231,8 @@ class ServoSession:
         with self._lock:
             sim = self._sim
             last = self._last
-            warnings = last.warnings if last is not None else ()
+            warnings = tuple(control_warnings(sim.scenario.control, sim.scenario.dt))
+            warnings += last.warnings if last is not None else ()
             if self._recorder.notice:
                 warnings = warnings + (self._recorder.notice,)
             return SessionState(
@@ -271,9 +275,29 @@ class ServoSession:
         with self._lock:
             return self._sim.pose_error()
 
+    @property
+    def feature_units(self) -> FeatureUnits:
+        """The recording's features: the sensor's, or "mixed" after a change of units with the same k."""
+        with self._lock:
+            return self._recorder.features
+
     # ---- internals ----------------------------------------------------------------------------
     def _bump(self) -> None:
         self._revision += 1
+
+    def _adopt_features(self) -> None:
+        """The recording follows the sensor: kept while its number of features per line stays (new
+        units make it "mixed", the change is one of its events); another k per line starts a new
+        recording (the columns differ), with that reason as its first event."""
+        sensor, k = self._sim.sensor, self._sim.k
+        if self._recorder.set_features(sensor.feature_units, k):
+            return
+        old = self._recorder.per_line
+        self._recorder = Recorder.for_scenario(self._sim.scenario, self._recorder.capacity, sensor)
+        self._recorder.events.append(
+            f"step {k}: a new recording: the {sensor.name} sensor gives {sensor.features_per_line} features per "
+            f"line, not {old}"
+        )
 
     def _pause_locked(self, why: str) -> None:
         self._running = False
@@ -289,6 +313,8 @@ class ServoSession:
         except DegenerateGeometryError as exc:
             self._last = None
             self._message = str(exc)
+        sim = self._sim
+        self._watch.set_distance_scale(max(origin_distance(sim.cMo), origin_distance(sim.cdMo)))
         self._watch.reset(self._last.error_norm if self._last is not None else None)
         self._reach.reset()
         self._bump()
@@ -302,7 +328,7 @@ class ServoSession:
             return None
         self._recorder.append(st, sim.s_star)
         self._last = st
-        why = self._watch.update(st.error_norm)
+        why = self._watch.update(st.error_norm, origin_distance(sim.cMo))
         if why is None and sim.last_arm_step is not None and sim.arm is not None:
             why = self._reach.update(sim.last_arm_step, st.error_norm, sim.arm)
         if why is not None:

@@ -18,7 +18,7 @@ from ..core.features import line_features, line_interaction
 from ..core.kernels import SCALAR_LINES, FloatArray
 from ..core.lines import MIN_DISTANCE
 from ..errors import DegenerateGeometryError
-from .base import Measurement
+from .base import PARACATADIOPTRIC_FEATURES, FeatureUnits, Measurement
 from .noise import measure_features
 
 #: n_z/|n| below this: the interpretation plane nearly contains the mirror axis (features blow up).
@@ -64,6 +64,9 @@ class OmniLineSensor:
     camera: ParaCatadioptricCamera
     name: str = "omni"
     feature_source: ClassVar[str] = "analytic"
+    #: s = (n_x, n_y)/(a_p n_z) [1/m], 2 per line
+    feature_units: ClassVar[FeatureUnits] = PARACATADIOPTRIC_FEATURES
+    features_per_line: ClassVar[int] = 2
 
     def features(self, n: FloatArray, u: FloatArray) -> FloatArray:
         return line_features(n, self.camera.a_p)

@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..core.kernels import FloatArray
 from ..core.lines import closest_point
 from ..errors import DegenerateGeometryError, ScenarioError
-from .base import Measurement
+from .base import RHO_THETA_FEATURES, FeatureUnits, Measurement
 from .noise import fit_line_normals
 
 #: Length [m] of the segment standing for an infinite line.
@@ -163,6 +163,9 @@ class PerspectiveLineSensor:
     camera: PerspectiveCamera = field(default_factory=PerspectiveCamera)
     name: str = "perspective"
     feature_source: ClassVar[str] = "analytic"
+    #: (rho [1], theta [rad]), 2 per line
+    feature_units: ClassVar[FeatureUnits] = RHO_THETA_FEATURES
+    features_per_line: ClassVar[int] = 2
 
     def features(self, n: FloatArray, u: FloatArray) -> FloatArray:
         return rho_theta(n)

@@ -29,12 +29,12 @@ from ..core.unified_features import (
     unified_line_interaction,
 )
 from ..errors import ScenarioError
-from .base import Measurement
+from .base import NORMAL_RATIO_FEATURES, SPHERE_FEATURES, FeatureUnits, Measurement
 from .noise import measure_features
 from .omni import check_lines, usable_lines
 
-#: The selectable feature sets, and the number of features per line of each.
-FEATURE_SETS: dict[str, int] = {"normal_ratio": 2, "sphere": 3}
+#: The selectable feature sets, and what each is (k per line, units).
+FEATURE_SETS: dict[str, FeatureUnits] = {"normal_ratio": NORMAL_RATIO_FEATURES, "sphere": SPHERE_FEATURES}
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,14 +49,19 @@ class UnifiedLineSensor:
     def __post_init__(self) -> None:
         if not isinstance(self.camera, UnifiedCamera):
             raise ScenarioError("camera", f"the unified sensor needs a UnifiedCamera, got {type(self.camera).__name__}")
-        if self.feature_set not in FEATURE_SETS:
+        if not isinstance(self.feature_set, str) or self.feature_set not in FEATURE_SETS:
             raise ScenarioError(
                 "sensor.features", f"must be one of {', '.join(FEATURE_SETS)}, got {self.feature_set!r}"
             )
 
     @property
-    def features_per_line(self) -> int:
+    def feature_units(self) -> FeatureUnits:
+        """``(n_x, n_y)/n_z`` [1] or h [1] (:data:`FEATURE_SETS`)."""
         return FEATURE_SETS[self.feature_set]
+
+    @property
+    def features_per_line(self) -> int:
+        return self.feature_units.per_line
 
     def features(self, n: FloatArray, u: FloatArray) -> FloatArray:
         """s (..., N, 2) = (n_x, n_y)/n_z, or h (..., N, 3) = n/|n|."""

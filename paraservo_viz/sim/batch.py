@@ -8,10 +8,14 @@ evaluates the same written-out formulas on Python floats for one scenario and on
 and its matrix products and LAPACK calls are per scenario. Runs are stepped in chunks of
 :data:`CHUNK` scenarios, dropping the ones that stop. A scenario
 stops, as :func:`~paraservo_viz.sim.simulator.simulate` would, when |e| falls under the tolerance
-(after that step's motion), when a line is lost or degenerate (before moving), or when the velocity
-is not finite. With image noise (``noise_px > 0``) each run draws from its own generator,
-``np.random.default_rng(seeds[b])`` as the single simulator's, through the sensor's noise model
-batched over scenarios (:func:`~paraservo_viz.sim.batch_noise.measure_batch`): the same numbers.
+(after that step's motion), when a line is lost or degenerate (before moving), when the velocity
+is not finite, when the camera has flown off (the flown-off rule of
+:class:`~paraservo_viz.sim.monitor.DivergenceWatch`, after the step's motion; simulate's two |e|
+rules are not applied here), or, with ``scenario.settle``, when |e| has settled
+(:class:`~paraservo_viz.sim.monitor.SettleWatch`, the same sums in the same order). With image
+noise (``noise_px > 0``) each run draws from its own generator, ``np.random.default_rng(seeds[b])``
+as the single simulator's, through the sensor's noise model batched over scenarios
+(:func:`~paraservo_viz.sim.batch_noise.measure_batch`): the same numbers.
 """
 
 from __future__ import annotations
@@ -27,18 +31,21 @@ from ..errors import ParaservoError
 from ..sensors import LineSensor, camera_sensor
 from .batch_noise import measure_batch
 from .batch_step import BatchStep
+from .monitor import SETTLE_RATIO, flown_off_limit, settle_window
 from .scenario import Scenario
 from .simulator import Simulator, error_norm, law_step
 from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD, pose_reached
 
 #: Status codes of :class:`BatchResult`.
-RUNNING, CONVERGED, MAX_STEPS, LOST, NONFINITE = 0, 1, 2, 3, 4
+RUNNING, CONVERGED, MAX_STEPS, LOST, NONFINITE, FLOWN_OFF, SETTLED = 0, 1, 2, 3, 4, 5, 6
 STATUS_NAMES = {
     RUNNING: "running",
     CONVERGED: "converged",
     MAX_STEPS: "max steps",
     LOST: "lost line",
     NONFINITE: "non-finite",
+    FLOWN_OFF: "flown off",
+    SETTLED: "settled",
 }
 
 
@@ -58,8 +65,8 @@ class BatchResult:
         self, translation_tol: float = POSE_TOLERANCE_M, rotation_tol: float = POSE_TOLERANCE_RAD
     ) -> NDArray[np.bool_]:
         """Runs that kept every line usable all the way and ended within the pose tolerances
-        (converged, or still closing in slowly at the step limit)."""
-        kept = (self.status == CONVERGED) | (self.status == MAX_STEPS)
+        (converged, settled at their noise floor, or still closing in slowly at the step limit)."""
+        kept = (self.status == CONVERGED) | (self.status == MAX_STEPS) | (self.status == SETTLED)
         return kept & pose_reached(self.translation_error, self.rotation_error, translation_tol, rotation_tol)
 
 
@@ -101,7 +108,7 @@ def simulate_batch(
     poses = np.asarray(initial_poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or not np.all(np.isfinite(poses)):
         raise ParaservoError("initial_poses must be a finite (B, 6) array of pose vectors")
-    sensor = sensor if sensor is not None else camera_sensor("omni", scenario.camera)
+    sensor = sensor if sensor is not None else camera_sensor("omni", scenario.camera, feature_set=scenario.feature_set)
     ref = Simulator(scenario.replace(noise_px=0.0), sensor)  # s*, L* and their checks
     B = len(poses)
     if B > 256:
@@ -146,15 +153,19 @@ def _run(
     """
     lines, law, dt, tol = scenario.lines, scenario.control, scenario.dt, scenario.stop_tolerance
     index = np.arange(len(cMo))
+    far = flown_off_limit(cMo, ref.cdMo)  # per run [m]
+    window = settle_window(law, dt) if scenario.settle else 0  # SettleWatch's, per running run:
+    acc, previous = np.zeros(len(index)), np.full(len(index), np.nan)  # the window's sum, the last mean
     fast = BatchStep.build(scenario, sensor, ref.fast_path) if generators is None else None
     rows = fast.rows(cMo) if fast is not None and len(index) >= FAST_MIN else None
     M = cMo.copy() if rows is None else None
 
     def stop(which: NDArray[np.bool_], code: int) -> None:
         """Record the runs ``which`` (a mask of the running ones) as stopped with ``code``, keep the rest."""
-        nonlocal index, rows, M
+        nonlocal index, rows, M, acc, previous
         status[index[which]] = code
         keep = ~which
+        acc, previous = acc[keep], previous[keep]
         if rows is None:
             cMo[index[which]] = M[which]
             M = M[keep]
@@ -163,7 +174,7 @@ def _run(
             rows = [x[keep] for x in rows]
         index = index[keep]
 
-    for _ in range(total):
+    for step in range(total):
         if not len(index):
             break
         if rows is not None and len(index) < FAST_MIN:  # few runs left: the composed path (same bits)
@@ -211,6 +222,21 @@ def _run(
         done = norm < tol
         if np.count_nonzero(done):  # converged after this step's motion
             stop(done, CONVERGED)
+            norm = norm[~done]
+        x, y, z = (rows[k] for k in (3, 7, 11)) if rows is not None else (M[:, k, 3] for k in range(3))
+        limit = far if len(index) == len(cMo) else far[index]
+        away = ~(np.sqrt((x * x + y * y) + z * z) <= limit)  # as origin_distance, after the motion
+        if np.count_nonzero(away):
+            stop(away, FLOWN_OFF)
+            norm = norm[~away]
+        if window:  # as SettleWatch.update, for the runs still going
+            acc += norm
+            if (step + 1) % window == 0:
+                mean = acc / window
+                settled = mean >= SETTLE_RATIO * previous  # False for the first window (nan)
+                previous, acc = mean, np.zeros(len(index))
+                if np.count_nonzero(settled):
+                    stop(settled, SETTLED)
     if len(index):
         cMo[index] = M if rows is None else BatchStep.matrices(rows)
 

@@ -59,7 +59,9 @@ def camera_from_json(raw: Any, version: int, base_dir: Path | None = None) -> Ce
     for k in raw:
         if k not in keys and k != "model" and not str(k).startswith("_") and k != "description":
             raise ScenarioError(
-                f"camera.{printable(str(k))}", f"unknown key for a {model} camera (expected one of: {', '.join(keys)})"
+                f"camera.{printable(str(k))}",
+                f"unknown key for a {model} camera (expected one of: {', '.join(keys)}"
+                + (", feature_set)" if version >= 2 else ")"),
             )
     size = raw.get("image_size", [800, 800])
     if not (

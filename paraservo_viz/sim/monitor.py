@@ -1,5 +1,6 @@
-"""Watching a running servo: when it diverges (:class:`DivergenceWatch`), and its warnings as a
-bounded list of events (:class:`WarningLog`). Used alike by :func:`~paraservo_viz.sim.simulator.simulate`
+"""Watching a running servo: when it diverges (:class:`DivergenceWatch`), its warnings as a
+bounded list of events (:class:`WarningLog`), and what its settings say before it starts
+(:func:`control_warnings`). Used alike by :func:`~paraservo_viz.sim.simulator.simulate`
 (the run stops) and by the app's live session (the run pauses).
 """
 
@@ -9,6 +10,11 @@ import math
 import re
 from collections.abc import Iterable
 
+import numpy as np
+
+from ..control import AdaptiveGain, ControlLaw
+from ..core.kernels import FloatArray
+
 #: |e| growing for this many consecutive steps, to over twice its minimum, is divergence; so is
 #: |e| never falling below its starting value in this many steps while reaching
 #: :data:`RUNAWAY_FACTOR` times it.
@@ -17,6 +23,94 @@ DIVERGENCE_STEPS = 100
 #: (1 px noise, 30 000 steps of the paper's scenario: 16x at most); a run that overshoots
 #: wildly (lambda dt >> 2) goes far beyond, without growing monotonically.
 RUNAWAY_FACTOR = 100.0
+#: The camera farther from the world origin than this many times its start or desired distance
+#: (and :data:`MIN_RUNAWAY_DISTANCE` at least) has run away: with lambda dt >= 2 a run can fly
+#: off to 1e6 m while |e| stays bounded (the ratio features of far lines are bounded).
+RUNAWAY_DISTANCE_FACTOR = 1000.0
+#: [m] See :data:`RUNAWAY_DISTANCE_FACTOR`.
+MIN_RUNAWAY_DISTANCE = 10.0
+
+
+def origin_distance(cMo: FloatArray) -> float:
+    """|t| of cMo (4, 4): the camera centre's distance to the world origin [m] (|R^T t| = |t|)."""
+    x, y, z = cMo[:3, 3].tolist()
+    return math.sqrt(x * x + y * y + z * z)
+
+
+#: A run has settled when the mean |e| over a window is at least this fraction of the mean over
+#: the window before (no progress; see :class:`SettleWatch`).
+SETTLE_RATIO = 0.9
+#: Windows of :class:`SettleWatch`: this many time constants 1/(lambda dt) of the law, and at least
+#: :data:`MIN_SETTLE_STEPS` steps.
+SETTLE_TIME_CONSTANTS = 3.0
+MIN_SETTLE_STEPS = 50
+
+
+def settle_window(law: ControlLaw, dt: float) -> int:
+    """The steps of one :class:`SettleWatch` window: ``max(MIN_SETTLE_STEPS, ceil(3 / (lambda dt)))``
+    with lambda the law's smallest gain (an adaptive gain's ``gain_at_infinity``) [1/s], dt [s]: a
+    noise-free run shrinks |e| by ~e^-3 = 0.05 per window, far below :data:`SETTLE_RATIO`."""
+    g = law.gain
+    lam = g.gain_at_infinity if isinstance(g, AdaptiveGain) else float(g)
+    return max(MIN_SETTLE_STEPS, math.ceil(SETTLE_TIME_CONSTANTS / (lam * dt)))
+
+
+class SettleWatch:
+    """Whether |e| has stopped decreasing (a noisy run at its noise floor, which never reaches the
+    stop tolerance; a run cycling without converging): over consecutive windows of ``window``
+    steps (:func:`settle_window`), the mean |e| of the last one is at least :data:`SETTLE_RATIO`
+    times that of the one before. The sums run in step order (the batch sums the same way: the
+    same bits, :mod:`~paraservo_viz.sim.batch`)."""
+
+    def __init__(self, window: int) -> None:
+        self.window = window
+        self._sum = 0.0
+        self._count = 0
+        self._previous: float | None = None
+
+    def update(self, error_norm: float) -> str | None:
+        """Take the |e| of the next step; the reason (``settled (...)``) at the end of a window
+        without progress."""
+        self._sum += error_norm
+        self._count += 1
+        if self._count < self.window:
+            return None
+        mean, previous = self._sum / self.window, self._previous
+        self._sum, self._count, self._previous = 0.0, 0, mean
+        if previous is not None and mean >= SETTLE_RATIO * previous:
+            return (
+                f"settled (mean |e| {mean:.3g} over the last {self.window} steps, {previous:.3g} over the "
+                f"{self.window} before: no progress)"
+            )
+        return None
+
+
+def flown_off_limit(cMo: FloatArray, cdMo: FloatArray) -> FloatArray:
+    """The flown-off distances [m] of :class:`DivergenceWatch` for the starts cMo (B, 4, 4) and the
+    desired pose cdMo (4, 4), as the watch computes them for one run: (B,)."""
+    x, y, z = (cMo[:, k, 3] for k in range(3))
+    start = np.sqrt((x * x + y * y) + z * z)  # as origin_distance
+    scale = np.maximum(start, origin_distance(cdMo))
+    return np.maximum(MIN_RUNAWAY_DISTANCE, RUNAWAY_DISTANCE_FACTOR * scale)
+
+
+def control_warnings(law: ControlLaw, dt: float) -> list[str]:
+    """What the gain and the control period say before a run: near the target the sampled loop is
+    ``e_(k+1) = (1 - lambda dt) e_k`` (eq. 16 integrated over dt), which converges only for
+    ``lambda dt < 2`` and overshoots (e changes sign every step) above 1. For an adaptive gain
+    lambda is its largest value, ``max(gain_at_zero, gain_at_infinity)``. lambda [1/s], dt [s]."""
+    g = law.gain
+    lam = max(g.gain_at_zero, g.gain_at_infinity) if isinstance(g, AdaptiveGain) else float(g)
+    v = lam * dt
+    what = f"lambda dt = {v:.3g} (gain {lam:g} 1/s, dt {dt:g} s)"
+    if v >= 2.0:
+        return [
+            f"{what} >= 2: the sampled loop cannot converge (near the target e_(k+1) = (1 - lambda dt) e_k "
+            "and |1 - lambda dt| >= 1): lower the gain or dt"
+        ]
+    if v > 1.0:
+        return [f"{what} > 1: every step overshoots the target (e changes sign each step); lambda dt <= 1 does not"]
+    return []
 
 
 class DivergenceWatch:
@@ -27,14 +121,29 @@ class DivergenceWatch:
     * growth: |e| grew at every one of the last ``steps`` steps and is over twice its minimum;
     * runaway: in the first ``steps`` steps after the start, |e| never fell below its starting
       value and reached :data:`RUNAWAY_FACTOR` times it (an oscillating, exploding run such as
-      ``lambda dt = 1000``, whose |e| jumps up and down by orders of magnitude).
+      ``lambda dt = 1000``, whose |e| jumps up and down by orders of magnitude);
+
+    and, where :meth:`update` is given the camera's distance to the world origin [m] and the watch
+    a ``distance_scale`` [m] (the larger of the start and desired distances), a third one:
+
+    * flown off: the camera is over ``max(MIN_RUNAWAY_DISTANCE, RUNAWAY_DISTANCE_FACTOR *
+      distance_scale)`` from the origin.
 
     A converging run has neither: its |e| decreases from the first step (e_{k+1} ~ (1 - lambda dt) e_k).
     """
 
-    def __init__(self, steps: int = DIVERGENCE_STEPS) -> None:
+    def __init__(self, steps: int = DIVERGENCE_STEPS, distance_scale: float | None = None) -> None:
         self.steps = steps
+        self.set_distance_scale(distance_scale)
         self.reset()
+
+    def set_distance_scale(self, distance_scale: float | None) -> None:
+        """The flown-off rule's scale [m] (None: no such rule)."""
+        self._far = (
+            None
+            if distance_scale is None
+            else max(MIN_RUNAWAY_DISTANCE, RUNAWAY_DISTANCE_FACTOR * float(distance_scale))
+        )
 
     def reset(self, error_norm: float | None = None) -> None:
         """A new start; ``error_norm``: |e| there if already measured (the growth rule compares the
@@ -47,9 +156,12 @@ class DivergenceWatch:
         self._peak = 0.0
         self._fell = False
 
-    def update(self, error_norm: float) -> str | None:
-        """Take the |e| of the next step; the reason (``diverging (...)``) if the run diverges."""
+    def update(self, error_norm: float, distance: float | None = None) -> str | None:
+        """Take the |e| of the next step (and the camera's distance to the world origin [m]); the
+        reason (``diverging (...)``) if the run diverges."""
         e = error_norm
+        if distance is not None and self._far is not None and not distance <= self._far:
+            return f"diverging (the camera flew {distance:.3g} m from the world origin, over {self._far:.3g} m)"
         last = self._last
         self._grow = self._grow + 1 if last is not None and e > last else 0
         self._last = e

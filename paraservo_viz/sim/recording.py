@@ -2,8 +2,11 @@
 and the app's live session keep of each step.
 
 Rows are stored in preallocated numpy arrays (pose as cMo matrices; pose vectors are computed at
-export): ``8 (28 + 6 N)`` bytes per row for N lines (368 bytes with 3 lines), instead of ~8 KB for
-a :class:`~paraservo_viz.sim.trajectory.Step` object. The recording keeps at most ``capacity``
+export): ``8 (28 + 3 k N)`` bytes per row for N lines of k features (368 bytes with 3 lines of
+2), instead of ~8 KB for a :class:`~paraservo_viz.sim.trajectory.Step` object. The sensor's
+:class:`~paraservo_viz.sensors.FeatureUnits` (k, units) travel with the recording; a live session
+that changes the sensor keeps the rows while k stays (the units become "mixed", each row knows
+its sensor, 1 byte more per row from then: :meth:`Recorder.set_features`). The recording keeps at most ``capacity``
 rows: when it is full, every second row of the older half is dropped (the newest half stays at
 full rate), so a long run keeps its whole history at a decreasing time resolution and memory stays
 bounded. ``decimated`` counts the dropped rows and :attr:`Recorder.notice` says so in words; the
@@ -18,10 +21,11 @@ import numpy as np
 
 from ..control import PseudoInverse, condition_numbers
 from ..core.se3 import matrix_to_pose
+from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits, LineSensor, camera_sensor
 from .scenario import Scenario
 from .trajectory import RunTotals, Step, Trajectory
 
-#: Default capacity in rows (368 bytes per row with 3 lines: 100k rows = 35 MB at most).
+#: Default capacity in rows (368 bytes per row with 3 lines of 2 features: 100k rows = 35 MB at most).
 DEFAULT_CAPACITY = 100_000
 #: Memory a recording may take by default [bytes]: with many lines the capacity in rows shrinks.
 MEMORY_BUDGET = 64 << 20
@@ -29,22 +33,24 @@ MEMORY_BUDGET = 64 << 20
 _COND_BLOCK = 256
 
 
-def row_bytes(n_lines: int, n_joints: int = 0) -> int:
-    """Bytes of one recorded row with ``n_lines`` lines (and an arm of ``n_joints`` joints): k, t,
-    cMo (16), twist (6), |e|, rank, cond, gain, s, e, s* (2N each) and q, qdot (n each), 8 bytes each."""
-    return 8 * (28 + 6 * n_lines + 2 * n_joints)
+def row_bytes(n_lines: int, n_joints: int = 0, per_line: int = 2) -> int:
+    """Bytes of one recorded row with ``n_lines`` lines of ``per_line`` features (and an arm of
+    ``n_joints`` joints): k, t, cMo (16), twist (6), |e|, rank, cond, gain, s, e, s* (k N each) and
+    q, qdot (n each), 8 bytes each (a recording of several sensors holds 1 byte more: each row's)."""
+    return 8 * (28 + 3 * per_line * n_lines + 2 * n_joints)
 
 
-def default_capacity(n_lines: int, n_joints: int = 0) -> int:
+def default_capacity(n_lines: int, n_joints: int = 0, per_line: int = 2) -> int:
     """Rows a recording of ``n_lines`` lines keeps by default: :data:`DEFAULT_CAPACITY`, fewer
     when that would take more than :data:`MEMORY_BUDGET` (at least 1000)."""
-    return int(min(DEFAULT_CAPACITY, max(1000, MEMORY_BUDGET // row_bytes(n_lines, n_joints))))
+    return int(min(DEFAULT_CAPACITY, max(1000, MEMORY_BUDGET // row_bytes(n_lines, n_joints, per_line))))
 
 
 class Recorder:
     """Append-only, capacity-bounded store of :class:`Step` rows. Not thread-safe (the session locks).
     ``joint_names`` / ``joint_units``: the arm's joints (rad or m each); with them every row holds
-    the step's q and qdot too."""
+    the step's q and qdot too. ``features``: the sensor's features (k per line, units; default the
+    paper's camera)."""
 
     def __init__(
         self,
@@ -52,18 +58,27 @@ class Recorder:
         capacity: int = DEFAULT_CAPACITY,
         joint_names: tuple[str, ...] = (),
         joint_units: tuple[str, ...] = (),
+        features: FeatureUnits | None = None,
     ) -> None:
         if capacity < 4:
             raise ValueError("capacity must be >= 4")
         self.capacity = capacity
         self.n_lines = n_lines
         self.joint_names, self.joint_units = tuple(joint_names), tuple(joint_units)
+        self._current = features if features is not None else PARACATADIOPTRIC_FEATURES
+        self.per_line = self._current.per_line
         self.clear()
 
     @classmethod
-    def for_scenario(cls, scenario: Scenario, capacity: int | None = None) -> Recorder:
-        """A recorder for a scenario's runs (its lines, its arm's joints); ``capacity`` default:
-        :func:`default_capacity`."""
+    def for_scenario(
+        cls, scenario: Scenario, capacity: int | None = None, sensor: LineSensor | None = None
+    ) -> Recorder:
+        """A recorder for a scenario's runs with ``sensor`` (its lines, its arm's joints, the
+        sensor's features; default sensor: the scenario's omni camera with its ``feature_set``);
+        ``capacity`` default: :func:`default_capacity`."""
+        if sensor is None:
+            sensor = camera_sensor("omni", scenario.camera, feature_set=scenario.feature_set)
+        features = sensor.feature_units
         n_lines = len(scenario.lines)
         names: tuple[str, ...] = ()
         units: tuple[str, ...] = ()
@@ -72,11 +87,39 @@ class Recorder:
             names = robot.joint_names
             units = tuple("m" if kind == "prismatic" else "rad" for kind in robot.joint_types)
         if capacity is None:
-            capacity = default_capacity(n_lines, len(names))
-        return cls(n_lines, capacity, names, units)
+            capacity = default_capacity(n_lines, len(names), features.per_line)
+        return cls(n_lines, capacity, names, units, features)
+
+    @property
+    def features(self) -> FeatureUnits:
+        """The features of the rows (several sensors in turn: "mixed", :meth:`FeatureUnits.mixed`)."""
+        return FeatureUnits.mixed(self._parts)
+
+    def set_features(self, features: FeatureUnits, k: int) -> bool:
+        """The sensor now gives ``features`` (from step ``k``): True when the rows can go on (the
+        same number per line; new units are noted in :attr:`events`), False when the recording
+        cannot hold them (another k per line: the caller starts a new recording)."""
+        if features.per_line != self.per_line:
+            return False
+        self._current = features
+        if not self.size:
+            self._parts, self._part = [features], 0
+            return True
+        if features not in self._parts:
+            self._parts.append(features)
+            if self._kind is None:  # from now on each row says which sensor it is from
+                self._kind = np.zeros(self.capacity, dtype=np.int8)
+        part = self._parts.index(features)
+        if part != self._part:
+            self.events.append(f"step {k}: the features from here are {features.definition}")
+        self._part = part
+        return True
 
     def clear(self) -> None:
-        c, n2 = self.capacity, 2 * self.n_lines
+        c, n2 = self.capacity, self.per_line * self.n_lines
+        self._parts: list[FeatureUnits] = [self._current]
+        self._part = 0
+        self._kind: np.ndarray | None = None  # each row's index into _parts, once there are several
         self._k = np.zeros(c, dtype=np.int64)
         self._t = np.zeros(c)
         self._cMo = np.zeros((c, 4, 4))
@@ -116,6 +159,7 @@ class Recorder:
             self._s_star,
             self._q,
             self._qdot,
+            *(() if self._kind is None else (self._kind,)),
         )
 
     def append(self, st: Step, s_star: np.ndarray) -> None:
@@ -134,6 +178,8 @@ class Recorder:
         self._pending.append((i, st.control.pinv))
         self._gain[i] = st.control.gain
         self._s_star[i] = s_star
+        if self._kind is not None:
+            self._kind[i] = self._part
         if self.joint_names:
             self._q[i] = st.q
             self._qdot[i] = st.qdot
@@ -174,9 +220,11 @@ class Recorder:
 
     def series(self, name: str, last: int | None = None) -> np.ndarray:
         """A view of one recorded column: k, t, twist, s, error, error_norm, rank, cond, gain, s_star,
-        q, qdot."""
+        q, qdot, kind (each row's index into :attr:`features` ``.parts``, 0 with one sensor)."""
         if name == "cond":
             self._flush()
+        if name == "kind" and self._kind is None:
+            return np.zeros(self.size if last is None else min(last, self.size), dtype=np.int8)
         col = getattr(self, f"_{name}")[: self.size]
         return col if last is None else col[-last:]
 
@@ -219,7 +267,7 @@ class Recorder:
             rank=self._rank[:n].copy(),
             cond=self._cond[:n].copy(),
             gain=self._gain[:n].copy(),
-            s_star=self._s_star[n - 1].copy() if n else np.zeros(2 * self.n_lines),
+            s_star=self._s_star[n - 1].copy() if n else np.zeros(self.per_line * self.n_lines),
             final_pose=np.asarray(final_pose, dtype=float),
             desired_pose=np.asarray(desired_pose, dtype=float),
             stop_reason=stop_reason,
@@ -229,4 +277,6 @@ class Recorder:
             qdot=self._qdot[:n].copy() if self.joint_names else None,
             joint_names=self.joint_names,
             joint_units=self.joint_units,
+            feature_units=self.features,
+            feature_kind=self._kind[:n].copy() if self._kind is not None and len(self._parts) > 1 else None,
         )

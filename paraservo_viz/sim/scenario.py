@@ -22,6 +22,7 @@ from ..core.kernels import FloatArray
 from ..core.lines import Lines, normalize_pluecker
 from ..core.unified import CentralCamera, UnifiedCamera
 from ..errors import ScenarioError
+from ..sensors import check_feature_set
 from .robot_config import RobotConfig
 from .validate import check_camera, check_integer, check_range, numbers, printable, short
 
@@ -98,6 +99,12 @@ class Scenario:
     name: str = "custom"
     #: the eye-in-hand arm (None: a free-flying camera); with it initial_pose is the camera pose of q0
     robot: RobotConfig | None = None
+    #: the omni camera's features (file: ``camera.feature_set``): "normal_ratio" (the paper's eq. 17;
+    #: for a unified camera ``(n_x, n_y)/n_z``) or, for a unified camera, "sphere" (h = n/|n|, 3 per line)
+    feature_set: str = "normal_ratio"
+    #: stop a run when |e| has settled (file: ``stop.settle``; :class:`~paraservo_viz.sim.monitor.SettleWatch`):
+    #: a noisy run at its noise floor, which never reaches stop_tolerance, ends there
+    settle: bool = False
 
     def __post_init__(self) -> None:
         if self.robot is not None:
@@ -112,6 +119,7 @@ class Scenario:
         if not isinstance(self.camera, (ParaCatadioptricCamera, UnifiedCamera)):
             raise ScenarioError("camera", f"must be a central camera, got {type(self.camera).__name__}")
         check_camera(self.camera)
+        check_feature_set(self.feature_set, self.camera)
         object.__setattr__(self, "initial_pose", check_pose(self.initial_pose, "initial_pose"))
         object.__setattr__(self, "desired_pose", check_pose(self.desired_pose, "desired_pose"))
         check_range(self.dt, "control.dt", MIN_DT, MAX_DT, unit="s")
@@ -128,6 +136,8 @@ class Scenario:
                 "features", f"must be one of {', '.join(FEATURE_SOURCES)}, got {short(self.feature_source)}"
             )
         check_name(self.name)
+        if not isinstance(self.settle, bool):
+            raise ScenarioError("stop.settle", f"must be true or false, got {short(self.settle)}")
         for name in ("dt", "noise_px", "stop_tolerance"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
@@ -155,7 +165,7 @@ class Scenario:
         d = {
             "version": FORMAT_VERSION if isinstance(self.camera, ParaCatadioptricCamera) else FORMAT_VERSIONS[-1],
             "name": self.name,
-            "camera": self.camera.to_dict(),
+            "camera": self._camera_dict(),
             "lines": lines,
             "initial_pose": self.initial_pose.tolist(),
             "desired_pose": self.desired_pose.tolist(),
@@ -169,9 +179,15 @@ class Scenario:
             },
             "noise": {"pixels": self.noise_px, "seed": self.seed, "points_per_line": self.points_per_line},
             "features": self.feature_source,
-            "stop": {"tolerance": self.stop_tolerance, "max_steps": self.max_steps},
+            "stop": {"tolerance": self.stop_tolerance, "max_steps": self.max_steps}
+            | ({"settle": True} if self.settle else {}),
         }
         return d if self.robot is None else self._with_robot(d)
+
+    def _camera_dict(self) -> dict[str, Any]:
+        """The camera's JSON object, with ``feature_set`` when it is not the default."""
+        d = self.camera.to_dict()
+        return d if self.feature_set == "normal_ratio" else {**d, "feature_set": self.feature_set}
 
     def _with_robot(self, d: dict[str, Any]) -> dict[str, Any]:
         """With an arm: format version 2, the ``robot`` key and no ``initial_pose`` (it follows from q0)."""

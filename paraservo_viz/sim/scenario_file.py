@@ -22,6 +22,7 @@ from ..control.law import MAX_GAIN
 from ..core.camera import ParaCatadioptricCamera
 from ..core.lines import Lines, lines_from_points, normalize_pluecker
 from ..core.se3 import pose_to_matrix
+from ..core.unified import CentralCamera
 from ..errors import DegenerateGeometryError, ScenarioError
 from ..sensors import camera_sensor
 from .camera_config import camera_from_json
@@ -165,7 +166,7 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
     name = check_name(top.get("name", "custom"))
     robot = _robot_key(top, version, base_dir)
 
-    camera = camera_from_json(top.get("camera", {}), version, base_dir)
+    camera, feature_set = _camera_key(top.get("camera", {}), version, base_dir)
 
     raw_lines = top.get("lines", required=True)
     if not isinstance(raw_lines, list):
@@ -195,7 +196,7 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
         max_angular_speed=ctl.number("max_angular_speed", None),
     )
     noise = top.sub("noise", ("pixels", "seed", "points_per_line"))
-    stop = top.sub("stop", ("tolerance", "max_steps"))
+    stop = top.sub("stop", ("tolerance", "max_steps", "settle"))
     sc = Scenario(
         lines=lines,
         camera=camera,
@@ -213,9 +214,23 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
         max_steps=stop.integer("max_steps", 5000),
         name=name,
         robot=robot,
+        feature_set=feature_set,
+        settle=stop.get("settle", False),
     )
     check_images(sc)
     return sc
+
+
+def _camera_key(raw: Any, version: Any, base_dir: Path | None) -> tuple[CentralCamera, str]:
+    """The ``camera`` key: the camera (:func:`~.camera_config.camera_from_json`) and its
+    ``feature_set`` (format version 2; default ``normal_ratio``; checked by the Scenario:
+    :func:`~paraservo_viz.sensors.check_feature_set`)."""
+    if not isinstance(raw, dict) or "feature_set" not in raw:
+        return camera_from_json(raw, version, base_dir), "normal_ratio"
+    if version == 1:
+        raise ScenarioError("camera.feature_set", 'needs format version 2 ("version": 2)')
+    camera = camera_from_json({k: v for k, v in raw.items() if k != "feature_set"}, version, base_dir)
+    return camera, raw["feature_set"]
 
 
 def _robot_key(top: _Obj, version: Any, base_dir: Path | None) -> RobotConfig | None:
@@ -264,7 +279,7 @@ def check_images(scenario: Scenario) -> None:
     the initial or the desired pose, naming the keys that decide it: the pose, the line and, for a
     line outside the mirror field or in the blind centre, ``camera.rim_ratio/blind_ratio`` (a
     unified camera: ``camera.field_deg/blind_deg``)."""
-    sensor = camera_sensor("omni", scenario.camera)
+    sensor = camera_sensor("omni", scenario.camera, feature_set=scenario.feature_set)
     field_keys = (
         "rim_ratio/blind_ratio" if isinstance(scenario.camera, ParaCatadioptricCamera) else "field_deg/blind_deg"
     )

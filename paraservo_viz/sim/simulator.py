@@ -26,7 +26,14 @@ from ..errors import DegenerateGeometryError, ParaservoError
 from ..robot import Arm, ArmStep
 from ..sensors import LineSensor, Measurement, camera_sensor
 from .fast_path import OmniFastPath
-from .monitor import DivergenceWatch, WarningLog
+from .monitor import (
+    DivergenceWatch,
+    SettleWatch,
+    WarningLog,
+    control_warnings,
+    origin_distance,
+    settle_window,
+)
 from .recording import Recorder
 from .scenario import Scenario
 from .trajectory import Step, Trajectory
@@ -133,7 +140,9 @@ class Simulator:
 
     def __init__(self, scenario: Scenario, sensor: LineSensor | None = None, use_fast_path: bool = True) -> None:
         self._scenario = scenario
-        sensor = sensor if sensor is not None else camera_sensor("omni", scenario.camera)
+        sensor = (
+            sensor if sensor is not None else camera_sensor("omni", scenario.camera, feature_set=scenario.feature_set)
+        )
         self.sensor = _checked_sensor(scenario, sensor)
         self.use_fast_path = use_fast_path
         self.fast_path: OmniFastPath | None = None
@@ -171,7 +180,7 @@ class Simulator:
                 if type(sensor.camera) is type(scenario.camera):  # type: ignore[attr-defined]
                     sensor = dataclasses.replace(sensor, camera=scenario.camera)
                 else:  # the camera model changed
-                    sensor = camera_sensor("omni", scenario.camera)
+                    sensor = camera_sensor("omni", scenario.camera, feature_set=scenario.feature_set)
         self.sensor = _checked_sensor(scenario, sensor)
         old, self._scenario = self._scenario, scenario
         if scenario.robot is not old.robot:
@@ -326,23 +335,27 @@ def simulate(
     """Run the servo from the initial pose until |e| < stop_tolerance or ``steps`` (default
     ``scenario.max_steps``) iterations. The run stops early, with the reason in ``stop_reason``
     (the steps before are kept), on a degenerate configuration, on divergence
-    (:class:`~paraservo_viz.sim.monitor.DivergenceWatch`: ``diverging (...) at step k``), or when
+    (:class:`~paraservo_viz.sim.monitor.DivergenceWatch`: ``diverging (...) at step k``, |e| or the
+    camera running away), with ``scenario.settle`` when |e| has settled
+    (:class:`~paraservo_viz.sim.monitor.SettleWatch`: ``settled (...) at step k``), or when
     ``should_stop()`` (asked before each step) is true (``interrupted at step k``).
 
     The steps are recorded by a :class:`~paraservo_viz.sim.recording.Recorder` of ``capacity``
     rows (default :func:`~paraservo_viz.sim.recording.default_capacity`: 100 000 rows, 368 bytes
     each with 3 lines): a longer run keeps its older half at a reduced rate, so memory is bounded
     for any number of steps; the summary counts every step. Warnings become ``events`` (each kind
-    listed a few times, then counted: :class:`~paraservo_viz.sim.monitor.WarningLog`).
+    listed a few times, then counted: :class:`~paraservo_viz.sim.monitor.WarningLog`), after those
+    of the gain and dt (:func:`~paraservo_viz.sim.monitor.control_warnings`).
     ``progress(k, total, |e|)`` is called every 1% of the run (and at least every 1000 steps).
     """
     sim = Simulator(scenario, sensor)
     total = scenario.max_steps if steps is None else steps
     every = max(1, min(1000, total // 100))
-    recorder = Recorder.for_scenario(scenario, capacity)
+    recorder = Recorder.for_scenario(scenario, capacity, sim.sensor)
     log = WarningLog()
-    watch = DivergenceWatch()
+    watch = DivergenceWatch(distance_scale=max(origin_distance(sim.cMo), origin_distance(sim.cdMo)))
     reach = ReachWatch()
+    settle = SettleWatch(settle_window(scenario.control, scenario.dt)) if scenario.settle else None
     stop_reason = f"reached {total} steps"
     for k in range(total):
         if should_stop is not None and should_stop():
@@ -361,11 +374,13 @@ def simulate(
         if st.error_norm < scenario.stop_tolerance:
             stop_reason = f"converged: |e| < {scenario.stop_tolerance:g}"
             break
-        why = watch.update(st.error_norm)
+        why = watch.update(st.error_norm, origin_distance(sim.cMo))
         if why is None and sim.last_arm_step is not None:
             why = reach.update(sim.last_arm_step, st.error_norm, sim.arm)
+        if why is None and settle is not None:
+            why = settle.update(st.error_norm)
         if why is not None:
             stop_reason = f"{why} at step {k}"
             break
-    recorder.events = log.finish()
+    recorder.events = control_warnings(scenario.control, scenario.dt) + log.finish()
     return recorder.trajectory(sim.pose, scenario.desired_pose, stop_reason, end_time=sim.t)

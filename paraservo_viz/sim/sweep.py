@@ -218,7 +218,7 @@ def run_chunk(job: ChunkJob) -> dict[str, np.ndarray]:
     r_mag = draws["u_r"] * d.max_rotation if np.isnan(p["rotation"]) else np.full(len(draws["u_r"]), p["rotation"])
     sc = point_scenario(job.scenario, p, d.steps)
     poses = displaced_poses(sc.desired_pose, draws["dir_t"] * t_mag[:, None], draws["dir_r"] * r_mag[:, None])
-    sensor = camera_sensor(p["camera"], sc.camera, 100.0 if np.isnan(p["fov_deg"]) else p["fov_deg"])
+    sensor = camera_sensor(p["camera"], sc.camera, 100.0 if np.isnan(p["fov_deg"]) else p["fov_deg"], sc.feature_set)
     res = simulate_batch(sc, poses, sensor, seeds=draws["noise_seed"])
     return {
         "sample": np.arange(job.start, job.stop),
@@ -248,7 +248,7 @@ RUN_COLUMNS = {
     "translation_m": "initial displacement, translation [m]",
     "rotation_rad": "initial displacement, rotation [rad]",
     "noise_seed": "seed of the run's noise stream (Scenario.seed of the single simulator)",
-    "status": "converged, max steps, lost line or non-finite",
+    "status": "converged, max steps, lost line, non-finite or flown off (over 1000x its start distance)",
     "steps": "iterations (integer)",
     "final_error_norm": "|s - s*| at the last step",
     "translation_error_m": "final pose error, translation [m]",

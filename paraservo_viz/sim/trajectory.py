@@ -1,5 +1,7 @@
 """What a run records: one :class:`Step` per servo iteration, and the per-step arrays of a whole run
-(:class:`Trajectory`). Units: s, m, rad, m/s, rad/s, 1/m.
+(:class:`Trajectory`). Units: s, m, rad, m/s, rad/s; the features' are the sensor's
+(:class:`~paraservo_viz.sensors.FeatureUnits`: 1/m for the paper's camera, 1 for the unified
+camera's, (1, rad) for the perspective camera's).
 
 A run reaches the desired pose when its final pose is within :data:`POSE_TOLERANCE_M` and
 :data:`POSE_TOLERANCE_RAD` of it (the basin maps' and ``compare``'s success, one definition).
@@ -16,7 +18,7 @@ from numpy.typing import NDArray
 from ..control import ControlOutput
 from ..core.kernels import FloatArray
 from ..core.se3 import matrix_to_pose, pose_error, pose_to_matrix
-from ..sensors import Measurement
+from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits, Measurement
 
 #: Final translation error [m] under which a run has reached the desired pose (1 mm).
 POSE_TOLERANCE_M = 1e-3
@@ -76,8 +78,12 @@ class Step:
 
 @dataclass
 class Trajectory:
-    """Per-step arrays of a run (K steps, N lines). Units: s, m, rad, m/s, rad/s, 1/m.
+    """Per-step arrays of a run (K steps, N lines of k features). Units: s, m, rad, m/s, rad/s and,
+    for s, s - s*, |e|, s*, those of ``feature_units`` (the sensor's; default the paper's camera).
 
+    ``s``, ``error`` (K, k N) and ``s_star`` (k N,) hold line 1's k features first.
+    ``feature_kind`` (K,): with "mixed" features (a live session that changed sensors), each row's
+    index into ``feature_units.parts``; None otherwise.
     ``pose[k]`` is cMo at ``t[k]`` and ``twist[k]`` the velocity applied from there;
     ``final_pose`` is cMo after the last step. ``totals``: the whole run's figures when the
     arrays hold only some of its steps (a capped recording); None: the arrays hold every step.
@@ -105,6 +111,8 @@ class Trajectory:
     qdot: FloatArray | None = None
     joint_names: tuple[str, ...] = ()
     joint_units: tuple[str, ...] = ()
+    feature_units: FeatureUnits = PARACATADIOPTRIC_FEATURES
+    feature_kind: NDArray[np.int8] | None = None
 
     ARRAYS = ("t", "pose", "twist", "s", "error", "error_norm", "rank", "cond", "gain")
     #: every per-step array in the exports' column order (q and qdot only with an arm)
@@ -117,6 +125,10 @@ class Trajectory:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    @property
+    def n_lines(self) -> int:
+        return len(self.s_star) // self.feature_units.per_line
 
     @property
     def final_pose_error(self) -> tuple[float, float]:

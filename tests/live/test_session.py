@@ -174,3 +174,19 @@ def test_exploding_run_pauses_as_diverging(paper):
     msg = s.state().message
     assert msg and msg.startswith("paused: diverging"), msg
     assert s.state().recorded == len(simulate(sc))
+
+
+def test_gain_warning_shows_while_the_gain_is_unstable(paper):
+    """The session's state carries the gain/dt warning (the app shows state.warnings) for as long as
+    lambda dt >= 2 (here set by changing the gain on a running session), and not otherwise; a
+    camera that flies off pauses the session."""
+    s = ServoSession(paper.replace(noise_px=0.0))
+    assert not any(w.startswith("lambda dt") for w in s.state().warnings)
+    s.update(control=ControlLaw(gain=120.0))
+    assert s.state().warnings[0].startswith("lambda dt = 2.4 (gain 120 1/s, dt 0.02 s) >= 2")
+    for _ in range(200):
+        if s.step() is None or s.state().message is not None:
+            break
+    assert s.state().message.startswith("paused: diverging (the camera flew"), s.state().message
+    s.update(control=ControlLaw(gain=0.5))
+    assert not any(w.startswith("lambda dt") for w in s.state().warnings)

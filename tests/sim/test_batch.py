@@ -4,7 +4,7 @@ import pytest
 from paraservo_viz import AdaptiveGain, ControlLaw, simulate
 from paraservo_viz.core.se3 import pose_error, pose_to_matrix
 from paraservo_viz.sensors.perspective import PerspectiveCamera, PerspectiveLineSensor
-from paraservo_viz.sim.batch import CONVERGED, LOST, random_initial_poses, simulate_batch
+from paraservo_viz.sim.batch import CONVERGED, FLOWN_OFF, LOST, random_initial_poses, simulate_batch
 
 
 @pytest.mark.parametrize("mode", ["current", "desired", "mean"])
@@ -111,8 +111,10 @@ def _noisy_single(sc, pose, seed, sensor=None):
     """The single noisy simulator stepped by hand: (final pose, steps, last |e|, stopped on a lost line)."""
     from paraservo_viz import Simulator
     from paraservo_viz.errors import DegenerateGeometryError
+    from paraservo_viz.sim.monitor import flown_off_limit, origin_distance
 
     sim = Simulator(sc.replace(initial_pose=pose, seed=int(seed)), sensor)
+    far = flown_off_limit(sim.cMo[None], sim.cdMo)[0]  # the batch's one divergence rule
     norm, lost = np.nan, False
     for _ in range(sc.max_steps):
         try:
@@ -121,7 +123,7 @@ def _noisy_single(sc, pose, seed, sensor=None):
             lost = True
             break
         norm = st.error_norm
-        if norm < sc.stop_tolerance:
+        if norm < sc.stop_tolerance or not origin_distance(sim.cMo) <= far:
             break
     return sim.pose, sim.k, norm, lost
 
@@ -167,8 +169,10 @@ def test_fast_batch_step_keeps_the_bits_from_wide_starts(paper, mode, monkeypatc
     for i in range(len(poses)):  # stepped by hand: simulate() would also stop on divergence
         pose, k, norm, lost = _noisy_single(sc, poses[i], 0)
         assert res.steps[i] == k and np.array_equal(res.final_pose[i], pose) and res.error_norm[i] == norm, i
-    assert len(calls) == 300 and min(calls) == FAST_MIN + 8
+    assert len(calls) == 300 and min(calls) >= FAST_MIN
     assert res.translation_error.min() < 0.02 and res.translation_error.max() > 0.1  # closing in, and far off
+    flown = np.count_nonzero(res.status == FLOWN_OFF)  # stopped in the fast step, as the single run
+    assert flown == FAST_MIN + 8 - min(calls) and (flown > 0 or mode != "current")
 
 
 def test_fast_batch_step_stops_runs_and_hands_over(paper, monkeypatch):

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from paraservo_viz import (
+    AdaptiveGain,
     ControlLaw,
     DegenerateGeometryError,
     Lines,
@@ -257,14 +258,60 @@ def test_recording_bytes_per_step():
 
 
 def test_exploding_run_stops_as_diverging(paper):
-    """lambda dt = 1000: |e| jumps up and down by orders of magnitude (never 100 steps of growth)
-    while the camera flies off; the run stops, and its warnings are a few lines."""
+    """lambda dt = 1000: the camera flies off at once (|e| of far lines stays bounded); the run
+    stops there, with the gain's warning first among a few lines of events."""
     sc = paper.replace(noise_px=0.0, dt=1.0, control=ControlLaw(gain=1000.0))
     tr = simulate(sc)
-    assert tr.stop_reason.startswith("diverging (|e| never fell below its start value"), tr.stop_reason
-    assert tr.stop_reason.endswith("at step 100") and len(tr) == 101
+    assert tr.stop_reason.startswith("diverging (the camera flew"), tr.stop_reason
+    assert tr.stop_reason.endswith("at step 1") and len(tr) == 2
+    assert np.linalg.norm(tr.final_pose[:3]) > 1000 * np.linalg.norm(sc.desired_pose[:3])
+    assert tr.events[0].startswith("lambda dt = 1e+03 (gain 1000 1/s, dt 1 s) >= 2"), tr.events
     assert len(tr.events) <= 12, tr.events
-    assert any("repeated" in e for e in tr.events)
+
+
+@pytest.mark.parametrize("gain", [100.0, 120.0])
+def test_unstable_sampled_loop_is_named_and_stopped(paper, gain):
+    """lambda dt >= 2 never converges (e_(k+1) = (1 - lambda dt) e_k near the target): the gain
+    warning says so before the run; at 2.4 the camera flies off (which the |e| rules alone miss:
+    |e| of far lines stays bounded) and the run stops; at 2.0 it cycles to the step limit."""
+    from paraservo_viz.sim.monitor import DivergenceWatch
+
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(gain=gain), max_steps=3000)
+    tr = simulate(sc)
+    assert tr.events[0].startswith(f"lambda dt = {gain * sc.dt:g} (gain {gain:g} 1/s, dt 0.02 s) >= 2")
+    watch = DivergenceWatch()  # the |e| rules only
+    assert all(watch.update(e) is None for e in tr.error_norm)
+    if gain > 100:
+        assert tr.stop_reason.startswith("diverging (the camera flew") and len(tr) < 100, tr.stop_reason
+    else:
+        assert tr.stop_reason == "reached 3000 steps" and tr.error_norm[-1] > 1e-3
+
+
+def test_divergence_rules_on_synthetic_error_sequences():
+    """The watch's rules on |e| sequences: growth for DIVERGENCE_STEPS steps, a runaway that never
+    falls below its start, a flown-off camera; a noisy floor and a converging run are neither."""
+    from paraservo_viz.sim.monitor import DIVERGENCE_STEPS, RUNAWAY_FACTOR, DivergenceWatch
+
+    def first(values, distances=None, scale=None):
+        w = DivergenceWatch(distance_scale=scale)
+        for k, e in enumerate(values):
+            why = w.update(e, None if distances is None else distances[k])
+            if why is not None:
+                return k, why
+        return None
+
+    k, why = first(1.01 ** np.arange(300.0))
+    assert k == DIVERGENCE_STEPS and why.startswith("diverging (|e| grew")
+    jumpy = np.where(np.arange(300) % 2 == 0, 2.0, 3.0 * RUNAWAY_FACTOR)  # never below the start, 300x it
+    k, why = first(jumpy)
+    assert k == DIVERGENCE_STEPS and why.startswith("diverging (|e| never fell below")
+    assert first(np.exp(-0.01 * np.arange(3000.0))) is None
+    assert first(0.05 + 0.04 * np.random.default_rng(0).random(5000)) is None
+    flying = np.full(50, 1.0), np.linspace(1.0, 2000.0, 50)
+    k, why = first(*flying, scale=1.0)
+    assert why.startswith("diverging (the camera flew") and 1000.0 < flying[1][k] <= flying[1][k - 1] + 41
+    assert first(*flying) is None  # no distance scale, no such rule
+    assert first(np.full(50, 1.0), np.full(50, 9.9), scale=0.001) is None  # under MIN_RUNAWAY_DISTANCE
 
 
 def test_converging_noisy_runs_are_not_divergence(paper):
@@ -296,3 +343,19 @@ def test_should_stop_interrupts_the_run_keeping_the_steps(paper):
 
     tr = simulate(paper, should_stop=stop)
     assert tr.stop_reason == "interrupted at step 40" and len(tr) == 40
+
+
+def test_control_warnings_follow_the_sampled_loop():
+    """e_(k+1) = (1 - lambda dt) e_k: nothing for lambda dt <= 1, overshoot in (1, 2), no
+    convergence from 2 (the largest value of an adaptive gain counts)."""
+    from paraservo_viz.sim.monitor import control_warnings
+
+    assert control_warnings(ControlLaw(gain=0.5), 0.02) == []
+    assert control_warnings(ControlLaw(gain=50.0), 0.02) == []  # lambda dt = 1: deadbeat
+    over = control_warnings(ControlLaw(gain=75.0), 0.02)
+    assert len(over) == 1 and over[0].startswith("lambda dt = 1.5 (gain 75 1/s, dt 0.02 s) > 1: every step overshoots")
+    bad = control_warnings(ControlLaw(gain=100.0), 0.02)
+    assert len(bad) == 1 and "lambda dt = 2 (gain 100 1/s" in bad[0] and "cannot converge" in bad[0]
+    adaptive = ControlLaw(gain=AdaptiveGain(gain_at_zero=150.0, gain_at_infinity=0.5, slope_at_zero=30.0))
+    assert "gain 150 1/s" in control_warnings(adaptive, 0.02)[0]
+    assert control_warnings(ControlLaw(gain=AdaptiveGain()), 0.02) == []  # ViSP's defaults: 4 1/s at most

@@ -1,0 +1,80 @@
+"""The live session's recording follows its sensor's features: the sphere features (3 per line),
+a change of units (kept, "mixed"), a change of k (a new recording)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from paraservo_viz import UnifiedCamera
+from paraservo_viz.export import export_bytes, metadata
+from paraservo_viz.imaging import make_sensor
+from paraservo_viz.live.session import ServoSession
+from paraservo_viz.sensors import (
+    NORMAL_RATIO_FEATURES,
+    PARACATADIOPTRIC_FEATURES,
+    RHO_THETA_FEATURES,
+    SPHERE_FEATURES,
+    PerspectiveCamera,
+    PerspectiveLineSensor,
+)
+
+
+@pytest.fixture
+def sphere(paper):
+    s = ServoSession(paper.replace(camera=UnifiedCamera(0.8), noise_px=0.0, feature_set="sphere"))
+    yield s
+    s.stop_loop()
+
+
+def test_a_sphere_session_records_and_exports_three_features_per_line(sphere):
+    assert sphere.sensor.feature_units == SPHERE_FEATURES == sphere.feature_units
+    for _ in range(20):
+        sphere.step()
+    tr = sphere.trajectory()
+    assert tr.s.shape == (20, 9) and tr.feature_units == SPHERE_FEATURES
+    assert sphere.recent("s", 5).shape == (5, 9) and sphere.state().s_star.shape == (9,)
+    assert b"s3_z" in export_bytes(tr, "csv").splitlines()[0]
+    sphere.reset()
+    assert sphere.feature_units == SPHERE_FEATURES and sphere.state().recorded == 0
+
+
+def test_switching_to_a_camera_with_another_k_starts_a_new_recording(sphere):
+    for _ in range(10):
+        sphere.step()
+    sphere.set_sensor(PerspectiveLineSensor(PerspectiveCamera(fov_deg=120)))
+    st = sphere.state()
+    assert st.recorded == 0 and sphere.feature_units == RHO_THETA_FEATURES
+    assert sphere.trajectory().events[0] == (
+        "step 10: a new recording: the perspective sensor gives 2 features per line, not 3"
+    )
+    for _ in range(5):
+        sphere.step()
+    tr = sphere.trajectory()
+    assert tr.s.shape == (5, 6) and tr.t[0] == pytest.approx(10 * sphere.scenario.dt)
+    sphere.set_sensor(make_sensor(sphere.scenario))  # back to the sphere features: new again
+    assert sphere.state().recorded == 0 and sphere.feature_units == SPHERE_FEATURES
+
+
+def test_a_change_of_units_keeps_the_rows_and_says_so(paper):
+    s = ServoSession(paper.replace(noise_px=0.0))
+    try:
+        for _ in range(4):
+            s.step()
+        s.update(camera=UnifiedCamera(1.0))  # the app's camera model: 1/m -> dimensionless, same k
+        for _ in range(3):
+            s.step()
+        tr = s.trajectory()
+        assert len(tr) == 7 and tr.feature_units.parts == (PARACATADIOPTRIC_FEATURES, NORMAL_RATIO_FEATURES)
+        assert tr.feature_kind.tolist() == [0] * 4 + [1] * 3
+        assert any(e.startswith("step 4: the features from here are s = (n_x, n_y)/n_z") for e in tr.events)
+        meta = metadata(tr, s.scenario)
+        assert meta["units"]["s1_x"] == "1/m or 1" and meta["features"]["name"] == "mixed"
+        assert s.feature_units.name == "mixed"
+        s.update(feature_set="sphere")  # another k: the sensor follows the scenario, a new recording
+        assert s.sensor.feature_units == SPHERE_FEATURES and s.state().recorded == 0
+        s.step()
+        assert s.trajectory().s.shape == (1, 9)
+        assert np.isfinite(s.trajectory().s).all()
+    finally:
+        s.stop_loop()
