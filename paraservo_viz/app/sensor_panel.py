@@ -6,6 +6,15 @@ The image scale is kept across models: the unified camera's K (pixels per normal
 paper's ``K diag(a_p, a_p, 1)`` (the same pixels at xi = 1, ``UnifiedCamera.from_paracatadioptric``),
 so only the mirror's shape changes the picture. The field of a new model is its default (the
 direction imaged at r = 1.25: the paper's rim, 12.7 degrees below the horizon at xi = 1).
+
+The "features" dropdown picks the unified (and hyperbolic) camera's feature set live
+(``session.update(feature_set=...)``): ``normal_ratio`` s = (n_x, n_y)/n_z [1] (2 per line) or
+``sphere`` h = n/|n| [1] (3 per line; the recording starts anew, the plots get 3 series per line).
+It is hidden for the paracatadioptric camera, whose features are the paper's (eq. 17). Switching a
+sphere scenario to the paracatadioptric model goes back to normal_ratio (with a notification
+saying so) rather than refusing the model: the user asked for that camera, and the paper's
+camera has only one feature set, so there is nothing to choose; a refusal would make the user
+change two controls in a set order for one intent.
 """
 
 from __future__ import annotations
@@ -20,6 +29,8 @@ from ..core.camera import ParaCatadioptricCamera
 from ..core.unified import XI_MAX, CentralCamera, UnifiedCamera, normalised_K
 from ..errors import ScenarioError
 from ..live.session import ServoSession
+from ..sensors import PARACATADIOPTRIC_FEATURES
+from ..sensors.unified import FEATURE_SETS
 
 #: The camera models of the dropdown (a scenario file's ``camera.model``).
 MODELS: tuple[str, ...] = ("paracatadioptric", "hyperbolic", "unified")
@@ -28,6 +39,24 @@ XI_RANGE = (0.0, 2.0)
 #: Mirror parameters [m] accepted from the panel: foci distance d and p (latus rectum / 4).
 D_RANGE = (1e-3, 1.0)
 P_RANGE = (1e-4, 1.0)
+#: The features dropdown: a scenario's ``feature_set`` -> the label shown (the unified camera's
+#: feature sets, :data:`~paraservo_viz.sensors.unified.FEATURE_SETS`).
+FEATURE_LABELS: dict[str, str] = {"normal_ratio": "normal ratio (n_x, n_y)/n_z", "sphere": "sphere h = n/|n|"}
+
+
+def feature_set_of(label: str) -> str:
+    """The ``feature_set`` of a features dropdown label; ScenarioError naming the label otherwise."""
+    for feature_set, shown in FEATURE_LABELS.items():
+        if shown == label:
+            return feature_set
+    raise ScenarioError("features", f"must be one of {', '.join(map(repr, FEATURE_LABELS.values()))}, got {label!r}")
+
+
+def features_for(model: str, feature_set: str) -> str:
+    """The feature set a camera of ``model`` servoes with when the scenario has ``feature_set``:
+    the paracatadioptric camera has only ``normal_ratio`` (the paper's eq. 17), the unified and
+    hyperbolic ones keep the scenario's."""
+    return "normal_ratio" if model == "paracatadioptric" else feature_set
 
 
 def model_of(camera: CentralCamera) -> str:
@@ -58,17 +87,28 @@ class SensorPanel:
         session: ServoSession,
         on_camera_changed: Callable[[], None],
         guard: Callable[..., Callable[[Any], None]],
+        notify: Callable[[Any, str, str], None] | None = None,
     ) -> None:
+        """``notify(client, title, body)``: a message to the page that made a change (here: the
+        features set back to normal ratio for the paracatadioptric camera)."""
         self.session = session
         self._on_camera_changed = on_camera_changed
+        self._notify = notify
         cam = session.scenario.camera
         self.model = gui.add_dropdown("camera model", MODELS, initial_value=model_of(cam))
         self.xi = gui.add_slider("xi (unified model)", min=XI_RANGE[0], max=XI_RANGE[1], step=0.01, initial_value=0.8)
         self.d = gui.add_number("mirror foci distance d [m]", 0.1, min=D_RANGE[0], max=D_RANGE[1], step=0.001)
         self.p = gui.add_number("mirror p [m] (latus rectum / 4)", 0.025, min=P_RANGE[0], max=P_RANGE[1], step=0.001)
+        self.features = gui.add_dropdown(
+            "features",
+            tuple(FEATURE_LABELS.values()),
+            initial_value=FEATURE_LABELS[session.scenario.feature_set],
+            hint="the omni camera's line features (the perspective servo camera has rho, theta)",
+        )
         self.info = gui.add_markdown("")
         for handle in (self.model, self.xi, self.d, self.p):
             handle.on_update(guard(self._changed, refused="Refused: camera unchanged"))
+        self.features.on_update(guard(self._features_changed, refused="Refused: features unchanged"))
         self.sync()
 
     def _changed(self, event: Any) -> None:
@@ -80,13 +120,32 @@ class SensorPanel:
             for name, v, (lo, hi) in (("xi", xi, XI_RANGE), ("d", d, D_RANGE), ("p", p, P_RANGE)):
                 if not lo <= v <= hi:
                     raise ScenarioError(name, f"must be in [{lo:g}, {hi:g}], got {v:g}")
-            cam = build_camera(self.model.value, xi, d, p, normalised_K(sc.camera), sc.camera.image_size)
-            self.session.update(camera=cam)
+            model = self.model.value
+            cam = build_camera(model, xi, d, p, normalised_K(sc.camera), sc.camera.image_size)
+            feature_set = features_for(model, sc.feature_set)
+            self.session.update(camera=cam, feature_set=feature_set)
         except BaseException:
             self.sync()  # the controls snap back to the session's camera
             raise
         self._on_camera_changed()
         self.sync()
+        if feature_set != sc.feature_set and self._notify is not None:
+            self._notify(
+                event.client,
+                f"Features: {FEATURE_LABELS[feature_set]}",
+                f"the {model} camera has only the paper's features (eq. 17); the {sc.feature_set} features "
+                "need the unified or hyperbolic model",
+            )
+
+    def _features_changed(self, event: Any) -> None:
+        if getattr(event, "client", None) is None:  # set by the server itself (sync)
+            return
+        try:
+            feature_set = feature_set_of(self.features.value)
+            if feature_set != self.session.scenario.feature_set:
+                self.session.update(feature_set=feature_set)
+        finally:
+            self.sync()  # the dropdown shows the session's features (the new ones, or the old on refusal)
 
     def sync(self) -> None:
         """Show the session's camera (after a load, a refusal, or for a page opened late: GUI
@@ -105,11 +164,15 @@ class SensorPanel:
         self.xi.visible = model == "unified"
         self.d.visible = model == "hyperbolic"
         self.p.visible = model != "unified"
-        self.info.content = _describe(cam)
+        feature_set = self.session.scenario.feature_set
+        self.features.value = FEATURE_LABELS[feature_set]
+        self.features.visible = model != "paracatadioptric"
+        self.info.content = describe(cam, feature_set)
 
 
-def _describe(camera: CentralCamera) -> str:
+def describe(camera: CentralCamera, feature_set: str = "normal_ratio") -> str:
+    """The panel's line under the controls: the camera, its field and its features (with units)."""
     if isinstance(camera, ParaCatadioptricCamera):
-        return f"parabolic mirror, a_p = {camera.a_p:g} m (xi = 1)"
+        return f"parabolic mirror, a_p = {camera.a_p:g} m (xi = 1)  \nfeatures: {PARACATADIOPTRIC_FEATURES.definition}"
     field = f"field {camera.field_deg:.1f} deg, blind {camera.blind_deg:.1f} deg"
-    return f"{camera.kind}, xi = {camera.xi:.4g}; {field}"
+    return f"{camera.kind}, xi = {camera.xi:.4g}; {field}  \nfeatures: {FEATURE_SETS[feature_set].definition}"

@@ -178,7 +178,9 @@ class ServoApp:
             self.servo_camera = gui.add_dropdown("servo camera", CAMERAS, initial_value="omni")
             self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
             self.show_perspective = gui.add_checkbox("show perspective image", False)
-            self.sensor_panel = SensorPanel(gui, self.session, self._camera_model_changed, g)
+            self.sensor_panel = SensorPanel(
+                gui, self.session, self._camera_model_changed, g, lambda c, t, b: self._notify(c, t, b, "yellow")
+            )
         with gui.add_folder("Desired pose (cMo*)"):
             self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)
             self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import base64
 import os
+import re
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -256,3 +257,22 @@ _FETCH_B64 = """async (img) => {
   let s = ''; for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode.apply(null, u.subarray(i, i + 0x8000));
   return [img.src, btoa(s)];
 }"""
+
+
+# ---- charts and the status line as the page shows them ----------------------------------------
+_CHART_LEGEND = """(prefix) => [...document.querySelectorAll('.uplot')].filter(
+  u => (u.querySelector('.u-title') || {}).textContent?.startsWith(prefix)).map(u => [
+  u.querySelector('.u-title').textContent,
+  [...u.querySelectorAll('.u-legend .u-series .u-label')].map(l => l.textContent.trim())])"""
+
+
+def chart_legends(ui: Ui, title_prefix: str) -> list[tuple[str, list[str]]]:
+    """(title, legend labels: x first) of every uPlot chart in the page whose title starts with
+    ``title_prefix`` (what the page shows: the DOM, not the server's handles)."""
+    return [(t, list(labels)) for t, labels in ui.page.evaluate(_CHART_LEGEND, title_prefix)]
+
+
+def status_error_norm(ui: Ui) -> float | None:
+    """|e| of the status line as the page shows it (None before the first step)."""
+    m = re.search(r"\|e\| = ([-+\d.e]+)", ui.status_text())
+    return float(m[1]) if m else None
