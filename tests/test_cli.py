@@ -472,3 +472,16 @@ def test_settle_option_ends_noisy_runs_at_their_floor(tmp_path):
         rows = list(csv.DictReader(f))
     assert len(rows) == 8 and {r["status"] for r in rows} == {"settled"}
     assert max(int(r["steps"]) for r in rows) < 3000
+
+
+@pytest.mark.parametrize("command", ["basin", "sweep"])
+def test_batched_commands_refuse_an_arm_before_any_work(tmp_path, command):
+    robot = ROOT / "assets" / "robot_scenario.json"
+    out = tmp_path / "out"
+    r = cli(command, "--scenario", str(robot), "--samples", "4", "--out", str(out))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.splitlines()[-1] == (
+        f"error: --scenario {robot}: robot: batched runs (basin, sweep) move a free camera: an arm's joints, "
+        "limits and reach are not batched; run it with simulate, or remove the scenario's robot key"
+    )
+    assert not out.exists()

@@ -20,6 +20,7 @@ from ..live.session import ServoSession
 from ..sensors import CAMERAS
 from ..sim import scenario_from_json
 from ..sim.basin import BasinConfig, run_basin
+from ..sim.batch import check_batchable
 from ..sim.executors import make_executor
 
 log = logging.getLogger("paraservo_viz.app")
@@ -92,6 +93,7 @@ class BasinPanel:
             "steps": 2000,
         }
         BasinConfig(**config)  # bad values are refused here (ScenarioError -> the app's message)
+        check_batchable(self.session.scenario)  # an arm: the batch moves a free camera
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
         self.status.content = (

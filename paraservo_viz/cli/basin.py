@@ -72,9 +72,14 @@ def cmd_basin(args: argparse.Namespace) -> int:
     from ..imaging.basin_figures import basin_figure_files
     from ..sensors import CAMERAS, camera_sensor
     from ..sim.basin import BasinConfig, basin_files, run_basin
+    from ..sim.batch import check_batchable
 
     refuse_unused(args)
     sc = scenario_from_args(args)
+    try:
+        check_batchable(sc)
+    except ScenarioError as exc:
+        raise ParaservoError(f"--scenario {args.scenario}: {exc}") from None
     cameras = CAMERAS if args.camera == "both" else (args.camera,)
     modes = INTERACTION_MODES if args.mode == "all" else (args.mode or sc.control.interaction,)
     try:

@@ -120,6 +120,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..sim.sweep import SweepDesign, run_sweep, sweep_files
 
     sc = resolve_scenario(args.scenario)
+    from ..sim.batch import check_batchable
+
+    try:
+        check_batchable(sc)
+    except ScenarioError as exc:
+        raise ParaservoError(f"--scenario {args.scenario}: {exc}") from None
     if args.settle:
         sc = sc.replace(settle=True)
     try:

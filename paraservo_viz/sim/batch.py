@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ..core.kernels import FloatArray
 from ..core.se3 import exp_twist, integrate_twist, inverse, matrix_to_pose, pose_error, pose_to_matrix
-from ..errors import ParaservoError
+from ..errors import ParaservoError, ScenarioError
 from ..sensors import LineSensor, camera_sensor
 from .batch_noise import measure_batch
 from .batch_step import BatchStep
@@ -93,6 +93,17 @@ def _keep_freed_memory() -> None:
     del block
 
 
+def check_batchable(scenario: Scenario) -> None:
+    """ScenarioError where the batch cannot run ``scenario`` as the single simulator would: a
+    scenario with an arm (the batch moves a free camera; joints, limits and reach are not batched)."""
+    if scenario.robot is not None:
+        raise ScenarioError(
+            "robot",
+            "batched runs (basin, sweep) move a free camera: an arm's joints, limits and reach are not "
+            "batched; run it with simulate, or remove the scenario's robot key",
+        )
+
+
 def simulate_batch(
     scenario: Scenario,
     initial_poses: FloatArray,
@@ -105,6 +116,7 @@ def simulate_batch(
     ``seeds`` (B,): the noise seed of each run (default: the scenario's seed for all); used only
     when ``scenario.noise_px > 0``.
     """
+    check_batchable(scenario)
     poses = np.asarray(initial_poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or not np.all(np.isfinite(poses)):
         raise ParaservoError("initial_poses must be a finite (B, 6) array of pose vectors")

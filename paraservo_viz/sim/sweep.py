@@ -40,7 +40,7 @@ from ..errors import ParaservoError, ScenarioError
 from ..outputs import json_text, text_writer, write_files
 from ..sensors import CAMERAS, camera_sensor
 from ..version import __version__
-from .batch import STATUS_NAMES, displaced_poses, simulate_batch
+from .batch import STATUS_NAMES, check_batchable, displaced_poses, simulate_batch
 from .executors import Executor, InlineExecutor
 from .scenario import Scenario
 from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
@@ -370,6 +370,7 @@ def run_sweep(
     ``out``: the folder of finished chunks (resumed if it holds this sweep's manifest); None keeps
     them in memory. ``progress(runs done, runs in all, runs done before this call)`` after each chunk.
     """
+    check_batchable(scenario)
     executor = executor or InlineExecutor()
     chunks = design.chunks()
     points = design.points

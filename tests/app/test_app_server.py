@@ -353,3 +353,20 @@ def test_joint_charts_are_the_recorded_q_and_qdot_with_their_limits_and_absent_f
         assert jp.folder.visible and jp.robot is s.scenario.robot
     finally:
         a.stop()
+
+
+def test_the_basin_panel_refuses_an_arm_scenario(app):
+    """The basin map runs the batch, which moves a free camera: with an arm scenario loaded the
+    panel's button gives the one-line refusal and starts no job; the servo is untouched."""
+    from paraservo_viz.sim.scenario import Scenario
+
+    robot = (ROOT / "assets" / "robot_scenario.json").read_bytes()
+    app._guard(app._uploaded)(_upload_event("robot_scenario.json", robot))
+    assert app.session.scenario.robot is not None
+    k = app.session.state().k
+    app.last_error = None
+    app._guard(app.basin._start)(types.SimpleNamespace(client=None, target=app.basin.run))
+    assert app.last_error.startswith("robot: batched runs (basin, sweep) move a free camera"), app.last_error
+    assert app.basin._future is None and app.session.state().k == k
+    app._guard(app._uploaded)(_upload_event("paper.json", Scenario.paper().to_json().encode()))
+    assert app.session.scenario.robot is None

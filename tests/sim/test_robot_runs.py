@@ -231,3 +231,17 @@ def test_simulate_and_render_take_a_robot_scenario(tmp_path):
     png = tmp_path / "q0.png"
     r = subprocess.run([*run, "render", "--scenario", str(EXAMPLE), "--out", str(png)], capture_output=True)
     assert r.returncode == 0 and png.stat().st_size > 1000, r.stderr
+
+
+def test_batched_runs_refuse_an_arm(example):
+    """The batch moves a free camera: a scenario with an arm is refused by simulate_batch, the sweep
+    engine (so basin and the app's panel) with one line naming the robot key, before any run."""
+    from paraservo_viz.sim.batch import simulate_batch
+    from paraservo_viz.sim.sweep import SweepDesign, run_sweep
+
+    with pytest.raises(ScenarioError, match=r"robot: batched runs \(basin, sweep\) move a free camera"):
+        simulate_batch(example, example.initial_pose[None])
+    with pytest.raises(ScenarioError, match="run it with simulate"):
+        run_sweep(example, SweepDesign(samples=4, steps=5))
+    free = example.replace(robot=None)
+    assert simulate_batch(free, free.initial_pose[None], steps=3).steps[0] == 3
