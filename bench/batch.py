@@ -3,6 +3,7 @@
 6x6 SVD on this machine (robust to load, as in servo_step.py), and the ratio to the
 single-scenario Simulator's iteration. Target (issue 14): <= 0.5 us per scenario-iteration per
 core at B >= 1000 (issue 6: 1 us; ViSP's C++ loop takes about 7 us per iteration for 4 lines).
+Last, the same for noisy runs (1 px) at B = 1000 against the single noisy step.
 
 Two figures per B: the steady state, ``(t(k2 steps) - t(k1 steps)) / ((k2 - k1) B)`` in CPU time of
 this process (best of 5; what a long sweep pays per step, independent of the other processes on a
@@ -58,6 +59,25 @@ def main() -> None:
         print(
             f"{B:>7} {f'{k1}->{k2}':>9} {steady:>24.3f} {steady / svd_us:>7.3f} {single / steady:>9.1f}x {wall:>29.3f}"
         )
+
+    # noisy runs (1 px, the batched noise model: points on each arc, noise, constrained fit)
+    noisy = sc.replace(noise_px=1.0)
+    B, (k1, k2) = 1000, (2, 12)
+    poses, _, _ = random_initial_poses(sc.desired_pose, B, 0.2, 0.3, np.random.default_rng(0))
+    seeds = np.arange(B)
+    steady = np.inf
+    for _ in range(3):
+        t0 = time.process_time()
+        simulate_batch(noisy, poses, steps=k1, seeds=seeds)
+        t1 = time.process_time()
+        simulate_batch(noisy, poses, steps=k2, seeds=seeds)
+        t2 = time.process_time()
+        steady = min(steady, ((t2 - t1) - (t1 - t0)) / ((k2 - k1) * B) * 1e6)
+    noisy_single = min(timeit.repeat(Simulator(noisy).step, number=200, repeat=3)) / 200 * 1e6
+    print(
+        f"\n1 px noise, B = {B}: {steady:.1f} us per scenario-iteration (CPU), "
+        f"{noisy_single / steady:.1f}x the single noisy Simulator.step ({noisy_single:.0f} us)"
+    )
 
 
 if __name__ == "__main__":

@@ -103,7 +103,6 @@ def sample_visible_arc(
 
 #: The shifts of the arc intervals by a turn (see :func:`band_arc_intervals`).
 _TURNS = np.array([0.0, -2.0 * np.pi, 0.0, 2.0 * np.pi])
-_SLOTS = np.arange(1, 5)
 
 
 def band_visible(
@@ -202,8 +201,9 @@ def sample_band_arc(
     before = np.cumsum(length, axis=-1) - length  # arc length before each interval
     total = before[:, -1] + length[:, -1]
     t = ((np.arange(count) + 0.5) / count) * total[:, None]  # (N, count)
-    inside = (t[..., None] >= before[:, None, :]) & (length[:, None, :] > 0)
-    j = np.maximum((inside * _SLOTS).max(axis=-1) - 1, 0)  # the last non-empty interval starting before t
+    j = np.zeros((N, count), dtype=np.intp)  # the last non-empty interval starting before t (0: none)
+    for k in range(1, before.shape[1]):
+        j = np.where((t >= before[:, k, None]) & (length[:, k, None] > 0), k, j)
     phi = starts[rows, j] + (t - before[rows, j])
     mask = np.broadcast_to((total > 0)[:, None], (N, count)).copy()
     return arc_directions(n, u, np.where(mask, phi, 0.0), e0), mask

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ScenarioError
+from .kernels import norm3
 
 FloatArray = NDArray[np.float64]
 
@@ -157,7 +158,7 @@ class ParaCatadioptricCamera:
         Points with no image (``Z + rho <= 0``, the direction -Z, or X = 0) give NaN.
         """
         X = np.asarray(X, dtype=float)
-        rho = np.linalg.norm(X, axis=-1)
+        rho = norm3(X)
         den = X[..., 2] + rho
         ok = den > 1e-12 * np.maximum(rho, 1e-300)
         den = np.where(ok, den, np.nan)
@@ -190,7 +191,8 @@ class ParaCatadioptricCamera:
         """
         xy = np.asarray(xy, dtype=float)
         a = self.a_p
-        r2 = np.sum(xy * xy, axis=-1)
+        x, y = xy[..., 0], xy[..., 1]
+        r2 = x * x + y * y  # as np.sum over the pair, written out
         den = a * a + r2
         return np.concatenate([2.0 * a * xy, (a * a - r2)[..., None]], axis=-1) / den[..., None]
 

@@ -27,3 +27,11 @@ Entry = float | FloatArray
 
 #: Up to this many lines of one pose, the per-line kernels run in Python floats; beyond it, on arrays.
 SCALAR_LINES = 16
+
+
+def norm3(X: FloatArray) -> FloatArray:
+    """|X| over the last axis (3 entries) written out, ``sqrt((x^2 + y^2) + z^2)``: the same bits for
+    any leading shape (a batch of lines or one), as np.linalg.norm gives here but without its
+    reduction over a length-3 axis (~3x slower on (B N M, 3) arrays, and its order is numpy's to choose)."""
+    x, y, z = X[..., 0], X[..., 1], X[..., 2]
+    return np.sqrt((x * x + y * y) + z * z)

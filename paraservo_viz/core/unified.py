@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ParaservoError, ScenarioError
 from .camera import ParaCatadioptricCamera, check_K, default_K
 from .features import conic_to_pixel
-from .kernels import FloatArray
+from .kernels import FloatArray, norm3
 from .unified_features import unified_line_conic
 
 #: Largest xi accepted (fisheye calibrations give 1..3).
@@ -304,7 +304,7 @@ class UnifiedCamera:
         ``m = (X, Y)/(Z + xi rho)``; NaN outside the validity region (``Z <= -min(xi, 1/xi) rho``) or at X = 0."""
         X = np.asarray(X, dtype=float)
         xi = self.xi
-        rho = np.linalg.norm(X, axis=-1)
+        rho = norm3(X)
         c = min(xi, 1.0 / xi) if xi > 0 else 0.0
         ok = X[..., 2] + c * rho > 1e-12 * np.maximum(rho, 1e-300)
         den = np.where(ok, X[..., 2] + xi * rho, np.nan)

@@ -63,7 +63,7 @@ def measure_features(
     if noise_px > 0:
         uv = uv + rng.uniform(-noise_px, noise_px, size=uv.shape)
     lifted = camera.lift(uv)
-    finite = np.all(np.isfinite(lifted), axis=-1)
+    finite = np.isfinite(lifted[..., 0]) & np.isfinite(lifted[..., 1]) & np.isfinite(lifted[..., 2])
     if not finite[mask].all():
         mask = mask & finite
         lifted = np.where(mask[..., None], lifted, 0.0)

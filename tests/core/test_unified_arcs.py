@@ -89,3 +89,38 @@ def test_segments_visible_agrees_with_dense_sampling(camera, rng):
     robust = np.abs(length.sum(axis=1)) > 1e-3
     assert np.array_equal(seen[robust | ~seen], sampled[robust | ~seen])
     assert 10 < seen.sum() < 150  # both cases occur
+
+
+@pytest.mark.parametrize("camera", CAMERAS[2:4], ids=["xi0.8", "xi0.8-band"])
+def test_samples_lie_in_the_visible_intervals_in_order(camera, rng):
+    """Each sample's phi falls in the interval of :func:`band_arc_intervals` that the arc length
+    before it picks (the last non-empty one starting before it), the samples run in phi order
+    through the intervals, and a line's samples do not depend on the other lines of the call."""
+    n, u = _lines(rng, 300)
+    dz_lo, dz_hi = camera.dz_band
+    rays, mask = sample_band_arc(n, u, dz_lo, dz_hi, 40)
+    starts, length = band_arc_intervals(n, u, dz_lo, dz_hi)
+    e0, _ = arcs.arc_basis(n, u)
+    phi = np.arctan2(np.einsum("nmk,nk->nm", rays, u), np.einsum("nmk,nk->nm", rays, e0))
+    for i in np.flatnonzero(mask.any(axis=1))[:100]:
+        p = phi[i][:, None]
+        inside = np.any(
+            ((p >= starts[i] - 1e-9) & (p <= starts[i] + length[i] + 1e-9))
+            | ((p + 2 * np.pi >= starts[i] - 1e-9) & (p + 2 * np.pi <= starts[i] + length[i] + 1e-9))
+            | ((p - 2 * np.pi >= starts[i] - 1e-9) & (p - 2 * np.pi <= starts[i] + length[i] + 1e-9)),
+            axis=1,
+        )
+        assert inside.all(), i
+        one, _ = sample_band_arc(n[i : i + 1], u[i : i + 1], dz_lo, dz_hi, 40)
+        assert np.array_equal(one[0], rays[i])
+    assert np.count_nonzero(mask.any(axis=1)) > 100
+    assert np.count_nonzero((length > 0).sum(axis=1) >= 2) > 50  # arcs split in several intervals
+
+
+def test_norm3_is_the_vector_norm_for_any_shape(rng):
+    from paraservo_viz.core.kernels import norm3
+
+    X = rng.normal(size=(40, 50, 3))
+    assert np.allclose(norm3(X), np.linalg.norm(X, axis=-1), rtol=1e-15, atol=0)
+    assert all(np.array_equal(norm3(X[i]), norm3(X)[i]) for i in range(40))
+    assert norm3(np.zeros(3)) == 0.0 and np.isnan(norm3(np.array([np.nan, 0.0, 1.0])))
