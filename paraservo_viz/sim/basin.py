@@ -221,7 +221,7 @@ SAMPLE_COLUMNS = {
     "sample": "index of the initial pose (from 0; the same poses for every camera and mode)",
     "translation_m": "m",
     "rotation_rad": "rad",
-    "status": "converged, max steps, lost line, non-finite, flown off (over 1000x its start distance) or settled",
+    "status": "converged, max steps, lost line, non-finite, flown off, diverging or settled (README: Failure modes)",
     "steps": "iterations (integer)",
     "final_error_norm": "|s - s*| (1/m for omni; rho [1], theta [rad] for perspective)",
     "translation_error_m": "m",

@@ -9,10 +9,10 @@ and its matrix products and LAPACK calls are per scenario. Runs are stepped in c
 :data:`CHUNK` scenarios, dropping the ones that stop. A scenario
 stops, as :func:`~paraservo_viz.sim.simulator.simulate` would, when |e| falls under the tolerance
 (after that step's motion), when a line is lost or degenerate (before moving), when the velocity
-is not finite, when the camera has flown off (the flown-off rule of
-:class:`~paraservo_viz.sim.monitor.DivergenceWatch`, after the step's motion; simulate's two |e|
-rules are not applied here), or, with ``scenario.settle``, when |e| has settled
-(:class:`~paraservo_viz.sim.monitor.SettleWatch`, the same sums in the same order). With image
+is not finite, when the camera has flown off or |e| diverges (the rules of
+:class:`~paraservo_viz.sim.monitor.DivergenceWatch`, after the step's motion, run per run by
+:class:`~paraservo_viz.sim.monitor.DivergenceArrays`), or, with ``scenario.settle``, when |e| has
+settled (:class:`~paraservo_viz.sim.monitor.SettleWatch`, the same sums in the same order). With image
 noise (``noise_px > 0``) each run draws from its own generator, ``np.random.default_rng(seeds[b])``
 as the single simulator's, through the sensor's noise model batched over scenarios
 (:func:`~paraservo_viz.sim.batch_noise.measure_batch`): the same numbers.
@@ -31,13 +31,13 @@ from ..errors import ParaservoError, ScenarioError
 from ..sensors import LineSensor, camera_sensor
 from .batch_noise import measure_batch
 from .batch_step import BatchStep
-from .monitor import SETTLE_RATIO, flown_off_limit, settle_window
+from .monitor import SETTLE_RATIO, DivergenceArrays, flown_off_limit, settle_window
 from .scenario import Scenario
 from .simulator import Simulator, error_norm, law_step
 from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD, pose_reached
 
 #: Status codes of :class:`BatchResult`.
-RUNNING, CONVERGED, MAX_STEPS, LOST, NONFINITE, FLOWN_OFF, SETTLED = 0, 1, 2, 3, 4, 5, 6
+RUNNING, CONVERGED, MAX_STEPS, LOST, NONFINITE, FLOWN_OFF, SETTLED, DIVERGED = 0, 1, 2, 3, 4, 5, 6, 7
 STATUS_NAMES = {
     RUNNING: "running",
     CONVERGED: "converged",
@@ -46,6 +46,7 @@ STATUS_NAMES = {
     NONFINITE: "non-finite",
     FLOWN_OFF: "flown off",
     SETTLED: "settled",
+    DIVERGED: "diverging",
 }
 
 
@@ -168,6 +169,7 @@ def _run(
     far = flown_off_limit(cMo, ref.cdMo)  # per run [m]
     window = settle_window(law, dt) if scenario.settle else 0  # SettleWatch's, per running run:
     acc, previous = np.zeros(len(index)), np.full(len(index), np.nan)  # the window's sum, the last mean
+    divergence = DivergenceArrays(len(index))
     fast = BatchStep.build(scenario, sensor, ref.fast_path) if generators is None else None
     rows = fast.rows(cMo) if fast is not None and len(index) >= FAST_MIN else None
     M = cMo.copy() if rows is None else None
@@ -178,6 +180,7 @@ def _run(
         status[index[which]] = code
         keep = ~which
         acc, previous = acc[keep], previous[keep]
+        divergence.keep(keep)
         if rows is None:
             cMo[index[which]] = M[which]
             M = M[keep]
@@ -241,6 +244,10 @@ def _run(
         if np.count_nonzero(away):
             stop(away, FLOWN_OFF)
             norm = norm[~away]
+        diverged = divergence.update(norm)  # the |e| rules, as simulate's watch
+        if np.count_nonzero(diverged):
+            stop(diverged, DIVERGED)
+            norm = norm[~diverged]
         if window:  # as SettleWatch.update, for the runs still going
             acc += norm
             if (step + 1) % window == 0:

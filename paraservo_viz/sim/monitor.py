@@ -11,6 +11,7 @@ import re
 from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..control import AdaptiveGain, ControlLaw
 from ..core.kernels import FloatArray
@@ -29,6 +30,47 @@ RUNAWAY_FACTOR = 100.0
 RUNAWAY_DISTANCE_FACTOR = 1000.0
 #: [m] See :data:`RUNAWAY_DISTANCE_FACTOR`.
 MIN_RUNAWAY_DISTANCE = 10.0
+
+
+class DivergenceArrays:
+    """The two |e| rules of :class:`DivergenceWatch` for B runs that step together (a batch): row
+    b is run b's watch, the same comparisons on the same values, so a run stops at the step where
+    its single watch would say ``diverging``. Rows follow the running runs (:meth:`keep`)."""
+
+    def __init__(self, runs: int, steps: int = DIVERGENCE_STEPS) -> None:
+        self.steps = steps
+        self._last = np.full(runs, np.nan)  # nan: no step yet (no growth)
+        self._grow = np.zeros(runs, dtype=np.int64)
+        self._min = np.full(runs, np.inf)
+        self._start: FloatArray | None = None
+        self._count = 0  # steps seen after the start (the same for every run)
+        self._fell = np.zeros(runs, dtype=bool)
+        self._peak = np.zeros(runs)
+
+    def keep(self, rows: NDArray[np.bool_]) -> None:
+        """Keep the runs ``rows`` (a mask over the current ones)."""
+        self._last, self._grow, self._min = self._last[rows], self._grow[rows], self._min[rows]
+        self._fell, self._peak = self._fell[rows], self._peak[rows]
+        if self._start is not None:
+            self._start = self._start[rows]
+
+    def update(self, error_norm: FloatArray) -> NDArray[np.bool_]:
+        """Take each run's |e| of the next step; which runs diverge (as :meth:`DivergenceWatch.update`)."""
+        e = error_norm
+        self._grow = np.where(e > self._last, self._grow + 1, 0)
+        self._last = e.copy()
+        self._min = np.minimum(self._min, e)
+        out = (self._grow >= self.steps) & (e > 2.0 * self._min)
+        if self._start is None:
+            self._start = e.copy()
+            return out
+        if self._count < self.steps:
+            self._count += 1
+            self._fell |= e < self._start
+            self._peak = np.maximum(self._peak, e)
+            if self._count == self.steps:
+                out |= ~self._fell & (self._peak > RUNAWAY_FACTOR * self._start)
+        return out
 
 
 def origin_distance(cMo: FloatArray) -> float:

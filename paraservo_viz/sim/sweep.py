@@ -248,7 +248,7 @@ RUN_COLUMNS = {
     "translation_m": "initial displacement, translation [m]",
     "rotation_rad": "initial displacement, rotation [rad]",
     "noise_seed": "seed of the run's noise stream (Scenario.seed of the single simulator)",
-    "status": "converged, max steps, lost line, non-finite, flown off (over 1000x its start distance) or settled",
+    "status": "converged, max steps, lost line, non-finite, flown off, diverging or settled (README: Failure modes)",
     "steps": "iterations (integer)",
     "final_error_norm": "|s - s*| at the last step",
     "translation_error_m": "final pose error, translation [m]",

@@ -4,7 +4,7 @@ import pytest
 from paraservo_viz import AdaptiveGain, ControlLaw, simulate
 from paraservo_viz.core.se3 import pose_error, pose_to_matrix
 from paraservo_viz.sensors.perspective import PerspectiveCamera, PerspectiveLineSensor
-from paraservo_viz.sim.batch import CONVERGED, FLOWN_OFF, LOST, random_initial_poses, simulate_batch
+from paraservo_viz.sim.batch import CONVERGED, DIVERGED, FLOWN_OFF, LOST, random_initial_poses, simulate_batch
 
 
 @pytest.mark.parametrize("mode", ["current", "desired", "mean"])
@@ -111,10 +111,10 @@ def _noisy_single(sc, pose, seed, sensor=None):
     """The single noisy simulator stepped by hand: (final pose, steps, last |e|, stopped on a lost line)."""
     from paraservo_viz import Simulator
     from paraservo_viz.errors import DegenerateGeometryError
-    from paraservo_viz.sim.monitor import flown_off_limit, origin_distance
+    from paraservo_viz.sim.monitor import DivergenceWatch, origin_distance
 
     sim = Simulator(sc.replace(initial_pose=pose, seed=int(seed)), sensor)
-    far = flown_off_limit(sim.cMo[None], sim.cdMo)[0]  # the batch's one divergence rule
+    watch = DivergenceWatch(distance_scale=max(origin_distance(sim.cMo), origin_distance(sim.cdMo)))  # as simulate
     norm, lost = np.nan, False
     for _ in range(sc.max_steps):
         try:
@@ -123,7 +123,7 @@ def _noisy_single(sc, pose, seed, sensor=None):
             lost = True
             break
         norm = st.error_norm
-        if norm < sc.stop_tolerance or not origin_distance(sim.cMo) <= far:
+        if norm < sc.stop_tolerance or watch.update(norm, origin_distance(sim.cMo)) is not None:
             break
     return sim.pose, sim.k, norm, lost
 
@@ -172,7 +172,8 @@ def test_fast_batch_step_keeps_the_bits_from_wide_starts(paper, mode, monkeypatc
     assert len(calls) == 300 and min(calls) >= FAST_MIN
     assert res.translation_error.min() < 0.02 and res.translation_error.max() > 0.1  # closing in, and far off
     flown = np.count_nonzero(res.status == FLOWN_OFF)  # stopped in the fast step, as the single run
-    assert flown == FAST_MIN + 8 - min(calls) and (flown > 0 or mode != "current")
+    diverged = np.count_nonzero(res.status == DIVERGED)
+    assert flown + diverged == FAST_MIN + 8 - min(calls) and (flown > 0 or mode != "current")
 
 
 def test_fast_batch_step_stops_runs_and_hands_over(paper, monkeypatch):
@@ -235,3 +236,21 @@ def test_fast_batch_usability_is_the_sensors(paper, xi):
     ok, _ = sensor.usable(n_c, u_c)
     assert np.array_equal(seen, ok.all(axis=-1))
     assert 2 <= np.count_nonzero(~seen) < len(seen) / 2
+
+
+@pytest.mark.parametrize("mode", ["desired", "mean"])
+def test_batch_stops_diverging_runs_as_simulate(paper, mode):
+    """Wide starts where simulate() stops on |e| growing for 100 steps (its watch's first rule):
+    the batch stops each of them as "diverging" at the same step, with the same pose; the others
+    end as simulate's do."""
+    sc = paper.replace(noise_px=0.0, control=ControlLaw(interaction=mode), max_steps=3000)
+    poses, _, _ = random_initial_poses(sc.desired_pose, 60, 0.8, 1.5, np.random.default_rng(11))
+    poses = poses[[1, 7, 8, 17, 0, 2]]
+    res = simulate_batch(sc, poses)
+    reasons = []
+    for i in range(len(poses)):
+        tr = simulate(sc.replace(initial_pose=poses[i]))
+        reasons.append(tr.stop_reason)
+        assert res.steps[i] == len(tr) and np.array_equal(res.final_pose[i], tr.final_pose), (i, tr.stop_reason)
+        assert (res.status[i] == DIVERGED) == tr.stop_reason.startswith("diverging (|e|"), (i, tr.stop_reason)
+    assert np.count_nonzero(res.status == DIVERGED) >= 2, reasons
