@@ -13,7 +13,7 @@ on the same contiguous (B, 2N, 7) array, the Cholesky solve of
 :func:`~paraservo_viz.core.se3.integrate_entries`), so every run keeps the single simulator's bits
 (``tests/sim/test_batch.py``). The few scenarios the first condition bound does not certify are
 handed to :func:`~paraservo_viz.control.normal_equations.least_squares` (its second bound, or the SVD).
-bench/batch.py: 0.41 us per scenario-iteration at B = 1000 (0.51 before the row layout, the
+bench/batch.py: 0.41-0.42 us per scenario-iteration at B = 1000 (0.51 before the row layout, the
 in-place Cholesky and the written-out pose product).
 """
 
