@@ -140,6 +140,16 @@ class Arm:
         object.__setattr__(self, "_tip_eMc", self.robot.chain.tip @ self.eMc)
         object.__setattr__(self, "_one_q", camera_state_function(self.robot.chain, self._tip_eMc, self.wMb))
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickled as its fields only (for worker processes): the derived values, among them the
+        generated one-q kernel, which pickle cannot carry, are rebuilt by :meth:`__setstate__`."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+        self.__post_init__()
+
     @classmethod
     def load(
         cls,
