@@ -71,6 +71,9 @@ class ServoApp:
         self._plot_revision = -1
         self.last_error: str | None = None
         self._announced: set[str] = set()
+        self._announced_k = 0  # the step and revision of the last state announced
+        self._announced_revision = -1
+        self._run_revision = 0  # states from this revision on are a new run (set by a load)
         self._announced_message: str | None = None
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
@@ -388,6 +391,7 @@ class ServoApp:
     def _load(self, scenario: Scenario) -> None:
         old = self.session.scenario
         self.session.load_scenario(scenario)
+        self._run_revision = self.session.state().revision  # its warnings are announced anew
         if (
             len(scenario.lines) != len(old.lines)
             or scenario.camera.image_size != old.camera.image_size
@@ -456,9 +460,11 @@ class ServoApp:
 
     def _announce(self, state: SessionState) -> None:
         """Notify every browser when the run pauses itself, and once per run for each kind of
-        warning (a run starts again at step 0)."""
-        if state.k == 0:
+        warning. A new run is a loaded scenario or a step count that went down (Reset, Restart),
+        not every state at step 0: a Pause, a speed or a gain change there is the same run."""
+        if state.k < self._announced_k or self._announced_revision < self._run_revision <= state.revision:
             self._announced.clear()
+        self._announced_k, self._announced_revision = state.k, state.revision
         for w in state.warnings:
             key = w.split(" (")[0]
             if key not in self._announced:

@@ -276,3 +276,53 @@ def status_error_norm(ui: Ui) -> float | None:
     """|e| of the status line as the page shows it (None before the first step)."""
     m = re.search(r"\|e\| = ([-+\d.e]+)", ui.status_text())
     return float(m[1]) if m else None
+
+
+# ---- what a user does with a file and a number box --------------------------------------------
+def upload_scenario(ui: Ui, name: str, data: bytes) -> None:
+    """Upload a scenario file as a user does: "Scenario and export" > "Upload scenario (JSON)"."""
+    ui.expand_folder("Scenario and export", "Download trajectory")
+    ui.page.locator("input[type=file][accept='application/json']").set_input_files(
+        files=[{"name": name, "mimeType": "application/json", "buffer": data}]
+    )
+
+
+def type_number(ui: Ui, label: str, value: str) -> None:
+    """Type ``value`` in the number box of the row ``label`` (a slider's box) and press Enter."""
+    box = ui.row_inputs(label).last
+    box.fill(value)
+    box.press("Enter")
+
+
+def notification_text(note: Locator) -> str:
+    """The body text of a notification (its description), as the page shows it."""
+    return note.locator(".mantine-Notification-description").inner_text().strip()
+
+
+def status_warnings(ui: Ui) -> list[str]:
+    """The ``warning: ...`` lines of the status markdown as the page shows them, in order."""
+    return [line for line in ui.status_text().splitlines() if line.startswith("warning: ")]
+
+
+_START_NOTE_LOG = """() => {
+  const seen = new Set(), texts = [];
+  const record = () => { for (const n of document.querySelectorAll('.mantine-Notification-root')) {
+    if (!seen.has(n)) { seen.add(n); texts.push(n.innerText); } } };
+  if (window.__noteObserver) window.__noteObserver.disconnect();
+  window.__noteObserver = new MutationObserver(record);
+  window.__noteObserver.observe(document.body, {subtree: true, childList: true});
+  record();
+  window.__noteTexts = texts;
+}"""
+
+
+def start_counting_notifications(ui: Ui) -> None:
+    """Log every notification the page shows from now on (even one that closes itself later)."""
+    ui.page.evaluate(_START_NOTE_LOG)
+
+
+def counted_notifications(ui: Ui, title: str, text: str = "") -> int:
+    """How many notifications titled ``title`` (and containing ``text``) the page has shown since
+    :func:`start_counting_notifications` (those already on the page then included)."""
+    texts = ui.page.evaluate("() => window.__noteTexts")
+    return sum(1 for t in texts if t.startswith(title) and text in t)
