@@ -90,8 +90,9 @@ def _term(o: str | float, names: dict[str, str]) -> str:
     return names.get(o, o) if isinstance(o, str) else repr(o)
 
 
-def _compile(name: str, params: list[str], body: list[str], returned: list[str], namespace: dict) -> Callable:
-    source = f"def {name}({', '.join(params)}):\n" + "\n".join(body) + f"\n    return ({', '.join(returned)},)\n"
+def _compile(name: str, params: list[str], body: list[str], result: str, namespace: dict) -> Callable:
+    """``def name(*params): body; return result`` compiled in ``namespace``."""
+    source = f"def {name}({', '.join(params)}):\n" + "\n".join(body) + f"\n    return {result}\n"
     exec(compile(source, f"<straight-line {name}>", "exec"), namespace)
     return namespace[name]
 
@@ -112,7 +113,8 @@ def straight_line(kernel: Kernel, n_inputs: int) -> Callable[..., tuple[Entry, .
         dead = sorted({o for o in operands if isinstance(o, str) and last_use[o] == i and o not in outputs})
         if dead:
             body.append(f"    del {', '.join(dead)}")
-    return _compile(kernel.__name__, ["sqrt"] + [f"a{i}" for i in range(n_inputs)], body, outputs, {})
+    params = ["sqrt"] + [f"a{i}" for i in range(n_inputs)]
+    return _compile(kernel.__name__, params, body, f"({', '.join(outputs)},)", {})
 
 
 def straight_line_arrays(kernel: Kernel, n_inputs: int) -> Callable[..., FloatArray]:
@@ -146,9 +148,7 @@ def straight_line_arrays(kernel: Kernel, n_inputs: int) -> Callable[..., FloatAr
         body.append(f"    _{_KINDS[kind][1]}({terms}, r{register[name]})")
     head = [f"    block = _empty(({count},) + a0.shape)", f"    {', '.join(f'r{k}' for k in range(count))}, = block"]
     namespace = {f"_{u}": getattr(np, u) for _, u in _KINDS.values()} | {"_empty": np.empty}
-    source = f"def {kernel.__name__}({', '.join(f'a{i}' for i in range(n_inputs))}):\n" + "\n".join(head + body)
-    source += f"\n    return block[:{len(outputs)}]\n"
-    exec(compile(source, f"<straight-line arrays {kernel.__name__}>", "exec"), namespace)
-    function = namespace[kernel.__name__]
+    params = [f"a{i}" for i in range(n_inputs)]
+    function = _compile(kernel.__name__, params, head + body, f"block[:{len(outputs)}]", namespace)
     function.block_rows, function.operations = count, len(ops)  # the block's size, for the tests
     return function

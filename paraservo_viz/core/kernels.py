@@ -29,9 +29,14 @@ Entry = float | FloatArray
 SCALAR_LINES = 16
 
 
-def norm3(X: FloatArray) -> FloatArray:
-    """|X| over the last axis (3 entries) written out, ``sqrt((x^2 + y^2) + z^2)``: the same bits for
-    any leading shape (a batch of lines or one), as np.linalg.norm gives here but without its
-    reduction over a length-3 axis (~3x slower on (B N M, 3) arrays, and its order is numpy's to choose)."""
-    x, y, z = X[..., 0], X[..., 1], X[..., 2]
+def hypot3(x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray:
+    """|(x, y, z)| of arrays written out, ``sqrt((x^2 + y^2) + z^2)``: the one order of these sums
+    used wherever one pose and a batch must agree (Python floats: the same with ``math.sqrt``)."""
     return np.sqrt((x * x + y * y) + z * z)
+
+
+def norm3(X: FloatArray) -> FloatArray:
+    """|X| over the last axis (3 entries), :func:`hypot3` of its components: the same bits for any
+    leading shape (a batch of lines or one), as np.linalg.norm gives here but without its reduction
+    over a length-3 axis (~3x slower on (B N M, 3) arrays, and its order is numpy's to choose)."""
+    return hypot3(X[..., 0], X[..., 1], X[..., 2])

@@ -234,15 +234,18 @@ def exp_twist(T: ArrayLike, dt: float | ArrayLike = 1.0) -> FloatArray:
     T = np.asarray(T, dtype=float)
     if T.size == 6 and isinstance(dt, (int, float)):  # one twist: Python floats, ~10x cheaper than numpy here
         d = float(dt)
-        vx, vy, vz, wx, wy, wz = (x * d for x in T.reshape(6).tolist())
-        a, b, c = _exp_coefficients_scalar(math.sqrt(wx * wx + wy * wy + wz * wz))
-        return np.array(_exp_entries(vx, vy, vz, wx, wy, wz, a, b, c) + (0.0, 0.0, 0.0, 1.0)).reshape(
-            T.shape[:-1] + (4, 4)
-        )
+        entries = _twist_entries([x * d for x in T.reshape(6).tolist()], _SCALAR)
+        return np.array(entries + (0.0, 0.0, 0.0, 1.0)).reshape(T.shape[:-1] + (4, 4))
     xi = T * np.asarray(dt, dtype=float)[..., None]
-    v = [xi[..., i] for i in range(6)]
-    a, b, c = _exp_coefficients(np.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]))
-    return _stack(_exp_entries(*v, a, b, c) + (0.0, 0.0, 0.0, 1.0), xi.shape[:-1], (4, 4), False)
+    entries = _twist_entries([xi[..., i] for i in range(6)], _ARRAY)
+    return _stack(entries + (0.0, 0.0, 0.0, 1.0), xi.shape[:-1], (4, 4), False)
+
+
+def _twist_entries(v: list[Entry], ops: _Ops) -> tuple[Entry, ...]:
+    """:func:`_exp_entries` of the twist ``v = T dt`` (6 entries), with its coefficients at
+    ``theta = |w dt|`` (``ops``: Python floats or arrays)."""
+    a, b, c = ops.coefficients(ops.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]))
+    return _exp_entries(*v, a, b, c)
 
 
 def _exp_entries(
@@ -300,11 +303,7 @@ def integrate_entries(
     from those of cMo and the 6 of T (Python floats for one pose, arrays for a batch: the same
     bits)."""
     v = [x * -dt for x in T]
-    if isinstance(v[3], float):
-        a, b, c = _exp_coefficients_scalar(math.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]))
-    else:
-        a, b, c = _exp_coefficients(np.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]))
-    return compose_entries(_exp_entries(*v, a, b, c), pose)
+    return compose_entries(_twist_entries(v, _SCALAR if isinstance(v[3], float) else _ARRAY), pose)
 
 
 def integrate_twist(cMo: ArrayLike, T: ArrayLike, dt: float | ArrayLike) -> FloatArray:

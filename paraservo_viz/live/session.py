@@ -26,7 +26,7 @@ from ..imaging import make_sensor, sensor_like
 from ..robot import ArmStep
 from ..sensors import FeatureUnits, LineSensor
 from ..sim import Scenario, Simulator, Step, Trajectory
-from ..sim.monitor import DivergenceWatch, control_warnings, origin_distance
+from ..sim.monitor import DivergenceWatch, control_warnings, distance_scale, origin_distance
 from ..sim.simulator import ReachWatch
 from .recording import DEFAULT_CAPACITY, Recorder
 
@@ -314,7 +314,7 @@ class ServoSession:
             self._last = None
             self._message = str(exc)
         sim = self._sim
-        self._watch.set_distance_scale(max(origin_distance(sim.cMo), origin_distance(sim.cdMo)))
+        self._watch.set_distance_scale(distance_scale(sim.cMo, sim.cdMo))
         self._watch.reset(self._last.error_norm if self._last is not None else None)
         self._reach.reset()
         self._bump()

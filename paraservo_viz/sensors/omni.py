@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from ..core.arcs import BandCamera, segment_phi_range, visible
 from ..core.camera import ParaCatadioptricCamera
 from ..core.features import line_features, line_interaction
-from ..core.kernels import SCALAR_LINES, FloatArray
+from ..core.kernels import SCALAR_LINES, FloatArray, hypot3
 from ..core.lines import MIN_DISTANCE
 from ..errors import DegenerateGeometryError
 from .base import PARACATADIOPTRIC_FEATURES, FeatureUnits, Measurement
@@ -36,7 +36,7 @@ def distance_ratio(
     whose arrays are laid out differently, get the same bits (and :func:`_distance_ratio_scalar`
     the same for one line in Python floats).
     """
-    dist = np.sqrt((nx * nx + ny * ny) + nz * nz)
+    dist = hypot3(nx, ny, nz)
     return dist, np.abs(axis_component) / np.maximum(dist, 1e-300)
 
 

@@ -25,13 +25,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.kernels import FloatArray
+from ..core.kernels import FloatArray, hypot3
 from ..core.se3 import exp_twist, integrate_twist, inverse, matrix_to_pose, pose_error, pose_to_matrix
 from ..errors import ParaservoError, ScenarioError
 from ..sensors import LineSensor, camera_sensor
 from .batch_noise import measure_batch
 from .batch_step import BatchStep
-from .monitor import SETTLE_RATIO, DivergenceArrays, flown_off_limit, settle_window
+from .monitor import DivergenceArrays, SettleArrays, flown_off_limit, settle_window
 from .scenario import Scenario
 from .simulator import Simulator, error_norm, law_step
 from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD, pose_reached
@@ -167,8 +167,7 @@ def _run(
     lines, law, dt, tol = scenario.lines, scenario.control, scenario.dt, scenario.stop_tolerance
     index = np.arange(len(cMo))
     far = flown_off_limit(cMo, ref.cdMo)  # per run [m]
-    window = settle_window(law, dt) if scenario.settle else 0  # SettleWatch's, per running run:
-    acc, previous = np.zeros(len(index)), np.full(len(index), np.nan)  # the window's sum, the last mean
+    settle = SettleArrays(len(index), settle_window(law, dt)) if scenario.settle else None
     divergence = DivergenceArrays(len(index))
     fast = BatchStep.build(scenario, sensor, ref.fast_path) if generators is None else None
     rows = fast.rows(cMo) if fast is not None and len(index) >= FAST_MIN else None
@@ -176,10 +175,11 @@ def _run(
 
     def stop(which: NDArray[np.bool_], code: int) -> None:
         """Record the runs ``which`` (a mask of the running ones) as stopped with ``code``, keep the rest."""
-        nonlocal index, rows, M, acc, previous
+        nonlocal index, rows, M
         status[index[which]] = code
         keep = ~which
-        acc, previous = acc[keep], previous[keep]
+        if settle is not None:
+            settle.keep(keep)
         divergence.keep(keep)
         if rows is None:
             cMo[index[which]] = M[which]
@@ -189,7 +189,7 @@ def _run(
             rows = [x[keep] for x in rows]
         index = index[keep]
 
-    for step in range(total):
+    for _ in range(total):
         if not len(index):
             break
         if rows is not None and len(index) < FAST_MIN:  # few runs left: the composed path (same bits)
@@ -240,7 +240,7 @@ def _run(
             norm = norm[~done]
         x, y, z = (rows[k] for k in (3, 7, 11)) if rows is not None else (M[:, k, 3] for k in range(3))
         limit = far if len(index) == len(cMo) else far[index]
-        away = ~(np.sqrt((x * x + y * y) + z * z) <= limit)  # as origin_distance, after the motion
+        away = ~(hypot3(x, y, z) <= limit)  # as origin_distance, after the motion
         if np.count_nonzero(away):
             stop(away, FLOWN_OFF)
             norm = norm[~away]
@@ -248,14 +248,10 @@ def _run(
         if np.count_nonzero(diverged):
             stop(diverged, DIVERGED)
             norm = norm[~diverged]
-        if window:  # as SettleWatch.update, for the runs still going
-            acc += norm
-            if (step + 1) % window == 0:
-                mean = acc / window
-                settled = mean >= SETTLE_RATIO * previous  # False for the first window (nan)
-                previous, acc = mean, np.zeros(len(index))
-                if np.count_nonzero(settled):
-                    stop(settled, SETTLED)
+        if settle is not None:  # as simulate's SettleWatch, for the runs still going
+            settled = settle.update(norm)
+            if np.count_nonzero(settled):
+                stop(settled, SETTLED)
     if len(index):
         cMo[index] = M if rows is None else BatchStep.matrices(rows)
 

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control import AdaptiveGain, ControlLaw
-from ..core.kernels import FloatArray
+from ..core.kernels import FloatArray, hypot3
 
 #: |e| growing for this many consecutive steps, to over twice its minimum, is divergence; so is
 #: |e| never falling below its starting value in this many steps while reaching
@@ -127,13 +127,50 @@ class SettleWatch:
         return None
 
 
+class SettleArrays:
+    """:class:`SettleWatch` for B runs that step together (a batch): row b is run b's watch, the
+    same sums in the same order and the same comparison, so a run settles at the step where its
+    single watch would. Rows follow the running runs (:meth:`keep`)."""
+
+    def __init__(self, runs: int, window: int) -> None:
+        self.window = window
+        self._sum = np.zeros(runs)
+        self._count = 0  # steps in the current window (the same for every run)
+        self._previous = np.full(runs, np.nan)  # nan: no window yet (not settled)
+
+    def keep(self, rows: NDArray[np.bool_]) -> None:
+        """Keep the runs ``rows`` (a mask over the current ones)."""
+        self._sum, self._previous = self._sum[rows], self._previous[rows]
+
+    def update(self, error_norm: FloatArray) -> NDArray[np.bool_]:
+        """Take each run's |e| of the next step; which runs have settled (as :meth:`SettleWatch.update`)."""
+        self._sum += error_norm
+        self._count += 1
+        if self._count < self.window:
+            return np.zeros(len(self._sum), dtype=bool)
+        mean = self._sum / self.window
+        settled = mean >= SETTLE_RATIO * self._previous  # False for the first window (nan)
+        self._sum, self._count, self._previous = np.zeros(len(mean)), 0, mean
+        return settled
+
+
+def distance_scale(cMo: FloatArray, cdMo: FloatArray) -> float:
+    """The flown-off rule's scale [m] of a run from cMo to cdMo (4, 4): the larger of the start and
+    desired distances to the world origin."""
+    return max(origin_distance(cMo), origin_distance(cdMo))
+
+
+def runaway_distance(scale: FloatArray | float) -> FloatArray:
+    """The flown-off distance [m] for a ``distance_scale`` [m] (or an array of them):
+    ``max(MIN_RUNAWAY_DISTANCE, RUNAWAY_DISTANCE_FACTOR * scale)``."""
+    return np.maximum(MIN_RUNAWAY_DISTANCE, RUNAWAY_DISTANCE_FACTOR * scale)
+
+
 def flown_off_limit(cMo: FloatArray, cdMo: FloatArray) -> FloatArray:
     """The flown-off distances [m] of :class:`DivergenceWatch` for the starts cMo (B, 4, 4) and the
     desired pose cdMo (4, 4), as the watch computes them for one run: (B,)."""
-    x, y, z = (cMo[:, k, 3] for k in range(3))
-    start = np.sqrt((x * x + y * y) + z * z)  # as origin_distance
-    scale = np.maximum(start, origin_distance(cdMo))
-    return np.maximum(MIN_RUNAWAY_DISTANCE, RUNAWAY_DISTANCE_FACTOR * scale)
+    start = hypot3(cMo[:, 0, 3], cMo[:, 1, 3], cMo[:, 2, 3])  # as origin_distance
+    return runaway_distance(np.maximum(start, origin_distance(cdMo)))
 
 
 def control_warnings(law: ControlLaw, dt: float) -> list[str]:
@@ -144,15 +181,15 @@ def control_warnings(law: ControlLaw, dt: float) -> list[str]:
     g = law.gain
     lam = max(g.gain_at_zero, g.gain_at_infinity) if isinstance(g, AdaptiveGain) else float(g)
     v = lam * dt
+    if v <= 1.0:  # the common case (the live session asks at every state): nothing to format
+        return []
     what = f"lambda dt = {v:.3g} (gain {lam:g} 1/s, dt {dt:g} s)"
     if v >= 2.0:
         return [
             f"{what} >= 2: the sampled loop cannot converge (near the target e_(k+1) = (1 - lambda dt) e_k "
             "and |1 - lambda dt| >= 1): lower the gain or dt"
         ]
-    if v > 1.0:
-        return [f"{what} > 1: every step overshoots the target (e changes sign each step); lambda dt <= 1 does not"]
-    return []
+    return [f"{what} > 1: every step overshoots the target (e changes sign each step); lambda dt <= 1 does not"]
 
 
 class DivergenceWatch:
@@ -181,11 +218,7 @@ class DivergenceWatch:
 
     def set_distance_scale(self, distance_scale: float | None) -> None:
         """The flown-off rule's scale [m] (None: no such rule)."""
-        self._far = (
-            None
-            if distance_scale is None
-            else max(MIN_RUNAWAY_DISTANCE, RUNAWAY_DISTANCE_FACTOR * float(distance_scale))
-        )
+        self._far = None if distance_scale is None else float(runaway_distance(float(distance_scale)))
 
     def reset(self, error_norm: float | None = None) -> None:
         """A new start; ``error_norm``: |e| there if already measured (the growth rule compares the

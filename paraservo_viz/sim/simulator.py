@@ -31,6 +31,7 @@ from .monitor import (
     SettleWatch,
     WarningLog,
     control_warnings,
+    distance_scale,
     origin_distance,
     settle_window,
 )
@@ -353,7 +354,7 @@ def simulate(
     every = max(1, min(1000, total // 100))
     recorder = Recorder.for_scenario(scenario, capacity, sim.sensor)
     log = WarningLog()
-    watch = DivergenceWatch(distance_scale=max(origin_distance(sim.cMo), origin_distance(sim.cdMo)))
+    watch = DivergenceWatch(distance_scale=distance_scale(sim.cMo, sim.cdMo))
     reach = ReachWatch()
     settle = SettleWatch(settle_window(scenario.control, scenario.dt)) if scenario.settle else None
     stop_reason = f"reached {total} steps"
