@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
+from batch_oracle import assert_runs_are_simulate
 
-from paraservo_viz import AdaptiveGain, ControlLaw, simulate
+from paraservo_viz import AdaptiveGain, ControlLaw
 from paraservo_viz.core.se3 import pose_error, pose_to_matrix
 from paraservo_viz.sensors.perspective import PerspectiveCamera, PerspectiveLineSensor
 from paraservo_viz.sim.batch import CONVERGED, DIVERGED, FLOWN_OFF, LOST, random_initial_poses, simulate_batch
@@ -13,11 +14,7 @@ def test_batch_is_bit_for_bit_the_single_simulator(paper, mode):
     rng = np.random.default_rng(1)
     poses, _, _ = random_initial_poses(sc.desired_pose, 6, 0.3, 0.5, rng)
     res = simulate_batch(sc, poses)
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i]))
-        assert res.steps[i] == len(tr)
-        assert np.array_equal(res.final_pose[i], tr.final_pose), i
-        assert res.error_norm[i] == tr.error_norm[-1]
+    assert_runs_are_simulate(res, sc, poses)
     assert (res.status == CONVERGED).sum() >= 3
 
 
@@ -26,10 +23,7 @@ def test_batch_perspective_bit_for_bit_and_loses_lines(paper):
     sc = paper.replace(noise_px=0.0, max_steps=1500)
     poses, _, _ = random_initial_poses(sc.desired_pose, 6, 0.2, 0.3, np.random.default_rng(2))
     res = simulate_batch(sc, poses, sensor)
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i]), sensor=sensor)
-        assert res.steps[i] == len(tr)
-        assert np.array_equal(res.final_pose[i], tr.final_pose)
+    for i, tr in enumerate(assert_runs_are_simulate(res, sc, poses, sensor)):
         assert (res.status[i] == LOST) == ("lost" in tr.stop_reason)
 
 
@@ -49,11 +43,7 @@ def test_success_criterion(paper):
 
 def _assert_batch_matches_single(sc, poses, sensor=None):
     res = simulate_batch(sc, poses, sensor)
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i]), sensor=sensor)
-        assert res.steps[i] == len(tr), i
-        assert np.array_equal(res.final_pose[i], tr.final_pose), i
-        assert res.error_norm[i] == tr.error_norm[-1], i
+    assert_runs_are_simulate(res, sc, poses, sensor)
     return res
 
 
@@ -111,10 +101,10 @@ def _noisy_single(sc, pose, seed, sensor=None):
     """The single noisy simulator stepped by hand: (final pose, steps, last |e|, stopped on a lost line)."""
     from paraservo_viz import Simulator
     from paraservo_viz.errors import DegenerateGeometryError
-    from paraservo_viz.sim.monitor import DivergenceWatch, origin_distance
+    from paraservo_viz.sim.monitor import DivergenceWatch, distance_scale, origin_distance
 
     sim = Simulator(sc.replace(initial_pose=pose, seed=int(seed)), sensor)
-    watch = DivergenceWatch(distance_scale=max(origin_distance(sim.cMo), origin_distance(sim.cdMo)))  # as simulate
+    watch = DivergenceWatch(distance_scale=distance_scale(sim.cMo, sim.cdMo))  # as simulate
     norm, lost = np.nan, False
     for _ in range(sc.max_steps):
         try:
@@ -247,10 +237,7 @@ def test_batch_stops_diverging_runs_as_simulate(paper, mode):
     poses, _, _ = random_initial_poses(sc.desired_pose, 60, 0.8, 1.5, np.random.default_rng(11))
     poses = poses[[1, 7, 8, 17, 0, 2]]
     res = simulate_batch(sc, poses)
-    reasons = []
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i]))
-        reasons.append(tr.stop_reason)
-        assert res.steps[i] == len(tr) and np.array_equal(res.final_pose[i], tr.final_pose), (i, tr.stop_reason)
-        assert (res.status[i] == DIVERGED) == tr.stop_reason.startswith("diverging (|e|"), (i, tr.stop_reason)
+    reasons = [tr.stop_reason for tr in assert_runs_are_simulate(res, sc, poses)]
+    for i, reason in enumerate(reasons):
+        assert (res.status[i] == DIVERGED) == reason.startswith("diverging (|e|"), (i, reason)
     assert np.count_nonzero(res.status == DIVERGED) >= 2, reasons

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 from bad_inputs import base
+from batch_oracle import assert_runs_are_simulate
 
 from paraservo_viz import simulate
 from paraservo_viz.core.lines import closest_point
@@ -64,11 +65,7 @@ def test_batch_is_bit_for_bit_the_single_simulator_on_a_mixed_scenario():
     sc = scenario_from_dict(mixed_dict(half_length=0.3)).replace(noise_px=0.0, max_steps=1500)
     poses, _, _ = random_initial_poses(sc.desired_pose, 8, 0.5, 1.0, np.random.default_rng(4))
     res = simulate_batch(sc, poses)
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i]))
-        assert res.steps[i] == len(tr), i
-        assert np.array_equal(res.final_pose[i], tr.final_pose), i
-        assert res.error_norm[i] == tr.error_norm[-1], i
+    for i, tr in enumerate(assert_runs_are_simulate(res, sc, poses)):
         assert (res.status[i] == LOST) == ("no visible image" in tr.stop_reason), (i, tr.stop_reason)
     assert (res.status == LOST).any() and (res.status != LOST).any()  # the segment decides some runs
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from batch_oracle import assert_runs_are_simulate
 
 from paraservo_viz import AdaptiveGain, ControlLaw, ScenarioError, simulate
 from paraservo_viz.sim.batch import SETTLED, random_initial_poses, simulate_batch
@@ -54,11 +55,7 @@ def test_batch_settles_each_run_as_the_single_simulator(paper):
     seeds = np.arange(6) + 100
     res = simulate_batch(sc, poses, seeds=seeds)
     assert np.count_nonzero(res.status == SETTLED) >= 5
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i], seed=int(seeds[i])))
-        assert res.steps[i] == len(tr), i
-        assert np.array_equal(res.final_pose[i], tr.final_pose), i
-        assert res.error_norm[i] == tr.error_norm[-1], i
+    for i, tr in enumerate(assert_runs_are_simulate(res, sc, poses, seeds=seeds)):
         assert (res.status[i] == SETTLED) == tr.stop_reason.startswith("settled"), i
     assert res.success().all()
 

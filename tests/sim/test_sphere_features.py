@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from batch_oracle import assert_runs_are_simulate
 
 from paraservo_viz import ControlLaw, Scenario, ScenarioError, Simulator, UnifiedCamera, make_sensor, simulate
 from paraservo_viz.core.unified_features import sphere_features
@@ -149,11 +150,7 @@ def test_the_batch_with_the_sphere_sensor_is_bit_for_bit_the_single_simulator(un
     sensor = UnifiedLineSensor(sc.camera, "sphere", name="omni")
     poses, _, _ = random_initial_poses(sc.desired_pose, 5, 0.3, 0.5, np.random.default_rng(4))
     res = simulate_batch(sc, poses, sensor)
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i]), sensor=sensor)
-        assert res.steps[i] == len(tr), i
-        assert np.array_equal(res.final_pose[i], tr.final_pose), i
-        assert res.error_norm[i] == tr.error_norm[-1], i
+    assert_runs_are_simulate(res, sc, poses, sensor)
     assert (res.status == CONVERGED).sum() >= 3
     # the scenario key gives the same runs as the explicit sensor
     keyed = sc.replace(feature_set="sphere")

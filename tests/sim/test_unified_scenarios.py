@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from batch_oracle import assert_runs_are_simulate
 
 from paraservo_viz import (
     ControlLaw,
@@ -253,11 +254,7 @@ def test_batch_is_bit_for_bit_the_single_simulator_for_a_unified_camera(paper, c
     sc = paper.replace(camera=camera, noise_px=0.0, control=ControlLaw(interaction=mode), max_steps=3000)
     poses, _, _ = random_initial_poses(sc.desired_pose, 5, 0.3, 0.5, np.random.default_rng(1))
     res = simulate_batch(sc, poses)
-    for i in range(len(poses)):
-        tr = simulate(sc.replace(initial_pose=poses[i]))
-        assert res.steps[i] == len(tr), i
-        assert np.array_equal(res.final_pose[i], tr.final_pose), i
-        assert res.error_norm[i] == tr.error_norm[-1]
+    assert_runs_are_simulate(res, sc, poses)
     assert (res.status == CONVERGED).sum() >= 3
 
 
