@@ -190,7 +190,8 @@ def test_the_basin_panel_refuses_an_arm_then_maps_the_paper_scenario(app, ui):
     ui.wait(lambda: app.session.scenario.robot is None, what="the paper scenario to load")
     ui.button("Run basin map").click()
     ui.wait(lambda: app.basin.busy or app.basin._future is not None, what="the basin job to start")
-    ui.wait(lambda: not app.basin.busy, timeout=45, what="the basin job to finish")
+    # done() turns true just before the job's callback writes the result: wait for the result itself
+    ui.wait(lambda: "in the background" not in app.basin.status.content, timeout=45, what="the basin result")
     want = app.basin.status.content
     assert re.fullmatch(r"success rate: omni/current \d+%", want), want
     ui.wait(lambda: want in page.inner_text("body"), what=f"the page to show {want!r}")
