@@ -21,7 +21,7 @@ import timeit
 import numpy as np
 
 from paraservo_viz import Scenario, Simulator
-from paraservo_viz.sim.batch import CHUNK, random_initial_poses, simulate_batch
+from paraservo_viz.studies.batch import CHUNK, random_initial_poses, simulate_batch
 
 
 def main() -> None:

@@ -11,7 +11,7 @@ from paraservo_viz import Scenario, pose_to_matrix, simulate
 from paraservo_viz.imaging.basin_figures import heatmaps, rate_curves
 from paraservo_viz.imaging.figures import RunData, RunInfo, figure_bytes, run_figure
 from paraservo_viz.imaging.omni_figure import omni_figure
-from paraservo_viz.sim.basin import BasinConfig, run_basin
+from paraservo_viz.studies.basin import BasinConfig, run_basin
 
 
 def best(fn, repeats: int) -> float:

@@ -20,9 +20,9 @@ import numpy as np
 from paraservo_viz.core.camera import ParaCatadioptricCamera
 from paraservo_viz.core.lines import Lines
 from paraservo_viz.core.se3 import pose_to_matrix
+from paraservo_viz.scenario.scenario import MAX_LINES
+from paraservo_viz.scenario.scenario_file import load_scenario
 from paraservo_viz.sensors import OmniLineSensor
-from paraservo_viz.sim.scenario import MAX_LINES
-from paraservo_viz.sim.scenario_file import load_scenario
 
 ASSET = Path(__file__).resolve().parents[1] / "assets" / "paper_scenario.json"
 

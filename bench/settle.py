@@ -15,9 +15,9 @@ import time
 import numpy as np
 
 from paraservo_viz import Scenario
-from paraservo_viz.sim.batch import STATUS_NAMES
-from paraservo_viz.sim.executors import InlineExecutor
-from paraservo_viz.sim.sweep import SweepDesign, run_sweep
+from paraservo_viz.studies.batch import STATUS_NAMES
+from paraservo_viz.studies.executors import InlineExecutor
+from paraservo_viz.studies.sweep import SweepDesign, run_sweep
 
 
 def main() -> None:

@@ -13,8 +13,8 @@ import os
 import time
 
 from paraservo_viz import Scenario
-from paraservo_viz.sim.executors import DaskExecutor, InlineExecutor, LocalExecutor, available_cores
-from paraservo_viz.sim.sweep import SweepDesign, run_sweep
+from paraservo_viz.studies.executors import DaskExecutor, InlineExecutor, LocalExecutor, available_cores
+from paraservo_viz.studies.sweep import SweepDesign, run_sweep
 
 
 def timed(sc: Scenario, design: SweepDesign, make) -> float:

@@ -1,10 +1,10 @@
 """paraservo-viz: paracatadioptric visual servoing from lines (model, simulator, renderer, app).
 
 Layers, lowest first (each imports only those below it; ``tests/test_layers.py`` enforces it):
-:mod:`.core` (pure numpy model) -> :mod:`.sensors` -> :mod:`.control` -> :mod:`.sim` ->
-:mod:`.imaging` (OpenCV) -> :mod:`.live` -> :mod:`.app` (viser), with :mod:`.cli` and
-:mod:`.export` on top. Importing this package loads the numpy layers only; :func:`make_sensor`
-(the imaging layer) is loaded on first use.
+:mod:`.core` (pure numpy model) -> :mod:`.sensors` -> :mod:`.control` -> :mod:`.robot` ->
+:mod:`.scenario` -> :mod:`.sim` -> :mod:`.studies` -> :mod:`.imaging` (OpenCV) -> :mod:`.live` ->
+:mod:`.app` (viser), with :mod:`.cli` and :mod:`.export` on top. Importing this package loads the
+numpy layers only; :func:`make_sensor` (the imaging layer) is loaded on first use.
 """
 
 from typing import Any
@@ -16,8 +16,9 @@ from .core.lines import Lines, lines_from_points, normalize_pluecker, transform_
 from .core.se3 import exp_twist, integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
 from .core.unified import UnifiedCamera
 from .errors import DegenerateGeometryError, ParaservoError, ScenarioError
+from .scenario import Scenario, load_scenario
 from .sensors.noise import measure_features
-from .sim import Scenario, Simulator, Trajectory, load_scenario, simulate
+from .sim import Simulator, Trajectory, simulate
 from .version import __version__
 
 __all__ = [

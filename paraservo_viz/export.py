@@ -32,9 +32,10 @@ import numpy as np
 
 from .errors import ParaservoError
 from .outputs import check_destination, json_safe, json_text, text_writer, write_files
+from .scenario import Scenario
 from .sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
 from .sensors.base import COLUMN_AXES
-from .sim import Scenario, Trajectory
+from .sim import Trajectory
 from .version import __version__
 
 FORMAT = "paraservo-viz trajectory"

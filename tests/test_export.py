@@ -5,7 +5,7 @@ import pytest
 
 from paraservo_viz import simulate
 from paraservo_viz.export import csv_columns, read_table, trajectory_table, write_trajectory
-from paraservo_viz.sim.scenario_file import scenario_from_dict
+from paraservo_viz.scenario.scenario_file import scenario_from_dict
 
 
 @pytest.fixture(scope="module")

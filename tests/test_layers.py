@@ -33,7 +33,9 @@ RANKS = {
     "sensors": 2,
     "control": 3,
     "robot": 3.5,
+    "scenario": 3.75,
     "sim": 4,
+    "studies": 4.5,
     "imaging": 5,
     "live": 6,
     "export": 6,
@@ -48,7 +50,9 @@ THIRD_PARTY = {
     "sensors": {"numpy"},
     "control": {"numpy"},
     "robot": {"numpy", "yourdfpy"},
-    "sim": {"numpy", "yaml", "dask", "distributed"},  # lazily: yaml (calibration files), dask (sim/executors.py)
+    "scenario": {"numpy", "yaml"},  # lazily: yaml (calibration files)
+    "sim": {"numpy"},
+    "studies": {"numpy", "dask", "distributed"},  # lazily: dask (studies/executors.py)
     "imaging": {"numpy", "cv2", "trimesh", "matplotlib"},
     "live": {"numpy"},
     "app": {"numpy", "viser"},
@@ -174,9 +178,9 @@ def test_every_layer_is_known_and_documented():
     [
         ("core/se3.py", "from ..app import ServoApp\n", "core (rank 1) imports paraservo_viz.app"),
         (
-            "sim/batch.py",
+            "studies/batch.py",
             "def f():\n    from ..imaging.omni import render_image\n",
-            "sim (rank 4) imports paraservo_viz.imaging.omni",
+            "studies (rank 4.5) imports paraservo_viz.imaging.omni",
         ),
         ("core/lines.py", "import cv2\n", "layer core imports cv2"),
         ("live/session.py", "import viser\n", "layer live imports viser"),

@@ -1,6 +1,6 @@
 """The app's "Convergence basin" panel: a small basin map computed off the server process, so the
 live servo (and the GIL) are never stalled, then shown as a chart. The job process runs the sweep
-engine (:mod:`paraservo_viz.sim.sweep`) on local processes, one per core."""
+engine (:mod:`paraservo_viz.studies.sweep`) on local processes, one per core."""
 
 from __future__ import annotations
 
@@ -17,11 +17,11 @@ import viser
 from ..imaging.basin_figures import rate_curves
 from ..imaging.figures import figure_rgb
 from ..live.session import ServoSession
+from ..scenario import scenario_from_json
 from ..sensors import CAMERAS
-from ..sim import scenario_from_json
-from ..sim.basin import BasinConfig, run_basin
-from ..sim.batch import check_batchable
-from ..sim.executors import make_executor
+from ..studies.basin import BasinConfig, run_basin
+from ..studies.batch import check_batchable
+from ..studies.executors import make_executor
 
 log = logging.getLogger("paraservo_viz.app")
 

@@ -6,7 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..control import AdaptiveGain, ControlLaw
-from ..sim import Scenario
+from ..scenario import Scenario
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import viser
 import viser.uplot as uplot
 
 from ..live.session import ServoSession
-from ..sim.robot_config import RobotConfig
+from ..scenario.robot_config import RobotConfig
 from .plots import PLOT_WINDOW, X_SCALE, BrowserCharts, consistent_recent, decimated
 
 #: One colour per joint (cycled beyond 8), the limits dashed in their joint's colour.

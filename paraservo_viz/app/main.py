@@ -34,7 +34,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ParaservoError(f"--port must be in 0..65535, got {args.port}")
         if not 0.2 <= args.scene_hz <= 30:
             raise ParaservoError(f"--scene-hz must be in [0.2, 30], got {args.scene_hz:g}")
-        from ..sim import resolve_scenario
+        from ..scenario import resolve_scenario
         from .config import AppConfig
         from .servo_app import ServoApp
 

@@ -36,8 +36,8 @@ from ..core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from ..errors import ParaservoError
 from ..live.session import ServoSession, SessionState
 from ..robot import Arm, builtin_robots, load_with_meshes
-from ..sim import Scenario
-from ..sim.robot_config import RobotConfig
+from ..scenario import Scenario
+from ..scenario.robot_config import RobotConfig
 from .joint_plots import JointPlots
 
 log = logging.getLogger("paraservo_viz.app")
@@ -210,7 +210,7 @@ class RobotPanel:
             return placed_robot(sc, str(self._uploaded_path), limits=bool(self.limits.value))
         example = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
         if self.arm_name.value == "ur5e" and example.is_file():  # the example's placement: it converges
-            from ..sim.scenario_file import load_scenario
+            from ..scenario.scenario_file import load_scenario
 
             return load_scenario(example).robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
         return placed_robot(sc, self.arm_name.value, limits=bool(self.limits.value))

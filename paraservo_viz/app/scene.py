@@ -15,7 +15,7 @@ from ..core.se3 import inverse, pose_to_matrix
 from ..imaging.mesh import camera_body_mesh, mirror_mesh, mirror_points, sensor_scale
 from ..imaging.style import line_colors
 from ..live.session import SessionState
-from ..sim import Scenario
+from ..scenario import Scenario
 
 #: Half length [m] drawn of an infinite line.
 LINE_HALF_LENGTH = 2.5

@@ -29,9 +29,9 @@ from ..imaging import make_sensor
 from ..imaging.draw import encode_png
 from ..imaging.style import RenderStyle
 from ..live.session import SPEED_RANGE, ServoSession, SessionState
+from ..scenario import Scenario, resolve_scenario, scenario_from_json
+from ..scenario.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
 from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
-from ..sim import Scenario, resolve_scenario, scenario_from_json
-from ..sim.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
 from .basin_panel import BasinPanel
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
 from .display import (

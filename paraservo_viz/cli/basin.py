@@ -71,8 +71,8 @@ def cmd_basin(args: argparse.Namespace) -> int:
     from ..control import INTERACTION_MODES
     from ..imaging.basin_figures import basin_figure_files
     from ..sensors import CAMERAS, camera_sensor
-    from ..sim.basin import BasinConfig, basin_files, run_basin
-    from ..sim.batch import check_batchable
+    from ..studies.basin import BasinConfig, basin_files, run_basin
+    from ..studies.batch import check_batchable
 
     refuse_unused(args)
     sc = scenario_from_args(args)

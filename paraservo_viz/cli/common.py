@@ -88,7 +88,7 @@ def add_settle_arg(p: argparse.ArgumentParser) -> None:
 
 def scenario_from_args(args: argparse.Namespace):
     """The scenario named by --scenario with the command-line overrides applied (validated)."""
-    from ..sim import resolve_scenario
+    from ..scenario import resolve_scenario
 
     sc = resolve_scenario(args.scenario)
     try:

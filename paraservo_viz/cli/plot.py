@@ -64,7 +64,7 @@ def _read_trajectory(path: Path):
     """(RunData, RunInfo) of an exported trajectory; one-line errors for a file that is not one."""
     from ..export import features_of, read_table, sidecar_path
     from ..imaging.figures import RunData, RunInfo
-    from ..sim.scenario_file import scenario_from_dict
+    from ..scenario.scenario_file import scenario_from_dict
 
     try:
         if path.suffix.lower() == ".csv":

@@ -47,8 +47,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     from ..imaging.omni import render_scenario
     from ..imaging.style import FIGURE_STYLE, RenderStyle
     from ..outputs import atomic_write
+    from ..scenario.scenario import check_pose
     from ..sim import simulate
-    from ..sim.scenario import check_pose
 
     refuse_unused(args)
     check_dpi(args.dpi)

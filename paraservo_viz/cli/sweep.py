@@ -1,5 +1,5 @@
 """``sweep``: a grid of runs (gains, modes, noise, cameras, fields of view, seeds, start displacements)
-on local processes or a Dask cluster, resumable (:mod:`paraservo_viz.sim.sweep`).
+on local processes or a Dask cluster, resumable (:mod:`paraservo_viz.studies.sweep`).
 
 Also the executor options shared with ``basin`` (:func:`add_executor_args`, :func:`make_executor_from_args`)
 and the progress line with runs/s and the time left (:func:`rate_progress`).
@@ -30,7 +30,7 @@ def add_executor_args(p: argparse.ArgumentParser) -> None:
 
 def check_executor_args(args: argparse.Namespace) -> None:
     """The executor options, refused before any work (one line each)."""
-    from ..sim.executors import check_dask_address, dask_modules
+    from ..studies.executors import check_dask_address, dask_modules
 
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise ParaservoError(f"--workers: must be in 1..1024, got {args.workers}")
@@ -40,7 +40,7 @@ def check_executor_args(args: argparse.Namespace) -> None:
 
 
 def make_executor_from_args(args: argparse.Namespace) -> Any:
-    from ..sim.executors import make_executor
+    from ..studies.executors import make_executor
 
     return make_executor(args.workers, args.dask)
 
@@ -116,11 +116,11 @@ def register(sub: Any) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ..sim import resolve_scenario
-    from ..sim.sweep import SweepDesign, run_sweep, sweep_files
+    from ..scenario import resolve_scenario
+    from ..studies.sweep import SweepDesign, run_sweep, sweep_files
 
     sc = resolve_scenario(args.scenario)
-    from ..sim.batch import check_batchable
+    from ..studies.batch import check_batchable
 
     try:
         check_batchable(sc)
@@ -157,7 +157,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise ParaservoError(f"--bins: must be in 1..50, got {args.bins}")
     check_executor_args(args)
     out = check_folder(args.out, "--out")
-    from ..sim.sweep import ChunkStore
+    from ..studies.sweep import ChunkStore
 
     done = ChunkStore(out, sc, design).open()  # another sweep's folder: refused before any work
     executor = make_executor_from_args(args)
@@ -193,7 +193,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def _basin_files(res: Any, sc: Any, bins: int) -> dict[str, Any]:
     """The basin tables and figures of a sweep of random starts."""
     from ..imaging.basin_figures import basin_figure_files
-    from ..sim.basin import basin_files, basin_from_sweep
+    from ..studies.basin import basin_files, basin_from_sweep
 
     basin = basin_from_sweep(res, bins)
     files: dict[str, Any] = dict(basin_files(basin, sc))

@@ -12,7 +12,7 @@ run the same IEEE operations in the same order and give the same bits. The frame
 Why both: numpy costs ~1 us per call on tiny arrays, more than the arithmetic of one servo
 iteration of a few lines, so one scenario is evaluated in Python floats; a batch of B scenarios
 (the basin maps) is evaluated on (B,) arrays. Because the bits agree, the batched simulator
-reproduces the single one exactly (``tests/sim/test_batch.py``) and the fast path reproduces the
+reproduces the single one exactly (``tests/studies/test_batch.py``) and the fast path reproduces the
 composed layers (``tests/sim/test_simulator.py``).
 """
 

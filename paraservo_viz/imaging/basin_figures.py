@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator, PercentFormatter
 
 from ..core.kernels import FloatArray
-from ..sim.basin import BasinResult
+from ..studies.basin import BasinResult
 from .figures import RC, figure_bytes, freeze_layout, note_below
 
 #: z of the two-sided 95 % normal quantile, for the Wilson intervals.

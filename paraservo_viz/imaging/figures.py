@@ -72,7 +72,7 @@ class RunInfo:
 
     @classmethod
     def from_scenario(cls, scenario, stop_reason: str = "") -> RunInfo:
-        """The title block of a :class:`~paraservo_viz.sim.scenario.Scenario`'s run."""
+        """The title block of a :class:`~paraservo_viz.scenario.scenario.Scenario`'s run."""
         g = scenario.control.gain
         gain = f"{g:g} 1/s" if isinstance(g, float) else "adaptive"
         return cls(

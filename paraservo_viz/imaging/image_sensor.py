@@ -33,7 +33,7 @@ from ..sensors.factory import DEFAULT_FOV_DEG
 from .image_features import measure_features_from_image
 
 if TYPE_CHECKING:
-    from ..sim import Scenario
+    from ..scenario import Scenario
 
 
 class _MeasuredFromImage:

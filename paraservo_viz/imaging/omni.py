@@ -75,7 +75,8 @@ from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, put_tex
 from .style import LINES_ONLY_STYLE, RGB, RenderStyle, line_colors
 
 if TYPE_CHECKING:
-    from ..sim import Scenario, Trajectory
+    from ..scenario import Scenario
+    from ..sim import Trajectory
 
 
 def _label_lines(

@@ -24,8 +24,9 @@ import numpy as np
 from ..errors import DegenerateGeometryError, ParaservoError, ScenarioError
 from ..imaging import make_sensor, sensor_like
 from ..robot import ArmStep
+from ..scenario import Scenario
 from ..sensors import FeatureUnits, LineSensor
-from ..sim import Scenario, Simulator, Step, Trajectory
+from ..sim import Simulator, Step, Trajectory
 from ..sim.monitor import DivergenceWatch, control_warnings, distance_scale, origin_distance
 from ..sim.simulator import ReachWatch
 from .recording import DEFAULT_CAPACITY, Recorder

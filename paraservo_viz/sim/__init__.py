@@ -1,27 +1,16 @@
-"""Layer 4, the simulator: scenarios and their files, the simulated free-flying camera
-(ViSP's vpSimulatorCamera) with its fast path, the batched simulator and convergence-basin maps.
+"""Layer 4, one run: the simulated free-flying camera (ViSP's vpSimulatorCamera) or arm carrying it,
+with its fast path, what it records and the rules that stop it.
 
-* :mod:`.scenario`, :mod:`.scenario_file`, :mod:`.validate`: the scenario model, its JSON files;
-* :mod:`.simulator`, :mod:`.trajectory`, :mod:`.fast_path`: one run, what it records;
-* :mod:`.batch`, :mod:`.basin`: B runs at once, basin maps.
+* :mod:`.simulator`, :mod:`.fast_path`: the servo loop of one run;
+* :mod:`.trajectory`, :mod:`.recording`: what it records (bounded, columnar);
+* :mod:`.monitor`: divergence, settling, the gain's warnings.
 
 May import: numpy, :mod:`paraservo_viz.core`, :mod:`~paraservo_viz.sensors`,
-:mod:`~paraservo_viz.control`, :mod:`paraservo_viz.errors`. No OpenCV, viser or trimesh.
+:mod:`~paraservo_viz.control`, :mod:`~paraservo_viz.robot`, :mod:`~paraservo_viz.scenario`,
+:mod:`paraservo_viz.errors`. No OpenCV, viser or trimesh.
 """
 
-from .scenario import Scenario
-from .scenario_file import load_scenario, resolve_scenario, scenario_from_dict, scenario_from_json
 from .simulator import Simulator, simulate
 from .trajectory import Step, Trajectory
 
-__all__ = [
-    "Scenario",
-    "Simulator",
-    "Step",
-    "Trajectory",
-    "load_scenario",
-    "resolve_scenario",
-    "scenario_from_dict",
-    "scenario_from_json",
-    "simulate",
-]
+__all__ = ["Simulator", "Step", "Trajectory", "simulate"]

@@ -36,9 +36,9 @@ from ..control.normal_equations import NORMAL_EQUATIONS, sqrt_or_nan
 from ..core.features import interaction_entries
 from ..core.kernels import SCALAR_LINES, FloatArray
 from ..core.lines import MIN_DISTANCE, frame_change_entries
+from ..scenario.scenario import Scenario
 from ..sensors import LineSensor, OmniLineSensor, UnifiedLineSensor
 from ..sensors.omni import NZ_WARNING
-from .scenario import Scenario
 
 #: Visibility margin [d_z] of the fast path's closed-form test (the layers decide closer to the edge).
 BAND_MARGIN = 1e-12

@@ -102,7 +102,7 @@ class SettleWatch:
     stop tolerance; a run cycling without converging): over consecutive windows of ``window``
     steps (:func:`settle_window`), the mean |e| of the last one is at least :data:`SETTLE_RATIO`
     times that of the one before. The sums run in step order (the batch sums the same way: the
-    same bits, :mod:`~paraservo_viz.sim.batch`)."""
+    same bits, :mod:`~paraservo_viz.studies.batch`)."""
 
     def __init__(self, window: int) -> None:
         self.window = window

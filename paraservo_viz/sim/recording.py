@@ -21,8 +21,8 @@ import numpy as np
 
 from ..control import PseudoInverse, condition_numbers
 from ..core.se3 import matrix_to_pose
+from ..scenario.scenario import Scenario
 from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits, LineSensor, camera_sensor
-from .scenario import Scenario
 from .trajectory import RunTotals, Step, Trajectory
 
 #: Default capacity in rows (368 bytes per row with 3 lines of 2 features: 100k rows = 35 MB at most).

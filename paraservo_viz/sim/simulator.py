@@ -24,6 +24,7 @@ from ..core.kernels import FloatArray
 from ..core.se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
 from ..errors import DegenerateGeometryError, ParaservoError
 from ..robot import Arm, ArmStep
+from ..scenario.scenario import Scenario
 from ..sensors import LineSensor, Measurement, camera_sensor
 from .fast_path import OmniFastPath
 from .monitor import (
@@ -36,7 +37,6 @@ from .monitor import (
     settle_window,
 )
 from .recording import Recorder
-from .scenario import Scenario
 from .trajectory import Step, Trajectory
 
 #: cond(L) above this is reported as ill-conditioned (the paper's scenario stays near 15).

@@ -107,7 +107,7 @@ def test_a_scenario_gain_beyond_the_slider_is_shown_and_kept(app):
     another control of the law keeps the gain in force; loading a default scenario narrows it back."""
     from paraservo_viz.app import GAIN_RANGE
     from paraservo_viz.control import ControlLaw
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     s = app.session
     fast = Scenario.paper().replace(control=ControlLaw(gain=12.0), name="fast")
@@ -125,7 +125,7 @@ def test_a_scenario_gain_beyond_the_slider_is_shown_and_kept(app):
 
 
 def test_noise_box_refuses_values_out_of_the_slider_range(app):
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
     s = app.session
@@ -154,7 +154,7 @@ def test_upload_refusal_says_the_scenario_was_not_loaded(app, monkeypatch):
 
 
 def test_sensor_scale_is_display_only(app):
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
     st = app.session.state()
@@ -175,7 +175,7 @@ def test_scene_rate_is_a_live_control(app):
     needs ~1 Hz to keep the image stream smooth): at 1 Hz the scene is sent ~1/s while running."""
     import time as _time
 
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
     calls = []
@@ -203,7 +203,7 @@ def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app, monkeypa
     it triggers (60-150 ms): the image with the new target goes out first, the ghost after."""
     import time as _time
 
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
     _time.sleep(0.3)
@@ -251,7 +251,7 @@ def test_the_ghost_keeps_following_a_continuous_drag(app, monkeypatch):
     pass behind), not wait for the drag to stop."""
     import time as _time
 
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
     _time.sleep(0.3)
@@ -279,7 +279,7 @@ def test_a_typed_desired_pose_moves_the_gizmo_at_once_and_the_ghost_through_the_
     import time as _time
 
     from paraservo_viz.app.scene import world_pose
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
     _time.sleep(0.3)
@@ -321,7 +321,7 @@ def test_joint_charts_are_the_recorded_q_and_qdot_with_their_limits_and_absent_f
     """Issue 15: the Robot folder's joint charts plot the recording's q and qdot columns against
     flat limit series (URDF lower/upper [rad], +-max velocity [rad/s]); the free camera has none."""
     from paraservo_viz.app.joint_plots import joint_chart_data
-    from paraservo_viz.sim.scenario_file import load_scenario
+    from paraservo_viz.scenario.scenario_file import load_scenario
 
     a = ServoApp(AppConfig(port=0), scenario=load_scenario(ROOT / "assets" / "robot_scenario.json"))
     try:
@@ -358,7 +358,7 @@ def test_joint_charts_are_the_recorded_q_and_qdot_with_their_limits_and_absent_f
 def test_the_basin_panel_refuses_an_arm_scenario(app):
     """The basin map runs the batch, which moves a free camera: with an arm scenario loaded the
     panel's button gives the one-line refusal and starts no job; the servo is untouched."""
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     robot = (ROOT / "assets" / "robot_scenario.json").read_bytes()
     app._guard(app._uploaded)(_upload_event("robot_scenario.json", robot))

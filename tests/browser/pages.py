@@ -17,7 +17,7 @@ import numpy as np
 from playwright.sync_api import Browser, Locator, Page
 
 from paraservo_viz.app import ServoApp
-from paraservo_viz.sim.scenario import Scenario
+from paraservo_viz.scenario.scenario import Scenario
 
 CHROMIUM = os.environ.get("PARASERVO_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = [

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from paraservo_viz.sim.scenario import Scenario
+from paraservo_viz.scenario.scenario import Scenario
 
 
 @pytest.fixture

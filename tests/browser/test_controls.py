@@ -113,7 +113,7 @@ def test_uploaded_gain_beyond_the_slider_is_shown_and_kept(app, ui):
     """A scenario's gain of 12 1/s (valid, above the slider's 5) is shown as 12, not clamped, and
     changing the interaction mode from the page keeps 12 in force."""
     from paraservo_viz.control import ControlLaw
-    from paraservo_viz.sim.scenario import Scenario
+    from paraservo_viz.scenario.scenario import Scenario
 
     fast = Scenario.paper().replace(control=ControlLaw(gain=12.0), name="fast")
     ui.expand_folder("Scenario and export", "Download trajectory")

@@ -13,7 +13,7 @@ import pytest
 from pages import SCENE_HZ, connect, wait_for
 
 from paraservo_viz.app import AppConfig, ServoApp
-from paraservo_viz.sim.scenario_file import load_scenario
+from paraservo_viz.scenario.scenario_file import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
 

@@ -23,7 +23,7 @@ from paraservo_viz.imaging.figures import (
 )
 from paraservo_viz.imaging.omni_figure import omni_figure
 from paraservo_viz.imaging.style import line_colors
-from paraservo_viz.sim.basin import BasinConfig, run_basin
+from paraservo_viz.studies.basin import BasinConfig, run_basin
 
 MAGIC = {"png": b"\x89PNG", "pdf": b"%PDF", "svg": b"<?xml"}
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from paraservo_viz import simulate
-from paraservo_viz.sim.scenario_file import load_scenario
+from paraservo_viz.scenario.scenario_file import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
 

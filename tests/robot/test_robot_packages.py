@@ -174,7 +174,7 @@ def test_example_robot_data_dir_finds_a_cmeel_install(tmp_path, monkeypatch):
 
 
 def test_a_scenario_file_keeps_the_example_robot_data_name(tmp_path, monkeypatch):
-    from paraservo_viz.sim.robot_config import robot_from_json
+    from paraservo_viz.scenario.robot_config import robot_from_json
 
     robots = fake_cmeel(tmp_path)
     monkeypatch.setattr(urdf_module, "example_robot_data_dir", lambda: robots)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from paraservo_viz.live.session import ServoSession
-from paraservo_viz.sim.scenario_file import load_scenario
+from paraservo_viz.scenario.scenario_file import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "assets" / "robot_scenario.json"

@@ -11,10 +11,10 @@ from batch_oracle import assert_runs_are_simulate
 from paraservo_viz import simulate
 from paraservo_viz.core.lines import closest_point
 from paraservo_viz.core.se3 import pose_to_matrix
+from paraservo_viz.scenario.scenario_file import load_scenario, save_scenario, scenario_from_dict
 from paraservo_viz.sensors.perspective import PerspectiveCamera, PerspectiveLineSensor, image_segment
 from paraservo_viz.sim import Simulator
-from paraservo_viz.sim.batch import LOST, random_initial_poses, simulate_batch
-from paraservo_viz.sim.scenario_file import load_scenario, save_scenario, scenario_from_dict
+from paraservo_viz.studies.batch import LOST, random_initial_poses, simulate_batch
 
 
 def mixed_dict(half_length=0.7):

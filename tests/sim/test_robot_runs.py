@@ -18,8 +18,8 @@ from paraservo_viz.core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from paraservo_viz.errors import ParaservoError
 from paraservo_viz.export import csv_columns, read_table, sidecar_path, write_trajectory
 from paraservo_viz.robot import forward_kinematics
+from paraservo_viz.scenario.scenario_file import load_scenario, save_scenario, scenario_from_dict
 from paraservo_viz.sim.recording import Recorder
-from paraservo_viz.sim.scenario_file import load_scenario, save_scenario, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "assets" / "robot_scenario.json"
@@ -236,8 +236,8 @@ def test_simulate_and_render_take_a_robot_scenario(tmp_path):
 def test_batched_runs_refuse_an_arm(example):
     """The batch moves a free camera: a scenario with an arm is refused by simulate_batch, the sweep
     engine (so basin and the app's panel) with one line naming the robot key, before any run."""
-    from paraservo_viz.sim.batch import simulate_batch
-    from paraservo_viz.sim.sweep import SweepDesign, run_sweep
+    from paraservo_viz.studies.batch import simulate_batch
+    from paraservo_viz.studies.sweep import SweepDesign, run_sweep
 
     with pytest.raises(ScenarioError, match=r"robot: batched runs \(basin, sweep\) move a free camera"):
         simulate_batch(example, example.initial_pose[None])

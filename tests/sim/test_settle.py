@@ -9,9 +9,9 @@ import pytest
 from batch_oracle import assert_runs_are_simulate
 
 from paraservo_viz import AdaptiveGain, ControlLaw, ScenarioError, simulate
-from paraservo_viz.sim.batch import SETTLED, random_initial_poses, simulate_batch
+from paraservo_viz.scenario.scenario_file import scenario_from_dict
 from paraservo_viz.sim.monitor import MIN_SETTLE_STEPS, SETTLE_RATIO, SettleWatch, settle_window
-from paraservo_viz.sim.scenario_file import scenario_from_dict
+from paraservo_viz.studies.batch import SETTLED, random_initial_poses, simulate_batch
 
 
 def test_window_is_three_time_constants():

@@ -11,8 +11,8 @@ from paraservo_viz import (
     make_sensor,
     simulate,
 )
+from paraservo_viz.scenario.scenario import PAPER_INITIAL_POSE
 from paraservo_viz.sensors import OmniLineSensor
-from paraservo_viz.sim.scenario import PAPER_INITIAL_POSE
 
 
 def test_paper_scenario_is_section_4(paper):
@@ -180,7 +180,7 @@ def _assert_same_step(a, b, where):
 def test_fast_path_is_bit_for_bit_the_composed_layers(paper, mode):
     """The fast path (paraservo_viz.sim.fast_path) gives exactly the layers' result at every step, from
     random initial poses, and is really taken (else this test would compare a path with itself)."""
-    from paraservo_viz.sim.batch import random_initial_poses
+    from paraservo_viz.studies.batch import random_initial_poses
 
     sc = paper.replace(noise_px=0.0, control=ControlLaw(gain=0.8, interaction=mode))
     poses, _, _ = random_initial_poses(sc.desired_pose, 4, 0.3, 0.5, np.random.default_rng(7))

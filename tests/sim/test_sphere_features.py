@@ -9,6 +9,7 @@ from batch_oracle import assert_runs_are_simulate
 
 from paraservo_viz import ControlLaw, Scenario, ScenarioError, Simulator, UnifiedCamera, make_sensor, simulate
 from paraservo_viz.core.unified_features import sphere_features
+from paraservo_viz.scenario.scenario_file import scenario_from_dict, scenario_from_json
 from paraservo_viz.sensors import (
     NORMAL_RATIO_FEATURES,
     PARACATADIOPTRIC_FEATURES,
@@ -18,9 +19,8 @@ from paraservo_viz.sensors import (
     PerspectiveLineSensor,
     UnifiedLineSensor,
 )
-from paraservo_viz.sim.batch import CONVERGED, random_initial_poses, simulate_batch
 from paraservo_viz.sim.recording import Recorder, default_capacity, row_bytes
-from paraservo_viz.sim.scenario_file import scenario_from_dict, scenario_from_json
+from paraservo_viz.studies.batch import CONVERGED, random_initial_poses, simulate_batch
 
 
 @pytest.fixture
@@ -161,7 +161,7 @@ def test_the_batch_with_the_sphere_sensor_is_bit_for_bit_the_single_simulator(un
 def test_a_sweep_of_a_sphere_scenario_runs_the_sphere_features(unified):
     """sweep / basin chunks build the omni sensor with the scenario's feature set: the same runs as
     the batch with the explicit sphere sensor (steps and final |e| bit for bit)."""
-    from paraservo_viz.sim.sweep import ChunkJob, SweepDesign, displaced_poses, run_chunk, sample_draws
+    from paraservo_viz.studies.sweep import ChunkJob, SweepDesign, displaced_poses, run_chunk, sample_draws
 
     sc = unified.replace(feature_set="sphere")
     design = SweepDesign(samples=3, steps=1500)

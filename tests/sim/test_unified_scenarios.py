@@ -20,9 +20,9 @@ from paraservo_viz import (
     simulate,
 )
 from paraservo_viz.core.se3 import pose_to_matrix
+from paraservo_viz.scenario.scenario_file import load_scenario, scenario_from_dict, scenario_from_json
 from paraservo_viz.sensors import UnifiedLineSensor, camera_sensor
-from paraservo_viz.sim.batch import CONVERGED, random_initial_poses, simulate_batch
-from paraservo_viz.sim.scenario_file import load_scenario, scenario_from_dict, scenario_from_json
+from paraservo_viz.studies.batch import CONVERGED, random_initial_poses, simulate_batch
 
 HYPERBOLIC = {"model": "hyperbolic", "d": 0.1, "p": 0.025}
 

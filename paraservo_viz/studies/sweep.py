@@ -1,5 +1,5 @@
 """Parameter sweeps: a design of runs split into chunks, each chunk one call of the batched simulator
-(:func:`~paraservo_viz.sim.batch.simulate_batch`, noisy or not), run by an executor
+(:func:`~paraservo_viz.studies.batch.simulate_batch`, noisy or not), run by an executor
 (:mod:`.executors`: this process, local processes or a Dask cluster), gathered into one table.
 
 Design (:class:`SweepDesign`): the grid ``cameras x modes x gains x noises x fovs x translations x
@@ -9,7 +9,7 @@ own stream, ``np.random.default_rng(SeedSequence(s, spawn_key=(i,)))``: the unit
 magnitudes (uniform in [0, 1), times ``max_translation`` [m] / ``max_rotation`` [rad]; or the
 exact magnitude of a ``translations`` / ``rotations`` value), the two uniform directions and its
 noise seed. So a run depends only on (point, seed, sample), never on the chunk it lands in or on
-the executor: every executor and chunk size gives the same bits (``tests/sim/test_sweep.py``), and
+the executor: every executor and chunk size gives the same bits (``tests/studies/test_sweep.py``), and
 every point is run from the same starts (a fair comparison).
 
 Runs are numbered point-major: ``run = (point * len(seeds) + seed index) * samples + sample``; a
@@ -38,12 +38,12 @@ import numpy as np
 from ..control import INTERACTION_MODES
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import json_text, text_writer, write_files
+from ..scenario.scenario import Scenario
 from ..sensors import CAMERAS, camera_sensor
+from ..sim.trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 from ..version import __version__
 from .batch import STATUS_NAMES, check_batchable, displaced_poses, simulate_batch
 from .executors import Executor, InlineExecutor
-from .scenario import Scenario
-from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 
 MANIFEST, CHUNKS = "manifest.json", "chunks"
 RUNS_CSV, RUNS_NPZ, META = "sweep_runs.csv", "sweep_runs.npz", "sweep.meta.json"

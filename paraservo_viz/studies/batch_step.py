@@ -11,7 +11,7 @@ contiguous row. The arithmetic is the same kernels on the same values in the sam
 on the same contiguous (B, 2N, 7) array, the Cholesky solve of
 :func:`~paraservo_viz.control.normal_equations.solve_normal_equations`, the pose update of
 :func:`~paraservo_viz.core.se3.integrate_entries`), so every run keeps the single simulator's bits
-(``tests/sim/test_batch.py``). The few scenarios the first condition bound does not certify are
+(``tests/studies/test_batch.py``). The few scenarios the first condition bound does not certify are
 handed to :func:`~paraservo_viz.control.normal_equations.least_squares` (its second bound, or the SVD).
 bench/batch.py: 0.41-0.42 us per scenario-iteration at B = 1000 (0.51 before the row layout, the
 in-place Cholesky and the written-out pose product).
@@ -29,7 +29,7 @@ from ..core.lines import frame_change_entries
 from ..core.se3 import integrate_entries
 from ..sensors import LineSensor
 from ..sensors.omni import near_axis_ok
-from .fast_path import OmniFastPath
+from ..sim.fast_path import OmniFastPath
 
 #: Entries of cMo (row-major 4x4) in the order of frame_change_entries: R row by row, then t.
 _POSE = (0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11)

@@ -2,9 +2,9 @@
 for each camera (omni / perspective) and interaction mode, against the initial displacement.
 
 All cameras and modes are run from the same seeded initial poses (a fair comparison); runs go
-through :func:`~paraservo_viz.sim.batch.simulate_batch` in chunks. A run succeeds when every line stayed
+through :func:`~paraservo_viz.studies.batch.simulate_batch` in chunks. A run succeeds when every line stayed
 visible and usable all the way and its final pose is within the tolerances
-(:meth:`~paraservo_viz.sim.batch.BatchResult.success`, the tolerances of
+(:meth:`~paraservo_viz.studies.batch.BatchResult.success`, the tolerances of
 :mod:`~paraservo_viz.sim.trajectory`: 1 mm and 0.1 degree).
 
 Files (:func:`write_basin`, each written atomically): ``basin_samples.csv`` (one row per camera,
@@ -28,12 +28,12 @@ from ..control import INTERACTION_MODES
 from ..core.unified import XI_MAX, unified_like
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import Writer, json_safe, json_text, text_writer, write_files
+from ..scenario.scenario import Scenario
 from ..sensors import CAMERAS
+from ..sim.trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 from ..version import __version__
 from .batch import STATUS_NAMES
-from .scenario import Scenario
 from .sweep import SweepDesign, SweepResult, point_labels, run_sweep
-from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 
 CHUNK = 4096
 
@@ -128,7 +128,7 @@ def run_basin(
     chunk: int = CHUNK,
 ) -> BasinResult:
     """Sample ``config.samples`` starts around the desired pose and run every camera and mode, on
-    the sweep engine (:func:`~paraservo_viz.sim.sweep.run_sweep`; ``executor`` default: this
+    the sweep engine (:func:`~paraservo_viz.studies.sweep.run_sweep`; ``executor`` default: this
     process): start i is drawn from its own stream (sweep seed ``config.seed``, index i), so the
     result does not depend on the executor or the chunk size."""
     if config.xis:

@@ -5,7 +5,7 @@ from batch_oracle import assert_runs_are_simulate
 from paraservo_viz import AdaptiveGain, ControlLaw
 from paraservo_viz.core.se3 import pose_error, pose_to_matrix
 from paraservo_viz.sensors.perspective import PerspectiveCamera, PerspectiveLineSensor
-from paraservo_viz.sim.batch import CONVERGED, DIVERGED, FLOWN_OFF, LOST, random_initial_poses, simulate_batch
+from paraservo_viz.studies.batch import CONVERGED, DIVERGED, FLOWN_OFF, LOST, random_initial_poses, simulate_batch
 
 
 @pytest.mark.parametrize("mode", ["current", "desired", "mean"])
@@ -142,11 +142,11 @@ def test_noisy_batch_is_the_single_noisy_simulator(paper, camera):
 
 @pytest.mark.parametrize("mode", ["current", "desired", "mean"])
 def test_fast_batch_step_keeps_the_bits_from_wide_starts(paper, mode, monkeypatch):
-    """The batch's contiguous-layout step (sim/batch_step.py, from FAST_MIN running scenarios) is
+    """The batch's contiguous-layout step (studies/batch_step.py, from FAST_MIN running scenarios) is
     taken for the paper's case and matches the single simulator, also where runs drift far off and
     the law falls back to its second bound or the SVD."""
-    from paraservo_viz.sim import batch_step
-    from paraservo_viz.sim.batch import FAST_MIN
+    from paraservo_viz.studies import batch_step
+    from paraservo_viz.studies.batch import FAST_MIN
 
     calls = []
     law = batch_step.BatchStep.law
@@ -171,8 +171,8 @@ def test_fast_batch_step_stops_runs_and_hands_over(paper, monkeypatch):
     unmoved, runs that converge at different steps stop with the single simulator's bits, and
     the last FAST_MIN - 1 runs finish on the composed path with the same bits."""
     from paraservo_viz.core.se3 import cross, matrix_to_pose
-    from paraservo_viz.sim import batch_step
-    from paraservo_viz.sim.batch import FAST_MIN
+    from paraservo_viz.studies import batch_step
+    from paraservo_viz.studies.batch import FAST_MIN
 
     calls = []
     law = batch_step.BatchStep.law
@@ -207,7 +207,7 @@ def test_fast_batch_usability_is_the_sensors(paper, xi):
     from paraservo_viz import Simulator, UnifiedCamera
     from paraservo_viz.core.se3 import cross
     from paraservo_viz.sensors import camera_sensor
-    from paraservo_viz.sim.batch_step import BatchStep
+    from paraservo_viz.studies.batch_step import BatchStep
 
     sc = paper.replace(noise_px=0.0) if xi is None else paper.replace(camera=UnifiedCamera(xi), noise_px=0.0)
     sensor = camera_sensor("omni", sc.camera)

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from paraservo_viz.errors import ParaservoError
-from paraservo_viz.sim.executors import DaskExecutor, LocalExecutor
-from paraservo_viz.sim.sweep import MANIFEST, SweepDesign, run_sweep
+from paraservo_viz.studies.executors import DaskExecutor, LocalExecutor
+from paraservo_viz.studies.sweep import MANIFEST, SweepDesign, run_sweep
 
 DESIGN = SweepDesign(samples=9, cameras=("omni", "perspective"), noises=(0.0, 1.0), steps=40, chunk=4)
 
@@ -56,8 +56,8 @@ def test_chunks_above_and_below_the_fast_step_agree(paper):
 def test_a_run_is_the_single_batch_run_of_its_start(paper, reference):
     """Row i: simulate_batch from the start drawn for (seed, sample), with its noise seed."""
     from paraservo_viz.sensors import camera_sensor
-    from paraservo_viz.sim.batch import displaced_poses, simulate_batch
-    from paraservo_viz.sim.sweep import point_scenario, sample_draws
+    from paraservo_viz.studies.batch import displaced_poses, simulate_batch
+    from paraservo_viz.studies.sweep import point_scenario, sample_draws
 
     t = reference.table
     i = 9 + 4  # point 1 (omni, 1 px noise), sample 4
@@ -214,7 +214,7 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
 
 
 def test_missing_dask_is_one_clear_line(monkeypatch):
-    from paraservo_viz.sim.executors import make_executor
+    from paraservo_viz.studies.executors import make_executor
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if the [cluster] extra were not installed
     with pytest.raises(ParaservoError, match=r"pip install 'paraservo-viz\[cluster\]'"):

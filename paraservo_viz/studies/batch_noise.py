@@ -9,7 +9,7 @@ run b's generator gives ``uniform(-noise_px, noise_px, size=(N, M, 2))`` at each
 draws of the B runs laid one after the other. Each line's arithmetic (sampling, projection, lift,
 scatter matrix, 3x3 eigh per line, features) does not depend on the other lines, so every run gets
 the bits of :class:`~paraservo_viz.sim.simulator.Simulator` with ``np.random.default_rng(seed)``
-(``tests/sim/test_batch.py``).
+(``tests/studies/test_batch.py``).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ scenarios and lines, no Python loop over scenarios). For convergence-basin maps 
 
 Each step runs exactly the arithmetic of :class:`~paraservo_viz.sim.simulator.Simulator` (the shared
 :func:`~paraservo_viz.sim.simulator.law_step` and :func:`~paraservo_viz.core.se3.integrate_twist`), so every
-scenario's trajectory is bit for bit the single simulator's (``tests/sim/test_batch.py``): the core
+scenario's trajectory is bit for bit the single simulator's (``tests/studies/test_batch.py``): the core
 evaluates the same written-out formulas on Python floats for one scenario and on arrays for many,
 and its matrix products and LAPACK calls are per scenario. Runs are stepped in chunks of
 :data:`CHUNK` scenarios, dropping the ones that stop. A scenario
@@ -15,7 +15,7 @@ is not finite, when the camera has flown off or |e| diverges (the rules of
 settled (:class:`~paraservo_viz.sim.monitor.SettleWatch`, the same sums in the same order). With image
 noise (``noise_px > 0``) each run draws from its own generator, ``np.random.default_rng(seeds[b])``
 as the single simulator's, through the sensor's noise model batched over scenarios
-(:func:`~paraservo_viz.sim.batch_noise.measure_batch`): the same numbers.
+(:func:`~paraservo_viz.studies.batch_noise.measure_batch`): the same numbers.
 """
 
 from __future__ import annotations
@@ -28,13 +28,13 @@ from numpy.typing import NDArray
 from ..core.kernels import FloatArray, hypot3
 from ..core.se3 import exp_twist, integrate_twist, inverse, matrix_to_pose, pose_error, pose_to_matrix
 from ..errors import ParaservoError, ScenarioError
+from ..scenario.scenario import Scenario
 from ..sensors import LineSensor, camera_sensor
+from ..sim.monitor import DivergenceArrays, SettleArrays, flown_off_limit, settle_window
+from ..sim.simulator import Simulator, error_norm, law_step
+from ..sim.trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD, pose_reached
 from .batch_noise import measure_batch
 from .batch_step import BatchStep
-from .monitor import DivergenceArrays, SettleArrays, flown_off_limit, settle_window
-from .scenario import Scenario
-from .simulator import Simulator, error_norm, law_step
-from .trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD, pose_reached
 
 #: Status codes of :class:`BatchResult`.
 RUNNING, CONVERGED, MAX_STEPS, LOST, NONFINITE, FLOWN_OFF, SETTLED, DIVERGED = 0, 1, 2, 3, 4, 5, 6, 7

@@ -8,7 +8,7 @@ import pytest
 from bad_inputs import ASSET, BAD, base, set_key
 
 from paraservo_viz import Scenario, ScenarioError, simulate
-from paraservo_viz.sim.scenario_file import load_scenario, save_scenario, scenario_from_dict, scenario_from_json
+from paraservo_viz.scenario.scenario_file import load_scenario, save_scenario, scenario_from_dict, scenario_from_json
 
 
 def test_asset_is_the_paper_scenario(paper):
@@ -163,7 +163,7 @@ def test_non_regular_files_through_the_cli(what, tmp_path):
 
 def test_a_file_growing_past_the_limit_is_read_only_up_to_it(tmp_path, monkeypatch):
     """The size comes from what is read (at most the limit + 1 byte), not from st_size."""
-    import paraservo_viz.sim.scenario_file as sf
+    import paraservo_viz.scenario.scenario_file as sf
 
     f = tmp_path / "s.json"
     f.write_text(ASSET.read_text())
@@ -276,7 +276,7 @@ def _distinct_lines(count, rng):
 
 
 def test_1000_distinct_lines_load():
-    from paraservo_viz.sim.scenario import MAX_LINES
+    from paraservo_viz.scenario.scenario import MAX_LINES
 
     d = base()
     d["lines"] = _distinct_lines(MAX_LINES, np.random.default_rng(8))
@@ -306,7 +306,7 @@ def test_duplicates_among_1000_lines_name_the_first_pair(dup_of, target, flip):
 
 def test_vectorised_duplicate_check_finds_the_pairs_of_the_pairwise_loop():
     from paraservo_viz.core.lines import Lines
-    from paraservo_viz.sim.scenario import _DUPLICATE_ROWS
+    from paraservo_viz.scenario.scenario import _DUPLICATE_ROWS
 
     rng = np.random.default_rng(10)
     base_lines = _distinct_lines(40, rng)

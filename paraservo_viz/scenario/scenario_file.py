@@ -80,7 +80,7 @@ def parse_json(text: str | bytes) -> Any:
     """JSON text -> objects, refusing oversize input, non-UTF-8 bytes and duplicate keys.
 
     A leading UTF-8 byte order mark is skipped. Integers too large for a float are parsed as
-    :class:`~paraservo_viz.sim.validate.HugeInt` (refused with their key path where they are used).
+    :class:`~paraservo_viz.scenario.validate.HugeInt` (refused with their key path where they are used).
     """
     if len(text) > MAX_FILE_BYTES:
         raise ScenarioError("", f"input is {len(text)} bytes, over the {MAX_FILE_BYTES} byte limit")
