@@ -111,7 +111,7 @@ BAD = [
     ((("stop", "tolerance"), HUGE), "stop.tolerance", "too large"),
     ((("stop", "max_steps"), HUGE), "stop.max_steps", "integer"),
     ((("stop", "max_steps"), 10**300), "stop.max_steps", "1..10000000, got a 301-digit integer"),
-    ((("stop", "settle"), "yes"), "stop.settle", 'must be true or false, got "yes"'),
+    ((("stop", "settle"), "yes"), "stop.settle", "must be true or false, got a string of 3 characters"),
     ((("stop", "settle"), 1), "stop.settle", "must be true or false, got 1"),
     ((("noise", "seed"), HUGE), "noise.seed", "integer"),
     ((("noise", "seed"), 10**300), "noise.seed", "0..9223372036854775807, got a 301-digit integer"),

@@ -105,7 +105,7 @@ def test_plot_and_render_a_sphere_run(tmp_path):
         (
             {"model": "unified", "xi": 0.8},
             ("--feature-set", "cube"),
-            "--feature-set: must be one of normal_ratio, sphere, got 'cube'",
+            "--feature-set: must be one of normal_ratio, sphere, got a string of 4 characters",
         ),
         (None, ("--feature-set", "sphere"), "--feature-set: 'sphere' needs a unified or hyperbolic camera"),
     ],

@@ -29,6 +29,7 @@ RANKS = {
     "version": 0,
     "console": 0.5,
     "outputs": 0.5,
+    "inputs": 0.5,
     "core": 1,
     "sensors": 2,
     "control": 3,
@@ -49,7 +50,7 @@ THIRD_PARTY = {
     "core": {"numpy"},
     "sensors": {"numpy"},
     "control": {"numpy"},
-    "robot": {"numpy", "yourdfpy"},
+    "robot": {"numpy", "yourdfpy", "lxml"},  # lxml: the hardened URDF parse (yourdfpy's parser)
     "scenario": {"numpy", "yaml"},  # lazily: yaml (calibration files)
     "sim": {"numpy"},
     "studies": {"numpy", "dask", "distributed"},  # lazily: dask (studies/executors.py)

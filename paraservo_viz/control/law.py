@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 
 from ..core.kernels import FloatArray
 from ..errors import ScenarioError
+from ..inputs import describe
 from .normal_equations import certified_cond_limit, least_squares
 from .pinv import PseudoInverse
 
@@ -80,18 +81,19 @@ class ControlLaw:
         if not isinstance(self.gain, AdaptiveGain):
             g = self.gain
             if isinstance(g, bool) or not isinstance(g, (int, float)) or not np.isfinite(g) or not 0 < g <= MAX_GAIN:
-                raise ScenarioError("control.gain", f"must be a number in (0, {MAX_GAIN:g}] 1/s, got {g!r}")
+                raise ScenarioError("control.gain", f"must be a number in (0, {MAX_GAIN:g}] 1/s, got {describe(g)}")
             object.__setattr__(self, "gain", float(g))
         if self.interaction not in INTERACTION_MODES:
             raise ScenarioError(
-                "control.interaction", f"must be one of {', '.join(INTERACTION_MODES)}, got {self.interaction!r}"
+                "control.interaction",
+                f"must be one of {', '.join(INTERACTION_MODES)}, got {describe(self.interaction)}",
             )
         if not (np.isfinite(self.sv_threshold) and 0 < self.sv_threshold < 1):
             raise ScenarioError("control.sv_threshold", "must be in (0, 1)")
         for name in ("max_linear_speed", "max_angular_speed"):
             v = getattr(self, name)
             if v is not None and not (np.isfinite(v) and v > 0):
-                raise ScenarioError(f"control.{name}", f"must be a number > 0 or null, got {v!r}")
+                raise ScenarioError(f"control.{name}", f"must be a number > 0 or null, got {describe(v)}")
 
     def gain_value(self, task_inf_norm: float | FloatArray) -> float | FloatArray:
         """lambda [1/s] for a task of infinity norm ``task_inf_norm`` (scalar or array)."""

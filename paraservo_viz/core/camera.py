@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ScenarioError
+from ..inputs import describe
 from .kernels import norm3
 
 FloatArray = NDArray[np.float64]
@@ -66,17 +67,12 @@ def check_K(K: FloatArray, a_p: float = 1.0, unit: str = "the horizon circle (K[
         raise ScenarioError("camera.K[0][1]", f"skew {K[0, 1]:g} exceeds the focal length K[0][0] = {K[0, 0]:g}")
 
 
-def _short(v: object) -> str:
-    s = repr(v)
-    return s if len(s) <= 40 else s[:37] + "..."
-
-
 def _float(v: object, where: str) -> float:
     """``float(v)``, or a ScenarioError naming ``where`` (not a number, or an int beyond the float range)."""
     try:
         return float(v)  # type: ignore[arg-type]
     except (TypeError, ValueError, OverflowError):
-        raise ScenarioError(where, f"must be a number in the float range, got {_short(v)}") from None
+        raise ScenarioError(where, f"must be a number in the float range, got {describe(v)}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,13 +99,13 @@ class ParaCatadioptricCamera:
     def __post_init__(self) -> None:
         p = _float(self.p, "camera.p")
         if not np.isfinite(p) or p <= 0:
-            raise ScenarioError("camera.p", f"must be a finite number > 0, got {self.p!r}")
+            raise ScenarioError("camera.p", f"must be a finite number > 0, got {describe(self.p)}")
         if not P_RANGE[0] <= p <= P_RANGE[1]:
             raise ScenarioError("camera.p", f"must be in [{P_RANGE[0]:g}, {P_RANGE[1]:g}] m (a real mirror), got {p:g}")
         size = tuple(self.image_size)
         lo, hi = IMAGE_SIZE_RANGE
         if len(size) != 2 or not all(lo <= v <= hi for v in size):
-            raise ScenarioError("camera.image_size", f"must be [width, height] in {lo}..{hi}, got {_short(size)}")
+            raise ScenarioError("camera.image_size", f"must be [width, height] in {lo}..{hi}, got {describe(size)}")
         size = tuple(int(v) for v in size)
         blind, rim = _float(self.blind_ratio, "camera.blind_ratio"), _float(self.rim_ratio, "camera.rim_ratio")
         if not 0.0 <= blind < 1.0:

@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParaservoError, ScenarioError
+from ..inputs import describe
 from .camera import ParaCatadioptricCamera, check_K, default_K
 from .features import conic_to_pixel
 from .kernels import FloatArray, norm3
@@ -62,7 +63,7 @@ UNDISTORT_TOLERANCE = 1e-13
 
 def _real(v: Any, where: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
-        raise ScenarioError(where, f"must be a finite number, got {v!r}")
+        raise ScenarioError(where, f"must be a finite number, got {describe(v)}")
     return float(v)
 
 
@@ -167,10 +168,12 @@ class UnifiedCamera:
         except (TypeError, ValueError):
             size = ()
         if len(size) != 2 or not all(16 <= v <= 8192 for v in size):
-            raise ScenarioError("camera.image_size", f"must be [width, height] in 16..8192, got {self.image_size!r}")
+            raise ScenarioError(
+                "camera.image_size", f"must be [width, height] in 16..8192, got {describe(self.image_size)}"
+            )
         dist = self.distortion
         if not isinstance(dist, (list, tuple, np.ndarray)) or len(dist) != 4:
-            raise ScenarioError("camera.distortion", f"must be 4 numbers (k1, k2, p1, p2), got {dist!r}")
+            raise ScenarioError("camera.distortion", f"must be 4 numbers (k1, k2, p1, p2), got {describe(dist)}")
         dist = tuple(_real(v, "camera.distortion") for v in dist)
         limit = self.limit_deg
         fov = self._default_field() if self.field_deg is None else _real(self.field_deg, "camera.field_deg")
@@ -423,7 +426,7 @@ def _matrix(v: Any, where: str) -> FloatArray:
     try:
         return np.array(v, dtype=float)
     except (TypeError, ValueError):
-        raise ScenarioError(where, f"must be a matrix of numbers, got {v!r}") from None
+        raise ScenarioError(where, f"must be a matrix of numbers, got {describe(v)}") from None
 
 
 def _coefficients(v: Any, where: str) -> tuple[float, float, float, float]:
@@ -445,15 +448,17 @@ def _kalibr(data: Mapping[str, Any]) -> dict[str, Any]:
     else:
         raise ScenarioError(
             "calibration.camera_model",
-            f"only Kalibr 'omni' ([xi, fu, fv, pu, pv]) or 'pinhole' ([fu, fv, pu, pv]) are supported, got {model!r} "
-            f"with {len(intr)} intrinsics",
+            "only Kalibr 'omni' ([xi, fu, fv, pu, pv]) or 'pinhole' ([fu, fv, pu, pv]) are supported, "
+            f"got {describe(model)} with {len(intr)} intrinsics",
         )
     out: dict[str, Any] = {"xi": float(xi), "K": [[fu, 0.0, pu], [0.0, fv, pv], [0.0, 0.0, 1.0]]}
     dmodel = data.get("distortion_model", "none")
     if dmodel == "radtan":
         out["distortion"] = _coefficients(data.get("distortion_coeffs"), "calibration.distortion_coeffs")
     elif dmodel != "none":
-        raise ScenarioError("calibration.distortion_model", f"only 'radtan' or 'none' are supported, got {dmodel!r}")
+        raise ScenarioError(
+            "calibration.distortion_model", f"only 'radtan' or 'none' are supported, got {describe(dmodel)}"
+        )
     if "resolution" in data:
         out["image_size"] = data["resolution"]
     return out

@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike
 from ..core.kernels import FloatArray
 from ..core.se3 import inverse, pose_to_matrix
 from ..errors import ScenarioError
+from ..inputs import describe
 from .kinematics import KinematicChain, camera_kinematics
 from .single_q import camera_state_function
 from .urdf import RobotModel, load_robot
@@ -131,7 +132,7 @@ class Arm:
         for name in ("singular_threshold", "max_damping"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ScenarioError(name, f"must be a finite number >= 0, got {v!r}")
+                raise ScenarioError(name, f"must be a finite number >= 0, got {describe(v)}")
         # the limits as Python floats: the per-step checks are cheaper on lists than on numpy arrays
         object.__setattr__(self, "_lower", self.robot.lower.tolist())
         object.__setattr__(self, "_upper", self.robot.upper.tolist())
@@ -170,9 +171,11 @@ class Arm:
             try:
                 r = np.asarray(value, dtype=float)
             except (TypeError, ValueError):
-                raise ScenarioError(f"robot.{key}", f"must be 6 numbers (t, theta u), got {value!r}") from None
+                raise ScenarioError(f"robot.{key}", f"must be 6 numbers (t, theta u), got {describe(value)}") from None
             if r.shape != (6,) or not np.all(np.isfinite(r)):
-                raise ScenarioError(f"robot.{key}", f"must be 6 finite numbers (t [m], theta u [rad]), got {value!r}")
+                raise ScenarioError(
+                    f"robot.{key}", f"must be 6 finite numbers (t [m], theta u [rad]), got {describe(value)}"
+                )
             mats[key] = pose_to_matrix(r)
         return cls(robot, mats["eMc"], mats["base_pose"], **options)  # type: ignore[arg-type]
 

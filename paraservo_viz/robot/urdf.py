@@ -30,26 +30,30 @@ from __future__ import annotations
 
 import importlib.metadata
 import importlib.util
+import io
+import logging
 import math
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-from xml.etree import ElementTree
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..core.kernels import FloatArray
 from ..errors import ScenarioError
+from ..inputs import LIMITS, check_input_path, describe, printable, read_input
 from .kinematics import JOINT_TYPES, KinematicChain
+from .urdf_checks import Names, check_graph, check_path, parse_xml
 
 #: Environment variable naming an extra folder of built-in ``NAME.urdf`` files.
 ROBOTS_ENV = "PARASERVO_ROBOTS"
 #: URDF files larger than this are refused before parsing.
-MAX_URDF_BYTES = 16 << 20
+MAX_URDF_BYTES = LIMITS["urdf"][0]
 #: Tolerance [rad or m] on q0 against a position limit (values read from text files).
 LIMIT_TOLERANCE = 1e-9
 #: Environment variable listing package roots (os.pathsep-separated), as in ROS.
@@ -111,15 +115,15 @@ def _example_robot(text: str, where: str) -> Path:
     name = text.split(":", 1)[1]
     if name not in EXAMPLE_ROBOTS:
         known = ", ".join(f"{EXAMPLE_ROBOT_DATA}:{n}" for n in EXAMPLE_ROBOTS)
-        raise ScenarioError(where, f"{text!r}: unknown example-robot-data robot (known: {known})")
+        raise ScenarioError(
+            where, f"unknown example-robot-data robot ({describe(name)} after the colon; known: {known})"
+        )
     folder = example_robot_data_dir()
     if folder is None:
-        raise ScenarioError(
-            where, f"{text!r} needs the example-robot-data package: pip install 'paraservo-viz[robots]'"
-        )
+        raise ScenarioError(where, f"{text} needs the example-robot-data package: pip install 'paraservo-viz[robots]'")
     path = folder / EXAMPLE_ROBOTS[name]
     if not path.is_file():
-        raise ScenarioError(where, f"{text!r}: {path} is missing from the installed example-robot-data")
+        raise ScenarioError(where, f"{text}: {path} is missing from the installed example-robot-data")
     return path
 
 
@@ -158,7 +162,7 @@ def mesh_path(filename: str, urdf_path: str | os.PathLike[str]) -> Path | None:
         for root in package_roots(urdf_path):
             folder = root if root.name == pkg else root / pkg
             candidate = (folder / rel).resolve()
-            if candidate.is_file() and candidate.is_relative_to(folder.resolve()):
+            if _usable_mesh(candidate) and candidate.is_relative_to(folder.resolve()):
                 return candidate
         return None
     if filename.startswith("file://"):
@@ -166,7 +170,17 @@ def mesh_path(filename: str, urdf_path: str | os.PathLike[str]) -> Path | None:
     path = Path(filename).expanduser()
     if not path.is_absolute():
         path = Path(urdf_path).expanduser().resolve().parent / path
-    return path.resolve() if path.is_file() else None
+    return path.resolve() if _usable_mesh(path) else None
+
+
+def _usable_mesh(path: Path) -> bool:
+    """A regular file within the mesh size limit (:func:`~paraservo_viz.inputs.check_input_path`):
+    a device, FIFO or huge file counts as missing (the arm is drawn without it)."""
+    try:
+        check_input_path(path, "mesh")
+    except ScenarioError:
+        return False
+    return True
 
 
 def filename_handler(urdf_path: str | os.PathLike[str], missing: list[str] | None = None) -> Callable[[str], str]:
@@ -189,7 +203,7 @@ def load_with_meshes(path: str | os.PathLike[str]) -> tuple[Any | None, tuple[st
     ``(None, names)`` with the visual mesh names that do not resolve (nothing is loaded then).
     Raises ScenarioError (as :func:`load_robot`) for a file that is not a URDF."""
     path = Path(path)
-    bare = _parse(path)
+    bare, data = _parse(path, with_bytes=True)
     names = [v.geometry.mesh.filename for link in bare.robot.links for v in link.visuals
              if v.geometry is not None and v.geometry.mesh is not None]  # fmt: skip
     missing = tuple(n for n in names if mesh_path(n, path) is None)
@@ -198,7 +212,15 @@ def load_with_meshes(path: str | os.PathLike[str]) -> tuple[Any | None, tuple[st
     import yourdfpy
 
     handler = filename_handler(path)
-    return yourdfpy.URDF.load(str(path), filename_handler=handler, load_meshes=True, build_scene_graph=True), ()
+    with quiet_parsers():
+        model = yourdfpy.URDF.load(
+            io.BytesIO(data),
+            filename_handler=handler,
+            load_meshes=True,
+            build_scene_graph=True,
+            mesh_dir=str(path.parent),
+        )
+    return model, ()
 
 
 def resolve_urdf(urdf: str | os.PathLike[str], where: str = "robot.urdf") -> Path:
@@ -218,7 +240,7 @@ def resolve_urdf(urdf: str | os.PathLike[str], where: str = "robot.urdf") -> Pat
     if path.is_file():
         return path
     names = ", ".join(builtin_robots()) or "none found"
-    raise ScenarioError(where, f"{text!r} is neither a built-in robot ({names}) nor a URDF file")
+    raise ScenarioError(where, f"{printable(text)}: neither a built-in robot ({names}) nor a URDF file")
 
 
 @dataclass(frozen=True)
@@ -257,6 +279,7 @@ class RobotModel:
     max_velocity: FloatArray
     path_joints: tuple[ChainJoint, ...]
     chain: KinematicChain
+    names: Names
 
     @property
     def n_joints(self) -> int:
@@ -267,18 +290,19 @@ class RobotModel:
         try:
             a = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
-            raise ScenarioError(where, f"must be a list of {self.n_joints} numbers, got {q!r}") from None
+            raise ScenarioError(where, f"must be a list of {self.n_joints} numbers, got {describe(q)}") from None
         if a.ndim != 1 or len(a) != self.n_joints:
             got = f"{len(a)} values" if a.ndim == 1 else f"shape {a.shape}"
-            raise ScenarioError(
-                where, f"has {got}, {self.name} has {self.n_joints} actuated joints ({', '.join(self.joint_names)})"
-            )
+            listed = f" ({', '.join(self.joint_names)})" if self.names.trusted else ""
+            raise ScenarioError(where, f"has {got}, {self.path.name} has {self.n_joints} actuated joints{listed}")
         for i, (x, lo, hi, name) in enumerate(zip(a.tolist(), self.lower, self.upper, self.joint_names)):
             if not math.isfinite(x):
                 raise ScenarioError(f"{where}[{i}]", f"must be a finite number, got {x}")
             if x < lo - LIMIT_TOLERANCE or x > hi + LIMIT_TOLERANCE:
                 side, limit = ("lower", lo) if x < lo else ("upper", hi)
-                raise ScenarioError(f"{where}[{i}]", f"{x:.6g} is beyond {name}'s {side} limit {limit:.6g}")
+                raise ScenarioError(
+                    f"{where}[{i}]", f"{x:.6g} is beyond {self.names.joint(name)}'s {side} limit {limit:.6g}"
+                )
         return a
 
 
@@ -289,30 +313,37 @@ def load_robot(urdf: str | os.PathLike[str], end_effector: str | None = None) ->
     model = _parse(path)
     joints = list(model.robot.joints)
     links = tuple(link.name for link in model.robot.links)
-    label = path.name
-    base = _check_tree(joints, links, label)
+    label = printable(path.name)
+    names = Names(tuple(j.name for j in joints), links, trusted=is_trusted(path))
+    base = check_graph(joints, links, names, label)
     for j in joints:
         if j.type not in JOINT_TYPES:
             kinds = ", ".join(JOINT_TYPES[:-1]) + " and " + JOINT_TYPES[-1]
             raise ScenarioError(
-                "robot.urdf", f"{label}: joint {j.name!r} is {j.type}: only {kinds} joints are supported"
+                "robot.urdf", f"{label}: {names.joint(j.name)} is not of a supported type (only {kinds} joints)"
             )
     actuated = list(model.actuated_joints)
-    names = tuple(j.name for j in actuated)
-    lower, upper, vmax = _limits(actuated, label)
+    if not actuated:
+        raise ScenarioError("robot.urdf", f"{label}: every joint is fixed: nothing can move the camera")
+    joint_names = tuple(j.name for j in actuated)
+    lower, upper, vmax = _limits(actuated, label, names)
     parent_joint = {j.child: j for j in joints}
     if end_effector is None:
-        end_effector = _farthest_leaf(links, parent_joint, base, label)
+        end_effector = _farthest_leaf(links, parent_joint, base, label, names)
     if end_effector not in links:
-        shown = ", ".join(links) if len(links) <= 20 else ", ".join(links[:20]) + ", ..."
-        raise ScenarioError("robot.end_effector", f"link {end_effector!r} is not in {label} (links: {shown})")
-    path_joints = _path(end_effector, parent_joint, names, lower, upper, vmax, label)
+        shown = (", ".join(links) if len(links) <= 20 else ", ".join(links[:20]) + ", ...") if names.trusted else ""
+        raise ScenarioError(
+            "robot.end_effector",
+            f"{describe(end_effector)} is not a link of {label}" + (f" (links: {shown})" if shown else ""),
+        )
+    path_joints = _path(end_effector, parent_joint, joint_names, lower, upper, vmax, label, names)
+    check_path(path_joints, base, end_effector, names, label)
     chain = KinematicChain.build(
         [j.origin for j in path_joints] or np.zeros((0, 4, 4)),
         [j.axis for j in path_joints] or np.zeros((0, 3)),
         tuple(j.type for j in path_joints),
         tuple(j.q_index for j in path_joints),
-        len(names),
+        len(joint_names),
     )
     return RobotModel(
         name=model.robot.name or path.stem,
@@ -320,67 +351,62 @@ def load_robot(urdf: str | os.PathLike[str], end_effector: str | None = None) ->
         base_link=base,
         end_effector=end_effector,
         links=links,
-        joint_names=names,
+        joint_names=joint_names,
         joint_types=tuple(j.type for j in actuated),
         lower=lower,
         upper=upper,
         max_velocity=vmax,
         path_joints=path_joints,
         chain=chain,
+        names=names,
     )
 
 
-def _parse(path: Path) -> Any:
-    """yourdfpy's model of the file (kinematics only), or a one-line ScenarioError."""
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise ScenarioError("robot.urdf", f"{path}: cannot be read ({exc.strerror})") from None
-    if size > MAX_URDF_BYTES:
-        raise ScenarioError("robot.urdf", f"{path}: {size} bytes, over the {MAX_URDF_BYTES >> 20} MiB limit")
-    try:
-        root = ElementTree.parse(path).getroot()  # well-formed XML first: yourdfpy would "recover" silently
-    except OSError as exc:
-        raise ScenarioError("robot.urdf", f"{path.name}: cannot be read ({exc.strerror or exc})") from None
-    except ElementTree.ParseError as exc:
-        raise ScenarioError("robot.urdf", f"{path.name}: not valid XML ({_first_line(exc)})") from None
-    if root.tag != "robot":
-        raise ScenarioError("robot.urdf", f"{path.name}: not a URDF (the root element is <{root.tag}>, not <robot>)")
+def _parse(path: Path, with_bytes: bool = False) -> Any:
+    """yourdfpy's model of the file (kinematics only), or a one-line ScenarioError: the bytes read by
+    :func:`~paraservo_viz.inputs.read_input` (a regular file of at most 16 MiB), checked by the
+    hardened parse (:func:`~.urdf_checks.parse_xml`) before yourdfpy sees them; its log kept quiet.
+    ``with_bytes``: ``(model, the file's bytes)``."""
+    label = printable(path.name)
+    data = read_input(path, "urdf", f"robot.urdf: {printable(str(path))}")
+    parse_xml(data, label)  # well-formed, no DTD, <robot>: yourdfpy would "recover" silently
     import yourdfpy  # ~0.4 s of imports (trimesh): only when a robot is loaded
 
     try:
-        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+        with quiet_parsers():
+            model = yourdfpy.URDF.load(
+                io.BytesIO(data), build_scene_graph=False, load_meshes=False, mesh_dir=str(path.parent)
+            )
     except Exception as exc:  # a malformed element (missing attribute, bad number): one line
-        raise ScenarioError("robot.urdf", f"{path.name}: not a valid URDF ({_first_line(exc)})") from None
+        raise ScenarioError("robot.urdf", f"{label}: not a valid URDF ({type(exc).__name__})") from None
+    return (model, data) if with_bytes else model
 
 
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return text[0] if text else type(exc).__name__
+@contextmanager
+def quiet_parsers() -> Iterator[None]:
+    """yourdfpy's (and trimesh's) log records dropped while it parses a file: they quote the file
+    and would reach stderr through the root logger's last-resort handler."""
+    loggers = [logging.getLogger(name) for name in ("yourdfpy", "trimesh")]
+    before = [lg.disabled for lg in loggers]
+    for lg in loggers:
+        lg.disabled = True
+    try:
+        yield
+    finally:
+        for lg, was in zip(loggers, before):
+            lg.disabled = was
 
 
-def _check_tree(joints: list[Any], links: tuple[str, ...], label: str) -> str:
-    """The links and joints form one tree: every joint names existing links, each link has at most
-    one parent joint, exactly one root. Returns the root (base) link."""
-    if not links:
-        raise ScenarioError("robot.urdf", f"{label}: has no <link>")
-    known = set(links)
-    children: set[str] = set()
-    for j in joints:
-        for role, link in (("parent", j.parent), ("child", j.child)):
-            if link not in known:
-                raise ScenarioError("robot.urdf", f"{label}: joint {j.name!r}: {role} link {link!r} is not defined")
-        if j.child in children:
-            raise ScenarioError("robot.urdf", f"{label}: link {j.child!r} has two parent joints: not a tree")
-        children.add(j.child)
-    roots = [name for name in links if name not in children]
-    if len(roots) != 1:
-        which = ", ".join(roots) if roots else "none (a cycle)"
-        raise ScenarioError("robot.urdf", f"{label}: needs exactly one root link, found {which}")
-    return roots[0]
+def is_trusted(path: Path) -> bool:
+    """True for a file of the built-in robots or of example-robot-data (names may be shown)."""
+    resolved = path.resolve()
+    return any(
+        folder is not None and resolved.is_relative_to(folder.resolve())
+        for folder in (robots_dir(), example_robot_data_dir())
+    )
 
 
-def _limits(actuated: list[Any], label: str) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _limits(actuated: list[Any], label: str, names: Names) -> tuple[FloatArray, FloatArray, FloatArray]:
     """(lower, upper, max velocity) per actuated joint, +-inf where absent; refuses NaN, infinite
     or inverted limits and negative velocities."""
     n = len(actuated)
@@ -389,7 +415,7 @@ def _limits(actuated: list[Any], label: str) -> tuple[FloatArray, FloatArray, Fl
         lim = j.limit
         if lim is None:
             continue
-        where = f"{label}: joint {j.name!r}"
+        where = f"{label}: {names.joint(j.name)}"
         for attr in ("lower", "upper", "velocity"):
             v = getattr(lim, attr)
             if v is not None and not math.isfinite(v):
@@ -409,7 +435,7 @@ def _limits(actuated: list[Any], label: str) -> tuple[FloatArray, FloatArray, Fl
     return lower, upper, vmax
 
 
-def _farthest_leaf(links: tuple[str, ...], parent_joint: dict[str, Any], base: str, label: str) -> str:
+def _farthest_leaf(links: tuple[str, ...], parent_joint: dict[str, Any], base: str, label: str, names: Names) -> str:
     """The link with the most joints between it and the base, if unique."""
 
     def depth(link: str) -> int:
@@ -423,20 +449,20 @@ def _farthest_leaf(links: tuple[str, ...], parent_joint: dict[str, Any], base: s
     best = max(depths.values())
     deepest = [name for name, d in depths.items() if d == best]
     if len(deepest) != 1:
-        raise ScenarioError(
-            "robot.end_effector", f"{label}: name the end-effector link (candidates: {', '.join(deepest)})"
-        )
+        shown = ", ".join(names.link(d) for d in deepest[:10])
+        raise ScenarioError("robot.end_effector", f"{label}: name the end-effector link (candidates: {shown})")
     return deepest[0]
 
 
 def _path(
     end_effector: str,
     parent_joint: dict[str, Any],
-    names: tuple[str, ...],
+    joint_names: tuple[str, ...],
     lower: FloatArray,
     upper: FloatArray,
     vmax: FloatArray,
     label: str,
+    names: Names,
 ) -> tuple[ChainJoint, ...]:
     """The joints from the base to ``end_effector``, base first, as :class:`ChainJoint`."""
     out = []
@@ -445,20 +471,22 @@ def _path(
         j = parent_joint[link]
         if j.mimic is not None:
             raise ScenarioError(
-                "robot.urdf", f"{label}: joint {j.name!r} on the path to {end_effector!r} mimics another: not supported"
+                "robot.urdf",
+                f"{label}: {names.joint(j.name)} on the path to the end effector mimics another: not supported",
             )
         origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
         axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
         if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(axis))):
-            raise ScenarioError("robot.urdf", f"{label}: joint {j.name!r}: origin or axis is not finite")
+            raise ScenarioError("robot.urdf", f"{label}: {names.joint(j.name)}: origin or axis is not finite")
         norm = float(np.linalg.norm(axis))
         if j.type != "fixed" and norm < 1e-9:
-            raise ScenarioError("robot.urdf", f"{label}: joint {j.name!r}: axis is zero")
+            raise ScenarioError("robot.urdf", f"{label}: {names.joint(j.name)}: axis is zero")
         if j.type == "prismatic" and abs(norm - 1.0) > 1e-6:  # q would not be metres along it
             raise ScenarioError(
-                "robot.urdf", f"{label}: joint {j.name!r}: a prismatic axis must be a unit vector, |axis| = {norm:.6g}"
+                "robot.urdf",
+                f"{label}: {names.joint(j.name)}: a prismatic axis must be a unit vector, |axis| = {norm:.6g}",
             )
-        k = names.index(j.name) if j.type != "fixed" else None
+        k = joint_names.index(j.name) if j.type != "fixed" else None
         out.append(
             ChainJoint(
                 name=j.name,

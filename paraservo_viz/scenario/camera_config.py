@@ -26,7 +26,8 @@ from typing import Any
 from ..core.camera import ParaCatadioptricCamera
 from ..core.unified import CentralCamera, UnifiedCamera
 from ..errors import ScenarioError
-from .validate import numbers, printable, read_regular_file, short
+from ..inputs import LIMITS, describe, printable, read_text
+from .validate import numbers
 
 #: The camera models of format version 2.
 CAMERA_MODELS: tuple[str, ...] = ("paracatadioptric", "unified", "hyperbolic")
@@ -37,7 +38,7 @@ MODEL_KEYS: dict[str, tuple[str, ...]] = {
     "hyperbolic": ("d", "p", "K", "image_size", "field_deg", "blind_deg", "distortion"),
 }
 #: Calibration files larger than this are refused unread.
-MAX_CALIBRATION_BYTES = 1 << 20
+MAX_CALIBRATION_BYTES = LIMITS["calibration"][0]
 
 
 def camera_from_json(raw: Any, version: int, base_dir: Path | None = None) -> CentralCamera:
@@ -45,7 +46,7 @@ def camera_from_json(raw: Any, version: int, base_dir: Path | None = None) -> Ce
     format version (1: the paracatadioptric keys only); ``base_dir`` the folder a relative
     ``calibration`` path is taken from (default: the working folder)."""
     if not isinstance(raw, dict):
-        raise ScenarioError("camera", f"must be a JSON object, got {short(raw)}")
+        raise ScenarioError("camera", f"must be a JSON object, got {describe(raw)}")
     if version == 1:
         model = "paracatadioptric"
         if "model" in raw or "calibration" in raw:
@@ -54,7 +55,7 @@ def camera_from_json(raw: Any, version: int, base_dir: Path | None = None) -> Ce
     else:
         model = raw.get("model", "unified" if "calibration" in raw else "paracatadioptric")
         if model not in CAMERA_MODELS:
-            raise ScenarioError("camera.model", f"must be one of {', '.join(CAMERA_MODELS)}, got {short(model)}")
+            raise ScenarioError("camera.model", f"must be one of {', '.join(CAMERA_MODELS)}, got {describe(model)}")
     keys = MODEL_KEYS[model]
     for k in raw:
         if k not in keys and k != "model" and not str(k).startswith("_") and k != "description":
@@ -67,7 +68,7 @@ def camera_from_json(raw: Any, version: int, base_dir: Path | None = None) -> Ce
     if not (
         isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in size)
     ):
-        raise ScenarioError("camera.image_size", f"must be [width, height] integers, got {short(size)}")
+        raise ScenarioError("camera.image_size", f"must be [width, height] integers, got {describe(size)}")
     K = None if raw.get("K") is None else numbers(raw["K"], "camera.K", (3, 3))
 
     def number(k: str, default: Any = ...) -> Any:
@@ -119,24 +120,19 @@ def read_calibration(spec: Any, base_dir: Path | None = None) -> Mapping[str, An
     reads YAML 1.1 only) and ``!!opencv-matrix`` nodes become plain mappings ``{rows, cols, dt, data}``.
     """
     if not isinstance(spec, str) or not spec:
-        raise ScenarioError("camera.calibration", f"must be a file path (a string), got {short(spec)}")
+        raise ScenarioError("camera.calibration", f"must be a file path (a string), got {describe(spec)}")
     path = Path(spec)
     if not path.is_absolute() and base_dir is not None:
         path = base_dir / path
-    data = read_regular_file(
-        path, MAX_CALIBRATION_BYTES, f"camera.calibration: {printable(str(path))}", "a calibration file"
-    )
-    try:
-        text = data.decode("utf-8").removeprefix("\ufeff")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError("camera.calibration", f"{printable(spec)}: not UTF-8 text (byte {exc.start})") from None
-    parsed = _parse_yaml(text, spec)
+    label = f"camera.calibration: {printable(str(path))}"
+    text = read_text(path, "calibration", label)
+    parsed = _parse_yaml(text, label)
     if not isinstance(parsed, Mapping):
-        raise ScenarioError("camera.calibration", f"{printable(spec)}: must hold a mapping, got {short(parsed)}")
+        raise ScenarioError(label, f"must hold a mapping (YAML or JSON keys), got {describe(parsed)}")
     return parsed
 
 
-def _parse_yaml(text: str, spec: str) -> Any:
+def _parse_yaml(text: str, label: str) -> Any:
     """YAML (a superset of JSON) text -> objects, OpenCV's dialect included (see :func:`read_calibration`)."""
     import yaml  # PyYAML: only calibration files need it
 
@@ -155,7 +151,6 @@ def _parse_yaml(text: str, spec: str) -> Any:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1} column {mark.column + 1}" if mark is not None else ""
-        what = printable(str(getattr(exc, "problem", None) or "malformed"))
-        raise ScenarioError("camera.calibration", f"{printable(spec)}: not valid YAML/JSON{at}: {what}") from None
+        raise ScenarioError(label, f"not valid YAML/JSON{at}") from None
     except RecursionError:
-        raise ScenarioError("camera.calibration", f"{printable(spec)}: nested too deeply") from None
+        raise ScenarioError(label, "nested too deeply") from None

@@ -29,8 +29,9 @@ import numpy as np
 from ..core.kernels import FloatArray
 from ..core.se3 import matrix_to_pose
 from ..errors import ScenarioError
+from ..inputs import describe, printable
 from ..robot import Arm, is_robot_name
-from .validate import numbers, printable, short
+from .validate import numbers
 
 #: Keys of the ``"robot"`` object.
 ROBOT_KEYS = ("urdf", "end_effector", "q0", "eMc", "base_pose", "limits")
@@ -69,11 +70,13 @@ class RobotConfig:
 
     def __post_init__(self) -> None:
         if not isinstance(self.urdf, str):
-            raise ScenarioError("robot.urdf", f"must be a built-in robot name or a URDF path, got {short(self.urdf)}")
+            raise ScenarioError(
+                "robot.urdf", f"must be a built-in robot name or a URDF path, got {describe(self.urdf)}"
+            )
         if self.end_effector is not None and not isinstance(self.end_effector, str):
-            raise ScenarioError("robot.end_effector", f"must be a link name, got {short(self.end_effector)}")
+            raise ScenarioError("robot.end_effector", f"must be a link name, got {describe(self.end_effector)}")
         if not isinstance(self.limits, bool):
-            raise ScenarioError("robot.limits", f"must be true or false, got {short(self.limits)}")
+            raise ScenarioError("robot.limits", f"must be true or false, got {describe(self.limits)}")
         eMc = _check_pose6(self.eMc, "robot.eMc")
         base = _check_pose6(self.base_pose, "robot.base_pose")
         arm = Arm.load(
@@ -119,7 +122,7 @@ def robot_from_json(d: Any, base_dir: Path | None = None) -> RobotConfig:
     """Validate the ``"robot"`` object of a scenario file (module docstring); relative URDF paths
     are taken from ``base_dir`` (the scenario file's folder)."""
     if not isinstance(d, dict):
-        raise ScenarioError("robot", f"must be a JSON object, got {short(d)}")
+        raise ScenarioError("robot", f"must be a JSON object, got {describe(d)}")
     for k in d:
         if k not in ROBOT_KEYS and not str(k).startswith("_") and k != "description":
             raise ScenarioError(f"robot.{printable(str(k))}", f"unknown key (expected one of: {', '.join(ROBOT_KEYS)})")
@@ -129,7 +132,7 @@ def robot_from_json(d: Any, base_dir: Path | None = None) -> RobotConfig:
         raise ScenarioError("robot.q0", "missing required key")
     q0 = d["q0"]
     if not isinstance(q0, list):
-        raise ScenarioError("robot.q0", f"must be a list of joint values [rad or m], got {short(q0)}")
+        raise ScenarioError("robot.q0", f"must be a list of joint values [rad or m], got {describe(q0)}")
     q = np.array([numbers(v, f"robot.q0[{i}]", ()) for i, v in enumerate(q0)], dtype=float)
     return RobotConfig(
         urdf=d["urdf"],

@@ -22,9 +22,10 @@ from ..core.kernels import FloatArray
 from ..core.lines import Lines, normalize_pluecker
 from ..core.unified import CentralCamera, UnifiedCamera
 from ..errors import ScenarioError
+from ..inputs import describe, printable
 from ..sensors import check_feature_set
 from .robot_config import RobotConfig
-from .validate import check_camera, check_integer, check_range, numbers, printable, short
+from .validate import check_camera, check_integer, check_range, numbers
 
 FORMAT_VERSION = 1
 #: The format versions read: 1 (the paper's camera, a free-flying camera) and 2, which adds the
@@ -133,11 +134,11 @@ class Scenario:
             check_integer(getattr(self, name), where, lo, hi)
         if self.feature_source not in FEATURE_SOURCES:
             raise ScenarioError(
-                "features", f"must be one of {', '.join(FEATURE_SOURCES)}, got {short(self.feature_source)}"
+                "features", f"must be one of {', '.join(FEATURE_SOURCES)}, got {describe(self.feature_source)}"
             )
         check_name(self.name)
         if not isinstance(self.settle, bool):
-            raise ScenarioError("stop.settle", f"must be true or false, got {short(self.settle)}")
+            raise ScenarioError("stop.settle", f"must be true or false, got {describe(self.settle)}")
         for name in ("dt", "noise_px", "stop_tolerance"):
             object.__setattr__(self, name, float(getattr(self, name)))
 

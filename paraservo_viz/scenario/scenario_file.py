@@ -24,6 +24,7 @@ from ..core.lines import Lines, lines_from_points, normalize_pluecker
 from ..core.se3 import pose_to_matrix
 from ..core.unified import CentralCamera
 from ..errors import DegenerateGeometryError, ScenarioError
+from ..inputs import describe, printable, read_input
 from ..sensors import camera_sensor
 from .camera_config import camera_from_json
 from .robot_config import RobotConfig, robot_from_json
@@ -36,7 +37,7 @@ from .scenario import (
     check_name,
     check_pose,
 )
-from .validate import check_range, numbers, parse_int, printable, read_regular_file, short
+from .validate import check_range, numbers, parse_int
 
 
 def scenario_from_dict(d: Any) -> Scenario:
@@ -57,10 +58,10 @@ def scenario_from_json(text: str | bytes, source: str = "scenario", base_dir: st
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario file: a regular file of at most :data:`MAX_FILE_BYTES` bytes.
 
-    A directory, device, FIFO or socket is refused unopened (:func:`~.validate.read_regular_file`).
+    A directory, device, FIFO or socket is refused (:func:`~paraservo_viz.inputs.read_input`).
     """
     p = Path(path)
-    data = read_regular_file(p, MAX_FILE_BYTES, printable(str(p)))
+    data = read_input(p, "scenario")
     return scenario_from_json(data, source=str(p), base_dir=p.parent)
 
 
@@ -112,7 +113,7 @@ class _Obj:
 
     def __init__(self, d: Any, where: str, keys: tuple[str, ...]) -> None:
         if not isinstance(d, dict):
-            raise ScenarioError(where or "scenario", f"must be a JSON object, got {short(d)}")
+            raise ScenarioError(where or "scenario", f"must be a JSON object, got {describe(d)}")
         self.d, self.where = d, where
         for k in d:
             if k not in keys and not str(k).startswith("_") and k != "description":
@@ -140,7 +141,7 @@ class _Obj:
         if isinstance(v, float) and v.is_integer():
             v = int(v)
         if isinstance(v, bool) or not isinstance(v, int):
-            raise ScenarioError(self.at(k), f"must be an integer, got {short(v)}")
+            raise ScenarioError(self.at(k), f"must be an integer, got {describe(v)}")
         return v
 
     def sub(self, k: str, keys: tuple[str, ...]) -> _Obj:
@@ -160,7 +161,7 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
     if version not in FORMAT_VERSIONS or isinstance(version, bool):
         raise ScenarioError(
             "version",
-            f"unsupported format version {short(version)} (this program reads versions "
+            f"unsupported format version {describe(version)} (this program reads versions "
             f"{', '.join(map(str, FORMAT_VERSIONS))})",
         )
     name = check_name(top.get("name", "custom"))
@@ -170,7 +171,7 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
 
     raw_lines = top.get("lines", required=True)
     if not isinstance(raw_lines, list):
-        raise ScenarioError("lines", f"must be an array of lines, got {short(raw_lines)}")
+        raise ScenarioError("lines", f"must be an array of lines, got {describe(raw_lines)}")
     if len(raw_lines) > MAX_LINES:
         raise ScenarioError("lines", f"at most {MAX_LINES} lines, got {len(raw_lines)}")
     lines = _lines_from_json(raw_lines)
@@ -187,7 +188,9 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
         gain = float(numbers(gain_raw, "control.gain", ()))
     mode = ctl.get("interaction", "current")
     if mode not in INTERACTION_MODES:
-        raise ScenarioError("control.interaction", f"must be one of {', '.join(INTERACTION_MODES)}, got {short(mode)}")
+        raise ScenarioError(
+            "control.interaction", f"must be one of {', '.join(INTERACTION_MODES)}, got {describe(mode)}"
+        )
     law = ControlLaw(
         gain=gain,
         interaction=mode,
@@ -253,7 +256,7 @@ def _lines_from_json(raw: list[Any]) -> Lines:
     for i, item in enumerate(raw):
         at = f"lines[{i}]"
         if not isinstance(item, dict):
-            raise ScenarioError(at, f"must be an object with n and u, or points, got {short(item)}")
+            raise ScenarioError(at, f"must be an object with n and u, or points, got {describe(item)}")
         if "points" in item:
             _Obj(item, at, ("points",))
             seg[i] = numbers(item["points"], f"{at}.points", (2, 3))

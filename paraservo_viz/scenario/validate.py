@@ -12,11 +12,7 @@ Ranges checked here (units in brackets), beyond the camera's own checks
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import stat
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,6 +20,7 @@ import numpy as np
 from ..core.kernels import FloatArray
 from ..core.unified import CentralCamera
 from ..errors import ScenarioError
+from ..inputs import describe
 
 #: Integers with more digits than this do not fit in a float (max ~1.8e308).
 MAX_INT_DIGITS = 308
@@ -45,17 +42,6 @@ def parse_int(text: str) -> int | HugeInt:
     return HugeInt(text) if len(text.lstrip("-")) > MAX_INT_DIGITS else int(text)
 
 
-def printable(text: str) -> str:
-    """``text`` with every non-printable character (newline, ESC and other control characters,
-    bidirectional overrides, undecodable bytes) written as a Python escape (``\\n``, ``\\x1b``,
-    ``\\u202e``): safe to print on one terminal line."""
-    if text.isprintable():
-        return text
-    return "".join(
-        c if c.isprintable() else c.encode("unicode_escape", "backslashreplace").decode("ascii") for c in text
-    )
-
-
 def numbers(v: Any, where: str, shape: tuple[int, ...]) -> FloatArray:
     """``v`` as a float array of ``shape`` (() for one number), refusing anything else, NaN,
     infinities and integers too large for a float, with the key path ``where``."""
@@ -63,12 +49,12 @@ def numbers(v: Any, where: str, shape: tuple[int, ...]) -> FloatArray:
     def bad() -> ScenarioError:
         dims = "x".join(str(s) for s in shape)
         return ScenarioError(
-            where, f"must be {'a number' if not shape else 'an array of ' + dims + ' numbers'}, got {short(v)}"
+            where, f"must be {'a number' if not shape else 'an array of ' + dims + ' numbers'}, got {describe(v)}"
         )
 
     def is_num(x: Any) -> bool:
         if isinstance(x, HugeInt) or (isinstance(x, int) and not isinstance(x, bool) and abs(x) >= 2**1023):
-            raise ScenarioError(where, f"{short(x)} is too large: numbers must be within the float range")
+            raise ScenarioError(where, f"{describe(x)} is too large: numbers must be within the float range")
         return isinstance(x, (int, float)) and not isinstance(x, bool)
 
     def walk(x: Any, dims: tuple[int, ...]) -> bool:
@@ -86,21 +72,12 @@ def numbers(v: Any, where: str, shape: tuple[int, ...]) -> FloatArray:
     return a
 
 
-def short(v: Any) -> str:
-    """A short printable rendering of a JSON value for a message (at most 40 characters)."""
-    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**40:
-        return f"a {len(str(abs(v)))}-digit integer"
-    try:
-        s = json.dumps(v, allow_nan=False)
-    except (TypeError, ValueError):
-        s = printable(repr(v))
-    return s if len(s) <= 40 else s[:37] + "..."
-
-
 def check_range(v: Any, where: str, lo: float, hi: float, open_low: bool = False, unit: str = "") -> None:
     """``v`` a finite number in ``[lo, hi]`` (``(lo, hi]`` if ``open_low``), else a ScenarioError."""
     if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
-        raise ScenarioError(where, f"must be a finite number, got {short(v) if not isinstance(v, np.floating) else v}")
+        raise ScenarioError(
+            where, f"must be a finite number, got {describe(v) if not isinstance(v, np.floating) else v}"
+        )
     if (v <= lo if open_low else v < lo) or v > hi:
         u = f" {unit}" if unit else ""
         raise ScenarioError(where, f"must be in {'(' if open_low else '['}{lo:g}, {hi:g}]{u}, got {v:g}")
@@ -109,7 +86,7 @@ def check_range(v: Any, where: str, lo: float, hi: float, open_low: bool = False
 def check_integer(v: Any, where: str, lo: int, hi: int) -> int:
     """``v`` an integer (not a bool) in ``lo..hi``, else a ScenarioError."""
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-        raise ScenarioError(where, f"must be an integer in {lo}..{hi}, got {short(v)}")
+        raise ScenarioError(where, f"must be an integer in {lo}..{hi}, got {describe(v)}")
     return int(v)
 
 
@@ -119,41 +96,3 @@ def check_camera(camera: CentralCamera) -> None:
     for where, c, size in (("camera.K[0][2]", camera.K[0, 2], w), ("camera.K[1][2]", camera.K[1, 2], h)):
         if not -size <= c <= 2 * size:
             raise ScenarioError(where, f"principal point {c:g} px is over one image size ({size} px) outside the image")
-
-
-#: What a path that is not a regular file is, for the message (``stat.S_IS*`` tests).
-_FILE_KINDS = (
-    (stat.S_ISDIR, "a directory"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-    (stat.S_ISFIFO, "a FIFO (named pipe)"),
-    (stat.S_ISSOCK, "a socket"),
-)
-
-
-def read_regular_file(path: str | Path, max_bytes: int, name: str, what: str = "a scenario file") -> bytes:
-    """The bytes of a regular file of at most ``max_bytes``, else ScenarioError(``name``, reason)
-    (``what`` the file should be, for the message).
-
-    ``os.stat`` first: a directory, device (``/dev/zero``, ``/dev/urandom``), FIFO or socket is
-    refused without being opened (a FIFO would block, a device never ends); then at most
-    ``max_bytes + 1`` bytes are read (a file that grows after the stat is still bounded).
-    """
-
-    def regular(mode: int) -> None:
-        if not stat.S_ISREG(mode):
-            kind = next((what for test, what in _FILE_KINDS if test(mode)), "not a regular file")
-            raise ScenarioError(name, f"is {kind}, not {what}")
-
-    try:
-        regular(os.stat(path).st_mode)
-        # non-blocking open and fstat: a path swapped for a FIFO after the stat cannot block either
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with open(fd, "rb") as f:
-            regular(os.fstat(fd).st_mode)
-            data = f.read(max_bytes + 1)
-    except OSError as exc:
-        raise ScenarioError(name, f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > max_bytes:
-        raise ScenarioError(name, f"file is over the {max_bytes} byte limit")
-    return data

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from ..core.unified import CentralCamera, UnifiedCamera
 from ..errors import ScenarioError
+from ..inputs import describe
 from .base import LineSensor
 from .omni import OmniLineSensor
 from .perspective import PerspectiveCamera, PerspectiveLineSensor
@@ -21,9 +22,9 @@ def check_feature_set(feature_set: object, camera: CentralCamera) -> str:
     and the choices) unless one of :data:`~.unified.FEATURE_SETS`, and ``normal_ratio`` for the
     paper's paracatadioptric camera (its features are eq. 17's)."""
     if not isinstance(feature_set, str) or feature_set not in FEATURE_SETS:
-        got = repr(feature_set)
-        got = got if len(got) <= 40 else got[:37] + "..."
-        raise ScenarioError("camera.feature_set", f"must be one of {', '.join(FEATURE_SETS)}, got {got}")
+        raise ScenarioError(
+            "camera.feature_set", f"must be one of {', '.join(FEATURE_SETS)}, got {describe(feature_set)}"
+        )
     if feature_set != "normal_ratio" and not isinstance(camera, UnifiedCamera):
         raise ScenarioError(
             "camera.feature_set",
@@ -49,4 +50,4 @@ def camera_sensor(
         return OmniLineSensor(camera)
     if name == "perspective":
         return PerspectiveLineSensor(PerspectiveCamera(fov_deg=fov_deg, image_size=camera.image_size))
-    raise ScenarioError("camera", f"must be one of {', '.join(CAMERAS)}, got {name!r}")
+    raise ScenarioError("camera", f"must be one of {', '.join(CAMERAS)}, got {describe(name)}")

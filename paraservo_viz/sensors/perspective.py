@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..core.kernels import FloatArray
 from ..core.lines import closest_point
 from ..errors import DegenerateGeometryError, ScenarioError
+from ..inputs import describe
 from .base import RHO_THETA_FEATURES, FeatureUnits, Measurement
 from .noise import fit_line_normals
 
@@ -46,11 +47,11 @@ class PerspectiveCamera:
 
     def __post_init__(self) -> None:
         if not (isinstance(self.fov_deg, (int, float)) and 1.0 <= self.fov_deg <= 170.0):
-            raise ScenarioError("perspective.fov_deg", f"must be in [1, 170] degrees, got {self.fov_deg!r}")
+            raise ScenarioError("perspective.fov_deg", f"must be in [1, 170] degrees, got {describe(self.fov_deg)}")
         w, h = (int(v) for v in self.image_size)
         if not (16 <= w <= 8192 and 16 <= h <= 8192):
             raise ScenarioError(
-                "perspective.image_size", f"must be [width, height] in 16..8192, got {self.image_size!r}"
+                "perspective.image_size", f"must be [width, height] in 16..8192, got {describe(self.image_size)}"
             )
         f = (w / 2.0) / math.tan(math.radians(self.fov_deg) / 2.0)
         K = np.array([[f, 0.0, (w - 1) / 2.0], [0.0, f, (h - 1) / 2.0], [0.0, 0.0, 1.0]])

@@ -29,6 +29,7 @@ from ..core.unified_features import (
     unified_line_interaction,
 )
 from ..errors import ScenarioError
+from ..inputs import describe
 from .base import NORMAL_RATIO_FEATURES, SPHERE_FEATURES, FeatureUnits, Measurement
 from .noise import measure_features
 from .omni import check_lines, usable_lines
@@ -51,7 +52,7 @@ class UnifiedLineSensor:
             raise ScenarioError("camera", f"the unified sensor needs a UnifiedCamera, got {type(self.camera).__name__}")
         if not isinstance(self.feature_set, str) or self.feature_set not in FEATURE_SETS:
             raise ScenarioError(
-                "sensor.features", f"must be one of {', '.join(FEATURE_SETS)}, got {self.feature_set!r}"
+                "sensor.features", f"must be one of {', '.join(FEATURE_SETS)}, got {describe(self.feature_set)}"
             )
 
     @property

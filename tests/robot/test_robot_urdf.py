@@ -64,25 +64,25 @@ def test_a_urdf_with_package_meshes_loads_for_kinematics_only(tmp_path):
 
 BAD = [
     # (what, text or None for the builtin name, end_effector, expected words)
-    ("no such robot", "no_such_robot", None, "robot.urdf: 'no_such_robot' is neither a built-in robot (panda, "),
-    ("not xml", "<robot><link", None, "robot.urdf: robot.urdf: not valid XML ("),
-    ("not a robot", "<html/>", None, "robot.urdf: robot.urdf: not a URDF (the root element is <html>, not <robot>)"),
+    ("no such robot", "no_such_robot", None, "robot.urdf: no_such_robot: neither a built-in robot (panda, "),
+    ("not xml", "<robot><link", None, "robot.urdf: robot.urdf: not valid XML (line 1)"),
+    ("not a robot", "<html/>", None, "robot.urdf: robot.urdf: not a URDF (the root element is not <robot>)"),
     ("two roots", '<robot name="x"><link name="a"/><link name="b"/></robot>', None, "needs exactly one root link"),
     (
         "unknown link",
         '<robot name="x"><link name="a"/><joint name="j" type="fixed"><parent link="a"/><child link="zz"/>'
         "</joint></robot>",
         None,
-        "joint 'j': child link 'zz' is not defined",
+        "<joint> 1: its child link is not defined",
     ),
-    ("floating", "floating", "tip", "joint 'j' is floating: only revolute, continuous, prismatic and fixed"),
-    ("unknown type", ("spherical", "0 0 1", "-1", "1", "1"), "tip", "joint 'j' is spherical: only revolute"),
-    ("nan limit", ("revolute", "0 0 1", "nan", "1", "1"), "tip", "joint 'j': limit lower = nan must be finite"),
-    ("inverted", ("revolute", "0 0 1", "1", "-1", "1"), "tip", "joint 'j': lower limit 1.0 is above upper limit -1.0"),
+    ("floating", "floating", "tip", "<joint> 1 is not of a supported type (only revolute, continuous"),
+    ("unknown type", ("spherical", "0 0 1", "-1", "1", "1"), "tip", "<joint> 1 is not of a supported type"),
+    ("nan limit", ("revolute", "0 0 1", "nan", "1", "1"), "tip", "<joint> 1: limit lower = nan must be finite"),
+    ("inverted", ("revolute", "0 0 1", "1", "-1", "1"), "tip", "<joint> 1: lower limit 1.0 is above upper limit -1.0"),
     ("negative velocity", ("revolute", "0 0 1", "-1", "1", "-2"), "tip", "velocity limit -2.0 is negative"),
-    ("zero axis", ("revolute", "0 0 0", "-1", "1", "1"), "tip", "joint 'j': axis is zero"),
+    ("zero axis", ("revolute", "0 0 0", "-1", "1", "1"), "tip", "<joint> 1: axis is zero"),
     ("prismatic axis", ("prismatic", "0 0 2", "-1", "1", "1"), "tip", "a prismatic axis must be a unit vector"),
-    ("missing link", ("revolute", "0 0 1", "-1", "1", "1"), "tool", "robot.end_effector: link 'tool' is not in"),
+    ("missing link", ("revolute", "0 0 1", "-1", "1", "1"), "tool", "a string of 4 characters is not a link of"),
 ]
 
 
@@ -104,19 +104,19 @@ def test_bad_urdf_gives_one_line(tmp_path, what, text, ee, words):
 
 
 def test_missing_file_is_named(tmp_path):
-    with pytest.raises(ScenarioError, match=r"^robot.urdf: '.*missing.urdf' is neither a built-in robot"):
+    with pytest.raises(ScenarioError, match=r"^robot.urdf: .*missing.urdf: neither a built-in robot"):
         load_robot(str(tmp_path / "missing.urdf"))
 
 
 @pytest.mark.parametrize(
     "q0, words",
     [
-        ([0.0] * 5, "robot.q0: has 5 values, ur5e has 6 actuated joints (shoulder_pan_joint, "),
-        ([[0.0] * 6], "robot.q0: has shape (1, 6), ur5e has 6 actuated joints"),
+        ([0.0] * 5, "robot.q0: has 5 values, ur5e.urdf has 6 actuated joints (shoulder_pan_joint, "),
+        ([[0.0] * 6], "robot.q0: has shape (1, 6), ur5e.urdf has 6 actuated joints"),
         ([0, 0, 3.5, 0, 0, 0], "robot.q0[2]: 3.5 is beyond elbow_joint's upper limit 3.14159"),
         ([0, 0, -3.5, 0, 0, 0], "robot.q0[2]: -3.5 is beyond elbow_joint's lower limit -3.14159"),
         ([0, float("nan"), 0, 0, 0, 0], "robot.q0[1]: must be a finite number, got nan"),
-        (["a", 0, 0, 0, 0, 0], "robot.q0: must be a list of 6 numbers, got ['a'"),
+        (["a", 0, 0, 0, 0, 0], "robot.q0: must be a list of 6 numbers, got an array of 6 items"),
     ],
 )
 def test_bad_q0_gives_one_line(q0, words):

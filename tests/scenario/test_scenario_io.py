@@ -75,7 +75,7 @@ def test_bad_files(text, words):
 def test_oversize_and_missing_file(tmp_path):
     big = tmp_path / "big.json"
     big.write_bytes(b" " * (2 << 20))
-    with pytest.raises(ScenarioError, match="byte limit"):
+    with pytest.raises(ScenarioError, match="over the 1 MiB limit of a scenario file"):
         load_scenario(big)
     with pytest.raises(ScenarioError, match="cannot read"):
         load_scenario(tmp_path / "nope.json")
@@ -162,12 +162,15 @@ def test_non_regular_files_through_the_cli(what, tmp_path):
 
 
 def test_a_file_growing_past_the_limit_is_read_only_up_to_it(tmp_path, monkeypatch):
-    """The size comes from what is read (at most the limit + 1 byte), not from st_size."""
-    import paraservo_viz.scenario.scenario_file as sf
+    """A file over the limit by its size is refused unread; one that grows after the size check
+    is read to at most the limit + 1 byte (the size comes from what is read)."""
+    import os as os_module
+
+    import paraservo_viz.inputs as inputs
 
     f = tmp_path / "s.json"
     f.write_text(ASSET.read_text())
-    monkeypatch.setattr(sf, "MAX_FILE_BYTES", 100)
+    monkeypatch.setitem(inputs.LIMITS, "scenario", (100, "a scenario file"))
     reads = []
     real_open = open
 
@@ -179,7 +182,17 @@ def test_a_file_growing_past_the_limit_is_read_only_up_to_it(tmp_path, monkeypat
 
     monkeypatch.setattr("builtins.open", spy_open)
     with pytest.raises(ScenarioError, match="over the 100 byte limit"):
-        sf.load_scenario(f)
+        load_scenario(f)
+    assert reads == []
+    real_stat = os_module.stat
+
+    class Small:  # the size seen before the file grew
+        def __init__(self, st):
+            self.st_mode, self.st_size = st.st_mode, 10
+
+    monkeypatch.setattr(inputs.os, "stat", lambda p, *a, **k: Small(real_stat(p, *a, **k)))
+    with pytest.raises(ScenarioError, match="over the 100 byte limit"):
+        load_scenario(f)
     assert reads == [101]
 
 

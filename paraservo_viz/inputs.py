@@ -1,0 +1,200 @@
+"""Reading input files safely, and describing what was read without quoting it.
+
+* :func:`read_input` ``(path, kind, label=None) -> bytes``: the one reader of every file the
+  project opens (scenarios, calibrations, URDFs, exports given to ``plot``, side-cars, sweep
+  manifests and chunks, uploads). Only regular files: a directory, device (``/dev/zero``), FIFO
+  or socket is refused, a symbolic link is followed and its target checked (the message says it
+  was a link); the open is non-blocking (a FIFO swapped in after the check cannot block) and the
+  opened descriptor is checked again with ``fstat``; at most the kind's limit
+  (:data:`LIMITS`) plus one byte is read, so memory stays bounded whatever the file.
+* :func:`read_npz` ``(data, label, max_bytes)``: the arrays of an NPZ held in memory, read with
+  :mod:`zipfile` (every member's size checked before and during decompression) and
+  ``allow_pickle=False``: a zip bomb, a pickled array, a truncated or empty file are one-line errors.
+* :func:`describe`: a value for an error message: numbers as they are, a string as "a string
+  of N characters", containers by their size, so that no message quotes what a file or a user
+  wrote (a server file named by a scenario must not leak through an error).
+* :func:`printable`: control characters of a file name or key escaped (one terminal line).
+
+Every refusal is :class:`~paraservo_viz.errors.ScenarioError` (``where`` = the label, e.g.
+``camera.calibration: cam.yaml``), a :class:`~paraservo_viz.errors.ParaservoError`: one line,
+exit 2 on the command line. Any layer may import this module (it imports only :mod:`.errors` and numpy).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import stat
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ScenarioError
+
+_MIB = 1 << 20
+#: Size limit [bytes] and what the file should be, per kind of input file.
+LIMITS: dict[str, tuple[int, str]] = {
+    "scenario": (_MIB, "a scenario file"),
+    "calibration": (_MIB, "a calibration file"),
+    "urdf": (16 * _MIB, "a URDF file"),
+    "mesh": (256 * _MIB, "a mesh file"),
+    "export": (512 * _MIB, "a trajectory export"),
+    "sidecar": (16 * _MIB, "a metadata side-car"),
+    "manifest": (16 * _MIB, "a sweep manifest"),
+    "chunk": (256 * _MIB, "a sweep chunk"),
+}
+
+#: What a path that is not a regular file is, for the message (``stat.S_IS*`` tests).
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def printable(text: str) -> str:
+    """``text`` with every non-printable character (newline, ESC and other control characters,
+    bidirectional overrides, undecodable bytes) written as a Python escape (``\\n``, ``\\x1b``,
+    ``\\u202e``): safe to print on one terminal line."""
+    if text.isprintable():
+        return text
+    return "".join(
+        c if c.isprintable() else c.encode("unicode_escape", "backslashreplace").decode("ascii") for c in text
+    )
+
+
+def describe(v: Any) -> str:
+    """``v`` for a message without quoting text: a number as itself (an integer of over 40 digits
+    by its digit count), true/false/null, a string as "a string of N characters", a short array of
+    numbers as JSON, any other array or object by its size, anything else by its type."""
+    if v is None or isinstance(v, bool):
+        return json.dumps(v)
+    if isinstance(v, (int, np.integer)):
+        digits = len(str(abs(int(v))))
+        return f"a {digits}-digit integer" if digits > 40 else str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v)) if math.isfinite(v) else str(float(v))
+    if isinstance(v, str):
+        return f"a string of {len(v)} character{'s' if len(v) != 1 else ''}"
+    if isinstance(v, (list, tuple, np.ndarray)):
+        items = np.asarray(v, dtype=object).tolist() if isinstance(v, np.ndarray) else list(v)
+        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items):
+            s = "[" + ", ".join(describe(x) for x in items) + "]"
+            if len(s) <= 60:
+                return s
+        return f"an array of {len(items)} item{'s' if len(items) != 1 else ''}"
+    if isinstance(v, dict):
+        return f"an object of {len(v)} key{'s' if len(v) != 1 else ''}"
+    kind = type(v).__name__
+    return repr(v) if kind == "HugeInt" else f"a value of type {kind}"
+
+
+def _kind_of(mode: int) -> str:
+    return next((what for test, what in _FILE_KINDS if test(mode)), "not a regular file")
+
+
+def read_input(path: str | os.PathLike[str], kind: str, label: str | None = None) -> bytes:
+    """The bytes of the regular file ``path`` of at most ``LIMITS[kind]`` bytes, else
+    ScenarioError(``label``, reason); ``label`` names the file in the message (default: the path,
+    escaped). ``kind``: a key of :data:`LIMITS` (``scenario``, ``calibration``, ``urdf``, ``mesh``,
+    ``export``, ``sidecar``, ``manifest``, ``chunk``). Never blocks, never reads past the limit."""
+    max_bytes, what = LIMITS[kind]
+    name = printable(os.fspath(path)) if label is None else label
+
+    def regular(mode: int, link: bool) -> None:
+        if not stat.S_ISREG(mode):
+            via = "a symbolic link to " if link else ""
+            raise ScenarioError(name, f"is {via}{_kind_of(mode)}, not {what}")
+
+    try:
+        link = stat.S_ISLNK(os.lstat(path).st_mode)
+        st = os.stat(path)  # follows links: the target is what is checked
+        regular(st.st_mode, link)
+        if st.st_size > max_bytes:
+            raise ScenarioError(name, f"{st.st_size} bytes, over the {_size(max_bytes)} limit of {what}")
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+        with open(fd, "rb") as f:
+            regular(os.fstat(fd).st_mode, link)
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise ScenarioError(name, f"cannot read: {exc.strerror or type(exc).__name__}") from None
+    if len(data) > max_bytes:
+        raise ScenarioError(name, f"over the {_size(max_bytes)} limit of {what}")
+    return data
+
+
+def _size(n: int) -> str:
+    return f"{n >> 20} MiB" if n >= _MIB and n % _MIB == 0 else f"{n} byte"
+
+
+def read_text(path: str | os.PathLike[str], kind: str, label: str | None = None) -> str:
+    """:func:`read_input` decoded as UTF-8 (a leading byte order mark dropped), else ScenarioError."""
+    data = read_input(path, kind, label)
+    try:
+        return data.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as exc:
+        name = printable(os.fspath(path)) if label is None else label
+        raise ScenarioError(name, f"not UTF-8 text (byte {exc.start})") from None
+
+
+def read_json(path: str | os.PathLike[str], kind: str, label: str | None = None) -> Any:
+    """:func:`read_text` parsed as JSON (the error gives the line and column, never the text)."""
+    text = read_text(path, kind, label)
+    name = printable(os.fspath(path)) if label is None else label
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(name, f"malformed JSON at line {exc.lineno} column {exc.colno}") from None
+    except RecursionError:
+        raise ScenarioError(name, "JSON nested too deeply") from None
+
+
+def read_npz(data: bytes, label: str, max_bytes: int = LIMITS["export"][0]) -> dict[str, np.ndarray]:
+    """The arrays of an NPZ file's bytes, at most ``max_bytes`` once decompressed in all, no
+    pickled object (``allow_pickle=False``); else ScenarioError(``label``, reason)."""
+    arrays: dict[str, np.ndarray] = {}
+    total = 0
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            for info in zf.infolist():
+                total += info.file_size
+                if total > max_bytes:
+                    raise ScenarioError(label, f"its arrays are over the {_size(max_bytes)} limit")
+                with zf.open(info) as member:
+                    raw = member.read(max_bytes - total + info.file_size + 1)
+                if len(raw) != info.file_size:
+                    raise ScenarioError(label, "a member's size does not match the zip directory")
+                key = info.filename.removesuffix(".npy")
+                arrays[key] = np.lib.format.read_array(io.BytesIO(raw), allow_pickle=False)
+    except ScenarioError:
+        raise
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, ValueError, KeyError) as exc:
+        raise ScenarioError(label, f"not a readable NPZ file ({type(exc).__name__})") from None
+    except Exception as exc:  # zlib.error, NotImplementedError (compression): one line too
+        raise ScenarioError(label, f"not a readable NPZ file ({type(exc).__name__})") from None
+    if not arrays:
+        raise ScenarioError(label, "not a readable NPZ file (no arrays)")
+    return arrays
+
+
+def check_input_path(path: str | os.PathLike[str], kind: str, label: str | None = None) -> Path:
+    """``path`` as a Path if it is a regular file within ``LIMITS[kind]`` (the checks of
+    :func:`read_input`, nothing read): for a file handed to a library that opens it itself."""
+    max_bytes, what = LIMITS[kind]
+    name = printable(os.fspath(path)) if label is None else label
+    try:
+        link = stat.S_ISLNK(os.lstat(path).st_mode)
+        st = os.stat(path)
+    except OSError as exc:
+        raise ScenarioError(name, f"cannot read: {exc.strerror or type(exc).__name__}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ScenarioError(name, f"is {'a symbolic link to ' if link else ''}{_kind_of(st.st_mode)}, not {what}")
+    if st.st_size > max_bytes:
+        raise ScenarioError(name, f"{st.st_size} bytes, over the {_size(max_bytes)} limit of {what}")
+    return Path(path)

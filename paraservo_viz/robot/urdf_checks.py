@@ -1,0 +1,118 @@
+"""Checks of a URDF file before any kinematics: a hardened XML parse and the joint graph.
+
+* :func:`parse_xml`: the bytes parsed by lxml with no entity expansion, no DTD loaded, no network
+  (``resolve_entities=False, load_dtd=False, no_network=True``); a document with a DOCTYPE (which a
+  URDF never needs: entities, external DTDs, the "billion laughs") is refused, as is one whose
+  root is not ``<robot>``. The parser's messages are not shown (they quote the file).
+* :func:`check_graph`: the links and joints form one tree: every joint names defined links, no link
+  has two parent joints, exactly one root, every link reached from the root (so no cycle).
+* :func:`check_path`: the chain base -> end effector has at least one actuated joint, and the end
+  effector is not the base.
+
+Names that come from the file are shown only for the built-in robots (:class:`Names`); a user's
+file is described by element numbers (``<joint> 3``: the third ``<joint>`` of the file), so that no
+message quotes the content of a file given by path (a server file must not leak through an error).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import ScenarioError
+
+#: Key path of every URDF error.
+WHERE = "robot.urdf"
+
+
+@dataclass(frozen=True)
+class Names:
+    """How messages name a URDF's joints and links: by name for ``trusted`` files (the built-in
+    robots), else by their number in the file (``<joint> 3``, ``<link> 1``, counted from 1)."""
+
+    joints: tuple[str, ...]
+    links: tuple[str, ...]
+    trusted: bool = False
+
+    def joint(self, name: str) -> str:
+        if self.trusted:
+            return name
+        return f"<joint> {self.joints.index(name) + 1}" if name in self.joints else "a <joint>"
+
+    def link(self, name: str) -> str:
+        if self.trusted:
+            return name
+        return f"<link> {self.links.index(name) + 1}" if name in self.links else "an undefined <link>"
+
+
+def parse_xml(data: bytes, label: str) -> Any:
+    """The root element of a URDF's bytes (lxml), hardened (module docstring), or ScenarioError."""
+    from lxml import etree
+
+    parser = etree.XMLParser(
+        resolve_entities=False, load_dtd=False, no_network=True, dtd_validation=False, huge_tree=False
+    )
+    try:
+        tree = etree.ElementTree(etree.fromstring(data, parser=parser))
+    except etree.XMLSyntaxError as exc:
+        line = getattr(exc, "lineno", None)
+        raise ScenarioError(WHERE, f"{label}: not valid XML{f' (line {line})' if line else ''}") from None
+    except ValueError:  # e.g. an encoding declaration lxml refuses
+        raise ScenarioError(WHERE, f"{label}: not valid XML") from None
+    if tree.docinfo.doctype or tree.docinfo.internalDTD is not None:
+        raise ScenarioError(WHERE, f"{label}: has a DOCTYPE (DTD or entities): not allowed in a URDF")
+    root = tree.getroot()
+    if root.tag != "robot":
+        raise ScenarioError(WHERE, f"{label}: not a URDF (the root element is not <robot>)")
+    return root
+
+
+def check_graph(joints: Sequence[Any], links: Sequence[str], names: Names, label: str) -> str:
+    """One tree (module docstring); returns the root (base) link."""
+    if not links:
+        raise ScenarioError(WHERE, f"{label}: has no <link>")
+    known = set(links)
+    children: dict[str, list[str]] = {}
+    parent_of: dict[str, Any] = {}
+    for j in joints:
+        for role, link in (("parent", j.parent), ("child", j.child)):
+            if link not in known:
+                raise ScenarioError(WHERE, f"{label}: {names.joint(j.name)}: its {role} link is not defined")
+        if j.child in parent_of:
+            raise ScenarioError(WHERE, f"{label}: {names.link(j.child)} has two parent joints: not a tree")
+        parent_of[j.child] = j
+        children.setdefault(j.parent, []).append(j.child)
+    roots = [name for name in links if name not in parent_of]
+    if len(roots) != 1:
+        which = ", ".join(names.link(r) for r in roots[:5]) if roots else "none (a cycle)"
+        raise ScenarioError(WHERE, f"{label}: needs exactly one root link, found {which}")
+    seen = {roots[0]}
+    queue = deque(roots)
+    while queue:
+        for child in children.get(queue.popleft(), ()):
+            if child not in seen:
+                seen.add(child)
+                queue.append(child)
+    if len(seen) != len(known):
+        lost = next(name for name in links if name not in seen)
+        raise ScenarioError(
+            WHERE,
+            f"{label}: {len(known) - len(seen)} link(s) not reached from the root, {names.link(lost)} first: "
+            "the joints form a cycle",
+        )
+    return roots[0]
+
+
+def check_path(path_joints: Sequence[Any], base: str, end_effector: str, names: Names, label: str) -> None:
+    """At least one actuated joint between ``base`` and ``end_effector`` (``path_joints``, yourdfpy joints)."""
+    if end_effector == base:
+        raise ScenarioError(
+            "robot.end_effector", f"{label}: the end effector is the base link: nothing moves the camera"
+        )
+    if all(j.type == "fixed" for j in path_joints):
+        raise ScenarioError(
+            "robot.end_effector",
+            f"{label}: every joint between the base and the end effector is fixed: nothing moves the camera",
+        )
