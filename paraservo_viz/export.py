@@ -25,12 +25,14 @@ import csv
 import io
 import json
 import math
+import os
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
-from .errors import ParaservoError
+from .errors import ParaservoError, ScenarioError
+from .inputs import describe, printable, read_input, read_json, read_npz
 from .outputs import check_destination, json_safe, json_text, text_writer, write_files
 from .scenario import Scenario
 from .sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
@@ -256,20 +258,66 @@ def write_trajectory(
 
 def read_table(path: str | Path) -> dict[str, np.ndarray]:
     """Read any of the three exports back as ``{column: (K,) array}`` in :func:`csv_columns` names."""
+    return read_export(path)[1]
+
+
+def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """``(metadata, table)`` of an export (a CSV's metadata from its side-car): every file read by
+    :func:`~paraservo_viz.inputs.read_input` (regular files only, bounded; an NPZ through
+    :func:`~paraservo_viz.inputs.read_npz`, no pickle); ``data`` the file's bytes if already read.
+    Anything else than an export of this program is a one-line ScenarioError naming the file."""
     fmt = format_from_path(path)
-    if fmt == "csv":
-        with open(path, newline="") as f:
-            rows = list(csv.reader(f))
-        header, body = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))
-        return {h: body[:, i] for i, h in enumerate(header)}
-    if fmt == "json":
-        d = json.loads(Path(path).read_text())
-        arrays = {k: np.array(v, dtype=float) for k, v in d["arrays"].items()}
-        columns = d["columns"]
-    else:
-        with np.load(path) as z:
-            arrays = {k: z[k].astype(float) for k in Trajectory.ALL_ARRAYS if k in z.files}
-            columns = json.loads(str(z["metadata"]))["columns"]
-    K = len(arrays["t"])
-    table = np.column_stack([arrays[k].reshape(K, -1) for k in Trajectory.ALL_ARRAYS if k in arrays])
-    return {h: table[:, i] for i, h in enumerate(columns)}
+    label = printable(str(path))
+    data = read_input(path, "export") if data is None else data
+    try:
+        if fmt == "csv":
+            side = sidecar_path(path)
+            if not os.path.lexists(side):
+                raise ScenarioError(printable(str(side)), "no such file (a CSV needs its .csv.meta.json side-car)")
+            meta = _object(read_json(side, "sidecar"), printable(str(side)))
+            header, _, body = _text(data, label).partition("\n")
+            columns = next(csv.reader([header]))
+            rows = np.loadtxt(io.StringIO(body), delimiter=",", dtype=float, ndmin=2)
+            if rows.size == 0:
+                rows = rows.reshape(0, len(columns))
+            if rows.shape[1] != len(columns):
+                raise ValueError("row length")
+            return meta, {h: rows[:, i] for i, h in enumerate(columns)}
+        if fmt == "json":
+            try:
+                d = _object(json.loads(_text(data, label)), label)
+            except json.JSONDecodeError as exc:
+                raise ScenarioError(label, f"malformed JSON at line {exc.lineno} column {exc.colno}") from None
+            arrays = {k: np.array(v, dtype=float) for k, v in _object(d["arrays"], label).items()}
+            meta = d
+        else:
+            try:
+                z = read_npz(data, label)
+            except ScenarioError as exc:
+                raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({exc.why})") from None
+            arrays = {k: z[k].astype(float) for k in Trajectory.ALL_ARRAYS if k in z}
+            meta = _object(json.loads(str(z["metadata"])), label)
+        columns = meta["columns"]
+        K = len(arrays["t"])
+        table = np.column_stack([arrays[k].reshape(K, -1) for k in Trajectory.ALL_ARRAYS if k in arrays])
+        if not isinstance(columns, list) or len(columns) != table.shape[1]:
+            raise ValueError("columns")
+        return meta, {str(h): table[:, i] for i, h in enumerate(columns)}
+    except ScenarioError:
+        raise
+    except (ValueError, KeyError, IndexError, TypeError, RecursionError) as exc:
+        why = "no such array or key" if isinstance(exc, KeyError) else type(exc).__name__
+        raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({why})") from None
+
+
+def _text(data: bytes, label: str) -> str:
+    try:
+        return data.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(label, f"not UTF-8 text (byte {exc.start})") from None
+
+
+def _object(v: Any, label: str) -> dict[str, Any]:
+    if not isinstance(v, dict):
+        raise ScenarioError(label, f"must hold a JSON object, got {describe(v)}")
+    return v

@@ -42,7 +42,7 @@ LIMITS: dict[str, tuple[int, str]] = {
     "calibration": (_MIB, "a calibration file"),
     "urdf": (16 * _MIB, "a URDF file"),
     "mesh": (256 * _MIB, "a mesh file"),
-    "export": (512 * _MIB, "a trajectory export"),
+    "export": (256 * _MIB, "a trajectory export"),
     "sidecar": (16 * _MIB, "a metadata side-car"),
     "manifest": (16 * _MIB, "a sweep manifest"),
     "chunk": (256 * _MIB, "a sweep chunk"),
@@ -174,12 +174,10 @@ def read_npz(data: bytes, label: str, max_bytes: int = LIMITS["export"][0]) -> d
                 arrays[key] = np.lib.format.read_array(io.BytesIO(raw), allow_pickle=False)
     except ScenarioError:
         raise
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, ValueError, KeyError) as exc:
-        raise ScenarioError(label, f"not a readable NPZ file ({type(exc).__name__})") from None
-    except Exception as exc:  # zlib.error, NotImplementedError (compression): one line too
+    except Exception as exc:  # BadZipFile, EOFError, zlib.error, ValueError (a pickled array), ...: one line
         raise ScenarioError(label, f"not a readable NPZ file ({type(exc).__name__})") from None
     if not arrays:
-        raise ScenarioError(label, "not a readable NPZ file (no arrays)")
+        raise ScenarioError(label, "not a readable NPZ file (empty)")
     return arrays
 
 

@@ -8,14 +8,13 @@ RUN is a scenario (``paper`` or a scenario file: simulated first, with the optio
 from __future__ import annotations
 
 import argparse
-import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..errors import ParaservoError
+from ..inputs import printable, read_input
 from ..outputs import check_destination
 from .common import (
     STATUS,
@@ -45,47 +44,40 @@ def register(sub: Any) -> None:
     p.set_defaults(func=cmd_plot)
 
 
-def _is_trajectory(path: Path) -> bool:
-    """An exported trajectory (by its extension, or a JSON whose ``format`` says so)."""
+def _trajectory_bytes(path: Path) -> bytes | None:
+    """The bytes of ``path`` if it is an exported trajectory (by its extension, or a JSON whose
+    ``format`` says so), read once by the bounded reader; None for a scenario file."""
     suffix = path.suffix.lower()
-    if suffix in (".csv", ".npz"):
-        return True
-    if suffix != ".json":
-        return False
-    try:
-        with open(path, "rb") as f:
-            head = f.read(4096)
-    except OSError as exc:
-        raise ParaservoError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    return TRAJECTORY_FORMAT.encode() in head
+    if suffix not in (".csv", ".npz", ".json"):
+        return None
+    data = read_input(path, "export")
+    if suffix == ".json" and TRAJECTORY_FORMAT.encode() not in data[:4096]:
+        return None
+    return data
 
 
-def _read_trajectory(path: Path):
+def _read_trajectory(path: Path, data: bytes):
     """(RunData, RunInfo) of an exported trajectory; one-line errors for a file that is not one."""
-    from ..export import features_of, read_table, sidecar_path
+    from ..export import features_of, read_export
     from ..imaging.figures import RunData, RunInfo
     from ..scenario.scenario_file import scenario_from_dict
 
-    try:
-        if path.suffix.lower() == ".csv":
-            meta = json.loads(sidecar_path(path).read_text())
-        elif path.suffix.lower() == ".json":
-            meta = json.loads(path.read_text())
-        else:
-            with np.load(path) as z:
-                meta = json.loads(str(z["metadata"]))
-        table = read_table(path)
-    except FileNotFoundError as exc:
-        raise ParaservoError(f"{exc.filename}: no such file (a CSV needs its .csv.meta.json side-car)") from None
-    except (OSError, ValueError, KeyError, IndexError) as exc:
-        raise ParaservoError(f"{path}: not a readable paraservo-viz trajectory ({type(exc).__name__})") from None
+    meta, table = read_export(path, data)
     if not isinstance(meta, dict) or meta.get("format") != TRAJECTORY_FORMAT or "desired_pose" not in meta:
-        raise ParaservoError(f"{path}: not a paraservo-viz trajectory (no format / desired_pose in its metadata)")
-    run = RunData.from_columns(table, meta["desired_pose"], features_of(meta))
-    info = RunInfo(name=path.name, stop_reason=str(meta.get("stop_reason", "")))
+        raise ParaservoError(
+            f"{printable(str(path))}: not a paraservo-viz trajectory (no format / desired_pose in its metadata)"
+        )
+    try:
+        run = RunData.from_columns(table, meta["desired_pose"], features_of(meta))
+    except (ValueError, TypeError, KeyError, IndexError) as exc:
+        if isinstance(exc, ParaservoError):
+            raise
+        why = type(exc).__name__
+        raise ParaservoError(f"{printable(str(path))}: not a readable paraservo-viz trajectory ({why})") from None
+    info = RunInfo(name=printable(path.name), stop_reason=printable(str(meta.get("stop_reason", ""))))
     if isinstance(meta.get("scenario"), dict):
-        try:
-            info = RunInfo.from_scenario(scenario_from_dict(meta["scenario"]), info.stop_reason)
+        try:  # a file's content names no other file: the scenario is read with paths refused
+            info = RunInfo.from_scenario(scenario_from_dict(meta["scenario"], upload=True), info.stop_reason)
         except ParaservoError:
             pass  # a scenario this version cannot read: the file name stands in the title
     return run, info
@@ -101,12 +93,13 @@ def cmd_plot(args: argparse.Namespace) -> int:
     check_dpi(args.dpi)
     out = check_destination(args.out, "--out", FIGURE_FORMATS)
     path = Path(args.run)
-    if args.run != "paper" and path.exists() and _is_trajectory(path):
+    data = _trajectory_bytes(path) if args.run != "paper" and os.path.lexists(path) else None
+    if data is not None:
         names = ("noise", "seed", "mode", "gain", "dt", "features", "feature_set", "steps")
         typed = [f"--{n.replace('_', '-')}" for n in names if getattr(args, n)]
         if typed:
             raise ParaservoError(f"{typed[0]}: only for a scenario RUN (a trajectory is plotted as recorded)")
-        run, info = _read_trajectory(path)
+        run, info = _read_trajectory(path, data)
     else:
         args.scenario = args.run
         sc = scenario_from_args(args)

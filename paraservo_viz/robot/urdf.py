@@ -237,7 +237,7 @@ def resolve_urdf(urdf: str | os.PathLike[str], where: str = "robot.urdf") -> Pat
         if builtin.is_file():
             return builtin
     path = Path(text).expanduser()
-    if path.is_file():
+    if os.path.lexists(path):  # a device, FIFO or folder is refused by the reader, naming what it is
         return path
     names = ", ".join(builtin_robots()) or "none found"
     raise ScenarioError(where, f"{printable(text)}: neither a built-in robot ({names}) nor a URDF file")

@@ -37,14 +37,17 @@ MODEL_KEYS: dict[str, tuple[str, ...]] = {
     "unified": ("xi", "K", "image_size", "field_deg", "blind_deg", "distortion", "calibration"),
     "hyperbolic": ("d", "p", "K", "image_size", "field_deg", "blind_deg", "distortion"),
 }
+#: Why a scenario that does not come from a file of this machine (a browser upload) names no file.
+UPLOAD_NO_FILES = "an uploaded scenario may name no file on the server (only built-in assets or inline values)"
 #: Calibration files larger than this are refused unread.
 MAX_CALIBRATION_BYTES = LIMITS["calibration"][0]
 
 
-def camera_from_json(raw: Any, version: int, base_dir: Path | None = None) -> CentralCamera:
+def camera_from_json(raw: Any, version: int, base_dir: Path | None = None, upload: bool = False) -> CentralCamera:
     """The camera of a scenario's ``"camera"`` value (module docstring); ``version`` the file's
     format version (1: the paracatadioptric keys only); ``base_dir`` the folder a relative
-    ``calibration`` path is taken from (default: the working folder)."""
+    ``calibration`` path is taken from (default: the working folder); ``upload``: no file may be
+    named (a ``calibration`` is refused, :data:`UPLOAD_NO_FILES`)."""
     if not isinstance(raw, dict):
         raise ScenarioError("camera", f"must be a JSON object, got {describe(raw)}")
     if version == 1:
@@ -95,6 +98,10 @@ def camera_from_json(raw: Any, version: int, base_dir: Path | None = None) -> Ce
         for k in ("xi", "K", "distortion"):
             if k in raw:
                 raise ScenarioError(f"camera.{k}", "not allowed beside camera.calibration (the file gives it)")
+        if upload:
+            raise ScenarioError(
+                "camera.calibration", f"{UPLOAD_NO_FILES}: give the camera's values inline (xi, K, ...)"
+            )
         data = read_calibration(raw["calibration"], base_dir)
         if "image_size" in raw:
             kw["image_size"] = tuple(size)

@@ -30,7 +30,8 @@ from ..core.kernels import FloatArray
 from ..core.se3 import matrix_to_pose
 from ..errors import ScenarioError
 from ..inputs import describe, printable
-from ..robot import Arm, is_robot_name
+from ..robot import Arm, builtin_robots, is_robot_name
+from .camera_config import UPLOAD_NO_FILES
 from .validate import numbers
 
 #: Keys of the ``"robot"`` object.
@@ -118,9 +119,10 @@ class RobotConfig:
         }
 
 
-def robot_from_json(d: Any, base_dir: Path | None = None) -> RobotConfig:
+def robot_from_json(d: Any, base_dir: Path | None = None, upload: bool = False) -> RobotConfig:
     """Validate the ``"robot"`` object of a scenario file (module docstring); relative URDF paths
-    are taken from ``base_dir`` (the scenario file's folder)."""
+    are taken from ``base_dir`` (the scenario file's folder); ``upload``: only a robot name (a
+    built-in or ``example-robot-data:NAME``), no URDF path."""
     if not isinstance(d, dict):
         raise ScenarioError("robot", f"must be a JSON object, got {describe(d)}")
     for k in d:
@@ -130,6 +132,9 @@ def robot_from_json(d: Any, base_dir: Path | None = None) -> RobotConfig:
         raise ScenarioError("robot.urdf", "missing required key")
     if "q0" not in d:
         raise ScenarioError("robot.q0", "missing required key")
+    if upload and not (isinstance(d["urdf"], str) and is_robot_name(d["urdf"])):
+        names = ", ".join(builtin_robots())
+        raise ScenarioError("robot.urdf", f"{UPLOAD_NO_FILES}: name a built-in robot ({names}) or use 'upload URDF'")
     q0 = d["q0"]
     if not isinstance(q0, list):
         raise ScenarioError("robot.q0", f"must be a list of joint values [rad or m], got {describe(q0)}")

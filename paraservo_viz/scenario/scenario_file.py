@@ -40,16 +40,22 @@ from .scenario import (
 from .validate import check_range, numbers, parse_int
 
 
-def scenario_from_dict(d: Any) -> Scenario:
-    """Validate and build a scenario from a version-1 JSON object (see README)."""
-    return _from_dict(d)
+def scenario_from_dict(d: Any, upload: bool = False) -> Scenario:
+    """Validate and build a scenario from a JSON object (see README); ``upload``: as
+    :func:`scenario_from_json`."""
+    return _from_dict(d, upload=upload)
 
 
-def scenario_from_json(text: str | bytes, source: str = "scenario", base_dir: str | Path | None = None) -> Scenario:
+def scenario_from_json(
+    text: str | bytes, source: str = "scenario", base_dir: str | Path | None = None, upload: bool = False
+) -> Scenario:
     """Parse scenario JSON text; ``source`` prefixes error messages (e.g. the file name, escaped);
-    ``base_dir``: the folder relative paths (``robot.urdf``) are taken from (default: the working one)."""
+    ``base_dir``: the folder relative paths (``robot.urdf``, ``camera.calibration``) are taken from
+    (default: the working one). ``upload``: the text did not come from a file of this machine (a
+    browser upload, a file's content): it may name no file (:data:`UPLOAD_NO_FILES`), only built-in
+    robots and inline camera values."""
     try:
-        return _from_dict(parse_json(text), None if base_dir is None else Path(base_dir))
+        return _from_dict(parse_json(text), None if base_dir is None else Path(base_dir), upload)
     except ScenarioError as exc:
         src = printable(str(source))
         raise ScenarioError(f"{src}: {printable(exc.where)}" if exc.where else src, printable(exc.why)) from None
@@ -148,7 +154,7 @@ class _Obj:
         return _Obj(self.get(k, {}), self.at(k), keys)
 
 
-def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
+def _from_dict(d: Any, base_dir: Path | None = None, upload: bool = False) -> Scenario:
     top = _Obj(
         d,
         "",
@@ -165,9 +171,9 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
             f"{', '.join(map(str, FORMAT_VERSIONS))})",
         )
     name = check_name(top.get("name", "custom"))
-    robot = _robot_key(top, version, base_dir)
+    robot = _robot_key(top, version, base_dir, upload)
 
-    camera, feature_set = _camera_key(top.get("camera", {}), version, base_dir)
+    camera, feature_set = _camera_key(top.get("camera", {}), version, base_dir, upload)
 
     raw_lines = top.get("lines", required=True)
     if not isinstance(raw_lines, list):
@@ -224,19 +230,19 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
     return sc
 
 
-def _camera_key(raw: Any, version: Any, base_dir: Path | None) -> tuple[CentralCamera, str]:
+def _camera_key(raw: Any, version: Any, base_dir: Path | None, upload: bool) -> tuple[CentralCamera, str]:
     """The ``camera`` key: the camera (:func:`~.camera_config.camera_from_json`) and its
     ``feature_set`` (format version 2; default ``normal_ratio``; checked by the Scenario:
     :func:`~paraservo_viz.sensors.check_feature_set`)."""
     if not isinstance(raw, dict) or "feature_set" not in raw:
-        return camera_from_json(raw, version, base_dir), "normal_ratio"
+        return camera_from_json(raw, version, base_dir, upload), "normal_ratio"
     if version == 1:
         raise ScenarioError("camera.feature_set", 'needs format version 2 ("version": 2)')
-    camera = camera_from_json({k: v for k, v in raw.items() if k != "feature_set"}, version, base_dir)
+    camera = camera_from_json({k: v for k, v in raw.items() if k != "feature_set"}, version, base_dir, upload)
     return camera, raw["feature_set"]
 
 
-def _robot_key(top: _Obj, version: Any, base_dir: Path | None) -> RobotConfig | None:
+def _robot_key(top: _Obj, version: Any, base_dir: Path | None, upload: bool) -> RobotConfig | None:
     """The ``robot`` key (format version 2), or None; ``initial_pose`` is refused beside it."""
     if "robot" not in top.d:
         return None
@@ -244,7 +250,7 @@ def _robot_key(top: _Obj, version: Any, base_dir: Path | None) -> RobotConfig | 
         raise ScenarioError("version", f'a scenario with a "robot" key is format version {ROBOT_FORMAT_VERSION}')
     if "initial_pose" in top.d:
         raise ScenarioError("initial_pose", 'not allowed with "robot": the initial camera pose follows from robot.q0')
-    return robot_from_json(top.d["robot"], base_dir)
+    return robot_from_json(top.d["robot"], base_dir, upload)
 
 
 def _lines_from_json(raw: list[Any]) -> Lines:
