@@ -179,9 +179,11 @@ def normalize_pluecker(n: ArrayLike, u: ArrayLike, where: str = "lines") -> tupl
 
     ``u`` is rescaled to unit length with ``n`` scaled alike (so ``n = P x u`` keeps its point P);
     then the component of ``n`` along ``u`` is removed. Deviations up to
-    :data:`PLUECKER_TOLERANCE` (relative) are corrected; larger ones, non-finite values, a zero u,
-    a line through the focus or one over :data:`MAX_DISTANCE` away raise :class:`ScenarioError`
-    naming ``where[i]`` (the first offending line).
+    :data:`PLUECKER_TOLERANCE` (relative) are corrected; larger ones, non-finite values, a zero u
+    or a line over :data:`MAX_DISTANCE` away raise :class:`ScenarioError`
+    naming ``where[i]`` (the first offending line). ``n = 0`` (a line through the origin of its
+    frame) is kept: in the world frame that is a valid line; a line through the mirror focus is a
+    camera-frame property, refused by the sensor's check at the poses used.
 
     Vectorised: the lines that are exact (the common case) are screened as arrays; only those that
     need a correction or fail (with a margin, so the screen never misses one) go through the per-line
@@ -218,16 +220,18 @@ def _normalize_one(n: FloatArray, u: FloatArray, i: int, at: str) -> str | None:
         u[i] /= nu
         n[i] /= nu
     nn = float(np.linalg.norm(n[i]))
-    if nn < MIN_DISTANCE:
-        raise ScenarioError(f"{at}.n", "is zero: the line passes through the mirror focus and has no conic image")
     if nn > MAX_DISTANCE:
         raise ScenarioError(f"{at}.n", f"|n| = {nn:.3g} m: the line is over {MAX_DISTANCE:g} m from the origin")
+    # n = 0 is a line through the world origin: a valid line (whether it passes through the mirror
+    # focus depends on the pose: the camera-frame n is checked where the poses are known). Below
+    # MIN_DISTANCE the Pluecker constraint is relative to MIN_DISTANCE, not to |n|.
+    scale = max(nn, MIN_DISTANCE)
     dot = float(u[i] @ n[i])
-    if abs(dot) > PLUECKER_TOLERANCE * nn:
+    if abs(dot) > PLUECKER_TOLERANCE * scale:
         raise ScenarioError(at, f"u.n = {dot:.3g} is not 0: n must be normal to u (Pluecker constraint)")
-    if abs(dot) > 1e-12 * nn:
+    if abs(dot) > 1e-12 * scale:
         n[i] -= dot * u[i]
-    if abs(nu - 1.0) > 1e-12 or abs(dot) > 1e-12 * nn:
+    if abs(nu - 1.0) > 1e-12 or abs(dot) > 1e-12 * scale:
         return f"{at}: re-orthogonalised (|u| was {nu:.7f}, u.n was {dot:.2e}; n moved by {abs(dot):.2e} m)"
     return None
 

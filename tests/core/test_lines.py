@@ -27,9 +27,7 @@ def _reference_normalize(n, u, where="lines"):
         if abs(nu - 1.0) > 1e-12:
             u[i] /= nu
             n[i] /= nu
-        nn = float(np.linalg.norm(n[i]))
-        if nn < 1e-6:
-            raise ScenarioError(f"{at}.n", "is zero: the line passes through the mirror focus and has no conic image")
+        nn = max(float(np.linalg.norm(n[i])), 1e-6)  # n = 0 (through the world origin) is a valid line
         dot = float(u[i] @ n[i])
         if abs(dot) > PLUECKER_TOLERANCE * nn:
             raise ScenarioError(at, f"u.n = {dot:.3g} is not 0: n must be normal to u (Pluecker constraint)")
@@ -67,7 +65,7 @@ def test_vectorised_normalisation_gives_the_per_line_bits_and_notes():
         (5, lambda n, u: (n, u * 0.0)),
         (6, lambda n, u: (n, u * 2.0)),
         (7, lambda n, u: (n * np.nan, u)),
-        (8, lambda n, u: (n * 0.0, u)),
+        (8, lambda n, u: (n * 0.0 + 1e-7 * u, u)),  # |n| ~ 0: u.n against 1e-6 m
         (9, lambda n, u: (n + 0.5 * np.linalg.norm(n) * u, u)),
     ],
 )
@@ -81,6 +79,13 @@ def test_vectorised_normalisation_names_the_first_offending_line(row, change):
     with pytest.raises(ScenarioError) as want:
         _reference_normalize(n, u)
     assert str(got.value) == str(want.value) and got.value.where.startswith(f"lines[{row}]")
+
+
+def test_a_line_through_the_world_origin_is_kept():
+    """n = 0 in the world frame is a line through the world origin, not through the mirror focus
+    (that depends on the pose: the sensor checks the camera-frame n at the scenario's poses)."""
+    n, u, notes = normalize_pluecker([[0, 0, 0], [0, 0, -1]], [[0, 1, 0], [0, 1, 0]])
+    assert n[0].tolist() == [0, 0, 0] and u[0].tolist() == [0, 1, 0] and not notes
 
 
 def test_lines_far_away_are_refused():
