@@ -57,6 +57,8 @@ def parse_xml(data: bytes, label: str) -> Any:
     try:
         tree = etree.ElementTree(etree.fromstring(data, parser=parser))
     except etree.XMLSyntaxError as exc:
+        if b"<!DOCTYPE" in data:  # e.g. an entity in an attribute, unexpanded: say why
+            raise ScenarioError(WHERE, f"{label}: has a DOCTYPE (DTD or entities): not allowed in a URDF") from None
         line = getattr(exc, "lineno", None)
         raise ScenarioError(WHERE, f"{label}: not valid XML{f' (line {line})' if line else ''}") from None
     except ValueError:  # e.g. an encoding declaration lxml refuses
