@@ -54,14 +54,14 @@ UPLOADED = "uploaded URDF"
 _warned_meshes: set[str] = set()  # URDF files whose unresolved meshes were logged
 
 
-def visual_urdf(path: Path) -> Any | None:
+def visual_urdf(path: Path, server_files: bool = True) -> Any | None:
     """The yourdfpy URDF of ``path`` with its visual meshes loaded by
     :func:`~paraservo_viz.robot.load_with_meshes` (``package://`` via ``$ROS_PACKAGE_PATH``,
     example-robot-data, the URDF's parent folders), for ViserUrdf; None (logged once per file) when a
     mesh does not resolve or the file cannot be read. The last two files loaded are kept."""
     try:
         st = path.stat()
-        return _visual_urdf(str(path.resolve()), st.st_mtime_ns, st.st_size)
+        return _visual_urdf(str(path.resolve()), st.st_mtime_ns, st.st_size, server_files)
     except Exception as exc:  # a URDF yourdfpy or trimesh cannot read: the caller draws it as before
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         _warn_once(str(path), f"{path.name}: meshes not loaded ({first}): drawn as before")
@@ -69,8 +69,8 @@ def visual_urdf(path: Path) -> Any | None:
 
 
 @functools.lru_cache(maxsize=2)
-def _visual_urdf(path: str, mtime_ns: int, size: int) -> Any | None:
-    model, missing = load_with_meshes(path)
+def _visual_urdf(path: str, mtime_ns: int, size: int, server_files: bool = True) -> Any | None:
+    model, missing = load_with_meshes(path, server_files)
     if missing:
         more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
         _warn_once(path, f"{Path(path).name}: mesh {missing[0]!r}{more} not found: drawn as before")
@@ -163,8 +163,10 @@ class RobotPanel:
             show_axes=False,
         )
         path = robot.arm.robot.path
-        meshed = visual_urdf(path)
-        self._urdf = ViserUrdf(self.server, path if meshed is None else meshed, root_node_name="/robot")
+        own = not path.is_relative_to(self._upload_dir)  # an upload's meshes: no server file (issue 19)
+        meshed = visual_urdf(path, server_files=own)
+        target = path if meshed is None else meshed
+        self._urdf = ViserUrdf(self.server, target, root_node_name="/robot", load_meshes=own or meshed is not None)
         self._urdf.update_cfg(robot.q0)
 
     def _build_sliders(self, robot: RobotConfig | None) -> None:

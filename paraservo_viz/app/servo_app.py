@@ -406,7 +406,7 @@ class ServoApp:
 
     def _uploaded(self, event: Any) -> None:
         f = event.target.value
-        self._load(scenario_from_json(f.content, source=f.name))
+        self._load(scenario_from_json(f.content, source=f.name, upload=True))  # no server file named
         self._notify(
             event.client, "Scenario loaded", f"{f.name}: {len(self.session.scenario.lines)} lines", color="green"
         )

@@ -148,22 +148,26 @@ def package_roots(urdf_path: str | os.PathLike[str] | None = None) -> list[Path]
     return out
 
 
-def mesh_path(filename: str, urdf_path: str | os.PathLike[str]) -> Path | None:
+def mesh_path(filename: str, urdf_path: str | os.PathLike[str], server_files: bool = True) -> Path | None:
     """The file a URDF ``<mesh filename=...>`` names, or None if it does not exist.
 
     ``package://PKG/rel`` is ``R/PKG/rel`` (or ``R/rel`` when R is named PKG) for the first root R of
     :func:`package_roots` where that file exists (``rel`` may not leave the package folder);
     ``file://ABS`` and absolute paths are taken as they are; other names are relative to the URDF's
-    folder."""
+    folder. ``server_files=False`` (a URDF uploaded from a browser): only ``package://`` names, found in
+    ``$ROS_PACKAGE_PATH`` and example-robot-data (never beside the URDF, no absolute or relative path).
+    A device, FIFO or file over the mesh limit counts as missing."""
     if filename.startswith("package://"):
         pkg, _, rel = filename[len("package://") :].partition("/")
         if not pkg or not rel:
             return None
-        for root in package_roots(urdf_path):
+        for root in package_roots(urdf_path if server_files else None):
             folder = root if root.name == pkg else root / pkg
             candidate = (folder / rel).resolve()
             if _usable_mesh(candidate) and candidate.is_relative_to(folder.resolve()):
                 return candidate
+        return None
+    if not server_files:
         return None
     if filename.startswith("file://"):
         filename = filename[len("file://") :]
@@ -198,15 +202,16 @@ def filename_handler(urdf_path: str | os.PathLike[str], missing: list[str] | Non
     return handler
 
 
-def load_with_meshes(path: str | os.PathLike[str]) -> tuple[Any | None, tuple[str, ...]]:
+def load_with_meshes(path: str | os.PathLike[str], server_files: bool = True) -> tuple[Any | None, tuple[str, ...]]:
     """``(yourdfpy URDF with its visual meshes loaded through mesh_path, ())`` for a viewer, or
-    ``(None, names)`` with the visual mesh names that do not resolve (nothing is loaded then).
-    Raises ScenarioError (as :func:`load_robot`) for a file that is not a URDF."""
+    ``(None, names)`` with the visual mesh names that do not resolve (nothing is loaded then;
+    ``server_files`` as :func:`mesh_path`). Raises ScenarioError (as :func:`load_robot`) for a file
+    that is not a URDF."""
     path = Path(path)
     bare, data = _parse(path, with_bytes=True)
     names = [v.geometry.mesh.filename for link in bare.robot.links for v in link.visuals
              if v.geometry is not None and v.geometry.mesh is not None]  # fmt: skip
-    missing = tuple(n for n in names if mesh_path(n, path) is None)
+    missing = tuple(n for n in names if mesh_path(n, path, server_files) is None)
     if missing:
         return None, missing
     import yourdfpy
