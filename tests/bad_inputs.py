@@ -56,7 +56,13 @@ BAD = [
     ((("lines", 0, "u"), [0, 0, 0]), "lines[0].u", "zero vector"),
     ((("lines", 0, "u"), [0, 2, 0]), "lines[0].u", "unit vector"),
     ((("lines", 0, "u"), [0, NAN, 0]), "lines[0].u", "NaN"),
-    ((("lines", 0, "n"), [0, 0, 0]), "lines[0].n", "focus"),
+    # n = 0: a line through the world origin (valid in itself); seen from the initial pose its
+    # interpretation plane holds the mirror axis (the camera-frame check; issue 19)
+    (
+        (("lines", 0, "n"), [0, 0, 0]),
+        "initial_pose or lines[0]",
+        "line 1: interpretation plane contains the mirror axis",
+    ),
     ((("lines", 0, "n"), [0, 0.5, -1]), "lines[0]", "u.n"),
     ((("lines", 0, "n"), [0, 0]), "lines[0].n", "3 numbers"),
     ((("lines", 0), {"points": [[1, 2, 3], [1, 2, 3]]}), "lines[0].points", "equal"),

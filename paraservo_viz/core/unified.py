@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParaservoError, ScenarioError
 from ..inputs import describe
-from .camera import ParaCatadioptricCamera, check_K, default_K
+from .camera import P_RANGE, ParaCatadioptricCamera, check_K, default_K
 from .features import conic_to_pixel
 from .kernels import FloatArray, norm3
 from .unified_features import unified_line_conic
@@ -107,6 +107,44 @@ def distortion_jacobian(m: ArrayLike, k: tuple[float, float, float, float]) -> F
     j01 = dr * x * y + 2.0 * p1 * x + 2.0 * p2 * y
     j11 = radial + dr * y * y + 6.0 * p1 * y + 2.0 * p2 * x
     return np.stack([np.stack([j00, j01], -1), np.stack([j01, j11], -1)], -2)
+
+
+#: Foci distance d [m] of a hyperbolic mirror (:meth:`UnifiedCamera.hyperbolic`); its p is in
+#: :data:`~.camera.P_RANGE`, as the paracatadioptric camera's.
+D_RANGE = (1e-4, 10.0)
+#: Radii and directions at which :func:`check_distortion` samples the field.
+FOLD_SAMPLES = (256, 32)
+
+
+def check_distortion(k: tuple[float, float, float, float], xi: float, field_deg: float) -> None:
+    """Refuse (ScenarioError on ``camera.distortion``) coefficients that are no lens's within the
+    field, on the disc of normalised radius ``r_f = sin t / (cos t + xi)`` (t = field_deg), sampled
+    on :data:`FOLD_SAMPLES` radii x directions: the image must not fold (``det(d m_d / d m) > 0``,
+    finite: beyond a fold there is no image and no lift, :func:`undistort`) and no point may move by
+    more than its own radius (``|m_d - m| <= |m|``). Such coefficients (``[1e6, 1e6, 1, 1]``,
+    ``1e300``) would load a camera whose field falls outside its image: no line would be seen."""
+    if not any(v != 0.0 for v in k):
+        return
+    t = math.radians(field_deg)
+    r_f = math.sin(t) / (math.cos(t) + xi) if math.cos(t) + xi > 0 else math.inf
+    r_f = min(r_f, 1e6)  # a field near the model's limit: the polynomial must hold far out
+    nr, na = FOLD_SAMPLES
+    r = np.linspace(0.0, r_f, nr)[:, None]
+    a = np.linspace(0.0, 2.0 * math.pi, na, endpoint=False)[None, :]
+    m = np.stack([r * np.cos(a), r * np.sin(a)], axis=-1)
+    with np.errstate(all="ignore"):
+        J = distortion_jacobian(m, k)
+        det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
+        folds = ~(np.isfinite(det) & (det > 0))
+        moved = ~(np.linalg.norm(distort(m, k) - m, axis=-1) <= r)
+    for bad, why in ((folds, "folds the image"), (moved, "moves image points by more than their radius")):
+        if np.any(bad):
+            at = float(r[np.flatnonzero(np.any(bad, axis=1))[0], 0])
+            raise ScenarioError(
+                "camera.distortion",
+                f"{why} at normalised radius {at:.3g}, inside the field ({field_deg:.6g} deg, radius "
+                f"{r_f:.3g}): the lines would have no image there (not a real lens's coefficients)",
+            )
 
 
 def undistort(m_d: ArrayLike, k: tuple[float, float, float, float]) -> FloatArray:
@@ -184,6 +222,7 @@ class UnifiedCamera:
             )
         if not 0.0 <= blind < fov:
             raise ScenarioError("camera.blind_deg", f"must be in [0, field_deg = {fov:.6g}) deg, got {blind:g}")
+        check_distortion(dist, xi, fov)
         K = default_K(1.0, size) if self.K is None else np.array(self.K, dtype=float)
         check_K(K, 1.0, "the unit circle |m| = 1 (K[i][i])")
         K.setflags(write=False)
@@ -216,10 +255,16 @@ class UnifiedCamera:
         ``xi = d / sqrt(d^2 + 4 p^2)`` (also ``xi = 2 e / (1 + e^2)``, e the eccentricity)."""
         d = _real(d, "camera.d")
         p = _real(p, "camera.p")
-        if d <= 0:
-            raise ScenarioError("camera.d", f"the foci distance must be > 0 m, got {d:g}")
-        if p <= 0:
-            raise ScenarioError("camera.p", f"the mirror parameter (latus rectum / 4) must be > 0 m, got {p:g}")
+        if not D_RANGE[0] <= d <= D_RANGE[1]:
+            raise ScenarioError(
+                "camera.d", f"the foci distance must be in [{D_RANGE[0]:g}, {D_RANGE[1]:g}] m, got {d:g}"
+            )
+        if not P_RANGE[0] <= p <= P_RANGE[1]:
+            raise ScenarioError(
+                "camera.p",
+                f"the mirror parameter (latus rectum / 4) must be in [{P_RANGE[0]:g}, {P_RANGE[1]:g}] m "
+                f"(as the paracatadioptric camera's p), got {p:g}",
+            )
         camera = cls(d / math.hypot(d, 2.0 * p), mirror=(d, p), **kw)
         if camera.field_deg >= camera.mirror_limit_deg:  # type: ignore[operator]
             raise ScenarioError(
@@ -418,14 +463,26 @@ def unified_like(camera: CentralCamera, xi: float) -> UnifiedCamera:
 
 
 def _matrix(v: Any, where: str) -> FloatArray:
+    """A number, list or nested list of numbers (or an opencv-matrix ``{rows, cols, dt, data}``) as
+    a float array; a string (YAML ``'300'``), a bool or anything else is refused: numbers only."""
     if isinstance(v, Mapping) and "data" in v:  # an opencv-matrix: {rows, cols, dt, data}
-        try:
-            return np.array(v["data"], dtype=float).reshape(int(v["rows"]), int(v["cols"]))
-        except (KeyError, TypeError, ValueError):
-            raise ScenarioError(where, "is an opencv-matrix whose rows x cols do not match its data") from None
+        data = _matrix(v["data"], where)
+        rows, cols = v.get("rows"), v.get("cols")
+        if not all(isinstance(x, int) and not isinstance(x, bool) for x in (rows, cols)) or rows * cols != data.size:
+            raise ScenarioError(where, "is an opencv-matrix whose rows x cols do not match its data")
+        return data.reshape(rows, cols)
+
+    def numeric(x: Any, depth: int) -> bool:
+        if isinstance(x, list):
+            return depth < 3 and all(numeric(e, depth + 1) for e in x)
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    if not numeric(v, 0):
+        raise ScenarioError(where, f"must be a matrix of numbers, got {describe(v)}")
     try:
-        return np.array(v, dtype=float)
-    except (TypeError, ValueError):
+        with np.errstate(over="ignore"):
+            return np.array(v, dtype=float)
+    except (TypeError, ValueError, OverflowError):  # ragged rows, an integer beyond the float range
         raise ScenarioError(where, f"must be a matrix of numbers, got {describe(v)}") from None
 
 

@@ -124,7 +124,7 @@ def test_distortion_is_opencv_omnidir(rng):
         xd1 = xu[1] * (1 + k1 * r2 + k2 * r4) + p1 * (r2 + 2 * xu[1] * xu[1]) + 2 * p2 * xu[0] * xu[1]
         assert uv[i] == pytest.approx([K[0, 0] * xd0 + K[0, 1] * xd1 + K[0, 2], K[1, 1] * xd1 + K[1, 2]], rel=1e-12)
     # where the polynomial folds (det J <= 0) there is no image and no lift
-    folding = UnifiedCamera(1.0, distortion=(-0.5, 0.0, 0.0, 0.0))  # r (1 - 0.5 r^2) folds at r = 0.816
+    folding = UnifiedCamera(1.0, field_deg=70, distortion=(-0.5, 0.0, 0.0, 0.0))  # r (1 - 0.5 r^2) folds at 0.816
     assert np.all(np.isnan(folding.metric_to_pixel(np.array([[0.9, 0.0]]))))
     assert np.all(np.isnan(undistort(np.array([[0.6, 0.0]]), (-0.5, 0.0, 0.0, 0.0))))  # beyond the fold's 0.544
 

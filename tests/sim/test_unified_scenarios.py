@@ -136,7 +136,7 @@ def test_calibration_files_give_the_same_camera(paper, tmp_path, name, text):
         ({"model": "unified", "xi": 0.8, "distortion": [1, 2]}, 2, "camera.distortion", "array of 4 numbers"),
         ({"model": "unified", "xi": 0.8, "K": [[0, 0, 1], [0, 3, 1], [0, 0, 1]]}, 2, "camera.K[0][0]", "> 0"),
         ({"model": "hyperbolic", "d": 0.1}, 2, "camera.p", "missing required key"),
-        ({"model": "hyperbolic", "d": -0.1, "p": 0.02}, 2, "camera.d", "must be > 0"),
+        ({"model": "hyperbolic", "d": -0.1, "p": 0.02}, 2, "camera.d", "must be in [0.0001, 10] m, got -0.1"),
         ({"model": "hyperbolic", "d": 0.1, "p": 0.02, "field_deg": 140}, 2, "camera.field_deg", "asymptote"),
         ({"model": "hyperbolic", "d": 0.1, "p": 0.02, "xi": 0.5}, 2, "camera.xi", "unknown key for a hyperbolic"),
         ({"calibration": 3}, 2, "camera.calibration", "must be a file path"),
