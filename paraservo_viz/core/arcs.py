@@ -121,7 +121,8 @@ def band_visible(
     if phi_range is None and every_infinite_seen:
         return np.ones(n.shape[:-1], dtype=bool)
     uz = u[..., 2]
-    ez = (u[..., 0] * n[..., 1] - u[..., 1] * n[..., 0]) / np.sqrt(np.sum(n * n, axis=-1))  # e0_z
+    with np.errstate(invalid="ignore", divide="ignore"):  # n = 0 (through the focus): NaN, so not seen
+        ez = (u[..., 0] * n[..., 1] - u[..., 1] * n[..., 0]) / np.sqrt(np.sum(n * n, axis=-1))  # e0_z
     amp = np.hypot(ez, uz)
     # open arc (-pi/2, pi/2): end values -+u_z (not reached), extremum inside iff e0_z != 0
     open_max = np.where(ez > 0, amp, np.abs(uz))
