@@ -105,7 +105,9 @@ def read_input(path: str | os.PathLike[str], kind: str, label: str | None = None
     escaped). ``kind``: a key of :data:`LIMITS` (``scenario``, ``calibration``, ``urdf``, ``mesh``,
     ``export``, ``sidecar``, ``manifest``, ``chunk``). Never blocks, never reads past the limit."""
     max_bytes, what = LIMITS[kind]
-    name = printable(os.fspath(path)) if label is None else label
+    name = printable(os.fsdecode(path)) if label is None else label
+    if "\0" in os.fsdecode(path):
+        raise ScenarioError(name, "cannot read: the file name holds a NUL character")
 
     def regular(mode: int, link: bool) -> None:
         if not stat.S_ISREG(mode):
@@ -139,14 +141,14 @@ def read_text(path: str | os.PathLike[str], kind: str, label: str | None = None)
     try:
         return data.decode("utf-8").removeprefix("\ufeff")
     except UnicodeDecodeError as exc:
-        name = printable(os.fspath(path)) if label is None else label
+        name = printable(os.fsdecode(path)) if label is None else label
         raise ScenarioError(name, f"not UTF-8 text (byte {exc.start})") from None
 
 
 def read_json(path: str | os.PathLike[str], kind: str, label: str | None = None) -> Any:
     """:func:`read_text` parsed as JSON (the error gives the line and column, never the text)."""
     text = read_text(path, kind, label)
-    name = printable(os.fspath(path)) if label is None else label
+    name = printable(os.fsdecode(path)) if label is None else label
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
@@ -185,7 +187,9 @@ def check_input_path(path: str | os.PathLike[str], kind: str, label: str | None 
     """``path`` as a Path if it is a regular file within ``LIMITS[kind]`` (the checks of
     :func:`read_input`, nothing read): for a file handed to a library that opens it itself."""
     max_bytes, what = LIMITS[kind]
-    name = printable(os.fspath(path)) if label is None else label
+    name = printable(os.fsdecode(path)) if label is None else label
+    if "\0" in os.fsdecode(path):
+        raise ScenarioError(name, "cannot read: the file name holds a NUL character")
     try:
         link = stat.S_ISLNK(os.lstat(path).st_mode)
         st = os.stat(path)

@@ -29,7 +29,7 @@ numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
     st.sampled_from([0, 1, -1, 0.5, 1e308, -1e-320, 10**400, 2**1023]),
 )
-strings = st.one_of(st.just(SECRET), st.text(alphabet="ab/.\x1b\n\u202e é", max_size=5).map(lambda s: SECRET + s))
+strings = st.one_of(st.just(SECRET), st.text(alphabet="ab/.\x00\x1b\n\u202e é", max_size=5).map(lambda s: SECRET + s))
 leaves = st.one_of(st.none(), st.booleans(), numbers, strings)
 KEYS = ["version", "camera", "lines", "initial_pose", "desired_pose", "control", "noise", "stop", "robot",
         "model", "xi", "K", "p", "d", "n", "u", "points", "gain", "calibration", "urdf", "q0", "features"]  # fmt: skip

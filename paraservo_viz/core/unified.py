@@ -201,10 +201,16 @@ class UnifiedCamera:
                 "camera.xi", f"must be in [0, {XI_MAX:g}] (0 pinhole, <1 hyperbolic, 1 parabolic), got {xi:g}"
             )
         object.__setattr__(self, "xi", xi)
-        try:
-            size = tuple(int(v) for v in self.image_size)
-        except (TypeError, ValueError):
-            size = ()
+        raw = self.image_size if isinstance(self.image_size, (list, tuple, np.ndarray)) else ()
+        integral = all(
+            isinstance(v, (int, np.integer))
+            and not isinstance(v, bool)
+            or isinstance(v, (float, np.floating))
+            and math.isfinite(v)
+            and float(v).is_integer()
+            for v in raw
+        )  # numbers only: a calibration's "800" (a string) or 800.5 is refused, not converted
+        size = tuple(int(v) for v in raw) if integral else ()
         if len(size) != 2 or not all(16 <= v <= 8192 for v in size):
             raise ScenarioError(
                 "camera.image_size", f"must be [width, height] in 16..8192, got {describe(self.image_size)}"

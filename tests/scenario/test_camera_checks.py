@@ -101,3 +101,16 @@ def test_a_number_given_as_a_string_is_refused(tmp_path, calibration, where):
 def test_a_good_kalibr_file_loads(tmp_path):
     sc = _load(tmp_path, {"calibration": "cam.yaml"}, KALIBR.format(xi=0.8, fu=300, k1=-0.05))
     assert sc.camera.xi == 0.8 and sc.camera.K[0, 0] == 300
+
+
+def test_an_image_size_given_as_strings_is_refused(tmp_path):
+    calibration = KALIBR.format(xi=0.8, fu=300, k1=-0.05).replace(
+        "resolution: [800, 800]", "resolution: ['800', '800']"
+    )
+    msg = _refused(tmp_path, {"calibration": "cam.yaml"}, calibration)
+    assert msg.startswith("camera.calibration.image_size: must be [width, height]"), msg
+
+
+def test_a_nul_in_a_calibration_path_is_one_line(tmp_path):
+    msg = _refused(tmp_path, {"calibration": "cam\u0000.yaml"})
+    assert "the file name holds a NUL character" in msg, msg
