@@ -172,8 +172,7 @@ def read_npz(data: bytes, label: str, max_bytes: int = LIMITS["export"][0]) -> d
                     raw = member.read(max_bytes - total + info.file_size + 1)
                 if len(raw) != info.file_size:
                     raise ScenarioError(label, "a member's size does not match the zip directory")
-                key = info.filename.removesuffix(".npy")
-                arrays[key] = np.lib.format.read_array(io.BytesIO(raw), allow_pickle=False)
+                arrays[info.filename.removesuffix(".npy")] = _npy(raw, label)
     except ScenarioError:
         raise
     except Exception as exc:  # BadZipFile, EOFError, zlib.error, ValueError (a pickled array), ...: one line
@@ -181,6 +180,23 @@ def read_npz(data: bytes, label: str, max_bytes: int = LIMITS["export"][0]) -> d
     if not arrays:
         raise ScenarioError(label, "not a readable NPZ file (empty)")
     return arrays
+
+
+def _npy(raw: bytes, label: str) -> np.ndarray:
+    """One ``.npy`` member: its header read first, so that a shape that does not match the bytes
+    (a truncated file, or a header claiming 10^12 items) is refused before anything is allocated;
+    object arrays (pickles) are refused."""
+    f = io.BytesIO(raw)
+    version = np.lib.format.read_magic(f)
+    read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+    shape, fortran, dtype = read_header(f)
+    if dtype.hasobject:
+        raise ScenarioError(label, "not a readable NPZ file (an array of Python objects: pickles are not read)")
+    count = math.prod(shape)
+    if count * dtype.itemsize != len(raw) - f.tell():
+        raise ScenarioError(label, "not a readable NPZ file (an array's size does not match its header)")
+    a = np.frombuffer(raw, dtype=dtype, count=count, offset=f.tell())
+    return a.reshape(shape, order="F" if fortran else "C").copy()
 
 
 def check_input_path(path: str | os.PathLike[str], kind: str, label: str | None = None) -> Path:

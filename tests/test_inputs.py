@@ -134,6 +134,14 @@ def test_read_npz_bounds_and_no_pickle():
     with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("t.npy", b"\0" * 10_000_000)
     assert "limit" in _refused(read_npz, bomb.getvalue(), "x.npz", 1_000_000)
+    header = io.BytesIO()  # a header claiming 10^12 items over 16 bytes: refused before any allocation
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (10**12,)})
+    liar = io.BytesIO()
+    with zipfile.ZipFile(liar, "w") as zf:
+        zf.writestr("t.npy", header.getvalue() + b"\0" * 16)
+    assert "does not match its header" in _refused(read_npz, liar.getvalue(), "x.npz")
+    fortran = read_npz(_npz(f=np.asfortranarray(np.arange(6.0).reshape(2, 3))), "x.npz")["f"]
+    assert fortran.tolist() == [[0, 1, 2], [3, 4, 5]]
 
 
 def _plot(capsys, tmp_path, run: Path) -> str:
