@@ -56,7 +56,13 @@ BAD = [
     ((("lines", 0, "u"), [0, 0, 0]), "lines[0].u", "zero vector"),
     ((("lines", 0, "u"), [0, 2, 0]), "lines[0].u", "unit vector"),
     ((("lines", 0, "u"), [0, NAN, 0]), "lines[0].u", "NaN"),
-    ((("lines", 0, "n"), [0, 0, 0]), "lines[0].n", "focus"),
+    # n = 0: a line through the world origin (valid in itself); seen from the initial pose its
+    # interpretation plane holds the mirror axis (the camera-frame check; issue 19)
+    (
+        (("lines", 0, "n"), [0, 0, 0]),
+        "initial_pose or lines[0]",
+        "line 1: interpretation plane contains the mirror axis",
+    ),
     ((("lines", 0, "n"), [0, 0.5, -1]), "lines[0]", "u.n"),
     ((("lines", 0, "n"), [0, 0]), "lines[0].n", "3 numbers"),
     ((("lines", 0), {"points": [[1, 2, 3], [1, 2, 3]]}), "lines[0].points", "equal"),
@@ -111,7 +117,7 @@ BAD = [
     ((("stop", "tolerance"), HUGE), "stop.tolerance", "too large"),
     ((("stop", "max_steps"), HUGE), "stop.max_steps", "integer"),
     ((("stop", "max_steps"), 10**300), "stop.max_steps", "1..10000000, got a 301-digit integer"),
-    ((("stop", "settle"), "yes"), "stop.settle", 'must be true or false, got "yes"'),
+    ((("stop", "settle"), "yes"), "stop.settle", "must be true or false, got a string of 3 characters"),
     ((("stop", "settle"), 1), "stop.settle", "must be true or false, got 1"),
     ((("noise", "seed"), HUGE), "noise.seed", "integer"),
     ((("noise", "seed"), 10**300), "noise.seed", "0..9223372036854775807, got a 301-digit integer"),

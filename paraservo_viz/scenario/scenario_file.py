@@ -24,6 +24,7 @@ from ..core.lines import Lines, lines_from_points, normalize_pluecker
 from ..core.se3 import pose_to_matrix
 from ..core.unified import CentralCamera
 from ..errors import DegenerateGeometryError, ScenarioError
+from ..inputs import describe, printable, read_input
 from ..sensors import camera_sensor
 from .camera_config import camera_from_json
 from .robot_config import RobotConfig, robot_from_json
@@ -36,19 +37,25 @@ from .scenario import (
     check_name,
     check_pose,
 )
-from .validate import check_range, numbers, parse_int, printable, read_regular_file, short
+from .validate import check_range, numbers, parse_int
 
 
-def scenario_from_dict(d: Any) -> Scenario:
-    """Validate and build a scenario from a version-1 JSON object (see README)."""
-    return _from_dict(d)
+def scenario_from_dict(d: Any, upload: bool = False) -> Scenario:
+    """Validate and build a scenario from a JSON object (see README); ``upload``: as
+    :func:`scenario_from_json`."""
+    return _from_dict(d, upload=upload)
 
 
-def scenario_from_json(text: str | bytes, source: str = "scenario", base_dir: str | Path | None = None) -> Scenario:
+def scenario_from_json(
+    text: str | bytes, source: str = "scenario", base_dir: str | Path | None = None, upload: bool = False
+) -> Scenario:
     """Parse scenario JSON text; ``source`` prefixes error messages (e.g. the file name, escaped);
-    ``base_dir``: the folder relative paths (``robot.urdf``) are taken from (default: the working one)."""
+    ``base_dir``: the folder relative paths (``robot.urdf``, ``camera.calibration``) are taken from
+    (default: the working one). ``upload``: the text did not come from a file of this machine (a
+    browser upload, a file's content): it may name no file (:data:`UPLOAD_NO_FILES`), only built-in
+    robots and inline camera values."""
     try:
-        return _from_dict(parse_json(text), None if base_dir is None else Path(base_dir))
+        return _from_dict(parse_json(text), None if base_dir is None else Path(base_dir), upload)
     except ScenarioError as exc:
         src = printable(str(source))
         raise ScenarioError(f"{src}: {printable(exc.where)}" if exc.where else src, printable(exc.why)) from None
@@ -57,10 +64,10 @@ def scenario_from_json(text: str | bytes, source: str = "scenario", base_dir: st
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario file: a regular file of at most :data:`MAX_FILE_BYTES` bytes.
 
-    A directory, device, FIFO or socket is refused unopened (:func:`~.validate.read_regular_file`).
+    A directory, device, FIFO or socket is refused (:func:`~paraservo_viz.inputs.read_input`).
     """
     p = Path(path)
-    data = read_regular_file(p, MAX_FILE_BYTES, printable(str(p)))
+    data = read_input(p, "scenario")
     return scenario_from_json(data, source=str(p), base_dir=p.parent)
 
 
@@ -112,7 +119,7 @@ class _Obj:
 
     def __init__(self, d: Any, where: str, keys: tuple[str, ...]) -> None:
         if not isinstance(d, dict):
-            raise ScenarioError(where or "scenario", f"must be a JSON object, got {short(d)}")
+            raise ScenarioError(where or "scenario", f"must be a JSON object, got {describe(d)}")
         self.d, self.where = d, where
         for k in d:
             if k not in keys and not str(k).startswith("_") and k != "description":
@@ -140,14 +147,14 @@ class _Obj:
         if isinstance(v, float) and v.is_integer():
             v = int(v)
         if isinstance(v, bool) or not isinstance(v, int):
-            raise ScenarioError(self.at(k), f"must be an integer, got {short(v)}")
+            raise ScenarioError(self.at(k), f"must be an integer, got {describe(v)}")
         return v
 
     def sub(self, k: str, keys: tuple[str, ...]) -> _Obj:
         return _Obj(self.get(k, {}), self.at(k), keys)
 
 
-def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
+def _from_dict(d: Any, base_dir: Path | None = None, upload: bool = False) -> Scenario:
     top = _Obj(
         d,
         "",
@@ -160,17 +167,17 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
     if version not in FORMAT_VERSIONS or isinstance(version, bool):
         raise ScenarioError(
             "version",
-            f"unsupported format version {short(version)} (this program reads versions "
+            f"unsupported format version {describe(version)} (this program reads versions "
             f"{', '.join(map(str, FORMAT_VERSIONS))})",
         )
     name = check_name(top.get("name", "custom"))
-    robot = _robot_key(top, version, base_dir)
+    robot = _robot_key(top, version, base_dir, upload)
 
-    camera, feature_set = _camera_key(top.get("camera", {}), version, base_dir)
+    camera, feature_set = _camera_key(top.get("camera", {}), version, base_dir, upload)
 
     raw_lines = top.get("lines", required=True)
     if not isinstance(raw_lines, list):
-        raise ScenarioError("lines", f"must be an array of lines, got {short(raw_lines)}")
+        raise ScenarioError("lines", f"must be an array of lines, got {describe(raw_lines)}")
     if len(raw_lines) > MAX_LINES:
         raise ScenarioError("lines", f"at most {MAX_LINES} lines, got {len(raw_lines)}")
     lines = _lines_from_json(raw_lines)
@@ -187,7 +194,9 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
         gain = float(numbers(gain_raw, "control.gain", ()))
     mode = ctl.get("interaction", "current")
     if mode not in INTERACTION_MODES:
-        raise ScenarioError("control.interaction", f"must be one of {', '.join(INTERACTION_MODES)}, got {short(mode)}")
+        raise ScenarioError(
+            "control.interaction", f"must be one of {', '.join(INTERACTION_MODES)}, got {describe(mode)}"
+        )
     law = ControlLaw(
         gain=gain,
         interaction=mode,
@@ -221,19 +230,19 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
     return sc
 
 
-def _camera_key(raw: Any, version: Any, base_dir: Path | None) -> tuple[CentralCamera, str]:
+def _camera_key(raw: Any, version: Any, base_dir: Path | None, upload: bool) -> tuple[CentralCamera, str]:
     """The ``camera`` key: the camera (:func:`~.camera_config.camera_from_json`) and its
     ``feature_set`` (format version 2; default ``normal_ratio``; checked by the Scenario:
     :func:`~paraservo_viz.sensors.check_feature_set`)."""
     if not isinstance(raw, dict) or "feature_set" not in raw:
-        return camera_from_json(raw, version, base_dir), "normal_ratio"
+        return camera_from_json(raw, version, base_dir, upload), "normal_ratio"
     if version == 1:
         raise ScenarioError("camera.feature_set", 'needs format version 2 ("version": 2)')
-    camera = camera_from_json({k: v for k, v in raw.items() if k != "feature_set"}, version, base_dir)
+    camera = camera_from_json({k: v for k, v in raw.items() if k != "feature_set"}, version, base_dir, upload)
     return camera, raw["feature_set"]
 
 
-def _robot_key(top: _Obj, version: Any, base_dir: Path | None) -> RobotConfig | None:
+def _robot_key(top: _Obj, version: Any, base_dir: Path | None, upload: bool) -> RobotConfig | None:
     """The ``robot`` key (format version 2), or None; ``initial_pose`` is refused beside it."""
     if "robot" not in top.d:
         return None
@@ -241,7 +250,7 @@ def _robot_key(top: _Obj, version: Any, base_dir: Path | None) -> RobotConfig | 
         raise ScenarioError("version", f'a scenario with a "robot" key is format version {ROBOT_FORMAT_VERSION}')
     if "initial_pose" in top.d:
         raise ScenarioError("initial_pose", 'not allowed with "robot": the initial camera pose follows from robot.q0')
-    return robot_from_json(top.d["robot"], base_dir)
+    return robot_from_json(top.d["robot"], base_dir, upload)
 
 
 def _lines_from_json(raw: list[Any]) -> Lines:
@@ -253,7 +262,7 @@ def _lines_from_json(raw: list[Any]) -> Lines:
     for i, item in enumerate(raw):
         at = f"lines[{i}]"
         if not isinstance(item, dict):
-            raise ScenarioError(at, f"must be an object with n and u, or points, got {short(item)}")
+            raise ScenarioError(at, f"must be an object with n and u, or points, got {describe(item)}")
         if "points" in item:
             _Obj(item, at, ("points",))
             seg[i] = numbers(item["points"], f"{at}.points", (2, 3))
