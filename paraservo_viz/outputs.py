@@ -1,8 +1,12 @@
 """Writing output files safely: destinations checked before any long work, files written atomically.
 
 * :func:`check_destination` / :func:`check_folder`: refuse, with one line naming the option and
-  the reason, a destination that cannot be written (empty name, a folder, a missing folder, a
-  folder that does not accept a new file: probed by creating and removing one, unknown extension).
+  the reason, a destination that cannot be written (empty name, a name too long for the file
+  system, a folder, a missing folder, a folder that does not accept a new file: probed by creating
+  and removing one, unknown extension, an existing device, FIFO or socket, one of the command's
+  input files: :func:`check_not_input`).
+* A symbolic link as destination is written through: its target is replaced (the link is kept),
+  with the target's permissions; a new file gets the user's umask (``0o666 & ~umask``).
 * :class:`AtomicFile` and :func:`atomic_write`: the data goes to a temporary file in the same
   folder, which replaces the destination (``os.replace``) only once completely written and
   flushed to disk; on any failure (full disk, Ctrl-C) the temporary file is removed, so a reader
@@ -18,6 +22,7 @@ import io
 import json
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -34,20 +39,99 @@ def _umask() -> int:
     return mask
 
 
+def shown(path: str | Path) -> str:
+    """A path as one printable line: control characters escaped (``\\n``, ``\\x1b``)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(path))
+
+
 def _label(path: str | Path, option: str | None) -> str:
-    return f"{option} {path}" if option else str(path)
+    return f"{option} {shown(path)}" if option else shown(path)
+
+
+#: What a non-regular file is, for messages: (test of st_mode, description).
+_KINDS = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISSOCK, "a socket"),
+)
+#: Longest file name (bytes) where the file system does not say; longest path + 1 (Linux).
+NAME_MAX = 255
+PATH_MAX = 4096
+
+
+def write_target(path: str | Path) -> Path:
+    """The file a write to ``path`` replaces: ``path`` itself, or the file a symbolic link
+    points to (followed to the end; the link itself is kept)."""
+    p = Path(path)
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
+
+def _check_name_length(p: Path, where: str) -> None:
+    """Refuse a file name longer than the folder's file system allows (``NAME_MAX`` bytes), or a
+    path longer than the system's limit (``PATH_MAX``, 4096 bytes on Linux)."""
+    length = len(os.fsencode(str(p)))
+    if length >= PATH_MAX:
+        raise ParaservoError(f"{where}: the path is {length} bytes long, over the limit of {PATH_MAX - 1}")
+    size = len(os.fsencode(p.name))
+    try:
+        limit = os.pathconf(p.parent, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = NAME_MAX
+    if size > limit:
+        raise ParaservoError(f"{where}: the file name is {size} bytes long, over the limit of {limit}")
+
+
+def _check_kind(target: Path, where: str) -> None:
+    """Refuse an existing destination that is not a regular file (a device, a FIFO, a socket,
+    a folder): replacing it would break it, and writing to it would never end or block."""
+    try:
+        mode = os.stat(target).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return  # a new file (a folder that is missing or not one: said by check_destination)
+    except OSError as exc:
+        raise ParaservoError(f"{where}: cannot write ({_why(exc)})") from None
+    if stat.S_ISDIR(mode):
+        raise ParaservoError(f"{where}: is a folder, not a file")
+    kind = next((what for test, what in _KINDS if test(mode)), None)
+    if kind is not None:
+        raise ParaservoError(f"{where}: is {kind}, not a regular file")
+
+
+def check_not_input(path: str | Path, inputs: Iterable[tuple[str, str | Path]], option: str | None = "--out") -> None:
+    """Refuse (one line) a destination that is one of the command's inputs ``(what, path)``
+    (e.g. ``("scenario file", "s.json")``): compared by resolved path and by
+    :func:`os.path.samefile` (hard links, bind mounts), so a write never replaces what was read."""
+    target = Path(os.path.realpath(path))
+    for what, source in inputs:
+        same = Path(os.path.realpath(source)) == target
+        if not same:
+            try:
+                same = os.path.samefile(source, path)
+            except (OSError, ValueError):
+                same = False
+        if same:
+            raise ParaservoError(f"{_label(path, option)}: is the {what} {shown(source)} (it would be overwritten)")
 
 
 def _why(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
 
-def check_destination(path: str | Path, option: str | None = "--out", extensions: Sequence[str] | None = None) -> Path:
+def check_destination(
+    path: str | Path,
+    option: str | None = "--out",
+    extensions: Sequence[str] | None = None,
+    inputs: Iterable[tuple[str, str | Path]] = (),
+) -> Path:
     """``path`` as a Path if a file can be written there, else :class:`ParaservoError` (one line).
 
     Checked: a non-empty name, a known extension (``extensions``, lower case without the dot;
-    None: any), not an existing folder, its folder exists and is a folder, and a new file can be
-    created in it (a probe file is created and removed at once)."""
+    None: any), a name the file system accepts (length), not an existing folder, device, FIFO or
+    socket (a symbolic link: its target, see :func:`write_target`), its folder exists and is a
+    folder, a new file can be created in it (a probe file is created and removed at once), and
+    it is none of ``inputs`` (:func:`check_not_input`)."""
     if str(path) == "":
         raise ParaservoError(f"{option or 'output'}: empty file name")
     p = Path(path)
@@ -56,15 +140,18 @@ def check_destination(path: str | Path, option: str | None = "--out", extensions
         ext = p.suffix.lower().lstrip(".")
         if ext not in extensions:
             raise ParaservoError(f"{where}: unknown extension (use {', '.join('.' + e for e in extensions)})")
-    if p.is_dir():
-        raise ParaservoError(f"{where}: is a folder, not a file")
+    _check_name_length(p, where)
+    p = write_target(p)
+    _check_name_length(p, where)
+    _check_kind(p, where)
+    check_not_input(path, inputs, option)
     folder = p.parent
     if not folder.exists():
-        raise ParaservoError(f"{where}: the folder {folder} does not exist")
+        raise ParaservoError(f"{where}: the folder {shown(folder)} does not exist")
     if not folder.is_dir():
-        raise ParaservoError(f"{where}: {folder} is not a folder")
+        raise ParaservoError(f"{where}: {shown(folder)} is not a folder")
     _probe(folder, where)
-    return p
+    return Path(path)
 
 
 def check_folder(path: str | Path, option: str | None = "--out") -> Path:
@@ -80,7 +167,7 @@ def check_folder(path: str | Path, option: str | None = "--out") -> Path:
             break
         existing = existing.parent
     if not existing.is_dir():
-        raise ParaservoError(f"{where}: {existing} is not a folder")
+        raise ParaservoError(f"{where}: {shown(existing)} is not a folder")
     _probe(existing, where)
     return p
 
@@ -89,7 +176,7 @@ def _probe(folder: Path, where: str) -> None:
     try:
         fd, name = tempfile.mkstemp(prefix=_TEMP_PREFIX, suffix=".probe", dir=folder)
     except OSError as exc:
-        raise ParaservoError(f"{where}: cannot write in {folder} ({_why(exc)})") from None
+        raise ParaservoError(f"{where}: cannot write in {shown(folder)} ({_why(exc)})") from None
     os.close(fd)
     os.unlink(name)
 
@@ -98,13 +185,15 @@ class AtomicFile:
     """A file written under a temporary name in the destination's folder and moved into place by
     :meth:`commit` (``os.replace``); :meth:`discard` removes it. As a context manager it yields
     the open binary file and commits on success, discards on any exception (Ctrl-C included).
-    OS errors become :class:`ParaservoError` naming ``option`` (e.g. ``--out``) and the path."""
+    OS errors become :class:`ParaservoError` naming ``option`` (e.g. ``--out``) and the path.
+    A symbolic link is written through (:func:`write_target`): its target is replaced."""
 
     def __init__(self, path: str | Path, option: str | None = None) -> None:
         self.path = Path(path)
+        self.target = write_target(self.path)
         self.option = option
         try:
-            fd, self.temp = tempfile.mkstemp(prefix=_TEMP_PREFIX, suffix=".tmp", dir=self.path.parent or ".")
+            fd, self.temp = tempfile.mkstemp(prefix=_TEMP_PREFIX, suffix=".tmp", dir=self.target.parent or ".")
         except OSError as exc:
             raise self.error(exc) from None
         try:
@@ -124,13 +213,15 @@ class AtomicFile:
             raise self.error(exc) from None
 
     def finish(self) -> None:
-        """Flush to disk and give the file the mode a new file would have (or the old file's)."""
+        """Flush to disk and give the file the old file's permissions (a regular file's only),
+        else those a new file would have (``0o666 & ~umask``)."""
         try:
             self.file.flush()
             os.fsync(self.file.fileno())
             self.file.close()
             try:
-                mode = os.stat(self.path).st_mode & 0o7777
+                st = os.stat(self.target)
+                mode = st.st_mode & 0o777 if stat.S_ISREG(st.st_mode) else 0o666 & ~_umask()
             except OSError:
                 mode = 0o666 & ~_umask()
             os.chmod(self.temp, mode)
@@ -143,7 +234,7 @@ class AtomicFile:
 
     def replace(self) -> None:
         try:
-            os.replace(self.temp, self.path)
+            os.replace(self.temp, self.target)
         except OSError as exc:
             raise self.error(exc) from None
 

@@ -101,6 +101,45 @@ def scenario_from_args(args: argparse.Namespace):
     return sc
 
 
+def scenario_inputs(spec: str, sc) -> list[tuple[str, Path]]:
+    """The files a run reads, which no output may replace: the scenario file (``spec``; none for
+    ``paper``), its calibration file (``camera.calibration``, relative to the scenario's folder)
+    and its URDF file (a built-in robot is not a user's file)."""
+    if spec == "paper":
+        return []
+    from ..robot import is_robot_name
+    from ..scenario.scenario import MAX_FILE_BYTES
+    from ..scenario.scenario_file import parse_json
+    from ..scenario.validate import read_regular_file
+
+    path = Path(spec)
+    found = [("scenario file", path)]
+    try:  # read again (bounded, already validated): the scenario keeps the calibration's values, not its path
+        camera = parse_json(read_regular_file(path, MAX_FILE_BYTES, "")).get("camera")
+    except (ParaservoError, AttributeError):
+        camera = None
+    if isinstance(camera, dict) and isinstance(camera.get("calibration"), str) and camera["calibration"]:
+        found.append(("calibration file", path.parent / camera["calibration"]))
+    if sc.robot is not None and not is_robot_name(sc.robot.urdf):
+        found.append(("URDF file", Path(sc.robot.urdf_path)))
+    return found
+
+
+def check_out(out: str | Path | None, spec: str, sc) -> None:
+    """``--out`` (None: not given) checked again now that the scenario is loaded: none of its
+    input files (:func:`scenario_inputs`); a CSV's side-car included."""
+    if out is None:
+        return
+    from ..outputs import check_not_input
+
+    inputs = scenario_inputs(spec, sc)
+    check_not_input(out, inputs)
+    if Path(out).suffix.lower() == ".csv":
+        from ..export import sidecar_path
+
+        check_not_input(sidecar_path(out), inputs)
+
+
 def print_control_warnings(law, dt: float) -> list[str]:
     """Print (and return) what the gain and dt say before a run (``warning: lambda dt = ...``)."""
     from ..sim.monitor import control_warnings

@@ -23,6 +23,7 @@ from .common import (
     add_dpi_arg,
     add_scenario_args,
     check_dpi,
+    check_out,
     progress_printer,
     scenario_from_args,
 )
@@ -91,6 +92,17 @@ def _read_trajectory(path: Path):
     return run, info
 
 
+def check_trajectory_out(out: Path, path: Path) -> None:
+    """``--out`` is not the export plotted (nor a CSV's side-car)."""
+    from ..export import sidecar_path
+    from ..outputs import check_not_input
+
+    inputs = [("trajectory file", path)]
+    if path.suffix.lower() == ".csv":
+        inputs.append(("side-car", sidecar_path(path)))
+    check_not_input(out, inputs)
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     from ..imaging import make_sensor
     from ..imaging.figures import FIGURE_FORMATS, RunData, RunInfo, figure_bytes, parse_panels, run_figure
@@ -106,10 +118,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
         typed = [f"--{n.replace('_', '-')}" for n in names if getattr(args, n)]
         if typed:
             raise ParaservoError(f"{typed[0]}: only for a scenario RUN (a trajectory is plotted as recorded)")
+        check_trajectory_out(out, path)
         run, info = _read_trajectory(path)
     else:
         args.scenario = args.run
         sc = scenario_from_args(args)
+        check_out(out, args.scenario, sc)
         with StopOnCtrlC() as ctrl_c:
             tr = simulate(sc, sensor=make_sensor(sc), progress=progress_printer(), should_stop=ctrl_c)
         STATUS.end()

@@ -17,6 +17,7 @@ from .common import (
     add_dpi_arg,
     add_scenario_args,
     check_dpi,
+    check_out,
     refuse_unused,
     scenario_from_args,
 )
@@ -56,6 +57,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise ParaservoError("--dpi: only with --style figure (the live image has the camera's pixels)")
     out = check_destination(args.out, "--out", FIGURE_EXTENSIONS if args.style == "figure" else IMAGE_EXTENSIONS)
     sc = scenario_from_args(args)
+    check_out(out, args.scenario, sc)
     if args.pose == "initial":
         pose = sc.initial_pose
     elif args.pose == "desired":

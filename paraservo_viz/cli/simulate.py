@@ -14,6 +14,7 @@ from .common import (
     STATUS,
     StopOnCtrlC,
     add_scenario_args,
+    check_out,
     progress_printer,
     scenario_from_args,
 )
@@ -41,6 +42,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_trajectory_destination(args.out, "--out")
     sc = scenario_from_args(args)
+    check_out(args.out, args.scenario, sc)
     sensor = make_sensor(sc)
     with StopOnCtrlC() as ctrl_c:
         tr = simulate(sc, sensor=sensor, progress=progress_printer(), should_stop=ctrl_c)

@@ -1,0 +1,163 @@
+"""``--out`` against the command's inputs, symbolic links, devices, permissions and long names:
+refused with one line (exit 2) before any run, nothing written, the original untouched; a link
+to a regular file is written through with the target's permissions; a new file gets the umask."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from paraservo_viz.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "assets" / "paper_scenario.json"
+
+
+@dataclass
+class Result:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+@pytest.fixture
+def cli(monkeypatch, capsys):
+    """The command line in this process (cheap), in folder ``cwd``, with ``umask``."""
+
+    def run(*args, cwd, umask=None):
+        monkeypatch.chdir(cwd)
+        old = os.umask(umask) if umask is not None else None
+        try:
+            code = main(list(args))
+        finally:
+            if old is not None:
+                os.umask(old)
+        out = capsys.readouterr()
+        return Result(code, out.out, out.err)
+
+    return run
+
+
+def refused(r, *words):
+    """Exit 2, one error line on stderr (notes may precede it) holding ``words``, no run."""
+    assert r.returncode == 2, r.stderr
+    errors = [line for line in r.stderr.splitlines() if not line.startswith("note: ")]
+    assert len(errors) == 1 and errors[0].startswith("error: "), r.stderr
+    for w in words:
+        assert w in errors[0], r.stderr
+    assert "steps" not in r.stdout
+
+
+def snapshot(folder: Path) -> dict:
+    """Every entry of ``folder``: (content or link target, mode)."""
+    out = {}
+    for p in sorted(folder.iterdir()):
+        st = os.lstat(p)
+        content = os.readlink(p) if p.is_symlink() else snapshot(p) if p.is_dir() else p.read_bytes()
+        out[p.name] = (content, st.st_mode)
+    return out
+
+
+@pytest.fixture
+def folder(tmp_path):
+    (tmp_path / "s.json").write_bytes(SCENARIO.read_bytes())
+    return tmp_path
+
+
+@pytest.mark.parametrize(
+    "command, out, link",
+    [
+        (["simulate", "--scenario", "s.json"], "s.json", None),
+        (["simulate", "--scenario", "s.json"], "./sub/../s.json", None),  # another spelling
+        (["simulate", "--scenario", "s.json"], "alias.json", "symlink"),
+        (["simulate", "--scenario", "s.json"], "alias.json", "hardlink"),
+        (["simulate", "--scenario", "run.csv.meta.json"], "run.csv", None),  # the CSV's side-car
+        (["render", "--scenario", "s.json"], "alias.png", "symlink"),
+        (["plot", "s.json"], "alias.pdf", "symlink"),
+    ],
+)
+def test_out_equal_to_the_scenario_is_refused(cli, folder, command, out, link):
+    (folder / "sub").mkdir()
+    (folder / "run.csv.meta.json").write_bytes(SCENARIO.read_bytes())
+    if link == "symlink":
+        (folder / out).symlink_to("s.json")
+    elif link == "hardlink":
+        os.link(folder / "s.json", folder / out)
+    before = snapshot(folder)
+    r = cli(*command, *([] if command[0] == "render" else ["--steps", "3"]), "--out", out, cwd=folder)
+    refused(r, f"--out {out}", "scenario file", "overwritten")
+    assert snapshot(folder) == before
+
+
+def test_out_equal_to_the_calibration_is_refused(cli, folder):
+    K = [[280, 0, 399.5], [0, 281, 398], [0, 0, 1]]
+    (folder / "calib.json").write_text(json.dumps({"xi": 0.9, "K": K, "D": [0, 0, 0, 0]}))
+    d = json.loads(SCENARIO.read_text())
+    d["version"], d["camera"] = 2, {"calibration": "calib.json", "field_deg": 100}
+    (folder / "sub").mkdir()
+    (folder / "sub" / "u.json").write_text(json.dumps({**d, "camera": {"calibration": "../calib.json"}}))
+    before = snapshot(folder)
+    r = cli("simulate", "--scenario", "sub/u.json", "--steps", "3", "--out", "calib.json", cwd=folder)
+    refused(r, "--out calib.json", "calibration file ", "overwritten")
+    assert snapshot(folder) == before
+
+
+def test_out_equal_to_the_plotted_export_is_refused(cli, folder):
+    assert cli("simulate", "--steps", "3", "--out", "run.csv", cwd=folder).returncode == 0
+    (folder / "fig.pdf").symlink_to("run.csv")
+    (folder / "meta.svg").symlink_to("run.csv.meta.json")
+    before = snapshot(folder)
+    refused(cli("plot", "run.csv", "--out", "fig.pdf", cwd=folder), "--out fig.pdf", "trajectory file run.csv")
+    refused(cli("plot", "run.csv", "--out", "meta.svg", cwd=folder), "--out meta.svg", "side-car")
+    assert snapshot(folder) == before
+
+
+def test_a_link_to_a_device_is_refused_and_kept(cli, folder):
+    (folder / "full.csv").symlink_to("/dev/full")
+    (folder / "null.png").symlink_to("/dev/null")
+    before = snapshot(folder)
+    refused(cli("simulate", "--steps", "3", "--out", "full.csv", cwd=folder), "--out full.csv", "character device")
+    refused(cli("render", "--out", "null.png", cwd=folder), "--out null.png", "character device")
+    assert snapshot(folder) == before
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode) and stat.S_ISCHR(os.stat("/dev/null").st_mode)
+
+
+def test_a_link_to_a_file_is_written_through_with_its_mode_and_new_files_get_the_umask(cli, folder):
+    target = folder / "data" / "run.json"
+    target.parent.mkdir()
+    target.write_text("old")
+    target.chmod(0o640)
+    (folder / "run.json").symlink_to(target)
+    r = cli("simulate", "--steps", "3", "--out", "run.json", cwd=folder, umask=0o077)
+    assert r.returncode == 0, r.stderr
+    assert (folder / "run.json").is_symlink() and os.readlink(folder / "run.json") == str(target)
+    assert json.loads(target.read_text())["format"] == "paraservo-viz trajectory"
+    assert stat.S_IMODE(os.stat(target).st_mode) == 0o640
+    # a new file: 0o666 & ~umask, for the CSV and its side-car alike
+    for umask, mode in ((0o077, 0o600), (0o022, 0o644)):
+        name = f"new{umask:o}.csv"
+        assert cli("simulate", "--steps", "3", "--out", name, cwd=folder, umask=umask).returncode == 0
+        for p in (folder / name, folder / f"{name}.meta.json"):
+            assert stat.S_IMODE(os.stat(p).st_mode) == mode, p
+
+
+@pytest.mark.parametrize(
+    "command, name",
+    [
+        (["simulate"], "a" * 300 + ".csv"),
+        (["simulate"], "a" * 248 + ".csv"),  # fits, but its side-car FILE.csv.meta.json would not
+        (["render"], "a" * 300 + ".png"),
+        (["plot", "paper"], "a" * 300 + ".pdf"),
+    ],
+    ids=["simulate-300", "simulate-side-car", "render-300", "plot-300"],
+)
+def test_a_file_name_too_long_is_refused_before_the_run(cli, folder, command, name):
+    before = snapshot(folder)
+    r = cli(*command, "--out", name, cwd=folder)
+    refused(r, "file name is", "over the limit of 255")
+    assert snapshot(folder) == before
