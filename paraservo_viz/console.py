@@ -1,18 +1,37 @@
 """What both command lines (``python -m paraservo_viz`` and ``python app.py``) share: an argument
-parser whose errors are one line (exit 2), and the log file that keeps the details of errors."""
+parser whose errors are one line (exit 2), the log file that keeps the details of errors, and
+the process's environment made safe: closed standard streams (``2>&-``), a broken pipe, a full
+disk, too many open files, an unwritable log (:func:`guarded_main`)."""
 
 from __future__ import annotations
 
 import argparse
+import errno
+import fcntl
+import io
 import logging
 import os
+import resource
+import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from .errors import ParaservoError
 
 log = logging.getLogger("paraservo_viz")
 EXIT_BAD_INPUT = 2
+#: Exit status after a broken pipe (``... | head``): 128 + SIGPIPE, the shell's convention.
+EXIT_BROKEN_PIPE = 141
+#: Errors of the environment, not of the program (exit 2, one line): errno -> what to do.
+ENVIRONMENT_ERRORS = {
+    errno.EMFILE: "raise the limit of open files (ulimit -n)",
+    errno.ENFILE: "the system's table of open files is full",
+    errno.ENOSPC: "free some disk space",
+    errno.EDQUOT: "the disk quota is reached",
+    errno.EROFS: "the file system is read-only",
+}
 
 
 class Parser(argparse.ArgumentParser):
@@ -24,16 +43,178 @@ class Parser(argparse.ArgumentParser):
 
 def log_path() -> Path:
     """Where details of errors go: $PARASERVO_LOG, else <tmp>/paraservo-viz.log."""
-    return Path(os.environ.get("PARASERVO_LOG", Path(tempfile.gettempdir()) / "paraservo-viz.log"))
+    return Path(os.environ.get("PARASERVO_LOG", default_log_path()))
+
+
+def default_log_path() -> Path:
+    return Path(tempfile.gettempdir()) / "paraservo-viz.log"
+
+
+class _LogFile(logging.FileHandler):
+    """The log file; a failed write (a full disk, ``PARASERVO_LOG=/dev/full``) is remembered in
+    :attr:`failure` instead of logging's own traceback on stderr."""
+
+    failure: str | None = None
+
+    def handleError(self, record: logging.LogRecord) -> None:  # noqa: N802 (logging's name)
+        exc = sys.exc_info()[1]
+        self.failure = (exc.strerror if isinstance(exc, OSError) else None) or type(exc).__name__
+
+
+#: Why the log named by $PARASERVO_LOG could not be opened (None: it was, or it is not set).
+_log_problem: list[str] = []
 
 
 def setup_logging() -> None:
+    """Log to :func:`log_path`; if $PARASERVO_LOG cannot be opened, to the default log (the
+    error messages say so: :func:`log_where`); if neither can, nowhere."""
     if any(isinstance(h, logging.FileHandler) for h in log.handlers):
         return
-    try:
-        h: logging.Handler = logging.FileHandler(log_path())
-    except OSError:
-        h = logging.NullHandler()
+    h: logging.Handler = logging.NullHandler()
+    for path in dict.fromkeys((log_path(), default_log_path())):
+        try:
+            h = _LogFile(path)
+            break
+        except OSError as exc:
+            if not _log_problem:
+                _log_problem.append(f"{_log_name(path)} cannot be opened: {exc.strerror or exc}")
     h.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     log.addHandler(h)
     log.setLevel(logging.INFO)
+
+
+def _log_name(path: str | Path) -> str:
+    """The log as the user knows it: ``PARASERVO_LOG=PATH`` when they set it, else ``the log PATH``."""
+    given = os.environ.get("PARASERVO_LOG")
+    if given is not None and os.path.abspath(given) == os.path.abspath(path):
+        return f"PARASERVO_LOG={given}"
+    return f"the log {path}"
+
+
+def log_where() -> str:
+    """Where the details of the error just logged are, for the user's line: ``details in PATH``,
+    or why there are none (the log the user set, and why it cannot be written)."""
+    handler = next((h for h in log.handlers if isinstance(h, logging.FileHandler)), None)
+    problem = "; ".join(_log_problem)
+    if handler is None:
+        return f"no details kept: {problem}" if problem else "no details kept"
+    if isinstance(handler, _LogFile) and handler.failure is not None:
+        return f"no details kept: {_log_name(handler.baseFilename)} cannot be written: {handler.failure}"
+    return f"details in {handler.baseFilename}" + (f"; {problem}" if problem else "")
+
+
+def open_std_streams() -> None:
+    """Give a closed standard stream (``2>&-``, ``>&-``, ``<&-``), or an output stream open for
+    reading only, /dev/null: Python then has ``sys.stderr`` None or unwritable (every print to
+    it would fail), and the next file opened would take its descriptor (a traceback written
+    into an output file)."""
+    for fd in (0, 1, 2):
+        if not _usable(fd, output=fd > 0):
+            null = os.open(os.devnull, os.O_RDWR)
+            if null != fd:
+                os.dup2(null, fd)
+                os.close(null)
+    for name, fd in (("stdout", 1), ("stderr", 2)):
+        if getattr(sys, name) is None:
+            stream = io.TextIOWrapper(io.FileIO(fd, "w", closefd=False), line_buffering=True, errors="backslashreplace")
+            setattr(sys, name, stream)
+
+
+def _usable(fd: int, output: bool) -> bool:
+    """``fd`` is open (and, for an output, open for writing)."""
+    try:
+        flags = fcntl.fcntl(fd, fcntl.F_GETFL)
+    except OSError:
+        return False
+    return not output or flags & os.O_ACCMODE != os.O_RDONLY
+
+
+def say(line: str) -> None:
+    """Print one line on stderr; a stderr that cannot be written (full, closed pipe) is ignored."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that Python's flush at exit finds no unwritable data
+    (which would print ``Exception ignored ... BrokenPipeError``)."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+class _StdoutError(Exception):
+    """Writing to stdout failed with :attr:`error` (a broken pipe, a full disk)."""
+
+    def __init__(self, error: OSError) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
+class _Stdout:
+    """``sys.stdout`` whose write and flush failures are :class:`_StdoutError`: told apart from
+    the command's other OS errors, whatever the stream's buffering (a device is unbuffered)."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self.stream.write(text)
+        except OSError as exc:
+            raise _StdoutError(exc) from None
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except OSError as exc:
+            raise _StdoutError(exc) from None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
+def environment_advice(code: int) -> str:
+    """What to do about an error of the environment (:data:`ENVIRONMENT_ERRORS`), with the
+    present limit of open files for EMFILE."""
+    advice = ENVIRONMENT_ERRORS[code]
+    if code == errno.EMFILE:
+        soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+        advice += f", now {soft}" if soft != resource.RLIM_INFINITY else ""
+    return advice
+
+
+def guarded_main(run: Callable[[], int]) -> int:
+    """``run()`` with the environment's failures as one line each, never a traceback:
+    a broken pipe on stdout ends quietly (:data:`EXIT_BROKEN_PIPE`); stdout that cannot be
+    written (``> /dev/full``), too many open files, a full disk: ``error: ...``, exit 2.
+    Anything else propagates (the caller's last resort)."""
+    stdout = sys.stdout
+    sys.stdout = _Stdout(stdout)  # type: ignore[assignment]
+    try:
+        code = run()
+        sys.stdout.flush()
+        return code
+    except _StdoutError as exc:
+        _silence_stdout()
+        if isinstance(exc.error, BrokenPipeError):
+            return EXIT_BROKEN_PIPE
+        say(f"error: standard output: cannot write ({exc.error.strerror or exc.error})")
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        if exc.errno in ENVIRONMENT_ERRORS:
+            say(f"error: {exc.strerror or exc}: {environment_advice(exc.errno)}")
+            return EXIT_BAD_INPUT
+        raise
+    except ImportError as exc:  # a module that cannot be loaded for want of file descriptors
+        if os.strerror(errno.EMFILE) not in str(exc):
+            raise
+        say(f"error: {os.strerror(errno.EMFILE)}: {environment_advice(errno.EMFILE)}")
+        return EXIT_BAD_INPUT
+    finally:
+        sys.stdout = stdout

@@ -5,7 +5,9 @@ imported inside the commands, so ``--help`` stays fast.
 
 Bad input exits with status 2 and one line on stderr, before any long work (options, scenario and
 every output destination are checked first); unexpected errors exit 1 with one line and the
-traceback in the log file (see :func:`log_path`). Nothing prints a traceback to the user.
+traceback in the log file (see :func:`~paraservo_viz.console.log_where`). Nothing prints a traceback to the user;
+the environment's failures (broken pipe, closed stderr, full disk, too many open files) are one line
+or, for a broken pipe, quiet (:func:`~paraservo_viz.console.guarded_main`).
 Outputs are written atomically (:mod:`.outputs`): complete or not at all.
 
 Ctrl-C (exit 130, ``interrupted`` on a line of its own): ``simulate`` ends the run at the next
@@ -19,7 +21,7 @@ import logging
 import sys
 from collections.abc import Sequence
 
-from ..console import EXIT_BAD_INPUT, Parser, log_path, setup_logging
+from ..console import EXIT_BAD_INPUT, Parser, guarded_main, log_where, open_std_streams, say, setup_logging
 from ..errors import ParaservoError
 from . import basin, compare, plot, render, simulate, sweep
 from .common import EXIT_INTERRUPTED, STATUS
@@ -38,23 +40,38 @@ def build_parser() -> Parser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command line: exit status 0, 2 (bad input, an environment failure: one line), 130
+    (Ctrl-C), 141 (broken pipe, quiet) or 1 (an internal error: one line, details in the log)."""
+    open_std_streams()
     setup_logging()
+    try:
+        return guarded_main(lambda: _run(argv))
+    except Exception as exc:  # last resort: one line for the user, details in the log
+        _end_status()
+        log.exception("unexpected error")
+        say(f"internal error: {type(exc).__name__}: {exc} ({log_where()})")
+        return 1
+
+
+def _run(argv: Sequence[str] | None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return int(args.func(args))
     except ParaservoError as exc:
-        STATUS.end()
-        print(f"error: {exc}", file=sys.stderr)
+        _end_status()
+        say(f"error: {exc}")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        STATUS.end()
-        print("interrupted", file=sys.stderr)
+        _end_status()
+        say("interrupted")
         return EXIT_INTERRUPTED
-    except Exception as exc:  # last resort: one line for the user, details in the log
+
+
+def _end_status() -> None:
+    try:
         STATUS.end()
-        log.exception("unexpected error")
-        print(f"internal error: {type(exc).__name__}: {exc} (details in {log_path()})", file=sys.stderr)
-        return 1
+    except OSError:
+        pass
 
 
 if __name__ == "__main__":
