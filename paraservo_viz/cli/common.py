@@ -166,6 +166,8 @@ def option_error(exc: ScenarioError, args: argparse.Namespace) -> ParaservoError
 
 
 def apply_options(sc, args: argparse.Namespace):
+    """``sc`` with the options typed; every value is checked by the scenario itself (one table
+    of ranges: :mod:`paraservo_viz.scenario.scenario`), so an option's range is its key's."""
     from ..control import ControlLaw
 
     changes: dict = {}
@@ -192,9 +194,7 @@ def apply_options(sc, args: argparse.Namespace):
             max_linear_speed=law.max_linear_speed,
             max_angular_speed=law.max_angular_speed,
         )
-    if getattr(args, "steps", None) is not None:
-        if args.steps < 1:
-            raise ParaservoError(f"--steps must be >= 1, got {args.steps}")
+    if getattr(args, "steps", None) is not None:  # its range is the scenario's (stop.max_steps)
         changes["max_steps"] = args.steps
     return sc.replace(**changes) if changes else sc
 

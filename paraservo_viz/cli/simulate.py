@@ -7,7 +7,6 @@ import json
 import sys
 from typing import Any
 
-from ..errors import ParaservoError
 from ..outputs import json_safe
 from .common import (
     EXIT_INTERRUPTED,
@@ -37,8 +36,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..imaging import make_sensor
     from ..sim import simulate
 
-    if args.steps is not None and args.steps < 1:
-        raise ParaservoError(f"--steps must be >= 1, got {args.steps}")
     if args.out is not None:
         check_trajectory_destination(args.out, "--out")
     sc = scenario_from_args(args)

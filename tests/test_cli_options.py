@@ -1,0 +1,52 @@
+"""The run options' ranges are the scenario's (one table): each refusal of simulate, render,
+compare and plot gives the reason the scenario gives for that key, named by the option, before
+any run and with nothing written."""
+
+from __future__ import annotations
+
+import pytest
+
+from paraservo_viz import Scenario
+from paraservo_viz.cli import main
+from paraservo_viz.control import ControlLaw
+from paraservo_viz.errors import ScenarioError
+from paraservo_viz.scenario.scenario import MAX_NOISE_PX, MAX_STEPS
+
+#: option, value typed, the scenario built with that value (which must refuse it)
+CASES = [
+    ("--noise", "99", lambda: Scenario.paper().replace(noise_px=99.0)),
+    ("--noise", "-1", lambda: Scenario.paper().replace(noise_px=-1.0)),
+    ("--noise", str(MAX_NOISE_PX * 1.01), lambda: Scenario.paper().replace(noise_px=MAX_NOISE_PX * 1.01)),
+    ("--steps", "0", lambda: Scenario.paper().replace(max_steps=0)),
+    ("--steps", str(MAX_STEPS + 1), lambda: Scenario.paper().replace(max_steps=MAX_STEPS + 1)),
+    ("--gain", "-1", lambda: ControlLaw(gain=-1.0)),
+    ("--gain", "1e9", lambda: ControlLaw(gain=1e9)),
+    ("--dt", "0", lambda: Scenario.paper().replace(dt=0.0)),
+    ("--dt", "100", lambda: Scenario.paper().replace(dt=100.0)),
+    ("--seed", "-1", lambda: Scenario.paper().replace(seed=-1)),
+]
+COMMANDS = {
+    "simulate": ["simulate", "--out", "run.csv"],
+    "render": ["render", "--trajectory", "--out", "omni.png"],
+    "compare": ["compare"],
+    "plot": ["plot", "paper", "--out", "run.pdf"],
+}
+
+
+def scenario_reason(build) -> str:
+    with pytest.raises(ScenarioError) as exc:
+        build()
+    return exc.value.why
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("option, value, build", CASES, ids=[f"{o}={v}" for o, v, _ in CASES])
+def test_an_option_out_of_the_scenarios_range_is_refused_before_any_run(
+    tmp_path, monkeypatch, capsys, command, option, value, build
+):
+    monkeypatch.chdir(tmp_path)
+    code = main([*COMMANDS[command], option, value])
+    out = capsys.readouterr()
+    errors = [ln for ln in out.err.splitlines() if not ln.startswith("note: ")]
+    assert code == 2 and errors == [f"error: {option}: {scenario_reason(build)}"], out.err
+    assert out.out == "" and list(tmp_path.iterdir()) == []  # no run, nothing written
