@@ -9,14 +9,22 @@ The static background is cached, as in the app; the first (uncached) frame is re
 OpenCV runs on one thread (``cv2.setNumThreads(1)``): the target is <= 10 ms render + encode at
 800x800 with 3 lines on one core. Prints figures only.
 
-Run: ``python bench/render.py [--repeats 200]``.
+``--memory``: instead, the peak RSS of ``python -m paraservo_viz render`` (a subprocess, its own
+``ru_maxrss`` through ``os.wait4``) of a camera of 2048, 4096 and 8192 (the largest image size a
+scenario may have) pixels square, with the static background and the omni image; the target is
+~1 GB at 8192 x 8192 (before banded shading: 4.4 GB). Memory does not depend on the machine's load.
+
+Run: ``python bench/render.py [--repeats 200] [--memory]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -89,10 +97,35 @@ def bench_case(
     return first, r, e, m
 
 
+def render_memory(sizes: tuple[int, ...] = (2048, 4096, 8192)) -> None:
+    """Peak RSS of the ``render`` command per image size (a scenario file with that camera)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from peak_rss import peak_rss_mb
+
+    from paraservo_viz.scenario.scenario_file import save_scenario
+
+    print(f"{'image':>9} | {'peak RSS':>9} {'RGB image':>9} | wall")
+    with tempfile.TemporaryDirectory() as folder:
+        for size in sizes:
+            scenario = Path(folder) / f"s{size}.json"
+            save_scenario(Scenario.paper().replace(camera=camera_for(size), name=f"{size}px"), scenario)
+            cmd = [sys.executable, "-m", "paraservo_viz", "render", "--scenario", str(scenario)]
+            t0 = time.perf_counter()
+            code, peak, err = peak_rss_mb([*cmd, "--out", str(Path(folder) / "omni.png")])
+            wall = time.perf_counter() - t0
+            status = "" if code == 0 else f"  exit {code}: {err.strip()[-200:]}"
+            rgb = 3 * size * size / 2**20
+            print(f"{size:>4}x{size:<4} | {peak:>5.0f} MiB {rgb:>5.0f} MiB | {wall:.1f} s{status}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=200)
+    ap.add_argument("--memory", action="store_true", help="peak RSS of the render command up to 8192x8192")
     args = ap.parse_args()
+    if args.memory:
+        render_memory()
+        return
     cv2.setNumThreads(1)
     print(f"OpenCV {cv2.__version__}, 1 thread, median of {args.repeats} runs")
     print(

@@ -32,21 +32,24 @@ def camera_key(camera: CentralCamera) -> tuple:
     return (camera.p, camera.K.tobytes(), tuple(camera.image_size), camera.rim_ratio, camera.blind_ratio)
 
 
-def _radius_map(camera: CentralCamera) -> NDArray[np.float32]:
-    """Metric image radius ``|K^-1 u|`` of every pixel centre, (H, W) float32 (a distorted unified
-    camera: the undistorted radius, inf where the distortion cannot be undone)."""
-    w, h = camera.image_size
+#: Pixels shaded at a time by :func:`_mirror_field` (a band of whole rows): its float temporaries
+#: (~100 bytes a pixel) stay ~100 MB whatever the image size (an 8192 x 8192 image is 67 M pixels).
+BAND_PIXELS = 1 << 20
+
+
+def _radius_map(camera: CentralCamera, rows: slice) -> NDArray[np.float32]:
+    """Metric image radius ``|K^-1 u|`` of every pixel centre of image rows ``rows``, (rows, W)
+    float32 (a distorted unified camera: the undistorted radius, inf where the distortion cannot
+    be undone)."""
+    w, _ = camera.image_size
+    v = np.arange(rows.start, rows.stop, dtype=np.float32)
     if isinstance(camera, UnifiedCamera) and camera.distorted:
-        uv = np.stack(np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float)), axis=-1)
+        uv = np.stack(np.meshgrid(np.arange(w, dtype=float), v.astype(float)), axis=-1)
         r = np.linalg.norm(camera.pixel_to_metric(uv), axis=-1)
         return np.where(np.isfinite(r), r, np.inf).astype(np.float32)
     Ki = camera.K_inv
-    x = (
-        Ki[0, 0] * np.arange(w, dtype=np.float32)[None, :]
-        + Ki[0, 1] * np.arange(h, dtype=np.float32)[:, None]
-        + Ki[0, 2]
-    )
-    y = np.broadcast_to((Ki[1, 1] * np.arange(h, dtype=np.float32) + Ki[1, 2])[:, None], (h, w))
+    x = Ki[0, 0] * np.arange(w, dtype=np.float32)[None, :] + Ki[0, 1] * v[:, None] + Ki[0, 2]
+    y = (Ki[1, 1] * v + Ki[1, 2])[:, None]
     return np.sqrt(x * x + y * y).astype(np.float32)
 
 
@@ -55,9 +58,22 @@ def _coverage(signed_px: NDArray[np.float32]) -> NDArray[np.float32]:
     return np.clip(np.nan_to_num(signed_px + 0.5, nan=0.0), 0.0, 1.0)  # NaN (inf - inf): not covered
 
 
-def _mirror_field(camera: CentralCamera, style: RenderStyle) -> Image:
-    """The sensor's view of the mirror: dark surround, shaded usable disc, blind centre."""
-    r = _radius_map(camera)
+def _mirror_field(camera: CentralCamera, style: RenderStyle, band_pixels: int = BAND_PIXELS) -> Image:
+    """The sensor's view of the mirror: dark surround, shaded usable disc, blind centre; shaded
+    in bands of about ``band_pixels`` pixels straight into the uint8 image (memory: the image
+    plus one band's float temporaries; every pixel is computed alone, so the bands change no bit)."""
+    w, h = camera.image_size
+    img = np.empty((h, w, 3), dtype=np.uint8)
+    step = max(1, band_pixels // max(w, 1))
+    for y0 in range(0, h, step):
+        rows = slice(y0, min(y0 + step, h))
+        img[rows] = _field_band(camera, style, rows)
+    return img
+
+
+def _field_band(camera: CentralCamera, style: RenderStyle, rows: slice) -> Image:
+    """:func:`_mirror_field` of image rows ``rows`` (uint8, (rows, W, 3))."""
+    r = _radius_map(camera, rows)
     f = np.float32(mean_focal_px(camera))
     rim, blind, a = (np.float32(v) for v in field_radii(camera))
     t = np.clip((r - blind) / max(rim - blind, 1e-12), 0.0, 1.0)[..., None] ** 1.3
@@ -172,8 +188,18 @@ def _draw_legend(img: Image, style: RenderStyle, n_lines: int, flags: tuple[str,
         y += row
 
 
-def _cached(key: tuple, build: Callable[[], Image]) -> Image:
-    """LRU cache of read-only images (thread-safe; a miss may build twice, harmlessly)."""
+#: Largest image the cache keeps [pixels] (12 MB an entry): a larger one (e.g. ``render`` of an
+#: 8192 x 8192 camera, 201 MB an image) is built each time, so it is never held twice.
+CACHE_MAX_PIXELS = 2048 * 2048
+
+
+def _cached(key: tuple, build: Callable[[], Image], pixels: int = 0) -> Image:
+    """LRU cache of read-only images (thread-safe; a miss may build twice, harmlessly); an image
+    of over :data:`CACHE_MAX_PIXELS` ``pixels`` is built and returned, not kept."""
+    if pixels > CACHE_MAX_PIXELS:
+        img = build()
+        img.setflags(write=False)
+        return img
     with _CACHE_LOCK:
         img = _CACHE.get(key)
         if img is not None:
@@ -196,7 +222,13 @@ def _field(camera: CentralCamera, style: RenderStyle) -> Image:
         _draw_field_lines(img, camera, style)
         return img
 
-    return _cached(("field", camera_key(camera), tuple(getattr(style, k) for k in _FIELD_STYLE)), build)
+    key = ("field", camera_key(camera), tuple(getattr(style, k) for k in _FIELD_STYLE))
+    return _cached(key, build, _pixels(camera))
+
+
+def _pixels(camera: CentralCamera) -> int:
+    w, h = camera.image_size
+    return int(w) * int(h)
 
 
 #: The style fields the mirror field depends on (toggling an overlay does not rebuild it).
@@ -228,8 +260,15 @@ def background(camera: CentralCamera, style: RenderStyle, n_lines: int = 0, flag
         return _field(camera, style)
 
     def build() -> Image:
-        img = _field(camera, style).copy()
+        field = _field(camera, style)
+        img = field.copy() if _pixels(camera) <= CACHE_MAX_PIXELS else _writable(field)  # not cached: no copy
         _draw_legend(img, style, n_lines, tuple(flags))
         return img
 
-    return _cached(("legend", camera_key(camera), style, n_lines, tuple(flags)), build)
+    return _cached(("legend", camera_key(camera), style, n_lines, tuple(flags)), build, _pixels(camera))
+
+
+def _writable(img: Image) -> Image:
+    """A read-only image no one else holds (built, not cached), made writable in place."""
+    img.setflags(write=True)
+    return img
