@@ -49,16 +49,24 @@ def _label(path: str | Path, option: str | None) -> str:
 
 
 #: What a non-regular file is, for messages: (test of st_mode, description).
-_KINDS = (
-    (stat.S_ISDIR, "a folder"),
+FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
     (stat.S_ISCHR, "a character device"),
     (stat.S_ISBLK, "a block device"),
-    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
     (stat.S_ISSOCK, "a socket"),
 )
 #: Longest file name (bytes) where the file system does not say; longest path + 1 (Linux).
 NAME_MAX = 255
 PATH_MAX = 4096
+
+
+def file_kind(mode: int) -> str | None:
+    """What a file of ``st_mode`` ``mode`` is when it is not a regular file ("a character
+    device", ...; None: a regular file), for messages (readers and writers alike)."""
+    if stat.S_ISREG(mode):
+        return None
+    return next((what for test, what in FILE_KINDS if test(mode)), "not a regular file")
 
 
 def write_target(path: str | Path) -> Path:
@@ -94,7 +102,7 @@ def _check_kind(target: Path, where: str) -> None:
         raise ParaservoError(f"{where}: cannot write ({_why(exc)})") from None
     if stat.S_ISDIR(mode):
         raise ParaservoError(f"{where}: is a folder, not a file")
-    kind = next((what for test, what in _KINDS if test(mode)), None)
+    kind = file_kind(mode)
     if kind is not None:
         raise ParaservoError(f"{where}: is {kind}, not a regular file")
 

@@ -58,7 +58,12 @@ def snapshot(folder: Path) -> dict:
     out = {}
     for p in sorted(folder.iterdir()):
         st = os.lstat(p)
-        content = os.readlink(p) if p.is_symlink() else snapshot(p) if p.is_dir() else p.read_bytes()
+        if p.is_symlink():
+            content = os.readlink(p)
+        elif p.is_dir():
+            content = snapshot(p)
+        else:
+            content = p.read_bytes() if stat.S_ISREG(st.st_mode) else None  # a FIFO: never read
         out[p.name] = (content, st.st_mode)
     return out
 
@@ -117,12 +122,14 @@ def test_out_equal_to_the_plotted_export_is_refused(cli, folder):
     assert snapshot(folder) == before
 
 
-def test_a_link_to_a_device_is_refused_and_kept(cli, folder):
+def test_a_device_or_fifo_is_refused_and_kept(cli, folder):
     (folder / "full.csv").symlink_to("/dev/full")
     (folder / "null.png").symlink_to("/dev/null")
+    os.mkfifo(folder / "fifo.json")  # would block an open for writing: never opened
     before = snapshot(folder)
     refused(cli("simulate", "--steps", "3", "--out", "full.csv", cwd=folder), "--out full.csv", "character device")
     refused(cli("render", "--out", "null.png", cwd=folder), "--out null.png", "character device")
+    refused(cli("simulate", "--steps", "3", "--out", "fifo.json", cwd=folder), "--out fifo.json", "a FIFO")
     assert snapshot(folder) == before
     assert stat.S_ISCHR(os.stat("/dev/full").st_mode) and stat.S_ISCHR(os.stat("/dev/null").st_mode)
 
