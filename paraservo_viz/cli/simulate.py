@@ -7,13 +7,13 @@ import json
 import sys
 from typing import Any
 
-from ..errors import ParaservoError
 from ..outputs import json_safe
 from .common import (
     EXIT_INTERRUPTED,
     STATUS,
     StopOnCtrlC,
     add_scenario_args,
+    check_out,
     progress_printer,
     scenario_from_args,
 )
@@ -36,11 +36,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..imaging import make_sensor
     from ..sim import simulate
 
-    if args.steps is not None and args.steps < 1:
-        raise ParaservoError(f"--steps must be >= 1, got {args.steps}")
     if args.out is not None:
         check_trajectory_destination(args.out, "--out")
     sc = scenario_from_args(args)
+    check_out(args.out, args.scenario, sc)
     sensor = make_sensor(sc)
     with StopOnCtrlC() as ctrl_c:
         tr = simulate(sc, sensor=sensor, progress=progress_printer(), should_stop=ctrl_c)
