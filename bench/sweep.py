@@ -1,9 +1,12 @@
-"""Sweep throughput (issue 14): runs/s and scenario-iterations/s of one basin-like sweep (the paper's
-scenario, omni camera, current L, noise-free, every run taking every step) on 1 and 2 local worker
-processes and on a 2-worker Dask LocalCluster, the 1 -> 2 worker ratio (target >= 1.7x on an idle
-machine: print the load average beside it), and the estimate for a 1M-run, 2000-step basin on N
-cores from the measured per-core rate.
-Run: python bench/sweep.py [--runs 8192] [--steps 500] [--chunk 2048]
+"""Sweep throughput (issues 14, 22): one basin-like sweep (the paper's scenario, omni camera,
+current L, noise-free, every run taking every step) with the default chunking on 1 and 2 local
+worker processes and on a Dask LocalCluster of 1 and 2 workers, each measured ``--repeat`` times
+(interleaved, so that a change of the machine's load hits every executor alike). Prints the
+ratios with their range (targets: 2 local workers >= 1.8x of 1; Dask with 2 workers >= 1.7x of 1
+local worker), the load average (``uptime``), the per-chunk overhead of Dask (many tiny chunks on
+a 1-worker LocalCluster against the same chunks in this process), and the estimate for a 1M-run,
+2000-step basin on N cores from the measured per-core rate.
+Run: python bench/sweep.py [--runs 12000] [--steps 400] [--repeat 3] [--no-dask]
 """
 
 from __future__ import annotations
@@ -17,53 +20,93 @@ from paraservo_viz.studies.executors import DaskExecutor, InlineExecutor, LocalE
 from paraservo_viz.studies.sweep import SweepDesign, run_sweep
 
 
-def timed(sc: Scenario, design: SweepDesign, make) -> float:
-    ex = make()
+def load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def timed(sc: Scenario, design: SweepDesign, ex) -> float:
+    run_sweep(sc, SweepDesign(samples=256 * ex.workers, steps=5), ex)  # warm the workers
+    t0 = time.perf_counter()
+    run_sweep(sc, design, ex)
+    return time.perf_counter() - t0
+
+
+def chunk_overhead(sc: Scenario, chunks: int = 64) -> tuple[float, float]:
+    """(seconds per chunk inline, extra seconds per chunk on a 1-worker Dask LocalCluster) for
+    ``chunks`` chunks of 8 runs x 1 step."""
+    design = SweepDesign(samples=8 * chunks, steps=1, chunk=8)
+    inline = InlineExecutor()
+    dask = DaskExecutor("local", 1)
     try:
-        run_sweep(sc, SweepDesign(**{**design.to_dict(), "samples": 2 * design.chunk}), ex)  # warm the workers
+        run_sweep(sc, design, dask)  # warm
+        run_sweep(sc, design, inline)
         t0 = time.perf_counter()
-        run_sweep(sc, design, ex)
-        return time.perf_counter() - t0
+        run_sweep(sc, design, inline)
+        t1 = time.perf_counter()
+        run_sweep(sc, design, dask)
+        t2 = time.perf_counter()
     finally:
-        ex.close()
+        dask.close()
+    return (t1 - t0) / chunks, ((t2 - t1) - (t1 - t0)) / chunks
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--runs", type=int, default=8192)
-    ap.add_argument("--steps", type=int, default=500)
-    ap.add_argument("--chunk", type=int, default=2048)
+    ap.add_argument("--runs", type=int, default=12000)
+    ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-dask", action="store_true")
     a = ap.parse_args()
     sc = Scenario.paper().replace(stop_tolerance=0.0)  # nobody stops: every run takes every step
-    design = SweepDesign(samples=a.runs, steps=a.steps, chunk=a.chunk)
-    print(f"{a.runs} runs x {a.steps} steps, chunks of {a.chunk}; {available_cores()} cores")
-    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}\n")
-    print(f"{'executor':34} {'s':>7} {'runs/s':>9} {'scenario-it/s':>14} {'us/it/worker':>13}")
-    rates = {}
-    for label, workers, make in (
-        ("1 process (inline)", 1, InlineExecutor),
-        ("1 local worker process", 1, lambda: LocalExecutor(1)),
-        ("2 local worker processes", 2, lambda: LocalExecutor(2)),
-        ("Dask LocalCluster, 2 workers", 2, lambda: DaskExecutor("local", 2)),
-    ):
+    design = SweepDesign(samples=a.runs, steps=a.steps)  # chunk 0: the default chunking
+    print(f"{a.runs} runs x {a.steps} steps, default chunks; {available_cores()} cores; load {load()}")
+    for w in (1, 2):
+        c = design.with_chunk(w)
+        print(f"  {w} worker{'s' if w > 1 else ''}: {len(c.chunks())} chunks of {c.chunk} runs")
+    makers = {"local 1": lambda: LocalExecutor(1), "local 2": lambda: LocalExecutor(2)}
+    if not a.no_dask:
+        makers |= {"dask 1": lambda: DaskExecutor("local", 1), "dask 2": lambda: DaskExecutor("local", 2)}
+    executors = {}
+    for label, make in makers.items():
         try:
-            dt = timed(sc, design, make)
+            executors[label] = make()
         except Exception as exc:  # dask missing: say so and go on
-            print(f"{label:34} skipped: {exc}")
-            continue
-        it = a.runs * a.steps / dt
-        rates[label] = it
-        print(f"{label:34} {dt:7.2f} {a.runs / dt:9.0f} {it:14.3g} {workers / it * 1e6:13.3f}")
-    one, two = rates.get("1 local worker process"), rates.get("2 local worker processes")
-    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    if one and two:
-        print(f"\n1 -> 2 local workers: {two / one:.2f}x (target >= 1.7x on an idle machine; load average {load})")
-    if one:
-        per_core = one  # scenario-iterations per second of one worker
-        total = 1_000_000 * 2000
-        print("\n1M-run basin of 2000 steps (every run taking every step; converged runs stop earlier):")
-        for n in (1, 2, 8, 32, 128):
-            print(f"  {n:4d} cores: {total / (per_core * n) / 60:8.1f} min")
+            print(f"{label}: skipped ({exc})")
+    times: dict[str, list[float]] = {k: [] for k in executors}
+    try:
+        for r in range(a.repeat):
+            for label, ex in executors.items():
+                times[label].append(timed(sc, design, ex))
+            print(f"repeat {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()) + f"; load {load()}")
+    finally:
+        for ex in executors.values():
+            ex.close()
+    print(f"\n{'executor':10} {'best s':>8} {'runs/s':>9} {'scenario-it/s':>14} {'us/it/worker':>13}")
+    for label, ts in times.items():
+        it = a.runs * a.steps / min(ts)
+        print(f"{label:10} {min(ts):8.2f} {a.runs / min(ts):9.0f} {it:14.3g} {int(label[-1]) / it * 1e6:13.3f}")
+
+    def ratio(base: str, other: str, target: float) -> None:
+        if base in times and other in times:
+            rs = [b / o for b, o in zip(times[base], times[other])]
+            print(
+                f"{base} -> {other}: {min(rs):.2f}-{max(rs):.2f}x (best times {min(times[base]) / min(times[other]):.2f}x;"
+                f" target >= {target}x)"
+            )
+
+    print()
+    ratio("local 1", "local 2", 1.8)
+    ratio("local 1", "dask 2", 1.7)
+    ratio("dask 1", "dask 2", 1.7)
+    print(f"load average after: {load()} (the machine is shared: ratios are what noise leaves)")
+    if not a.no_dask:
+        per, extra = chunk_overhead(sc)
+        print(f"\nper-chunk cost (8 runs x 1 step): {per * 1e3:.2f} ms inline, +{extra * 1e3:.2f} ms on Dask")
+    per_core = a.runs * a.steps / min(times["local 1"])
+    total = 1_000_000 * 2000
+    print("\n1M-run basin of 2000 steps (every run taking every step; converged runs stop earlier):")
+    for n in (1, 2, 8, 32, 128):
+        print(f"  {n:4d} cores: {total / (per_core * n) / 60:8.1f} min")
 
 
 if __name__ == "__main__":

@@ -101,14 +101,12 @@ def cmd_basin(args: argparse.Namespace) -> int:
         if exc.where in ("samples", "max-translation", "max-rotation", "bins", "camera", "mode", "xi"):
             raise ParaservoError(f"--{exc.where}: {exc.why}") from None
         raise option_error(exc, args) from None
-    if not 1 <= args.chunk <= 1_000_000:
-        raise ParaservoError(f"--chunk: must be in 1..1000000 runs, got {args.chunk}")
     check_executor_args(args)
     out = check_folder(args.out, "--out")
     executor = make_executor_from_args(args)
     try:
         show = rate_progress()
-        res = run_basin(sc, cfg, lambda done, total: show(done, total, 0), executor, args.chunk)
+        res = run_basin(sc, cfg, lambda done, total: show(done, total, 0), executor, args.chunk or 0)
     finally:
         executor.close()
     STATUS.end()

@@ -25,13 +25,17 @@ def add_executor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--dask", metavar="ADDR", help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://HOST:8786"
     )
-    p.add_argument("--chunk", type=int, default=4096, metavar="RUNS", help="runs per chunk (default 4096)")
+    p.add_argument(
+        "--chunk", type=int, metavar="RUNS", help="runs per chunk (default: >= 4 chunks per worker, 256..4096 runs)"
+    )
 
 
 def check_executor_args(args: argparse.Namespace) -> None:
     """The executor options, refused before any work (one line each)."""
     from ..studies.executors import check_dask_address, dask_modules
 
+    if args.chunk is not None and not 1 <= args.chunk <= 1_000_000:
+        raise ParaservoError(f"--chunk: must be in 1..1000000 runs, got {args.chunk}")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise ParaservoError(f"--workers: must be in 1..1024, got {args.workers}")
     if args.dask is not None:
@@ -119,6 +123,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..scenario import resolve_scenario
     from ..studies.sweep import SweepDesign, run_sweep, sweep_files
 
+    check_executor_args(args)
     sc = resolve_scenario(args.scenario)
     from ..studies.batch import check_batchable
 
@@ -142,7 +147,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             fovs=args.fov,
             seeds=args.seed,
             steps=args.steps,
-            chunk=args.chunk,
+            chunk=args.chunk or 0,
         )
         from ..sensors import camera_sensor
 
@@ -155,22 +160,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print_control_warnings(sc.control if gain is None else replace(sc.control, gain=gain), sc.dt)
     if not 1 <= args.bins <= 50:
         raise ParaservoError(f"--bins: must be in 1..50, got {args.bins}")
-    check_executor_args(args)
     out = check_folder(args.out, "--out")
     from ..studies.sweep import ChunkStore
 
-    done = ChunkStore(out, sc, design).open()  # another sweep's folder: refused before any work
+    store = ChunkStore(out, sc, design)  # another sweep's folder: refused before any work
     executor = make_executor_from_args(args)
-    n_chunks = len(design.chunks())
+    n_chunks = 0
     try:
+        if not store.design.chunk:  # a resumed sweep has its manifest's chunks
+            store.set_design(store.design.with_chunk(executor.workers))
+        for note in store.notes:
+            print(f"note: {note}", file=sys.stderr)
+        n_chunks, done = len(store.chunks), store.open()
         if done:
             print(f"resuming: {len(done)} of {n_chunks} chunks already in {out}", file=sys.stderr)
-        res = run_sweep(sc, design, executor, out, rate_progress())
+        res = run_sweep(sc, store.design, executor, store, rate_progress())
     except KeyboardInterrupt:
         executor.close()
         STATUS.end()
-        kept = ChunkStore(out, sc, design).open()
-        print(f"kept {len(kept)} of {n_chunks} chunks in {out}: run the same command to resume", file=sys.stderr)
+        print(f"kept {len(store.done)} of {n_chunks} chunks in {out}: run the same command to resume", file=sys.stderr)
         raise
     finally:
         executor.close()

@@ -35,8 +35,6 @@ from ..version import __version__
 from .batch import STATUS_NAMES
 from .sweep import SweepDesign, SweepResult, point_labels, run_sweep
 
-CHUNK = 4096
-
 
 @dataclass(frozen=True)
 class BasinConfig:
@@ -125,12 +123,13 @@ def run_basin(
     config: BasinConfig,
     progress: Callable[[int, int], None] | None = None,
     executor: Any = None,
-    chunk: int = CHUNK,
+    chunk: int = 0,
 ) -> BasinResult:
     """Sample ``config.samples`` starts around the desired pose and run every camera and mode, on
     the sweep engine (:func:`~paraservo_viz.studies.sweep.run_sweep`; ``executor`` default: this
     process): start i is drawn from its own stream (sweep seed ``config.seed``, index i), so the
-    result does not depend on the executor or the chunk size."""
+    result does not depend on the executor or the chunk size (``chunk`` 0: balanced over the
+    executor's workers, :func:`~paraservo_viz.studies.chunk_store.auto_chunk`)."""
     if config.xis:
         return _run_basin_xis(scenario, config, progress, executor, chunk)
     design = SweepDesign(

@@ -18,9 +18,11 @@ Workers ignore SIGINT: Ctrl-C reaches the parent only, which stops the engine (:
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import multiprocessing
 import os
+import pickle
 import re
 import signal
 from collections.abc import Callable, Iterator, Sequence
@@ -52,13 +54,17 @@ def available_cores() -> int:
 
 
 class Executor(Protocol):
-    """A map over chunks: ``map_unordered(fn, tasks)`` yields ``(position in tasks, fn(task))`` as
-    each finishes; ``close()`` stops what is still running (also after Ctrl-C)."""
+    """A map over chunks: ``map_unordered(fn, tasks, shared)`` yields ``(position in tasks,
+    fn(shared, task))`` (``fn(task)`` when ``shared`` is None) as each finishes; ``shared`` (what
+    every task needs: the scenario and the design) is sent once, not with every task.
+    ``close()`` stops what is still running (also after Ctrl-C)."""
 
     workers: int
     name: str
 
-    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]: ...
+    def map_unordered(
+        self, fn: Callable[..., Any], tasks: Sequence[Any], shared: Any = None
+    ) -> Iterator[tuple[int, Any]]: ...
 
     def close(self) -> None: ...
 
@@ -69,9 +75,11 @@ class InlineExecutor:
     workers = 1
     name = "1 process (inline)"
 
-    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+    def map_unordered(
+        self, fn: Callable[..., Any], tasks: Sequence[Any], shared: Any = None
+    ) -> Iterator[tuple[int, Any]]:
         for i, task in enumerate(tasks):
-            yield i, fn(task)
+            yield i, fn(task) if shared is None else fn(shared, task)
 
     def close(self) -> None:
         pass
@@ -79,6 +87,17 @@ class InlineExecutor:
 
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+_SHARED: dict[str, Any] = {}  # in a worker process: the last ``shared`` object, by its token
+
+
+def _call_shared(fn: Callable[..., Any], token: str, blob: bytes, task: Any) -> Any:
+    """In a worker: ``fn(shared, task)``, ``shared`` unpickled from ``blob`` once per map (token)."""
+    if token not in _SHARED:
+        _SHARED.clear()
+        _SHARED[token] = pickle.loads(blob)
+    return fn(_SHARED[token], task)
 
 
 def _context() -> Any:
@@ -103,7 +122,21 @@ class LocalExecutor:
             os.environ.setdefault(name, "1")
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=_context(), initializer=_ignore_sigint)
 
-    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+    def map_unordered(
+        self, fn: Callable[..., Any], tasks: Sequence[Any], shared: Any = None
+    ) -> Iterator[tuple[int, Any]]:
+        if shared is not None:  # pickled once here, unpickled once per worker
+            blob = pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
+            token = hashlib.sha256(blob).hexdigest()
+
+            def submit(task: Any) -> Future:
+                return self._pool.submit(_call_shared, fn, token, blob, task)  # type: ignore[union-attr]
+
+        else:
+
+            def submit(task: Any) -> Future:
+                return self._pool.submit(fn, task)  # type: ignore[union-attr]
+
         queue = list(range(len(tasks)))[::-1]  # next task at the end
         attempts = [0] * len(tasks)
         running: dict[Future, int] = {}
@@ -111,7 +144,7 @@ class LocalExecutor:
         while queue or running:
             while queue and len(running) < 2 * self.workers:
                 i = queue.pop()
-                running[self._pool.submit(fn, tasks[i])] = i
+                running[submit(tasks[i])] = i
             done, _ = wait(running, return_when=FIRST_COMPLETED)
             broken = []
             for f in done:
@@ -201,8 +234,16 @@ class DaskExecutor:
         self._as_completed = distributed.as_completed
         self.workers = max(1, sum(w.get("nthreads", 1) for w in self._client.scheduler_info()["workers"].values()))
 
-    def map_unordered(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        futures = self._client.map(fn, list(tasks), retries=self.retries, pure=False)
+    def map_unordered(
+        self, fn: Callable[..., Any], tasks: Sequence[Any], shared: Any = None
+    ) -> Iterator[tuple[int, Any]]:
+        """Every task submitted at once as a future (a task is small: ``shared`` is scattered to
+        every worker once and passed by reference), results taken as they finish."""
+        if shared is None:
+            futures = self._client.map(fn, list(tasks), retries=self.retries, pure=False)
+        else:
+            ref = self._client.scatter(shared, broadcast=True, hash=False)
+            futures = self._client.map(fn, [ref] * len(tasks), list(tasks), retries=self.retries, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         try:
             for f in self._as_completed(futures):

@@ -25,9 +25,7 @@ done, a folder of other options is refused. At the end: ``sweep_runs.csv``, ``sw
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import io
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,16 +34,16 @@ from typing import IO, Any
 import numpy as np
 
 from ..control import INTERACTION_MODES
-from ..errors import ParaservoError, ScenarioError
-from ..outputs import json_text, text_writer, write_files
+from ..errors import ScenarioError
+from ..outputs import json_text, text_writer
 from ..scenario.scenario import Scenario
 from ..sensors import CAMERAS, camera_sensor
 from ..sim.trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 from ..version import __version__
 from .batch import STATUS_NAMES, check_batchable, displaced_poses, simulate_batch
+from .chunk_store import CHUNKS, MANIFEST, ChunkStore, auto_chunk, chunk_bounds  # noqa: F401 (CHUNKS, MANIFEST: re-exported)
 from .executors import Executor, InlineExecutor
 
-MANIFEST, CHUNKS = "manifest.json", "chunks"
 RUNS_CSV, RUNS_NPZ, META = "sweep_runs.csv", "sweep_runs.npz", "sweep.meta.json"
 MAX_RUNS = 100_000_000
 
@@ -67,7 +65,7 @@ class SweepDesign:
     fovs: tuple[float, ...] = (100.0,)
     seeds: tuple[int, ...] = (0,)
     steps: int = 3000
-    chunk: int = 4096  # runs per chunk: one simulate_batch call (its efficient size, batch.CHUNK)
+    chunk: int = 0  # runs per chunk (one simulate_batch call); 0: from the workers (chunk_store.auto_chunk)
     translation_tol: float = POSE_TOLERANCE_M
     rotation_tol: float = POSE_TOLERANCE_RAD
 
@@ -78,7 +76,7 @@ class SweepDesign:
                 raise ScenarioError(name, "needs at least one value")
         if not 1 <= self.samples <= 10_000_000:
             raise ScenarioError("samples", f"must be in 1..10000000, got {self.samples}")
-        if not 1 <= self.chunk <= 1_000_000:
+        if not 0 <= self.chunk <= 1_000_000:
             raise ScenarioError("chunk", f"must be in 1..1000000 runs, got {self.chunk}")
         if not 1 <= self.steps <= 10_000_000:
             raise ScenarioError("steps", f"must be in 1..10000000, got {self.steps}")
@@ -132,29 +130,32 @@ class SweepDesign:
         return len(self.points) * len(self.seeds) * self.samples
 
     def chunks(self) -> list[tuple[int, int, int, int]]:
-        """(point, seed index, first sample, end sample) of every chunk, in run order."""
-        return [
-            (p, k, a, min(a + self.chunk, self.samples))
-            for p in range(len(self.points))
-            for k in range(len(self.seeds))
-            for a in range(0, self.samples, self.chunk)
-        ]
+        """(point, seed index, first sample, end sample) of every chunk, in run order: each series
+        cut in equal pieces of at most ``chunk`` runs (:func:`.chunk_store.chunk_bounds`)."""
+        if not self.chunk:
+            raise ValueError("chunks() needs a chunk size: SweepDesign.with_chunk(workers) first")
+        bounds = chunk_bounds(self.samples, self.chunk)
+        return [(p, k, a, b) for p in range(len(self.points)) for k in range(len(self.seeds)) for a, b in bounds]
+
+    def with_chunk(self, workers: int) -> SweepDesign:
+        """This design with its chunk size fixed: ``chunk`` if set, else :func:`.chunk_store.auto_chunk`
+        for ``workers``."""
+        if self.chunk:
+            return self
+        series = len(self.points) * len(self.seeds)
+        return dataclasses.replace(self, chunk=auto_chunk(self.samples, series, workers))
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True)
-class ChunkJob:
-    """What a worker needs to run one chunk (pickled to it)."""
+class SweepContext:
+    """What every chunk of a sweep shares: sent once to each worker (Dask: scattered), while a
+    chunk's own task is four integers (:meth:`SweepDesign.chunks`)."""
 
     scenario: Scenario
     design: SweepDesign
-    point: dict[str, Any]
-    point_index: int
-    seed_index: int
-    start: int
-    stop: int
 
 
 def sample_draws(seed: int, start: int, stop: int) -> dict[str, np.ndarray]:
@@ -207,21 +208,24 @@ def keep_freed_memory() -> None:
 _MALLOC_TUNED = False
 
 
-def run_chunk(job: ChunkJob) -> dict[str, np.ndarray]:
-    """One chunk: its starts, one :func:`simulate_batch` call, the per-run columns."""
+def run_chunk(context: SweepContext, chunk: tuple[int, int, int, int]) -> dict[str, np.ndarray]:
+    """One chunk (point, seed index, first sample, end sample): its starts, one
+    :func:`simulate_batch` call, the per-run columns."""
     keep_freed_memory()
-    d, p = job.design, job.point
-    draws = sample_draws(d.seeds[job.seed_index], job.start, job.stop)
+    d = context.design
+    point_index, seed_index, start, stop = chunk
+    p = d.points[point_index]
+    draws = sample_draws(d.seeds[seed_index], start, stop)
     t_mag = (
         draws["u_t"] * d.max_translation if np.isnan(p["translation"]) else np.full(len(draws["u_t"]), p["translation"])
     )
     r_mag = draws["u_r"] * d.max_rotation if np.isnan(p["rotation"]) else np.full(len(draws["u_r"]), p["rotation"])
-    sc = point_scenario(job.scenario, p, d.steps)
+    sc = point_scenario(context.scenario, p, d.steps)
     poses = displaced_poses(sc.desired_pose, draws["dir_t"] * t_mag[:, None], draws["dir_r"] * r_mag[:, None])
     sensor = camera_sensor(p["camera"], sc.camera, 100.0 if np.isnan(p["fov_deg"]) else p["fov_deg"], sc.feature_set)
     res = simulate_batch(sc, poses, sensor, seeds=draws["noise_seed"])
     return {
-        "sample": np.arange(job.start, job.stop),
+        "sample": np.arange(start, stop),
         "translation_m": t_mag,
         "rotation_rad": r_mag,
         "noise_seed": draws["noise_seed"],
@@ -293,88 +297,31 @@ def point_labels(design: SweepDesign) -> list[str]:
 # --- running, with the folder of finished chunks -------------------------------------------------
 
 
-def options_hash(scenario: Scenario, design: SweepDesign) -> str:
-    """SHA-256 of what decides the results: the scenario, the design (chunking included), the version."""
-    text = json.dumps(
-        {"scenario": scenario.to_dict(), "design": design.to_dict(), "version": __version__},
-        sort_keys=True,
-        default=repr,
-    )
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-class ChunkStore:
-    """The output folder of a sweep: the manifest and one NPZ file per finished chunk."""
-
-    def __init__(self, folder: Path, scenario: Scenario, design: SweepDesign) -> None:
-        self.folder = folder
-        self.chunks = design.chunks()
-        self.hash = options_hash(scenario, design)
-        self.meta = {
-            "format": "paraservo-viz sweep manifest",
-            "version": 1,
-            "options_hash": self.hash,
-            "package_version": __version__,
-            "design": design.to_dict(),
-            "scenario": scenario.to_dict(),
-            "chunks": [list(c) for c in self.chunks],
-        }
-        self.done: set[int] = set()
-
-    def open(self) -> set[int]:
-        """Check the folder (refusing another sweep's) and read the chunks done; creates nothing."""
-        path = self.folder / MANIFEST
-        if path.exists():
-            try:
-                old = json.loads(path.read_text())
-            except (OSError, ValueError) as exc:
-                raise ParaservoError(f"--out {self.folder}: unreadable {MANIFEST} ({exc})") from None
-            if old.get("options_hash") != self.hash:
-                raise ParaservoError(
-                    f"--out {self.folder}: holds a sweep with other options ({MANIFEST}); "
-                    "use another folder, or the same options to resume"
-                )
-            self.done = {i for i in old.get("done", []) if (self.folder / CHUNKS / f"c{i:06d}.npz").exists()}
-        elif self.folder.exists() and any(self.folder.iterdir()):
-            raise ParaservoError(f"--out {self.folder}: the folder is not empty and has no {MANIFEST}")
-        return self.done
-
-    def save(self, i: int, columns: dict[str, np.ndarray]) -> None:
-        """Chunk i's file, then the manifest listing it (each atomically): never a listed chunk missing."""
-        (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
-        buf = io.BytesIO()
-        np.savez(buf, **columns)
-        write_files([(self.folder / CHUNKS / f"c{i:06d}.npz", buf.getvalue())])
-        self.done.add(i)
-        self.write_manifest()
-
-    def write_manifest(self) -> None:
-        self.folder.mkdir(parents=True, exist_ok=True)
-        meta = self.meta | {"done": sorted(self.done), "complete": len(self.done) == len(self.chunks)}
-        write_files([(self.folder / MANIFEST, json.dumps(meta) + "\n")])
-
-    def load(self, i: int) -> dict[str, np.ndarray]:
-        with np.load(self.folder / CHUNKS / f"c{i:06d}.npz") as z:
-            return {k: z[k] for k in z.files}
-
-
 def run_sweep(
     scenario: Scenario,
     design: SweepDesign,
     executor: Executor | None = None,
-    out: Path | None = None,
+    out: Path | ChunkStore | None = None,
     progress: Callable[[int, int, int], None] | None = None,
 ) -> SweepResult:
     """Run every chunk of ``design`` on ``executor`` (default: this process) and gather the table.
 
-    ``out``: the folder of finished chunks (resumed if it holds this sweep's manifest); None keeps
-    them in memory. ``progress(runs done, runs in all, runs done before this call)`` after each chunk.
+    ``design.chunk`` 0: the chunking of ``out``'s manifest when resuming, else
+    :meth:`SweepDesign.with_chunk` for the executor's workers. ``out``: the folder of finished
+    chunks (resumed if it holds this sweep's manifest), or its :class:`ChunkStore` already opened; None keeps
+    them in memory.
+    ``progress(runs done, runs in all, runs done before this call)`` after each chunk.
     """
     check_batchable(scenario)
     executor = executor or InlineExecutor()
+    store = ChunkStore(out, scenario, design) if isinstance(out, Path) else out
+    if store is None:
+        design = design.with_chunk(executor.workers)
+    else:
+        if not store.design.chunk:  # resumed: the manifest's chunk size is already set
+            store.set_design(store.design.with_chunk(executor.workers))
+        design = store.design
     chunks = design.chunks()
-    points = design.points
-    store = ChunkStore(out, scenario, design) if out is not None else None
     results: dict[int, dict[str, np.ndarray]] = {}
     done = store.open() if store is not None else set()
     todo = [i for i in range(len(chunks)) if i not in done]
@@ -383,10 +330,10 @@ def run_sweep(
     count = before
     if store is not None:
         store.write_manifest()
-    jobs = [ChunkJob(scenario, design, points[chunks[i][0]], *chunks[i]) for i in todo]
     if progress is not None:
         progress(count, design.runs, before)
-    for j, cols in executor.map_unordered(run_chunk, jobs):
+    tasks = [chunks[i] for i in todo]
+    for j, cols in executor.map_unordered(run_chunk, tasks, SweepContext(scenario, design)):
         i = todo[j]
         if store is not None:
             store.save(i, cols)

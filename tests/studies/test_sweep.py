@@ -94,12 +94,12 @@ def test_resume_skips_the_chunks_done(paper, reference, tmp_path):
         def __init__(self, after):
             self.after, self.calls = after, 0
 
-        def map_unordered(self, fn, tasks):
+        def map_unordered(self, fn, tasks, shared):
             for i, task in enumerate(tasks):
                 if self.calls == self.after:
                     raise KeyboardInterrupt
                 self.calls += 1
-                yield i, fn(task)
+                yield i, fn(shared, task)
 
         def close(self):
             pass
@@ -219,3 +219,50 @@ def test_missing_dask_is_one_clear_line(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if the [cluster] extra were not installed
     with pytest.raises(ParaservoError, match=r"pip install 'paraservo-viz\[cluster\]'"):
         make_executor(dask="local")
+
+
+@pytest.mark.parametrize("samples, series, workers", [(12000, 1, 2), (600, 1, 2), (600, 4, 2), (100, 1, 8), (9, 3, 2)])
+def test_the_default_chunking_keeps_every_worker_busy(samples, series, workers):
+    """At least 4 chunks per worker where pieces of 256 runs allow it, at least one per worker, at
+    most 4096 runs, equal pieces (no lone tail)."""
+    from paraservo_viz.studies.chunk_store import auto_chunk, chunk_bounds
+
+    chunk = auto_chunk(samples, series, workers)
+    sizes = [b - a for a, b in chunk_bounds(samples, chunk)]
+    assert sum(sizes) == samples and max(sizes) - min(sizes) <= 1 and max(sizes) <= min(chunk, 4096)
+    n = series * len(sizes)
+    assert n >= min(4 * workers, series * max(1, samples // 256), series * samples) and n >= min(workers, samples)
+    if samples == 12000:
+        assert sizes == [1500] * 8  # 2 workers: 4 chunks each
+    if samples == 600 and series == 1:
+        assert sizes == [300, 300]  # a small basin: one chunk per worker rather than tiny batches
+
+
+def test_a_resumed_sweep_keeps_the_chunking_of_its_manifest(paper, tmp_path):
+    class Stop:
+        """Claims ``workers``; runs ``after`` chunks in this process, then KeyboardInterrupt."""
+
+        name = "test"
+
+        def __init__(self, workers, after):
+            self.workers, self.after, self.tasks = workers, after, []
+
+        def map_unordered(self, fn, tasks, shared):
+            for i, task in enumerate(tasks):
+                if len(self.tasks) == self.after:
+                    raise KeyboardInterrupt
+                self.tasks.append(task)
+                yield i, fn(shared, task)
+
+        def close(self):
+            pass
+
+    design = SweepDesign(samples=600, steps=5)  # chunk 0: automatic
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(paper, design, Stop(1, 1), tmp_path)  # 1 worker: 2 chunks of 300
+    meta = json.loads((tmp_path / MANIFEST).read_text())
+    assert meta["design"]["chunk"] == 300 and meta["chunks"] == [[0, 0, 0, 300], [0, 0, 300, 600]]
+    again = Stop(8, 100)  # 8 workers would cut 600 runs in 8 pieces: the manifest's chunks win
+    res = run_sweep(paper, design, again, tmp_path)
+    assert again.tasks == [(0, 0, 300, 600)] and res.design.chunk == 300
+    _same(res, run_sweep(paper, SweepDesign(samples=600, steps=5, chunk=75)))

@@ -1,0 +1,226 @@
+"""How a sweep is cut into chunks, and the folder that keeps the finished ones.
+
+Chunking (:func:`chunk_bounds`, :func:`auto_chunk`): the ``samples`` of each (point, seed) series
+are cut into ``k = ceil(samples / chunk)`` pieces of equal size (within one run: never a lone
+small tail). The automatic size gives every worker at least :data:`CHUNKS_PER_WORKER` chunks
+(so all of them have work until the end: a worker that drew short chunks takes the next one),
+pieces of at least :data:`MIN_CHUNK` runs where the sweep is big enough (the batch's cost per run
+grows below that) and at most :data:`MAX_CHUNK` (the batch's efficient size). A run's result
+depends only on (point, seed, sample), so the chunking changes no bit of the table.
+
+The folder (:class:`ChunkStore`): ``chunks/cNNNNNN.npz``, one per finished chunk, and
+``manifest.json`` (the options, their hash, the chunk size, the chunks done and each chunk file's
+SHA-256), each file written atomically, the chunk before the manifest that lists it. A re-run of
+the same options resumes with the manifest's chunking (whatever the worker count now); a chunk
+file that does not match its manifest entry (swapped, copied from another chunk or sweep,
+truncated, pickled, a FIFO or a device) is run again, and :attr:`ChunkStore.notes` says so in one
+line. Every file is read through :func:`~paraservo_viz.scenario.validate.read_regular_file`
+(regular files only, symlink targets checked, a size limit, no blocking open).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ParaservoError
+from ..outputs import write_files
+from ..scenario.scenario import Scenario
+from ..scenario.validate import read_regular_file
+from ..version import __version__
+
+MANIFEST, CHUNKS = "manifest.json", "chunks"
+#: Bounds of the automatic chunk size [runs] and the chunks it aims at per worker.
+MIN_CHUNK, MAX_CHUNK, CHUNKS_PER_WORKER = 256, 4096, 4
+#: Size limits of the files read back: the manifest, and a chunk file per run it holds.
+MAX_MANIFEST_BYTES = 256 << 20
+CHUNK_FILE_BYTES = 4096, 256  # fixed part, per run
+
+
+def _ceil_div(a: int, b: int) -> int:
+    return -(-a // b)
+
+
+def chunk_bounds(samples: int, chunk: int) -> list[tuple[int, int]]:
+    """(first, end) samples of the ``ceil(samples / chunk)`` equal pieces of one series (sizes differ
+    by at most one run; none larger than ``chunk``)."""
+    k = _ceil_div(samples, chunk)
+    return [(j * samples // k, (j + 1) * samples // k) for j in range(k)]
+
+
+def auto_chunk(samples: int, series: int, workers: int) -> int:
+    """The default chunk size [runs] of ``series`` series of ``samples`` runs on ``workers``:
+    at least :data:`CHUNKS_PER_WORKER` chunks per worker, pieces of at least :data:`MIN_CHUNK` runs
+    unless that would leave a worker idle, at most :data:`MAX_CHUNK`."""
+    k = _ceil_div(CHUNKS_PER_WORKER * workers, series)  # pieces per series
+    k = min(k, max(1, samples // MIN_CHUNK, _ceil_div(workers, series)))
+    k = max(k, _ceil_div(samples, MAX_CHUNK))
+    return _ceil_div(samples, min(k, samples))
+
+
+def options_hash(scenario: Scenario, design: Any) -> str:
+    """SHA-256 of what decides the results: the scenario, the design (not its chunking, which
+    changes no result), the version."""
+    text = json.dumps(
+        {"scenario": scenario.to_dict(), "design": design.to_dict() | {"chunk": 0}, "version": __version__},
+        sort_keys=True,
+        default=repr,
+    )
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _ints(value: Any) -> list[int]:
+    return [v for v in value if type(v) is int] if isinstance(value, list) else []
+
+
+def _span(indices: list[int]) -> str:
+    shown = ", ".join(str(i) for i in indices[:8])
+    return shown + (f" and {len(indices) - 8} more" if len(indices) > 8 else "")
+
+
+class ChunkStore:
+    """The output folder of a sweep. ``design.chunk`` 0: the chunk size is the manifest's if the
+    folder holds this sweep, else left to the caller (:meth:`set_design`)."""
+
+    def __init__(self, folder: Path, scenario: Scenario, design: Any) -> None:
+        self.folder = folder
+        self.scenario = scenario
+        self.hash = options_hash(scenario, design)
+        self.design = design
+        self.done: dict[int, str] = {}  # chunk index -> SHA-256 of its file
+        self.notes: list[str] = []
+        self._old: dict[str, Any] | None = None
+        self._read_manifest()
+        if self._old is None and design.chunk:
+            self.set_design(design)
+
+    # --- reading -----------------------------------------------------------------------------
+
+    def _label(self, name: str) -> str:
+        return f"--out {self.folder}: {name}"
+
+    def _read_manifest(self) -> None:
+        path = self.folder / MANIFEST
+        if not (path.exists() or path.is_symlink()):
+            if self.folder.exists() and (not self.folder.is_dir() or any(self.folder.iterdir())):
+                raise ParaservoError(f"--out {self.folder}: the folder is not empty and has no {MANIFEST}")
+            return
+        data = read_regular_file(path, MAX_MANIFEST_BYTES, self._label(MANIFEST), "a sweep manifest")
+        try:
+            old = json.loads(data)
+        except (ValueError, RecursionError):
+            raise ParaservoError(f"{self._label(MANIFEST)}: is not JSON (not a sweep manifest)") from None
+        if not isinstance(old, dict) or old.get("options_hash") != self.hash:
+            raise ParaservoError(
+                f"--out {self.folder}: holds a sweep with other options ({MANIFEST}); "
+                "use another folder, or the same options to resume"
+            )
+        chunk = old.get("design", {}).get("chunk") if isinstance(old.get("design"), dict) else None
+        if type(chunk) is not int or not 1 <= chunk <= 1_000_000:
+            raise ParaservoError(f"{self._label(MANIFEST)}: no valid chunk size: not a sweep manifest of this version")
+        if self.design.chunk not in (0, chunk):
+            raise ParaservoError(
+                f"--chunk {self.design.chunk}: the sweep in --out {self.folder} is cut in chunks of {chunk} runs: "
+                f"resume with --chunk {chunk} or without --chunk"
+            )
+        self._old = old
+        self.set_design(dataclasses.replace(self.design, chunk=chunk))
+
+    def set_design(self, design: Any) -> None:
+        """The design with its chunk size fixed; checks the chunks the manifest lists as done."""
+        self.design = design
+        self.chunks = design.chunks()
+        if self._old is None:
+            return
+        sums = self._old.get("sha256", {})
+        sums = sums if isinstance(sums, dict) else {}
+        rerun = []
+        for i in sorted(set(_ints(self._old.get("done")))):
+            if not 0 <= i < len(self.chunks):
+                continue
+            digest = sums.get(str(i))
+            if not isinstance(digest, str) or self._check(i, digest) is None:
+                rerun.append(i)
+            else:
+                self.done[i] = digest
+        if rerun:
+            s = "s" if len(rerun) > 1 else ""
+            self.notes.append(
+                f"--out {self.folder}: chunk{s} {_span(rerun)} missing or not the file{s} the manifest lists "
+                "(swapped, copied, truncated or changed): run again"
+            )
+
+    def _path(self, i: int) -> Path:
+        return self.folder / CHUNKS / f"c{i:06d}.npz"
+
+    def _check(self, i: int, digest: str) -> dict[str, np.ndarray] | None:
+        """Chunk i's columns if its file is a regular file, of the listed SHA-256, an NPZ without
+        pickles holding its own samples; else None."""
+        first, end = self.chunks[i][2], self.chunks[i][3]
+        limit = CHUNK_FILE_BYTES[0] + CHUNK_FILE_BYTES[1] * (end - first)
+        try:
+            data = read_regular_file(self._path(i), limit, self._label(f"chunk {i}"), "a chunk file")
+        except ParaservoError:
+            return None
+        if _sha256(data) != digest:
+            return None
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                columns = {k: z[k] for k in z.files}
+        except (ValueError, OSError, EOFError, KeyError):
+            return None
+        sample = columns.get("sample")
+        if sample is None or not np.array_equal(sample, np.arange(first, end)):
+            return None
+        return columns
+
+    def open(self) -> set[int]:
+        """The chunks done (checked); creates nothing."""
+        return set(self.done)
+
+    def load(self, i: int) -> dict[str, np.ndarray]:
+        """Chunk i's columns, checked again against its manifest entry."""
+        columns = self._check(i, self.done[i])
+        if columns is None:
+            raise ParaservoError(f"--out {self.folder}: chunk {i} changed while the sweep ran: run the command again")
+        return columns
+
+    # --- writing -----------------------------------------------------------------------------
+
+    def save(self, i: int, columns: dict[str, np.ndarray]) -> None:
+        """Chunk i's file, then the manifest listing it with its SHA-256 (each atomically): never a
+        listed chunk missing."""
+        (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
+        buf = io.BytesIO()
+        np.savez(buf, **columns)
+        data = buf.getvalue()
+        write_files([(self._path(i), data)])
+        self.done[i] = _sha256(data)
+        self.write_manifest()
+
+    def write_manifest(self) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        done = sorted(self.done)
+        meta = {
+            "format": "paraservo-viz sweep manifest",
+            "version": 2,
+            "options_hash": self.hash,
+            "package_version": __version__,
+            "design": self.design.to_dict(),
+            "scenario": self.scenario.to_dict(),
+            "chunks": [list(c) for c in self.chunks],
+            "done": done,
+            "sha256": {str(i): self.done[i] for i in done},
+            "complete": len(done) == len(self.chunks),
+        }
+        write_files([(self.folder / MANIFEST, json.dumps(meta) + "\n")])
