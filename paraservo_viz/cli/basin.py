@@ -28,7 +28,7 @@ def register(sub: Any) -> None:
     p.add_argument("--max-translation", type=float, default=0.3, metavar="M", help="[m]")
     p.add_argument("--max-rotation", type=float, default=0.6, metavar="R", help="[rad]")
     p.add_argument("--camera", choices=("omni", "perspective", "both"), default="both")
-    p.add_argument("--fov", type=float, default=100.0, help="perspective field of view [deg]")
+    p.add_argument("--fov", type=float, metavar="DEG", help="perspective field of view [deg] (default 100)")
     p.add_argument("--bins", type=int, default=6)
     p.add_argument(
         "--xi", default=None, metavar="LIST", help="run the omni camera as UnifiedCamera(xi) for each value: 0,0.5,1"
@@ -81,6 +81,9 @@ def cmd_basin(args: argparse.Namespace) -> int:
     except ScenarioError as exc:
         raise ParaservoError(f"--scenario {args.scenario}: {exc}") from None
     cameras = CAMERAS if args.camera == "both" else (args.camera,)
+    if args.fov is not None and "perspective" not in cameras:
+        raise ParaservoError("--fov: only the perspective camera has a field of view: use --camera perspective or both")
+    fov = 100.0 if args.fov is None else args.fov
     modes = INTERACTION_MODES if args.mode == "all" else (args.mode or sc.control.interaction,)
     try:
         cfg = BasinConfig(
@@ -90,20 +93,21 @@ def cmd_basin(args: argparse.Namespace) -> int:
             cameras=cameras,
             modes=modes,
             seed=args.seed if args.seed is not None else 0,
-            fov_deg=args.fov,
+            fov_deg=fov,
             steps=args.steps,
             bins=args.bins,
             xis=xi_values(args.xi, sc),
         )
         for camera in cameras:
-            camera_sensor(camera, sc.camera, args.fov)
+            camera_sensor(camera, sc.camera, fov)
     except ScenarioError as exc:
         if exc.where in ("samples", "max-translation", "max-rotation", "bins", "camera", "mode", "xi"):
             raise ParaservoError(f"--{exc.where}: {exc.why}") from None
         raise option_error(exc, args) from None
     check_executor_args(args)
     out = check_folder(args.out, "--out")
-    executor = make_executor_from_args(args)
+    runs = cfg.samples * len(cfg.modes) * (len(cfg.xis) + ("perspective" in cameras) if cfg.xis else len(cameras))
+    executor = make_executor_from_args(args, runs)
     try:
         show = rate_progress()
         res = run_basin(sc, cfg, lambda done, total: show(done, total, 0), executor, args.chunk or 0)

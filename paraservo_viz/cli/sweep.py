@@ -21,7 +21,9 @@ from .common import STATUS, add_settle_arg, print_control_warnings
 
 
 def add_executor_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=int, metavar="N", help="local processes (default: every core; 1: this one)")
+    p.add_argument(
+        "--workers", type=int, metavar="N", help="local processes (default: every core, this one for < 512 runs)"
+    )
     p.add_argument(
         "--dask", metavar="ADDR", help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://HOST:8786"
     )
@@ -43,9 +45,15 @@ def check_executor_args(args: argparse.Namespace) -> None:
         dask_modules()
 
 
-def make_executor_from_args(args: argparse.Namespace) -> Any:
-    from ..studies.executors import make_executor
+def make_executor_from_args(args: argparse.Namespace, runs: int) -> Any:
+    """The engine of ``--workers`` / ``--dask``; without either, fewer than two minimum chunks of
+    runs (``studies.chunk_store.MIN_CHUNK``) run in this process (starting worker processes would
+    cost more than they save)."""
+    from ..studies.chunk_store import MIN_CHUNK
+    from ..studies.executors import InlineExecutor, make_executor
 
+    if args.workers is None and args.dask is None and runs < 2 * MIN_CHUNK:
+        return InlineExecutor()
     return make_executor(args.workers, args.dask)
 
 
@@ -69,30 +77,30 @@ def rate_progress() -> Callable[[int, int, int], None]:
     return show
 
 
-def _floats(name: str, unit: str = "") -> Callable[[str], tuple[float, ...]]:
-    def parse(text: str) -> tuple[float, ...]:
-        try:
-            values = tuple(float(v) for v in text.split(",") if v.strip())
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"--{name}: expected numbers{unit} separated by commas, got {text!r}"
-            ) from None
-        if not values:
-            raise argparse.ArgumentTypeError(f"--{name}: no value in {text!r}")
-        return values
+def _items(name: str, one: str, convert: Callable[[str], Any]) -> Callable[[str], tuple[Any, ...]]:
+    """The parser of ``--name A,B,..``: every item converted, none empty (what the user typed is
+    described by its position and length, never quoted)."""
+
+    def parse(text: str) -> tuple[Any, ...]:
+        items = text.split(",")
+        values = []
+        for k, item in enumerate(items, 1):
+            where = f"item {k} of {len(items)}"
+            if not item.strip():
+                raise argparse.ArgumentTypeError(f"--{name}: {where} is empty (expected {one} per item)")
+            try:
+                values.append(convert(item.strip()))
+            except ValueError:
+                raise argparse.ArgumentTypeError(
+                    f"--{name}: {where} is not {one} (a text of {len(item.strip())} characters)"
+                ) from None
+        return tuple(values)
 
     return parse
 
 
-def _words(text: str) -> tuple[str, ...]:
-    return tuple(v.strip() for v in text.split(",") if v.strip())
-
-
-def _ints(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--seed: expected integers separated by commas, got {text!r}") from None
+def _floats(name: str, unit: str = "") -> Callable[[str], tuple[float, ...]]:
+    return _items(name, f"a number{unit}", float)
 
 
 def register(sub: Any) -> None:
@@ -100,16 +108,20 @@ def register(sub: Any) -> None:
     p = sub.add_parser("sweep", help="a grid of batched runs on local processes or Dask, resumable")
     p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
     p.add_argument("--samples", type=int, default=100, help="starts per seed (default 100)")
-    p.add_argument("--max-translation", type=float, default=0.3, metavar="M", help="random starts up to M [m]")
-    p.add_argument("--max-rotation", type=float, default=0.6, metavar="R", help="random starts up to R [rad]")
+    p.add_argument("--max-translation", type=float, metavar="M", help="random starts up to M [m] (default 0.3)")
+    p.add_argument("--max-rotation", type=float, metavar="R", help="random starts up to R [rad] (default 0.6)")
     p.add_argument("--translation", type=_floats("translation", " [m]"), metavar="M,..", help="exact magnitudes [m]")
     p.add_argument("--rotation", type=_floats("rotation", " [rad]"), metavar="R,..", help="exact magnitudes [rad]")
-    p.add_argument("--camera", type=_words, default=("omni",), metavar="C,..", help="omni, perspective")
-    p.add_argument("--mode", type=_words, default=None, metavar="M,..", help="current, desired, mean")
+    p.add_argument(
+        "--camera", type=_items("camera", "a name", str), default=("omni",), metavar="C,..", help="omni, perspective"
+    )
+    p.add_argument(
+        "--mode", type=_items("mode", "a name", str), default=None, metavar="M,..", help="current, desired, mean"
+    )
     p.add_argument("--gain", type=_floats("gain", " [1/s]"), metavar="G,..", help="constant gains [1/s]")
     p.add_argument("--noise", type=_floats("noise", " [px]"), default=(0.0,), metavar="PX,..", help="[px]")
-    p.add_argument("--fov", type=_floats("fov", " [deg]"), default=(100.0,), metavar="DEG,..", help="perspective")
-    p.add_argument("--seed", type=_ints, default=(0,), metavar="S,..", help="sweep seeds (starts and noise)")
+    p.add_argument("--fov", type=_floats("fov", " [deg]"), metavar="DEG,..", help="perspective (default 100)")
+    p.add_argument("--seed", type=_items("seed", "an integer", int), default=(0,), metavar="S,..", help="sweep seeds")
     p.add_argument("--steps", type=int, default=3000, help="iterations per run")
     p.add_argument("--bins", type=int, default=6, help="displacement bins of the basin figures")
     add_settle_arg(p)
@@ -117,6 +129,18 @@ def register(sub: Any) -> None:
     p.add_argument("--out", default="sweep", metavar="DIR", help="folder of the chunks and tables (resumable)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sweep)
+
+
+def refuse_contradictions(args: argparse.Namespace) -> None:
+    """Options that another option makes meaningless are refused, not silently ignored."""
+    for exact, limit in (("translation", "max_translation"), ("rotation", "max_rotation")):
+        if getattr(args, exact) is not None and getattr(args, limit) is not None:
+            raise ParaservoError(
+                f"--{limit.replace('_', '-')} with --{exact}: the magnitudes are exact, the maximum would be "
+                f"ignored: give one of the two"
+            )
+    if args.fov is not None and "perspective" not in args.camera:
+        raise ParaservoError("--fov: only the perspective camera has a field of view: add --camera perspective")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -133,18 +157,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise ParaservoError(f"--scenario {args.scenario}: {exc}") from None
     if args.settle:
         sc = sc.replace(settle=True)
+    refuse_contradictions(args)
     try:
         design = SweepDesign(
             samples=args.samples,
-            max_translation=args.max_translation,
-            max_rotation=args.max_rotation,
+            max_translation=0.3 if args.max_translation is None else args.max_translation,
+            max_rotation=0.6 if args.max_rotation is None else args.max_rotation,
             translations=args.translation or (),
             rotations=args.rotation or (),
             cameras=args.camera,
             modes=args.mode or (sc.control.interaction,),
             gains=args.gain or (None,),
             noises=args.noise,
-            fovs=args.fov,
+            fovs=args.fov or (100.0,),
             seeds=args.seed,
             steps=args.steps,
             chunk=args.chunk or 0,
@@ -164,7 +189,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..studies.sweep import ChunkStore
 
     store = ChunkStore(out, sc, design)  # another sweep's folder: refused before any work
-    executor = make_executor_from_args(args)
+    executor = make_executor_from_args(args, design.runs)
     n_chunks = 0
     try:
         if not store.design.chunk:  # a resumed sweep has its manifest's chunks

@@ -25,6 +25,7 @@ import os
 import pickle
 import re
 import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -203,6 +204,46 @@ def check_dask_address(address: str) -> None:
         raise ParaservoError(f"--dask {address!r}: expected 'local' or a scheduler address tcp://HOST:8786")
 
 
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
+    """:class:`ParaservoError` (one line) unless a Dask scheduler at ``address`` answers Dask's
+    ``identity`` request within ``timeout`` seconds in all: a silent or unroutable address, an HTTP
+    server (which waits for a request and never sends a Dask handshake) and a server of other bytes
+    (whose "frame lengths" distributed would try to allocate) are all refused, with nothing but the
+    address in the message. Its own event loop, distributed's logs silenced meanwhile."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def identity() -> Any:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    answer: list[Any] = []
+
+    def ask() -> None:
+        try:
+            answer.append(asyncio.run(asyncio.wait_for(identity(), timeout)))
+        except Exception:  # OSError, TimeoutError, MemoryError or ValueError from junk bytes: no scheduler
+            pass
+
+    quiet = logging.getLogger("distributed")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL + 1)
+    try:  # a thread of its own: distributed's retries and clean-up cannot stretch the deadline
+        thread = threading.Thread(target=ask, name="dask-probe", daemon=True)
+        thread.start()
+        thread.join(timeout)
+    finally:
+        quiet.setLevel(level)
+    reply = answer[0] if answer else None
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        raise ParaservoError(f"--dask {address}: no Dask scheduler answered within {timeout:g} s")
+
+
 class DaskExecutor:
     """Chunks on a Dask cluster: ``address`` ``local`` (a ``LocalCluster`` of ``workers`` processes,
     one thread each, stopped by :meth:`close`) or a scheduler's ``tcp://HOST:PORT``."""
@@ -224,6 +265,7 @@ class DaskExecutor:
             self._client = distributed.Client(self._cluster)
             self.name = f"Dask LocalCluster of {n} workers"
         else:
+            probe_scheduler(address)
             try:
                 self._client = distributed.Client(address, timeout=CONNECT_TIMEOUT_S)
             except (OSError, TimeoutError) as exc:

@@ -34,9 +34,10 @@ from typing import IO, Any
 import numpy as np
 
 from ..control import INTERACTION_MODES
+from ..control.law import MAX_GAIN
 from ..errors import ScenarioError
 from ..outputs import json_text, text_writer
-from ..scenario.scenario import Scenario
+from ..scenario.scenario import MAX_NOISE_PX, Scenario
 from ..sensors import CAMERAS, camera_sensor
 from ..sim.trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 from ..version import __version__
@@ -71,9 +72,14 @@ class SweepDesign:
 
     def __post_init__(self) -> None:
         for name in ("translations", "rotations", "cameras", "modes", "gains", "noises", "fovs", "seeds"):
-            object.__setattr__(self, name, tuple(getattr(self, name)))
-            if name not in ("translations", "rotations") and not getattr(self, name):
+            values = tuple(getattr(self, name))
+            object.__setattr__(self, name, values)
+            if name not in ("translations", "rotations") and not values:
                 raise ScenarioError(name, "needs at least one value")
+            twice = next((v for i, v in enumerate(values) if v in values[:i]), None)
+            if twice is not None:  # each grid value once: a repeated one would only run the same runs again
+                shown = f" {twice:g}" if isinstance(twice, (int, float)) else ""
+                raise ScenarioError(name[:-1], f"the value{shown} is given twice")
         if not 1 <= self.samples <= 10_000_000:
             raise ScenarioError("samples", f"must be in 1..10000000, got {self.samples}")
         if not 0 <= self.chunk <= 1_000_000:
@@ -95,11 +101,13 @@ class SweepDesign:
             if m not in INTERACTION_MODES:
                 raise ScenarioError("mode", f"must be one of {', '.join(INTERACTION_MODES)}, got {m!r}")
         for g in self.gains:
-            if g is not None and not (np.isfinite(g) and g > 0):
-                raise ScenarioError("gain", f"values must be finite and > 0, got {g}")
+            if g is not None and not (np.isfinite(g) and 0 < g <= MAX_GAIN):
+                raise ScenarioError("gain", f"values must be in (0, {MAX_GAIN:g}] 1/s (the scenario's range), got {g}")
         for v in self.noises:
-            if not (np.isfinite(v) and 0 <= v <= 100):
-                raise ScenarioError("noise", f"values must be in [0, 100] px, got {v}")
+            if not (np.isfinite(v) and 0 <= v <= MAX_NOISE_PX):
+                raise ScenarioError(
+                    "noise", f"values must be in [0, {MAX_NOISE_PX:g}] px (the scenario's range), got {v}"
+                )
         for s in self.seeds:
             if not 0 <= s < 2**63:
                 raise ScenarioError("seed", f"values must be in 0..2^63-1, got {s}")

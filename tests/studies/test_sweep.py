@@ -153,6 +153,15 @@ def _cli(*args, cwd):
         (["sweep", "--chunk", "0"], "--chunk"),
         (["basin", "--workers", "-2"], "--workers"),
         (["basin", "--dask", "http://x:1"], "--dask"),
+        (["sweep", "--noise", "99"], "--noise: values must be in [0, 50] px"),  # the scenario's range
+        (["sweep", "--gain", "0.5,,1"], "--gain: item 2 of 3 is empty"),
+        (["sweep", "--gain", "0.5,0.5"], "--gain: the value 0.5 is given twice"),
+        (["sweep", "--camera", "omni,omni"], "--camera: the value is given twice"),
+        (["sweep", "--seed", "1,x"], "--seed: item 2 of 2 is not an integer"),
+        (["sweep", "--translation", "0.1", "--max-translation", "0.2"], "--max-translation with --translation"),
+        (["sweep", "--rotation", "0.1", "--max-rotation", "0.2"], "--max-rotation with --rotation"),
+        (["sweep", "--fov", "80", "--camera", "omni"], "--fov: only the perspective camera"),
+        (["basin", "--fov", "80", "--camera", "omni"], "--fov: only the perspective camera"),
     ],
 )
 def test_bad_sweep_options_exit_2_with_one_line(args, says, tmp_path):
@@ -266,3 +275,168 @@ def test_a_resumed_sweep_keeps_the_chunking_of_its_manifest(paper, tmp_path):
     res = run_sweep(paper, design, again, tmp_path)
     assert again.tasks == [(0, 0, 300, 600)] and res.design.chunk == 300
     _same(res, run_sweep(paper, SweepDesign(samples=600, steps=5, chunk=75)))
+
+
+SMALL = SweepDesign(samples=8, steps=5, chunk=2)  # 4 chunks of 2 runs
+
+
+class Counting:
+    """This process; records the tasks it ran."""
+
+    workers, name = 1, "test"
+
+    def __init__(self):
+        self.tasks = []
+
+    def map_unordered(self, fn, tasks, shared):
+        for i, task in enumerate(tasks):
+            self.tasks.append(task)
+            yield i, fn(shared, task)
+
+    def close(self):
+        pass
+
+
+def _swap(chunks, other):
+    a, b = chunks / "c000000.npz", chunks / "c000001.npz"
+    data = a.read_bytes()
+    a.write_bytes(b.read_bytes())
+    b.write_bytes(data)
+    return {0, 1}
+
+
+def _copy(chunks, other):
+    (chunks / "c000003.npz").write_bytes((chunks / "c000002.npz").read_bytes())
+    return {3}
+
+
+def _foreign(chunks, other):  # the same chunk of a sweep of another seed
+    (chunks / "c000001.npz").write_bytes((other / "chunks" / "c000001.npz").read_bytes())
+    return {1}
+
+
+def _truncate(chunks, other):
+    path = chunks / "c000002.npz"
+    path.write_bytes(path.read_bytes()[:100])
+    return {2}
+
+
+def _pickled(chunks, other):
+    with open(chunks / "c000000.npz", "wb") as f:
+        np.savez(f, sample=np.array([object(), 1], dtype=object))
+    return {0}
+
+
+def _fifo(chunks, other):
+    (chunks / "c000003.npz").unlink()
+    os.mkfifo(chunks / "c000003.npz")  # would block an open() forever
+    return {3}
+
+
+def _dev_zero(chunks, other):
+    (chunks / "c000001.npz").unlink()
+    (chunks / "c000001.npz").symlink_to("/dev/zero")
+    return {1}
+
+
+@pytest.mark.parametrize("tamper", [_swap, _copy, _foreign, _truncate, _pickled, _fifo, _dev_zero])
+def test_a_chunk_that_is_not_its_manifest_entry_is_run_again(paper, tmp_path, tamper):
+    """Each chunk's SHA-256 is in the manifest: a swapped, copied, foreign, truncated or pickled
+    chunk file, a FIFO or a device in its place is run again (said in one note), never loaded."""
+    from paraservo_viz.studies.sweep import ChunkStore
+
+    out, other = tmp_path / "s", tmp_path / "other"
+    first = run_sweep(paper, SMALL, None, out)
+    run_sweep(paper, SweepDesign(**{**SMALL.to_dict(), "seeds": (7,)}), None, other)
+    bad = tamper(out / "chunks", other)
+    store = ChunkStore(out, paper, SMALL)
+    assert store.open() == {0, 1, 2, 3} - bad
+    assert len(store.notes) == 1 and "run again" in store.notes[0] and "chunk" in store.notes[0]
+    again = Counting()
+    _same(first, run_sweep(paper, SMALL, again, out))
+    assert sorted(again.tasks) == sorted(SMALL.chunks()[i] for i in bad)
+
+
+def test_a_manifest_on_a_device_or_not_json_is_refused_at_once(paper, tmp_path):
+    out = tmp_path / "s"
+    out.mkdir()
+    (out / MANIFEST).symlink_to("/dev/zero")
+    with pytest.raises(ParaservoError, match="manifest.json: is a character device, not a sweep manifest"):
+        run_sweep(paper, SMALL, None, out)
+    (out / MANIFEST).unlink()
+    (out / MANIFEST).write_text("[1, 2")
+    with pytest.raises(ParaservoError, match="manifest.json: is not JSON") as e:
+        run_sweep(paper, SMALL, None, out)
+    assert "[1" not in str(e.value)  # nothing read is quoted
+
+
+def test_manifest_to_dev_zero_is_one_line_from_the_cli(tmp_path):
+    out = tmp_path / "s"
+    out.mkdir()
+    (out / MANIFEST).symlink_to("/dev/zero")
+    r = _cli("sweep", "--samples", "4", "--steps", "5", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "character device" in r.stderr, r.stderr
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST]
+
+
+def _serve(handler):
+    """A TCP server on 127.0.0.1 calling ``handler(connection)`` in a thread per client; its port."""
+    import socket
+    import threading
+
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen()
+
+    def accept():
+        while True:
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                return
+            threading.Thread(target=handler, args=(conn,), daemon=True).start()
+
+    threading.Thread(target=accept, daemon=True).start()
+    return listener
+
+
+def _http(conn):
+    conn.recv(65536)
+    conn.sendall(b"HTTP/1.0 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+    conn.close()
+
+
+def _junk(conn):
+    conn.sendall(b"\xff" * 64 + os.urandom(4096))  # "frame lengths" of 2^64 - 1 bytes
+
+
+def _silent(conn):
+    conn.recv(65536)  # reads, never answers (as an address that routes nowhere)
+
+
+@pytest.mark.parametrize("handler", [_http, _junk, _silent])
+def test_an_address_that_does_not_speak_dask_is_refused_in_time(handler):
+    pytest.importorskip("distributed")
+    import time
+
+    from paraservo_viz.studies.executors import probe_scheduler
+
+    listener = _serve(handler)
+    address = f"tcp://127.0.0.1:{listener.getsockname()[1]}"
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(
+            ParaservoError, match=r"^--dask tcp://127\.0\.0\.1:\d+: no Dask scheduler answered within 1 s$"
+        ):
+            probe_scheduler(address, timeout=1.0)
+        assert time.monotonic() - t0 < 30.0  # a hang guard (the probe is bounded by its timeout), not a speed figure
+    finally:
+        listener.close()
+
+
+def test_a_real_scheduler_passes_the_probe():
+    distributed = pytest.importorskip("distributed")
+    from paraservo_viz.studies.executors import probe_scheduler
+
+    with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp", dashboard_address=None) as cluster:
+        probe_scheduler(cluster.scheduler_address, timeout=5.0)
