@@ -15,32 +15,42 @@ stops at once, writing nothing); the other commands write nothing (``basin`` lea
 
 from __future__ import annotations
 
+import importlib
 import logging
 import sys
 from collections.abc import Sequence
 
 from ..console import EXIT_BAD_INPUT, Parser, log_path, setup_logging
 from ..errors import ParaservoError
-from . import basin, compare, plot, render, simulate, sweep
 from .common import EXIT_INTERRUPTED, STATUS
 
 log = logging.getLogger("paraservo_viz")
-#: The commands, in the order ``--help`` lists them.
-COMMANDS = (simulate, render, plot, compare, basin, sweep)
+#: The commands (a module of this package each), in the order ``--help`` lists them.
+COMMANDS = ("simulate", "render", "plot", "compare", "basin", "sweep")
 
 
-def build_parser() -> Parser:
+def build_parser(only: str | None = None) -> Parser:
+    """The parser of every command, or of command ``only``: a command's module (and what its
+    options need, e.g. ``plot``'s panel names from matplotlib's layer) is imported only when that
+    command runs or ``--help`` lists them all."""
     parser = Parser(prog="paraservo-viz", description="Paracatadioptric visual servoing from lines")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for command in COMMANDS:
-        command.register(sub)
+    for name in COMMANDS if only is None else (only,):
+        importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
+
+
+def _command(argv: Sequence[str]) -> str | None:
+    """The command named by ``argv``'s first word, if it is one (else None: every command is
+    registered, for ``--help`` or argparse's message)."""
+    return argv[0] if argv and argv[0] in COMMANDS else None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     setup_logging()
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(_command(argv)).parse_args(argv)
         return int(args.func(args))
     except ParaservoError as exc:
         STATUS.end()
