@@ -1,0 +1,27 @@
+"""The CLI's import structure (issue 22): the parser of a command imports only that command's
+module; matplotlib, OpenCV and viser are loaded only by the code that draws or serves."""
+
+import subprocess
+import sys
+
+HEAVY = ("matplotlib", "cv2", "viser")
+
+
+def _loaded(code: str) -> list[str]:
+    probe = f"import sys\n{code}\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
+    return r.stdout.split()
+
+
+def test_importing_the_cli_and_building_a_batch_command_loads_no_imaging_or_app_library():
+    assert (
+        _loaded("import paraservo_viz.cli as c\nfor name in ('basin', 'sweep', 'simulate'): c.build_parser(name)") == []
+    )
+
+
+def test_the_full_parser_still_lists_every_command():
+    from paraservo_viz.cli import COMMANDS, build_parser
+
+    text = build_parser().format_help()
+    assert all(name in text for name in COMMANDS)
+    assert set(build_parser("basin")._subparsers._group_actions[0].choices) == {"basin"}
