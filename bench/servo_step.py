@@ -6,11 +6,20 @@ comparable when the machine is loaded; then the wall time of the paper scenario 
 Targets (issue 2): <= 50 us per iteration for 3 lines; full paper run <= 0.1 s. The xi column
 (issue 12): the same scenario with the camera ``UnifiedCamera(xi)`` (the paper's image scale, its
 default field; "para" is the paper's ParaCatadioptricCamera); target: no slower than "para".
-Run: python bench/servo_step.py
+Issue 22: ``simulate``'s cost per step (recording and monitors included) against ``Simulator.step``
+alone, measured in turns (so that the machine's load hits both alike; target <= 1.3x), and the
+servo step against ViSP's C++ step (target <= 2x) when a ViSP build is given: ``PARASERVO_VISP_BENCH``
+names an executable (e.g. a built ViSP example servoing a free camera from 3 lines with
+vpSimulatorCamera) whose last output line ends with its microseconds per step; without it the
+project's figure is printed alone.
+Run: python bench/servo_step.py [PARASERVO_VISP_BENCH=/path/to/visp_step_bench]
 """
 
 from __future__ import annotations
 
+import os
+import re
+import subprocess
 import time
 import timeit
 
@@ -81,6 +90,43 @@ def main() -> None:
             f"paper scenario, {label}: {len(tr)} steps in {min(times):.3f} s "
             f"({min(times) / len(tr) * 1e6:.1f} us/step incl. recording); final error {te:.2e} m, {re:.2e} rad"
         )
+    print()
+    simulate_vs_step()
+
+
+def simulate_vs_step(rounds: int = 5) -> None:
+    """CPU us per step of simulate (the noise-free paper run, 2407 steps, recording and monitors)
+    and of Simulator.step alone, in turns; the ratio of each turn, and of the best of each. CPU
+    time (``time.process_time``): on a shared machine the time this process ran, not the time it waited."""
+    sc = Scenario.paper().replace(noise_px=0.0)
+    ratios, sims, steps = [], [], []
+    for _ in range(rounds):
+        t0 = time.process_time()
+        n = len(simulate(sc))
+        per_sim = (time.process_time() - t0) / n * 1e6
+        sim = Simulator(sc)
+        t0 = time.process_time()
+        for _ in range(n):  # the same steps from the same start
+            sim.step()
+        per_step = (time.process_time() - t0) / n * 1e6
+        sims.append(per_sim)
+        steps.append(per_step)
+        ratios.append(per_sim / per_step)
+    print(
+        f"simulate {min(sims):.1f} CPU us/step vs Simulator.step {min(steps):.1f} us: {min(sims) / min(steps):.2f}x "
+        f"(turns {min(ratios):.2f}-{max(ratios):.2f}x; target <= 1.3x; load {os.getloadavg()[0]:.1f})"
+    )
+    visp = os.environ.get("PARASERVO_VISP_BENCH")
+    if not visp:
+        print(f"servo step {min(steps):.1f} us (no ViSP build given: PARASERVO_VISP_BENCH unset; target <= 2x ViSP's)")
+        return
+    try:
+        out = subprocess.run([visp], capture_output=True, text=True, timeout=300, check=True).stdout
+        visp_us = float(re.findall(r"([0-9.]+(?:e-?[0-9]+)?)\s*(?:us)?\s*$", out.strip())[-1])
+    except (OSError, subprocess.SubprocessError, IndexError, ValueError) as exc:
+        print(f"ViSP bench {visp}: no figure ({type(exc).__name__})")
+        return
+    print(f"servo step {min(steps):.1f} us vs ViSP {visp_us:.1f} us: {min(steps) / visp_us:.2f}x (target <= 2x)")
 
 
 if __name__ == "__main__":
