@@ -47,9 +47,10 @@ def _cells(result: BasinResult, key: tuple[str, str]) -> tuple[FloatArray, Float
     return rate, counts
 
 
-def heatmaps(result: BasinResult) -> Figure:
+def heatmaps(result: BasinResult, freeze: bool = True) -> Figure:
     """One heat map per (camera, mode): success rate [%] over initial translation [m] (rows) and
-    rotation [rad] (columns), each cell with its rate and sample count, one shared colour bar."""
+    rotation [rad] (columns), each cell with its rate and sample count, one shared colour bar.
+    ``freeze`` False: the layout is left to the first save (:func:`basin_figure_files`)."""
     cfg = result.config
     keys = list(result.runs)
     cols = min(len(keys), 3)
@@ -110,10 +111,10 @@ def heatmaps(result: BasinResult) -> Figure:
             note += "; rates and sample counts per cell: basin_rates.csv"
         fig.suptitle("convergence basin", fontsize=9.5)
         note_below(fig, note)
-    return freeze_layout(fig)
+    return freeze_layout(fig) if freeze else fig
 
 
-def rate_curves(result: BasinResult) -> Figure:
+def rate_curves(result: BasinResult, freeze: bool = True) -> Figure:
     """Success rate [%] against the initial translation [m] and rotation [rad] (bin centres), one
     curve per (camera, mode), with 95 % Wilson intervals; the legend beside the data."""
     cfg = result.config
@@ -151,11 +152,17 @@ def rate_curves(result: BasinResult) -> Figure:
         fig.suptitle(
             f"success rate per bin ({cfg.samples} starts, {cfg.bins} bins; bands: 95 % Wilson intervals)", fontsize=9.0
         )
-    return freeze_layout(fig)
+    return freeze_layout(fig) if freeze else fig
 
 
 def basin_figure_files(result: BasinResult, dpi: int | None = None) -> dict[str, bytes]:
     """The figures ``basin`` and ``sweep`` write: ``basin_heatmap`` and ``basin_rates``, each as
-    PNG (``dpi``) and PDF."""
-    figures = {"basin_heatmap": heatmaps(result), "basin_rates": rate_curves(result)}
-    return {f"{name}.{fmt}": figure_bytes(fig, fmt, dpi) for name, fig in figures.items() for fmt in ("png", "pdf")}
+    PNG (``dpi``) and PDF. Each figure is drawn once per format: the PNG's draw runs the layout
+    engine, which is then switched off, so the PDF has the same geometry without a layout pass
+    of its own (nor the extra draw of :func:`~.figures.freeze_layout`)."""
+    files: dict[str, bytes] = {}
+    for name, fig in (("basin_heatmap", heatmaps(result, freeze=False)), ("basin_rates", rate_curves(result, False))):
+        files[f"{name}.png"] = figure_bytes(fig, "png", dpi)
+        fig.set_layout_engine("none")
+        files[f"{name}.pdf"] = figure_bytes(fig, "pdf", dpi)
+    return files
