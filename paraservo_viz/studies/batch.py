@@ -77,8 +77,10 @@ class BatchResult:
 #: 16384; 4096 is also the sweep's chunk, its unit of resumable work).
 CHUNK = 4096
 #: Fewer running scenarios than this take the composed path (numpy's per-call cost would dominate
-#: the fast step's; the same bits either way).
-FAST_MIN = 32
+#: the fast step's; the same bits either way). CPU us per step measured here (loaded machine), composed
+#: vs fast: B = 1: 172 vs 318, 2: 418 vs 339, 4: 464 vs 350, 8: 544 vs 413, 32: 614 vs 452 (it was 32,
+#: which left a 10-run basin on the slower path: 1.69 -> 1.11 s CPU for `basin --samples 10 --camera omni`).
+FAST_MIN = 4
 
 
 def _keep_freed_memory() -> None:

@@ -161,12 +161,11 @@ def test_the_batch_with_the_sphere_sensor_is_bit_for_bit_the_single_simulator(un
 def test_a_sweep_of_a_sphere_scenario_runs_the_sphere_features(unified):
     """sweep / basin chunks build the omni sensor with the scenario's feature set: the same runs as
     the batch with the explicit sphere sensor (steps and final |e| bit for bit)."""
-    from paraservo_viz.studies.sweep import ChunkJob, SweepDesign, displaced_poses, run_chunk, sample_draws
+    from paraservo_viz.studies.sweep import SweepContext, SweepDesign, displaced_poses, run_chunk, sample_draws
 
     sc = unified.replace(feature_set="sphere")
     design = SweepDesign(samples=3, steps=1500)
-    point = design.points[0]
-    got = run_chunk(ChunkJob(sc, design, point, 0, 0, 0, 3))
+    got = run_chunk(SweepContext(sc, design), (0, 0, 0, 3))
     draws = sample_draws(0, 0, 3)
     t = draws["dir_t"] * (draws["u_t"] * design.max_translation)[:, None]
     r = draws["dir_r"] * (draws["u_r"] * design.max_rotation)[:, None]

@@ -47,10 +47,13 @@ def test_runs_are_independent_of_the_chunk_size(paper, reference):
 
 
 def test_chunks_above_and_below_the_fast_step_agree(paper):
-    """40 runs in one chunk take the batch's fast step (>= FAST_MIN running), in chunks of 6 the
+    """40 runs in one chunk take the batch's fast step (>= FAST_MIN running), in chunks of 3 the
     composed path: the same bits."""
+    from paraservo_viz.studies.batch import FAST_MIN
+
+    assert 3 < FAST_MIN <= 40
     one = SweepDesign(samples=40, modes=("current", "mean"), steps=30, chunk=40)
-    _same(run_sweep(paper, one), run_sweep(paper, SweepDesign(**{**one.to_dict(), "chunk": 6})))
+    _same(run_sweep(paper, one), run_sweep(paper, SweepDesign(**{**one.to_dict(), "chunk": 3})))
 
 
 def test_a_run_is_the_single_batch_run_of_its_start(paper, reference):
