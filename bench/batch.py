@@ -2,7 +2,8 @@
 1000, 10000 (omni camera, current L, noise-free, nobody stopping), the same as a fraction of one
 6x6 SVD on this machine (robust to load, as in servo_step.py), and the ratio to the
 single-scenario Simulator's iteration. Target (issue 14): <= 0.5 us per scenario-iteration per
-core at B >= 1000 (issue 6: 1 us; ViSP's C++ loop takes about 7 us per iteration for 4 lines).
+core at B >= 1000 (issue 6: 1 us; ViSP's C++ loop takes about 7 us per iteration for 4 lines);
+issue 22: <= 0.25 us at B = 10000.
 Last, the same for noisy runs (1 px) at B = 1000 against the single noisy step.
 
 Two figures per B: the steady state, ``(t(k2 steps) - t(k1 steps)) / ((k2 - k1) B)`` in CPU time of
@@ -58,6 +59,7 @@ def main() -> None:
             wall = min(wall, (w2 - w1) / (k2 * B) * 1e6)
         print(
             f"{B:>7} {f'{k1}->{k2}':>9} {steady:>24.3f} {steady / svd_us:>7.3f} {single / steady:>9.1f}x {wall:>29.3f}"
+            + ("   (target <= 0.25)" if B == 10000 else "")
         )
 
     # noisy runs (1 px, the batched noise model: points on each arc, noise, constrained fit)
