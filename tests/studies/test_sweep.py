@@ -443,3 +443,33 @@ def test_a_real_scheduler_passes_the_probe():
 
     with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp", dashboard_address=None) as cluster:
         probe_scheduler(cluster.scheduler_address, timeout=5.0)
+
+
+def test_resuming_with_another_chunk_size_is_refused(paper, tmp_path):
+    run_sweep(paper, SMALL, None, tmp_path)  # chunks of 2
+    with pytest.raises(ParaservoError, match=r"^--chunk 3: the sweep in --out .* is cut in chunks of 2 runs"):
+        run_sweep(paper, SweepDesign(**{**SMALL.to_dict(), "chunk": 3}), None, tmp_path)
+    again = Counting()
+    run_sweep(paper, SweepDesign(**{**SMALL.to_dict(), "chunk": 0}), again, tmp_path)  # automatic: the manifest's
+    assert again.tasks == []
+
+
+def test_a_small_sweep_without_workers_runs_in_this_process():
+    import argparse
+
+    from paraservo_viz.cli.sweep import make_executor_from_args
+    from paraservo_viz.studies.executors import InlineExecutor, LocalExecutor
+
+    args = argparse.Namespace(workers=None, dask=None)
+    assert isinstance(make_executor_from_args(args, 511), InlineExecutor)
+    big = make_executor_from_args(args, 512)
+    try:
+        assert isinstance(big, (LocalExecutor, InlineExecutor))  # every core (1 core: this process)
+    finally:
+        big.close()
+    args.workers = 2
+    two = make_executor_from_args(args, 10)
+    try:
+        assert isinstance(two, LocalExecutor) and two.workers == 2  # asked for: kept
+    finally:
+        two.close()
