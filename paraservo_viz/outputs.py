@@ -194,12 +194,15 @@ class AtomicFile:
     :meth:`commit` (``os.replace``); :meth:`discard` removes it. As a context manager it yields
     the open binary file and commits on success, discards on any exception (Ctrl-C included).
     OS errors become :class:`ParaservoError` naming ``option`` (e.g. ``--out``) and the path.
-    A symbolic link is written through (:func:`write_target`): its target is replaced."""
+    A symbolic link is written through (:func:`write_target`): its target is replaced. A target
+    that exists and is not a regular file (a device, a FIFO, a socket, a folder: also through a
+    link) is refused, whoever writes: replacing ``/dev/zero`` through a link must never happen."""
 
     def __init__(self, path: str | Path, option: str | None = None) -> None:
         self.path = Path(path)
         self.target = write_target(self.path)
         self.option = option
+        _check_kind(self.target, _label(self.path, option))
         try:
             fd, self.temp = tempfile.mkstemp(prefix=_TEMP_PREFIX, suffix=".tmp", dir=self.target.parent or ".")
         except OSError as exc:

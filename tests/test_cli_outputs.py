@@ -168,3 +168,18 @@ def test_a_file_name_too_long_is_refused_before_the_run(cli, folder, command, na
     r = cli(*command, "--out", name, cwd=folder)
     refused(r, "file name is", "over the limit of 255")
     assert snapshot(folder) == before
+
+
+def test_an_atomic_write_never_replaces_a_device_through_a_link(tmp_path):
+    """Any writer (a sweep's chunk store, an export), not only the CLI's checked --out: a link to a
+    device is refused and the device stays a device (a sweep once replaced /dev/zero this way)."""
+    import stat
+
+    from paraservo_viz.errors import ParaservoError
+    from paraservo_viz.outputs import write_files
+
+    link = tmp_path / "out.npz"
+    link.symlink_to("/dev/null")
+    with pytest.raises(ParaservoError, match="is a character device, not a regular file"):
+        write_files([(link, b"data")])
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode) and link.is_symlink()

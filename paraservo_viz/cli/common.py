@@ -107,15 +107,14 @@ def scenario_inputs(spec: str, sc) -> list[tuple[str, Path]]:
     and its URDF file (a built-in robot is not a user's file)."""
     if spec == "paper":
         return []
+    from ..inputs import read_input
     from ..robot import is_robot_name
-    from ..scenario.scenario import MAX_FILE_BYTES
     from ..scenario.scenario_file import parse_json
-    from ..scenario.validate import read_regular_file
 
     path = Path(spec)
     found = [("scenario file", path)]
     try:  # read again (bounded, already validated): the scenario keeps the calibration's values, not its path
-        camera = parse_json(read_regular_file(path, MAX_FILE_BYTES, "")).get("camera")
+        camera = parse_json(read_input(path, "scenario")).get("camera")
     except (ParaservoError, AttributeError):
         camera = None
     if isinstance(camera, dict) and isinstance(camera.get("calibration"), str) and camera["calibration"]:

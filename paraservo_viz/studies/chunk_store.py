@@ -14,7 +14,7 @@ SHA-256), each file written atomically, the chunk before the manifest that lists
 the same options resumes with the manifest's chunking (whatever the worker count now); a chunk
 file that does not match its manifest entry (swapped, copied from another chunk or sweep,
 truncated, pickled, a FIFO or a device) is run again, and :attr:`ChunkStore.notes` says so in one
-line. Every file is read through :func:`~paraservo_viz.scenario.validate.read_regular_file`
+line. Every file is read through :func:`~paraservo_viz.inputs.read_input`
 (regular files only, symlink targets checked, a size limit, no blocking open).
 """
 
@@ -30,16 +30,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParaservoError
+from ..inputs import read_input, read_npz
 from ..outputs import write_files
 from ..scenario.scenario import Scenario
-from ..scenario.validate import read_regular_file
 from ..version import __version__
 
 MANIFEST, CHUNKS = "manifest.json", "chunks"
 #: Bounds of the automatic chunk size [runs] and the chunks it aims at per worker.
 MIN_CHUNK, MAX_CHUNK, CHUNKS_PER_WORKER = 256, 4096, 4
 #: Size limits of the files read back: the manifest, and a chunk file per run it holds.
-MAX_MANIFEST_BYTES = 256 << 20
 CHUNK_FILE_BYTES = 4096, 256  # fixed part, per run
 
 
@@ -115,7 +114,7 @@ class ChunkStore:
             if self.folder.exists() and (not self.folder.is_dir() or any(self.folder.iterdir())):
                 raise ParaservoError(f"--out {self.folder}: the folder is not empty and has no {MANIFEST}")
             return
-        data = read_regular_file(path, MAX_MANIFEST_BYTES, self._label(MANIFEST), "a sweep manifest")
+        data = read_input(path, "manifest", self._label(MANIFEST))
         try:
             old = json.loads(data)
         except (ValueError, RecursionError):
@@ -169,15 +168,14 @@ class ChunkStore:
         first, end = self.chunks[i][2], self.chunks[i][3]
         limit = CHUNK_FILE_BYTES[0] + CHUNK_FILE_BYTES[1] * (end - first)
         try:
-            data = read_regular_file(self._path(i), limit, self._label(f"chunk {i}"), "a chunk file")
+            data = read_input(self._path(i), "chunk", self._label(f"chunk {i}"))
         except ParaservoError:
             return None
-        if _sha256(data) != digest:
+        if len(data) > limit or _sha256(data) != digest:
             return None
         try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as z:
-                columns = {k: z[k] for k in z.files}
-        except (ValueError, OSError, EOFError, KeyError):
+            columns = read_npz(data, self._label(f"chunk {i}"), limit)
+        except ParaservoError:
             return None
         sample = columns.get("sample")
         if sample is None or not np.array_equal(sample, np.arange(first, end)):
@@ -204,7 +202,10 @@ class ChunkStore:
         buf = io.BytesIO()
         np.savez(buf, **columns)
         data = buf.getvalue()
-        write_files([(self._path(i), data)])
+        path = self._path(i)
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            path.unlink()  # a link, FIFO or device in the store's own folder: the entry is replaced, never its target
+        write_files([(path, data)])
         self.done[i] = _sha256(data)
         self.write_manifest()
 

@@ -3,6 +3,7 @@ worker's chunk run again, and the one-line refusals of the sweep and basin comma
 
 import json
 import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -336,9 +337,19 @@ def _fifo(chunks, other):
     return {3}
 
 
+def _zero_device(folder: Path) -> Path:
+    """A character device that reads zeros: a private node (as root), else the machine's /dev/zero."""
+    node = folder / "zero"
+    try:
+        os.mknod(node, stat.S_IFCHR | 0o666, os.makedev(1, 5))
+        return node
+    except OSError:
+        return Path("/dev/zero")
+
+
 def _dev_zero(chunks, other):
     (chunks / "c000001.npz").unlink()
-    (chunks / "c000001.npz").symlink_to("/dev/zero")
+    (chunks / "c000001.npz").symlink_to(_zero_device(other))
     return {1}
 
 
@@ -358,13 +369,17 @@ def test_a_chunk_that_is_not_its_manifest_entry_is_run_again(paper, tmp_path, ta
     again = Counting()
     _same(first, run_sweep(paper, SMALL, again, out))
     assert sorted(again.tasks) == sorted(SMALL.chunks()[i] for i in bad)
+    # the re-run chunk replaced the entry in the store's folder, never what a link pointed to
+    assert all(p.is_file() and not p.is_symlink() for p in (out / "chunks").iterdir())
+    for device in (other / "zero", Path("/dev/zero")):
+        assert not device.exists() or stat.S_ISCHR(os.stat(device).st_mode), device
 
 
 def test_a_manifest_on_a_device_or_not_json_is_refused_at_once(paper, tmp_path):
     out = tmp_path / "s"
     out.mkdir()
     (out / MANIFEST).symlink_to("/dev/zero")
-    with pytest.raises(ParaservoError, match="manifest.json: is a character device, not a sweep manifest"):
+    with pytest.raises(ParaservoError, match="manifest.json: is a symbolic link to a character device, not a sweep manifest"):
         run_sweep(paper, SMALL, None, out)
     (out / MANIFEST).unlink()
     (out / MANIFEST).write_text("[1, 2")
