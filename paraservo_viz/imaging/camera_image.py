@@ -16,11 +16,25 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..core.kernels import FloatArray
+from ..scenario.imaging_config import ImagingConfig
+from ..scenario.scene_config import scene_of, scene_warnings
+from .camera_effects import apply_effects, vignetting_profile
+from .camera_rays import from_tiles, ray_table
+from .quad_hits import QuadFrame, tile_candidates
+from .textures import as_grey, texture_for
+
 if TYPE_CHECKING:
     from ..scenario import Scenario
+
+#: Unseen pixels (outside the mirror rim, in the blind centre) and rays that meet no quad.
+UNSEEN, NO_QUAD = -2, -1
+#: Distinct quads tried per sub-pixel sample of an edge pixel: those seen in its 3 x 3 neighbourhood.
+EDGE_CANDIDATES = 4
 
 
 class CameraRenderer:
@@ -28,20 +42,160 @@ class CameraRenderer:
 
     Construction does the per-camera work once (each pixel's ray, the field mask, the textures);
     :meth:`render` then costs one ray-quad pass per image. Raises ScenarioError (one line, the key
-    path) for a texture file that cannot be decoded.
+    path) for a texture file that cannot be decoded. ``imaging`` overrides the scenario's key
+    (default: the scenario's, else :class:`ImagingConfig`'s camera-like defaults). ``warnings``: one
+    line per scenario line that lies on no scene edge.
+
+    Method (README "Camera images"): the rays are cached per camera; at each pose every quad is
+    moved to the camera frame and each ray's first hit is found by exact ray-plane intersection,
+    restricted by tiles of 16 x 16 pixels whose bounding cones decide which quads may cover them
+    (a tile wholly covered by one quad and by nothing nearer needs no per-pixel test). Pixels where
+    the first surface changes (edges, the rim) are then supersampled ``supersample^2`` times.
     """
 
-    def __init__(self, scenario: Scenario, color: bool = False) -> None:
-        raise NotImplementedError("camera renderer: being written (issue 21)")
+    def __init__(self, scenario: Scenario, color: bool = False, imaging: ImagingConfig | None = None) -> None:
+        self.camera = scenario.camera
+        self.color = bool(color)
+        self.imaging = imaging or getattr(scenario, "imaging", None) or ImagingConfig()
+        self.scene = scene_of(scenario)
+        self.warnings = scene_warnings(scenario)
+        self.rays = ray_table(self.camera)
+        self._arrays = self.scene.arrays()
+        self._albedo = np.array([q.albedo for q in self.scene.quads], dtype=np.float32)
+        self._scale = np.array([q.texture_scale for q in self.scene.quads])
+        textures = [texture_for(q, i) for i, q in enumerate(self.scene.quads)]
+        self._textures = textures if self.color else [as_grey(t) for t in textures]
+        self._profile = vignetting_profile(self.camera, self.rays.seen)
+        self._flat_rays = self.rays.tiles.reshape(-1, 3)
+        self._pixel_seen = self.rays.tile_seen.reshape(-1)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(H, W) of the images."""
+        return self.rays.shape
 
     def render(self, cMo: ArrayLike, frame: int = 0) -> NDArray[np.uint8]:
         """The camera image at pose ``cMo`` (4x4): uint8 (H, W), or (H, W, 3) RGB with ``color``."""
-        raise NotImplementedError
+        return apply_effects(self.render_ideal(cMo), self.imaging, self._profile, frame)
 
-    def render_ideal(self, cMo: ArrayLike) -> NDArray[np.float32]:
+    def render_ideal(self, cMo: ArrayLike, supersample: int | None = None) -> NDArray[np.float32]:
         """The ideal radiance (albedo x texture of the first surface each pixel's ray meets, mirror
-        rim and blind centre 0), float32 (H, W) in 0..1, before exposure, vignetting, blur, noise, JPEG."""
-        raise NotImplementedError
+        rim and blind centre 0), float32 (H, W) (RGB: (H, W, 3)) in 0..1, before exposure, vignetting,
+        blur, noise and JPEG; edges supersampled ``supersample`` (default: the imaging key's) per side."""
+        frame = QuadFrame.at(self._arrays, np.asarray(cMo, dtype=float))
+        ids_t = self._first_hits(frame)
+        flat = ids_t.reshape(-1)
+        rad = self._shade(frame, flat, self._flat_rays).reshape(ids_t.shape + rad_tail(self.color))
+        img = np.ascontiguousarray(from_tiles(rad, self.shape))
+        s = self.imaging.supersample if supersample is None else int(supersample)
+        if s > 1 and len(frame):
+            self._antialias(frame, from_tiles(ids_t, self.shape), img, s)
+        return img
+
+    # ---- the first quad each pixel ray meets -------------------------------------------------
+    def first_hit_ids(self, cMo: ArrayLike) -> NDArray[np.int16]:
+        """(H, W) index of the quad each pixel centre's ray meets first (-1 none, -2 unseen)."""
+        frame = QuadFrame.at(self._arrays, np.asarray(cMo, dtype=float))
+        return np.ascontiguousarray(from_tiles(self._first_hits(frame), self.shape))
+
+    def _first_hits(self, frame: QuadFrame) -> NDArray[np.int16]:
+        rays = self.rays
+        ids = np.where(rays.tile_seen, NO_QUAD, UNSEEN).astype(np.int16)
+        if not len(frame):
+            return ids
+        cand = tile_candidates(frame, rays.centre, rays.radius, rays.tile_full)
+        cand[~rays.tile_seen.any(axis=1)] = 0
+        sole = (np.count_nonzero(cand, axis=1) == 1) & (cand.max(axis=1) == 2)
+        ids[sole] = np.argmax(cand[sole], axis=1).astype(np.int16)[:, None]
+        busy = (cand > 0) & ~sole[:, None]
+        tiles_busy = np.flatnonzero(busy.any(axis=1))
+        if not len(tiles_busy):
+            return ids
+        sub = ids[tiles_busy].reshape(-1)
+        depth = np.full(sub.shape, np.inf, dtype=np.float32)
+        D = rays.tiles[tiles_busy]
+        P = D.shape[1]
+        for q in np.flatnonzero(busy.any(axis=0)):
+            rows = np.flatnonzero(busy[tiles_busy, q])
+            if len(rows) == len(tiles_busy):
+                lam = frame.depth(int(q), D.reshape(-1, 3))
+                hit = lam < depth
+                depth[hit], sub[hit] = lam[hit], q
+                continue
+            pix = (rows[:, None] * P + np.arange(P)).reshape(-1)
+            lam = frame.depth(int(q), D[rows].reshape(-1, 3))
+            hit = lam < depth[pix]
+            depth[pix[hit]], sub[pix[hit]] = lam[hit], q
+        ids[tiles_busy] = sub.reshape(-1, P)
+        return ids
+
+    # ---- shading ------------------------------------------------------------------------------
+    def _shade(self, frame: QuadFrame, ids: NDArray, d: NDArray) -> NDArray[np.float32]:
+        """Radiance (N,) (RGB: (N, 3)) of rays d (N, 3) whose first quad is ``ids`` (N,)."""
+        out = np.zeros((len(ids),) + rad_tail(self.color), dtype=np.float32)
+        out[ids == NO_QUAD] = self.scene.background
+        on = np.flatnonzero(ids >= 0)
+        order = on[np.argsort(ids[on], kind="stable")]
+        bounds = np.searchsorted(ids[order], np.arange(len(frame) + 1))
+        for q in range(len(frame)):
+            idx = order[bounds[q] : bounds[q + 1]]
+            if len(idx):
+                ab = frame.plane_coords(q, d[idx])
+                out[idx] = self._albedo[q] * sample_texture(self._textures[q], ab / np.float32(self._scale[q]))
+        return out
+
+    # ---- anti-aliasing ------------------------------------------------------------------------
+    def _antialias(self, frame: QuadFrame, ids: NDArray[np.int16], img: NDArray[np.float32], s: int) -> None:
+        """Supersample (s x s) the pixels whose 4-neighbours see another surface, in place: each
+        sample's first hit among the quads seen in the pixel's 3 x 3 neighbourhood."""
+        edge = np.zeros(ids.shape, dtype=bool)
+        dx, dy = ids[:, 1:] != ids[:, :-1], ids[1:] != ids[:-1]
+        edge[:, 1:] |= dx
+        edge[:, :-1] |= dx
+        edge[1:] |= dy
+        edge[:-1] |= dy
+        ys, xs = np.nonzero(edge)
+        if not len(ys):
+            return
+        pad = np.pad(ids, 1, mode="edge")
+        neigh = np.stack([pad[ys + 1 + j, xs + 1 + i] for j in (-1, 0, 1) for i in (-1, 0, 1)], axis=1)
+        neigh = np.sort(neigh.astype(np.intp), axis=1)
+        neigh[:, 1:][neigh[:, 1:] == neigh[:, :-1]] = -1  # repeated ids -> none
+        off = (np.arange(s) + 0.5) / s - 0.5
+        offsets = np.stack(np.meshgrid(off, off), axis=-1).reshape(-1, 2)
+        d, seen = self.rays.subpixel_rays(xs, ys, offsets)  # (E, S, 3), (E, S)
+        d = np.nan_to_num(d)
+        best = np.full(seen.shape, np.inf, dtype=np.float32)
+        sid = np.full(seen.shape, NO_QUAD, dtype=np.intp)
+        pix, slot = np.nonzero(neigh >= 0)
+        qs = neigh[pix, slot]
+        order = np.argsort(qs, kind="stable")
+        pix, qs = pix[order], qs[order]
+        starts = np.flatnonzero(np.r_[True, qs[1:] != qs[:-1]]) if len(qs) else np.zeros(0, dtype=np.intp)
+        for a, b in zip(starts, np.r_[starts[1:], len(qs)]):
+            p = pix[a:b]
+            lam = frame.depth(int(qs[a]), d[p].reshape(-1, 3)).reshape(len(p), -1)
+            hit = lam < best[p]
+            best[p] = np.where(hit, lam, best[p])
+            sid[p] = np.where(hit, qs[a], sid[p])
+        sid[~seen] = UNSEEN
+        rad = self._shade(frame, sid.reshape(-1), d.reshape(-1, 3))
+        img[ys, xs] = rad.reshape(seen.shape + rad_tail(self.color)).mean(axis=1)
+
+
+def rad_tail(color: bool) -> tuple[int, ...]:
+    """The trailing shape of one radiance value: () grey, (3,) RGB."""
+    return (3,) if color else ()
+
+
+def sample_texture(tex: NDArray[np.float32], uv: FloatArray) -> NDArray[np.float32]:
+    """Bilinear, wrapped sampling of a tiling texture (S, S[, 3]) at tile coordinates uv (N, 2)
+    (1 = one tile; texel centres at (i + 0.5)/S), by ``cv2.remap``."""
+    S = tex.shape[0]
+    x = (np.mod(uv[:, 0], 1.0) * S - 0.5).astype(np.float32).reshape(-1, 1)
+    y = (np.mod(uv[:, 1], 1.0) * S - 0.5).astype(np.float32).reshape(-1, 1)
+    out = cv2.remap(tex, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+    return out.reshape((len(uv),) + tex.shape[2:])
 
 
 def render_camera_image(scenario: Scenario, cMo: ArrayLike, frame: int = 0, color: bool = False) -> NDArray[np.uint8]:

@@ -23,7 +23,9 @@ from ..core.lines import Lines, normalize_pluecker
 from ..core.unified import CentralCamera, UnifiedCamera
 from ..errors import ScenarioError
 from ..sensors import check_feature_set
+from .imaging_config import ImagingConfig
 from .robot_config import RobotConfig
+from .scene_config import with_image_keys
 from .validate import check_camera, check_integer, check_range, numbers, printable, short
 
 FORMAT_VERSION = 1
@@ -105,6 +107,10 @@ class Scenario:
     #: stop a run when |e| has settled (file: ``stop.settle``; :class:`~paraservo_viz.sim.monitor.SettleWatch`):
     #: a noisy run at its noise floor, which never reaches stop_tolerance, ends there
     settle: bool = False
+    #: the camera image's scene (file: ``scene``, :mod:`.scene_config`): a Scene, "auto" or None (auto, not saved)
+    scene: Any = None
+    #: the camera image's effects (file: ``imaging``, :mod:`.imaging_config`); None: the defaults, not saved
+    imaging: ImagingConfig | None = None
 
     def __post_init__(self) -> None:
         if self.robot is not None:
@@ -182,7 +188,8 @@ class Scenario:
             "stop": {"tolerance": self.stop_tolerance, "max_steps": self.max_steps}
             | ({"settle": True} if self.settle else {}),
         }
-        return d if self.robot is None else self._with_robot(d)
+        d = d if self.robot is None else self._with_robot(d)
+        return with_image_keys(d, self.scene, self.imaging)
 
     def _camera_dict(self) -> dict[str, Any]:
         """The camera's JSON object, with ``feature_set`` when it is not the default."""

@@ -36,6 +36,7 @@ from .scenario import (
     check_name,
     check_pose,
 )
+from .scene_config import image_keys_from_json
 from .validate import check_range, numbers, parse_int, printable, read_regular_file, short
 
 
@@ -153,7 +154,7 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
         "",
         (
             "version", "name", "camera", "lines", "initial_pose", "desired_pose", "control", "noise", "features",
-            "stop", "robot",
+            "stop", "robot", "scene", "imaging",
         ),
     )  # fmt: skip
     version = top.get("version", required=True)
@@ -216,6 +217,7 @@ def _from_dict(d: Any, base_dir: Path | None = None) -> Scenario:
         robot=robot,
         feature_set=feature_set,
         settle=stop.get("settle", False),
+        **image_keys_from_json(top.d, version, base_dir),
     )
     check_images(sc)
     return sc

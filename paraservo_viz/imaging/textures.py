@@ -1,0 +1,102 @@
+"""Textures of the scene's quads (issue 21): procedural ones, seeded, and image files (OpenCV).
+
+A texture is a float32 image (S, S, 3) RGB in 0..1 that tiles the plane: one copy covers
+``texture_scale x texture_scale`` metres of the quad (plane coordinates ``(a, b)`` from its first
+corner, :mod:`paraservo_viz.core.scene`), sampled bilinearly with wrap-around. A surface's
+radiance is ``albedo x texture``:
+
+* ``uniform``: 1 everywhere (the surface is its albedo);
+* ``checker``: 2 x 2 squares of 1 and :data:`CHECKER_DARK` per tile;
+* ``noise``: smooth 1/f noise in ``[1 - NOISE_DEPTH, 1]`` (FFT-filtered white noise: periodic);
+* ``wood``: rings of a warm tint perturbed by the same noise;
+* a file: the image's pixels / 255 (PNG, JPEG, ... decoded by ``cv2.imdecode``; read through the
+  bounded reader, at most 64 MB; a file OpenCV cannot decode is refused with the key path).
+
+Procedural textures are deterministic: the generator is seeded by the texture's name and the quad's
+index (:func:`texture_for`), so an image is the same on every run and machine.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.scene import TEXTURE_NAMES, Quad
+from ..errors import ScenarioError
+from ..scenario.scene_config import MAX_TEXTURE_BYTES
+from ..scenario.validate import read_regular_file
+
+#: Side [texels] of a procedural texture.
+TEXTURE_SIZE = 256
+CHECKER_DARK = 0.35
+NOISE_DEPTH = 0.35
+#: A texture image file's sides must be in this range [px] (memory: at most 4096^2 x 3 floats).
+TEXTURE_SIDE_RANGE = (2, 4096)
+Texture = NDArray[np.float32]
+
+
+def _noise(rng: np.random.Generator, size: int, beta: float = 1.6) -> NDArray[np.float64]:
+    """Periodic smooth noise in [0, 1]: white noise filtered by ``1/f^beta`` in the Fourier domain."""
+    white = rng.standard_normal((size, size))
+    f = np.fft.fftfreq(size)
+    r = np.hypot(f[:, None], f[None, :])
+    r[0, 0] = 1.0
+    spec = np.fft.fft2(white) / r**beta
+    spec[0, 0] = 0.0
+    field = np.real(np.fft.ifft2(spec))
+    lo, hi = field.min(), field.max()
+    return (field - lo) / (hi - lo)
+
+
+@functools.lru_cache(maxsize=64)
+def procedural_texture(name: str, seed: int, size: int = TEXTURE_SIZE) -> Texture:
+    """The procedural texture ``name`` (module docstring) of generator seed ``seed``; read-only."""
+    rng = np.random.default_rng([TEXTURE_NAMES.index(name), seed])
+    tint = np.ones(3)
+    if name == "uniform":
+        grey = np.ones((size, size))
+    elif name == "checker":
+        y, x = np.mgrid[0:size, 0:size]
+        grey = np.where(((2 * x // size) + (2 * y // size)) % 2 == 0, 1.0, CHECKER_DARK)
+    elif name == "noise":
+        grey = 1.0 - NOISE_DEPTH * _noise(rng, size)
+    else:  # wood: 6 rings per tile along b, warped by noise
+        y = np.arange(size)[:, None] / size
+        rings = 0.5 + 0.5 * np.cos(2.0 * np.pi * (6.0 * y + 0.8 * _noise(rng, size)))
+        grey = 0.6 + 0.4 * rings
+        tint = np.array([1.0, 0.78, 0.55])
+    tex = (grey[..., None] * tint).astype(np.float32)
+    tex.setflags(write=False)
+    return tex
+
+
+def file_texture(path: str, where: str) -> Texture:
+    """The texture of an image file (RGB / 255), read through the bounded reader; ScenarioError
+    ``where`` for a file that is missing, not regular, over 64 MB, or that OpenCV cannot decode."""
+    data = read_regular_file(path, MAX_TEXTURE_BYTES, where, "a texture image file")
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
+    if img is None:
+        raise ScenarioError(where, "the texture file is not an image OpenCV can decode")
+    lo, hi = TEXTURE_SIDE_RANGE
+    if not all(lo <= s <= hi for s in img.shape[:2]):
+        raise ScenarioError(
+            where, f"the texture image is {img.shape[1]}x{img.shape[0]} px: each side must be {lo}..{hi}"
+        )
+    tex = cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 255.0
+    tex.setflags(write=False)
+    return tex
+
+
+def texture_for(quad: Quad, index: int) -> Texture:
+    """The texture of ``quad`` (the ``index``-th of its scene: the procedural seed)."""
+    if quad.texture_path is not None:
+        return file_texture(quad.texture_path, f"{quad.where}.texture")
+    return procedural_texture(quad.texture, index)
+
+
+def as_grey(tex: Texture) -> Texture:
+    """Luminance (ITU-R BT.601, as ``cv2.COLOR_RGB2GRAY``) of an RGB texture, (S, S) float32."""
+    return np.ascontiguousarray(cv2.cvtColor(tex, cv2.COLOR_RGB2GRAY))
