@@ -219,7 +219,21 @@ def fit_normal_robust(
     NaN normal (and no inliers) when fewer than ``config.min_pixels`` pixels support the fit.
     """
     uv = np.asarray(uv, dtype=float).reshape(-1, 2)
-    d = camera.lift(uv)
+    return fit_normal_rays(camera, camera.lift(uv), weight, rng, config, n_prior)
+
+
+def fit_normal_rays(
+    camera: CentralCamera,
+    rays: ArrayLike,
+    weight: ArrayLike,
+    rng: np.random.Generator,
+    config: ExtractionConfig = ExtractionConfig(),
+    n_prior: ArrayLike | None = None,
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Step 3 (module doc) on unit rays (P, 3) already lifted, weights (P,): unit normal (3,) and
+    the inlier mask (P,) (NaN normal below ``config.min_pixels`` inliers). The one robust fit of a
+    line image, also that of the moving-edge tracker (:mod:`.tracker`)."""
+    d = np.asarray(rays, dtype=float).reshape(-1, 3)
     g = _scale_px(camera, d) if isinstance(camera, ParaCatadioptricCamera) else None
     return _fit_rays(camera, d, g, np.asarray(weight, dtype=float).reshape(-1), rng, config, n_prior)
 
