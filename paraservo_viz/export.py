@@ -8,7 +8,9 @@
   paper's camera, 1 for the unified camera's, rho [1] and theta [rad] for the perspective one),
   given with the definition in the metadata's ``units``, ``features`` and ``units_note``. Floats are written
   with 17 significant digits, so they read back bit for bit. With an arm, ``q1..qn`` [rad or m] and
-  ``qdot1..qdotn`` [rad/s or m/s] (the joints at t, their velocities from t) follow the twist. A file written by
+  ``qdot1..qdotn`` [rad/s or m/s] (the joints at t, their velocities from t) follow the twist. With
+  tracked features, ``sites1..sitesN`` (the tracker's good sites, integers) and
+  ``residual1_px..residualN_px`` (its fit's RMS residual [px]) come last. A file written by
   :func:`write_trajectory` gets a side-car ``FILE.csv.meta.json`` (:func:`sidecar_path`): the
   metadata below, with the unit of every column.
 * JSON: ``{"format", "version", "package_version", "scenario", "noise", "summary", "units", ...,
@@ -62,19 +64,25 @@ UNITS = {
 }
 
 
-def csv_columns(n_lines: int, n_joints: int = 0, per_line: int = 2) -> list[str]:
+def csv_columns(n_lines: int, n_joints: int = 0, per_line: int = 2, tracked: bool = False) -> list[str]:
     """Header of the CSV export for ``n_lines`` lines of ``per_line`` features (lines numbered
     from 1: ``s1_x``, ``s1_y`` (``s1_z``), ``e1_x``...) and an arm of ``n_joints`` joints
-    (``q1..qn``, ``qdot1..qdotn``, joints numbered from 1)."""
+    (``q1..qn``, ``qdot1..qdotn``, joints numbered from 1); ``tracked`` (tracked features) adds
+    ``sites1..sitesN`` (good tracker sites) and ``residual1_px..residualN_px`` (the fit's RMS residual)."""
     axes = COLUMN_AXES[:per_line]
     s = [f"s{i}_{c}" for i in range(1, n_lines + 1) for c in axes]
     e = [f"e{i}_{c}" for i in range(1, n_lines + 1) for c in axes]
     q = [f"q{i}" for i in range(1, n_joints + 1)] + [f"qdot{i}" for i in range(1, n_joints + 1)]
-    return ["t", *POSE_COLUMNS, *TWIST_COLUMNS, *q, *s, *e, "error_norm", "rank", "cond", "gain"]
+    lines = range(1, n_lines + 1) if tracked else range(0)
+    track = [f"sites{i}" for i in lines] + [f"residual{i}_px" for i in lines]
+    return ["t", *POSE_COLUMNS, *TWIST_COLUMNS, *q, *s, *e, "error_norm", "rank", "cond", "gain", *track]
 
 
 def column_units(
-    n_lines: int, joint_units: tuple[str, ...] = (), features: FeatureUnits = PARACATADIOPTRIC_FEATURES
+    n_lines: int,
+    joint_units: tuple[str, ...] = (),
+    features: FeatureUnits = PARACATADIOPTRIC_FEATURES,
+    tracked: bool = False,
 ) -> dict[str, str]:
     """``{column: unit}`` in :func:`csv_columns` order; ``joint_units``: "rad" or "m" per joint;
     ``features``: the sensor's (the unit of each feature component, and of |e|)."""
@@ -83,14 +91,17 @@ def column_units(
     }
     per_axis = dict(zip(features.columns, features.units))
     named = UNITS | {"error_norm": features.norm_unit}
+    named |= {f"sites{i}": "1 (integer)" for i in range(1, n_lines + 1)} if tracked else {}
+    named |= {f"residual{i}_px": "px" for i in range(1, n_lines + 1)} if tracked else {}
     return {
         c: joints[c] if c in joints else named[c] if c in named else per_axis[c[-1]]
-        for c in csv_columns(n_lines, len(joint_units), features.per_line)
+        for c in csv_columns(n_lines, len(joint_units), features.per_line, tracked)
     }
 
 
 def _columns_of(tr: Trajectory) -> list[str]:
-    return csv_columns(tr.n_lines, len(tr.joint_names) if tr.q is not None else 0, tr.feature_units.per_line)
+    joints = len(tr.joint_names) if tr.q is not None else 0
+    return csv_columns(tr.n_lines, joints, tr.feature_units.per_line, tr.good_sites is not None)
 
 
 def features_of(meta: Any) -> FeatureUnits:
@@ -108,6 +119,7 @@ def trajectory_table(tr: Trajectory) -> np.ndarray:
     """All per-step values as one (K, columns) float array, in :func:`csv_columns` order."""
     K = len(tr)
     joints = [tr.q, tr.qdot] if tr.q is not None and tr.qdot is not None else []
+    track = [tr.good_sites, tr.residual_px] if tr.good_sites is not None and tr.residual_px is not None else []
     return (
         np.column_stack(
             [
@@ -121,6 +133,7 @@ def trajectory_table(tr: Trajectory) -> np.ndarray:
                 tr.rank,
                 tr.cond,
                 tr.gain,
+                *track,
             ]
         )
         if K
@@ -157,7 +170,9 @@ def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
             "final_pose": tr.final_pose.tolist(),
             "desired_pose": tr.desired_pose.tolist(),
             "columns": _columns_of(tr),
-            "units": column_units(tr.n_lines, tr.joint_units if tr.q is not None else (), tr.feature_units),
+            "units": column_units(
+                tr.n_lines, tr.joint_units if tr.q is not None else (), tr.feature_units, tr.good_sites is not None
+            ),
             "units_note": tr.feature_units.note,
             "features": tr.feature_units.to_dict(),
             **({"joints": list(tr.joint_names)} if tr.q is not None else {}),
@@ -168,12 +183,13 @@ def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
 def _write_csv(tr: Trajectory, f: IO[str]) -> None:
     """The CSV rows, written one by one (the table is never held as text)."""
     columns = _columns_of(tr)
-    rank = columns.index("rank")
+    integers = [i for i, c in enumerate(columns) if c == "rank" or c.startswith("sites")]
     w = csv.writer(f, lineterminator="\n")
     w.writerow(columns)
     for row in trajectory_table(tr):
         cells = [repr(float(v)) for v in row]
-        cells[rank] = str(int(row[rank]))
+        for i in integers:
+            cells[i] = str(int(row[i]))
         w.writerow(cells)
 
 

@@ -64,8 +64,8 @@ def add_scenario_args(p: argparse.ArgumentParser, scenario: bool = True) -> None
     p.add_argument("--dt", type=float, metavar="S", help="control period [s]")
     p.add_argument(
         "--features",
-        choices=("analytic", "image"),
-        help="feature source: the model (+ noisy arc points) or the rendered image",
+        choices=("analytic", "image", "tracked"),
+        help="feature source: the model (+ noisy arc points), the rendered lines, or the tracker in the camera image",
     )
     p.add_argument(
         "--feature-set",
@@ -230,9 +230,10 @@ def refuse_unused(args: argparse.Namespace) -> None:
             raise ParaservoError(
                 "--noise: basin runs are noise-free (batched, analytic features): use simulate for a noisy run"
             )
-        if args.features == "image":
+        if args.features in ("image", "tracked"):
             raise ParaservoError(
-                "--features image: basin runs use analytic features (batched): use simulate --features image"
+                f"--features {args.features}: basin runs use analytic features (batched): "
+                f"use simulate --features {args.features}"
             )
     if args.command == "render" and not args.trajectory:
         for name in RUN_OPTIONS:

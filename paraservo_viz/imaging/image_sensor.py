@@ -31,6 +31,7 @@ from ..sensors import (
 )
 from ..sensors.factory import DEFAULT_FOV_DEG
 from .image_features import measure_features_from_image
+from .tracker_sensor import tracked_sensor
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -92,6 +93,8 @@ def make_sensor(scenario: Scenario, camera: str = "omni", fov_deg: float = DEFAU
     sensor = camera_sensor(camera, scenario.camera, fov_deg, scenario.feature_set)
     if scenario.feature_source == "analytic":
         return sensor
+    if scenario.feature_source == "tracked":
+        return tracked_sensor(sensor, scenario)
     if isinstance(sensor, UnifiedLineSensor):  # the scenario's own unified camera
         return ImageUnifiedLineSensor(sensor.camera, sensor.feature_set, sensor.name)
     if not isinstance(sensor, OmniLineSensor):

@@ -17,8 +17,11 @@ arc is an interval of angle ``theta`` on that circle, ``d(theta) = cos(theta) e1
   (the mean of the h samples after minus the mean of the h before, in grey levels) is evaluated
   at each of the 2 range + 1 offsets; the strongest candidate of the expected polarity whose
   contrast is above the threshold and within ``[1 - mu1, 1 + mu2]`` of the site's previous
-  contrast wins, and its position is refined to the sub-pixel crossing of the mid level between
-  the two sides' means (exact for a symmetric blurred step).
+  contrast wins (before the polarity is known, at the first frame: the local maximum of
+  ``|contrast|`` above the threshold nearest to the prediction, so that the nearer of two close
+  edges, such as both sides of a thin strip, is the line's), and its position is refined to the
+  sub-pixel crossing of the mid level between the two sides' means (exact for a symmetric
+  blurred step).
 """
 
 from __future__ import annotations
@@ -164,7 +167,8 @@ def search_edges(
     ``half`` samples on each side (ViSP's mask size ``2 half + 1``) averaged over ``2 half + 1``
     samples along the tangent. ``polarity`` (S,) +1 / -1 (0: either), ``reference`` (S,) the
     previous contrast (NaN: none, the test is skipped); accepted iff ``polarity * c > threshold``
-    and ``c / reference`` in ``[1 - mu[0], 1 + mu[1]]``."""
+    and ``c / reference`` in ``[1 - mu[0], 1 + mu[1]]``; the strongest accepted one wins (polarity
+    0: the nearest local maximum of ``|c|``)."""
     S = len(uv)
     if S == 0:
         empty = np.zeros(0)
@@ -194,6 +198,14 @@ def search_edges(
         ratio = c / ref
     ok &= np.isnan(ref) | ((ratio >= 1.0 - mu[0]) & (ratio <= 1.0 + mu[1]))
     score = np.where(ok, strength, -np.inf)
+    unknown = pol[:, 0] == 0
+    if unknown.any():  # no polarity yet (the first frame): the nearest local maximum of |c| wins
+        mag = np.abs(c[unknown])
+        peak = np.ones_like(mag, dtype=bool)
+        peak[:, 1:] &= mag[:, 1:] >= mag[:, :-1]
+        peak[:, :-1] &= mag[:, :-1] >= mag[:, 1:]
+        near = -np.abs(np.arange(-R, R + 1, dtype=float))[None, :]
+        score[unknown] = np.where(ok[unknown] & peak, near, -np.inf)
     j = np.argmax(score, axis=1)
     rows = np.arange(S)
     found = np.isfinite(score[rows, j])

@@ -39,8 +39,9 @@ ROBOT_FORMAT_VERSION = 2
 MAX_FILE_BYTES = 1 << 20
 MAX_LINES = 1000
 #: Where the features come from: "analytic" = the model (+ noisy points of each arc when noise > 0),
-#: "image" = extracted from the rendered image itself (paraservo_viz.imaging.image_sensor, OpenCV).
-FEATURE_SOURCES: tuple[str, ...] = ("analytic", "image")
+#: "image" = extracted from the rendered image itself (paraservo_viz.imaging.image_sensor, OpenCV),
+#: "tracked" = the moving-edge tracker in the camera image of the scene (paraservo_viz.imaging.tracker_sensor).
+FEATURE_SOURCES: tuple[str, ...] = ("analytic", "image", "tracked")
 #: Control period dt [s]: 1 us (a fast embedded loop) to 1 s.
 MIN_DT, MAX_DT = 1e-6, 1.0
 MAX_NOISE_PX = 50.0
@@ -95,7 +96,7 @@ class Scenario:
     noise_px: float = 0.0
     seed: int = 0
     points_per_line: int = 50
-    feature_source: Literal["analytic", "image"] = "analytic"
+    feature_source: Literal["analytic", "image", "tracked"] = "analytic"
     stop_tolerance: float = 1e-9
     max_steps: int = 5000
     name: str = "custom"

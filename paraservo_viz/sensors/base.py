@@ -171,12 +171,16 @@ class Measurement:
     camera's ``(n_x, n_y)/n_z`` [1]; 3: the unified camera's sphere features h [1]); ``n_hat`` (N, 3)
     fitted unit normals (sign of the true n);
     ``pixels`` (N, M, 2) the (noisy) image points used, NaN where ``mask`` is False.
+    A tracker's measurement (feature source "tracked") adds per line ``good_sites`` (N,), the
+    moving-edge sites its fit kept, and ``residual_px`` (N,), the fit's RMS residual [px].
     """
 
     s: FloatArray
     n_hat: FloatArray
     pixels: FloatArray
     mask: NDArray[np.bool_]
+    good_sites: NDArray[np.int64] | None = None
+    residual_px: FloatArray | None = None
 
 
 class LineSensor(Protocol):

@@ -59,12 +59,15 @@ class Recorder:
         joint_names: tuple[str, ...] = (),
         joint_units: tuple[str, ...] = (),
         features: FeatureUnits | None = None,
+        tracked: bool = False,
     ) -> None:
         if capacity < 4:
             raise ValueError("capacity must be >= 4")
         self.capacity = capacity
         self.n_lines = n_lines
         self.joint_names, self.joint_units = tuple(joint_names), tuple(joint_units)
+        #: rows also hold each line's good tracker sites and fit residual [px] (feature source "tracked")
+        self.tracked = bool(tracked)
         self._current = features if features is not None else PARACATADIOPTRIC_FEATURES
         self.per_line = self._current.per_line
         self.clear()
@@ -88,7 +91,7 @@ class Recorder:
             units = tuple("m" if kind == "prismatic" else "rad" for kind in robot.joint_types)
         if capacity is None:
             capacity = default_capacity(n_lines, len(names), features.per_line)
-        return cls(n_lines, capacity, names, units, features)
+        return cls(n_lines, capacity, names, units, features, sensor.feature_source == "tracked")
 
     @property
     def features(self) -> FeatureUnits:
@@ -133,6 +136,9 @@ class Recorder:
         self._s_star = np.zeros((c, n2))
         self._q = np.zeros((c, len(self.joint_names)))
         self._qdot = np.zeros((c, len(self.joint_names)))
+        tracked = self.n_lines if self.tracked else 0
+        self._good_sites = np.zeros((c, tracked), dtype=np.int64)
+        self._residual_px = np.full((c, tracked), np.nan)
         self._pending: list[tuple[int, PseudoInverse]] = []
         self.size = 0
         self.decimated = 0
@@ -159,6 +165,8 @@ class Recorder:
             self._s_star,
             self._q,
             self._qdot,
+            self._good_sites,
+            self._residual_px,
             *(() if self._kind is None else (self._kind,)),
         )
 
@@ -183,6 +191,12 @@ class Recorder:
         if self.joint_names:
             self._q[i] = st.q
             self._qdot[i] = st.qdot
+        if self.tracked:
+            m = st.measurement
+            if m is not None and m.good_sites is not None and m.residual_px is not None:
+                self._good_sites[i], self._residual_px[i] = m.good_sites, m.residual_px
+            else:
+                self._good_sites[i], self._residual_px[i] = 0, np.nan
         self.size += 1
         self.appended += 1
         if self.min_rank is None or rank < self.min_rank:
@@ -220,7 +234,8 @@ class Recorder:
 
     def series(self, name: str, last: int | None = None) -> np.ndarray:
         """A view of one recorded column: k, t, twist, s, error, error_norm, rank, cond, gain, s_star,
-        q, qdot, kind (each row's index into :attr:`features` ``.parts``, 0 with one sensor)."""
+        q, qdot, good_sites, residual_px (tracked features), kind (each row's index into
+        :attr:`features` ``.parts``, 0 with one sensor)."""
         if name == "cond":
             self._flush()
         if name == "kind" and self._kind is None:
@@ -279,4 +294,6 @@ class Recorder:
             joint_units=self.joint_units,
             feature_units=self.features,
             feature_kind=self._kind[:n].copy() if self._kind is not None and len(self._parts) > 1 else None,
+            good_sites=self._good_sites[:n].copy() if self.tracked else None,
+            residual_px=self._residual_px[:n].copy() if self.tracked else None,
         )

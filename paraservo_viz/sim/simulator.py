@@ -281,6 +281,9 @@ class Simulator:
         """The scenario's feature source at one pose: None for the noise-free model (s from the
         model itself), else the sensor's :class:`Measurement` (noisy arc points, or the rendered image)."""
         sc = self._scenario
+        at_pose = getattr(self.sensor, "measure_at_pose", None)
+        if at_pose is not None:  # a sensor that looks at the image of the scene at the pose (tracked features)
+            return at_pose(self.cMo, self.k, n_c, u_c, ends)
         if sc.feature_source != "analytic" or sc.noise_px > 0:
             return self.sensor.measure(n_c, u_c, sc.noise_px, self.rng, sc.points_per_line, ends)
         return None

@@ -90,6 +90,8 @@ class Trajectory:
     With an arm (eye-in-hand): ``q[k]`` (K, n) the joints at ``t[k]`` [rad or m], ``qdot[k]`` the
     joint velocities applied from there [rad/s or m/s], ``joint_names`` and ``joint_units`` ("rad"
     or "m" per joint); without one q and qdot are None.
+    With tracked features (feature source "tracked"): ``good_sites`` (K, N) each line's good
+    moving-edge sites and ``residual_px`` (K, N) the tracker fit's RMS residual [px]; else None.
     """
 
     t: FloatArray
@@ -113,15 +115,19 @@ class Trajectory:
     joint_units: tuple[str, ...] = ()
     feature_units: FeatureUnits = PARACATADIOPTRIC_FEATURES
     feature_kind: NDArray[np.int8] | None = None
+    good_sites: NDArray[np.int64] | None = None
+    residual_px: FloatArray | None = None
 
     ARRAYS = ("t", "pose", "twist", "s", "error", "error_norm", "rank", "cond", "gain")
-    #: every per-step array in the exports' column order (q and qdot only with an arm)
+    #: every per-step array in the exports' column order (q and qdot only with an arm, the
+    #: tracker's good_sites and residual_px only with tracked features)
     ALL_ARRAYS = ("t", "pose", "twist", "q", "qdot", "s", "error", "error_norm", "rank", "cond", "gain")
+    ALL_ARRAYS += ("good_sites", "residual_px")
 
     @property
     def array_names(self) -> tuple[str, ...]:
         """The per-step arrays this run has, in the exports' column order."""
-        return self.ALL_ARRAYS if self.q is not None else self.ARRAYS
+        return tuple(a for a in self.ALL_ARRAYS if a in self.ARRAYS or getattr(self, a) is not None)
 
     def __len__(self) -> int:
         return len(self.t)
