@@ -2,7 +2,9 @@
 
 ``--style live`` (default) is the app's OpenCV image (PNG or JPEG); ``--style figure`` the
 matplotlib figure for print (:mod:`paraservo_viz.imaging.omni_figure`: light background,
-labelled elevation rings and azimuths, legend, caption), as PDF, SVG or PNG.
+labelled elevation rings and azimuths, legend, caption), as PDF, SVG or PNG; ``--style camera``
+the camera image of the scenario's scene (:mod:`paraservo_viz.imaging.camera_image`, 8-bit grey,
+``--color`` RGB), PNG or JPEG.
 """
 
 from __future__ import annotations
@@ -29,14 +31,20 @@ def register(sub: Any) -> None:
     p.add_argument("--pose", default="initial", help="initial, desired, or tx,ty,tz,tux,tuy,tuz")
     p.add_argument("--trajectory", action="store_true", help="simulate first and draw the whole run (paper Fig. 3)")
     p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations of the --trajectory run")
-    p.add_argument("--style", choices=STYLES, default="live", help="live: the app's image; figure: for print")
+    p.add_argument(
+        "--style",
+        choices=STYLES,
+        default="live",
+        help="live: the app's image; figure: for print; camera: the camera image of the scene",
+    )
     add_dpi_arg(p)
+    p.add_argument("--color", action="store_true", help="--style camera: an RGB image (default: 8-bit grey)")
     p.add_argument("--out", default="omni.png", metavar="FILE.png|.jpg (live), .pdf|.svg|.png (figure)")
     p.set_defaults(func=cmd_render)
 
 
 #: ``--style`` values and the files each writes.
-STYLES = ("live", "figure")
+STYLES = ("live", "figure", "camera")
 FIGURE_EXTENSIONS = ("pdf", "svg", "png")
 
 
@@ -54,6 +62,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     check_dpi(args.dpi)
     if args.dpi is not None and args.style != "figure":
         raise ParaservoError("--dpi: only with --style figure (the live image has the camera's pixels)")
+    if args.color and args.style != "camera":
+        raise ParaservoError("--color: only with --style camera (the other styles have their own colours)")
+    if args.trajectory and args.style == "camera":
+        raise ParaservoError("--trajectory: not with --style camera (it renders one pose)")
     out = check_destination(args.out, "--out", FIGURE_EXTENSIONS if args.style == "figure" else IMAGE_EXTENSIONS)
     sc = scenario_from_args(args)
     if args.pose == "initial":
@@ -68,6 +80,8 @@ def cmd_render(args: argparse.Namespace) -> int:
                 f"--pose must be initial, desired or 6 comma-separated numbers, got {args.pose!r}"
             ) from None
         pose = check_pose(values, "--pose")
+    if args.style == "camera":
+        return _camera_image(sc, pose, out, args)
     traj = simulate(sc, sensor=make_sensor(sc)) if args.trajectory else None
     if args.style == "figure":
         from ..imaging.figures import figure_bytes
@@ -82,4 +96,23 @@ def cmd_render(args: argparse.Namespace) -> int:
     )
     atomic_write(out, encode_png(img) if out.suffix.lower() == ".png" else encode_jpeg(img, 95), "--out")
     print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]})")
+    return 0
+
+
+def _camera_image(sc: Any, pose: Any, out: Any, args: argparse.Namespace) -> int:
+    """``--style camera``: the scene's camera image at ``pose`` (warnings for lines on no scene edge)."""
+    import sys
+
+    from ..core.se3 import pose_to_matrix
+    from ..imaging.camera_effects import encode_image
+    from ..imaging.camera_image import CameraRenderer
+    from ..outputs import atomic_write
+
+    renderer = CameraRenderer(sc, color=args.color)
+    for w in renderer.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    img = renderer.render(pose_to_matrix(pose))
+    atomic_write(out, encode_image(img, out.suffix), "--out")
+    kind = "RGB" if args.color else "grey"
+    print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]}, camera image, {kind})")
     return 0

@@ -51,11 +51,19 @@ def apply_effects(
     return out
 
 
+def encode_image(img: NDArray[np.uint8], extension: str, quality: int = 95) -> bytes:
+    """A grey (H, W) or RGB (H, W, 3) camera image as PNG or JPEG (``extension`` png, jpg or jpeg) bytes."""
+    bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+    ext = extension.lower().lstrip(".")
+    params = [cv2.IMWRITE_PNG_COMPRESSION, 3] if ext == "png" else [cv2.IMWRITE_JPEG_QUALITY, int(quality)]
+    ok, buf = cv2.imencode(".png" if ext == "png" else ".jpg", bgr, params)
+    if not ok:  # pragma: no cover - OpenCV encodes every 8-bit image
+        raise RuntimeError(f"{ext} encoding failed")
+    return buf.tobytes()
+
+
 def jpeg_round_trip(img: NDArray[np.uint8], quality: int) -> NDArray[np.uint8]:
     """``img`` (grey or RGB) encoded as JPEG at ``quality`` (1..100) and decoded again."""
-    bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-    ok, buf = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
-    if not ok:  # pragma: no cover - OpenCV encodes every 8-bit image
-        raise RuntimeError("JPEG encoding failed")
+    buf = np.frombuffer(encode_image(img, "jpg", quality), np.uint8)
     dec = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE if img.ndim == 2 else cv2.IMREAD_COLOR)
     return dec if img.ndim == 2 else cv2.cvtColor(dec, cv2.COLOR_BGR2RGB)

@@ -16,17 +16,15 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..core.kernels import FloatArray
 from ..scenario.imaging_config import ImagingConfig
 from ..scenario.scene_config import scene_of, scene_warnings
 from .camera_effects import apply_effects, vignetting_profile
 from .camera_rays import from_tiles, ray_table
 from .quad_hits import QuadFrame, tile_candidates
-from .textures import as_grey, texture_for
+from .textures import as_grey, mipmaps, sample_mipmapped, texture_for
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -64,7 +62,7 @@ class CameraRenderer:
         self._albedo = np.array([q.albedo for q in self.scene.quads], dtype=np.float32)
         self._scale = np.array([q.texture_scale for q in self.scene.quads])
         textures = [texture_for(q, i) for i, q in enumerate(self.scene.quads)]
-        self._textures = textures if self.color else [as_grey(t) for t in textures]
+        self._textures = [mipmaps(t if self.color else as_grey(t)) for t in textures]
         self._profile = vignetting_profile(self.camera, self.rays.seen)
         self._flat_rays = self.rays.tiles.reshape(-1, 3)
         self._pixel_seen = self.rays.tile_seen.reshape(-1)
@@ -85,7 +83,7 @@ class CameraRenderer:
         frame = QuadFrame.at(self._arrays, np.asarray(cMo, dtype=float))
         ids_t = self._first_hits(frame)
         flat = ids_t.reshape(-1)
-        rad = self._shade(frame, flat, self._flat_rays).reshape(ids_t.shape + rad_tail(self.color))
+        rad = self.shade(frame, flat, self._flat_rays, self.rays.spread).reshape(ids_t.shape + rad_tail(self.color))
         img = np.ascontiguousarray(from_tiles(rad, self.shape))
         s = self.imaging.supersample if supersample is None else int(supersample)
         if s > 1 and len(frame):
@@ -130,8 +128,10 @@ class CameraRenderer:
         return ids
 
     # ---- shading ------------------------------------------------------------------------------
-    def _shade(self, frame: QuadFrame, ids: NDArray, d: NDArray) -> NDArray[np.float32]:
-        """Radiance (N,) (RGB: (N, 3)) of rays d (N, 3) whose first quad is ``ids`` (N,)."""
+    def shade(self, frame: QuadFrame, ids: NDArray, d: NDArray, spread: NDArray) -> NDArray[np.float32]:
+        """Radiance (N,) (RGB: (N, 3)) of unit rays d (N, 3) whose first quad is ``ids`` (N,) (-1: the
+        background, -2: unseen), each ray standing for a cone of ``spread`` (N,) [rad] (the texture
+        is filtered to that footprint: :func:`~.textures.sample_mipmapped`)."""
         out = np.zeros((len(ids),) + rad_tail(self.color), dtype=np.float32)
         out[ids == NO_QUAD] = self.scene.background
         on = np.flatnonzero(ids >= 0)
@@ -140,8 +140,9 @@ class CameraRenderer:
         for q in range(len(frame)):
             idx = order[bounds[q] : bounds[q + 1]]
             if len(idx):
-                ab = frame.plane_coords(q, d[idx])
-                out[idx] = self._albedo[q] * sample_texture(self._textures[q], ab / np.float32(self._scale[q]))
+                ab, per_rad = frame.plane_coords(q, d[idx])
+                k = np.float32(1.0 / self._scale[q])
+                out[idx] = self._albedo[q] * sample_mipmapped(self._textures[q], ab * k, per_rad * spread[idx] * k)
         return out
 
     # ---- anti-aliasing ------------------------------------------------------------------------
@@ -164,6 +165,7 @@ class CameraRenderer:
         off = (np.arange(s) + 0.5) / s - 0.5
         offsets = np.stack(np.meshgrid(off, off), axis=-1).reshape(-1, 2)
         d, seen = self.rays.subpixel_rays(xs, ys, offsets)  # (E, S, 3), (E, S)
+        spread = np.repeat(self.rays.spread_image[ys, xs] / np.float32(s), s * s)
         d = np.nan_to_num(d)
         best = np.full(seen.shape, np.inf, dtype=np.float32)
         sid = np.full(seen.shape, NO_QUAD, dtype=np.intp)
@@ -179,23 +181,13 @@ class CameraRenderer:
             best[p] = np.where(hit, lam, best[p])
             sid[p] = np.where(hit, qs[a], sid[p])
         sid[~seen] = UNSEEN
-        rad = self._shade(frame, sid.reshape(-1), d.reshape(-1, 3))
+        rad = self.shade(frame, sid.reshape(-1), d.reshape(-1, 3), spread)
         img[ys, xs] = rad.reshape(seen.shape + rad_tail(self.color)).mean(axis=1)
 
 
 def rad_tail(color: bool) -> tuple[int, ...]:
     """The trailing shape of one radiance value: () grey, (3,) RGB."""
     return (3,) if color else ()
-
-
-def sample_texture(tex: NDArray[np.float32], uv: FloatArray) -> NDArray[np.float32]:
-    """Bilinear, wrapped sampling of a tiling texture (S, S[, 3]) at tile coordinates uv (N, 2)
-    (1 = one tile; texel centres at (i + 0.5)/S), by ``cv2.remap``."""
-    S = tex.shape[0]
-    x = (np.mod(uv[:, 0], 1.0) * S - 0.5).astype(np.float32).reshape(-1, 1)
-    y = (np.mod(uv[:, 1], 1.0) * S - 0.5).astype(np.float32).reshape(-1, 1)
-    out = cv2.remap(tex, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
-    return out.reshape((len(uv),) + tex.shape[2:])
 
 
 def render_camera_image(scenario: Scenario, cMo: ArrayLike, frame: int = 0, color: bool = False) -> NDArray[np.uint8]:

@@ -7,10 +7,9 @@ undistortion): unit rays in the camera frame. A ray is *seen* when it is finite 
 
 The rays are kept twice:
 
-* ``bordered`` (H + 2, W + 2, 3) float64, the image plus a one-pixel ring, for the sub-pixel rays of
-  supersampling (:meth:`RayTable.subpixel_rays`: bilinear interpolation of the four neighbouring
-  pixel rays, normalised; the pixel-to-ray map is smooth, so this departs from the exact lift by
-  ~1e-6 px at the scale here: tested against ``camera.lift``);
+* ``spread``: each pixel's angular size [rad] (the larger of |d(ray)/dx|, |d(ray)/dy| by central
+  differences on a one-pixel-wider grid), the footprint that textures are filtered to; the rays of
+  supersampling are lifted exactly (:meth:`RayTable.subpixel_rays`);
 * in tiles of :data:`TILE` x :data:`TILE` pixels (``tiles`` (NT, P, 3) float32), with each tile's
   bounding cone: its mean direction ``centre`` (unit) and ``radius`` = the largest chord
   ``|d - centre|`` of its seen rays, so that ``g . d`` is within ``g . centre +- radius`` for every
@@ -37,7 +36,6 @@ class RayTable:
     """The rays of ``camera``'s pixels (module docstring)."""
 
     camera: CentralCamera
-    bordered: FloatArray = field(init=False, repr=False)
     seen: NDArray[np.bool_] = field(init=False, repr=False)
     tiles: NDArray[np.float32] = field(init=False, repr=False)
     tile_seen: NDArray[np.bool_] = field(init=False, repr=False)
@@ -45,8 +43,10 @@ class RayTable:
     radius: FloatArray = field(init=False, repr=False)
     #: (NT,) every pixel of the tile is inside the image and seen
     tile_full: NDArray[np.bool_] = field(init=False, repr=False)
-    #: (H, W, 3, 3) float32 per pixel: its ray and the central differences d(ray)/dx, d(ray)/dy [1/px]
-    jet: FloatArray = field(init=False, repr=False)
+    #: (NT * P,) float32: each pixel's ray spread [rad], ``max(|d_x|, |d_y|)`` (texture filtering)
+    spread: NDArray[np.float32] = field(init=False, repr=False)
+    #: (H, W) the same in image layout
+    spread_image: NDArray[np.float32] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         W, H = self.camera.image_size
@@ -60,32 +60,25 @@ class RayTable:
         inner[:H, :W] = np.where(seen[1:-1, 1:-1, None], rays[1:-1, 1:-1], np.nan)
         tiles = to_tiles(inner)
         tile_seen = np.all(np.isfinite(tiles), axis=-1)
-        with np.errstate(invalid="ignore"):
-            c = np.nanmean(np.where(tile_seen[..., None], tiles, np.nan), axis=1) if tile_seen.any() else None
-        any_seen = tile_seen.any(axis=1)
-        c = np.where(any_seen[:, None], np.nan_to_num(c), [0.0, 0.0, 1.0])
+        count = tile_seen.sum(axis=1)
+        c = np.where(tile_seen[..., None], tiles, 0.0).sum(axis=1)
+        c = np.where(count[:, None] > 0, c, [0.0, 0.0, 1.0])
         c /= np.linalg.norm(c, axis=-1, keepdims=True).clip(1e-300)
         chord = np.linalg.norm(np.nan_to_num(tiles - c[:, None]), axis=-1)
         radius = np.where(tile_seen, chord, 0.0).max(axis=1) * (1.0 + 1e-6) + 1e-7
+        gx = np.linalg.norm(_derivative(rays, 1), axis=-1)
+        gy = np.linalg.norm(_derivative(rays, 0), axis=-1)
+        spread = np.zeros((Hp, Wp), dtype=np.float32)
+        spread[:H, :W] = np.nan_to_num(np.maximum(gx, gy))
         for name, value in (
-            ("bordered", rays),
+            ("spread", to_tiles(spread).reshape(-1)),
+            ("spread_image", spread[:H, :W].copy()),
             ("seen", seen[1:-1, 1:-1].copy()),
             ("tiles", np.ascontiguousarray(tiles, dtype=np.float32)),
             ("tile_seen", tile_seen),
             ("centre", c),
             ("radius", radius),
             ("tile_full", tile_seen.all(axis=1)),
-            (
-                "jet",
-                np.stack(
-                    [
-                        rays[1:-1, 1:-1],
-                        0.5 * (rays[1:-1, 2:] - rays[1:-1, :-2]),
-                        0.5 * (rays[2:, 1:-1] - rays[:-2, 1:-1]),
-                    ],
-                    axis=2,
-                ).astype(np.float32),
-            ),
         ):
             object.__setattr__(self, name, value)
 
@@ -98,18 +91,26 @@ class RayTable:
     def subpixel_rays(
         self, xs: NDArray[np.intp], ys: NDArray[np.intp], offsets: FloatArray
     ) -> tuple[FloatArray, NDArray[np.bool_]]:
-        """Unit rays (E, S, 3) of pixels (xs, ys) (E,) at sub-pixel offsets (S, 2) [px] (within half a
-        pixel), by the first-order expansion of the pixel rays (:attr:`jet`), and whether each is
-        seen (finite, in the field). The pixel-to-ray map is smooth: the expansion is within ~1e-3 px
-        of the exact lift (tested)."""
-        J = self.jet[ys, xs]  # (E, 3, 3) float32
-        o = offsets.astype(np.float32)
-        d = J[:, None, 0] + o[None, :, :1] * J[:, None, 1] + o[None, :, 1:] * J[:, None, 2]
-        lo, hi = self.camera.dz_band
-        with np.errstate(invalid="ignore"):
-            d *= (1.0 / np.sqrt(np.einsum("esj,esj->es", d, d)))[..., None]
-            seen = (d[..., 2] >= lo) & (d[..., 2] <= hi)  # NaN: not seen
-        return d, seen
+        """Unit rays (E, S, 3) float32 of pixels (xs, ys) (E,) at sub-pixel offsets (S, 2) [px], by the
+        camera's exact lift, and whether each is seen (finite, in the field)."""
+        uv = np.stack([xs[:, None] + offsets[None, :, 0], ys[:, None] + offsets[None, :, 1]], axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            d = self.camera.lift(uv)
+            seen = self.camera.ray_visible(d) & np.all(np.isfinite(d), axis=-1)
+        return d.astype(np.float32), seen
+
+
+def _derivative(rays: FloatArray, axis: int) -> FloatArray:
+    """d(ray)/d(pixel) along ``axis`` (0: y, 1: x) at the inner pixels of the bordered grid ``rays``:
+    central differences, one-sided where a neighbour has no ray (the edge of the model's validity)."""
+    inner = rays[1:-1, 1:-1]
+    if axis == 1:
+        before, after = rays[1:-1, :-2], rays[1:-1, 2:]
+    else:
+        before, after = rays[:-2, 1:-1], rays[2:, 1:-1]
+    central = 0.5 * (after - before)
+    d = np.where(np.isfinite(central), central, after - inner)
+    return np.where(np.isfinite(d), d, inner - before)
 
 
 def to_tiles(img: NDArray) -> NDArray:

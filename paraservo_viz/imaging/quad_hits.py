@@ -60,12 +60,13 @@ class QuadFrame:
             lam = d.dtype.type(self.h[q]) / s[4]
         return np.where(inside & (lam > 0), lam, d.dtype.type(np.inf))
 
-    def plane_coords(self, q: int, d: NDArray) -> NDArray:
-        """(a, b) (N, 2) [m] on quad q's plane of the rays d (N, 3) (any ray: on the plane of q)."""
+    def plane_coords(self, q: int, d: NDArray) -> tuple[NDArray, NDArray]:
+        """(a, b) (N, 2) [m] on quad q's plane of the unit rays d (N, 3), and ``lambda / |m . d|``
+        [m per rad] (N,): the length on the plane that one radian of ray spread covers there."""
         M = np.concatenate([self.planes[q, 4:], self.e[q]]).astype(d.dtype)
         s = d @ M.T  # (N, 3): m . d, e1 . d, e2 . d
         lam = d.dtype.type(self.h[q]) / s[:, 0]
-        return lam[:, None] * s[:, 1:] - self.e_origin[q].astype(d.dtype)
+        return lam[:, None] * s[:, 1:] - self.e_origin[q].astype(d.dtype), np.abs(lam / s[:, 0])
 
 
 def nearest_hits(frame: QuadFrame, d: FloatArray, quads: NDArray[np.intp] | None = None) -> tuple[NDArray, FloatArray]:

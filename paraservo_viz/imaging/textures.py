@@ -100,3 +100,43 @@ def texture_for(quad: Quad, index: int) -> Texture:
 def as_grey(tex: Texture) -> Texture:
     """Luminance (ITU-R BT.601, as ``cv2.COLOR_RGB2GRAY``) of an RGB texture, (S, S) float32."""
     return np.ascontiguousarray(cv2.cvtColor(tex, cv2.COLOR_RGB2GRAY))
+
+
+def mipmaps(tex: Texture) -> tuple[Texture, ...]:
+    """The texture and its halvings (``cv2.INTER_AREA``) down to 1 texel: the levels of
+    :func:`sample_mipmapped`."""
+    levels = [np.ascontiguousarray(tex)]
+    while max(levels[-1].shape[:2]) > 1:
+        h, w = levels[-1].shape[:2]
+        levels.append(cv2.resize(levels[-1], (max(1, w // 2), max(1, h // 2)), interpolation=cv2.INTER_AREA))
+    return tuple(levels)
+
+
+def sample_texture(tex: Texture, uv: NDArray) -> NDArray[np.float32]:
+    """Bilinear, wrapped sampling of a tiling texture (h, w[, 3]) at tile coordinates uv (N, 2)
+    (1 = one tile; texel centres at (i + 0.5)/w), by ``cv2.remap``."""
+    h, w = tex.shape[:2]
+    x = (np.mod(uv[:, 0], 1.0) * w - 0.5).astype(np.float32).reshape(-1, 1)
+    y = (np.mod(uv[:, 1], 1.0) * h - 0.5).astype(np.float32).reshape(-1, 1)
+    out = cv2.remap(tex, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+    return out.reshape((len(uv),) + tex.shape[2:])
+
+
+def sample_mipmapped(levels: tuple[Texture, ...], uv: NDArray, footprint: NDArray) -> NDArray[np.float32]:
+    """Trilinear sampling (bilinear in the two mip levels around the footprint, blended) at tile
+    coordinates uv (N, 2), each sample covering ``footprint`` (N,) tiles: level ``log2(footprint x
+    size)`` (0 = full resolution when a texel covers at least the footprint)."""
+    size = max(levels[0].shape[:2])
+    lev = np.clip(np.log2(np.maximum(footprint * size, 1.0)), 0.0, len(levels) - 1.0)
+    k0 = np.floor(lev).astype(np.intp)
+    frac = (lev - k0).astype(np.float32)
+    if len(levels) == 1 or not np.any(frac > 0) and np.all(k0 == 0):
+        return sample_texture(levels[0], uv)
+    out = np.empty((len(uv),) + levels[0].shape[2:], dtype=np.float32)
+    for k in np.unique(k0):
+        sel = np.flatnonzero(k0 == k)
+        a = sample_texture(levels[k], uv[sel])
+        b = sample_texture(levels[min(k + 1, len(levels) - 1)], uv[sel])
+        f = frac[sel] if a.ndim == 1 else frac[sel, None]
+        out[sel] = a + (b - a) * f
+    return out
