@@ -1,5 +1,6 @@
-"""Command line: ``python -m paraservo_viz simulate|render|plot|compare|basin ...``, one
-module per command (:mod:`.simulate`, :mod:`.render`, :mod:`.plot`, :mod:`.compare`, :mod:`.basin`; what they share in
+"""Command line: ``python -m paraservo_viz simulate|render|plot|compare|basin|sweep|track ...``, one
+module per command (:mod:`.simulate`, :mod:`.render`, :mod:`.plot`, :mod:`.compare`, :mod:`.basin`,
+:mod:`.track`; what they share in
 :mod:`.common`). May import: every layer (the CLI is the top); heavy layers (imaging, OpenCV) are
 imported inside the commands, so ``--help`` stays fast.
 
@@ -21,12 +22,12 @@ from collections.abc import Sequence
 
 from ..console import EXIT_BAD_INPUT, Parser, log_path, setup_logging
 from ..errors import ParaservoError
-from . import basin, compare, plot, render, simulate, sweep
+from . import basin, compare, plot, render, simulate, sweep, track
 from .common import EXIT_INTERRUPTED, STATUS
 
 log = logging.getLogger("paraservo_viz")
 #: The commands, in the order ``--help`` lists them.
-COMMANDS = (simulate, render, plot, compare, basin, sweep)
+COMMANDS = (simulate, render, plot, compare, basin, sweep, track)
 
 
 def build_parser() -> Parser:

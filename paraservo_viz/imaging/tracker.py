@@ -28,6 +28,7 @@ or from two or more image points of each line (:meth:`LineTracker.from_points`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -197,6 +198,9 @@ class LineTracker:
         self.lo = np.array(lo, dtype=float).reshape(N)
         self.hi = np.array(hi, dtype=float).reshape(N)
         self.ext = np.zeros(N)  # the arc extension of the next frame [rad]
+        if N:
+            px_per_rad = arc_sites(camera, self.n, self.e1, self.lo, self.hi, config.sample_px, 0.0).px_per_rad
+            self.ext = self._extension(px_per_rad)
         self.polarity = np.full(N, int(config.polarity))
         self.refs: list[tuple[FloatArray, FloatArray]] = [(np.zeros(0), np.zeros(0))] * N
         self.good = np.zeros(N, dtype=np.int64)
@@ -324,9 +328,33 @@ class LineTracker:
         for i, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
             good[a:b] = self._update(i, sites.theta[a:b], rays[a:b], found.found[a:b], found.contrast[a:b])
         self._recentre()
-        self.ext = np.where(sites.px_per_rad > 0, cfg.extend_px / np.maximum(sites.px_per_rad, 1e-300), 0.0)
+        self.ext = self._extension(sites.px_per_rad)
         frame = self._frame(sites.line, edges, found.found, good)
         self.frame += 1
+        return frame
+
+    def _extension(self, px_per_rad: FloatArray) -> FloatArray:
+        """The angle [rad] of ``extend_px`` at each arc's largest pixel scale (0 where none)."""
+        with np.errstate(divide="ignore"):
+            return np.where(px_per_rad > 0, self.config.extend_px / np.maximum(px_per_rad, 1e-300), 0.0)
+
+    def grow(self, image: ArrayLike, rounds: int = 60) -> TrackFrame:
+        """Initialisation in the first image of lines given by a few points (:meth:`from_points`):
+        track the same image again and again, with 3 good sites enough, so that each arc extends
+        by ``extend_px`` per round along its edge until its good sites stop growing (at most
+        ``rounds``); the frame counter does not advance. Then :meth:`track` the first frame."""
+        config = self.config
+        self.config = dataclasses.replace(config, min_sites=3)
+        try:
+            last = None
+            for _ in range(rounds):
+                frame = self.track(image)
+                self.frame -= 1
+                if last is not None and np.array_equal(frame.good, last):
+                    break
+                last = frame.good
+        finally:
+            self.config = config
         return frame
 
     def _references(self, sites: Sites) -> FloatArray:

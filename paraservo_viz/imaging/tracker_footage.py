@@ -1,0 +1,273 @@
+"""Tracking lines in real footage (issue 21 item 5, the ``track`` command): frames from a video or a
+folder of images, a calibrated central camera, each line's image given by points in the first
+frame; per frame the tracked features s, the good sites, the fit's residuals and the open-loop
+camera velocity the law would command toward a desired frame's features.
+
+The open-loop law needs L, i.e. 3D quantities an image does not give: each line's distance |n| is
+taken as ``depth`` [m] (the same for every line) and its direction u as ``n x e1``, e1 the middle
+of its tracked arc (exact for a line seen symmetrically about its point nearest the camera). The
+features are the unified camera's ``s = (n_x, n_y)/n_z`` (:class:`~paraservo_viz.sensors.UnifiedLineSensor`)
+and the law the package's (:func:`~paraservo_viz.sim.simulator.law_step`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ..control import ControlLaw
+from ..core.kernels import FloatArray
+from ..core.unified import UnifiedCamera
+from ..errors import ParaservoError, ScenarioError
+from ..scenario.camera_config import read_calibration
+from ..scenario.validate import printable, read_regular_file
+from ..sensors import UnifiedLineSensor
+from ..sim.simulator import law_step
+from .tracker import LineTracker, TrackerConfig
+
+#: Image files a SOURCE folder is read from, in name order.
+IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm")
+#: A lines file larger than this is refused before parsing.
+MAX_LINES_BYTES = 1 << 20
+#: At most this many lines, and points per line.
+MAX_TRACKED_LINES, MAX_POINTS = 100, 1000
+
+
+class FrameSource:
+    """Grey 8-bit frames of a video file or of a folder of images (name order), the first one read
+    at construction: ParaservoError (one line naming SOURCE) for a missing path, a folder with no
+    image, a file OpenCV cannot read as a video, or one with no frame."""
+
+    def __init__(self, path: str) -> None:
+        self.label = f"SOURCE {printable(path)}"
+        p = Path(path)
+        self.files: list[Path] | None = None
+        self.capture: Any = None
+        if p.is_dir():
+            self.files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_EXTENSIONS and f.is_file())
+            if not self.files:
+                raise ParaservoError(f"{self.label}: a folder with no image ({', '.join(IMAGE_EXTENSIONS)})")
+            self.first = self._image(0)
+        elif p.is_file():
+            cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+            self.capture = cv2.VideoCapture(str(p))
+            ok, frame = self.capture.read() if self.capture.isOpened() else (False, None)
+            if not ok or frame is None:
+                raise ParaservoError(f"{self.label}: not a video OpenCV can read, or a video with no frame")
+            self.first = _grey(frame)
+        else:
+            raise ParaservoError(f"{self.label}: no such file or folder")
+
+    @property
+    def count(self) -> int | None:
+        """The number of frames when known before reading them (a folder; a video's header, if any)."""
+        if self.files is not None:
+            return len(self.files)
+        n = int(self.capture.get(cv2.CAP_PROP_FRAME_COUNT))
+        return n if n > 0 else None
+
+    def _image(self, i: int) -> np.ndarray:
+        img = cv2.imread(str(self.files[i]), cv2.IMREAD_UNCHANGED)  # type: ignore[index]
+        if img is None or img.dtype != np.uint8:
+            raise ParaservoError(f"{self.label}: frame {i} is not an 8-bit image OpenCV can read")
+        return _grey(img)
+
+    def frames(self) -> Iterator[np.ndarray]:
+        """Every frame, the first one included; ParaservoError for a frame of another size than the first."""
+        yield self.first
+        i = 1
+        while True:
+            if self.files is not None:
+                if i >= len(self.files):
+                    return
+                img = self._image(i)
+            else:
+                ok, frame = self.capture.read()
+                if not ok:
+                    return
+                img = _grey(frame)
+            if img.shape != self.first.shape:
+                raise ParaservoError(f"{self.label}: frame {i} is {img.shape[1]}x{img.shape[0]} px, the first frame's "
+                                     f"{self.first.shape[1]}x{self.first.shape[0]}")  # fmt: skip
+            yield img
+            i += 1
+
+
+def _grey(img: np.ndarray) -> np.ndarray:
+    if img.ndim == 3:
+        return cv2.cvtColor(img, cv2.COLOR_BGRA2GRAY if img.shape[2] == 4 else cv2.COLOR_BGR2GRAY)
+    return img
+
+
+def calibrated_camera(path: str, frame_size: tuple[int, int]) -> UnifiedCamera:
+    """The camera of an OpenCV-omnidir or Kalibr calibration file (as a scenario's
+    ``camera.calibration``) for frames of ``frame_size`` (w, h) [px]: ParaservoError naming
+    ``--calibration`` for a file that does not parse or whose image size differs from the frames'.
+    A calibration without an image size takes the frames'."""
+    try:
+        data = read_calibration(path)
+        camera = UnifiedCamera.from_calibration(data)
+        sized = any(k in data or k in data.get("cam0", {}) for k in ("resolution", "image_size", "image_width"))
+        if not sized:
+            camera = UnifiedCamera.from_calibration(data, image_size=frame_size)
+    except ScenarioError as exc:
+        where = exc.where.removeprefix("camera.calibration").removeprefix("calibration").lstrip(".")
+        raise ParaservoError(f"--calibration{' ' + where if where else ''}: {exc.why}") from None
+    if tuple(camera.image_size) != tuple(frame_size):
+        w, h = camera.image_size
+        raise ParaservoError(
+            f"--calibration: calibrated for {w}x{h} px images, the frames are {frame_size[0]}x{frame_size[1]} px"
+        )
+    return camera
+
+
+def read_lines_file(path: str, camera: UnifiedCamera) -> list[np.ndarray]:
+    """Each line's image points (P_i, 2) [px] in the first frame from a JSON file: a list of point
+    lists, or ``{"lines": [{"points": [[u, v], ...]}, ...]}`` (a ``name`` beside ``points`` is
+    allowed). ParaservoError naming ``--lines`` and the line: not JSON, no line, fewer than 2
+    points, a point outside the image or the camera's field, points that give no line."""
+    try:
+        raw = read_regular_file(path, MAX_LINES_BYTES, f"--lines {printable(path)}", "a lines file (JSON)")
+        data = json.loads(raw.decode("utf-8"))
+    except ScenarioError as exc:
+        raise ParaservoError(str(exc)) from None
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        raise ParaservoError(f"--lines {printable(path)}: not a JSON file") from None
+    lines = data.get("lines") if isinstance(data, dict) else data
+    if not isinstance(lines, list) or not lines:
+        raise ParaservoError("--lines: must hold a non-empty list of lines (each a list of [u, v] image points)")
+    if len(lines) > MAX_TRACKED_LINES:
+        raise ParaservoError(f"--lines: at most {MAX_TRACKED_LINES} lines, got {len(lines)}")
+    return [_line_points(item, i, camera) for i, item in enumerate(lines)]
+
+
+def _line_points(item: Any, i: int, camera: UnifiedCamera) -> np.ndarray:
+    where = f"--lines: line {i + 1}"
+    pts = item.get("points") if isinstance(item, dict) else item
+    try:
+        a = np.array(pts, dtype=float)
+    except (TypeError, ValueError):
+        a = np.zeros((0,))
+    if a.ndim != 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
+        raise ParaservoError(f"{where}: must be a list of [u, v] image points (finite numbers, px)")
+    if not 2 <= len(a) <= MAX_POINTS:
+        raise ParaservoError(f"{where}: needs 2 to {MAX_POINTS} image points, got {len(a)}")
+    w, h = camera.image_size
+    for j, (u, v) in enumerate(a):
+        if not (0 <= u <= w - 1 and 0 <= v <= h - 1):
+            raise ParaservoError(f"{where}: point {j + 1} ({u:g}, {v:g}) px is outside the {w}x{h} image")
+        ray = camera.lift(np.array([[u, v]]))[0]
+        if not np.all(np.isfinite(ray)) or not camera.ray_visible(ray):
+            raise ParaservoError(f"{where}: point {j + 1} ({u:g}, {v:g}) px is outside the camera's field")
+    if np.ptp(a, axis=0).max() < 1.0:
+        raise ParaservoError(f"{where}: its points are less than 1 px apart, which gives no line")
+    return a
+
+
+@dataclass
+class FootageTrack:
+    """What :func:`track_footage` measured, frame by frame (F frames, N lines): unit normals n
+    (F, N, 3), arc middles e1 (F, N, 3), good sites (F, N), RMS residuals (F, N) [px]; ``lost``:
+    the one-line report of the line lost at frame F (the frames before are kept), else None."""
+
+    n: FloatArray
+    e1: FloatArray
+    good: np.ndarray
+    rms_px: FloatArray
+    lost: str | None
+
+
+def track_footage(
+    source: FrameSource,
+    camera: UnifiedCamera,
+    points: list[np.ndarray],
+    config: TrackerConfig = TrackerConfig(),
+    on_frame: Any = None,
+) -> FootageTrack:
+    """Track every line over every frame; ``on_frame(image, tracker, frame)`` after each (the overlay)."""
+    tracker = LineTracker.from_points(camera, points, config)
+    tracker.grow(source.first)
+    n, e1, good, rms = [], [], [], []
+    lost = None
+    for image in source.frames():
+        frame = tracker.track(image)
+        if frame.lost.any():
+            i = int(np.flatnonzero(frame.lost)[0])
+            lost = f"line {i + 1} lost at frame {frame.frame} ({frame.good[i]} good sites < {frame.min_sites})"
+            break
+        n.append(frame.n)
+        e1.append(tracker.e1.copy())
+        good.append(frame.good)
+        rms.append(frame.rms_px)
+        if on_frame is not None:
+            on_frame(image, tracker, frame)
+    N = len(points)
+    stack = lambda a, shape: np.array(a).reshape((len(a),) + shape)  # noqa: E731
+    return FootageTrack(stack(n, (N, 3)), stack(e1, (N, 3)), stack(good, (N,)), stack(rms, (N,)), lost)
+
+
+def open_loop_twists(
+    camera: UnifiedCamera, track: FootageTrack, desired: int, depth_m: float, law: ControlLaw = ControlLaw()
+) -> tuple[FloatArray, FloatArray]:
+    """Features s (F, 2N) and the law's twist (F, 6) toward frame ``desired``'s features (module
+    doc for the 3D the law needs); NaN twists when ``desired`` was not tracked (a line lost before it)."""
+    sensor = UnifiedLineSensor(camera)
+    F, N = track.n.shape[:2]
+    if F == 0:
+        return np.zeros((0, 2 * N)), np.zeros((0, 6))
+    n = track.n * depth_m
+    u = np.cross(track.n, track.e1)
+    s = sensor.features(n, u).reshape(F, -1)
+    if not 0 <= desired < F:
+        return s, np.full((F, 6), np.nan)
+    L_star = sensor.interaction(n[desired], u[desired]).reshape(2 * N, 6)
+    _, _, out = law_step(sensor, law, n, u, s, s[desired], L_star)
+    return s, np.asarray(out.T)
+
+
+def draw_overlay(image: np.ndarray, tracker: LineTracker, sites: np.ndarray, good: np.ndarray) -> np.ndarray:
+    """The frame (BGR) with each tracked line's image (green) and its good (yellow) and rejected
+    (red) sites."""
+    out = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    cam = tracker.camera
+    for i in range(len(tracker.n)):
+        theta = np.linspace(tracker.lo[i], tracker.hi[i], 100)
+        e2 = np.cross(tracker.n[i], tracker.e1[i])
+        uv = cam.project(np.cos(theta)[:, None] * tracker.e1[i] + np.sin(theta)[:, None] * e2)
+        uv = uv[np.all(np.isfinite(uv), axis=1)]
+        cv2.polylines(out, [np.round(uv * 16).astype(np.int32)], False, (0, 220, 0), 1, cv2.LINE_AA, shift=4)
+        for p, ok in zip(sites[i], good[i]):
+            if np.all(np.isfinite(p)):
+                cv2.circle(out, (int(round(p[0])), int(round(p[1]))), 1, (0, 220, 255) if ok else (0, 0, 255), -1)
+    return out
+
+
+class OverlayWriter:
+    """An MP4 (mp4v) of the overlay frames, written to a hidden temporary file beside ``path`` and
+    renamed to it by :meth:`finish` (complete or not at all; :meth:`discard` removes it)."""
+
+    def __init__(self, path: str, size: tuple[int, int], fps: float = 25.0) -> None:
+        self.path = Path(path)
+        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp.mp4")
+        self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+        if not self.writer.isOpened():
+            self.discard()
+            raise ParaservoError(f"--overlay {printable(path)}: cannot write an MP4 video there")
+
+    def write(self, frame: np.ndarray) -> None:
+        self.writer.write(frame)
+
+    def finish(self) -> None:
+        self.writer.release()
+        os.replace(self.tmp, self.path)
+
+    def discard(self) -> None:
+        self.writer.release()
+        self.tmp.unlink(missing_ok=True)

@@ -1,0 +1,150 @@
+"""The ``track`` command on sequences written by the camera renderer (a round trip: the tracked
+features against the model's at the poses the frames were rendered at), and its bad inputs."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from paraservo_viz import Scenario, simulate
+from paraservo_viz.cli import main
+from paraservo_viz.control import ControlLaw
+from paraservo_viz.core.arcs import sample_visible_arc
+from paraservo_viz.core.camera import ParaCatadioptricCamera
+from paraservo_viz.core.se3 import pose_to_matrix
+from paraservo_viz.core.unified import UnifiedCamera
+from paraservo_viz.export import read_table
+from paraservo_viz.imaging.camera_image import CameraRenderer
+from paraservo_viz.scenario import scene_config
+from paraservo_viz.sensors import UnifiedLineSensor
+from paraservo_viz.sim.simulator import law_step
+
+CAM = ParaCatadioptricCamera(image_size=(320, 320), K=[[2400.0, 0.0, 159.5], [0.0, 2400.0, 159.5], [0.0, 0.0, 1.0]])
+FRAMES = 12
+
+
+@pytest.fixture(scope="module")
+def seq(tmp_path_factory):
+    """12 frames along a servo run of the paper's scenario (10 cm auto strips), the camera's
+    OpenCV-omnidir calibration, the lines file (3 points of each line's image in frame 0), the poses."""
+    d = tmp_path_factory.mktemp("seq")
+    sc = Scenario.paper().replace(camera=CAM, noise_px=0.0, max_steps=3 * FRAMES, control=ControlLaw(gain=2.5))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(scene_config, "AUTO_STRIP_M", 0.1)
+        sc = sc.replace(scene=scene_config.auto_scene(sc.lines, scene_config.camera_centres(sc).mean(axis=0)))
+    poses = simulate(sc).pose[::3][:FRAMES]
+    renderer = CameraRenderer(sc)
+    (d / "frames").mkdir()
+    video = cv2.VideoWriter(str(d / "run.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 10.0, (320, 320), False)
+    for k, pose in enumerate(poses):
+        img = renderer.render(pose_to_matrix(pose), frame=k)
+        cv2.imwrite(str(d / "frames" / f"f{k:03d}.png"), img)
+        video.write(img)
+    video.release()
+    unified = UnifiedCamera.from_paracatadioptric(CAM)
+    calib = {"xi": 1.0, "camera_matrix": unified.K.tolist(), "distortion_coefficients": [0, 0, 0, 0]}
+    (d / "cam.yaml").write_text(json.dumps({**calib, "image_size": [320, 320]}))
+    n, u = sc.lines.in_camera(pose_to_matrix(poses[0])[None])
+    arc, mask = sample_visible_arc(CAM, n[0], u[0], 20)
+    lines = [{"name": f"edge {i}", "points": CAM.project(arc[i][mask[i]][8:13:2]).tolist()} for i in range(3)]
+    (d / "lines.json").write_text(json.dumps({"lines": lines}))
+    return d, sc, poses, unified
+
+
+def _track(d, *extra, source="frames", lines="lines.json", calibration="cam.yaml"):
+    args = ["track", str(d / source), "--calibration", str(d / calibration), "--lines", str(d / lines)]
+    return main([*args, *map(str, extra)])
+
+
+def test_round_trip_features_and_velocities(seq, tmp_path, capsys):
+    d, sc, poses, unified = seq
+    out = tmp_path / "features.csv"
+    assert _track(d, "--out", out, "--overlay", tmp_path / "overlay.mp4") == 0
+    assert capsys.readouterr().out.startswith("tracked 3 lines over 12 frames (desired frame 11)")
+    table = read_table(out)
+    assert table["frame"].tolist() == list(range(FRAMES))
+    sensor = UnifiedLineSensor(unified)
+    n, u = sc.lines.in_camera(np.array([pose_to_matrix(p) for p in poses]))
+    s_model = sensor.features(n, u).reshape(FRAMES, -1)
+    s = np.column_stack([table[f"s{i}_{c}"] for i in (1, 2, 3) for c in "xy"])
+    assert np.abs(s - s_model).max() < 0.03  # the model's s = (n_x, n_y)/n_z is 0.1-2 here
+    assert np.all(np.column_stack([table[f"sites{i}"] for i in (1, 2, 3)]) >= 10)
+    assert np.all(np.column_stack([table[f"residual{i}_px"] for i in (1, 2, 3)]) < 0.5)
+    twist = np.column_stack([table[c] for c in ("vx", "vy", "vz", "wx", "wy", "wz")])
+    np.testing.assert_allclose(twist[-1], 0.0, atol=1e-12)  # at the desired frame
+    # the first frame's open-loop twist points where the law with the true 3D lines would go
+    L_star = sensor.interaction(n[-1], u[-1]).reshape(6, 6)
+    _, _, true = law_step(sensor, ControlLaw(gain=0.5), n[:1], u[:1], s_model[:1], s_model[-1], L_star)
+    cos = twist[0] @ true.T[0] / np.linalg.norm(twist[0]) / np.linalg.norm(true.T[0])
+    assert cos > 0.7, cos
+    cap = cv2.VideoCapture(str(tmp_path / "overlay.mp4"))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == FRAMES
+    # the other formats carry the same numbers
+    assert _track(d, "--out", tmp_path / "f.json", "--desired", 5) == 0
+    rows = np.array(json.loads((tmp_path / "f.json").read_text())["rows"], dtype=float)
+    np.testing.assert_allclose(rows[:, 1:7], s, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rows[5, -6:], 0.0, atol=1e-12)
+    assert _track(d, "--out", tmp_path / "f.npz") == 0
+    with np.load(tmp_path / "f.npz") as z:
+        np.testing.assert_array_equal(z["table"][:, 1:7], s)
+
+
+def test_video_source(seq, tmp_path, capsys):
+    d, *_ = seq
+    assert _track(d, "--out", tmp_path / "v.csv", source="run.mp4") == 0
+    assert len(read_table(tmp_path / "v.csv")["frame"]) == FRAMES
+
+
+def _refused(capsys, rc: int, *pieces: str) -> None:
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1, err
+    for p in pieces:
+        assert p in err, err
+
+
+def test_bad_inputs(seq, tmp_path, capsys):
+    d, *_ = seq
+    out = tmp_path / "out.csv"
+
+    def refused(why: str, *extra, **files) -> None:
+        _refused(capsys, _track(d, "--out", out, *extra, **files), why)
+
+    (tmp_path / "text.mp4").write_text("not a video\n")
+    refused("not a video OpenCV can read", source=tmp_path / "text.mp4")
+    (tmp_path / "empty.mp4").write_bytes(b"")
+    refused("not a video OpenCV can read", source=tmp_path / "empty.mp4")
+    (tmp_path / "nothing").mkdir()
+    refused("a folder with no image", source=tmp_path / "nothing")
+    big = {"xi": 1.0, "camera_matrix": np.eye(3).tolist(), "image_size": [400, 300]}
+    (tmp_path / "big.yaml").write_text(json.dumps(big))
+    refused("calibrated for 400x300 px images", calibration=tmp_path / "big.yaml")
+    (tmp_path / "bad.yaml").write_text("xi: [1, 2\n")
+    refused("not valid YAML", calibration=tmp_path / "bad.yaml")
+    (tmp_path / "far.json").write_text(json.dumps([[[10, 10], [20, 20]], [[500, 10], [20, 20]]]))
+    refused("line 1: point 1 (10, 10) px is outside the camera's field", lines=tmp_path / "far.json")
+    (tmp_path / "one.json").write_text(json.dumps([[[100, 150], [100.2, 150.1]]]))
+    refused("line 1: its points are less than 1 px apart", lines=tmp_path / "one.json")
+    (tmp_path / "x.json").write_text(json.dumps([[[100, 150], [900, 150]]]))
+    refused("point 2 (900, 150) px is outside the 320x320 image", lines=tmp_path / "x.json")
+    (tmp_path / "junk.json").write_text("{")
+    refused("not a JSON file", lines=tmp_path / "junk.json")
+    refused("--desired 12: SOURCE has 12 frames", "--desired", 12)
+    assert not out.exists() and not list(tmp_path.glob(".*tmp*"))
+
+
+def test_a_lost_line_reports_its_frame_and_keeps_the_frames_before(seq, tmp_path, capsys):
+    d, *_ = seq
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for k, f in enumerate(sorted((d / "frames").glob("*.png"))):
+        img = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE)
+        cv2.imwrite(str(frames / f.name), img if k < 4 else np.full_like(img, 128))
+    out = tmp_path / "lost.csv"
+    rc = _track(d, "--out", out, source=frames)
+    _refused(capsys, rc, "line 1 lost at frame 4 (0 good sites < 10); frames 0-3 tracked, written to")
+    table = read_table(out)
+    assert table["frame"].tolist() == [0, 1, 2, 3]
+    assert np.all(np.isnan(table["vx"]))  # the desired frame (the last) was never tracked
