@@ -36,6 +36,8 @@ NOISE_DEPTH = 0.35
 #: A texture image file's sides must be in this range [px] (memory: at most 4096^2 x 3 floats).
 TEXTURE_SIDE_RANGE = (2, 4096)
 Texture = NDArray[np.float32]
+#: Columns of the sample maps given to ``cv2.remap``.
+REMAP_WIDTH = 4096
 
 
 def _noise(rng: np.random.Generator, size: int, beta: float = 1.6) -> NDArray[np.float64]:
@@ -114,12 +116,18 @@ def mipmaps(tex: Texture) -> tuple[Texture, ...]:
 
 def sample_texture(tex: Texture, uv: NDArray) -> NDArray[np.float32]:
     """Bilinear, wrapped sampling of a tiling texture (h, w[, 3]) at tile coordinates uv (N, 2)
-    (1 = one tile; texel centres at (i + 0.5)/w), by ``cv2.remap``."""
+    (1 = one tile; texel centres at (i + 0.5)/w), by ``cv2.remap`` (maps of :data:`REMAP_WIDTH`
+    columns: OpenCV's remap takes maps of fewer than 32767 rows and columns)."""
     h, w = tex.shape[:2]
-    x = (np.mod(uv[:, 0], 1.0) * w - 0.5).astype(np.float32).reshape(-1, 1)
-    y = (np.mod(uv[:, 1], 1.0) * h - 0.5).astype(np.float32).reshape(-1, 1)
+    n = len(uv)
+    rows = -(-n // REMAP_WIDTH)
+    maps = np.zeros((2, rows * REMAP_WIDTH), dtype=np.float32)
+    maps[0, :n] = np.mod(uv[:, 0], 1.0) * w - 0.5
+    maps[1, :n] = np.mod(uv[:, 1], 1.0) * h - 0.5
+    shape = (rows, REMAP_WIDTH) if rows > 1 else (1, max(n, 1))
+    x, y = maps[0, : shape[0] * shape[1]].reshape(shape), maps[1, : shape[0] * shape[1]].reshape(shape)
     out = cv2.remap(tex, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
-    return out.reshape((len(uv),) + tex.shape[2:])
+    return out.reshape((-1,) + tex.shape[2:])[:n]
 
 
 def sample_mipmapped(levels: tuple[Texture, ...], uv: NDArray, footprint: NDArray) -> NDArray[np.float32]:
