@@ -23,7 +23,7 @@ from .kernels import FloatArray
 #: Texture names generated procedurally (any other string is an image file).
 TEXTURE_NAMES: tuple[str, ...] = ("uniform", "checker", "noise", "wood")
 #: A corner may be off the quad's plane by this fraction of the quad's diagonal (rounded input).
-PLANAR_TOLERANCE = 1e-6
+PLANAR_TOLERANCE = 1e-4
 #: A scenario line lies on a quad's edge when both edge ends are within this distance [m] of it.
 EDGE_TOLERANCE_M = 1e-4
 

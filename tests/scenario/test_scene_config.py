@@ -167,3 +167,19 @@ def test_nan_corners_in_a_file(tmp_path: Path, capsys) -> None:
     assert main(["render", "--style", "camera", "--scenario", str(p), "--out", str(tmp_path / "o.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "scene.quads[0].corners" in err[0] and "NaN" in err[0]
+
+
+@pytest.mark.parametrize("name", ["paper_corridor", "robot_table"])
+def test_example_scenes_put_every_line_on_an_edge(name: str) -> None:
+    """assets/scenes/: the paper's corridor and the robot's table; every line lies on a scene edge."""
+    sc = load_scenario(Path(__file__).resolve().parents[2] / "assets" / "scenes" / f"{name}.json")
+    r = CameraRenderer(sc)
+    assert isinstance(sc.scene, Scene) and r.warnings == []
+    ids = r.first_hit_ids(r_pose(sc))
+    assert len(np.unique(ids)) >= 4  # several quads, the background and the unseen rim
+
+
+def r_pose(sc: Scenario) -> np.ndarray:
+    from paraservo_viz.core.se3 import pose_to_matrix
+
+    return pose_to_matrix(sc.initial_pose)
