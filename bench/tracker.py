@@ -5,11 +5,21 @@ of the paper's camera and of a distorted unified camera.
 Prints the time per frame (best of several repeats), per line, and the per-line figure as a
 multiple of one 6x6 SVD on this machine (comparable when the machine is loaded). Target (issue 21):
 <= 1 ms per line per frame.
-Run: python bench/tracker.py
+
+``--accuracy``: tracked vs model features in the renderer's camera images of the paper's scenario
+(auto scene, 800 x 800) at imaging noise 0, 2, 5 grey levels and blur 0, 1, 2 px: the RMS pixel
+distance of each true arc's points to the tracked line's image, over the three lines at the
+initial and desired poses.
+``--servo``: the paper's scenario (800 x 800, auto scene, the scenario's camera-like imaging
+defaults) servoed from tracked features against analytic features with the paper's 1 px noise,
+both with the settled stop rule: steps, final |e| and pose errors, wall time.
+Run: python bench/tracker.py [--accuracy] [--servo]
 """
 
 from __future__ import annotations
 
+import argparse
+import time
 import timeit
 
 import numpy as np
@@ -70,5 +80,60 @@ def main() -> None:
             )
 
 
+def accuracy() -> None:
+    from paraservo_viz.core.arcs import sample_visible_arc
+    from paraservo_viz.imaging.camera_image import CameraRenderer
+    from paraservo_viz.imaging.image_features import conic_distance_px
+    from paraservo_viz.scenario.imaging_config import ImagingConfig
+
+    sc = Scenario.paper()
+    print("\ntracked vs model features, RMS px over the 3 lines at the initial and desired poses")
+    print(f"{'noise':>6} {'blur px':>8} {'RMS px':>8} {'max line px':>12}")
+    for noise in (0.0, 2.0, 5.0):
+        for blur in (0.0, 1.0, 2.0):
+            renderer = CameraRenderer(sc, imaging=ImagingConfig(noise=noise, blur_px=blur, vignetting=0.0, seed=1))
+            errors = []
+            for pose in (sc.initial_pose, sc.desired_pose):
+                cMo = pose_to_matrix(pose)
+                n, u = sc.lines.in_camera(cMo[None])
+                tracker = LineTracker.from_model(sc.camera, n[0], u[0])
+                for k in range(3):  # the first frame learns the polarity and the contrasts
+                    frame = tracker.track(renderer.render(cMo, frame=k))
+                arc, mask = sample_visible_arc(sc.camera, n[0], u[0], 200)
+                errors += [conic_distance_px(sc.camera, frame.n[i], arc[i][mask[i]]) for i in range(3)]
+            per_line = [float(np.sqrt(np.mean(e**2))) for e in errors]
+            print(
+                f"{noise:>6g} {blur:>8g} {np.sqrt(np.mean(np.concatenate(errors) ** 2)):>8.3f} {max(per_line):>12.3f}"
+            )
+
+
+def servo() -> None:
+    from paraservo_viz import make_sensor, simulate
+
+    paper = Scenario.paper().replace(settle=True)
+    print("\nthe paper's scenario, settled stop rule")
+    for label, sc in (
+        ("analytic, 1 px noise", paper),
+        ("tracked (camera images)", paper.replace(feature_source="tracked")),
+    ):
+        t0 = time.perf_counter()
+        tr = simulate(sc, sensor=make_sensor(sc))
+        wall = time.perf_counter() - t0
+        s = tr.summary()
+        print(
+            f"{label:>24}: {s['steps']} steps, {s['stop_reason']}, final |e| = {s['final_error_norm']:.3g} 1/m, "
+            f"{s['translation_error_m'] * 1e3:.2f} mm, {np.degrees(s['rotation_error_rad']):.3f} deg, {wall:.1f} s"
+        )
+
+
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--accuracy", action="store_true")
+    parser.add_argument("--servo", action="store_true")
+    args = parser.parse_args()
+    if args.accuracy:
+        accuracy()
+    if args.servo:
+        servo()
+    if not (args.accuracy or args.servo):
+        main()

@@ -71,7 +71,7 @@ class TrackerConfig:
     min_sites: int = 10
     inlier_px: float = 1.5
     extend_px: float = 15.0
-    hypotheses: int = 32
+    hypotheses: int = 12
     polarity: int = 0
 
     def __post_init__(self) -> None:

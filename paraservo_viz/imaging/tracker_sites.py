@@ -20,8 +20,8 @@ arc is an interval of angle ``theta`` on that circle, ``d(theta) = cos(theta) e1
   contrast wins (before the polarity is known, at the first frame: the local maximum of
   ``|contrast|`` above the threshold nearest to the prediction, so that the nearer of two close
   edges, such as both sides of a thin strip, is the line's), and its position is refined to the
-  sub-pixel crossing of the mid level between the two sides' means (exact for a symmetric
-  blurred step).
+  sub-pixel peak of the profile's central difference (a parabola through its largest sample and
+  the two beside it: the gradient maximum, as Canny's).
 """
 
 from __future__ import annotations
@@ -177,14 +177,14 @@ def search_edges(
     a = np.arange(-R - h, R + h + 1, dtype=np.float64)  # across (L,)
     b = np.arange(-h, h + 1, dtype=np.float64)  # along (B,)
     L, B = len(a), len(b)
-    pos = (
-        uv[:, None, None, :]
-        + a[None, None, :, None] * normal[:, None, None, :]
-        + b[None, :, None, None] * tangent[:, None, None, :]
-    )  # (S, B, L, 2)
-    maps = pos.reshape(S, B * L, 2).astype(np.float32)
-    grey = cv2.remap(image, maps[..., 0], maps[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    profile = grey.reshape(S, B, L).astype(np.float64).mean(axis=1)  # (S, L)
+    across = np.tile(a, B).astype(np.float32)[None, :]  # (1, B L): sample (b, a) at b L + a
+    along = np.repeat(b, L).astype(np.float32)[None, :]
+    f32 = np.float32
+    uv32, n32, t32 = uv.astype(f32), normal.astype(f32), tangent.astype(f32)
+    mx = uv32[:, :1] + across * n32[:, :1] + along * t32[:, :1]  # (S, B L)
+    my = uv32[:, 1:] + across * n32[:, 1:] + along * t32[:, 1:]
+    grey = cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    profile = grey.reshape(S, B, L).sum(axis=1, dtype=np.float32).astype(np.float64) / B  # (S, L)
     csum = np.concatenate([np.zeros((S, 1)), np.cumsum(profile, axis=1)], axis=1)
     centre = np.arange(h, L - h)  # profile index of each candidate (2R + 1,)
     after = (csum[:, centre + h + 1] - csum[:, centre + 1]) / h
@@ -209,14 +209,23 @@ def search_edges(
     j = np.argmax(score, axis=1)
     rows = np.arange(S)
     found = np.isfinite(score[rows, j])
-    level = 0.5 * (after[rows, j] + before[rows, j])
     i = centre[j]
-    f = profile[rows[:, None], np.clip(i[:, None] + np.arange(-1, 2), 0, L - 1)] - level[:, None]  # (S, 3)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        left = f[:, 0] / (f[:, 0] - f[:, 1])  # crossing in [i - 1, i]
-        right = f[:, 1] / (f[:, 1] - f[:, 2])  # crossing in [i, i + 1]
-    use_left = (f[:, 0] * f[:, 1] <= 0) & (f[:, 0] != f[:, 1])
-    use_right = ~use_left & (f[:, 1] * f[:, 2] <= 0) & (f[:, 1] != f[:, 2])
-    sub = np.where(use_left, left - 1.0, np.where(use_right, right, 0.0))
-    offset = a[i] + sub
+    offset = a[i] + _peak(profile, i, c[rows, j])
     return EdgeSearch(found, np.where(found, offset, np.nan), np.where(found, c[rows, j], np.nan))
+
+
+def _peak(profile: FloatArray, i: NDArray[np.intp], c: FloatArray) -> FloatArray:
+    """Sub-pixel offset from profile index i of the peak of the central difference
+    ``P[x + 1] - P[x - 1]`` of the edge's sign near i: its largest sample among i - 1..i + 1 and
+    the parabola through it and its two neighbours."""
+    S, L = profile.shape
+    rows = np.arange(S)[:, None]
+    x = np.clip(i[:, None] + np.arange(-2, 3), 1, L - 2)  # (S, 5)
+    d = (profile[rows, x + 1] - profile[rows, x - 1]) * np.sign(c)[:, None]
+    m = 1 + np.argmax(d[:, 1:4], axis=1)  # the peak among i - 1..i + 1
+    r = rows[:, 0]
+    lo, mid, hi = d[r, m - 1], d[r, m], d[r, m + 1]
+    den = lo - 2.0 * mid + hi
+    with np.errstate(invalid="ignore", divide="ignore"):
+        delta = np.where(den < 0, 0.5 * (lo - hi) / den, 0.0)
+    return (m - 2) + np.clip(delta, -0.5, 0.5)
