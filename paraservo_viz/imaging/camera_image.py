@@ -64,7 +64,7 @@ class CameraRenderer:
         textures = [texture_for(q, i) for i, q in enumerate(self.scene.quads)]
         self._textures = [mipmaps(t if self.color else as_grey(t)) for t in textures]
         self._profile = vignetting_profile(self.camera, self.rays.seen)
-        self._flat_rays = self.rays.tiles.reshape(-1, 3)
+        self._uniform = [q.texture == "uniform" and q.texture_path is None for q in self.scene.quads]
         self._pixel_seen = self.rays.tile_seen.reshape(-1)
 
     @property
@@ -83,7 +83,7 @@ class CameraRenderer:
         frame = QuadFrame.at(self._arrays, np.asarray(cMo, dtype=float))
         ids_t = self._first_hits(frame)
         flat = ids_t.reshape(-1)
-        rad = self.shade(frame, flat, self._flat_rays, self.rays.spread).reshape(ids_t.shape + rad_tail(self.color))
+        rad = self.shade(frame, flat, self.rays.columns, self.rays.spread).reshape(ids_t.shape + rad_tail(self.color))
         img = np.ascontiguousarray(from_tiles(rad, self.shape))
         s = self.imaging.supersample if supersample is None else int(supersample)
         if s > 1 and len(frame):
@@ -111,25 +111,25 @@ class CameraRenderer:
             return ids
         sub = ids[tiles_busy].reshape(-1)
         depth = np.full(sub.shape, np.inf, dtype=np.float32)
-        D = rays.tiles[tiles_busy]
-        P = D.shape[1]
+        P = ids.shape[1]
+        D = rays.columns.reshape(3, -1, P)[:, tiles_busy]  # (3, k, P)
         for q in np.flatnonzero(busy.any(axis=0)):
             rows = np.flatnonzero(busy[tiles_busy, q])
             if len(rows) == len(tiles_busy):
-                lam = frame.depth(int(q), D.reshape(-1, 3))
+                lam = frame.depth(int(q), D.reshape(3, -1))
                 hit = lam < depth
                 depth[hit], sub[hit] = lam[hit], q
                 continue
             pix = (rows[:, None] * P + np.arange(P)).reshape(-1)
-            lam = frame.depth(int(q), D[rows].reshape(-1, 3))
+            lam = frame.depth(int(q), D[:, rows].reshape(3, -1))
             hit = lam < depth[pix]
             depth[pix[hit]], sub[pix[hit]] = lam[hit], q
         ids[tiles_busy] = sub.reshape(-1, P)
         return ids
 
     # ---- shading ------------------------------------------------------------------------------
-    def shade(self, frame: QuadFrame, ids: NDArray, d: NDArray, spread: NDArray) -> NDArray[np.float32]:
-        """Radiance (N,) (RGB: (N, 3)) of unit rays d (N, 3) whose first quad is ``ids`` (N,) (-1: the
+    def shade(self, frame: QuadFrame, ids: NDArray, d3: NDArray, spread: NDArray) -> NDArray[np.float32]:
+        """Radiance (N,) (RGB: (N, 3)) of unit rays d3 (3, N) whose first quad is ``ids`` (N,) (-1: the
         background, -2: unseen), each ray standing for a cone of ``spread`` (N,) [rad] (the texture
         is filtered to that footprint: :func:`~.textures.sample_mipmapped`)."""
         out = np.zeros((len(ids),) + rad_tail(self.color), dtype=np.float32)
@@ -139,10 +139,15 @@ class CameraRenderer:
         bounds = np.searchsorted(ids[order], np.arange(len(frame) + 1))
         for q in range(len(frame)):
             idx = order[bounds[q] : bounds[q + 1]]
-            if len(idx):
-                ab, per_rad = frame.plane_coords(q, d[idx])
-                k = np.float32(1.0 / self._scale[q])
-                out[idx] = self._albedo[q] * sample_mipmapped(self._textures[q], ab * k, per_rad * spread[idx] * k)
+            if not len(idx):
+                continue
+            if self._uniform[q]:  # no texture to sample
+                out[idx] = self._albedo[q] * self._textures[q][-1][0, 0]
+                continue
+            a, b, per_rad = frame.plane_coords(q, d3[:, idx])
+            k = np.float32(1.0 / self._scale[q])
+            uv = (a * k, b * k)
+            out[idx] = self._albedo[q] * sample_mipmapped(self._textures[q], uv, per_rad * spread[idx] * k)
         return out
 
     # ---- anti-aliasing ------------------------------------------------------------------------
@@ -164,7 +169,7 @@ class CameraRenderer:
         neigh[:, 1:][neigh[:, 1:] == neigh[:, :-1]] = -1  # repeated ids -> none
         off = (np.arange(s) + 0.5) / s - 0.5
         offsets = np.stack(np.meshgrid(off, off), axis=-1).reshape(-1, 2)
-        d, seen = self.rays.subpixel_rays(xs, ys, offsets)  # (E, S, 3), (E, S)
+        d, seen = self.rays.subpixel_rays(xs, ys, offsets)  # (3, E, S), (E, S)
         spread = np.repeat(self.rays.spread_image[ys, xs] / np.float32(s), s * s)
         d = np.nan_to_num(d)
         best = np.full(seen.shape, np.inf, dtype=np.float32)
@@ -176,12 +181,12 @@ class CameraRenderer:
         starts = np.flatnonzero(np.r_[True, qs[1:] != qs[:-1]]) if len(qs) else np.zeros(0, dtype=np.intp)
         for a, b in zip(starts, np.r_[starts[1:], len(qs)]):
             p = pix[a:b]
-            lam = frame.depth(int(qs[a]), d[p].reshape(-1, 3)).reshape(len(p), -1)
+            lam = frame.depth(int(qs[a]), d[:, p].reshape(3, -1)).reshape(len(p), -1)
             hit = lam < best[p]
             best[p] = np.where(hit, lam, best[p])
             sid[p] = np.where(hit, qs[a], sid[p])
         sid[~seen] = UNSEEN
-        rad = self.shade(frame, sid.reshape(-1), d.reshape(-1, 3), spread)
+        rad = self.shade(frame, sid.reshape(-1), d.reshape(3, -1), spread)
         img[ys, xs] = rad.reshape(seen.shape + rad_tail(self.color)).mean(axis=1)
 
 

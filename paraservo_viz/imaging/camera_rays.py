@@ -10,7 +10,8 @@ The rays are kept twice:
 * ``spread``: each pixel's angular size [rad] (the larger of |d(ray)/dx|, |d(ray)/dy| by central
   differences on a one-pixel-wider grid), the footprint that textures are filtered to; the rays of
   supersampling are lifted exactly (:meth:`RayTable.subpixel_rays`);
-* in tiles of :data:`TILE` x :data:`TILE` pixels (``tiles`` (NT, P, 3) float32), with each tile's
+* in tiles of :data:`TILE` x :data:`TILE` pixels (``columns`` (3, NT * P) float32: x, y, z rows,
+  pixels tile by tile), with each tile's
   bounding cone: its mean direction ``centre`` (unit) and ``radius`` = the largest chord
   ``|d - centre|`` of its seen rays, so that ``g . d`` is within ``g . centre +- radius`` for every
   unit g (the renderer's tile classification).
@@ -37,7 +38,8 @@ class RayTable:
 
     camera: CentralCamera
     seen: NDArray[np.bool_] = field(init=False, repr=False)
-    tiles: NDArray[np.float32] = field(init=False, repr=False)
+    #: (3, NT * P) float32: the rays' x, y, z rows, pixels in tile order (NaN: unseen)
+    columns: NDArray[np.float32] = field(init=False, repr=False)
     tile_seen: NDArray[np.bool_] = field(init=False, repr=False)
     centre: FloatArray = field(init=False, repr=False)
     radius: FloatArray = field(init=False, repr=False)
@@ -74,7 +76,7 @@ class RayTable:
             ("spread", to_tiles(spread).reshape(-1)),
             ("spread_image", spread[:H, :W].copy()),
             ("seen", seen[1:-1, 1:-1].copy()),
-            ("tiles", np.ascontiguousarray(tiles, dtype=np.float32)),
+            ("columns", np.ascontiguousarray(tiles.reshape(-1, 3).T, dtype=np.float32)),
             ("tile_seen", tile_seen),
             ("centre", c),
             ("radius", radius),
@@ -91,13 +93,13 @@ class RayTable:
     def subpixel_rays(
         self, xs: NDArray[np.intp], ys: NDArray[np.intp], offsets: FloatArray
     ) -> tuple[FloatArray, NDArray[np.bool_]]:
-        """Unit rays (E, S, 3) float32 of pixels (xs, ys) (E,) at sub-pixel offsets (S, 2) [px], by the
-        camera's exact lift, and whether each is seen (finite, in the field)."""
+        """Unit rays (3, E, S) float32 (x, y, z rows) of pixels (xs, ys) (E,) at sub-pixel offsets
+        (S, 2) [px], by the camera's exact lift, and whether each is seen (E, S) (finite, in the field)."""
         uv = np.stack([xs[:, None] + offsets[None, :, 0], ys[:, None] + offsets[None, :, 1]], axis=-1)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             d = self.camera.lift(uv)
             seen = self.camera.ray_visible(d) & np.all(np.isfinite(d), axis=-1)
-        return d.astype(np.float32), seen
+        return np.ascontiguousarray(np.moveaxis(d, -1, 0), dtype=np.float32), seen
 
 
 def _derivative(rays: FloatArray, axis: int) -> FloatArray:

@@ -52,32 +52,40 @@ class QuadFrame:
     def __len__(self) -> int:
         return len(self.h)
 
-    def depth(self, q: int, d: NDArray) -> NDArray:
-        """lambda [m] along rays d (N, 3) to quad q, +inf where the ray misses it (the dtype of d)."""
-        s = self.planes[q].astype(d.dtype) @ d.T  # (5, N): one small matrix product
-        inside = np.maximum(np.maximum(s[0], s[1]), np.maximum(s[2], s[3])) <= 0.0
+    def _dots(self, q: int, d3: NDArray, rows: range) -> list[NDArray]:
+        """``planes[q, k] . d`` for k in ``rows``, rays as columns d3 (3, N) (written out: no BLAS call)."""
+        P = self.planes[q].astype(d3.dtype)
+        return [P[k, 0] * d3[0] + P[k, 1] * d3[1] + P[k, 2] * d3[2] for k in rows]
+
+    def depth(self, q: int, d3: NDArray) -> NDArray:
+        """lambda [m] along the rays d3 (3, N) (columns x, y, z) to quad q, +inf where a ray misses it."""
+        g0, g1, g2, g3, md = self._dots(q, d3, range(5))
+        inside = np.maximum(np.maximum(g0, g1), np.maximum(g2, g3)) <= 0.0
         with np.errstate(divide="ignore", invalid="ignore"):
-            lam = d.dtype.type(self.h[q]) / s[4]
-        return np.where(inside & (lam > 0), lam, d.dtype.type(np.inf))
+            lam = d3.dtype.type(self.h[q]) / md
+        inside &= lam > 0
+        return np.where(inside, lam, d3.dtype.type(np.inf))
 
-    def plane_coords(self, q: int, d: NDArray) -> tuple[NDArray, NDArray]:
-        """(a, b) (N, 2) [m] on quad q's plane of the unit rays d (N, 3), and ``lambda / |m . d|``
-        [m per rad] (N,): the length on the plane that one radian of ray spread covers there."""
-        M = np.concatenate([self.planes[q, 4:], self.e[q]]).astype(d.dtype)
-        s = d @ M.T  # (N, 3): m . d, e1 . d, e2 . d
-        lam = d.dtype.type(self.h[q]) / s[:, 0]
-        return lam[:, None] * s[:, 1:] - self.e_origin[q].astype(d.dtype), np.abs(lam / s[:, 0])
+    def plane_coords(self, q: int, d3: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """(a, b) [m] on quad q's plane of the unit rays d3 (3, N), and ``lambda / |m . d|`` [m per rad]:
+        the length on the plane that one radian of ray spread covers there."""
+        (md,) = self._dots(q, d3, range(4, 5))
+        e = self.e[q].astype(d3.dtype)
+        lam = d3.dtype.type(self.h[q]) / md
+        a = lam * (e[0, 0] * d3[0] + e[0, 1] * d3[1] + e[0, 2] * d3[2]) - d3.dtype.type(self.e_origin[q, 0])
+        b = lam * (e[1, 0] * d3[0] + e[1, 1] * d3[1] + e[1, 2] * d3[2]) - d3.dtype.type(self.e_origin[q, 1])
+        return a, b, np.abs(lam / md)
 
 
-def nearest_hits(frame: QuadFrame, d: FloatArray, quads: NDArray[np.intp] | None = None) -> tuple[NDArray, FloatArray]:
-    """The first quad each ray d (N, 3) meets among ``quads`` (default: all) and its lambda:
+def nearest_hits(frame: QuadFrame, d3: FloatArray, quads: NDArray[np.intp] | None = None) -> tuple[NDArray, FloatArray]:
+    """The first quad each ray of d3 (3, N) meets among ``quads`` (default: all) and its lambda:
     (ids (N,) int, -1 for none; lambda (N,), +inf for none). Brute force (every ray, every quad)."""
-    ids = np.full(len(d), -1, dtype=np.intp)
-    best = np.full(len(d), np.inf)
+    ids = np.full(d3.shape[1], -1, dtype=np.intp)
+    best = np.full(d3.shape[1], np.inf)
     for q in range(len(frame)) if quads is None else quads:
         if not frame.usable[q]:
             continue
-        lam = frame.depth(int(q), d)
+        lam = frame.depth(int(q), d3)
         hit = lam < best
         ids[hit], best[hit] = q, lam[hit]
     return ids, best
@@ -90,20 +98,20 @@ def tile_candidates(frame: QuadFrame, centre: FloatArray, radius: FloatArray, se
     in ``g . centre +- radius`` for every ray of the tile; a quad is out when one edge plane is
     certainly positive, covers the tile when all four are certainly negative (and the tile is all
     ``seen``); then the quads certainly behind a covering quad (their least depth over the tile
-    beyond its greatest) are dropped too.
+    beyond its greatest) are dropped too. Arrays (Q, NT): one row per quad, contiguous.
     """
-    P = frame.planes  # (Q, 5, 3)
-    s = (centre @ P.reshape(-1, 3).T).reshape(len(centre), *P.shape[:2])  # (NT, Q, 5)
-    r = radius[:, None, None]
-    out = np.any(s[..., :4] > r, axis=-1) | ~frame.usable[None]
-    full = np.all(s[..., :4] < -r, axis=-1) & seen[:, None] & ~out
+    Q = len(frame)
+    s = (frame.planes.reshape(-1, 3) @ centre.T).reshape(Q, 5, -1)  # (Q, 5, NT)
+    r = radius[None]
+    hi = np.maximum(np.maximum(s[:, 0], s[:, 1]), np.maximum(s[:, 2], s[:, 3]))
+    out = (hi > r) | ~frame.usable[:, None]
+    full = (hi < -r) & seen[None] & ~out
     # depth bounds over the cone: m . d in [s_m - r, s_m + r]; lambda = h / (m . d) > 0
-    sm = s[..., 4] * np.sign(frame.h)[None]
-    ah = np.abs(frame.h)[None]
+    sm = s[:, 4] * np.sign(frame.h)[:, None]
+    ah = np.abs(frame.h)[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        near = np.where(sm + r[..., 0] > 0, ah / (sm + r[..., 0]), np.inf)
-        far = np.where(sm - r[..., 0] > 0, ah / (sm - r[..., 0]), np.inf)
-    cover_far = np.where(full, far, np.inf).min(axis=1, keepdims=True)  # the nearest covering quad's far depth
-    behind = near > cover_far
-    cand = np.where(out | behind, 0, np.where(full, 2, 1)).astype(np.int8)
-    return cand
+        near = np.where(sm + r > 0, ah / (sm + r), np.inf)
+        far = np.where(sm - r > 0, ah / (sm - r), np.inf)
+    cover_far = np.where(full, far, np.inf).min(axis=0)  # the nearest covering quad's far depth
+    cand = np.where(out | (near > cover_far[None]), 0, np.where(full, 2, 1)).astype(np.int8)
+    return np.ascontiguousarray(cand.T)

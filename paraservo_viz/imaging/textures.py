@@ -114,37 +114,40 @@ def mipmaps(tex: Texture) -> tuple[Texture, ...]:
     return tuple(levels)
 
 
-def sample_texture(tex: Texture, uv: NDArray) -> NDArray[np.float32]:
-    """Bilinear, wrapped sampling of a tiling texture (h, w[, 3]) at tile coordinates uv (N, 2)
+def sample_texture(tex: Texture, uv: tuple[NDArray, NDArray]) -> NDArray[np.float32]:
+    """Bilinear, wrapped sampling of a tiling texture (h, w[, 3]) at tile coordinates uv = (u, v) (N,)
     (1 = one tile; texel centres at (i + 0.5)/w), by ``cv2.remap`` (maps of :data:`REMAP_WIDTH`
     columns: OpenCV's remap takes maps of fewer than 32767 rows and columns)."""
     h, w = tex.shape[:2]
-    n = len(uv)
+    n = len(uv[0])
     rows = -(-n // REMAP_WIDTH)
     maps = np.zeros((2, rows * REMAP_WIDTH), dtype=np.float32)
-    maps[0, :n] = np.mod(uv[:, 0], 1.0) * w - 0.5
-    maps[1, :n] = np.mod(uv[:, 1], 1.0) * h - 0.5
+    for row, c, side in ((0, uv[0], w), (1, uv[1], h)):
+        m = maps[row, :n]
+        np.subtract(c, np.floor(c), out=m)  # the fraction of a tile, in [0, 1)
+        m *= np.float32(side)
+        m -= np.float32(0.5)
     shape = (rows, REMAP_WIDTH) if rows > 1 else (1, max(n, 1))
     x, y = maps[0, : shape[0] * shape[1]].reshape(shape), maps[1, : shape[0] * shape[1]].reshape(shape)
     out = cv2.remap(tex, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
     return out.reshape((-1,) + tex.shape[2:])[:n]
 
 
-def sample_mipmapped(levels: tuple[Texture, ...], uv: NDArray, footprint: NDArray) -> NDArray[np.float32]:
-    """Trilinear sampling (bilinear in the two mip levels around the footprint, blended) at tile
-    coordinates uv (N, 2), each sample covering ``footprint`` (N,) tiles: level ``log2(footprint x
-    size)`` (0 = full resolution when a texel covers at least the footprint)."""
+def sample_mipmapped(
+    levels: tuple[Texture, ...], uv: tuple[NDArray, NDArray], footprint: NDArray
+) -> NDArray[np.float32]:
+    """Mip-mapped sampling at tile coordinates uv = (u, v) (N,), each sample covering ``footprint``
+    (N,) tiles: bilinear in the level nearest ``log2(footprint x size)`` (0 = full resolution when a
+    texel covers at least the footprint; OpenGL's LINEAR_MIPMAP_NEAREST)."""
     size = max(levels[0].shape[:2])
-    lev = np.clip(np.log2(np.maximum(footprint * size, 1.0)), 0.0, len(levels) - 1.0)
-    k0 = np.floor(lev).astype(np.intp)
-    frac = (lev - k0).astype(np.float32)
-    if len(levels) == 1 or not np.any(frac > 0) and np.all(k0 == 0):
-        return sample_texture(levels[0], uv)
-    out = np.empty((len(uv),) + levels[0].shape[2:], dtype=np.float32)
-    for k in np.unique(k0):
-        sel = np.flatnonzero(k0 == k)
-        a = sample_texture(levels[k], uv[sel])
-        b = sample_texture(levels[min(k + 1, len(levels) - 1)], uv[sel])
-        f = frac[sel] if a.ndim == 1 else frac[sel, None]
-        out[sel] = a + (b - a) * f
+    lev = np.rint(np.log2(np.maximum(footprint * np.float32(size), np.float32(1.0)))).astype(np.intp)
+    np.minimum(lev, len(levels) - 1, out=lev)
+    lo, hi = int(lev.min()), int(lev.max())
+    if lo == hi:
+        return sample_texture(levels[lo], uv)
+    out = np.empty((len(lev),) + levels[0].shape[2:], dtype=np.float32)
+    for k in range(lo, hi + 1):
+        sel = np.flatnonzero(lev == k)
+        if len(sel):
+            out[sel] = sample_texture(levels[k], (uv[0][sel], uv[1][sel]))
     return out
