@@ -97,6 +97,12 @@ def _pixel_velocity(camera: UnifiedCamera, rays: FloatArray, m: FloatArray, v: F
     return np.stack([K[0, 0] * dm[..., 0] + K[0, 1] * dm[..., 1], K[1, 1] * dm[..., 1]], axis=-1)
 
 
+def pixel_scale(camera: CentralCamera, rays: ArrayLike, n: ArrayLike) -> FloatArray:
+    """Pixels per radian across the image of the great circle of unit normal n (3,) at unit rays
+    (P, 3) [px/rad], for any camera here (:func:`_scale_px`)."""
+    return _scale_px(camera, np.asarray(rays, dtype=float), np.asarray(n, dtype=float))
+
+
 def normal_scale_px(camera: UnifiedCamera, n: ArrayLike, rays: ArrayLike) -> FloatArray:
     """Pixels per radian across the image of the great circle ``n . d = 0`` at unit rays d (P, 3):
     ``g = A / |J t|``, with t = unit(n x d) the circle's tangent, J the pixel Jacobian of the
@@ -229,12 +235,19 @@ def fit_normal_rays(
     rng: np.random.Generator,
     config: ExtractionConfig = ExtractionConfig(),
     n_prior: ArrayLike | None = None,
+    scale_px: ArrayLike | None = None,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """Step 3 (module doc) on unit rays (P, 3) already lifted, weights (P,): unit normal (3,) and
     the inlier mask (P,) (NaN normal below ``config.min_pixels`` inliers). The one robust fit of a
-    line image, also that of the moving-edge tracker (:mod:`.tracker`)."""
+    line image, also that of the moving-edge tracker (:mod:`.tracker`). ``scale_px`` (P,): the
+    pixels per radian g at the rays when the caller has them (:func:`pixel_scale` for a nearby
+    normal, as a tracker does from its previous one), used for every hypothesis and refit; by
+    default the paper's camera's (exact) or, for a unified camera, each normal's own."""
     d = np.asarray(rays, dtype=float).reshape(-1, 3)
-    g = _scale_px(camera, d) if isinstance(camera, ParaCatadioptricCamera) else None
+    if scale_px is not None:
+        g = np.asarray(scale_px, dtype=float).reshape(-1)
+    else:
+        g = _scale_px(camera, d) if isinstance(camera, ParaCatadioptricCamera) else None
     return _fit_rays(camera, d, g, np.asarray(weight, dtype=float).reshape(-1), rng, config, n_prior)
 
 

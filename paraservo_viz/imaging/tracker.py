@@ -42,7 +42,7 @@ from ..core.kernels import FloatArray
 from ..core.se3 import cross
 from ..core.unified import CentralCamera
 from ..errors import ParaservoError
-from .image_features import ExtractionConfig, conic_distance_px, fit_normal_rays
+from .image_features import ExtractionConfig, fit_normal_rays, pixel_scale
 from .tracker_sites import Sites, arc_sites, plane_basis, search_edges
 
 #: Longest tracked arc [rad]: a line's image is less than half its great circle.
@@ -386,7 +386,8 @@ class LineTracker:
         n = self.n[i]
         if np.count_nonzero(use) >= cfg.min_sites:
             idx = np.flatnonzero(use)
-            fit, inl = fit_normal_rays(self.camera, rays[idx], np.ones(len(idx)), self.rng, cfg.fit, n)
+            g = pixel_scale(self.camera, rays[idx], n)  # at the previous normal: a first-order change
+            fit, inl = fit_normal_rays(self.camera, rays[idx], np.ones(len(idx)), self.rng, cfg.fit, n, g)
             if np.all(np.isfinite(fit)):
                 good[idx[inl]] = True
                 n = fit if fit @ n >= 0 else -fit
@@ -396,7 +397,8 @@ class LineTracker:
             self.lost[i], self.rms_px[i] = True, math.nan
             return good
         self.lost[i] = False
-        self.rms_px[i] = float(np.sqrt(np.mean(conic_distance_px(self.camera, n, rays[good]) ** 2)))
+        residual = np.arcsin(np.minimum(np.abs(rays[good] @ n), 1.0)) * g[inl]  # conic_distance_px's, with g
+        self.rms_px[i] = float(np.sqrt(np.mean(residual**2)))
         e1 = self.e1[i] - (self.e1[i] @ n) * n
         self.n[i], self.e1[i] = n, e1 / np.linalg.norm(e1)
         t = theta[good]
