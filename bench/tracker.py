@@ -42,17 +42,15 @@ def random_lines(count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return cross(P, u), u
 
 
+def svd_reference() -> float:
+    """One 6x6 SVD [us], best of 5 x 2000."""
+    a = np.random.default_rng(0).normal(size=(6, 6))
+    return min(timeit.repeat(lambda: np.linalg.svd(a), number=2000, repeat=5)) / 2000 * 1e6
+
+
 def main() -> None:
-    svd_us = (
-        min(
-            timeit.repeat(
-                lambda a=np.random.default_rng(0).normal(size=(6, 6)): np.linalg.svd(a), number=5000, repeat=5
-            )
-        )
-        / 5000
-        * 1e6
-    )
-    print(f"reference: one 6x6 SVD = {svd_us:.1f} us\n")
+    svd_us = svd_reference()
+    print(f"reference: one 6x6 SVD = {svd_us:.1f} us (x SVD: against the SVD re-measured after each row)\n")
     paper = Scenario.paper()
     cameras = {
         "paracatadioptric": paper.camera,
@@ -74,6 +72,7 @@ def main() -> None:
             repeats = 30 if count < 10 else 10
             best = min(timeit.repeat(lambda t=tracker, im=img: t.track(im), number=repeats, repeat=3)) / repeats
             ms = best * 1e3
+            svd_us = svd_reference()  # beside each row: the machine's load varies
             print(
                 f"{name:>28} {count:>6} {ms:>9.2f} {ms / count:>8.3f} {best / count / (svd_us * 1e-6):>11.0f} "
                 f"{np.mean(frame.good):>16.0f}"
