@@ -1,7 +1,7 @@
 """From the ideal radiance to the 8-bit image a camera delivers (the scenario's ``imaging`` key).
 
 In this order (:mod:`paraservo_viz.scenario.imaging_config`): exposure ``E`` (a factor), vignetting
-``1 - v (r/r_rim)^2`` (r [px] from the principal point, r_rim the farthest seen pixel: the rim),
+``max(0, 1 - v (r/r_rim)^2)`` (r [px] from the principal point, r_rim the farthest seen pixel: the rim),
 Gaussian blur of sigma ``blur_px`` [px] (``cv2.GaussianBlur``, reflected borders), the grey scale
 (radiance 1 = 255), Gaussian sensor noise of sigma ``noise`` [grey levels], rounding and clipping to
 0..255, then JPEG at ``jpeg_quality`` (``cv2.imencode``/``imdecode``). The noise of image ``frame``
@@ -18,13 +18,15 @@ from ..core.unified import CentralCamera
 from ..scenario.imaging_config import ImagingConfig
 
 
-def vignetting_profile(camera: CentralCamera, seen: NDArray[np.bool_]) -> NDArray[np.float32]:
-    """``(r/r_rim)^2`` (H, W) float32: r [px] from the principal point, r_rim the largest r of a seen pixel."""
+def gain_map(camera: CentralCamera, seen: NDArray[np.bool_], config: ImagingConfig) -> NDArray[np.float32]:
+    """Grey levels per unit radiance (H, W) float32: ``255 E max(0, 1 - v (r/r_rim)^2)``, r [px] from
+    the principal point, r_rim the largest r of a seen pixel (exposure and vignetting in one map)."""
     H, W = seen.shape
     ys, xs = np.mgrid[0:H, 0:W].astype(np.float64)
     r2 = (xs - camera.K[0, 2]) ** 2 + (ys - camera.K[1, 2]) ** 2
     rim2 = float(r2[seen].max()) if seen.any() else float(r2.max())
-    return (r2 / max(rim2, 1e-12)).astype(np.float32)
+    vignette = np.clip(1.0 - config.vignetting * r2 / max(rim2, 1e-12), 0.0, 1.0)
+    return (255.0 * config.exposure * vignette).astype(np.float32)
 
 
 def noise_rng(config: ImagingConfig, frame: int) -> np.random.Generator:
@@ -33,19 +35,20 @@ def noise_rng(config: ImagingConfig, frame: int) -> np.random.Generator:
 
 
 def apply_effects(
-    radiance: NDArray[np.float32], config: ImagingConfig, profile: NDArray[np.float32], frame: int
+    radiance: NDArray[np.float32], config: ImagingConfig, gain: NDArray[np.float32], frame: int
 ) -> NDArray[np.uint8]:
     """The 8-bit image (H, W) or (H, W, 3) RGB of the radiance (0..1) with the effects of ``config``
-    (module docstring); ``profile`` is :func:`vignetting_profile`."""
-    img = radiance * np.float32(config.exposure * 255.0)
-    if config.vignetting > 0:
-        gain = np.clip(1.0 - np.float32(config.vignetting) * profile, 0.0, 1.0)
-        img = img * (gain if img.ndim == 2 else gain[..., None])
+    (module docstring); ``gain`` is :func:`gain_map`. ``radiance`` is overwritten."""
+    img = radiance
+    img *= gain if img.ndim == 2 else gain[..., None]
     if config.blur_px > 0:
         img = cv2.GaussianBlur(img, (0, 0), config.blur_px, borderType=cv2.BORDER_REFLECT)
     if config.noise > 0:
-        img = img + noise_rng(config, frame).standard_normal(img.shape, dtype=np.float32) * np.float32(config.noise)
-    out = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+        noise = noise_rng(config, frame).standard_normal(img.shape, dtype=np.float32)
+        noise *= np.float32(config.noise)
+        img += noise
+    np.clip(img, 0.0, 255.0, out=img)
+    out = cv2.convertScaleAbs(img)  # rounds to the nearest grey level (the values are in 0..255)
     if config.jpeg_quality is not None:
         out = jpeg_round_trip(out, config.jpeg_quality)
     return out

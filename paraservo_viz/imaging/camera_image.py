@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..scenario.imaging_config import ImagingConfig
 from ..scenario.scene_config import scene_of, scene_warnings
-from .camera_effects import apply_effects, vignetting_profile
+from .camera_effects import apply_effects, gain_map
 from .camera_rays import from_tiles, ray_table
 from .quad_hits import QuadFrame, tile_candidates
 from .textures import as_grey, mipmaps, sample_mipmapped, texture_for
@@ -63,7 +63,7 @@ class CameraRenderer:
         self._scale = np.array([q.texture_scale for q in self.scene.quads])
         textures = [texture_for(q, i) for i, q in enumerate(self.scene.quads)]
         self._textures = [mipmaps(t if self.color else as_grey(t)) for t in textures]
-        self._profile = vignetting_profile(self.camera, self.rays.seen)
+        self._gain = gain_map(self.camera, self.rays.seen, self.imaging)
         self._uniform = [q.texture == "uniform" and q.texture_path is None for q in self.scene.quads]
         self._pixel_seen = self.rays.tile_seen.reshape(-1)
 
@@ -74,7 +74,7 @@ class CameraRenderer:
 
     def render(self, cMo: ArrayLike, frame: int = 0) -> NDArray[np.uint8]:
         """The camera image at pose ``cMo`` (4x4): uint8 (H, W), or (H, W, 3) RGB with ``color``."""
-        return apply_effects(self.render_ideal(cMo), self.imaging, self._profile, frame)
+        return apply_effects(self.render_ideal(cMo), self.imaging, self._gain, frame)
 
     def render_ideal(self, cMo: ArrayLike, supersample: int | None = None) -> NDArray[np.float32]:
         """The ideal radiance (albedo x texture of the first surface each pixel's ray meets, mirror

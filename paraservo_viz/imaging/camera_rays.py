@@ -96,9 +96,10 @@ class RayTable:
         """Unit rays (3, E, S) float32 (x, y, z rows) of pixels (xs, ys) (E,) at sub-pixel offsets
         (S, 2) [px], by the camera's exact lift, and whether each is seen (E, S) (finite, in the field)."""
         uv = np.stack([xs[:, None] + offsets[None, :, 0], ys[:, None] + offsets[None, :, 1]], axis=-1)
+        lo, hi = self.camera.dz_band
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            d = self.camera.lift(uv)
-            seen = self.camera.ray_visible(d) & np.all(np.isfinite(d), axis=-1)
+            d = self.camera.lift(uv)  # unit rays: seen iff d_z is in the field's band (NaN: not)
+            seen = (d[..., 2] >= lo) & (d[..., 2] <= hi)
         return np.ascontiguousarray(np.moveaxis(d, -1, 0), dtype=np.float32), seen
 
 
