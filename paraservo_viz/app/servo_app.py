@@ -33,6 +33,7 @@ from ..scenario import Scenario, resolve_scenario, scenario_from_json
 from ..scenario.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
 from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
 from .basin_panel import BasinPanel
+from .camera_view import CameraView
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
 from .display import (
     CONTROL_WIDTH,
@@ -147,6 +148,7 @@ class ServoApp:
         g = self._guard
         w, h = sc.camera.image_size
         self.image = ImageViews(gui, (w, h), self.config.jpeg_quality)
+        self.camera_view = CameraView(gui)  # schematic / camera image (issue 21)
         self.perspective_image = gui.add_image(
             np.zeros((h, w, 3), np.uint8),
             label="perspective image",
@@ -239,6 +241,7 @@ class ServoApp:
         self.servo_camera.on_update(g(self._from_client(self._camera_changed)))
         self.fov.on_update(g(self._from_client(self._camera_changed)))
         self.show_perspective.on_update(g(self._display_changed))
+        self.camera_view.choice.on_update(g(self._display_changed))
         self.desired_t.on_update(g(self._from_client(self._desired_typed)))
         self.desired_r.on_update(g(self._from_client(self._desired_typed)))
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
@@ -451,7 +454,9 @@ class ServoApp:
 
     # ---- viewer -------------------------------------------------------------------------------
     def render(self, state: SessionState) -> np.ndarray:
-        """The omnidirectional image of a session state, with every overlay."""
+        """The omnidirectional image of a session state, with every overlay (or the camera image)."""
+        if self.camera_view.active:
+            return self.camera_view.render(state)
         return omni_image(self.session, state, self.style)
 
     def render_perspective(self, state: SessionState) -> np.ndarray:
