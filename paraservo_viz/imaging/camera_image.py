@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import ScenarioError
 from ..scenario.imaging_config import ImagingConfig
 from ..scenario.scene_config import scene_of, scene_warnings
 from .camera_effects import apply_effects, gain_map
@@ -31,8 +32,8 @@ if TYPE_CHECKING:
 
 #: Unseen pixels (outside the mirror rim, in the blind centre) and rays that meet no quad.
 UNSEEN, NO_QUAD = -2, -1
-#: Distinct quads tried per sub-pixel sample of an edge pixel: those seen in its 3 x 3 neighbourhood.
-EDGE_CANDIDATES = 4
+#: Largest camera image rendered [px] (the per-pixel ray tables take ~60 bytes a pixel).
+MAX_PIXELS = 2048 * 2048
 
 
 class CameraRenderer:
@@ -53,6 +54,11 @@ class CameraRenderer:
 
     def __init__(self, scenario: Scenario, color: bool = False, imaging: ImagingConfig | None = None) -> None:
         self.camera = scenario.camera
+        W, H = self.camera.image_size
+        if W * H > MAX_PIXELS:
+            raise ScenarioError(
+                "camera.image_size", f"{W}x{H} px: the camera image renderer takes at most {MAX_PIXELS} pixels"
+            )
         self.color = bool(color)
         self.imaging = imaging or getattr(scenario, "imaging", None) or ImagingConfig()
         self.scene = scene_of(scenario)

@@ -19,6 +19,8 @@ from numpy.typing import NDArray
 
 from ..core.kernels import FloatArray
 
+#: Quads classified against the tiles at once (bounds the memory of :func:`tile_candidates`).
+QUAD_CHUNK = 64
 #: A quad whose plane is nearer the focus than this [m] is seen edge-on: it covers no pixel.
 EDGE_ON_M = 1e-9
 
@@ -100,18 +102,24 @@ def tile_candidates(frame: QuadFrame, centre: FloatArray, radius: FloatArray, se
     ``seen``); then the quads certainly behind a covering quad (their least depth over the tile
     beyond its greatest) are dropped too. Arrays (Q, NT): one row per quad, contiguous.
     """
-    Q = len(frame)
-    s = (frame.planes.reshape(-1, 3) @ centre.T).reshape(Q, 5, -1)  # (Q, 5, NT)
+    Q, NT = len(frame), len(centre)
     r = radius[None]
-    hi = np.maximum(np.maximum(s[:, 0], s[:, 1]), np.maximum(s[:, 2], s[:, 3]))
-    out = (hi > r) | ~frame.usable[:, None]
-    full = (hi < -r) & seen[None] & ~out
-    # depth bounds over the cone: m . d in [s_m - r, s_m + r]; lambda = h / (m . d) > 0
-    sm = s[:, 4] * np.sign(frame.h)[:, None]
-    ah = np.abs(frame.h)[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        near = np.where(sm + r > 0, ah / (sm + r), np.inf)
-        far = np.where(sm - r > 0, ah / (sm - r), np.inf)
-    cover_far = np.where(full, far, np.inf).min(axis=0)  # the nearest covering quad's far depth
-    cand = np.where(out | (near > cover_far[None]), 0, np.where(full, 2, 1)).astype(np.int8)
+    cand = np.zeros((Q, NT), dtype=np.int8)  # 1 partly or 2 fully before the depth test
+    near = np.empty((Q, NT), dtype=np.float32)
+    cover_far = np.full(NT, np.inf)  # the nearest covering quad's far depth
+    for q0 in range(0, Q, QUAD_CHUNK):  # bounded memory: (QUAD_CHUNK, 5, NT) at a time
+        q = slice(q0, min(Q, q0 + QUAD_CHUNK))
+        s = (frame.planes[q].reshape(-1, 3) @ centre.T).reshape(-1, 5, NT)
+        hi = np.maximum(np.maximum(s[:, 0], s[:, 1]), np.maximum(s[:, 2], s[:, 3]))
+        out = (hi > r) | ~frame.usable[q, None]
+        full = (hi < -r) & seen[None] & ~out
+        # depth bounds over the cone: m . d in [s_m - r, s_m + r]; lambda = h / (m . d) > 0
+        sm = s[:, 4] * np.sign(frame.h[q])[:, None]
+        ah = np.abs(frame.h[q])[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            near[q] = np.where(sm + r > 0, ah / (sm + r), np.inf)
+            far = np.where(sm - r > 0, ah / (sm - r), np.inf)
+        np.minimum(cover_far, np.where(full, far, np.inf).min(axis=0), out=cover_far)
+        cand[q] = np.where(out, 0, np.where(full, 2, 1))
+    cand[near > cover_far[None]] = 0
     return np.ascontiguousarray(cand.T)

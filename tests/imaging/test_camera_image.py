@@ -15,6 +15,7 @@ from paraservo_viz.core.features import conic_to_pixel, line_conic
 from paraservo_viz.core.scene import Quad, Scene
 from paraservo_viz.core.se3 import pose_to_matrix
 from paraservo_viz.core.unified import UnifiedCamera
+from paraservo_viz.errors import ScenarioError
 from paraservo_viz.imaging.camera_image import UNSEEN, CameraRenderer
 from paraservo_viz.imaging.camera_rays import ray_table
 from paraservo_viz.imaging.quad_hits import QuadFrame
@@ -269,3 +270,9 @@ def test_every_scenario_line_is_on_an_auto_scene_edge_and_warnings_name_the_othe
     assert r.warnings == [] and len(r.scene.quads) == 9
     off = sc.replace(scene=Scene((Quad(np.array([[-5, -5, 0.5], [5, -5, 0.5], [5, 5, 0.5], [-5, 5, 0.5]]), 0.5),)))
     assert len(CameraRenderer(off).warnings) == 3
+
+
+def test_images_over_the_pixel_limit_are_refused_before_any_work() -> None:
+    big = Scenario.paper().replace(camera=ParaCatadioptricCamera(image_size=(4096, 4096)))
+    with pytest.raises(ScenarioError, match=r"camera.image_size: 4096x4096 px: .* at most 4194304 pixels"):
+        CameraRenderer(big)
