@@ -46,6 +46,8 @@ LIMITS: dict[str, tuple[int, str]] = {
     "sidecar": (16 * _MIB, "a metadata side-car"),
     "manifest": (16 * _MIB, "a sweep manifest"),
     "chunk": (256 * _MIB, "a sweep chunk"),
+    "texture": (64 * _MIB, "a texture image file"),
+    "lines": (_MIB, "a lines file (JSON)"),
 }
 
 #: What a path that is not a regular file is, for the message (``stat.S_IS*`` tests).

@@ -24,7 +24,9 @@ from ..core.unified import CentralCamera, UnifiedCamera
 from ..errors import ScenarioError
 from ..inputs import describe, printable
 from ..sensors import check_feature_set
+from .imaging_config import ImagingConfig
 from .robot_config import RobotConfig
+from .scene_config import with_image_keys
 from .validate import check_camera, check_integer, check_range, numbers
 
 FORMAT_VERSION = 1
@@ -38,8 +40,9 @@ ROBOT_FORMAT_VERSION = 2
 MAX_FILE_BYTES = 1 << 20
 MAX_LINES = 1000
 #: Where the features come from: "analytic" = the model (+ noisy points of each arc when noise > 0),
-#: "image" = extracted from the rendered image itself (paraservo_viz.imaging.image_sensor, OpenCV).
-FEATURE_SOURCES: tuple[str, ...] = ("analytic", "image")
+#: "image" = extracted from the rendered image itself (paraservo_viz.imaging.image_sensor, OpenCV),
+#: "tracked" = the moving-edge tracker in the camera image of the scene (paraservo_viz.imaging.tracker_sensor).
+FEATURE_SOURCES: tuple[str, ...] = ("analytic", "image", "tracked")
 #: Control period dt [s]: 1 us (a fast embedded loop) to 1 s.
 MIN_DT, MAX_DT = 1e-6, 1.0
 MAX_NOISE_PX = 50.0
@@ -94,7 +97,7 @@ class Scenario:
     noise_px: float = 0.0
     seed: int = 0
     points_per_line: int = 50
-    feature_source: Literal["analytic", "image"] = "analytic"
+    feature_source: Literal["analytic", "image", "tracked"] = "analytic"
     stop_tolerance: float = 1e-9
     max_steps: int = 5000
     name: str = "custom"
@@ -106,6 +109,10 @@ class Scenario:
     #: stop a run when |e| has settled (file: ``stop.settle``; :class:`~paraservo_viz.sim.monitor.SettleWatch`):
     #: a noisy run at its noise floor, which never reaches stop_tolerance, ends there
     settle: bool = False
+    #: the camera image's scene (file: ``scene``, :mod:`.scene_config`): a Scene, "auto" or None (auto, not saved)
+    scene: Any = None
+    #: the camera image's effects (file: ``imaging``, :mod:`.imaging_config`); None: the defaults, not saved
+    imaging: ImagingConfig | None = None
 
     def __post_init__(self) -> None:
         if self.robot is not None:
@@ -183,7 +190,8 @@ class Scenario:
             "stop": {"tolerance": self.stop_tolerance, "max_steps": self.max_steps}
             | ({"settle": True} if self.settle else {}),
         }
-        return d if self.robot is None else self._with_robot(d)
+        d = d if self.robot is None else self._with_robot(d)
+        return with_image_keys(d, self.scene, self.imaging)
 
     def _camera_dict(self) -> dict[str, Any]:
         """The camera's JSON object, with ``feature_set`` when it is not the default."""

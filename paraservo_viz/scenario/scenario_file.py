@@ -37,6 +37,7 @@ from .scenario import (
     check_name,
     check_pose,
 )
+from .scene_config import image_keys_from_json
 from .validate import check_range, numbers, parse_int
 
 
@@ -160,7 +161,7 @@ def _from_dict(d: Any, base_dir: Path | None = None, upload: bool = False) -> Sc
         "",
         (
             "version", "name", "camera", "lines", "initial_pose", "desired_pose", "control", "noise", "features",
-            "stop", "robot",
+            "stop", "robot", "scene", "imaging",
         ),
     )  # fmt: skip
     version = top.get("version", required=True)
@@ -225,6 +226,7 @@ def _from_dict(d: Any, base_dir: Path | None = None, upload: bool = False) -> Sc
         robot=robot,
         feature_set=feature_set,
         settle=stop.get("settle", False),
+        **image_keys_from_json(top.d, version, base_dir),
     )
     check_images(sc)
     return sc

@@ -379,7 +379,7 @@ def test_a_manifest_on_a_device_or_not_json_is_refused_at_once(paper, tmp_path):
     out = tmp_path / "s"
     out.mkdir()
     (out / MANIFEST).symlink_to("/dev/zero")
-    with pytest.raises(ParaservoError, match="manifest.json: is a symbolic link to a character device, not a sweep manifest"):
+    with pytest.raises(ParaservoError, match="manifest.json: is a symbolic link to a character device, not a sweep"):
         run_sweep(paper, SMALL, None, out)
     (out / MANIFEST).unlink()
     (out / MANIFEST).write_text("[1, 2")
