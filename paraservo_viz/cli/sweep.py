@@ -19,6 +19,9 @@ from ..errors import ParaservoError, ScenarioError
 from ..outputs import check_folder, json_safe, write_files
 from .common import STATUS, add_settle_arg, print_control_warnings
 
+#: Without --workers/--dask, a sweep or basin of fewer runs runs in this process.
+INLINE_RUNS = 512
+
 
 def add_executor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
@@ -28,7 +31,7 @@ def add_executor_args(p: argparse.ArgumentParser) -> None:
         "--dask", metavar="ADDR", help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://HOST:8786"
     )
     p.add_argument(
-        "--chunk", type=int, metavar="RUNS", help="runs per chunk (default: >= 4 chunks per worker, 256..4096 runs)"
+        "--chunk", type=int, metavar="RUNS", help="runs per chunk (default: up to 4 chunks per worker, 2048..4096 runs)"
     )
 
 
@@ -46,13 +49,11 @@ def check_executor_args(args: argparse.Namespace) -> None:
 
 
 def make_executor_from_args(args: argparse.Namespace, runs: int) -> Any:
-    """The engine of ``--workers`` / ``--dask``; without either, fewer than two minimum chunks of
-    runs (``studies.chunk_store.MIN_CHUNK``) run in this process (starting worker processes would
-    cost more than they save)."""
-    from ..studies.chunk_store import MIN_CHUNK
+    """The engine of ``--workers`` / ``--dask``; without either, fewer than :data:`INLINE_RUNS`
+    runs run in this process (starting worker processes would cost more than they save)."""
     from ..studies.executors import InlineExecutor, make_executor
 
-    if args.workers is None and args.dask is None and runs < 2 * MIN_CHUNK:
+    if args.workers is None and args.dask is None and runs < INLINE_RUNS:
         return InlineExecutor()
     return make_executor(args.workers, args.dask)
 

@@ -2,10 +2,10 @@
 
 Chunking (:func:`chunk_bounds`, :func:`auto_chunk`): the ``samples`` of each (point, seed) series
 are cut into ``k = ceil(samples / chunk)`` pieces of equal size (within one run: never a lone
-small tail). The automatic size gives every worker at least :data:`CHUNKS_PER_WORKER` chunks
-(so all of them have work until the end: a worker that drew short chunks takes the next one),
-pieces of at least :data:`MIN_CHUNK` runs where the sweep is big enough (the batch's cost per run
-grows below that) and at most :data:`MAX_CHUNK` (the batch's efficient size). A run's result
+small tail). The automatic size gives every worker the same number of chunks, up to
+:data:`CHUNKS_PER_WORKER` of them (so all have work until the end: a worker that drew quick
+chunks takes the next one) as long as the pieces keep at least :data:`MIN_CHUNK` runs (the
+batch's cost per run grows below that), at most :data:`MAX_CHUNK` runs (the batch's efficient size). A run's result
 depends only on (point, seed, sample), so the chunking changes no bit of the table.
 
 The folder (:class:`ChunkStore`): ``chunks/cNNNNNN.npz``, one per finished chunk, and
@@ -37,7 +37,7 @@ from ..version import __version__
 
 MANIFEST, CHUNKS = "manifest.json", "chunks"
 #: Bounds of the automatic chunk size [runs] and the chunks it aims at per worker.
-MIN_CHUNK, MAX_CHUNK, CHUNKS_PER_WORKER = 256, 4096, 4
+MIN_CHUNK, MAX_CHUNK, CHUNKS_PER_WORKER = 2048, 4096, 4
 #: Size limits of the files read back: the manifest, and a chunk file per run it holds.
 MAX_MANIFEST_BYTES = 256 << 20
 CHUNK_FILE_BYTES = 4096, 256  # fixed part, per run
@@ -55,13 +55,19 @@ def chunk_bounds(samples: int, chunk: int) -> list[tuple[int, int]]:
 
 
 def auto_chunk(samples: int, series: int, workers: int) -> int:
-    """The default chunk size [runs] of ``series`` series of ``samples`` runs on ``workers``:
-    at least :data:`CHUNKS_PER_WORKER` chunks per worker, pieces of at least :data:`MIN_CHUNK` runs
-    unless that would leave a worker idle, at most :data:`MAX_CHUNK`."""
-    k = _ceil_div(CHUNKS_PER_WORKER * workers, series)  # pieces per series
-    k = min(k, max(1, samples // MIN_CHUNK, _ceil_div(workers, series)))
-    k = max(k, _ceil_div(samples, MAX_CHUNK))
-    return _ceil_div(samples, min(k, samples))
+    """The default chunk size [runs] of ``series`` series of ``samples`` runs on ``workers``: the
+    most chunks per worker, up to :data:`CHUNKS_PER_WORKER`, that keep pieces of at least
+    :data:`MIN_CHUNK` runs (a batch costs more per run below that: 0.47 / 0.38 / 0.32 us per
+    scenario-iteration at 1024 / 2048 / 4096, ``studies/batch.py``), else one chunk per worker;
+    at most :data:`MAX_CHUNK`. A single series is cut in a multiple of ``workers`` pieces."""
+    k = _ceil_div(workers, series)  # too small a sweep for MIN_CHUNK: one chunk per worker
+    for per in range(CHUNKS_PER_WORKER, 0, -1):
+        pieces = _ceil_div(per * workers, series)
+        if samples // pieces >= MIN_CHUNK:
+            k = pieces
+            break
+    k = max(min(k, samples), _ceil_div(samples, MAX_CHUNK))
+    return _ceil_div(samples, k)
 
 
 def options_hash(scenario: Scenario, design: Any) -> str:

@@ -233,21 +233,30 @@ def test_missing_dask_is_one_clear_line(monkeypatch):
         make_executor(dask="local")
 
 
-@pytest.mark.parametrize("samples, series, workers", [(12000, 1, 2), (600, 1, 2), (600, 4, 2), (100, 1, 8), (9, 3, 2)])
+@pytest.mark.parametrize(
+    "samples, series, workers",
+    [(12000, 1, 2), (12000, 1, 1), (100_000, 1, 2), (600, 1, 2), (600, 4, 2), (12000, 1, 8), (100, 1, 8), (9, 3, 2)],
+)
 def test_the_default_chunking_keeps_every_worker_busy(samples, series, workers):
-    """At least 4 chunks per worker where pieces of 256 runs allow it, at least one per worker, at
-    most 4096 runs, equal pieces (no lone tail)."""
+    """Equal pieces (no lone tail) of at most 4096 runs; a single series in a multiple of the
+    workers (each the same work); up to 4 chunks per worker while pieces keep 2048 runs, at least
+    one chunk per worker when there are runs enough."""
     from paraservo_viz.studies.chunk_store import auto_chunk, chunk_bounds
 
     chunk = auto_chunk(samples, series, workers)
     sizes = [b - a for a, b in chunk_bounds(samples, chunk)]
     assert sum(sizes) == samples and max(sizes) - min(sizes) <= 1 and max(sizes) <= min(chunk, 4096)
-    n = series * len(sizes)
-    assert n >= min(4 * workers, series * max(1, samples // 256), series * samples) and n >= min(workers, samples)
-    if samples == 12000:
-        assert sizes == [1500] * 8  # 2 workers: 4 chunks each
-    if samples == 600 and series == 1:
-        assert sizes == [300, 300]  # a small basin: one chunk per worker rather than tiny batches
+    assert series * len(sizes) >= min(workers, series * samples)
+    if series == 1 and samples >= 2048 * workers * 4:
+        assert len(sizes) >= 4 * workers
+    expected = {
+        (12000, 2): [3000] * 4,  # 2 each: 8 of 1500 would cost ~20 % more per run
+        (12000, 1): [3000] * 4,  # the same batch size on 1 and 2 workers
+        (600, 2): [300, 300],  # a small basin: one chunk per worker rather than tiny batches
+        (12000, 8): [1500] * 8,
+    }.get((samples, workers) if series == 1 else None)
+    if expected is not None:
+        assert sizes == expected
 
 
 def test_a_resumed_sweep_keeps_the_chunking_of_its_manifest(paper, tmp_path):
@@ -271,7 +280,7 @@ def test_a_resumed_sweep_keeps_the_chunking_of_its_manifest(paper, tmp_path):
 
     design = SweepDesign(samples=600, steps=5)  # chunk 0: automatic
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(paper, design, Stop(1, 1), tmp_path)  # 1 worker: 2 chunks of 300
+        run_sweep(paper, design, Stop(2, 1), tmp_path)  # 2 workers: 2 chunks of 300
     meta = json.loads((tmp_path / MANIFEST).read_text())
     assert meta["design"]["chunk"] == 300 and meta["chunks"] == [[0, 0, 0, 300], [0, 0, 300, 600]]
     again = Stop(8, 100)  # 8 workers would cut 600 runs in 8 pieces: the manifest's chunks win
