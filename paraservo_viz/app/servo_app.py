@@ -23,7 +23,7 @@ import viser
 
 from ..control import INTERACTION_MODES, AdaptiveGain
 from ..core.se3 import matrix_to_pose
-from ..errors import ParaservoError, ScenarioError
+from ..errors import ParaservoError
 from ..export import EXPORT_FORMATS, export_bytes
 from ..imaging import make_sensor
 from ..imaging.draw import encode_png
@@ -32,8 +32,10 @@ from ..live.session import SPEED_RANGE, ServoSession, SessionState
 from ..scenario import Scenario, resolve_scenario, scenario_from_json
 from ..scenario.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
 from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
+from .accepts import Choice, Flag, Number, Vector
 from .basin_panel import BasinPanel
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
+from .controls import Controls
 from .display import (
     CONTROL_WIDTH,
     CONTROL_WIDTH_RANGE,
@@ -49,7 +51,7 @@ from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots
 from .robot_panel import RobotPanel
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D
-from .sensor_panel import SensorPanel
+from .sensor_panel import D_RANGE, MODELS, P_RANGE, SensorPanel
 
 log = logging.getLogger("paraservo_viz.app")
 
@@ -75,12 +77,16 @@ class ServoApp:
         self._announced_revision = -1
         self._run_revision = 0  # states from this revision on are a new run (set by a load)
         self._announced_message: str | None = None
+        # Every control is checked on the server (.controls): whatever a page or a raw websocket sends.
+        self.controls = Controls(self._sync_gui, self._wake.set, lambda line: setattr(self, "last_error", line))
+        self.controls.install(self.server.gui)
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
         self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
         self.server.on_client_disconnect(self.plots.detach)
+        self.server.on_client_disconnect(self.controls.forget)
         self.server.on_client_disconnect(self.robot.joint_plots.detach)
 
     # ---- lifecycle ----------------------------------------------------------------------------
@@ -231,16 +237,41 @@ class ServoApp:
         self.step_button.on_click(g(lambda e: self.session.step()))
         self.reset_button.on_click(g(self._reset_clicked))
         self.restart_button.on_click(g(lambda e: self.session.restart_from_current()))
-        self.speed.on_update(g(self._from_client(lambda e: self.session.set_speed(float(self.speed.value)))))
-        for handle in (self.gain, self.adaptive, self.mode, self.vmax, self.wmax):
-            handle.on_update(g(self._from_client(self._law_changed)))
-        self.noise.on_update(g(self._from_client(self._noise_changed)))
-        self.source.on_update(g(self._from_client(lambda e: self.session.update(feature_source=self.source.value))))
-        self.servo_camera.on_update(g(self._from_client(self._camera_changed)))
-        self.fov.on_update(g(self._from_client(self._camera_changed)))
+        c = self.controls  # what each control accepts and, for the session's, what applies it
+        c.bind(self.speed, Number(*SPEED_RANGE, "x"), lambda e: self.session.set_speed(float(self.speed.value)))
+        c.bind(self.gain, Number(lambda: self.gain.min, lambda: self.gain.max, "1/s"), self._law_changed)
+        c.bind(self.adaptive, Flag(), self._law_changed)
+        c.bind(self.mode, Choice(INTERACTION_MODES), self._law_changed)
+        c.bind(self.vmax, Number(0.0, 10.0, "m/s"), self._law_changed)
+        c.bind(self.wmax, Number(0.0, 10.0, "rad/s"), self._law_changed)
+        c.bind(self.noise, Number(lambda: self.noise.min, lambda: self.noise.max, "px"), self._noise_changed)
+        c.bind(self.source, Choice(FEATURE_SOURCES), lambda e: self.session.update(feature_source=self.source.value))
+        c.bind(self.servo_camera, Choice(CAMERAS), self._camera_changed)
+        c.bind(self.fov, Number(40.0, 170.0, "deg"), self._camera_changed)
+        c.bind(self.show_perspective, Flag())
         self.show_perspective.on_update(g(self._display_changed))
-        self.desired_t.on_update(g(self._from_client(self._desired_typed)))
-        self.desired_r.on_update(g(self._from_client(self._desired_typed)))
+        c.bind(self.desired_t, Vector(3, -1000.0, 1000.0, "m"), self._desired_typed)
+        c.bind(self.desired_r, Vector(3, -np.pi, np.pi, "rad", max_norm=np.pi), self._desired_typed)
+        sp = self.sensor_panel  # its callbacks apply; the values are checked here first
+        c.bind(sp.model, Choice(MODELS), title="Refused: camera unchanged")
+        c.bind(sp.xi, Number(lambda: sp.xi.min, lambda: sp.xi.max), title="Refused: camera unchanged")
+        c.bind(sp.d, Number(*D_RANGE, "m"), title="Refused: camera unchanged")
+        c.bind(sp.p, Number(*P_RANGE, "m"), title="Refused: camera unchanged")
+        c.bind(sp.features, Choice(lambda: sp.features.options), title="Refused: features unchanged")
+        c.bind(self.preset, Choice(tuple(presets())))
+        c.bind(self.export_format, Choice(EXPORT_FORMATS))
+        for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise):
+            c.bind(handle, Flag())
+        c.bind(self.sensor_scale, Number(1.0, 20.0, "x"))
+        c.bind(self.scene_rate, Number(0.2, 30.0, "Hz"))
+        c.bind(self.image_layout, Choice(IMAGE_LAYOUTS))
+        c.bind(self.image_width, Number(*LARGE_IMAGE_WIDTH_RANGE, "px"))
+        c.bind(self.control_width, Number(*CONTROL_WIDTH_RANGE, "px"))
+        c.bind(self.basin.samples, Number(20, 1000))
+        c.bind(self.basin.max_t, Number(0.01, 2.0, "m"))
+        c.bind(self.basin.max_r, Number(0.01, 3.14, "rad"))
+        c.bind(self.basin.cameras, Choice(("both", *CAMERAS)))
+        # the Robot folder (carrier, arm, limits, q0 sliders) and the buttons: what their widgets offer
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
         self.desired_paper.on_click(g(lambda e: self._set_desired(np.array(PAPER_DESIRED_POSE))))
         self.load_preset.on_click(g(lambda e: self._load(presets()[self.preset.value]())))
@@ -260,17 +291,6 @@ class ServoApp:
         self.gpu_hint.button.on_click(g(lambda e: setattr(self.scene_rate, "value", NO_GPU_SCENE_HZ)))
         self.gpu_hint.follow(float(self.scene_rate.value))
         self._sync_gui()
-
-    @staticmethod
-    def _from_client(fn: Callable[[Any], None]) -> Callable[[Any], None]:
-        """Ignore updates the server made itself (setting ``.value`` runs the callbacks, client=None)."""
-
-        def wrapper(event: Any) -> None:
-            if getattr(event, "client", None) is not None:
-                fn(event)
-
-        wrapper.__name__ = getattr(fn, "__name__", "callback")
-        return wrapper
 
     def _sync_gui(self) -> None:
         """Make the controls show the session's scenario (after a refusal, a load or a drag)."""
@@ -314,13 +334,7 @@ class ServoApp:
             gain = float(self.gain.value)
         else:  # another control changed: the gain in force stays (the slider may lag behind it)
             gain = float(current)
-        if not isinstance(gain, AdaptiveGain) and not (self.gain.min <= gain <= self.gain.max):
-            # The number box beside the slider sends what is typed (clamped only on blur):
-            # e.g. 1000 1/s at dt = 0.02 s would make the servo explode.
-            raise ScenarioError("gain", f"must be in [{self.gain.min:g}, {self.gain.max:g}] 1/s, got {gain:g}")
-        vmax, wmax = float(self.vmax.value), float(self.wmax.value)
-        if not (np.isfinite(vmax) and np.isfinite(wmax)) or vmax < 0 or wmax < 0:
-            raise ScenarioError("saturation", "max |v| and max |w| must be finite numbers >= 0")
+        vmax, wmax = float(self.vmax.value), float(self.wmax.value)  # checked by self.controls
         law = replace(
             self.session.scenario.control,
             gain=gain,
@@ -331,10 +345,7 @@ class ServoApp:
         self.session.update(control=law)
 
     def _noise_changed(self, event: Any) -> None:
-        px = float(self.noise.value)
-        if not (self.noise.min <= px <= self.noise.max):  # the number box sends what is typed
-            raise ScenarioError("noise", f"must be in [{self.noise.min:g}, {self.noise.max:g}] px, got {px:g}")
-        self.session.update(noise_px=px)
+        self.session.update(noise_px=float(self.noise.value))  # checked by self.controls
 
     def perspective_camera(self) -> PerspectiveCamera:
         return PerspectiveCamera(fov_deg=float(self.fov.value), image_size=self.session.scenario.camera.image_size)
@@ -446,6 +457,7 @@ class ServoApp:
         client.camera.position = (2.2, -2.6, -2.4)
         client.camera.look_at = (0.0, 0.0, -0.3)
         client.camera.up_direction = (0.0, 0.0, -1.0)
+        self.controls.install(client.gui)  # the page's own controls (a modal's buttons) are checked too
         self.plots.attach(client)  # its own charts (see .plots: shared ones reach a late page broken)
         self.robot.joint_plots.attach(client)  # and its joint charts (with an arm)
 

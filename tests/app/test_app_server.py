@@ -131,12 +131,18 @@ def test_noise_box_refuses_values_out_of_the_slider_range(app):
     s = app.session
     before = s.scenario
     app.last_error = None
-    app.noise.value = 40.0  # typed in the number box beside the slider
-    app._guard(app._from_client(app._noise_changed))(_client_event(app.noise))
+    import asyncio
+
+    from viser._messages import GuiUpdateMessage
+
+    def typed(value: float) -> None:  # what the number box beside the slider sends
+        asyncio.run(app.server.gui._handle_gui_updates(0, GuiUpdateMessage(app.noise._impl.uuid, {"value": value})))
+
+    typed(40.0)
     assert "noise: must be in [0, 5] px, got 40" in app.last_error
     assert s.scenario is before and app.noise.value == 1.0  # the box shows the noise in force again
-    app.noise.value = 2.5
-    app._guard(app._from_client(app._noise_changed))(_client_event(app.noise))
+    app.noise.value = 2.5  # (no page connected: the handler stores it, the callback is the app's)
+    app.controls.control(app.noise).apply(_client_event(app.noise))
     assert s.scenario.noise_px == 2.5
     # a scenario with more noise than the slider shows widens it
     app._load(Scenario.paper().replace(noise_px=8.0))

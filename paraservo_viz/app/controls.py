@@ -1,0 +1,250 @@
+"""One mechanism for every GUI control: what it accepts, what applies it, what a refusal shows.
+
+A page's widgets are not the only way in: any websocket client can send viser's
+``GuiUpdateMessage(uuid, updates)`` with any property and any value (NaN, inf, a 1 MB string, a
+list, a choice not offered). viser 1.1.1's ``GuiApi._handle_gui_updates`` stores the value cast
+to the current value's type (``float("abc")`` raises inside an asyncio task: "Task exception
+was never retrieved"), broadcasts it to every other page and then runs the callbacks.
+
+:class:`Controls` therefore checks in two places, with the same :mod:`.accepts` declarations:
+
+1. :meth:`Controls.install` puts a guard in front of ``_handle_gui_updates`` (of the server's
+   GUI and of each page's own GUI): an update other than ``{"value": ...}``, or a value its
+   control does not accept, never reaches viser's state, the other pages or a callback. The
+   page that sent it gets one notification (naming the control, the value as :func:`.shown`
+   may quote it, and what is accepted) and the value in force again. A value accepted goes on
+   in the handle's own type, so viser's cast cannot fail.
+2. :meth:`Controls.bind` runs a control's ``apply`` on a page's update after checking the value
+   again (nothing reaches the session unchecked, whatever called the handler); a refusal of the
+   session (``ParaservoError``: e.g. an unusable desired pose) is shown the same way, and the
+   control is set back to the value in force for every page.
+
+A control that is not bound is still checked: its kind of widget gives what it accepts
+(:func:`inferred`: a slider its min/max, a dropdown its options, a button a click). A control
+refused again before its notification closed replaces that notification (typing a refused value
+key by key never stacks them).
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import viser
+from viser._messages import GuiUpdateMessage
+
+from ..errors import ParaservoError
+from .accepts import Accepts, Choice, Fixed, Flag, Number, Press, Refusal, Text, Vector
+
+log = logging.getLogger("paraservo_viz.app")
+
+#: Seconds a refusal notification stays on the page.
+NOTE_SECONDS = 8.0
+
+
+def control_name(label: str) -> str:
+    """A control's name in messages: its label without the units and notes
+    (``"gain lambda [1/s]"`` -> ``"gain lambda"``)."""
+    return re.split(r" [\[(]", label, maxsplit=1)[0].strip() or label
+
+
+def label_unit(label: str) -> str:
+    """The unit a label gives in brackets (``"noise [px]"`` -> ``"px"``), or ""."""
+    m = re.search(r"\[([^\]]*)\]", label)
+    return m[1] if m else ""
+
+
+def inferred(handle: Any) -> Accepts:
+    """What a control accepts when the app declared nothing: what its widget offers."""
+    if isinstance(handle, viser.GuiButtonHandle):
+        return Press()
+    if isinstance(handle, viser.GuiUploadButtonHandle):
+        return Fixed("changes only by a file upload")
+    if isinstance(handle, viser.GuiCheckboxHandle):
+        return Flag()
+    if isinstance(handle, (viser.GuiDropdownHandle, viser.GuiButtonGroupHandle)):
+        return Choice(lambda: handle.options)
+    if isinstance(handle, (viser.GuiSliderHandle, viser.GuiNumberHandle)):
+        return Number(lambda: handle.min, lambda: handle.max, label_unit(handle.label))
+    if isinstance(handle, viser.GuiTextHandle):
+        return Text()
+    if isinstance(handle, (viser.GuiVector2Handle, viser.GuiVector3Handle)):
+        return Vector(len(handle.value), unit=label_unit(handle.label))
+    return Fixed("is not set by a page")
+
+
+@dataclass
+class Control:
+    """A GUI input, what it accepts, what applies a page's value, and the value in force."""
+
+    handle: Any
+    accepts: Accepts
+    name: str
+    apply: Callable[[Any], None] | None = None
+    title: str = "Refused"
+    in_force: Any = None
+    lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+
+def _typed(handle: Any, accepts: Accepts) -> Accepts:
+    """An integer-valued slider accepts whole numbers only (its value stays an int)."""
+    if isinstance(accepts, Number) and isinstance(handle.value, int) and not isinstance(handle.value, bool):
+        return replace(accepts, integer=True)
+    return accepts
+
+
+class Controls:
+    """The app's controls (see the module docstring).
+
+    ``resync()``: make every control show the session's values (after a refusal); ``applied()``:
+    a value was applied (the viewer draws at once); ``refused(line)``: the last refusal's text."""
+
+    def __init__(
+        self,
+        resync: Callable[[], None] = lambda: None,
+        applied: Callable[[], None] = lambda: None,
+        refused: Callable[[str], None] = lambda line: None,
+    ) -> None:
+        self._resync, self._applied, self._refused = resync, applied, refused
+        self._controls: dict[str, Control] = {}
+        self._notes: dict[tuple[int, str], Any] = {}
+        self._notes_lock = threading.Lock()
+
+    # ---- declaring --------------------------------------------------------------------------
+    def bind(
+        self,
+        handle: Any,
+        accepts: Accepts | None = None,
+        apply: Callable[[Any], None] | None = None,
+        *,
+        name: str | None = None,
+        title: str = "Refused",
+    ) -> Any:
+        """Declare what ``handle`` accepts (default: :func:`inferred`) and, with ``apply(event)``,
+        apply each page's checked value (``event.target.value``); returns ``handle``."""
+        accepts = _typed(handle, accepts if accepts is not None else inferred(handle))
+        label = getattr(handle, "label", None) or ""
+        control = Control(handle, accepts, name or control_name(label), apply, title, handle.value)
+        self._controls[handle._impl.uuid] = control
+        if apply is not None:
+            handle.on_update(lambda event: self._updated(control, event))
+        return handle
+
+    def control(self, handle: Any) -> Control:
+        """The control of a handle (declared, or inferred from its widget)."""
+        c = self._controls.get(handle._impl.uuid)
+        if c is None or c.handle is not handle:
+            label = getattr(handle, "label", None) or type(handle).__name__
+            c = Control(handle, _typed(handle, inferred(handle)), control_name(label), in_force=handle.value)
+        return c
+
+    def check(self, handle: Any, value: Any) -> Any:
+        """``value`` as ``handle``'s control accepts it; Refusal otherwise."""
+        return self.control(handle).accepts.check(value)
+
+    # ---- layer 1: in front of viser's handler ---------------------------------------------
+    def install(self, api: viser.GuiApi) -> None:
+        """Check every update a page sends to ``api`` (the server's GUI or a page's own) before
+        viser stores it; the guard replaces viser's handler for ``GuiUpdateMessage``."""
+        original = api._handle_gui_updates
+        if getattr(original, "_paraservo_guard", False):
+            return
+
+        async def guarded(client_id: int, message: GuiUpdateMessage) -> None:
+            try:
+                await self._checked(api, original, client_id, message)
+            except Exception:  # never an unretrieved task exception
+                log.exception("GUI update failed")
+
+        guarded._paraservo_guard = True  # type: ignore[attr-defined]
+        iface = api._websock_interface
+        iface.unregister_handler(GuiUpdateMessage, original)
+        iface.register_handler(GuiUpdateMessage, guarded)
+        api._handle_gui_updates = guarded  # type: ignore[method-assign]
+
+    async def _checked(self, api: viser.GuiApi, original: Any, client_id: int, message: Any) -> None:
+        handle = api._gui_input_handle_from_uuid.get(getattr(message, "uuid", None), None)
+        if handle is None or handle._impl.removed:
+            return
+        control = self.control(handle)
+        updates = getattr(message, "updates", None)
+        if not isinstance(updates, dict) or list(updates) != ["value"]:
+            keys = f"{len(updates)} properties" if isinstance(updates, dict) else "no properties"
+            self._refuse_update(api, client_id, control, f"a page may change only its value, got {keys}")
+            return
+        try:
+            value = control.accepts.check(updates["value"])
+        except Refusal as r:
+            self._refuse_update(api, client_id, control, r.why)
+            return
+        await original(client_id, GuiUpdateMessage(message.uuid, {"value": value}))
+
+    def _refuse_update(self, api: viser.GuiApi, client_id: int, control: Control, why: str) -> None:
+        """Refused before viser stored it: the page that sent it shows the value in force again."""
+        handle = control.handle
+        if not (handle._impl.is_button or isinstance(handle, viser.GuiUploadButtonHandle)):  # no value shown
+            api._websock_interface.queue_message(GuiUpdateMessage(handle._impl.uuid, {"value": handle.value}))
+        self._tell(api._resolve_client(client_id), control, control.title, f"{control.name}: {why}")
+
+    # ---- layer 2: the callback ----------------------------------------------------------------
+    def _updated(self, control: Control, event: Any) -> None:
+        handle = control.handle
+        if getattr(event, "client", None) is None:  # set by the server itself (sync, restore)
+            control.in_force = handle.value
+            return
+        with control.lock:
+            try:
+                control.accepts.check(handle.value)
+            except Refusal as r:
+                self.refuse(control, event.client, f"{control.name}: {r.why}")
+                return
+            try:
+                assert control.apply is not None
+                control.apply(event)
+            except ParaservoError as exc:
+                self.refuse(control, event.client, str(exc))
+                return
+            except Exception as exc:
+                log.exception("control %s failed", control.name)
+                line = f"{type(exc).__name__}: {exc} (details in the log)"
+                self.refuse(control, event.client, line, "Internal error")
+                return
+            control.in_force = handle.value
+        self._applied()
+
+    def refuse(self, control: Control, client: Any, line: str, title: str | None = None) -> None:
+        """Set the control back to the value in force for every page, the session's controls to
+        the session's values, and tell ``client`` why (one notification)."""
+        handle = control.handle
+        try:
+            if handle.value != control.in_force:
+                handle.value = control.in_force
+            self._resync()
+        finally:
+            self._tell(client, control, title or control.title, line)
+
+    def forget(self, client: Any) -> None:
+        """A page left: drop its notification handles."""
+        cid = getattr(client, "client_id", id(client))
+        with self._notes_lock:
+            for key in [k for k in self._notes if k[0] == cid]:
+                del self._notes[key]
+
+    def _tell(self, client: Any, control: Control, title: str, line: str) -> None:
+        self._refused(line)
+        log.info("refused: %s", line)
+        if client is None:
+            return
+        key = (getattr(client, "client_id", id(client)), control.handle._impl.uuid)
+        with self._notes_lock:
+            old = self._notes.pop(key, None)
+            try:
+                if old is not None and not old._impl.removed:
+                    old.remove()
+                self._notes[key] = client.add_notification(title, line, auto_close_seconds=NOTE_SECONDS, color="red")
+            except Exception:  # a page that just left
+                log.debug("notification to a gone page", exc_info=True)

@@ -1,0 +1,244 @@
+"""Raw websocket GUI updates against every control of the app (issue 19, item 4).
+
+A page's widgets are not the only way in: any websocket client can send viser's
+``GuiUpdateMessage(uuid, updates)`` with any value. These tests build that message for EVERY
+input of the app's GUI (enumerated from the server's handles, so a control added later is
+covered) and await ``server.gui._handle_gui_updates(client_id, message)``, the coroutine the
+websocket runs (viser 1.1.1), with hostile values. A refused value must leave the session, its
+recording and the control as they were, tell the page once, and send the control's value in
+force again; nothing may raise and no traceback may be logged or printed.
+
+The oracle of "must be refused" is the widget itself (its min/max, its options, a checkbox's
+bool, a button's click), not the app's declarations.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+import types
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import viser
+from viser._messages import GuiUpdateMessage
+
+from paraservo_viz.app import AppConfig, ServoApp
+from paraservo_viz.scenario.scenario import Scenario
+from paraservo_viz.scenario.scenario_file import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+CLIENT_ID = 4242
+MEGA = "x" * (1 << 20)
+NOT_OFFERED = "../../etc/passwd"
+HOSTILE: list[Any] = [
+    math.nan, math.inf, -math.inf, -5, 1e308, 0, "abc", MEGA, [4, 4, 4], None, NOT_OFFERED,
+    {"a": 1}, [math.nan, 0.0, 1.0], [1e308, 0.0, 0.0], "1e9",
+]  # fmt: skip
+
+
+class Note:
+    def __init__(self, title: str, body: str) -> None:
+        self.title, self.body = title, body
+        self._impl = types.SimpleNamespace(removed=False)
+
+    def remove(self) -> None:
+        self._impl.removed = True
+
+
+class FakePage:
+    """What the app uses of a viser ClientHandle in a GUI callback: notifications, downloads."""
+
+    def __init__(self) -> None:
+        self.client_id = CLIENT_ID
+        self.notes: list[Note] = []
+        self.downloads: list[str] = []
+
+    def add_notification(self, title: str, body: str, **_: Any) -> Note:
+        self.notes.append(Note(title, body))
+        return self.notes[-1]
+
+    def send_file_download(self, name: str, *_: Any, **__: Any) -> None:
+        self.downloads.append(name)
+
+
+class Inline:
+    """viser's thread pool replaced by a synchronous call: each callback has run when the
+    handler returns (deterministic)."""
+
+    def submit(self, fn: Any, *args: Any) -> Future:
+        f: Future = Future()
+        f.set_result(fn(*args))
+        return f
+
+
+@pytest.fixture(scope="module")
+def app():
+    a = ServoApp(AppConfig(port=0)).start()
+    page = FakePage()
+    a.server._connected_clients[CLIENT_ID] = page  # type: ignore[assignment]
+    a.server.gui._thread_executor = Inline()  # type: ignore[assignment]
+    sent: list[GuiUpdateMessage] = []
+    iface = a.server.gui._websock_interface
+    real_queue = iface.queue_message
+
+    def record(message: Any) -> None:
+        if isinstance(message, GuiUpdateMessage):
+            sent.append(message)
+        real_queue(message)
+
+    iface.queue_message = record  # type: ignore[method-assign]
+    a.page, a.sent = page, sent  # type: ignore[attr-defined]
+    yield a
+    del a.server._connected_clients[CLIENT_ID]
+    a.stop()
+
+
+def send(app: ServoApp, handle: Any, updates: Any) -> None:
+    asyncio.run(app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(handle._impl.uuid, updates)))
+
+
+def must_refuse(handle: Any, value: Any) -> bool | None:
+    """True when the widget itself says the value is not one it can hold; None: it may be."""
+    num = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if isinstance(handle, (viser.GuiButtonHandle, viser.GuiUploadButtonHandle)):
+        return True  # a click is `true`, an upload comes by file transfer
+    if isinstance(handle, viser.GuiCheckboxHandle):
+        return not isinstance(value, bool)
+    if isinstance(handle, viser.GuiDropdownHandle):
+        return value not in handle.options
+    if isinstance(handle, (viser.GuiSliderHandle, viser.GuiNumberHandle)):
+        if value == "1e9":
+            return not (handle.max is not None and 1e9 <= handle.max)
+        return not (num and math.isfinite(value) and handle.min <= value <= handle.max)
+    if isinstance(handle, viser.GuiVector3Handle):
+        ok = isinstance(value, list) and len(value) == 3 and all(map(math.isfinite, value))
+        if ok and handle.label.startswith("theta u*"):
+            return math.hypot(*value) > math.pi or None
+        return True if not ok else None
+    return None
+
+
+def snapshot(app: ServoApp) -> tuple:
+    st = app.session.state()
+    return st.scenario, st.k, st.recorded, app.session.sensor, st.speed, st.running
+
+
+def handles(app: ServoApp) -> list[Any]:
+    return [h for h in list(app.server.gui._gui_input_handle_from_uuid.values()) if not h._impl.removed]
+
+
+def hostile_round(app: ServoApp, caplog: pytest.LogCaptureFixture) -> int:
+    """Every hostile value to every control; returns the number of refusals checked."""
+    checked = 0
+    for handle in handles(app):
+        for value in HOSTILE:
+            refuse = must_refuse(handle, value)
+            if refuse is None or not refuse:
+                continue
+            before, shown = snapshot(app), handle.value
+            notes, sent = len(app.page.notes), len(app.sent)
+            send(app, handle, {"value": value})
+            assert snapshot(app) == before, (handle.label, value)
+            assert handle.value == shown, (handle.label, value)
+            new = app.page.notes[notes:]
+            assert len(new) == 1, (handle.label, value, [n.body for n in new])
+            body = new[0].body
+            assert "\n" not in body and len(body) < 400
+            if isinstance(value, str):
+                assert value not in body or value in ("1e9",), (handle.label, body)  # a string is never quoted
+            if not isinstance(handle, (viser.GuiButtonHandle, viser.GuiUploadButtonHandle)):
+                again = [m for m in app.sent[sent:] if m.uuid == handle._impl.uuid]
+                assert again and again[-1].updates == {"value": shown}, (handle.label, value)
+            checked += 1
+    assert not [r for r in caplog.records if r.levelno >= logging.ERROR or r.exc_info]
+    return checked
+
+
+def test_every_control_refuses_raw_hostile_values(app, caplog, capfd):
+    app._load(Scenario.paper())
+    for _ in range(3):
+        app.session.step()
+    with caplog.at_level(logging.INFO, logger="paraservo_viz"):
+        n = hostile_round(app, caplog)
+    kinds = {type(h).__name__ for h in handles(app)}
+    assert {"GuiSliderHandle", "GuiNumberHandle", "GuiDropdownHandle", "GuiCheckboxHandle",
+            "GuiVector3Handle", "GuiButtonHandle", "GuiUploadButtonHandle"} <= kinds  # fmt: skip
+    assert n > 10 * len(handles(app))
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Task exception" not in err
+
+
+def test_the_arms_controls_refuse_raw_hostile_values(app, caplog, capfd):
+    """With an arm: its q0 sliders (one per joint, built at load) are covered too."""
+    app._load(load_scenario(ROOT / "assets" / "robot_scenario.json"))
+    try:
+        assert any(h.label == "shoulder_pan_joint" for h in handles(app))
+        with caplog.at_level(logging.INFO, logger="paraservo_viz"):
+            hostile_round(app, caplog)
+    finally:
+        app._load(Scenario.paper())
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Task exception" not in err
+
+
+def test_other_properties_and_malformed_updates_are_refused(app, caplog):
+    """A page changes only a value: min/max, options, visibility, unknown keys are refused (viser
+    would store min = -1e9 and widen what the app accepts, or fail an assert in its task)."""
+    app._load(Scenario.paper())
+    gain, mode = app.gain, app.mode
+    with caplog.at_level(logging.INFO, logger="paraservo_viz"):
+        for handle, updates in [
+            (gain, {"min": -1e9}), (gain, {"max": 1e9, "value": 900.0}), (mode, {"options": ["x"]}),
+            (gain, {"visible": False}), (gain, {"no_such_prop": 1}), (gain, {}), (gain, ["value", 1.0]),
+        ]:  # fmt: skip
+            notes = len(app.page.notes)
+            send(app, handle, updates)
+            assert len(app.page.notes) == notes + 1 and "only its value" in app.page.notes[-1].body
+        assert (gain.min, gain.max, gain.visible, mode.options) == (0.05, 5.0, True, ("current", "desired", "mean"))
+        assert app.session.scenario.control.gain == 0.5 == gain.value
+    assert not [r for r in caplog.records if r.levelno >= logging.ERROR]
+
+
+def test_accepted_raw_values_are_applied(app):
+    """In range, in the handle's own type: applied like a page's value (numeric text included)."""
+    app._load(Scenario.paper())
+    send(app, app.gain, {"value": 1.5})
+    assert app.session.scenario.control.gain == 1.5 and app.gain.value == 1.5
+    send(app, app.speed, {"value": "1e-1"})  # exponent notation: 0.1, a float in the handle
+    assert app.session.state().speed == pytest.approx(0.1) and app.speed.value == pytest.approx(0.1)
+    assert type(app.speed.value) is float
+    send(app, app.desired_t, {"value": [0.0, 0.05, 1.0]})
+    np.testing.assert_allclose(app.session.scenario.desired_pose[:3], [0.0, 0.05, 1.0])
+    send(app, app.basin.samples, {"value": 40.0})  # an integer slider keeps an int
+    assert app.basin.samples.value == 40 and type(app.basin.samples.value) is int
+    send(app, app.speed, {"value": 1.0})
+    app._load(Scenario.paper())
+
+
+def test_a_refusal_typed_key_by_key_shows_one_notification(app):
+    """Typing -15 in t* x sends -1, then -15: each refused, the second replaces the first."""
+    app._load(Scenario.paper())
+    before = len(app.page.notes)
+    for v in (-1500.0, -15000.0, -150000.0):
+        send(app, app.desired_t, {"value": [v, 0.0, 1.0]})
+    new = app.page.notes[before:]
+    assert len(new) == 3 and [n._impl.removed for n in new] == [True, True, False]
+
+
+def test_the_viewer_never_sees_a_zero_rate(app, caplog):
+    """3D view updates = 0 used to raise ZeroDivisionError ~40 times a second in the viewer."""
+    import time
+
+    with caplog.at_level(logging.INFO, logger="paraservo_viz"):
+        for v in (0, 0.0, -1, math.nan, "0"):
+            send(app, app.scene_rate, {"value": v})
+        app.session.run()
+        time.sleep(0.5)
+        app.session.pause()
+    assert app.scene_rate.value == app.config.scene_hz
+    assert not [r for r in caplog.records if r.levelno >= logging.ERROR]
