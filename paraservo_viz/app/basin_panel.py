@@ -22,8 +22,12 @@ from ..sensors import CAMERAS
 from ..studies.basin import BasinConfig, run_basin
 from ..studies.batch import check_batchable
 from ..studies.executors import make_executor
+from .controls import add_number_box
 
 log = logging.getLogger("paraservo_viz.app")
+#: What the panel's boxes accept: the largest start displacement sampled [m] and [rad].
+MAX_TRANSLATION_RANGE = (0.01, 2.0)
+MAX_ROTATION_RANGE = (0.01, 3.14)
 
 
 def basin_job(
@@ -58,8 +62,8 @@ class BasinPanel:
         self._pool: ProcessPoolExecutor | None = None
         self._future: Future | None = None
         self.samples = gui.add_slider("samples", min=20, max=1000, step=10, initial_value=100)
-        self.max_t = gui.add_number("max translation [m]", 0.3, min=0.01, max=2.0, step=0.01)
-        self.max_r = gui.add_number("max rotation [rad]", 0.6, min=0.01, max=3.14, step=0.01)
+        self.max_t = add_number_box(gui, "max translation", "m", 0.3, *MAX_TRANSLATION_RANGE)
+        self.max_r = add_number_box(gui, "max rotation", "rad", 0.6, *MAX_ROTATION_RANGE)
         self.cameras = gui.add_dropdown("cameras", ("both", "omni", "perspective"), initial_value="both")
         self.run = gui.add_button("Run basin map")
         self.status = gui.add_markdown(

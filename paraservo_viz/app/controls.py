@@ -27,6 +27,7 @@ key by key never stacks them).
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import re
 import threading
@@ -44,6 +45,41 @@ log = logging.getLogger("paraservo_viz.app")
 
 #: Seconds a refusal notification stays on the page.
 NOTE_SECONDS = 8.0
+#: Seconds a number typed in a text box may stay unusable ("1e", "-", "0" on the way to "0.5")
+#: before it is refused: each key sends the whole text, so a refusal waits for the typing to stop.
+TYPING_SECONDS = 1.0
+
+
+def number_text(value: float) -> str:
+    """A number as a number box shows it (12 significant digits: reads back as the same value
+    for every value the app sets)."""
+    return f"{float(value):.12g}"
+
+
+def warning_kind(warning: str) -> str:
+    """What a warning is about, without its figures: ``cond(L) = 1.2e+03: L is ...`` and
+    ``cond(L) = 87: L is ...`` are one kind (a notification per kind and run, not per value:
+    typing t* key by key moves the target through many values)."""
+    return re.sub(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", "#", warning.split(" (")[0])
+
+
+def range_label(name: str, unit: str, lo: float, hi: float, note: str = "") -> str:
+    """A number box's label with its unit and range: ``max |v| [m/s] (0-10; 0 = off)``."""
+    return f"{name} [{unit}] ({lo:g}-{hi:g}{'; ' + note if note else ''})"
+
+
+def add_number_box(gui: viser.GuiApi, name: str, unit: str, value: float, lo: float, hi: float, note: str = "") -> Any:
+    """A number box that takes what is typed as text (exponent notation: ``1e-1``); bind it with
+    ``Number(lo, hi, unit)``: its value is checked and refused like any other number. viser's
+    own number box drops the letters of ``1e-1`` (it sends -11) and blanks on ``abc``."""
+    hint = f"a number in [{lo:g}, {hi:g}] {unit}; exponent notation (1e-1) accepted"
+    handle = gui.add_text(range_label(name, unit, lo, hi, note), initial_value=number_text(value), hint=hint)
+    _NUMBER_BOXES[handle._impl.uuid] = Number(lo, hi, unit)
+    return handle
+
+
+#: What each number box accepts (by its uuid): :func:`inferred` gives it to the box.
+_NUMBER_BOXES: dict[str, Number] = {}
 
 
 def control_name(label: str) -> str:
@@ -71,7 +107,7 @@ def inferred(handle: Any) -> Accepts:
     if isinstance(handle, (viser.GuiSliderHandle, viser.GuiNumberHandle)):
         return Number(lambda: handle.min, lambda: handle.max, label_unit(handle.label))
     if isinstance(handle, viser.GuiTextHandle):
-        return Text()
+        return _NUMBER_BOXES.get(handle._impl.uuid) or Text()
     if isinstance(handle, (viser.GuiVector2Handle, viser.GuiVector3Handle)):
         return Vector(len(handle.value), unit=label_unit(handle.label))
     return Fixed("is not set by a page")
@@ -113,6 +149,9 @@ class Controls:
         self._controls: dict[str, Control] = {}
         self._notes: dict[tuple[int, str], Any] = {}
         self._notes_lock = threading.Lock()
+        self._typing: dict[tuple[int, str], asyncio.TimerHandle] = {}
+        #: seconds before a text box's unusable text is refused (0: at once, e.g. in tests)
+        self.typing_seconds = TYPING_SECONDS
 
     # ---- declaring --------------------------------------------------------------------------
     def bind(
@@ -171,6 +210,9 @@ class Controls:
         if handle is None or handle._impl.removed:
             return
         control = self.control(handle)
+        typing = self._typing.pop((client_id, handle._impl.uuid), None)
+        if typing is not None:  # a newer text from that page: the refusal waiting for it is moot
+            typing.cancel()
         updates = getattr(message, "updates", None)
         if not isinstance(updates, dict) or list(updates) != ["value"]:
             keys = f"{len(updates)} properties" if isinstance(updates, dict) else "no properties"
@@ -183,12 +225,23 @@ class Controls:
             return
         await original(client_id, GuiUpdateMessage(message.uuid, {"value": value}))
 
-    def _refuse_update(self, api: viser.GuiApi, client_id: int, control: Control, why: str) -> None:
-        """Refused before viser stored it: the page that sent it shows the value in force again."""
+    def _refuse_update(self, api: viser.GuiApi, client_id: int, control: Control, why: str, now: bool = False) -> None:
+        """Refused before viser stored it: the page that sent it shows the value in force again
+        (a text box: once the typing stopped for :attr:`typing_seconds`)."""
         handle = control.handle
+        if isinstance(handle, viser.GuiTextHandle) and self.typing_seconds > 0 and not now:
+            key = (client_id, handle._impl.uuid)
+            self._typing[key] = asyncio.get_running_loop().call_later(
+                self.typing_seconds, self._typing_stopped, api, client_id, control, why
+            )  # fmt: skip
+            return
         if not (handle._impl.is_button or isinstance(handle, viser.GuiUploadButtonHandle)):  # no value shown
             api._websock_interface.queue_message(GuiUpdateMessage(handle._impl.uuid, {"value": handle.value}))
         self._tell(api._resolve_client(client_id), control, control.title, f"{control.name}: {why}")
+
+    def _typing_stopped(self, api: viser.GuiApi, client_id: int, control: Control, why: str) -> None:
+        self._typing.pop((client_id, control.handle._impl.uuid), None)
+        self._refuse_update(api, client_id, control, why, now=True)
 
     # ---- layer 2: the callback ----------------------------------------------------------------
     def _updated(self, control: Control, event: Any) -> None:

@@ -31,6 +31,7 @@ from ..errors import ScenarioError
 from ..live.session import ServoSession
 from ..sensors import PARACATADIOPTRIC_FEATURES
 from ..sensors.unified import FEATURE_SETS
+from .controls import add_number_box, number_text
 
 #: The camera models of the dropdown (a scenario file's ``camera.model``).
 MODELS: tuple[str, ...] = ("paracatadioptric", "hyperbolic", "unified")
@@ -97,8 +98,8 @@ class SensorPanel:
         cam = session.scenario.camera
         self.model = gui.add_dropdown("camera model", MODELS, initial_value=model_of(cam))
         self.xi = gui.add_slider("xi (unified model)", min=XI_RANGE[0], max=XI_RANGE[1], step=0.01, initial_value=0.8)
-        self.d = gui.add_number("mirror foci distance d [m]", 0.1, min=D_RANGE[0], max=D_RANGE[1], step=0.001)
-        self.p = gui.add_number("mirror p [m] (latus rectum / 4)", 0.025, min=P_RANGE[0], max=P_RANGE[1], step=0.001)
+        self.d = add_number_box(gui, "mirror foci distance d", "m", 0.1, *D_RANGE)
+        self.p = add_number_box(gui, "mirror p", "m", 0.025, *P_RANGE, "latus rectum / 4")
         self.features = gui.add_dropdown(
             "features",
             tuple(FEATURE_LABELS.values()),
@@ -157,9 +158,9 @@ class SensorPanel:
             self.xi.max = max(XI_RANGE[1], min(cam.xi, XI_MAX))
             self.xi.value = round(cam.xi, 6)
             if cam.mirror is not None:
-                self.d.value, self.p.value = cam.mirror
+                self.d.value, self.p.value = (number_text(v) for v in cam.mirror)
         else:
-            self.p.value = cam.p
+            self.p.value = number_text(cam.p)
             self.xi.value = 1.0
         self.xi.visible = model == "unified"
         self.d.visible = model == "hyperbolic"

@@ -35,7 +35,7 @@ from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
 from .accepts import Choice, Flag, Number, Vector
 from .basin_panel import BasinPanel
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
-from .controls import Controls
+from .controls import Controls, add_number_box, number_text, warning_kind
 from .display import (
     CONTROL_WIDTH,
     CONTROL_WIDTH_RANGE,
@@ -51,7 +51,7 @@ from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots
 from .robot_panel import RobotPanel
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D
-from .sensor_panel import D_RANGE, MODELS, P_RANGE, SensorPanel
+from .sensor_panel import MODELS, SensorPanel
 
 log = logging.getLogger("paraservo_viz.app")
 
@@ -177,8 +177,8 @@ class ServoApp:
             )
             self.adaptive = gui.add_checkbox("adaptive gain (vpAdaptiveGain)", False)
             self.mode = gui.add_dropdown("interaction matrix", INTERACTION_MODES, initial_value="current")
-            self.vmax = gui.add_number("max |v| [m/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
-            self.wmax = gui.add_number("max |w| [rad/s] (0 = off)", 0.0, min=0.0, max=10.0, step=0.01)
+            self.vmax = add_number_box(gui, "max |v|", "m/s", 0.0, 0.0, 10.0, "0 = off")
+            self.wmax = add_number_box(gui, "max |w|", "rad/s", 0.0, 0.0, 10.0, "0 = off")
         with gui.add_folder("Sensor"):
             self.noise = gui.add_slider(
                 "noise [px]", min=NOISE_RANGE[0], max=NOISE_RANGE[1], step=0.1, initial_value=1.0
@@ -242,8 +242,8 @@ class ServoApp:
         c.bind(self.gain, Number(lambda: self.gain.min, lambda: self.gain.max, "1/s"), self._law_changed)
         c.bind(self.adaptive, Flag(), self._law_changed)
         c.bind(self.mode, Choice(INTERACTION_MODES), self._law_changed)
-        c.bind(self.vmax, Number(0.0, 10.0, "m/s"), self._law_changed)
-        c.bind(self.wmax, Number(0.0, 10.0, "rad/s"), self._law_changed)
+        c.bind(self.vmax, apply=self._law_changed)  # a number box: it says what it accepts
+        c.bind(self.wmax, apply=self._law_changed)
         c.bind(self.noise, Number(lambda: self.noise.min, lambda: self.noise.max, "px"), self._noise_changed)
         c.bind(self.source, Choice(FEATURE_SOURCES), lambda e: self.session.update(feature_source=self.source.value))
         c.bind(self.servo_camera, Choice(CAMERAS), self._camera_changed)
@@ -255,8 +255,8 @@ class ServoApp:
         sp = self.sensor_panel  # its callbacks apply; the values are checked here first
         c.bind(sp.model, Choice(MODELS), title="Refused: camera unchanged")
         c.bind(sp.xi, Number(lambda: sp.xi.min, lambda: sp.xi.max), title="Refused: camera unchanged")
-        c.bind(sp.d, Number(*D_RANGE, "m"), title="Refused: camera unchanged")
-        c.bind(sp.p, Number(*P_RANGE, "m"), title="Refused: camera unchanged")
+        c.bind(sp.d, title="Refused: camera unchanged")
+        c.bind(sp.p, title="Refused: camera unchanged")
         c.bind(sp.features, Choice(lambda: sp.features.options), title="Refused: features unchanged")
         c.bind(self.preset, Choice(tuple(presets())))
         c.bind(self.export_format, Choice(EXPORT_FORMATS))
@@ -268,8 +268,8 @@ class ServoApp:
         c.bind(self.image_width, Number(*LARGE_IMAGE_WIDTH_RANGE, "px"))
         c.bind(self.control_width, Number(*CONTROL_WIDTH_RANGE, "px"))
         c.bind(self.basin.samples, Number(20, 1000))
-        c.bind(self.basin.max_t, Number(0.01, 2.0, "m"))
-        c.bind(self.basin.max_r, Number(0.01, 3.14, "rad"))
+        c.bind(self.basin.max_t)
+        c.bind(self.basin.max_r)
         c.bind(self.basin.cameras, Choice(("both", *CAMERAS)))
         # the Robot folder (carrier, arm, limits, q0 sliders) and the buttons: what their widgets offer
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
@@ -304,8 +304,8 @@ class ServoApp:
                 self.gain.value = g
             self.adaptive.value = adaptive
             self.mode.value = law.interaction
-            self.vmax.value = law.max_linear_speed or 0.0
-            self.wmax.value = law.max_angular_speed or 0.0
+            self.vmax.value = number_text(law.max_linear_speed or 0.0)
+            self.wmax.value = number_text(law.max_angular_speed or 0.0)
             self.noise.max = max(NOISE_RANGE[1], sc.noise_px)
             self.noise.value = sc.noise_px
             self.source.value = sc.feature_source
@@ -478,7 +478,7 @@ class ServoApp:
             self._announced.clear()
         self._announced_k, self._announced_revision = state.k, state.revision
         for w in state.warnings:
-            key = w.split(" (")[0]
+            key = warning_kind(w)
             if key not in self._announced:
                 self._announced.add(key)
                 self._notify(None, "Warning", w, color="yellow")

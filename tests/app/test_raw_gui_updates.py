@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+import re
 import types
 from concurrent.futures import Future
 from pathlib import Path
@@ -59,8 +60,10 @@ class FakePage:
         self.downloads: list[str] = []
 
     def add_notification(self, title: str, body: str, **_: Any) -> Note:
-        self.notes.append(Note(title, body))
-        return self.notes[-1]
+        note = Note(title, body)
+        if title.startswith(("Refused", "Internal error")):  # not the servo's warnings and pauses
+            self.notes.append(note)
+        return note
 
     def send_file_download(self, name: str, *_: Any, **__: Any) -> None:
         self.downloads.append(name)
@@ -82,6 +85,7 @@ def app():
     page = FakePage()
     a.server._connected_clients[CLIENT_ID] = page  # type: ignore[assignment]
     a.server.gui._thread_executor = Inline()  # type: ignore[assignment]
+    a.controls.typing_seconds = 0.0  # a text box's refusal at once (see test_typing_*)
     sent: list[GuiUpdateMessage] = []
     iface = a.server.gui._websock_interface
     real_queue = iface.queue_message
@@ -115,6 +119,13 @@ def must_refuse(handle: Any, value: Any) -> bool | None:
         if value == "1e9":
             return not (handle.max is not None and 1e9 <= handle.max)
         return not (num and math.isfinite(value) and handle.min <= value <= handle.max)
+    if isinstance(handle, viser.GuiTextHandle):  # a number box: its label says its range
+        lo, hi = map(float, re.search(r"\(([-\d.e]+)-([-\d.e]+)", handle.label).groups())
+        try:
+            x = float(value) if isinstance(value, (int, float, str)) and not isinstance(value, bool) else math.nan
+        except ValueError:
+            x = math.nan
+        return not (lo <= x <= hi)
     if isinstance(handle, viser.GuiVector3Handle):
         ok = isinstance(value, list) and len(value) == 3 and all(map(math.isfinite, value))
         if ok and handle.label.startswith("theta u*"):
@@ -166,7 +177,7 @@ def test_every_control_refuses_raw_hostile_values(app, caplog, capfd):
     with caplog.at_level(logging.INFO, logger="paraservo_viz"):
         n = hostile_round(app, caplog)
     kinds = {type(h).__name__ for h in handles(app)}
-    assert {"GuiSliderHandle", "GuiNumberHandle", "GuiDropdownHandle", "GuiCheckboxHandle",
+    assert {"GuiSliderHandle", "GuiTextHandle", "GuiDropdownHandle", "GuiCheckboxHandle",
             "GuiVector3Handle", "GuiButtonHandle", "GuiUploadButtonHandle"} <= kinds  # fmt: skip
     assert n > 10 * len(handles(app))
     err = capfd.readouterr().err
@@ -242,3 +253,35 @@ def test_the_viewer_never_sees_a_zero_rate(app, caplog):
         app.session.pause()
     assert app.scene_rate.value == app.config.scene_hz
     assert not [r for r in caplog.records if r.levelno >= logging.ERROR]
+
+
+def test_typing_in_a_number_box_waits_for_the_typing_to_stop(app):
+    """A number box sends its whole text at each key: "1e" and "1e-" on the way to "1e-1" are
+    not refused (the typing goes on), "1e-1" is applied as 0.1; text left unusable ("abc") is
+    refused once, after the typing stopped, and the box shows the value in force again."""
+    box = app.vmax
+
+    async def typing(*texts: str, pause: float = 0.0) -> None:
+        for t in texts:
+            await app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(box._impl.uuid, {"value": t}))
+            await asyncio.sleep(0.05)
+        await asyncio.sleep(pause)
+
+    app._load(Scenario.paper())
+    app.controls.typing_seconds = 0.3
+    try:
+        notes = len(app.page.notes)
+        asyncio.run(typing("1", "1e", "1e-", "1e-1", pause=0.5))
+        assert app.session.scenario.control.max_linear_speed == pytest.approx(0.1)
+        assert len(app.page.notes) == notes, [n.body for n in app.page.notes[notes:]]
+        sent = len(app.sent)
+        asyncio.run(typing("a", "ab", "abc", pause=0.5))
+        assert (
+            len(app.page.notes) == notes + 1 and "max |v|: must be a number in [0, 10] m/s" in app.page.notes[-1].body
+        )
+        assert "abc" not in app.page.notes[-1].body
+        assert [m.updates for m in app.sent[sent:] if m.uuid == box._impl.uuid] == [{"value": "0.1"}]
+        assert app.session.scenario.control.max_linear_speed == pytest.approx(0.1)
+    finally:
+        app.controls.typing_seconds = 0.0
+        app._load(Scenario.paper())
