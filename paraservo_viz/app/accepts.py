@@ -101,8 +101,8 @@ class Number:
             x = as_number(value)
         except Refusal:
             raise Refusal(f"must be a number in {where}, got {shown(value)}") from None
-        if not (math.isfinite(x) and lo <= x <= hi):
-            raise Refusal(f"must be in {where}, got {x:g}")
+        if not (math.isfinite(x) and lo <= x <= hi):  # the number (of a text: as parsed)
+            raise Refusal(f"must be in {where}, got {f'{x:g}' if isinstance(value, str) else shown(value)}")
         if self.integer:
             if x != round(x):
                 raise Refusal(f"must be a whole number in {where}, got {x:g}")
@@ -139,7 +139,7 @@ class Vector:
         if not all(math.isfinite(x) and self.lo <= x <= self.hi for x in xs):
             raise bad
         if self.max_norm is not None and math.hypot(*xs) > self.max_norm:
-            raise Refusal(f"must be {self.describe()}, got {shown(value)} (norm {math.hypot(*xs):g})")
+            raise Refusal(f"must have a norm <= {self.max_norm:g}, got {shown(value)} (norm {math.hypot(*xs):g})")
         return xs
 
 

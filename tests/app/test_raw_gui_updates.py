@@ -285,3 +285,57 @@ def test_typing_in_a_number_box_waits_for_the_typing_to_stop(app):
     finally:
         app.controls.typing_seconds = 0.0
         app._load(Scenario.paper())
+
+
+# ---- property tests (Hypothesis, bounded and derandomized: the same examples on every run) ----
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+VALUES = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-(2**70), max_value=2**70),
+    st.booleans(),
+    st.none(),
+    st.text(max_size=40),
+    st.sampled_from(["1e-1", "0.5", "2", "-1", " 3 ", "1e", "nan", "inf", "current", "omni", "csv", "both"]),
+    st.lists(st.one_of(st.floats(), st.integers(-10, 10), st.text(max_size=3)), max_size=4),
+    st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+)
+PROPERTY = settings(
+    max_examples=120, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+
+
+def in_force_agrees(app: ServoApp) -> None:
+    """The controls of the session show the session's values (what the servo uses)."""
+    sc, st_ = app.session.scenario, app.session.state()
+    law = sc.control
+    assert app.gain.value == law.gain or app.adaptive.value
+    assert app.mode.value == law.interaction and app.source.value == sc.feature_source
+    assert float(app.vmax.value) == (law.max_linear_speed or 0.0)
+    assert app.noise.value == sc.noise_px and app.speed.value == st_.speed
+    np.testing.assert_allclose([*app.desired_t.value, *app.desired_r.value], sc.desired_pose, atol=1e-6)
+
+
+@PROPERTY
+@given(index=st.integers(0, 10_000), value=VALUES)
+def test_property_any_value_to_any_control_keeps_the_controls_and_the_session_consistent(app, index, value):
+    """Whatever value reaches whichever control: nothing raises, no error is logged, every control
+    holds a value its widget can hold, and the session's controls show the session's values."""
+    if index == 0:
+        app._load(Scenario.paper())
+    hs = [h for h in handles(app) if not isinstance(h, viser.GuiButtonHandle)]  # clicks: loads, downloads
+    handle = hs[index % len(hs)]
+    errors: list[logging.LogRecord] = []
+    handler = logging.Handler(logging.ERROR)
+    handler.emit = errors.append  # type: ignore[method-assign]
+    logging.getLogger("paraservo_viz").addHandler(handler)
+    try:
+        send(app, handle, {"value": value})
+    finally:
+        logging.getLogger("paraservo_viz").removeHandler(handler)
+    assert not errors, [r.getMessage() for r in errors]
+    for h in handles(app):
+        if not isinstance(h, (viser.GuiButtonHandle, viser.GuiUploadButtonHandle)):
+            assert not must_refuse(h, list(h.value) if isinstance(h.value, tuple) else h.value), h.label
+    in_force_agrees(app)

@@ -51,7 +51,7 @@ def test_gain_box_refuses_absurd_values(app, ui, recorded):
     ui.rendered()
     assert app.session.scenario is recorded.scenario and app.last_error is None
     box.fill("1000")  # 1000 1/s at dt = 0.02 s would blow the servo up
-    assert_refused(ui, "gain: must be in [0.05, 5]", recorded)
+    assert_refused(ui, "gain lambda: must be in [0.05, 5] 1/s, got 1000", recorded)
     assert app.session.scenario.control.gain == 0.5
     ui.wait(lambda: box.input_value() == "0.5", what="the box to show the gain in force again")
     ui.shot("bad_01_gain_1000")
@@ -80,12 +80,12 @@ def test_desired_rotation_over_pi_is_refused(app, ui, recorded):
     r0 = app.session.scenario.desired_pose.copy()
     boxes = ui.row_inputs("theta u* [rad]")
     boxes.nth(0).fill("4")
-    assert_refused(ui, "exceeds pi", recorded)
+    assert_refused(ui, "theta u*: must have a norm <= 3.14159, got [4, 0, 0] (norm 4)", recorded)
     np.testing.assert_array_equal(app.session.scenario.desired_pose, r0)
     ui.wait(lambda: abs(float(boxes.nth(0).input_value()) - r0[3]) < 0.006, what="the box to show the old value")
     ui.shot("bad_02_theta_over_pi")
     ui.row_inputs("t* [m]").nth(0).fill("5000")
-    assert_refused(ui, "over 1 km", recorded)
+    assert_refused(ui, "t*: must be 3 numbers in [-1000, 1000] m, got [5000, 0, 1]", recorded)
     np.testing.assert_array_equal(app.session.scenario.desired_pose, r0)
     assert_alive(ui, recorded)
 

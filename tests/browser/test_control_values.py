@@ -1,0 +1,90 @@
+"""What a page shows when a value is typed (issue 20 item 4; the server side is issue 19's):
+a refused value gets one notification and the box shows the value in force again; a number box
+takes exponent notation; typing a target key by key does not stack warnings; a page connected
+late shows the values in force, also after raw websocket values were refused."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+from pages import counted_notifications, start_counting_notifications
+from viser._messages import GuiUpdateMessage
+
+
+def refused_once(ui, text: str) -> None:
+    """Exactly one "Refused" notification containing ``text`` has been shown (counting started)."""
+    ui.notification("Refused", text).first.wait_for(state="visible")
+    ui.rendered()
+    assert counted_notifications(ui, "Refused", text) == 1, ui.page.evaluate("() => window.__noteTexts")
+
+
+@pytest.mark.parametrize(
+    ("label", "typed", "why", "in_force"),
+    [
+        ("speed (x real time)", "19", "speed: must be in [0.1, 10] x, got 19", "1"),
+        ("perspective fov [deg]", "500", "perspective fov: must be in [40, 170] deg, got 500", "100"),
+        ("noise [px]", "1e9", "noise: must be in [0, 5] px, got 19", "1"),  # the box drops the "e"
+    ],
+)
+def test_a_refused_number_shows_one_notification_and_the_value_in_force(app, ui, label, typed, why, in_force):
+    before, sensor = app.session.state(), app.session.sensor
+    start_counting_notifications(ui)
+    box = ui.row_inputs(label).last
+    box.fill(typed)
+    refused_once(ui, why)
+    ui.wait(lambda: box.input_value() == in_force, what=f"the box to show {in_force} again")
+    box.press("Enter")
+    ui.page.mouse.click(5, 5)  # blur: nothing else is sent (viser's box would clamp and send)
+    ui.rendered()
+    assert box.input_value() == in_force
+    st = app.session.state()
+    assert st.scenario is before.scenario and st.speed == before.speed and app.session.sensor is sensor
+    assert counted_notifications(ui, "Refused") == 1
+
+
+def test_a_number_box_takes_exponent_notation_and_refuses_text_once(app, ui):
+    start_counting_notifications(ui)
+    box = ui.row_inputs("max |v| [m/s] (0-10; 0 = off)").last
+    box.fill("")
+    box.press_sequentially("1e-1", delay=80)  # "1", "1e", "1e-", "1e-1": one key at a time
+    ui.wait(lambda: app.session.scenario.control.max_linear_speed == pytest.approx(0.1), what="max |v| = 0.1")
+    box.fill("abc")
+    refused_once(ui, "max |v|: must be a number in [0, 10] m/s, got a string of 3 characters")
+    ui.wait(lambda: box.input_value() == "0.1", what="the box to show 0.1 again")
+    assert app.session.scenario.control.max_linear_speed == pytest.approx(0.1)
+    assert counted_notifications(ui, "Refused") == 1
+    ui.shot("control_values_text_refused")
+
+
+def test_typing_a_target_key_by_key_gives_at_most_one_warning_per_kind(app, ui):
+    """Typing -1.5 in t* x moves the target through -1 and -1.5: the cond(L) warning (a new
+    value each time) is notified once, not once per value."""
+    start_counting_notifications(ui)
+    box = ui.row_inputs("t* [m]").nth(0)
+    box.fill("")
+    box.press_sequentially("-1.25", delay=80)
+    ui.wait(lambda: app.session.scenario.desired_pose[0] == pytest.approx(-1.25), what="t* x = -1.25")
+    ui.rendered()
+    texts = ui.page.evaluate("() => window.__noteTexts")
+    warnings = [t for t in texts if t.startswith("Warning")]
+    kinds = [t.split("=")[0] for t in warnings]
+    assert len(kinds) == len(set(kinds)), warnings
+
+
+def test_a_page_connected_late_shows_the_values_in_force(app, open_ui):
+    """Values set by one page, and raw values refused on the server, are what a later page shows."""
+    first = open_ui("first")
+    gain = first.row_inputs("gain lambda [1/s]").last
+    gain.fill("1.5")
+    first.wait(lambda: app.session.scenario.control.gain == 1.5, what="the gain to be applied")
+    for handle, value in ((app.speed, 1e9), (app.scene_rate, 0), (app.vmax, "x" * 100_000), (app.mode, "fisheye")):
+        message = GuiUpdateMessage(handle._impl.uuid, {"value": value})
+        coro = app.server.gui._handle_gui_updates(first.client_id, message)  # what a raw websocket runs
+        asyncio.run_coroutine_threadsafe(coro, app.server.gui._event_loop).result(timeout=10)
+    late = open_ui("late")
+    late.wait(lambda: late.row_inputs("gain lambda [1/s]").last.input_value() == "1.5", what="gain 1.5")
+    assert late.row_inputs("speed (x real time)").last.input_value() == "1"
+    assert late.row_inputs("max |v| [m/s] (0-10; 0 = off)").last.input_value() == "0"
+    assert late.page.get_by_role("combobox", name="interaction matrix", exact=True).input_value() == "current"
+    assert app.scene_rate.value == app.config.scene_hz and app.speed.value == 1.0
