@@ -216,4 +216,25 @@ class Fixed:
         raise Refusal(f"{self.why}, got {shown(value)}")
 
 
-Accepts = Number | Vector | Choice | Flag | Text | Press | Fixed
+@dataclass(frozen=True)
+class Upload:
+    """An upload button: a file of at most ``max_bytes`` comes by file transfer (an update with a
+    value is refused)."""
+
+    max_bytes: int = 16 << 20
+
+    def describe(self) -> str:
+        return f"a file of at most {self.max_bytes} bytes, by upload"
+
+    def check(self, value: Any) -> Any:
+        raise Refusal(f"changes only by a file upload, got {shown(value)}")
+
+    def check_size(self, size: Any, parts: Any) -> None:
+        """A transfer's declared size [bytes] and part count, before any byte is kept."""
+        ok = isinstance(size, int) and isinstance(parts, int) and 0 <= size <= self.max_bytes and 0 <= parts <= size
+        if not ok:
+            got = shown(size) if isinstance(size, int) else "no size"
+            raise Refusal(f"accepts a file of at most {self.max_bytes} bytes, got {got} bytes")
+
+
+Accepts = Number | Vector | Choice | Flag | Text | Press | Fixed | Upload

@@ -36,10 +36,10 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import viser
-from viser._messages import GuiUpdateMessage
+from viser._messages import FileTransferPart, FileTransferStartUpload, GuiUpdateMessage
 
 from ..errors import ParaservoError
-from .accepts import Accepts, Choice, Fixed, Flag, Number, Press, Refusal, Text, Vector
+from .accepts import Accepts, Choice, Fixed, Flag, Number, Press, Refusal, Text, Upload, Vector
 
 log = logging.getLogger("paraservo_viz.app")
 
@@ -99,7 +99,7 @@ def inferred(handle: Any) -> Accepts:
     if isinstance(handle, viser.GuiButtonHandle):
         return Press()
     if isinstance(handle, viser.GuiUploadButtonHandle):
-        return Fixed("changes only by a file upload")
+        return Upload()
     if isinstance(handle, viser.GuiCheckboxHandle):
         return Flag()
     if isinstance(handle, (viser.GuiDropdownHandle, viser.GuiButtonGroupHandle)):
@@ -204,6 +204,39 @@ class Controls:
         iface.unregister_handler(GuiUpdateMessage, original)
         iface.register_handler(GuiUpdateMessage, guarded)
         api._handle_gui_updates = guarded  # type: ignore[method-assign]
+        self._install_uploads(api)
+
+    def _install_uploads(self, api: viser.GuiApi) -> None:
+        """Uploads: a transfer larger than its button accepts is refused before any byte is kept,
+        and one whose parts outgrow its declared size is dropped (viser keeps every part)."""
+        start, part = api._handle_file_transfer_start, api._handle_file_transfer_part
+        states = api._current_file_upload_states
+
+        def start_checked(client_id: int, message: FileTransferStartUpload) -> None:
+            handle = api._gui_input_handle_from_uuid.get(message.source_component_uuid, None)
+            accepts = self.control(handle).accepts if handle is not None else None
+            if isinstance(accepts, Upload):
+                try:
+                    accepts.check_size(message.size_bytes, message.part_count)
+                except Refusal as r:
+                    self._refuse_update(api, client_id, self.control(handle), r.why)
+                    return
+            start(client_id, message)
+
+        def part_checked(client_id: int, message: FileTransferPart) -> None:
+            state = states.get(message.transfer_uuid)
+            content = message.content
+            if state is not None and (
+                not isinstance(content, bytes) or state["transferred_bytes"] + len(content) > state["total_bytes"]
+            ):
+                states.pop(message.transfer_uuid, None)  # not bytes, or lies about its size: nothing kept
+                return
+            part(client_id, message)
+
+        iface = api._websock_interface
+        for cls, old, new in ((FileTransferStartUpload, start, start_checked), (FileTransferPart, part, part_checked)):
+            iface.unregister_handler(cls, old)
+            iface.register_handler(cls, new)
 
     async def _checked(self, api: viser.GuiApi, original: Any, client_id: int, message: Any) -> None:
         handle = api._gui_input_handle_from_uuid.get(getattr(message, "uuid", None), None)

@@ -29,10 +29,11 @@ from ..imaging import make_sensor
 from ..imaging.draw import encode_png
 from ..imaging.style import RenderStyle
 from ..live.session import SPEED_RANGE, ServoSession, SessionState
+from ..robot.urdf import MAX_URDF_BYTES
 from ..scenario import Scenario, resolve_scenario, scenario_from_json
-from ..scenario.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
+from ..scenario.scenario import FEATURE_SOURCES, MAX_FILE_BYTES, PAPER_DESIRED_POSE, check_pose
 from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
-from .accepts import Choice, Flag, Number, Vector
+from .accepts import Choice, Flag, Number, Upload, Vector
 from .basin_panel import BasinPanel
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
 from .controls import Controls, add_number_box, number_text, warning_kind
@@ -259,6 +260,8 @@ class ServoApp:
         c.bind(sp.p, title="Refused: camera unchanged")
         c.bind(sp.features, Choice(lambda: sp.features.options), title="Refused: features unchanged")
         c.bind(self.preset, Choice(tuple(presets())))
+        c.bind(self.upload, Upload(MAX_FILE_BYTES))
+        c.bind(self.robot.upload, Upload(MAX_URDF_BYTES))
         c.bind(self.export_format, Choice(EXPORT_FORMATS))
         for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise):
             c.bind(handle, Flag())

@@ -287,6 +287,34 @@ def test_typing_in_a_number_box_waits_for_the_typing_to_stop(app):
         app._load(Scenario.paper())
 
 
+def test_uploads_larger_than_accepted_or_lying_about_their_size_keep_nothing(app):
+    """A raw transfer declaring 1 GB is refused before any byte is kept; one whose parts outgrow
+    the size it declared is dropped; a file within the limit still arrives."""
+    from viser._messages import FileTransferPart, FileTransferStartUpload
+
+    api, uuid = app.server.gui, app.upload._impl.uuid
+    states = api._current_file_upload_states
+
+    def incoming(message: Any) -> None:  # the websocket's dispatch, every handler of the message
+        asyncio.run(api._websock_interface._handle_incoming_message(CLIENT_ID, message))
+
+    notes = len(app.page.notes)
+    incoming(FileTransferStartUpload(uuid, "t1", "big.json", "application/json", 1000, 10**9))
+    assert "t1" not in states and len(app.page.notes) == notes + 1
+    assert "Upload scenario: accepts a file of at most 1048576 bytes, got 1e+09 bytes" in app.page.notes[-1].body
+    incoming(FileTransferStartUpload(uuid, "t2", "liar.json", "application/json", 2, 10))
+    assert "t2" in states
+    incoming(FileTransferPart(uuid, "t2", 0, b"x" * 5000))
+    assert "t2" not in states
+    incoming(FileTransferPart(uuid, "t2", 1, b"x" * 5))  # parts of a dropped transfer are ignored
+    assert "t2" not in states
+    before = app.session.scenario
+    data = (ROOT / "assets" / "paper_scenario.json").read_bytes()
+    incoming(FileTransferStartUpload(uuid, "t3", "paper.json", "application/json", 1, len(data)))
+    incoming(FileTransferPart(uuid, "t3", 0, data))
+    assert "t3" not in states and app.session.scenario is not before and app.session.scenario.name == "paper"
+
+
 # ---- property tests (Hypothesis, bounded and derandomized: the same examples on every run) ----
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
