@@ -181,10 +181,6 @@ class Controls:
             c = Control(handle, _typed(handle, inferred(handle)), control_name(label), in_force=handle.value)
         return c
 
-    def check(self, handle: Any, value: Any) -> Any:
-        """``value`` as ``handle``'s control accepts it; Refusal otherwise."""
-        return self.control(handle).accepts.check(value)
-
     # ---- layer 1: in front of viser's handler ---------------------------------------------
     def install(self, api: viser.GuiApi) -> None:
         """Check every update a page sends to ``api`` (the server's GUI or a page's own) before

@@ -252,7 +252,7 @@ class ServoApp:
         c.bind(self.show_perspective, Flag())
         self.show_perspective.on_update(g(self._display_changed))
         c.bind(self.desired_t, Vector(3, -1000.0, 1000.0, "m"), self._desired_typed)
-        c.bind(self.desired_r, Vector(3, -np.pi, np.pi, "rad", max_norm=np.pi), self._desired_typed)
+        c.bind(self.desired_r, Vector(3, unit="rad", max_norm=np.pi), self._desired_typed)
         sp = self.sensor_panel  # its callbacks apply; the values are checked here first
         c.bind(sp.model, Choice(MODELS), title="Refused: camera unchanged")
         c.bind(sp.xi, Number(lambda: sp.xi.min, lambda: sp.xi.max), title="Refused: camera unchanged")
