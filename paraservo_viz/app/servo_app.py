@@ -460,9 +460,9 @@ class ServoApp:
         client.camera.position = (2.2, -2.6, -2.4)
         client.camera.look_at = (0.0, 0.0, -0.3)
         client.camera.up_direction = (0.0, 0.0, -1.0)
-        self.controls.install(client.gui)  # the page's own controls (a modal's buttons) are checked too
         self.plots.attach(client)  # its own charts (see .plots: shared ones reach a late page broken)
         self.robot.joint_plots.attach(client)  # and its joint charts (with an arm)
+        self.controls.install(client.gui)  # the page's own controls (a modal's buttons) are checked too
 
     # ---- viewer -------------------------------------------------------------------------------
     def render(self, state: SessionState) -> np.ndarray:
