@@ -180,6 +180,10 @@ def test_every_control_refuses_raw_hostile_values(app, caplog, capfd):
     assert {"GuiSliderHandle", "GuiTextHandle", "GuiDropdownHandle", "GuiCheckboxHandle",
             "GuiVector3Handle", "GuiButtonHandle", "GuiUploadButtonHandle"} <= kinds  # fmt: skip
     assert n > 10 * len(handles(app))
+    from paraservo_viz.app.accepts import Fixed
+
+    unknown = [h.label for h in handles(app) if isinstance(app.controls.control(h).accepts, Fixed)]
+    assert not unknown  # every kind of widget of the app has its check
     err = capfd.readouterr().err
     assert "Traceback" not in err and "Task exception" not in err
 
