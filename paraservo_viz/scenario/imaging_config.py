@@ -59,9 +59,7 @@ def imaging_from_json(raw: Any, version: Any) -> ImagingConfig:
     if version != 2:
         raise ScenarioError("imaging", 'needs format version 2 ("version": 2)')
     if not isinstance(raw, dict):
-        raise ScenarioError(
-            "imaging", f"must be a JSON object, got {describe(raw)}"
-        )
+        raise ScenarioError("imaging", f"must be a JSON object, got {describe(raw)}")
     values: dict[str, Any] = {}
     for k, v in raw.items():
         if str(k).startswith("_") or k == "description":
