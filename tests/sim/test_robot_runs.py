@@ -92,7 +92,7 @@ BAD_ROBOT = [
     (("robot", "q0"), "fast", "robot.q0", "must be a list"),
     (("robot", "urdf"), "no_such_robot", "robot.urdf", "neither a built-in robot"),
     (("robot", "urdf"), 7, "robot.urdf", "must be a built-in robot name"),
-    (("robot", "end_effector"), "hand", "robot.end_effector", "not in"),
+    (("robot", "end_effector"), "hand", "robot.end_effector", "a string of 4 characters is not a link of ur5e.urdf"),
     (("robot", "eMc"), [0, 0, 0.1, 0, 0], "robot.eMc", "6 numbers"),
     (("robot", "base_pose"), [0, 0, 0, 4, 0, 0], "robot.base_pose", "exceeds pi"),
     (("robot", "base_pose"), [1e3, 0, 0, 0, 0, 0], "robot.base_pose", "over 100 m"),

@@ -117,7 +117,7 @@ def test_the_scenario_key_is_parsed_saved_and_builds_the_sensor(paper):
     [
         (2, {"model": "unified", "xi": 0.8, "feature_set": "spheres"}, "must be one of normal_ratio, sphere, got"),
         (2, {"model": "unified", "xi": 0.8, "feature_set": 3}, "must be one of normal_ratio, sphere, got 3"),
-        (2, {"model": "unified", "xi": 0.8, "feature_set": None}, "must be one of normal_ratio, sphere, got None"),
+        (2, {"model": "unified", "xi": 0.8, "feature_set": None}, "must be one of normal_ratio, sphere, got null"),
         (2, {"model": "unified", "xi": 0.8, "feature_set": ["sphere"]}, "must be one of normal_ratio, sphere"),
         (2, {"model": "paracatadioptric", "p": 0.025, "feature_set": "sphere"}, "needs a unified or hyperbolic"),
         (2, {"p": 0.025, "feature_set": "sphere"}, "needs a unified or hyperbolic camera"),
