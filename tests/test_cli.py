@@ -429,7 +429,7 @@ def test_unstable_gain_is_named_before_the_run(tmp_path):
     r = cli(
         "sweep",
         "--gain",
-        "0.5,120,0.5",
+        "0.5,120,0.7",
         "--samples",
         "4",
         "--steps",

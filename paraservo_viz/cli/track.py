@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParaservoError
+from ..export import sidecar_path
 from ..outputs import check_destination, json_text, write_files
 from ..version import __version__
 
@@ -70,6 +71,8 @@ def cmd_track(args: argparse.Namespace) -> int:
         raise ParaservoError(f"--desired must be a frame number >= 0, got {args.desired}")
     if args.out is not None:
         check_destination(args.out, "--out", FORMATS)
+        if Path(args.out).suffix.lower() == ".csv":  # the CSV's units and metadata go beside it, as simulate's
+            check_destination(sidecar_path(args.out), "--out")
     if args.overlay is not None:
         check_destination(args.overlay, "--overlay", ("mp4",))
     source = FrameSource(args.source)
@@ -107,7 +110,11 @@ def cmd_track(args: argparse.Namespace) -> int:
             "units": _units(len(points)),
         }
         if args.out is not None and frames:
-            write_files([(args.out, _encode(Path(args.out).suffix.lower().lstrip("."), table, meta))], "--out")
+            fmt = Path(args.out).suffix.lower().lstrip(".")
+            files = [(args.out, _encode(fmt, table, meta))]
+            if fmt == "csv":  # both or neither
+                files.insert(0, (sidecar_path(args.out), json_text(meta)))
+            write_files(files, "--out")
         if overlay is not None and frames:
             overlay.finish()
             overlay = None

@@ -121,7 +121,7 @@ def _texture_cases(tmp_path: Path) -> dict[str, tuple[str, str]]:
         "directory": ("adir", "is a directory, not a texture image file"),
         "corrupt": ("corrupt.png", "not an image OpenCV can decode"),
         "empty": ("empty.png", "is empty"),
-        "over 64 MB": ("huge.png", f"over the {MAX_TEXTURE_BYTES} byte limit"),
+        "over 64 MB": ("huge.png", f"over the {MAX_TEXTURE_BYTES >> 20} MiB limit"),
         "device": ("/dev/zero", "is a character device"),
     }
 
