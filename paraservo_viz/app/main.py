@@ -9,7 +9,7 @@ the app, print its URL.
   building the app) runs in a thread the main thread waits for, so a signal is seen even while a
   long load blocks; once serving, the stop has a deadline, after which the process exits anyway;
   a second signal exits at once.
-* IPv6 addresses are printed in brackets (``http://[::1]:8080``: :func:`app_url`).
+* IPv6 addresses are printed in brackets (``http://[::1]:8080``: :func:`~paraservo_viz.app.urls.app_url`).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from typing import Any
 
 from ..console import EXIT_BAD_INPUT, Parser, log_where, open_std_streams, say, setup_logging
 from ..errors import ParaservoError
+from .urls import app_url
 
 log = logging.getLogger("paraservo_viz")
 #: How long the host name may take to resolve [s] (a DNS that does not answer).
@@ -58,13 +59,6 @@ def build_parser() -> Parser:
         help="3D view updates per second (lower it, e.g. 1, for browsers without a GPU)",
     )
     return parser
-
-
-def app_url(host: str, port: int) -> str:
-    """The URL a browser opens: a wildcard address as the loopback one, IPv6 in brackets
-    (RFC 3986: ``http://[::1]:8080``)."""
-    host = {"0.0.0.0": "127.0.0.1", "": "127.0.0.1", "::": "::1"}.get(host, host)
-    return f"http://[{host}]:{port}" if ":" in host else f"http://{host}:{port}"
 
 
 def _resolve(host: str, port: int) -> list[tuple[Any, ...]]:

@@ -54,6 +54,7 @@ from .plots import Plots
 from .robot_panel import RobotPanel
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D
 from .sensor_panel import MODELS, SensorPanel
+from .urls import app_url
 
 log = logging.getLogger("paraservo_viz.app")
 
@@ -98,8 +99,7 @@ class ServoApp:
 
     @property
     def url(self) -> str:
-        host = self.config.host if self.config.host not in ("0.0.0.0", "::") else "127.0.0.1"
-        return f"http://{host}:{self.port}"
+        return app_url(self.config.host, self.port)
 
     def start(self) -> ServoApp:
         self.session.start_loop()

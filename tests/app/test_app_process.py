@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from paraservo_viz.app.main import app_url, check_address
+from paraservo_viz.app.main import check_address
+from paraservo_viz.app.urls import app_url
 from paraservo_viz.errors import ParaservoError
 
 ROOT = Path(__file__).resolve().parents[2]
