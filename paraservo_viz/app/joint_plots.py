@@ -22,7 +22,7 @@ import viser.uplot as uplot
 
 from ..live.session import ServoSession
 from ..scenario.robot_config import RobotConfig
-from .plots import PLOT_WINDOW, X_SCALE, BrowserCharts, consistent_recent, decimated
+from .plots import PLOT_WINDOW, BrowserCharts, add_chart, consistent_recent, decimated
 
 #: One colour per joint (cycled beyond 8), the limits dashed in their joint's colour.
 JOINT_COLORS = ("#e8564a", "#48c26e", "#4a8cff", "#f0b429", "#b86bff", "#3cc8c8", "#ff7eb6", "#c8c8c8")
@@ -136,18 +136,8 @@ class JointPlots(BrowserCharts):
         gui = client.gui
         with self.folder:  # a client's element in a server folder (the lock keeps one `with` at a time)
             self._charts[client.client_id] = {
-                "q": gui.add_uplot(
-                    data["q"],
-                    q_series,
-                    title=f"joint positions q [rad / m], {limits}",
-                    scales=X_SCALE,
-                    aspect=1.4,
-                ),
-                "qdot": gui.add_uplot(
-                    data["qdot"],
-                    qdot_series,
-                    title=f"joint velocities qdot [rad/s / m/s], {limits}",
-                    scales=X_SCALE,
-                    aspect=1.4,
+                "q": add_chart(gui, data["q"], q_series, f"joint positions q [rad / m], {limits}", 1.4),
+                "qdot": add_chart(
+                    gui, data["qdot"], qdot_series, f"joint velocities qdot [rad/s / m/s], {limits}", 1.4
                 ),
             }

@@ -1,19 +1,26 @@
 """Live uPlot charts: the paper's Fig. 4 (velocities) and Fig. 5 (feature errors), and |e| (log).
 
-Each browser gets its own charts, created when it connects (``attach``) and fed by the viewer
-(``update``). Charts shared by every browser (``server.gui.add_uplot``) reach a page that opens
-or reloads while the servo runs in its first replay, together with the rest of the panel, and
-viser 1.1.1's uPlot component then mounts them before the panel has its width: the chart keeps
-uPlot's initial x range [0, 1] s, which the component's zoom memory then takes for a user zoom
-and keeps, as the same fraction of the data, at every update (a page opened at t = 69 s showed
-t = 0..4 s; bench/app_stream.py, tests/browser/test_late_page.py). A chart created for a page
-that is already connected mounts into a laid-out panel and shows its data.
+Each browser gets its own charts (``attach``), fed by the viewer (``update``), made only once the
+page has applied the state viser replays to it on connecting (:func:`attach_when_caught_up`), and
+with a fixed padding (:func:`add_chart`). Why: viser 1.1.1's uPlot component keeps a user's zoom
+as a fraction of the data's x span, saved when the data or the chart changes from the chart's x
+scale; a chart made and remade within one browser task has no x scale yet (uPlot sets it in a
+microtask) and the component saves uPlot's default [0, 1] instead: the chart then shows that
+fraction of the run for ever (a page opened or reloaded at t = 98 s showed t = 0..1.37 s at 134 s).
+A chart is remade (1) when the page's colour scheme changes, which it does once, in the task that
+applies the replay's dark theme: charts that arrive with the replay (shared charts; per-browser
+charts sent at the page's first camera message, which it sends before it reads the replay) are
+remade at once; and (2) at every change of its panel's width unless the padding is given (the
+component builds a new default padding array each time; given, a width change only resizes).
+See tests/browser/test_late_page.py.
 """
 
 from __future__ import annotations
 
+import logging
 import threading
 import warnings
+from collections.abc import Sequence
 
 import numpy as np
 import viser
@@ -27,12 +34,20 @@ from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
 PLOT_POINTS = 600
 #: Recorded steps the charts span at most (the last ones).
 PLOT_WINDOW = 20 * PLOT_POINTS
+#: uPlot's padding (top, right, bottom, left) [px], viser's default, given so that a change of the
+#: panel's width resizes the charts instead of remaking them (see the module doc)
+PADDING = (0, 24, 0, 0)
+#: s a page may take to answer :func:`attach_when_caught_up` (it gets its charts anyway then)
+CATCH_UP_TIMEOUT = 30.0
 AXES = ("x", "y", "z")
 AXIS_COLORS = ("#e8564a", "#48c26e", "#4a8cff")
 
 
 #: x is simulated time in seconds, not a date (uPlot's default x scale is a time axis)
 X_SCALE = {"x": uplot.Scale(time=False, auto=True)}
+
+
+log = logging.getLogger("paraservo_viz.app")
 
 
 def _hex(rgb: np.ndarray) -> str:
@@ -100,14 +115,57 @@ class BrowserCharts:
                 self._create(client)
 
     def _push(self, data: dict[str, tuple[np.ndarray, ...]]) -> None:
-        """New data for every browser's charts (the caller holds the lock)."""
+        """New data for every browser's charts (the caller holds the lock). A browser that just left
+        (viser removes its handles before its disconnect callbacks run) loses its charts here, and
+        the others get theirs all the same."""
         self._latest = data
-        for charts in self._charts.values():
-            for name, h in charts.items():
-                h.data = data[name]
+        for client_id, charts in list(self._charts.items()):
+            try:
+                for name, h in charts.items():
+                    h.data = data[name]
+            except RuntimeError:  # "Cannot assign to 'data' on a removed GuiUplotHandle"
+                self._charts.pop(client_id, None)
+                self._clients.pop(client_id, None)
 
     def _create(self, client: viser.ClientHandle) -> None:
         raise NotImplementedError
+
+
+def add_chart(
+    gui: viser.GuiApi,
+    data: tuple[np.ndarray, ...],
+    series: tuple[uplot.Series, ...],
+    title: str,
+    aspect: float,
+    scales: dict[str, uplot.Scale] = X_SCALE,
+) -> viser.GuiUplotHandle:
+    """One live chart: x in seconds (:data:`X_SCALE`), the fixed :data:`PADDING`."""
+    return gui.add_uplot(data, series, title=title, scales=scales, aspect=aspect, padding=PADDING)
+
+
+def attach_when_caught_up(
+    client: viser.ClientHandle,
+    server: viser.ViserServer,
+    charts: Sequence[BrowserCharts],
+    timeout: float = CATCH_UP_TIMEOUT,
+) -> None:
+    """Give a newly connected page its charts once it has applied everything sent to it before
+    (the replay of the GUI and its theme; see the module doc): one round trip through the page's
+    message queue, which it handles in order, as viser's localStorage read. Blocks up to
+    ``timeout`` s (a connect callback runs in viser's thread pool); a page that does not answer
+    gets its charts then, one that left gets none."""
+    try:
+        client.local_storage.get_item("paraservo-viz-caught-up", timeout=timeout)
+    except TimeoutError:
+        log.warning("page %d did not answer in %.0f s: its charts go now", client.client_id, timeout)
+    except RuntimeError:  # it left, or its browser refuses localStorage (it answered: go on)
+        pass
+    for c in charts:
+        if client.client_id in server.get_clients():
+            c.attach(client)
+    if client.client_id not in server.get_clients():  # it left meanwhile (its detach may have run first)
+        for c in charts:
+            c.detach(client)
 
 
 def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | None:
@@ -190,37 +248,34 @@ class Plots(BrowserCharts):
         gui = client.gui
         with self.folder:  # a client's element in a server folder (the lock keeps one `with` at a time)
             charts = {
-                "errors": gui.add_uplot(
-                    data["errors"],
-                    tuple(err_series),
-                    title=f"feature errors s - s* [{f.unit_label}] (Fig. 5)",
-                    scales=X_SCALE,
-                    aspect=1.6,
+                "errors": add_chart(
+                    gui, data["errors"], tuple(err_series), f"feature errors s - s* [{f.unit_label}] (Fig. 5)", 1.6
                 ),
-                "v": gui.add_uplot(
+                "v": add_chart(
+                    gui,
                     data["v"],
                     (uplot.Series(label="t [s]"),)
                     + tuple(uplot.Series(label=f"v{a} [m/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)),
-                    title="translational velocity [m/s] (Fig. 4a)",
-                    scales=X_SCALE,
-                    aspect=1.8,
+                    "translational velocity [m/s] (Fig. 4a)",
+                    1.8,
                 ),
-                "w": gui.add_uplot(
+                "w": add_chart(
+                    gui,
                     data["w"],
                     (uplot.Series(label="t [s]"),)
                     + tuple(
                         uplot.Series(label=f"w{a} [rad/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
                     ),
-                    title="rotational velocity [rad/s] (Fig. 4b)",
-                    scales=X_SCALE,
-                    aspect=1.8,
+                    "rotational velocity [rad/s] (Fig. 4b)",
+                    1.8,
                 ),
-                "norm": gui.add_uplot(
+                "norm": add_chart(
+                    gui,
                     data["norm"],
                     (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
-                    title=f"|s - s*| [{f.norm_unit}] (log scale)",
+                    f"|s - s*| [{f.norm_unit}] (log scale)",
+                    1.8,
                     scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)},
-                    aspect=1.8,
                 ),
             }
         self._charts[client.client_id] = charts

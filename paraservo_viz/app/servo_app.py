@@ -46,7 +46,7 @@ from .display import (
 )
 from .figures_download import figures_pdf
 from .images import omni_image, perspective_image, status_markdown
-from .plots import Plots
+from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D
 from .sensor_panel import SensorPanel
@@ -446,8 +446,8 @@ class ServoApp:
         client.camera.position = (2.2, -2.6, -2.4)
         client.camera.look_at = (0.0, 0.0, -0.3)
         client.camera.up_direction = (0.0, 0.0, -1.0)
-        self.plots.attach(client)  # its own charts (see .plots: shared ones reach a late page broken)
-        self.robot.joint_plots.attach(client)  # and its joint charts (with an arm)
+        # its own charts and joint charts (with an arm), once it has read its replay (see .plots)
+        attach_when_caught_up(client, self.server, (self.plots, self.robot.joint_plots))
 
     # ---- viewer -------------------------------------------------------------------------------
     def render(self, state: SessionState) -> np.ndarray:

@@ -34,6 +34,9 @@ CHROMIUM_ARGS = [
 VIEWPORT = {"width": 1280, "height": 800}
 SCENE_HZ = 1.0
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "browser"
+#: s a page may take to start (its viser client, then its first omni image): 1-2.5 s on 2 idle
+#: cores, over 15 s when other work shares them (seen at a load average of 17)
+PAGE_START_S = 60.0
 
 
 def wait_for(pred: Callable[[], Any], timeout: float = 10.0, what: str = "condition", interval: float = 0.02) -> Any:
@@ -221,18 +224,24 @@ def restore(app: ServoApp) -> None:
     assert app.session.state().k == 0 and app.session.state().recorded == 0
 
 
+def wait_started(page: Page, app: ServoApp, before: set[int]) -> int:
+    """Wait until a page that is loading (or reloading) has its viser client (one not in ``before``,
+    the clients before it loaded) and its omni image; return its client id. Allows
+    :data:`PAGE_START_S` for each."""
+    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=PAGE_START_S, what="the page's viser client")
+    page.wait_for_selector("img[src^='blob:']", state="attached", timeout=PAGE_START_S * 1000)
+    return next(iter(new))
+
+
 def connect(browser: Browser, app: ServoApp, name: str) -> tuple[Ui, Any]:
-    """Open a page in a new context and wait until the server has registered its client."""
+    """Open a page in a new context and wait until it has started (:func:`wait_started`)."""
     before = set(app.server.get_clients())
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
     page = ctx.new_page()
     page.set_default_timeout(15_000)
     page.goto(app.url)
-    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=30, what="the page's viser client")
-    ui = Ui(page, app, next(iter(new)), name)
-    page.wait_for_selector("img[src^='blob:']", state="attached")  # the omni image is there
-    return ui, ctx
+    return Ui(page, app, wait_started(page, app, before), name), ctx
 
 
 def gui_image(ui, label: str):

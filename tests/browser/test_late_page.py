@@ -1,9 +1,10 @@
 """Issue 11: a page that opens (or reloads) while the servo runs shows the present in every view.
 
-Before the fix the charts were shared by every browser and a late page got them in its first
-replay: viser's uPlot component mounted them before the panel had its width, kept uPlot's initial
-x range [0, 1] s and then took it for a user zoom, so the charts of a page opened at t = 69 s
-showed t = 0..4 s and crept on at a fraction of real time (see app/plots.py). Here the servo runs
+Before the fixes the charts reached a late page with its first replay (shared charts, then
+per-browser charts sent at its first camera message) and were remade in the task that applied
+the replay's dark theme, before uPlot had set their x scale: viser's uPlot component then kept
+uPlot's default [0, 1] s as a user zoom, so the charts of a page opened at t = 69 s showed
+t = 0..4 s and crept on at a fraction of real time (see app/plots.py). Here the servo runs
 at x10 to t >= 20 s of servo time with a first page open, then a second page opens while it runs;
 once paused, the second page's charts must end at its status line's t, its 3D trajectory at the
 sensor's position, its image be the server's and its speed control show x10. Then the first page
@@ -16,8 +17,9 @@ import re
 
 import cv2
 import numpy as np
-from pages import mean_diff, shown_image
+from pages import mean_diff, shown_image, wait_started
 
+from paraservo_viz.app.plots import PLOT_WINDOW
 from paraservo_viz.core.se3 import inverse
 
 SPEED = 10.0
@@ -31,9 +33,10 @@ _TRAJECTORY_END = """() => { let end = null;
   return end; }"""
 
 
-#: viser's own e2e testpoint: each chart's last x and its x range
+#: viser's own e2e testpoint: each chart's last x, its x range and its first x
 _CHART_STATE = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).map(
-  ({chart}) => [chart.data[0][chart.data[0].length - 1], chart.scales.x.min, chart.scales.x.max, chart.over.clientWidth])"""
+  ({chart}) => [chart.data[0][chart.data[0].length - 1], chart.scales.x.min, chart.scales.x.max, chart.over.clientWidth,
+                chart.data[0][0]])"""
 
 
 def chart_ends(ui) -> list[float]:
@@ -67,7 +70,9 @@ def check_present(ui, app) -> None:
     assert abs(t - st.t) < 1e-6 + 0.005
     last_t = float(app.session.recent("t", 1)[0])  # the last recorded step (pose at t, twist from t)
     assert last_t > RUN_TO_T and t - last_t <= 0.02 + 1e-9
-    # each chart holds the data up to t and shows it all (x range = the data's)
+    # each chart holds the data up to t and shows it all (x range = the data's: the last PLOT_WINDOW
+    # steps, 240 s; a slow page lets the servo run past that)
+    first_t = float(app.session.recent("t", PLOT_WINDOW)[0])
     state = ui.wait(
         lambda: (
             (c := ui.page.evaluate(_CHART_STATE)) and len(c) == 4 and all(abs(e - last_t) < 1e-9 for e, *_ in c) and c
@@ -75,11 +80,11 @@ def check_present(ui, app) -> None:
         15,
         "four charts ending at the last step",
     )
-    for end, lo, hi, _width in state:
-        assert lo <= 0.0 + 1e-9 and abs(hi - end) < 1e-9, state
+    for end, lo, hi, _width, first in state:
+        assert abs(first - first_t) < 1e-9 and lo <= first + 1e-9 and abs(hi - end) < 1e-9, (state, first_t)
     # and the user sees it: the legend at the right edge of each plot area, within 2 px of time
     ends = chart_ends(ui)
-    tol = 2.0 * last_t / min(w for *_, w in state)
+    tol = 2.0 * (last_t - first_t) / min(w for _, _, _, w, _ in state)
     assert len(ends) == 4 and all(abs(e - last_t) <= tol for e in ends), (ends, last_t, tol)
     # the 3D trajectory ends at the sensor's position
     centre = inverse(st.cMo)[:3, 3]
@@ -121,8 +126,7 @@ def test_a_late_page_and_a_reload_show_the_present(app, open_ui):
     app.session.run()
     before = set(app.server.get_clients())
     first.page.reload()  # while the servo runs
-    first.wait(lambda: set(app.server.get_clients()) - before, 30, "the reloaded page's client")
-    first.page.wait_for_selector("img[src^='blob:']", state="attached")
+    wait_started(first.page, app, before)
     first.wait(lambda: app.session.state().t >= RUN_TO_T + 15.0, 30, "the servo to run on")
     app.session.pause()
     check_present(first, app)
