@@ -13,6 +13,9 @@
   (paused, step 0, recording empty) so tests do not depend on each other. ``open_ui`` opens
   more pages (two-browser test).
 
+Every test in this folder is marked ``browser`` (``pytest -m "not browser"`` leaves them out: the
+inner loop), also those of files added later: the mark is given here, by folder.
+
 Everything waits on effects (server state polled with a timeout, Playwright auto-waiting
 locators), never on fixed sleeps, except where a test must show that something does *not*
 happen for a while (Pause).  Screenshots go to test-artifacts/browser/ at the repo root.
@@ -21,6 +24,7 @@ happen for a while (Pause).  Screenshots go to test-artifacts/browser/ at the re
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -28,6 +32,16 @@ from pages import CHROMIUM, CHROMIUM_ARGS, SCENE_HZ, Ui, connect, restore, wait_
 from playwright.sync_api import Browser, sync_playwright
 
 from paraservo_viz.app import AppConfig, ServoApp
+
+
+HERE = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark every test of this folder ``browser``."""
+    for item in items:
+        if HERE in item.path.resolve().parents:
+            item.add_marker(pytest.mark.browser)
 
 
 @pytest.fixture(scope="session")
