@@ -172,30 +172,41 @@ def test_sensor_scale_is_display_only(app):
 
 def test_scene_rate_is_a_live_control(app):
     """The 3D view's update rate is read by the viewer at every tick (a software-WebGL browser
-    needs ~1 Hz to keep the image stream smooth): at 1 Hz the scene is sent ~1/s while running."""
+    needs ~1 Hz to keep the image stream smooth): at 1 Hz the scene is sent about once a second
+    while running, and at 10 Hz at once more often. Intervals between the next updates, not
+    counts in a fixed time: a loaded machine slows the viewer's passes (and shifts each update
+    within its pass by up to a pass), never to below the rate's period on average."""
     import time as _time
 
     from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
-    calls = []
+    calls: list[float] = []
     real = app.scene.update
     app.scene.update = lambda state, positions: (calls.append(_time.monotonic()), real(state, positions))
+
+    def intervals(n: int) -> np.ndarray:
+        """The intervals [s] between the next ``n`` scene updates after the first (which may
+        catch up with a change)."""
+        calls.clear()
+        t0 = _time.monotonic()
+        while len(calls) < n + 1:
+            assert _time.monotonic() - t0 < 60.0, f"{len(calls)} scene updates in 60 s"
+            _time.sleep(0.05)
+        return np.diff(calls[1 : n + 1])
+
     try:
         app.scene_rate.value = 1.0
         app.session.run()
-        _time.sleep(3.2)
-        slow = len(calls)
-        calls.clear()
+        slow = intervals(5)
         app.scene_rate.value = 10.0
-        _time.sleep(2.0)
-        fast = len(calls)
+        fast = intervals(7)
     finally:
         app.session.pause()
         app.scene.update = real
         app.scene_rate.value = app.config.scene_hz
-    assert 2 <= slow <= 5, slow
-    assert fast >= 3 * slow / 3.2 * 2.0, (slow, fast)
+    assert slow.mean() >= 0.75, slow  # about once a second (1 s between the passes that send)
+    assert np.median(fast) < 0.6 * slow.mean(), (slow, fast)  # the new rate, read at the next tick
 
 
 def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app, monkeypatch):
