@@ -33,7 +33,6 @@ from playwright.sync_api import Browser, sync_playwright
 
 from paraservo_viz.app import AppConfig, ServoApp
 
-
 HERE = Path(__file__).resolve().parent
 
 

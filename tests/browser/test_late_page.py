@@ -24,6 +24,9 @@ from paraservo_viz.core.se3 import inverse
 
 SPEED = 10.0
 RUN_TO_T = 20.0  # s of servo time (2 s of wall time at x10)
+#: s of wall time allowed for each stretch of the run: 2 s on 2 idle cores, over 30 s when other
+#: work shares them (the servo thread then falls behind real time)
+RUN_WAIT_S = 120.0
 
 #: end of the 3D trajectory as the page draws it (Line2 segments, in the world frame)
 _TRAJECTORY_END = """() => { let end = null;
@@ -116,9 +119,9 @@ def test_a_late_page_and_a_reload_show_the_present(app, open_ui):
     app.speed.value = SPEED
     app.session.set_speed(SPEED)
     app.session.run()
-    first.wait(lambda: app.session.state().t >= RUN_TO_T, 30, f"the servo at t >= {RUN_TO_T} s")
+    first.wait(lambda: app.session.state().t >= RUN_TO_T, RUN_WAIT_S, f"the servo at t >= {RUN_TO_T} s")
     second = open_ui("late_second")  # opens while the servo runs
-    second.wait(lambda: app.session.state().t >= RUN_TO_T + 5.0, 30, "the servo to run on")
+    second.wait(lambda: app.session.state().t >= RUN_TO_T + 5.0, RUN_WAIT_S, "the servo to run on")
     app.session.pause()
     check_present(second, app)
     second.shot("late_page_second")
@@ -127,7 +130,7 @@ def test_a_late_page_and_a_reload_show_the_present(app, open_ui):
     before = set(app.server.get_clients())
     first.page.reload()  # while the servo runs
     wait_started(first.page, app, before)
-    first.wait(lambda: app.session.state().t >= RUN_TO_T + 15.0, 30, "the servo to run on")
+    first.wait(lambda: app.session.state().t >= RUN_TO_T + 15.0, RUN_WAIT_S, "the servo to run on")
     app.session.pause()
     check_present(first, app)
     first.shot("late_page_reloaded")
