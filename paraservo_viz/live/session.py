@@ -5,8 +5,14 @@ All public methods are thread-safe (one lock); the loop thread steps the simulat
 ``dt / speed`` wall-clock seconds per iteration, catching up in bounded bursts if it falls
 behind. Nothing a reader does (rendering, a slow browser) runs under the loop's timing.
 
-Failures never kill the session: a degenerate configuration or a diverging run pauses it with the
-reason in :attr:`SessionState.message`; an invalid change raises :class:`ScenarioError` and leaves
+A live run ends where :func:`~paraservo_viz.sim.simulator.simulate` stops, by the same
+:class:`~paraservo_viz.sim.stop_rules.StopRules` (converged, settled, max steps, diverging,
+target unreachable, a degenerate step; a noisy run, or one measured in the image, always has the
+settle rule): the servo pauses there, :attr:`SessionState.stop_reason` holds ``simulate``'s
+``stop_reason`` (exports carry it) and :attr:`SessionState.message` the pause line; "Run" again
+continues, with an event saying so. A desired pose that cannot be servoed to
+(:func:`~paraservo_viz.sim.stop_rules.target_problem`) pauses the run whatever set it.
+Failures never kill the session; an invalid change raises :class:`ScenarioError` and leaves
 the session as it was. The recording survives pause, gain and target changes and is cleared only
 by :meth:`ServoSession.reset`.
 """
@@ -27,8 +33,8 @@ from ..robot import ArmStep
 from ..scenario import Scenario
 from ..sensors import FeatureUnits, LineSensor
 from ..sim import Simulator, Step, Trajectory
-from ..sim.monitor import DivergenceWatch, control_warnings, distance_scale, origin_distance
-from ..sim.simulator import ReachWatch
+from ..sim.monitor import WarningLog, control_warnings, distance_scale
+from ..sim.stop_rules import StopRules, degenerate_reason, stop_kind, target_problem
 from .recording import DEFAULT_CAPACITY, Recorder
 
 log = logging.getLogger("paraservo_viz.session")
@@ -58,6 +64,13 @@ class SessionState:
     #: with an arm: the joints [rad or m] at k and the arm's last step (damping, velocity scale, stops)
     q: np.ndarray | None = None
     arm_step: ArmStep | None = None
+    #: why the servo stopped itself, in ``simulate``'s words (``converged: |e| < 1e-09``, ``settled
+    #: (...) at step k``, ...), None while it runs or after a command; its kind (``stop_rules.STOP_KINDS``)
+    stop_reason: str | None = None
+    stop_kind: str | None = None
+    #: the run (a load, Reset or Restart starts the next) and how often each kind of warning began in it
+    run: int = 0
+    warning_counts: tuple[tuple[str, int], ...] = ()
 
 
 class ServoSession:
@@ -75,8 +88,13 @@ class ServoSession:
         self._stop = threading.Event()
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
-        self._watch = DivergenceWatch()
-        self._reach = ReachWatch()
+        self._stop_reason: str | None = None
+        self._run = 0
+        self._log = WarningLog()
+        self._target_paused = False  # the pause reason is the target's (cleared by a good target)
+        self._resume = False  # ... which then runs again if it was running
+        self._scale = distance_scale(self._sim.cMo, self._sim.cdMo)
+        self._rules = self._new_rules()
         self._evaluate_now()
 
     # ---- loop -----------------------------------------------------------------------------------
@@ -124,30 +142,36 @@ class ServoSession:
 
     # ---- commands -----------------------------------------------------------------------------
     def run(self) -> None:
+        """Run (on from a stop: the rules start again there, noted in the events); a target that cannot
+        be servoed to pauses it again at once, with the reason."""
         with self._lock:
+            self._continue_locked()
             self._message = None
             self._running = True
+            self._check_target()
             self._bump()
         self._wake.set()
 
     def pause(self) -> None:
         with self._lock:
-            self._running = False
+            self._running = self._resume = False
             self._bump()
 
     def step(self) -> Step | None:
         """Exactly one iteration (pauses the loop first)."""
         with self._lock:
             self._running = False
+            self._continue_locked()
             return self._step_locked()
 
     def reset(self) -> None:
         """Back to the scenario's initial pose; clears the recording."""
         with self._lock:
             self._running = False
-            self._message = None
+            self._clear_stop()
             self._sim.reset()
             self._recorder.clear()
+            self._new_run()
             self._evaluate_now()
 
     def restart_from_current(self) -> None:
@@ -156,12 +180,13 @@ class ServoSession:
         with self._lock:
             pose = self._sim.pose
             self._running = False
-            self._message = None
+            self._clear_stop()
             if self._sim.arm is not None:
                 self._sim.reset(q=self._sim.q)
             else:
                 self._sim.reset(pose=pose)
             self._recorder.clear()
+            self._new_run()
             self._evaluate_now()
 
     def set_speed(self, speed: float) -> None:
@@ -197,7 +222,7 @@ class ServoSession:
         """Servo with another camera (omni / perspective) from the current pose; recording kept."""
         with self._lock:
             self._sim.set_sensor(sensor)
-            self._message = None  # a pause reason of the other camera no longer applies
+            self._clear_stop()  # a pause reason of the other camera no longer applies
             self._adopt_features()
             self._evaluate_now()
 
@@ -212,9 +237,11 @@ class ServoSession:
         with self._lock:
             new = Simulator(scenario, sensor_like(self._sim.sensor, scenario))
             self._running = False
-            self._message = None
+            self._clear_stop()
             self._sim = new
+            self._scale = distance_scale(new.cMo, new.cdMo)
             self._recorder = Recorder.for_scenario(scenario, self._recorder.capacity, new.sensor)
+            self._new_run()
             self._evaluate_now()
 
     # ---- reading ------------------------------------------------------------------------------
@@ -252,12 +279,16 @@ class ServoSession:
                 warnings=warnings,
                 q=sim.q.copy() if sim.arm is not None else None,
                 arm_step=sim.last_arm_step,
+                stop_reason=self._stop_reason,
+                stop_kind=stop_kind(self._stop_reason) if self._stop_reason else None,
+                run=self._run,
+                warning_counts=tuple(self._log.counts.items()),
             )
 
     def trajectory(self) -> Trajectory:
         """The recording so far (for export)."""
         with self._lock:
-            reason = self._message or ("running" if self._running else "paused")
+            reason = self._stop_reason or self._message or ("running" if self._running else "paused")
             return self._recorder.trajectory(
                 self._sim.pose, self._sim.scenario.desired_pose, reason, end_time=self._sim.t
             )
@@ -300,39 +331,93 @@ class ServoSession:
             f"line, not {old}"
         )
 
-    def _pause_locked(self, why: str) -> None:
+    def _new_rules(self) -> StopRules:
+        """``simulate``'s stop rules for the scenario in force; a noisy run, or one measured in the
+        image, settles (as ``simulate --settle``): it never reaches the stop tolerance."""
+        sc, sim = self._sim.scenario, self._sim
+        settle = sc.settle or sc.noise_px > 0 or sc.feature_source != "analytic"
+        return StopRules(sc, sim.cMo, sim.cdMo, settle=settle)
+
+    def _new_run(self) -> None:
+        """A load, Reset or Restart: a new run for the warnings."""
+        self._run += 1
+        self._log = WarningLog()
+
+    def _clear_stop(self) -> None:
+        self._message = None
+        self._resume = False
+        self._stop_reason = None
+        self._target_paused = False
+
+    def _continue_locked(self) -> None:
+        """On from a stop of the rules: they start again at this step (a converged run goes on
+        until |e| has risen above the tolerance and fallen below it again)."""
+        if self._stop_reason is None or self._target_paused:
+            return
+        sim = self._sim
+        self._recorder.events.append(f"step {sim.k}: Run: continued after {self._stop_reason}")
+        self._rules.restart(sim.k, sim.cMo, sim.cdMo, self._last_error(), converge=False)
+        self._stop_reason = None
+
+    def _last_error(self) -> float | None:
+        return self._last.error_norm if self._last is not None else None
+
+    def _check_target(self) -> None:
+        """Pause, with the reason, on a desired pose that cannot be servoed to; a good one clears
+        such a pause."""
+        sim = self._sim
+        why = target_problem(sim.L_star, sim.cdMo, self._scale)
+        if why is not None:
+            self._resume = self._resume or self._running
+            if self._message != f"paused: {why}":
+                self._pause_locked(why)
+            self._running = False
+            self._stop_reason = why
+            self._target_paused = True
+        elif self._target_paused:  # e.g. a gizmo dragged through a bad pose and on: running again
+            resume = self._resume
+            self._clear_stop()
+            self._running = resume
+
+    def _pause_locked(self, why: str, reason: str | None = None) -> None:
+        """Pause with the line ``paused: why``; ``reason``: the stop reason in ``simulate``'s words."""
         self._running = False
-        self._message = why
-        self._recorder.events.append(f"step {self._sim.k}: {why}")
+        self._message = f"paused: {why}"
+        self._stop_reason = reason
+        self._recorder.events.append(f"step {self._sim.k}: {self._message}")
         self._bump()
 
     def _evaluate_now(self) -> None:
-        """Refresh the displayed features at the current pose without moving (after any change);
-        the divergence watch starts again from there."""
+        """Refresh the displayed features at the current pose without moving (after any change),
+        the random stream untouched (a run then takes the same steps as ``simulate``); the stop
+        rules start again from there, and the target is checked."""
+        sim = self._sim
+        rng = sim.rng.bit_generator.state
         try:
-            self._last = self._sim.evaluate()
+            self._last = sim.evaluate()
         except DegenerateGeometryError as exc:
             self._last = None
             self._message = str(exc)
-        sim = self._sim
-        self._watch.set_distance_scale(distance_scale(sim.cMo, sim.cdMo))
-        self._watch.reset(self._last.error_norm if self._last is not None else None)
-        self._reach.reset()
+        sim.rng.bit_generator.state = rng
+        self._rules = self._new_rules()
+        self._rules.restart(sim.k, sim.cMo, sim.cdMo, self._last_error())
+        self._check_target()
         self._bump()
 
     def _step_locked(self) -> Step | None:
         sim = self._sim
+        k = sim.k
         try:
             st = sim.step()
         except DegenerateGeometryError as exc:
-            self._pause_locked(f"paused: {exc}")
+            self._pause_locked(str(exc), degenerate_reason(k, exc))
             return None
         self._recorder.append(st, sim.s_star)
         self._last = st
-        why = self._watch.update(st.error_norm, origin_distance(sim.cMo))
-        if why is None and sim.last_arm_step is not None and sim.arm is not None:
-            why = self._reach.update(sim.last_arm_step, st.error_norm, sim.arm)
-        if why is not None:
-            self._pause_locked(f"paused: {why}")
+        if st.warnings or self._log.active:
+            self._log.update(k, st.warnings)
+        reason = self._rules.check(k, st.error_norm, sim)
+        if reason is not None:
+            self._pause_locked(reason.removesuffix(f" at step {k}"), reason)
         self._bump()
         return st

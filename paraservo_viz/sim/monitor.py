@@ -286,6 +286,11 @@ class WarningLog:
     def active(self) -> bool:
         return bool(self._active)
 
+    @property
+    def counts(self) -> dict[str, int]:
+        """How many times each kind of warning (:func:`warning_kind`) began so far."""
+        return dict(self._onsets)
+
     def update(self, k: int, warnings: Iterable[str]) -> None:
         """The warnings of step ``k``."""
         now = set()

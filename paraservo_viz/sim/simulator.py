@@ -7,7 +7,7 @@ Each step k: measure s_k at cMo_k, evaluate T_k = -lambda L^+ (s_k - s*), then m
 exactly: ``cMo_{k+1} = exp(T_k dt)^-1 cMo_k``. With an arm (``scenario.robot``) the state is q:
 ``cMo_k = (wMb bMe(q_k) eMc)^-1`` exactly, ``qdot_k = J_c(q_k)^+ T_k`` (damped least squares,
 velocity and position limits: :class:`~paraservo_viz.robot.Arm`), ``q_{k+1} = q_k + qdot_k dt``;
-:class:`ReachWatch` stops a run whose target the arm cannot reach.
+:class:`~paraservo_viz.sim.stop_rules.ReachWatch` stops a run whose target the arm cannot reach.
 """
 
 from __future__ import annotations
@@ -23,69 +23,17 @@ from ..core.features import stack_interaction
 from ..core.kernels import FloatArray
 from ..core.se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
 from ..errors import DegenerateGeometryError, ParaservoError
-from ..robot import Arm, ArmStep
+from ..robot import ArmStep
 from ..scenario.scenario import Scenario
 from ..sensors import LineSensor, Measurement, camera_sensor
 from .fast_path import OmniFastPath
-from .monitor import (
-    DivergenceWatch,
-    SettleWatch,
-    WarningLog,
-    control_warnings,
-    distance_scale,
-    origin_distance,
-    settle_window,
-)
+from .monitor import WarningLog, control_warnings
 from .recording import Recorder
+from .stop_rules import StopRules, budget_reason, degenerate_reason
 from .trajectory import Step, Trajectory
 
 #: cond(L) above this is reported as ill-conditioned (the paper's scenario stays near 15).
 COND_WARNING = 1e4
-#: An arm held (a joint stopped at a limit, or damped) for this many consecutive steps...
-REACH_STEPS = 100
-#: ... while |e| fell by less than this fraction over them: the target is unreachable.
-REACH_PROGRESS = 0.01
-
-
-class ReachWatch:
-    """An unreachable target, from the arm's steps (:meth:`update`): at each of ``steps`` consecutive
-    steps a joint was stopped at a position limit (or the damping of a singularity was on), and |e|
-    fell by less than ``progress`` (relative) over them. A converging servo loses a fraction
-    ``1 - exp(-lambda dt steps)`` of |e| over them (86 % with the defaults lambda = 0.5 /s, dt = 0.02 s);
-    an arm held at a limit keeps ~all of it."""
-
-    def __init__(self, steps: int = REACH_STEPS, progress: float = REACH_PROGRESS) -> None:
-        self.steps, self.progress = steps, progress
-        self.reset()
-
-    def reset(self) -> None:
-        self._held = 0
-        self._start = math.inf
-
-    def update(self, arm_step: ArmStep, error_norm: float, arm: Arm) -> str | None:
-        """The reason (``target unreachable: elbow_joint at its upper limit 3.142 ...``) once the rule holds."""
-        stopped, damping = arm_step.motion.stopped, arm_step.velocities.damping
-        if not stopped and damping <= 0.0:
-            self._held = 0
-            return None
-        if self._held == 0:
-            self._start = error_norm
-        self._held += 1
-        if self._held < self.steps:
-            return None
-        self._held = 0
-        if error_norm < (1.0 - self.progress) * self._start:
-            return None
-        why = f"|e| = {error_norm:.3g} not decreasing over {self.steps} steps"
-        if stopped:
-            i = arm.joint_names.index(stopped[0])
-            upper = float(arm_step.q[i]) >= float(arm.upper[i])
-            side, limit = ("upper", float(arm.upper[i])) if upper else ("lower", float(arm.lower[i]))
-            return f"target unreachable: {stopped[0]} at its {side} limit {limit:.4g} ({why})"
-        return (
-            f"target unreachable: near a singularity, sigma_min(J_c) = {arm_step.velocities.sigma_min:.3g} "
-            f"(damped least squares; {why})"
-        )
 
 
 def error_norm(error: FloatArray) -> FloatArray:
@@ -354,10 +302,8 @@ def simulate(
     every = max(1, min(1000, total // 100))
     recorder = Recorder.for_scenario(scenario, capacity, sim.sensor)
     log = WarningLog()
-    watch = DivergenceWatch(distance_scale=distance_scale(sim.cMo, sim.cdMo))
-    reach = ReachWatch()
-    settle = SettleWatch(settle_window(scenario.control, scenario.dt)) if scenario.settle else None
-    stop_reason = f"reached {total} steps"
+    rules = StopRules(scenario, sim.cMo, sim.cdMo, steps=total)
+    stop_reason = budget_reason(total)
     for k in range(total):
         if should_stop is not None and should_stop():
             stop_reason = f"interrupted at step {k}"
@@ -365,23 +311,16 @@ def simulate(
         try:
             st = sim.step()
         except DegenerateGeometryError as exc:
-            stop_reason = f"stopped at step {k}: {exc}"
+            stop_reason = degenerate_reason(k, exc)
             break
         recorder.append(st, sim.s_star)
         if st.warnings or log.active:
             log.update(k, st.warnings)
         if progress is not None and k % every == 0:
             progress(k, total, st.error_norm)
-        if st.error_norm < scenario.stop_tolerance:
-            stop_reason = f"converged: |e| < {scenario.stop_tolerance:g}"
-            break
-        why = watch.update(st.error_norm, origin_distance(sim.cMo))
-        if why is None and sim.last_arm_step is not None:
-            why = reach.update(sim.last_arm_step, st.error_norm, sim.arm)
-        if why is None and settle is not None:
-            why = settle.update(st.error_norm)
+        why = rules.check(k, st.error_norm, sim)
         if why is not None:
-            stop_reason = f"{why} at step {k}"
+            stop_reason = why
             break
     recorder.events = control_warnings(scenario.control, scenario.dt) + log.finish()
     return recorder.trajectory(sim.pose, scenario.desired_pose, stop_reason, end_time=sim.t)
