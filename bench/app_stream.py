@@ -29,6 +29,10 @@ SwiftShader software WebGL, flags of shared/notes/browser-testing.md) connects, 
   image pushed), on the same machine's wall clock, give the breakdown.
   Reported: median and max over ``--trials`` changes (alternately +-2 cm of desired position).
 
+Also printed: the server's CPU and the servo's step rate while no browser is connected (before
+the page opens: no image is encoded, the 3D view is not updated), and the time a second tab of
+the same browser takes to show its first image while the servo runs; and the machine's load.
+
 Configurations: the product's ``AppConfig()`` (3D scene at 10 Hz) and the browser tests'
 ``AppConfig(scene_hz=1)``; with software WebGL every 3D update costs the page a few frames of
 60-150 ms each (viser keeps drawing for 250 ms after each update), during which images wait:
@@ -42,6 +46,7 @@ Run: ``python bench/app_stream.py [--seconds 5] [--trials 10] [--viewport 1280x8
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from typing import Any
@@ -171,6 +176,16 @@ def run_config(
     console: list = []
     page.on("console", lambda m: console.append(m.text))
     try:
+        # ---- no browser connected: the servo at its pace, no images, no 3D updates
+        app.session.run()
+        k0, c0, w0 = app.session.state().k, time.process_time(), time.monotonic()
+        f0 = app.frames_sent
+        time.sleep(seconds)
+        k1, c1, w1 = app.session.state().k, time.process_time(), time.monotonic()
+        idle_cpu, idle_rate = (c1 - c0) / (w1 - w0), (k1 - k0) / (w1 - w0)
+        idle_frames = app.frames_sent - f0
+        app.session.pause()
+        app.session.reset()
         before = set(app.server.get_clients())
         page.goto(app.url)
         t0 = time.monotonic()
@@ -228,6 +243,14 @@ def run_config(
             if pushed:
                 to_push.append(pushed[0] * 1000 - t_send)
             time.sleep(0.4)
+
+        # ---- a second tab in the same browser while the servo runs: its first image
+        page2 = ctx.new_page()
+        t0 = time.monotonic()
+        page2.goto(app.url)
+        page2.wait_for_selector("img[src^='blob:']", state="attached", timeout=60000)
+        second_tab = time.monotonic() - t0
+        page2.close()
     finally:
         app.session.pause()
         ctx.close()
@@ -240,8 +263,14 @@ def run_config(
     print(
         f"scene_hz {scene_hz:g} (image_fps {app.config.image_fps:g}), viewport {viewport[0]}x{viewport[1]}, image 800x800 JPEG q{app.config.jpeg_quality}{extra}:"
     )
-    print(f"  fps reaching the page      {n / dt:6.1f} /s   (server sent {sent:.1f} /s)   [target >= 30]")
+    print(f"  fps reaching the page      {n / dt:6.1f} /s   (server sent {sent:.1f} /s)   [target >= 25]")
     print(f"  server CPU                 {100 * cpu:6.1f} % of one core   [target <= 50 %]")
+    period = app.session.scenario.dt
+    print(
+        f"  no browser connected       server CPU {100 * idle_cpu:5.1f} % of one core, {idle_frames} images encoded, "
+        f"servo {idle_rate:5.1f} steps/s (real time: {1 / period:g})"
+    )
+    print(f"  second tab, same browser   first image after {second_tab:5.2f} s   [target <= 3 s]")
     print(f"  gizmo change -> image      {ms(lat)}   ({len(lat)}/{trials} trials)   [target <= 100 ms]")
     print(f"    server gizmo callback after {ms(to_server)}")
     print(f"    new image pushed after      {ms(to_push)}")
@@ -262,6 +291,8 @@ def main() -> None:
         "which shows what software WebGL rendering costs the page",
     )
     args = ap.parse_args()
+    load = os.getloadavg()
+    print(f"machine: {os.cpu_count()} cores, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1/5/15 min)")
     w, h = (int(v) for v in args.viewport.lower().split("x"))
     from playwright.sync_api import sync_playwright
 

@@ -23,6 +23,9 @@ class AppConfig:
     jpeg_quality: int = 75
     autostart: bool = False
     sensor_scale: float = 5.0
+    #: draw (encode images, update the 3D view and charts) while no browser is connected: off, the
+    #: viewer then only follows the session (the servo keeps its pace); tests without a browser set it
+    render_without_clients: bool = False
 
 
 #: Slider ranges of the gain [1/s] and the noise [px]; a scenario's value outside is shown by

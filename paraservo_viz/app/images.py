@@ -11,6 +11,7 @@ from ..imaging.perspective import render_perspective
 from ..imaging.style import RenderStyle
 from ..live.session import ServoSession, SessionState
 from ..sensors import PerspectiveCamera, PerspectiveLineSensor, feature_normals
+from .announce import stop_line, warning_summary
 
 #: Trail of feature points drawn in the image (last steps, decimated).
 TRAIL_STEPS = 4000
@@ -69,8 +70,14 @@ def status_markdown(state: SessionState, pose_error: tuple[float, float]) -> str
             f"|e| = {last.error_norm:.3e}, rank(L) = {last.control.pinv.rank}, cond(L) = {last.control.pinv.cond:.3g}, "
             f"lambda = {last.control.gain:.3g}; pose error {te * 1000:.2f} mm, {np.degrees(re):.3f} deg"
         )
-    if state.message:
+    stop = stop_line(state)
+    if stop is not None:
+        lines.append(stop)
+    elif state.message:
         lines.append(f"**{state.message}**")
     for w in state.warnings:
         lines.append(f"warning: {w}")
+    count = warning_summary(state)
+    if count is not None:
+        lines.append(count)
     return "  \n".join(lines)

@@ -105,7 +105,7 @@ class RobotPanel:
         self,
         server: viser.ViserServer,
         session: ServoSession,
-        load: Callable[[Scenario], None],
+        load: Callable[..., None],
         guard: Callable[[Callable[..., Any]], Callable[..., Any]],
     ) -> None:
         self.server, self.session, self._load = server, session, load
@@ -201,7 +201,7 @@ class RobotPanel:
         want_arm = self.mode.value == ARM
         if want_arm == (sc.robot is not None):
             return
-        self._load(sc.replace(robot=self._new_robot(sc) if want_arm else None))
+        self._load(sc.replace(robot=self._new_robot(sc) if want_arm else None), event)
 
     def _new_robot(self, sc: Scenario) -> RobotConfig:
         if self.arm_name.value == UPLOADED:
@@ -221,7 +221,7 @@ class RobotPanel:
             return
         if self.arm_name.value == UPLOADED and self._uploaded_path is None:
             return  # chosen before an upload: wait for it
-        self._load(sc.replace(robot=self._new_robot(sc)))
+        self._load(sc.replace(robot=self._new_robot(sc)), event)
 
     def _limits_changed(self, event: Any) -> None:
         sc = self.session.scenario

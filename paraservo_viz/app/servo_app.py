@@ -32,6 +32,7 @@ from ..live.session import SPEED_RANGE, ServoSession, SessionState
 from ..scenario import Scenario, resolve_scenario, scenario_from_json
 from ..scenario.scenario import FEATURE_SOURCES, PAPER_DESIRED_POSE, check_pose
 from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
+from .announce import Announcer
 from .basin_panel import BasinPanel
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
 from .display import (
@@ -52,6 +53,8 @@ from .scene import MAX_TRAJECTORY_POINTS, Scene3D
 from .sensor_panel import SensorPanel
 
 log = logging.getLogger("paraservo_viz.app")
+#: [s] no 3D updates for this long after a page connects (see ServoApp._client_connected)
+CONNECT_QUIET_S = 2.0
 
 
 class ServoApp:
@@ -70,11 +73,8 @@ class ServoApp:
         self._scene_revision = -1
         self._plot_revision = -1
         self.last_error: str | None = None
-        self._announced: set[str] = set()
-        self._announced_k = 0  # the step and revision of the last state announced
-        self._announced_revision = -1
-        self._run_revision = 0  # states from this revision on are a new run (set by a load)
-        self._announced_message: str | None = None
+        self._quiet_until = 0.0  # perf_counter time until which the 3D view is not updated
+        self.announcer = Announcer(lambda title, body, colour: self._notify(None, title, body, colour))
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
         self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
@@ -222,7 +222,7 @@ class ServoApp:
             )
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
-            self.robot = RobotPanel(self.server, self.session, self._load, g)
+            self.robot = RobotPanel(self.server, self.session, self._load_asked, g)
         with gui.add_folder("Convergence basin", expand_by_default=False):
             self.basin = BasinPanel(gui, self.session, self._notify, self._guard, fov_deg=lambda: float(self.fov.value))
 
@@ -230,7 +230,8 @@ class ServoApp:
         self.pause_button.on_click(g(lambda e: self.session.pause()))
         self.step_button.on_click(g(lambda e: self.session.step()))
         self.reset_button.on_click(g(self._reset_clicked))
-        self.restart_button.on_click(g(lambda e: self.session.restart_from_current()))
+        restart = self.session.restart_from_current
+        self.restart_button.on_click(g(lambda e: self._confirm(e, "Restart from this pose?", "Restart", restart)))
         self.speed.on_update(g(self._from_client(lambda e: self.session.set_speed(float(self.speed.value)))))
         for handle in (self.gain, self.adaptive, self.mode, self.vmax, self.wmax):
             handle.on_update(g(self._from_client(self._law_changed)))
@@ -243,7 +244,7 @@ class ServoApp:
         self.desired_r.on_update(g(self._from_client(self._desired_typed)))
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
         self.desired_paper.on_click(g(lambda e: self._set_desired(np.array(PAPER_DESIRED_POSE))))
-        self.load_preset.on_click(g(lambda e: self._load(presets()[self.preset.value]())))
+        self.load_preset.on_click(g(self._load_preset_clicked))
         self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
         self.download_scenario.on_click(g(self._download_scenario))
         self.download.on_click(g(self._download_trajectory))
@@ -340,8 +341,16 @@ class ServoApp:
         return PerspectiveCamera(fov_deg=float(self.fov.value), image_size=self.session.scenario.camera.image_size)
 
     def _camera_changed(self, event: Any) -> None:
-        self.session.set_sensor(make_sensor(self.session.scenario, self.servo_camera.value, float(self.fov.value)))
-        self._display_changed(event)
+        sensor = make_sensor(self.session.scenario, self.servo_camera.value, float(self.fov.value))
+
+        def switch() -> None:
+            self.session.set_sensor(sensor)
+            self._display_changed(event)
+
+        if sensor.features_per_line == self.session.sensor.features_per_line:  # the recording is kept
+            switch()
+        else:  # a new recording (other columns): ask first
+            self._confirm(event, "Switch the servo camera?", "Switching", switch, cancel=self._sync_gui)
 
     def _desired_typed(self, event: Any) -> None:
         r = np.array([*self.desired_t.value, *self.desired_r.value], dtype=float)
@@ -369,29 +378,45 @@ class ServoApp:
             self._notify(client, "Internal error", f"{type(exc).__name__}: {exc}")
 
     def _reset_clicked(self, event: Any) -> None:
-        if self.session.state().recorded == 0 or event.client is None:
-            self.session.reset()
+        self._confirm(event, "Reset the run?", "Reset", self.session.reset)
+
+    def _confirm(
+        self, event: Any, title: str, what: str, action: Callable[[], None], cancel: Callable[[], None] | None = None
+    ) -> None:
+        """``action()`` at once when the recording is empty (or the server itself asked), else after the
+        page's confirmation in a modal (Reset, Restart, a load, an arm or camera switch);
+        ``cancel()`` puts the controls back when the user declines."""
+        client = getattr(event, "client", None)
+        n = self.session.state().recorded
+        if n == 0 or client is None:
+            action()
             return
-        with event.client.gui.add_modal("Reset the run?") as modal:
-            event.client.gui.add_markdown(
-                f"The recording holds {self.session.state().recorded} steps. Reset clears it."
-            )
-            yes = event.client.gui.add_button("Reset and clear the recording", color="red")
-            no = event.client.gui.add_button("Cancel")
+        with client.gui.add_modal(title) as modal:
+            client.gui.add_markdown(f"The recording holds {n} steps. {what} clears it.")
+            yes = client.gui.add_button(f"{what} and clear the recording", color="red")
+            no = client.gui.add_button("Cancel")
 
             @yes.on_click
-            def _(_: Any) -> None:
-                self.session.reset()
+            def _(e: Any) -> None:
                 modal.close()
+                self._guard(lambda _: action())(e)
 
             @no.on_click
-            def _(_: Any) -> None:
+            def _(e: Any) -> None:
                 modal.close()
+                if cancel is not None:
+                    self._guard(lambda _: cancel())(e)
+
+    def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
+        """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""
+        self._confirm(
+            event, "Switch the arm?", "Switching", lambda: self._load(scenario),
+            cancel=lambda: self.robot.build(self.session.scenario),
+        )  # fmt: skip
 
     def _load(self, scenario: Scenario) -> None:
         old = self.session.scenario
         self.session.load_scenario(scenario)
-        self._run_revision = self.session.state().revision  # its warnings are announced anew
         if (
             len(scenario.lines) != len(old.lines)
             or scenario.camera.image_size != old.camera.image_size
@@ -404,12 +429,20 @@ class ServoApp:
         self.robot.build(scenario)
         self._sync_gui()
 
+    def _load_preset_clicked(self, event: Any) -> None:
+        name = self.preset.value
+        scenario = presets()[name]()
+        self._confirm(event, f"Load the preset {name!r}?", "Loading it", lambda: self._load(scenario))
+
     def _uploaded(self, event: Any) -> None:
         f = event.target.value
-        self._load(scenario_from_json(f.content, source=f.name))
-        self._notify(
-            event.client, "Scenario loaded", f"{f.name}: {len(self.session.scenario.lines)} lines", color="green"
-        )
+        scenario = scenario_from_json(f.content, source=f.name)  # refused before any question
+
+        def load() -> None:
+            self._load(scenario)
+            self._notify(event.client, "Scenario loaded", f"{f.name}: {len(scenario.lines)} lines", color="green")
+
+        self._confirm(event, "Load the uploaded scenario?", "Loading it", load)
 
     def _download_scenario(self, event: Any) -> None:
         sc = self.session.scenario
@@ -442,7 +475,10 @@ class ServoApp:
         self._scene_revision = -1
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
-        """A page opened or reloaded (viser calls this after its first camera message)."""
+        """A page opened or reloaded (viser calls this after its first camera message). The 3D view
+        is not updated for :data:`CONNECT_QUIET_S`: in a browser without a GPU every tab's 3D frames
+        share one (software) GPU process, and a new tab's first image waited for the others' frames."""
+        self._quiet_until = time.perf_counter() + CONNECT_QUIET_S
         client.camera.position = (2.2, -2.6, -2.4)
         client.camera.look_at = (0.0, 0.0, -0.3)
         client.camera.up_direction = (0.0, 0.0, -1.0)
@@ -458,22 +494,6 @@ class ServoApp:
         """What a perspective camera at the same pose sees (lost lines marked)."""
         return perspective_image(self.session, state, self.perspective_camera())
 
-    def _announce(self, state: SessionState) -> None:
-        """Notify every browser when the run pauses itself, and once per run for each kind of
-        warning. A new run is a loaded scenario or a step count that went down (Reset, Restart),
-        not every state at step 0: a Pause, a speed or a gain change there is the same run."""
-        if state.k < self._announced_k or self._announced_revision < self._run_revision <= state.revision:
-            self._announced.clear()
-        self._announced_k, self._announced_revision = state.k, state.revision
-        for w in state.warnings:
-            key = w.split(" (")[0]
-            if key not in self._announced:
-                self._announced.add(key)
-                self._notify(None, "Warning", w, color="yellow")
-        if state.message and state.message != self._announced_message:
-            self._notify(None, "Servo paused", state.message, color="red")
-        self._announced_message = state.message
-
     def _view_loop(self) -> None:
         """Images at ``image_fps`` (each new session state, at once when the GUI wakes it up);
         the 3D scene with the status line at the "3D view updates" rate and the plots at
@@ -486,11 +506,15 @@ class ServoApp:
         while not self._stop.is_set():
             try:
                 now = time.perf_counter()
+                if not (self.config.render_without_clients or self.server.get_clients()):
+                    self._scene_revision = -1  # nobody to draw for: everything again for the next page
+                    self._stop.wait(0.1)
+                    continue
                 state = self.session.state()
                 moved = False
                 if state.revision != last_revision or self._scene_revision == -1:
                     last_revision = state.revision
-                    self._announce(state)
+                    self.announcer.announce(state)
                     self.image.image = self.render(state)
                     if self.perspective_image.visible:
                         self.perspective_image.image = self.render_perspective(state)
@@ -516,10 +540,11 @@ class ServoApp:
                     and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1)
                 ):
                     last_scene = now
-                    self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
-                    self.robot.update(state)
                     self.status.content = status_markdown(state, self.session.pose_error())
-                    self._scene_revision = state.revision
+                    if now >= self._quiet_until:  # a page just connected: its first images go first
+                        self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
+                        self.robot.update(state)
+                        self._scene_revision = state.revision
                 if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:
                     last_plot = now
                     self.plots.update(self.session)

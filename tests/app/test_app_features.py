@@ -20,7 +20,7 @@ from paraservo_viz.sensors import PARACATADIOPTRIC_FEATURES, RHO_THETA_FEATURES,
 
 @pytest.fixture(scope="module")
 def app():
-    a = ServoApp(AppConfig(port=0)).start()
+    a = ServoApp(AppConfig(port=0, render_without_clients=True)).start()
     yield a
     a.stop()
 

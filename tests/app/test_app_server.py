@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module")
 def app():
-    a = ServoApp(AppConfig(port=0)).start()
+    a = ServoApp(AppConfig(port=0, render_without_clients=True)).start()
     yield a
     a.stop()
 

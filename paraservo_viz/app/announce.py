@@ -1,0 +1,61 @@
+"""What every browser is told about the run (no viser here: the app passes its notifier):
+where the servo stopped itself (converged, settled, max steps, diverging, ...) and each kind of
+warning, once per run (a run lasts from a load, Reset or Restart to the next)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ..live.session import SessionState
+from ..sim.monitor import warning_kind
+
+#: (title, colour) of the notification of each kind of stop (``stop_rules.STOP_KINDS``)
+STOP_NOTICES = {
+    "converged": ("Servo converged", "green"),
+    "settled": ("Servo settled", "green"),
+    "max steps": ("Servo stopped", "yellow"),
+}
+PAUSED = ("Servo paused", "red")
+
+Notify = Callable[[str, str, str], None]  # (title, body, colour), to every browser
+
+
+class Announcer:
+    """Notifies (``notify(title, body, colour)``) a new pause or stop once, and each kind of warning
+    (:func:`~paraservo_viz.sim.monitor.warning_kind`: the same warning with other figures is the
+    same kind) once per run."""
+
+    def __init__(self, notify: Notify) -> None:
+        self._notify = notify
+        self._run: int | None = None
+        self._kinds: set[str] = set()
+        self._message: str | None = None
+
+    def announce(self, state: SessionState) -> None:
+        if state.run != self._run:
+            self._run, self._kinds = state.run, set()
+        for w in state.warnings:
+            kind = warning_kind(w)
+            if kind not in self._kinds:
+                self._kinds.add(kind)
+                self._notify("Warning", w, "yellow")
+        if state.message and state.message != self._message:
+            title, colour = STOP_NOTICES.get(state.stop_kind or "", PAUSED)
+            self._notify(title, state.message, colour)
+        self._message = state.message
+
+
+def warning_summary(state: SessionState) -> str | None:
+    """The status line's count of this run's warnings: ``warnings this run: 5 (2 kinds)``."""
+    if not state.warning_counts:
+        return None
+    n = sum(c for _, c in state.warning_counts)
+    kinds = len(state.warning_counts)
+    return f"warnings this run: {n} ({kinds} kind{'s' if kinds > 1 else ''}; each notified once)"
+
+
+def stop_line(state: SessionState) -> str | None:
+    """The status line of a stop: which state, where, and that Run continues."""
+    if state.stop_kind is None or state.stop_reason is None:
+        return None
+    return f"**{state.stop_kind}** at step {state.k}: {state.stop_reason} - the servo paused there; Run continues"
