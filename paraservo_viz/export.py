@@ -214,6 +214,18 @@ def export_bytes(tr: Trajectory, fmt: str, scenario: Scenario | None = None) -> 
     raise ParaservoError(f"unknown export format {fmt!r} (use one of: {', '.join(EXPORT_FORMATS)})")
 
 
+def csv_zip(tr: Trajectory, scenario: Scenario | None = None, name: str = "trajectory.csv") -> bytes:
+    """A zip of the CSV ``name`` and its side-car ``name.meta.json`` (what :func:`write_trajectory`
+    writes for a CSV: the metadata with every column's unit), for one download."""
+    import zipfile
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr(name, to_csv(tr))
+        z.writestr(sidecar_path(name).name, json_text({**metadata(tr, scenario), "csv": name}))
+    return buf.getvalue()
+
+
 def format_from_path(path: str | Path) -> str:
     ext = Path(path).suffix.lower().lstrip(".")
     if ext not in EXPORT_FORMATS:

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..control import AdaptiveGain, ControlLaw
-from ..scenario import Scenario
+from ..scenario import Scenario, load_scenario
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,19 @@ GAIN_RANGE = (0.05, 5.0)
 NOISE_RANGE = (0.0, 5.0)
 
 
+#: The eye-in-hand example (a UR5e carrying the camera).
+ROBOT_SCENARIO = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
+
+
+def hyperbolic_paper() -> Scenario:
+    """The paper's scenario seen through a hyperbolic mirror (d = 0.1 m, p = 0.025 m), noise-free."""
+    from .sensor_panel import build_camera, normalised_K  # the Sensor folder's camera of those values
+
+    sc = Scenario.paper()
+    cam = build_camera("hyperbolic", 1.0, 0.1, 0.025, normalised_K(sc.camera), sc.camera.image_size)
+    return sc.replace(camera=cam, noise_px=0.0, name="paper hyperbolic")
+
+
 def presets() -> dict[str, Callable[[], Scenario]]:
     """Built-in scenarios of the preset menu."""
     return {
@@ -45,4 +59,6 @@ def presets() -> dict[str, Callable[[], Scenario]]:
         "paper, adaptive gain": lambda: Scenario.paper().replace(
             control=ControlLaw(gain=AdaptiveGain()), name="paper adaptive"
         ),
+        "hyperbolic mirror (d 0.1 m, p 0.025 m), noise-free": hyperbolic_paper,
+        "robot: UR5e eye-in-hand (assets/robot_scenario.json)": lambda: load_scenario(ROBOT_SCENARIO),
     }

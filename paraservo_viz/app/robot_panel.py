@@ -38,6 +38,7 @@ from ..live.session import ServoSession, SessionState
 from ..robot import Arm, builtin_robots, load_with_meshes
 from ..scenario import Scenario
 from ..scenario.robot_config import RobotConfig
+from .config import ROBOT_SCENARIO
 from .joint_plots import JointPlots
 
 log = logging.getLogger("paraservo_viz.app")
@@ -208,11 +209,11 @@ class RobotPanel:
             if self._uploaded_path is None:
                 raise ParaservoError("upload a URDF first (Robot folder: upload URDF)")
             return placed_robot(sc, str(self._uploaded_path), limits=bool(self.limits.value))
-        example = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
-        if self.arm_name.value == "ur5e" and example.is_file():  # the example's placement: it converges
+        if self.arm_name.value == "ur5e" and ROBOT_SCENARIO.is_file():  # the example's placement: it converges
             from ..scenario.scenario_file import load_scenario
 
-            return load_scenario(example).robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
+            robot = load_scenario(ROBOT_SCENARIO).robot
+            return robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
         return placed_robot(sc, self.arm_name.value, limits=bool(self.limits.value))
 
     def _arm_changed(self, event: Any) -> None:

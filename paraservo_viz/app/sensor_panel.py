@@ -175,4 +175,8 @@ def describe(camera: CentralCamera, feature_set: str = "normal_ratio") -> str:
     if isinstance(camera, ParaCatadioptricCamera):
         return f"parabolic mirror, a_p = {camera.a_p:g} m (xi = 1)  \nfeatures: {PARACATADIOPTRIC_FEATURES.definition}"
     field = f"field {camera.field_deg:.1f} deg, blind {camera.blind_deg:.1f} deg"
-    return f"{camera.kind}, xi = {camera.xi:.4g}; {field}  \nfeatures: {FEATURE_SETS[feature_set].definition}"
+    if camera.mirror is not None:  # a hyperbolic mirror of foci distance d and parameter p
+        what = f"hyperbolic mirror, d = {camera.mirror[0]:g} m, p = {camera.mirror[1]:g} m (xi = {camera.xi:.4g})"
+    else:  # the unified model of any xi: no mirror named
+        what = f"unified model, xi = {camera.xi:.4g}"
+    return f"{what}; {field}  \nfeatures: {FEATURE_SETS[feature_set].definition}"

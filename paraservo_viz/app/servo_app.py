@@ -24,7 +24,7 @@ import viser
 from ..control import INTERACTION_MODES, AdaptiveGain
 from ..core.se3 import matrix_to_pose
 from ..errors import ParaservoError, ScenarioError
-from ..export import EXPORT_FORMATS, export_bytes
+from ..export import EXPORT_FORMATS, csv_zip, export_bytes
 from ..imaging import make_sensor
 from ..imaging.draw import encode_png
 from ..imaging.style import RenderStyle
@@ -55,6 +55,8 @@ from .sensor_panel import SensorPanel
 log = logging.getLogger("paraservo_viz.app")
 #: [s] no 3D updates for this long after a page connects (see ServoApp._client_connected)
 CONNECT_QUIET_S = 2.0
+#: the trajectory download of a CSV with its side-car (units, stop reason, scenario) in one zip
+CSV_ZIP = "csv + meta.json (zip)"
 
 
 class ServoApp:
@@ -192,9 +194,12 @@ class ServoApp:
         with gui.add_folder("Scenario and export", expand_by_default=False):
             self.preset = gui.add_dropdown("preset", tuple(presets()), initial_value=tuple(presets())[0])
             self.load_preset = gui.add_button("Load preset")
+            self.loaded = gui.add_markdown(f"loaded: {sc.name}")
             self.upload = gui.add_upload_button("Upload scenario (JSON)", mime_type="application/json")
             self.download_scenario = gui.add_button("Download scenario")
-            self.export_format = gui.add_dropdown("trajectory format", EXPORT_FORMATS, initial_value="csv")
+            self.export_format = gui.add_dropdown(
+                "trajectory format", (*EXPORT_FORMATS, CSV_ZIP), initial_value=CSV_ZIP
+            )
             self.download = gui.add_button("Download trajectory")
             self.download_png = gui.add_button("Download image (PNG)")
             self.download_figures = gui.add_button("Download figures (PDF)")
@@ -414,7 +419,9 @@ class ServoApp:
             cancel=lambda: self.robot.build(self.session.scenario),
         )  # fmt: skip
 
-    def _load(self, scenario: Scenario) -> None:
+    def _load(self, scenario: Scenario, source: str | None = None) -> None:
+        """Load ``scenario`` (from the preset or file ``source``; the preset box and the line under it
+        say which)."""
         old = self.session.scenario
         self.session.load_scenario(scenario)
         if (
@@ -428,18 +435,22 @@ class ServoApp:
             self.scene.set_gizmo(self.session.state().cdMo)
         self.robot.build(scenario)
         self._sync_gui()
+        if source in presets():
+            self.preset.value = source
+        arm = f", {scenario.robot.urdf} arm" if scenario.robot is not None else ""
+        self.loaded.content = f"loaded: **{source or scenario.name}** ({len(scenario.lines)} lines{arm})"
 
     def _load_preset_clicked(self, event: Any) -> None:
         name = self.preset.value
         scenario = presets()[name]()
-        self._confirm(event, f"Load the preset {name!r}?", "Loading it", lambda: self._load(scenario))
+        self._confirm(event, f"Load the preset {name!r}?", "Loading it", lambda: self._load(scenario, name))
 
     def _uploaded(self, event: Any) -> None:
         f = event.target.value
         scenario = scenario_from_json(f.content, source=f.name)  # refused before any question
 
         def load() -> None:
-            self._load(scenario)
+            self._load(scenario, f"{f.name} (uploaded)")
             self._notify(event.client, "Scenario loaded", f"{f.name}: {len(scenario.lines)} lines", color="green")
 
         self._confirm(event, "Load the uploaded scenario?", "Loading it", load)
@@ -449,9 +460,11 @@ class ServoApp:
         event.client.send_file_download(f"{sc.name}.json", (sc.to_json() + "\n").encode(), save_immediately=True)
 
     def _download_trajectory(self, event: Any) -> None:
-        fmt = self.export_format.value
-        data = export_bytes(self.session.trajectory(), fmt, self.session.scenario)
-        event.client.send_file_download(f"trajectory.{fmt}", data, save_immediately=True)
+        fmt, tr, sc = self.export_format.value, self.session.trajectory(), self.session.scenario
+        if fmt == CSV_ZIP:  # the CSV with its units side-car, as the CLI writes them
+            event.client.send_file_download("trajectory.zip", csv_zip(tr, sc), save_immediately=True)
+            return
+        event.client.send_file_download(f"trajectory.{fmt}", export_bytes(tr, fmt, sc), save_immediately=True)
 
     def _download_figures(self, event: Any) -> None:
         event.client.send_file_download("figures.pdf", figures_pdf(self.session), save_immediately=True)
@@ -502,6 +515,7 @@ class ServoApp:
         last_revision = -1
         last_cdMo: np.ndarray | None = None
         ghost_due = False  # the ghost follows a new target one pass after the image that shows it
+        redrawn = False  # the image was drawn again for the pending full redraw (_scene_revision == -1)
         next_t = last_scene = last_plot = time.perf_counter()
         while not self._stop.is_set():
             try:
@@ -512,7 +526,9 @@ class ServoApp:
                     continue
                 state = self.session.state()
                 moved = False
-                if state.revision != last_revision or self._scene_revision == -1:
+                redraw = self._scene_revision == -1 and not redrawn  # a display change, a new page: once
+                redrawn = self._scene_revision == -1
+                if state.revision != last_revision or redraw:
                     last_revision = state.revision
                     self.announcer.announce(state)
                     self.image.image = self.render(state)
@@ -534,17 +550,18 @@ class ServoApp:
                 alone = moved and not was_due
                 # The 3D scene, status and plots catch up with the last change at their next tick
                 # (else a Pause or a Step that lands between two ticks would leave them stale).
+                # A page that just connected gets its first images before any 3D update.
                 if (
                     not alone
+                    and now >= self._quiet_until
                     and self._scene_revision != state.revision
                     and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1)
                 ):
                     last_scene = now
+                    self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
+                    self.robot.update(state)
                     self.status.content = status_markdown(state, self.session.pose_error())
-                    if now >= self._quiet_until:  # a page just connected: its first images go first
-                        self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
-                        self.robot.update(state)
-                        self._scene_revision = state.revision
+                    self._scene_revision = state.revision
                 if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:
                     last_plot = now
                     self.plots.update(self.session)
