@@ -54,6 +54,38 @@ def line_segments_world(scenario: Scenario) -> np.ndarray:
     return drawn
 
 
+def scene_points(scenario: Scenario) -> np.ndarray:
+    """(M, 3) points [m] that the view must show: the camera's start and desired centres and each
+    line's point closest to the world origin (a finite segment's end points)."""
+    lines = scenario.lines
+    pts = [inverse(pose_to_matrix(r))[:3, 3] for r in (scenario.initial_pose, scenario.desired_pose)]
+    pts.append(closest_point(lines.n, lines.u).reshape(-1, 3))
+    if lines.segments is not None:
+        pts.append(lines.segments[lines.finite].reshape(-1, 3))
+    return np.vstack(pts)
+
+
+def _extent(points: np.ndarray) -> float:
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+
+
+def gizmo_scale(points: np.ndarray) -> float:
+    """The gizmo's handle length [m]: 15 % of the scene's extent (the diagonal of the box of
+    :func:`scene_points`), at least 0.3 m, so that its rings and arrows are easy to grab (the
+    paper's scene: 0.4 m; the gizmo was 0.25 m)."""
+    return max(0.3, 0.15 * _extent(points))
+
+
+def scene_view(points: np.ndarray) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(camera position, look-at) [m] of a browser's view that frames :func:`scene_points`: their
+    centre seen from a fixed direction above the lines (the viewer's up is -Z), at 1.6 times their
+    extent (at least 3 m; the paper's scene: 4.3 m, as the app's start view)."""
+    centre = (points.max(axis=0) + points.min(axis=0)) / 2
+    direction = np.array([0.53, -0.63, -0.57])
+    pos = centre + max(3.0, 1.6 * _extent(points)) * direction / np.linalg.norm(direction)
+    return tuple(float(v) for v in pos), tuple(float(v) for v in centre)  # type: ignore[return-value]
+
+
 class Scene3D:
     """Handles of the 3D scene; :meth:`update` moves what the servo moved."""
 
@@ -122,11 +154,15 @@ class Scene3D:
         self.desired = sc.add_frame(
             "/desired", axes_length=3 * size, axes_radius=0.06 * size, wxyz=dwxyz, position=dpos
         )
+        # the desired pose drawn as the camera itself (mirror + body), ghosted
         self.ghost = sc.add_mesh_simple(
             "/desired/ghost", mirror.vertices, mirror.faces, color=(120, 220, 140), opacity=0.35, side="double"
         )
+        self.ghost_body = sc.add_mesh_simple(
+            "/desired/ghost_body", body.vertices, body.faces, color=(120, 220, 140), opacity=0.3, side="double"
+        )
         self.gizmo = sc.add_transform_controls(
-            "/desired_gizmo", scale=0.25, wxyz=dwxyz, position=dpos, depth_test=False
+            "/desired_gizmo", scale=gizmo_scale(scene_points(scenario)), wxyz=dwxyz, position=dpos, depth_test=False
         )
         self.gizmo.on_update(self._gizmo_moved)
         self.trajectory = sc.add_spline_catmull_rom(
@@ -156,6 +192,7 @@ class Scene3D:
             self.body,
             self.desired,
             self.ghost,
+            self.ghost_body,
             self.gizmo,
             self.trajectory,
             self.planes,
@@ -178,7 +215,7 @@ class Scene3D:
     def _apply_sensor_scale(self) -> None:
         k = self.sensor_scale
         with self.server.atomic():
-            for h in (self.mirror, self.body, self.ghost):
+            for h in (self.mirror, self.body, self.ghost, self.ghost_body):
                 h.scale = k
             self.camera.axes_length, self.camera.axes_radius = 3 * self._a_p * k, 0.1 * self._a_p * k
             self.desired.axes_length, self.desired.axes_radius = 3 * self._a_p * k, 0.06 * self._a_p * k

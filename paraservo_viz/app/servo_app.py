@@ -35,6 +35,7 @@ from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
 from .announce import Announcer
 from .basin_panel import BasinPanel
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
+from .confirm import ask_first
 from .display import (
     CONTROL_WIDTH,
     CONTROL_WIDTH_RANGE,
@@ -49,8 +50,9 @@ from .figures_download import figures_pdf
 from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots
 from .robot_panel import RobotPanel
-from .scene import MAX_TRAJECTORY_POINTS, Scene3D
+from .scene import MAX_TRAJECTORY_POINTS, Scene3D, scene_points, scene_view
 from .sensor_panel import SensorPanel
+from .target import TargetHistory
 
 log = logging.getLogger("paraservo_viz.app")
 #: [s] no 3D updates for this long after a page connects (see ServoApp._client_connected)
@@ -76,6 +78,7 @@ class ServoApp:
         self._plot_revision = -1
         self.last_error: str | None = None
         self._quiet_until = 0.0  # perf_counter time until which the 3D view is not updated
+        self.targets = TargetHistory()  # for "undo target change"
         self.announcer = Announcer(lambda title, body, colour: self._notify(None, title, body, colour))
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
@@ -191,6 +194,8 @@ class ServoApp:
             self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)
             self.desired_current = gui.add_button("desired = current")
             self.desired_paper = gui.add_button("desired = paper r_d")
+            self.undo_target = gui.add_button("undo target change")
+            self.reset_view = gui.add_button("reset view", hint="this page's 3D view back to one that frames the scene")
         with gui.add_folder("Scenario and export", expand_by_default=False):
             self.preset = gui.add_dropdown("preset", tuple(presets()), initial_value=tuple(presets())[0])
             self.load_preset = gui.add_button("Load preset")
@@ -250,6 +255,8 @@ class ServoApp:
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
         self.desired_paper.on_click(g(lambda e: self._set_desired(np.array(PAPER_DESIRED_POSE))))
         self.load_preset.on_click(g(self._load_preset_clicked))
+        self.undo_target.on_click(g(self._undo_target))
+        self.reset_view.on_click(g(self._reset_view))
         self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
         self.download_scenario.on_click(g(self._download_scenario))
         self.download.on_click(g(self._download_trajectory))
@@ -361,15 +368,20 @@ class ServoApp:
         r = np.array([*self.desired_t.value, *self.desired_r.value], dtype=float)
         self._set_desired(r)
 
-    def _set_desired(self, r: np.ndarray) -> None:
+    def _set_desired(self, r: np.ndarray, remember: bool = True) -> None:
         r = check_pose(np.asarray(r, dtype=float), "desired pose")
+        before = self.session.scenario.desired_pose
         self.session.update(desired_pose=r)
+        if remember:
+            self.targets.before_change(before)
         self.scene.set_gizmo(self.session.state().cdMo)
         self._sync_gui()
 
     def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
         try:
+            before = self.session.scenario.desired_pose
             self.session.update(desired_pose=matrix_to_pose(cdMo))
+            self.targets.before_change(before, continuous=True)  # a drag is one change
             # The viewer pushes the image that shows the new target first and moves the ghost
             # at its next pass (see _view_loop).
             self._wake.set()
@@ -388,29 +400,25 @@ class ServoApp:
     def _confirm(
         self, event: Any, title: str, what: str, action: Callable[[], None], cancel: Callable[[], None] | None = None
     ) -> None:
-        """``action()`` at once when the recording is empty (or the server itself asked), else after the
-        page's confirmation in a modal (Reset, Restart, a load, an arm or camera switch);
-        ``cancel()`` puts the controls back when the user declines."""
+        """``action()`` after the page's confirmation when the recording holds data (see :mod:`.confirm`)."""
         client = getattr(event, "client", None)
-        n = self.session.state().recorded
-        if n == 0 or client is None:
-            action()
-            return
-        with client.gui.add_modal(title) as modal:
-            client.gui.add_markdown(f"The recording holds {n} steps. {what} clears it.")
-            yes = client.gui.add_button(f"{what} and clear the recording", color="red")
-            no = client.gui.add_button("Cancel")
+        ask_first(client, self.session.state().recorded, title, what, action, self._guard, cancel)
 
-            @yes.on_click
-            def _(e: Any) -> None:
-                modal.close()
-                self._guard(lambda _: action())(e)
+    def _undo_target(self, event: Any) -> None:
+        r = self.targets.undo()
+        if r is None:
+            raise ParaservoError("undo: no earlier target (this run's target changes are all undone)")
+        self._set_desired(r, remember=False)
 
-            @no.on_click
-            def _(e: Any) -> None:
-                modal.close()
-                if cancel is not None:
-                    self._guard(lambda _: cancel())(e)
+    def _reset_view(self, event: Any) -> None:
+        """The clicking page's view back to one that frames the scene."""
+        if event.client is not None:
+            self._frame_view(event.client)
+
+    def _frame_view(self, client: viser.ClientHandle) -> None:
+        position, look_at = scene_view(scene_points(self.session.scenario))
+        client.camera.position, client.camera.look_at = position, look_at
+        client.camera.up_direction = (0.0, 0.0, -1.0)
 
     def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
         """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""
@@ -424,6 +432,7 @@ class ServoApp:
         say which)."""
         old = self.session.scenario
         self.session.load_scenario(scenario)
+        self.targets.clear()
         if (
             len(scenario.lines) != len(old.lines)
             or scenario.camera.image_size != old.camera.image_size
@@ -492,9 +501,7 @@ class ServoApp:
         is not updated for :data:`CONNECT_QUIET_S`: in a browser without a GPU every tab's 3D frames
         share one (software) GPU process, and a new tab's first image waited for the others' frames."""
         self._quiet_until = time.perf_counter() + CONNECT_QUIET_S
-        client.camera.position = (2.2, -2.6, -2.4)
-        client.camera.look_at = (0.0, 0.0, -0.3)
-        client.camera.up_direction = (0.0, 0.0, -1.0)
+        self._frame_view(client)
         self.plots.attach(client)  # its own charts (see .plots: shared ones reach a late page broken)
         self.robot.joint_plots.attach(client)  # and its joint charts (with an arm)
 
