@@ -3,7 +3,9 @@ joint velocities qdot_i against the velocity limits.
 
 * "joint positions": q_i(t) [rad, m for a prismatic joint] solid, the URDF's lower / upper limits
   ``q_i,min``, ``q_i,max`` as flat dashed series in the same colour (a joint without a limit, e.g. a
-  continuous one, has none).
+  continuous one, has none). The limits take no part in the charts' auto-range (uPlot's series
+  ``auto: false``): the axes fit the data, and a limit is drawn only when the data come near it.
+  Before a run the charts show the start q0 (not uPlot's placeholder axes of empty data).
 * "joint velocities": qdot_i(t) [rad/s or m/s], the velocity actually applied over each step
   ``(q_{k+1} - q_k) / dt``, solid, and ``+-qdot_i,max`` dashed.
 
@@ -58,6 +60,18 @@ def _with_limits(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarr
     return cols
 
 
+def start_data(robot: RobotConfig) -> dict[str, tuple[np.ndarray, ...]]:
+    """The charts before a run: q0 (and zero velocities) over t = 0..dt, so that their axes are
+    those of the arm's start (not uPlot's 0..100 placeholder of empty data)."""
+    arm = robot.arm
+    t = np.array([0.0, 0.02])
+    q = np.repeat(np.asarray(robot.q0, float)[None], 2, axis=0)
+    return {
+        "q": (t, *_with_limits(q, arm.lower, arm.upper)),
+        "qdot": (t, *_with_limits(np.zeros_like(q), -arm.max_velocity, arm.max_velocity)),
+    }
+
+
 def _layout(robot: RobotConfig | None) -> tuple | None:
     """What the charts' series depend on: the joints, their kinds and limits, whether enforced."""
     if robot is None:
@@ -78,8 +92,10 @@ def _series(robot: RobotConfig, symbol: str, per_s: bool) -> tuple[uplot.Series,
         color = JOINT_COLORS[i % len(JOINT_COLORS)]
         out.append(uplot.Series(label=f"{symbol}{i + 1} [{unit}]", stroke=color, width=1.5))
         for b, which in ((lo[i], "min"), (hi[i], "max")):
-            if np.isfinite(b):
-                out.append(uplot.Series(label=f"{symbol}{i + 1} {which}", stroke=color, width=1.0, dash=LIMIT_DASH))
+            if np.isfinite(b):  # auto=False: the chart is scaled to the data, a limit shows only when near
+                out.append(
+                    uplot.Series(label=f"{symbol}{i + 1} {which}", stroke=color, width=1.0, dash=LIMIT_DASH, auto=False)
+                )
     return tuple(out)
 
 
@@ -130,8 +146,7 @@ class JointPlots(BrowserCharts):
         if robot is None:
             return
         q_series, qdot_series = _series(robot, "q", False), _series(robot, "qdot", True)
-        zeros = np.zeros(2)
-        data = self._latest or {"q": (zeros,) * len(q_series), "qdot": (zeros,) * len(qdot_series)}
+        data = self._latest or start_data(robot)
         limits = "limits dashed" if robot.limits else "limits dashed (not enforced)"
         gui = client.gui
         with self.folder:  # a client's element in a server folder (the lock keeps one `with` at a time)

@@ -19,7 +19,7 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from ..imaging.style import line_colors
+from ..imaging.style import AXIS_COLORS, line_colors
 from ..live.session import ServoSession
 from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
 
@@ -28,7 +28,6 @@ PLOT_POINTS = 600
 #: Recorded steps the charts span at most (the last ones).
 PLOT_WINDOW = 20 * PLOT_POINTS
 AXES = ("x", "y", "z")
-AXIS_COLORS = ("#e8564a", "#48c26e", "#4a8cff")
 
 
 #: x is simulated time in seconds, not a date (uPlot's default x scale is a time axis)

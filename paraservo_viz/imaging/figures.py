@@ -27,7 +27,7 @@ from ..core.kernels import FloatArray
 from ..core.se3 import pose_error, pose_to_matrix
 from ..errors import ParaservoError
 from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
-from .style import line_colors
+from .style import AXIS_COLORS, line_colors
 
 #: The panels ``plot --what`` knows, in drawing order: key -> (title, number of axes).
 PANELS: dict[str, tuple[str, int]] = {
@@ -204,7 +204,7 @@ def _errors(ax: Axes, run: RunData) -> None:
 def _velocities(axes: Sequence[Axes], run: RunData) -> None:
     for ax, (off, sym, unit) in zip(axes, ((0, "v", "m/s"), (3, r"\omega", "rad/s"))):
         for k, a in enumerate(_AXES):
-            ax.plot(run.t, run.twist[:, off + k], label=f"${sym}_{a}$")
+            ax.plot(run.t, run.twist[:, off + k], color=AXIS_COLORS[k], label=f"${sym}_{a}$")  # the app's
         ax.set_ylabel(f"{'translational' if off == 0 else 'rotational'} [{unit}]")
         _legend_right(ax)
 

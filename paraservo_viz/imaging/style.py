@@ -26,6 +26,10 @@ PALETTE: tuple[RGB, ...] = (
 )
 
 
+#: Colours of the x, y, z components of the velocity charts: the app's live charts and the figures alike.
+AXIS_COLORS = ("#e8564a", "#48c26e", "#4a8cff")
+
+
 def line_colors(n: int) -> NDArray[np.uint8]:
     """(n, 3) uint8 RGB colours of lines 0..n-1, the same in the image and the 3D scene.
 

@@ -24,3 +24,16 @@ def test_the_sensor_line_names_a_unified_xi_as_unified_and_a_mirror_as_hyperboli
     mirror = describe(build_camera("hyperbolic", 0.8, 0.1, 0.025, K, size))
     assert unified.startswith("unified model, xi = 0.8;") and "hyperbolic" not in unified
     assert mirror.startswith("hyperbolic mirror, d = 0.1 m, p = 0.025 m (xi = 0.8944)")
+
+
+def test_the_figures_velocity_colours_are_the_app_charts(paper):
+    from matplotlib.colors import to_hex
+
+    from paraservo_viz.app import plots
+    from paraservo_viz.imaging.figures import RunData, run_figure
+
+    fig = run_figure(RunData.from_trajectory(simulate(paper.replace(noise_px=0.0), steps=20)))
+    axes = [ax for ax in fig.axes if ax.get_ylabel().startswith(("translational", "rotational"))]
+    assert len(axes) == 2
+    for ax in axes:
+        assert tuple(to_hex(line.get_color()) for line in ax.get_lines()) == plots.AXIS_COLORS

@@ -144,7 +144,7 @@ def test_the_example_converges_and_every_recorded_pose_is_the_kinematics_of_q(ex
 
 
 def test_limits_are_never_exceeded_and_an_unreachable_target_names_the_joint(tmp_path):
-    narrowed_ur5e(tmp_path, 0.70)  # the example's elbow goes from 0.7426 down to 0.66
+    narrowed_ur5e(tmp_path, 0.70)  # the example's elbow goes from 0.9026 down to 0.66
     d = example_dict()
     d["robot"]["urdf"] = "arm.urdf"
     (tmp_path / "s.json").write_text(json.dumps(d))
@@ -226,8 +226,8 @@ def test_simulate_and_render_take_a_robot_scenario(tmp_path):
     r = subprocess.run([*run, "simulate", "--scenario", str(EXAMPLE), "--json", "--out", str(out)], capture_output=True)
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
-    assert summary["stop_reason"].startswith("converged") and summary["steps"] == 2304
-    assert read_table(out)["q6"].shape == (2304,)
+    assert summary["stop_reason"].startswith("converged") and summary["steps"] == 2463
+    assert read_table(out)["q6"].shape == (2463,)
     png = tmp_path / "q0.png"
     r = subprocess.run([*run, "render", "--scenario", str(EXAMPLE), "--out", str(png)], capture_output=True)
     assert r.returncode == 0 and png.stat().st_size > 1000, r.stderr
