@@ -476,6 +476,9 @@ class ServoApp:
         event.client.send_file_download(f"trajectory.{fmt}", export_bytes(tr, fmt, sc), save_immediately=True)
 
     def _download_figures(self, event: Any) -> None:
+        n = self.session.state().recorded
+        if n and event.client is not None:  # a few seconds for a long recording: say it is under way
+            self._notify(event.client, "Figures", f"building the PDF of {n} recorded steps...", color="blue")
         event.client.send_file_download("figures.pdf", figures_pdf(self.session), save_immediately=True)
 
     def _download_image(self, event: Any) -> None:

@@ -8,22 +8,41 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from pages import VIEWPORT, Ui, wait_for
+import pytest
+from pages import VIEWPORT, Ui, restore, wait_for
 
 from paraservo_viz import simulate
 from paraservo_viz.scenario.scenario import Scenario
 
+#: closes viser's "Software WebGL" toast as soon as it shows (it covers the canvas; as conftest's pages)
+CLOSE_TOAST = """new MutationObserver(() => { for (const n of document.querySelectorAll('.mantine-Notification-root')) {
+  const b = n.querySelector('button');
+  if (b && !b.dataset.autoClosed && n.textContent.includes('Software WebGL')) { b.dataset.autoClosed = '1'; b.click(); }
+}}).observe(document, {subtree: true, childList: true});"""
+
 
 def _connect_slow(browser, app, name):
-    """:func:`pages.connect` with room for a loaded machine (a second page on 2 shared cores)."""
+    """:func:`pages.connect` with room for a loaded machine (pages on 2 cores shared with other jobs)."""
     before = set(app.server.get_clients())
-    ctx = browser.new_context(viewport=VIEWPORT)
+    ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    ctx.add_init_script(CLOSE_TOAST)
     page = ctx.new_page()
     page.set_default_timeout(60_000)
     page.goto(app.url)
-    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=60, what="the late page's client")
+    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=90, what=f"the {name} page's client")
     page.wait_for_selector("img[src^='blob:']", state="attached")
     return Ui(page, app, next(iter(new)), name), ctx
+
+
+@pytest.fixture
+def ui(app, browser, request):
+    """conftest's ``ui`` (the app restored, then a fresh page) with a loaded machine's timeouts."""
+    restore(app)
+    page, ctx = _connect_slow(browser, app, request.node.name)
+    yield page
+    ctx.close()
+    wait_for(lambda: page.client_id not in app.server.get_clients(), timeout=20, what="the page to disconnect")
+    app.session.pause()
 
 
 def _run_until(app, ui, kind: str, timeout: float) -> None:
