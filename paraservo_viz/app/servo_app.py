@@ -82,7 +82,8 @@ class ServoApp:
         self.announcer = Announcer(lambda title, body, colour: self._notify(None, title, body, colour))
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
-        self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
+        self._start_scale = 1.0 if sc.robot is not None else config.sensor_scale  # an arm: true size (see _load)
+        self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=self._start_scale)
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
         self.server.on_client_disconnect(self.plots.detach)
@@ -218,7 +219,7 @@ class ServoApp:
                 min=1.0,
                 max=20.0,
                 step=1.0,
-                initial_value=self.config.sensor_scale,
+                initial_value=self._start_scale,
             )
             self.scene_rate = gui.add_slider(
                 "3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz
@@ -443,6 +444,8 @@ class ServoApp:
         else:
             self.scene.set_gizmo(self.session.state().cdMo)
         self.robot.build(scenario)
+        if scenario.robot is not None and old.robot is None:  # enlarged, the mirror hides the arm's wrist
+            self.sensor_scale.value = 1.0  # true size (runs _display_changed)
         self._sync_gui()
         if source in presets():
             self.preset.value = source

@@ -221,15 +221,16 @@ def restore(app: ServoApp) -> None:
     assert app.session.state().k == 0 and app.session.state().recorded == 0
 
 
-def connect(browser: Browser, app: ServoApp, name: str) -> tuple[Ui, Any]:
-    """Open a page in a new context and wait until the server has registered its client."""
+def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0) -> tuple[Ui, Any]:
+    """Open a page in a new context and wait until the server has registered its client (``slow``:
+    a factor on the timeouts, for a machine loaded by other jobs)."""
     before = set(app.server.get_clients())
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
     page = ctx.new_page()
-    page.set_default_timeout(15_000)
+    page.set_default_timeout(15_000 * slow)
     page.goto(app.url)
-    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=30, what="the page's viser client")
+    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=30 * slow, what="the page's viser client")
     ui = Ui(page, app, next(iter(new)), name)
     page.wait_for_selector("img[src^='blob:']", state="attached")  # the omni image is there
     return ui, ctx

@@ -9,36 +9,20 @@ import time
 
 import numpy as np
 import pytest
-from pages import VIEWPORT, Ui, restore, wait_for
+from pages import connect, restore, wait_for
 
 from paraservo_viz import simulate
 from paraservo_viz.scenario.scenario import Scenario
 
-#: closes viser's "Software WebGL" toast as soon as it shows (it covers the canvas; as conftest's pages)
-CLOSE_TOAST = """new MutationObserver(() => { for (const n of document.querySelectorAll('.mantine-Notification-root')) {
-  const b = n.querySelector('button');
-  if (b && !b.dataset.autoClosed && n.textContent.includes('Software WebGL')) { b.dataset.autoClosed = '1'; b.click(); }
-}}).observe(document, {subtree: true, childList: true});"""
-
-
-def _connect_slow(browser, app, name):
-    """:func:`pages.connect` with room for a loaded machine (pages on 2 cores shared with other jobs)."""
-    before = set(app.server.get_clients())
-    ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
-    ctx.add_init_script(CLOSE_TOAST)
-    page = ctx.new_page()
-    page.set_default_timeout(60_000)
-    page.goto(app.url)
-    new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=90, what=f"the {name} page's client")
-    page.wait_for_selector("img[src^='blob:']", state="attached")
-    return Ui(page, app, next(iter(new)), name), ctx
+#: :func:`pages.connect`'s timeouts times this: pages on 2 cores shared with other jobs
+SLOW = 4.0
 
 
 @pytest.fixture
 def ui(app, browser, request):
     """conftest's ``ui`` (the app restored, then a fresh page) with a loaded machine's timeouts."""
     restore(app)
-    page, ctx = _connect_slow(browser, app, request.node.name)
+    page, ctx = connect(browser, app, request.node.name, slow=SLOW)
     yield page
     ctx.close()
     wait_for(lambda: page.client_id not in app.server.get_clients(), timeout=20, what="the page to disconnect")
@@ -66,11 +50,11 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
     assert app.session.state().k == st.k  # paused there
     assert app.session.trajectory().stop_reason == tr.stop_reason  # the exports carry it
 
-    late, ctx = _connect_slow(browser, app, "late")  # a page that connects after the stop
+    late, ctx = connect(browser, app, "late", slow=SLOW)  # a page that connects after the stop
     try:
         late.wait(lambda: "converged at step" in late.status_text(), timeout=30, what="the late page's stop line")
         assert late.status_step() == st.k
-        late.page.screenshot(path=str(late.artifact("run_states_02_late_page_converged.png")))
+        late.shot("run_states_02_late_page_converged")
         # a second tab of the same browser (one software-GPU process for both): its first image arrives
         t0 = time.monotonic()
         tab = ctx.new_page()

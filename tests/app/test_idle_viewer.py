@@ -1,0 +1,21 @@
+"""No browser, no drawing: the viewer encodes no image and sends no 3D update while no page is
+connected; the servo keeps its real-time pace."""
+
+import time
+
+from paraservo_viz.app import AppConfig, ServoApp
+
+
+def test_without_a_browser_nothing_is_drawn_and_the_servo_runs():
+    app = ServoApp(AppConfig(port=0)).start()
+    try:
+        calls = []
+        real = app.scene.update
+        app.scene.update = lambda state, positions: (calls.append(1), real(state, positions))
+        app.session.run()
+        time.sleep(1.0)
+        st = app.session.state()
+        assert st.running and st.k >= 10  # 50 steps/s in real time; allow for a loaded machine
+        assert app.frames_sent == 0 and calls == []
+    finally:
+        app.stop()
