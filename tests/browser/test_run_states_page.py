@@ -33,7 +33,7 @@ def _run_until(app, ui, kind: str, timeout: float) -> None:
     app.session.set_speed(10.0)
     ui.button("Run").click()
     ui.wait(lambda: app.session.state().stop_kind == kind, timeout=timeout, what=f"the run to stop as {kind}")
-    ui.wait(lambda: f"{kind}** at step" in ui.page.inner_text("body") or kind in ui.status_text(), what="the status")
+    ui.notification(f"Servo {kind}").first.wait_for()  # first: it closes itself after 8 s
 
 
 def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_it(app, ui, browser):
@@ -44,7 +44,6 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
     tr = simulate(sc)
     assert not st.running and st.k == len(tr) and st.stop_reason == tr.stop_reason == "converged: |e| < 1e-09"
     ui.wait(lambda: f"converged at step {st.k}: converged: |e| < 1e-09" in ui.status_text(), what="the stop line")
-    ui.notification("Servo converged").first.wait_for()
     ui.shot("run_states_01_converged")
     time.sleep(0.5)
     assert app.session.state().k == st.k  # paused there
@@ -78,7 +77,6 @@ def test_a_noisy_run_settles(app, ui):
     assert st.stop_reason.startswith("settled (mean |e|") and st.stop_reason.endswith(f"at step {st.k - 1}")
     assert st.stop_reason == simulate(Scenario.paper().replace(settle=True)).stop_reason
     ui.wait(lambda: "settled at step" in ui.status_text(), what="the page's stop line")
-    ui.notification("Servo settled").first.wait_for()
     ui.shot("run_states_03_settled")
 
 
@@ -88,12 +86,12 @@ def test_a_runaway_target_is_paused_before_the_camera_moves_and_paper_r_d_recove
     ui.wait(lambda: app.session.state().k > 3, what="the run to start")
     ui.row_inputs("t* [m]").nth(2).fill("999")
     ui.wait(lambda: app.session.state().stop_kind == "unreachable", what="the target to pause the run")
+    ui.notification("Servo paused", "target unreachable").first.wait_for()  # first: it closes after 8 s
     st = app.session.state()
     assert not st.running and st.message.startswith("paused: target unreachable: rank(L*) = 3 < 6")
     time.sleep(0.3)
     np.testing.assert_array_equal(app.session.state().cMo, st.cMo)  # the camera stays
     assert np.linalg.norm(st.cMo[:3, 3]) < 3.0
-    ui.notification("Servo paused", "target unreachable").first.wait_for()
     ui.wait(lambda: "target unreachable" in ui.status_text(), what="the status to say why")
     ui.shot("run_states_04_runaway_target_paused")
 
