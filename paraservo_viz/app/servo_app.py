@@ -57,6 +57,8 @@ from .target import TargetHistory
 log = logging.getLogger("paraservo_viz.app")
 #: [s] no 3D updates for this long after a page connects (see ServoApp._client_connected)
 CONNECT_QUIET_S = 2.0
+#: the image's text size: its legend readable when the 800 px image is shown ~370 px wide in the panel
+PANEL_FONT_SCALE = 0.8
 #: the trajectory download of a CSV with its side-car (units, stop reason, scenario) in one zip
 CSV_ZIP = "csv + meta.json (zip)"
 
@@ -68,7 +70,7 @@ class ServoApp:
         self.config = config
         self.session = ServoSession(scenario if scenario is not None else resolve_scenario(config.scenario))
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
-        self.style = RenderStyle()
+        self.style = RenderStyle(font_scale=PANEL_FONT_SCALE)
         self._stop = threading.Event()
         self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
         self._viewer: threading.Thread | None = None

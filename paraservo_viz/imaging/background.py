@@ -120,9 +120,9 @@ def legend_box(style: RenderStyle, n_lines: int, flags: tuple[str, ...]) -> tupl
     """Rows and columns of the legend box (top left; numpy clips it to the image)."""
     if not style.show_legend or not (n_lines or flags):
         return slice(0, 0), slice(0, 0)
-    row = _legend_row(style)
-    entries = sum(k in flags for k in LEGEND_LABELS)
-    width = 250 if entries else 52 + 18 * min(n_lines, 10)
+    row, k = _legend_row(style), _legend_scale(style)
+    entries = sum(key in flags for key in LEGEND_LABELS)
+    width = int(round(k * (250 if entries else 52 + 18 * min(n_lines, 10))))
     height = row * (entries + (1 if n_lines else 0)) + 8
     return slice(_LEGEND_XY, _LEGEND_XY + height), slice(_LEGEND_XY, _LEGEND_XY + width)
 
@@ -134,10 +134,15 @@ def _legend_row(style: RenderStyle) -> int:
     return int(round(34 * style.font_scale + 6))
 
 
+def _legend_scale(style: RenderStyle) -> float:
+    """The legend's horizontal sizes relative to those of the default font scale (0.42)."""
+    return style.font_scale / RenderStyle.font_scale
+
+
 def _draw_legend(img: Image, style: RenderStyle, n_lines: int, flags: tuple[str, ...]) -> None:
     """Top-left legend: the line colours and one sample of each overlay present."""
     fs, grey = style.font_scale, (205, 205, 205)
-    row = _legend_row(style)
+    row, sx = _legend_row(style), _legend_scale(style)
     entries = [k for k in LEGEND_LABELS if k in flags]
     x0 = y0 = _LEGEND_XY
     box = img[legend_box(style, n_lines, flags)]
@@ -146,10 +151,10 @@ def _draw_legend(img: Image, style: RenderStyle, n_lines: int, flags: tuple[str,
     if n_lines:
         put_text(img, "lines", (x0 + 6, y), fs, grey, backdrop=False)
         for i, c in enumerate(line_colors(n_lines)[:10]):
-            put_text(img, str(i + 1), (x0 + 52 + 18 * i, y), fs, tuple(int(v) for v in c), backdrop=False)
+            put_text(img, str(i + 1), (x0 + sx * (52 + 18 * i), y), fs, tuple(int(v) for v in c), backdrop=False)
         y += row
     for k in entries:
-        a, b = np.array([x0 + 8.0, y - 4.0]), np.array([x0 + 34.0, y - 4.0])
+        a, b = np.array([x0 + 8.0 * sx, y - 4.0]), np.array([x0 + 34.0 * sx, y - 4.0])
         seg = [np.linspace(a, b, 8)]
         if k == "conic":
             draw_polylines(img, seg, mix_rgb(grey, style.mirror_edge, style.conic_dim), style.conic_width)
@@ -168,7 +173,7 @@ def _draw_legend(img: Image, style: RenderStyle, n_lines: int, flags: tuple[str,
             draw_marker(img, a + (4, 0), grey, filled=True)
             draw_marker(img, b - (4, 0), grey, filled=False)
         label = LEGEND_LABELS[k] + (", past conics" if k == "trail" and style.trail_conics > 0 else "")
-        put_text(img, label, (x0 + 42, y), fs, grey, backdrop=False)
+        put_text(img, label, (x0 + 42 * sx, y), fs, grey, backdrop=False)
         y += row
 
 
