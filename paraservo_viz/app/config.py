@@ -27,6 +27,9 @@ class AppConfig:
     #: draw (encode images, update the 3D view and charts) while no browser is connected: off, the
     #: viewer then only follows the session (the servo keeps its pace); tests without a browser set it
     render_without_clients: bool = False
+    #: a run ends by itself (converged, settled, max steps) as in the CLI; False: it runs until paused
+    #: (divergence, an unreachable target or a degenerate step still pause it)
+    run_ends: bool = True
 
 
 #: Slider ranges of the gain [1/s] and the noise [px]; a scenario's value outside is shown by

@@ -68,7 +68,8 @@ class ServoApp:
 
     def __init__(self, config: AppConfig = AppConfig(), scenario: Scenario | None = None) -> None:
         self.config = config
-        self.session = ServoSession(scenario if scenario is not None else resolve_scenario(config.scenario))
+        sc = scenario if scenario is not None else resolve_scenario(config.scenario)
+        self.session = ServoSession(sc, run_ends=config.run_ends)
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
         self.style = RenderStyle(font_scale=PANEL_FONT_SCALE)
         self._stop = threading.Event()

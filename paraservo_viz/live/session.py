@@ -76,8 +76,11 @@ class SessionState:
 class ServoSession:
     """Thread-safe handle on the running servo (see module docstring)."""
 
-    def __init__(self, scenario: Scenario, capacity: int = DEFAULT_CAPACITY) -> None:
+    def __init__(self, scenario: Scenario, capacity: int = DEFAULT_CAPACITY, run_ends: bool = True) -> None:
+        """``run_ends=False``: the run never ends by itself (no converged, settled or max steps; it
+        still pauses on divergence, an unreachable target or a degenerate step)."""
         self._lock = threading.RLock()
+        self._run_ends = run_ends
         self._sim = Simulator(scenario, make_sensor(scenario))
         self._recorder = Recorder.for_scenario(scenario, capacity, self._sim.sensor)
         self._running = False
@@ -336,7 +339,7 @@ class ServoSession:
         image, settles (as ``simulate --settle``): it never reaches the stop tolerance."""
         sc, sim = self._sim.scenario, self._sim
         settle = sc.settle or sc.noise_px > 0 or sc.feature_source != "analytic"
-        return StopRules(sc, sim.cMo, sim.cdMo, settle=settle)
+        return StopRules(sc, sim.cMo, sim.cdMo, settle=settle, ends=self._run_ends)
 
     def _new_run(self) -> None:
         """A load, Reset or Restart: a new run for the warnings."""
@@ -351,12 +354,14 @@ class ServoSession:
 
     def _continue_locked(self) -> None:
         """On from a stop of the rules: they start again at this step (a converged run goes on
-        until |e| has risen above the tolerance and fallen below it again)."""
+        until |e| has risen above the tolerance and fallen below it again; a settled one without the
+        settle rule until the next change)."""
         if self._stop_reason is None or self._target_paused:
             return
         sim = self._sim
         self._recorder.events.append(f"step {sim.k}: Run: continued after {self._stop_reason}")
-        self._rules.restart(sim.k, sim.cMo, sim.cdMo, self._last_error(), converge=False)
+        settled = stop_kind(self._stop_reason) == "settled"  # on to watch the noise floor: no settle rule
+        self._rules.restart(sim.k, sim.cMo, sim.cdMo, self._last_error(), converge=False, settle=not settled)
         self._stop_reason = None
 
     def _last_error(self) -> float | None:

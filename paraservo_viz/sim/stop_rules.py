@@ -82,9 +82,11 @@ class StopRules:
     """The stop rules of one run of ``scenario`` from cMo towards cdMo (4, 4) (see module docstring).
 
     ``settle``: apply the settle rule (default: ``scenario.settle``); ``steps``: the step budget
-    (default ``scenario.max_steps``). :meth:`check` gives ``simulate``'s ``stop_reason`` at the
-    step where it stops; :meth:`restart` starts the rules again from a later step (the live
-    session after a change, or a run continued after a stop).
+    (default ``scenario.max_steps``); ``ends=False``: only the failure rules (diverging,
+    unreachable), for a run watched without end (no converged, settled or max steps).
+    :meth:`check` gives ``simulate``'s ``stop_reason`` at the step where it stops; :meth:`restart`
+    starts the rules again from a later step (the live session after a change, or a run continued
+    after a stop).
     """
 
     def __init__(
@@ -94,11 +96,13 @@ class StopRules:
         cdMo: FloatArray,
         settle: bool | None = None,
         steps: int | None = None,
+        ends: bool = True,
     ) -> None:
         self.tolerance = scenario.stop_tolerance
         self.steps = scenario.max_steps if steps is None else steps
         self.settle_window = settle_window(scenario.control, scenario.dt)
-        self.settle = scenario.settle if settle is None else settle
+        self.settle = (scenario.settle if settle is None else settle) and ends
+        self.ends = ends
         self.watch = DivergenceWatch(distance_scale=distance_scale(cMo, cdMo))
         self.reach = ReachWatch()
         self._settle = SettleWatch(self.settle_window) if self.settle else None
@@ -106,23 +110,30 @@ class StopRules:
         self._armed = True
 
     def restart(
-        self, k: int, cMo: FloatArray, cdMo: FloatArray, error_norm: float | None = None, converge: bool = True
+        self,
+        k: int,
+        cMo: FloatArray,
+        cdMo: FloatArray,
+        error_norm: float | None = None,
+        converge: bool = True,
+        settle: bool = True,
     ) -> None:
         """The rules from step ``k`` on, as for a new run from cMo to cdMo (a budget of ``steps`` more
         steps; ``error_norm``: |e| at k if measured). ``converge=False``: |e| already below the
         tolerance does not stop the run again until it has risen above it (a run continued after
-        converging)."""
+        converging); ``settle=False``: no settle rule until the next restart (a run continued after
+        settling, to watch its noise floor)."""
         self.watch.set_distance_scale(distance_scale(cMo, cdMo))
         self.watch.reset(error_norm)
         self.reach.reset()
-        self._settle = SettleWatch(self.settle_window) if self.settle else None
+        self._settle = SettleWatch(self.settle_window) if self.settle and settle else None
         self._end = k + self.steps
         self._armed = converge
 
     def check(self, k: int, error_norm: float, sim: _Stepped) -> str | None:
         """After step ``k`` (0-based) with |e| = ``error_norm``: the stop reason, or None to go on."""
         if error_norm < self.tolerance:
-            if self._armed:
+            if self._armed and self.ends:
                 return f"converged: |e| < {self.tolerance:g}"
         else:
             self._armed = True
@@ -133,7 +144,7 @@ class StopRules:
             why = self._settle.update(error_norm)
         if why is not None:
             return f"{why} at step {k}"
-        if k + 1 >= self._end:
+        if k + 1 >= self._end and self.ends:
             return budget_reason(self.steps)
         return None
 

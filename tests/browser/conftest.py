@@ -1,6 +1,8 @@
 """Fixtures for the browser tests: the app in-process, real headless Chromium (Playwright, sync API).
 
-* ``app`` (module scope): ``ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ))`` on 127.0.0.1.
+* ``app`` (module scope): ``ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ, run_ends=False))`` on
+  127.0.0.1: its runs go on until paused (the tests run the noisy paper scenario for longer than it
+  takes to settle); ``test_run_states_page.py`` has an app whose runs end as in the CLI.
   ``SCENE_HZ`` is lowered from the product's 10 Hz to 1 Hz: Chromium here renders WebGL in
   software (SwiftShader, 2 cores shared with the server), one frame of the 3D view costs
   100-250 ms even for an empty scene, and every 3D update keeps viser's render loop busy for
@@ -40,7 +42,7 @@ def browser() -> Iterator[Browser]:
 
 @pytest.fixture(scope="module")
 def app() -> Iterator[ServoApp]:
-    a = ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ)).start()
+    a = ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ, run_ends=False)).start()  # runs until paused (the tests')
     yield a
     a.stop()
 

@@ -125,3 +125,18 @@ def test_a_scenario_with_such_a_target_loads_paused(paper):
     far[2] = 999.0
     s = ServoSession(paper.replace(noise_px=0.0, desired_pose=far))
     assert s.state().stop_kind == "unreachable" and not s.state().running
+
+
+def test_a_settled_run_continued_watches_its_noise_floor_and_run_ends_false_never_ends(paper):
+    s = run_session(paper)
+    k = s.state().k
+    assert s.state().stop_kind == "settled"
+    s.run()
+    for _ in range(2000):  # several settle windows (300 steps): no settle rule after Run
+        s._step_locked()
+    assert s.state().running and s.state().k == k + 2000
+    endless = ServoSession(paper.replace(noise_px=0.0, max_steps=50), run_ends=False)
+    for _ in range(3000):  # past its max steps and its convergence
+        endless.step()
+    st = endless.state()
+    assert st.stop_reason is None and st.message is None and st.last.error_norm < 1e-9

@@ -128,7 +128,8 @@ def test_concurrent_readers_and_writers(session):
         t.join()
     session.pause()
     assert not errors
-    assert session.state().message is None
+    st = session.state()
+    assert st.message is None or st.stop_kind == "converged", st.message  # it may converge meanwhile
     tr = session.trajectory()
     assert np.all(np.diff(tr.t) > 0)
 
