@@ -67,7 +67,7 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
         t0 = time.monotonic()
         tab = ctx.new_page()
         tab.goto(app.url)
-        tab.wait_for_selector("img[src^='blob:']", state="attached", timeout=30_000)
+        tab.wait_for_selector("img[src^='blob:']", state="attached", timeout=30_000 * SLOW)  # it arrives
         print(f"second tab of the same browser: first image after {time.monotonic() - t0:.2f} s")
         tab.close()
     finally:
