@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def app():
     from paraservo_viz.app import AppConfig, ServoApp
 
-    a = ServoApp(AppConfig(port=0, render_without_clients=True, run_ends=False))  # runs until paused.start()
+    a = ServoApp(AppConfig(port=0, render_without_clients=True, run_ends=False)).start()  # runs until paused
     a.session.set_speed(5.0)
     yield a
     a.stop()
