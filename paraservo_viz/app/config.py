@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..control import AdaptiveGain, ControlLaw
-from ..scenario import Scenario
+from ..scenario import Scenario, load_scenario
 
 
 @dataclass(frozen=True)
@@ -23,12 +24,31 @@ class AppConfig:
     jpeg_quality: int = 75
     autostart: bool = False
     sensor_scale: float = 5.0
+    #: draw (encode images, update the 3D view and charts) while no browser is connected: off, the
+    #: viewer then only follows the session (the servo keeps its pace); tests without a browser set it
+    render_without_clients: bool = False
+    #: a run ends by itself (converged, settled, max steps) as in the CLI; False: it runs until paused
+    #: (divergence, an unreachable target or a degenerate step still pause it)
+    run_ends: bool = True
 
 
 #: Slider ranges of the gain [1/s] and the noise [px]; a scenario's value outside is shown by
 #: widening the slider to it (never clamped: the control shows what the servo uses).
 GAIN_RANGE = (0.05, 5.0)
 NOISE_RANGE = (0.0, 5.0)
+
+
+#: The eye-in-hand example (a UR5e carrying the camera).
+ROBOT_SCENARIO = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
+
+
+def hyperbolic_paper() -> Scenario:
+    """The paper's scenario seen through a hyperbolic mirror (d = 0.1 m, p = 0.025 m), noise-free."""
+    from .sensor_panel import build_camera, normalised_K  # the Sensor folder's camera of those values
+
+    sc = Scenario.paper()
+    cam = build_camera("hyperbolic", 1.0, 0.1, 0.025, normalised_K(sc.camera), sc.camera.image_size)
+    return sc.replace(camera=cam, noise_px=0.0, name="paper hyperbolic")
 
 
 def presets() -> dict[str, Callable[[], Scenario]]:
@@ -42,4 +62,6 @@ def presets() -> dict[str, Callable[[], Scenario]]:
         "paper, adaptive gain": lambda: Scenario.paper().replace(
             control=ControlLaw(gain=AdaptiveGain()), name="paper adaptive"
         ),
+        "hyperbolic mirror (d 0.1 m, p 0.025 m), noise-free": hyperbolic_paper,
+        "robot: UR5e eye-in-hand (assets/robot_scenario.json)": lambda: load_scenario(ROBOT_SCENARIO),
     }

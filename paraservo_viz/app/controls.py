@@ -56,13 +56,6 @@ def number_text(value: float) -> str:
     return f"{float(value):.12g}"
 
 
-def warning_kind(warning: str) -> str:
-    """What a warning is about, without its figures: ``cond(L) = 1.2e+03: L is ...`` and
-    ``cond(L) = 87: L is ...`` are one kind (a notification per kind and run, not per value:
-    typing t* key by key moves the target through many values)."""
-    return re.sub(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", "#", warning.split(" (")[0])
-
-
 def range_label(name: str, unit: str, lo: float, hi: float, note: str = "") -> str:
     """A number box's label with its unit and range: ``max |v| [m/s] (0-10; 0 = off)``."""
     return f"{name} [{unit}] ({lo:g}-{hi:g}{'; ' + note if note else ''})"

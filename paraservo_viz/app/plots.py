@@ -26,7 +26,7 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from ..imaging.style import line_colors
+from ..imaging.style import AXIS_COLORS, line_colors
 from ..live.session import ServoSession
 from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
 
@@ -40,7 +40,6 @@ PADDING = (0, 24, 0, 0)
 #: s a page may take to answer :func:`attach_when_caught_up` (it gets its charts anyway then)
 CATCH_UP_TIMEOUT = 30.0
 AXES = ("x", "y", "z")
-AXIS_COLORS = ("#e8564a", "#48c26e", "#4a8cff")
 
 
 #: x is simulated time in seconds, not a date (uPlot's default x scale is a time axis)

@@ -38,6 +38,7 @@ from ..live.session import ServoSession, SessionState
 from ..robot import Arm, builtin_robots, load_with_meshes
 from ..scenario import Scenario
 from ..scenario.robot_config import RobotConfig
+from .config import ROBOT_SCENARIO
 from .joint_plots import JointPlots
 
 log = logging.getLogger("paraservo_viz.app")
@@ -105,7 +106,7 @@ class RobotPanel:
         self,
         server: viser.ViserServer,
         session: ServoSession,
-        load: Callable[[Scenario], None],
+        load: Callable[..., None],
         guard: Callable[[Callable[..., Any]], Callable[..., Any]],
     ) -> None:
         self.server, self.session, self._load = server, session, load
@@ -203,18 +204,18 @@ class RobotPanel:
         want_arm = self.mode.value == ARM
         if want_arm == (sc.robot is not None):
             return
-        self._load(sc.replace(robot=self._new_robot(sc) if want_arm else None))
+        self._load(sc.replace(robot=self._new_robot(sc) if want_arm else None), event)
 
     def _new_robot(self, sc: Scenario) -> RobotConfig:
         if self.arm_name.value == UPLOADED:
             if self._uploaded_path is None:
                 raise ParaservoError("upload a URDF first (Robot folder: upload URDF)")
             return placed_robot(sc, str(self._uploaded_path), limits=bool(self.limits.value))
-        example = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
-        if self.arm_name.value == "ur5e" and example.is_file():  # the example's placement: it converges
+        if self.arm_name.value == "ur5e" and ROBOT_SCENARIO.is_file():  # the example's placement: it converges
             from ..scenario.scenario_file import load_scenario
 
-            return load_scenario(example).robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
+            robot = load_scenario(ROBOT_SCENARIO).robot
+            return robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
         return placed_robot(sc, self.arm_name.value, limits=bool(self.limits.value))
 
     def _arm_changed(self, event: Any) -> None:
@@ -223,7 +224,7 @@ class RobotPanel:
             return
         if self.arm_name.value == UPLOADED and self._uploaded_path is None:
             return  # chosen before an upload: wait for it
-        self._load(sc.replace(robot=self._new_robot(sc)))
+        self._load(sc.replace(robot=self._new_robot(sc)), event)
 
     def _limits_changed(self, event: Any) -> None:
         sc = self.session.scenario

@@ -24,7 +24,7 @@ import viser
 from ..control import INTERACTION_MODES, AdaptiveGain
 from ..core.se3 import matrix_to_pose
 from ..errors import ParaservoError
-from ..export import EXPORT_FORMATS, export_bytes
+from ..export import EXPORT_FORMATS, csv_zip, export_bytes
 from ..imaging import make_sensor
 from ..imaging.draw import encode_png
 from ..imaging.style import RenderStyle
@@ -34,10 +34,12 @@ from ..scenario import Scenario, resolve_scenario, scenario_from_json
 from ..scenario.scenario import FEATURE_SOURCES, MAX_FILE_BYTES, PAPER_DESIRED_POSE, check_pose
 from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
 from .accepts import Choice, Flag, Number, Upload, Vector
+from .announce import Announcer
 from .basin_panel import BasinPanel
 from .camera_view import CameraView
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
-from .controls import Controls, add_number_box, number_text, warning_kind
+from .confirm import ask_first
+from .controls import Controls, add_number_box, number_text
 from .display import (
     CONTROL_WIDTH,
     CONTROL_WIDTH_RANGE,
@@ -52,11 +54,18 @@ from .figures_download import figures_pdf
 from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
-from .scene import MAX_TRAJECTORY_POINTS, Scene3D
+from .scene import MAX_TRAJECTORY_POINTS, Scene3D, scene_points, scene_view
 from .sensor_panel import MODELS, SensorPanel
+from .target import TargetHistory
 from .urls import app_url
 
 log = logging.getLogger("paraservo_viz.app")
+#: [s] no 3D updates for this long after a page connects (see ServoApp._client_connected)
+CONNECT_QUIET_S = 2.0
+#: the image's text size: its legend readable when the 800 px image is shown ~370 px wide in the panel
+PANEL_FONT_SCALE = 0.8
+#: the trajectory download of a CSV with its side-car (units, stop reason, scenario) in one zip
+CSV_ZIP = "csv + meta.json (zip)"
 
 
 class ServoApp:
@@ -64,9 +73,10 @@ class ServoApp:
 
     def __init__(self, config: AppConfig = AppConfig(), scenario: Scenario | None = None) -> None:
         self.config = config
-        self.session = ServoSession(scenario if scenario is not None else resolve_scenario(config.scenario))
+        sc = scenario if scenario is not None else resolve_scenario(config.scenario)
+        self.session = ServoSession(sc, run_ends=config.run_ends)
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
-        self.style = RenderStyle()
+        self.style = RenderStyle(font_scale=PANEL_FONT_SCALE)
         self._stop = threading.Event()
         self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
         self._viewer: threading.Thread | None = None
@@ -75,17 +85,16 @@ class ServoApp:
         self._scene_revision = -1
         self._plot_revision = -1
         self.last_error: str | None = None
-        self._announced: set[str] = set()
-        self._announced_k = 0  # the step and revision of the last state announced
-        self._announced_revision = -1
-        self._run_revision = 0  # states from this revision on are a new run (set by a load)
-        self._announced_message: str | None = None
         # Every control is checked on the server (.controls): whatever a page or a raw websocket sends.
         self.controls = Controls(self._sync_gui, self._wake.set, lambda line: setattr(self, "last_error", line))
         self.controls.install(self.server.gui)
+        self._quiet_until = 0.0  # perf_counter time until which the 3D view is not updated
+        self.targets = TargetHistory()  # for "undo target change"
+        self.announcer = Announcer(lambda title, body, colour: self._notify(None, title, body, colour))
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
-        self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=config.sensor_scale)
+        self._start_scale = 1.0 if sc.robot is not None else config.sensor_scale  # an arm: true size (see _load)
+        self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=self._start_scale)
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
         self.server.on_client_disconnect(self.plots.detach)
@@ -198,12 +207,17 @@ class ServoApp:
             self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)
             self.desired_current = gui.add_button("desired = current")
             self.desired_paper = gui.add_button("desired = paper r_d")
+            self.undo_target = gui.add_button("undo target change")
+            self.reset_view = gui.add_button("reset view", hint="this page's 3D view back to one that frames the scene")
         with gui.add_folder("Scenario and export", expand_by_default=False):
             self.preset = gui.add_dropdown("preset", tuple(presets()), initial_value=tuple(presets())[0])
             self.load_preset = gui.add_button("Load preset")
+            self.loaded = gui.add_markdown(f"loaded: {sc.name}")
             self.upload = gui.add_upload_button("Upload scenario (JSON)", mime_type="application/json")
             self.download_scenario = gui.add_button("Download scenario")
-            self.export_format = gui.add_dropdown("trajectory format", EXPORT_FORMATS, initial_value="csv")
+            self.export_format = gui.add_dropdown(
+                "trajectory format", (*EXPORT_FORMATS, CSV_ZIP), initial_value=CSV_ZIP
+            )
             self.download = gui.add_button("Download trajectory")
             self.download_png = gui.add_button("Download image (PNG)")
             self.download_figures = gui.add_button("Download figures (PDF)")
@@ -217,7 +231,7 @@ class ServoApp:
                 min=1.0,
                 max=20.0,
                 step=1.0,
-                initial_value=self.config.sensor_scale,
+                initial_value=self._start_scale,
             )
             self.scene_rate = gui.add_slider(
                 "3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz
@@ -231,7 +245,7 @@ class ServoApp:
             )
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
-            self.robot = RobotPanel(self.server, self.session, self._load, g)
+            self.robot = RobotPanel(self.server, self.session, self._load_asked, g)
         with gui.add_folder("Convergence basin", expand_by_default=False):
             self.basin = BasinPanel(gui, self.session, self._notify, self._guard, fov_deg=lambda: float(self.fov.value))
 
@@ -239,7 +253,8 @@ class ServoApp:
         self.pause_button.on_click(g(lambda e: self.session.pause()))
         self.step_button.on_click(g(lambda e: self.session.step()))
         self.reset_button.on_click(g(self._reset_clicked))
-        self.restart_button.on_click(g(lambda e: self.session.restart_from_current()))
+        restart = self.session.restart_from_current
+        self.restart_button.on_click(g(lambda e: self._confirm(e, "Restart from this pose?", "Restart", restart)))
         c = self.controls  # what each control accepts and, for the session's, what applies it
         c.bind(self.speed, Number(*SPEED_RANGE, "x"), lambda e: self.session.set_speed(float(self.speed.value)))
         c.bind(self.gain, Number(lambda: self.gain.min, lambda: self.gain.max, "1/s"), self._law_changed)
@@ -280,7 +295,9 @@ class ServoApp:
         # the Robot folder (carrier, arm, limits, q0 sliders) and the buttons: what their widgets offer
         self.desired_current.on_click(g(lambda e: self._set_desired(matrix_to_pose(self.session.state().cMo))))
         self.desired_paper.on_click(g(lambda e: self._set_desired(np.array(PAPER_DESIRED_POSE))))
-        self.load_preset.on_click(g(lambda e: self._load(presets()[self.preset.value]())))
+        self.load_preset.on_click(g(self._load_preset_clicked))
+        self.undo_target.on_click(g(self._undo_target))
+        self.reset_view.on_click(g(self._reset_view))
         self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
         self.download_scenario.on_click(g(self._download_scenario))
         self.download.on_click(g(self._download_trajectory))
@@ -357,22 +374,35 @@ class ServoApp:
         return PerspectiveCamera(fov_deg=float(self.fov.value), image_size=self.session.scenario.camera.image_size)
 
     def _camera_changed(self, event: Any) -> None:
-        self.session.set_sensor(make_sensor(self.session.scenario, self.servo_camera.value, float(self.fov.value)))
-        self._display_changed(event)
+        sensor = make_sensor(self.session.scenario, self.servo_camera.value, float(self.fov.value))
+
+        def switch() -> None:
+            self.session.set_sensor(sensor)
+            self._display_changed(event)
+
+        if sensor.features_per_line == self.session.sensor.features_per_line:  # the recording is kept
+            switch()
+        else:  # a new recording (other columns): ask first
+            self._confirm(event, "Switch the servo camera?", "Switching", switch, cancel=self._sync_gui)
 
     def _desired_typed(self, event: Any) -> None:
         r = np.array([*self.desired_t.value, *self.desired_r.value], dtype=float)
         self._set_desired(r)
 
-    def _set_desired(self, r: np.ndarray) -> None:
+    def _set_desired(self, r: np.ndarray, remember: bool = True) -> None:
         r = check_pose(np.asarray(r, dtype=float), "desired pose")
+        before = self.session.scenario.desired_pose
         self.session.update(desired_pose=r)
+        if remember:
+            self.targets.before_change(before)
         self.scene.set_gizmo(self.session.state().cdMo)
         self._sync_gui()
 
     def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
         try:
+            before = self.session.scenario.desired_pose
             self.session.update(desired_pose=matrix_to_pose(cdMo))
+            self.targets.before_change(before, continuous=True)  # a drag is one change
             # The viewer pushes the image that shows the new target first and moves the ghost
             # at its next pass (see _view_loop).
             self._wake.set()
@@ -386,29 +416,44 @@ class ServoApp:
             self._notify(client, "Internal error", f"{type(exc).__name__}: {exc}")
 
     def _reset_clicked(self, event: Any) -> None:
-        if self.session.state().recorded == 0 or event.client is None:
-            self.session.reset()
-            return
-        with event.client.gui.add_modal("Reset the run?") as modal:
-            event.client.gui.add_markdown(
-                f"The recording holds {self.session.state().recorded} steps. Reset clears it."
-            )
-            yes = event.client.gui.add_button("Reset and clear the recording", color="red")
-            no = event.client.gui.add_button("Cancel")
+        self._confirm(event, "Reset the run?", "Reset", self.session.reset)
 
-            @yes.on_click
-            def _(_: Any) -> None:
-                self.session.reset()
-                modal.close()
+    def _confirm(
+        self, event: Any, title: str, what: str, action: Callable[[], None], cancel: Callable[[], None] | None = None
+    ) -> None:
+        """``action()`` after the page's confirmation when the recording holds data (see :mod:`.confirm`)."""
+        client = getattr(event, "client", None)
+        ask_first(client, self.session.state().recorded, title, what, action, self._guard, cancel)
 
-            @no.on_click
-            def _(_: Any) -> None:
-                modal.close()
+    def _undo_target(self, event: Any) -> None:
+        r = self.targets.undo()
+        if r is None:
+            raise ParaservoError("undo: no earlier target (this run's target changes are all undone)")
+        self._set_desired(r, remember=False)
 
-    def _load(self, scenario: Scenario) -> None:
+    def _reset_view(self, event: Any) -> None:
+        """The clicking page's view back to one that frames the scene."""
+        if event.client is not None:
+            self._frame_view(event.client)
+
+    def _frame_view(self, client: viser.ClientHandle) -> None:
+        position, look_at = scene_view(scene_points(self.session.scenario))
+        client.camera.position, client.camera.look_at = position, look_at
+        client.camera.up_direction = (0.0, 0.0, -1.0)
+
+    def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
+        """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""
+        self._confirm(
+            event, "Switch the arm?", "Switching", lambda: self._load(scenario),
+            cancel=lambda: self.robot.build(self.session.scenario),
+        )  # fmt: skip
+
+    def _load(self, scenario: Scenario, source: str | None = None) -> None:
+        """Load ``scenario`` (from the preset or file ``source``; the preset box and the line under it
+        say which)."""
         old = self.session.scenario
         self.session.load_scenario(scenario)
-        self._run_revision = self.session.state().revision  # its warnings are announced anew
+        self.targets.clear()
         if (
             len(scenario.lines) != len(old.lines)
             or scenario.camera.image_size != old.camera.image_size
@@ -419,25 +464,44 @@ class ServoApp:
         else:
             self.scene.set_gizmo(self.session.state().cdMo)
         self.robot.build(scenario)
+        if scenario.robot is not None and old.robot is None:  # enlarged, the mirror hides the arm's wrist
+            self.sensor_scale.value = 1.0  # true size (runs _display_changed)
         self._sync_gui()
+        if source in presets():
+            self.preset.value = source
+        arm = f", {scenario.robot.urdf} arm" if scenario.robot is not None else ""
+        self.loaded.content = f"loaded: **{source or scenario.name}** ({len(scenario.lines)} lines{arm})"
+
+    def _load_preset_clicked(self, event: Any) -> None:
+        name = self.preset.value
+        scenario = presets()[name]()
+        self._confirm(event, f"Load the preset {name!r}?", "Loading it", lambda: self._load(scenario, name))
 
     def _uploaded(self, event: Any) -> None:
         f = event.target.value
-        self._load(scenario_from_json(f.content, source=f.name, upload=True))  # no server file named
-        self._notify(
-            event.client, "Scenario loaded", f"{f.name}: {len(self.session.scenario.lines)} lines", color="green"
-        )
+        scenario = scenario_from_json(f.content, source=f.name, upload=True)  # no server file; before any question
+
+        def load() -> None:
+            self._load(scenario, f"{f.name} (uploaded)")
+            self._notify(event.client, "Scenario loaded", f"{f.name}: {len(scenario.lines)} lines", color="green")
+
+        self._confirm(event, "Load the uploaded scenario?", "Loading it", load)
 
     def _download_scenario(self, event: Any) -> None:
         sc = self.session.scenario
         event.client.send_file_download(f"{sc.name}.json", (sc.to_json() + "\n").encode(), save_immediately=True)
 
     def _download_trajectory(self, event: Any) -> None:
-        fmt = self.export_format.value
-        data = export_bytes(self.session.trajectory(), fmt, self.session.scenario)
-        event.client.send_file_download(f"trajectory.{fmt}", data, save_immediately=True)
+        fmt, tr, sc = self.export_format.value, self.session.trajectory(), self.session.scenario
+        if fmt == CSV_ZIP:  # the CSV with its units side-car, as the CLI writes them
+            event.client.send_file_download("trajectory.zip", csv_zip(tr, sc), save_immediately=True)
+            return
+        event.client.send_file_download(f"trajectory.{fmt}", export_bytes(tr, fmt, sc), save_immediately=True)
 
     def _download_figures(self, event: Any) -> None:
+        n = self.session.state().recorded
+        if n and event.client is not None:  # a few seconds for a long recording: say it is under way
+            self._notify(event.client, "Figures", f"building the PDF of {n} recorded steps...", color="blue")
         event.client.send_file_download("figures.pdf", figures_pdf(self.session), save_immediately=True)
 
     def _download_image(self, event: Any) -> None:
@@ -459,10 +523,11 @@ class ServoApp:
         self._scene_revision = -1
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
-        """A page opened or reloaded (viser calls this after its first camera message)."""
-        client.camera.position = (2.2, -2.6, -2.4)
-        client.camera.look_at = (0.0, 0.0, -0.3)
-        client.camera.up_direction = (0.0, 0.0, -1.0)
+        """A page opened or reloaded (viser calls this after its first camera message). The 3D view
+        is not updated for :data:`CONNECT_QUIET_S`: in a browser without a GPU every tab's 3D frames
+        share one (software) GPU process, and a new tab's first image waited for the others' frames."""
+        self._quiet_until = time.perf_counter() + CONNECT_QUIET_S
+        self._frame_view(client)
         self.controls.install(client.gui)  # the page's own controls (a modal's buttons) are checked first
         # its own charts and joint charts (with an arm), once it has read its replay (see .plots)
         attach_when_caught_up(client, self.server, (self.plots, self.robot.joint_plots))
@@ -478,22 +543,6 @@ class ServoApp:
         """What a perspective camera at the same pose sees (lost lines marked)."""
         return perspective_image(self.session, state, self.perspective_camera())
 
-    def _announce(self, state: SessionState) -> None:
-        """Notify every browser when the run pauses itself, and once per run for each kind of
-        warning. A new run is a loaded scenario or a step count that went down (Reset, Restart),
-        not every state at step 0: a Pause, a speed or a gain change there is the same run."""
-        if state.k < self._announced_k or self._announced_revision < self._run_revision <= state.revision:
-            self._announced.clear()
-        self._announced_k, self._announced_revision = state.k, state.revision
-        for w in state.warnings:
-            key = warning_kind(w)
-            if key not in self._announced:
-                self._announced.add(key)
-                self._notify(None, "Warning", w, color="yellow")
-        if state.message and state.message != self._announced_message:
-            self._notify(None, "Servo paused", state.message, color="red")
-        self._announced_message = state.message
-
     def _view_loop(self) -> None:
         """Images at ``image_fps`` (each new session state, at once when the GUI wakes it up);
         the 3D scene with the status line at the "3D view updates" rate and the plots at
@@ -502,15 +551,22 @@ class ServoApp:
         last_revision = -1
         last_cdMo: np.ndarray | None = None
         ghost_due = False  # the ghost follows a new target one pass after the image that shows it
+        redrawn = False  # the image was drawn again for the pending full redraw (_scene_revision == -1)
         next_t = last_scene = last_plot = time.perf_counter()
         while not self._stop.is_set():
             try:
                 now = time.perf_counter()
+                if not (self.config.render_without_clients or self.server.get_clients()):
+                    self._scene_revision = -1  # nobody to draw for: everything again for the next page
+                    self._stop.wait(0.1)
+                    continue
                 state = self.session.state()
                 moved = False
-                if state.revision != last_revision or self._scene_revision == -1:
+                redraw = self._scene_revision == -1 and not redrawn  # a display change, a new page: once
+                redrawn = self._scene_revision == -1
+                if state.revision != last_revision or redraw:
                     last_revision = state.revision
-                    self._announce(state)
+                    self.announcer.announce(state)
                     self.image.image = self.render(state)
                     if self.perspective_image.visible:
                         self.perspective_image.image = self.render_perspective(state)
@@ -530,8 +586,10 @@ class ServoApp:
                 alone = moved and not was_due
                 # The 3D scene, status and plots catch up with the last change at their next tick
                 # (else a Pause or a Step that lands between two ticks would leave them stale).
+                # A page that just connected gets its first images before any 3D update.
                 if (
                     not alone
+                    and now >= self._quiet_until
                     and self._scene_revision != state.revision
                     and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1)
                 ):

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from paraservo_viz.app.accepts import Choice, Flag, Number, Press, Refusal, Text, Vector, shown
-from paraservo_viz.app.controls import warning_kind
+from paraservo_viz.sim.monitor import warning_kind
 
 ANY = st.recursive(
     st.one_of(st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=50)),

@@ -233,13 +233,14 @@ def wait_started(page: Page, app: ServoApp, before: set[int]) -> int:
     return next(iter(new))
 
 
-def connect(browser: Browser, app: ServoApp, name: str) -> tuple[Ui, Any]:
-    """Open a page in a new context and wait until it has started (:func:`wait_started`)."""
+def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0) -> tuple[Ui, Any]:
+    """Open a page in a new context and wait until it has started (:func:`wait_started`); ``slow``:
+    a factor on the page's default timeout, for a machine loaded by other jobs."""
     before = set(app.server.get_clients())
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
     page = ctx.new_page()
-    page.set_default_timeout(15_000)
+    page.set_default_timeout(15_000 * slow)
     page.goto(app.url)
     return Ui(page, app, wait_started(page, app, before), name), ctx
 
