@@ -24,9 +24,7 @@ import viser
 from ..control import INTERACTION_MODES, AdaptiveGain
 from ..core.se3 import matrix_to_pose
 from ..errors import ParaservoError
-from ..export import EXPORT_FORMATS, csv_zip, export_bytes
 from ..imaging import make_sensor
-from ..imaging.draw import encode_png
 from ..imaging.style import RenderStyle
 from ..live.session import SPEED_RANGE, ServoSession, SessionState
 from ..robot.urdf import MAX_URDF_BYTES
@@ -50,7 +48,14 @@ from .display import (
     GpuHint,
     ImageViews,
 )
-from .figures_download import figures_pdf
+from .downloads import (
+    CSV_ZIP,
+    TRAJECTORY_FORMATS,
+    download_figures,
+    download_image,
+    download_scenario,
+    download_trajectory,
+)
 from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
@@ -64,8 +69,6 @@ log = logging.getLogger("paraservo_viz.app")
 CONNECT_QUIET_S = 2.0
 #: the image's text size: its legend readable when the 800 px image is shown ~370 px wide in the panel
 PANEL_FONT_SCALE = 0.8
-#: the trajectory download of a CSV with its side-car (units, stop reason, scenario) in one zip
-CSV_ZIP = "csv + meta.json (zip)"
 
 
 class ServoApp:
@@ -215,9 +218,7 @@ class ServoApp:
             self.loaded = gui.add_markdown(f"loaded: {sc.name}")
             self.upload = gui.add_upload_button("Upload scenario (JSON)", mime_type="application/json")
             self.download_scenario = gui.add_button("Download scenario")
-            self.export_format = gui.add_dropdown(
-                "trajectory format", (*EXPORT_FORMATS, CSV_ZIP), initial_value=CSV_ZIP
-            )
+            self.export_format = gui.add_dropdown("trajectory format", TRAJECTORY_FORMATS, initial_value=CSV_ZIP)
             self.download = gui.add_button("Download trajectory")
             self.download_png = gui.add_button("Download image (PNG)")
             self.download_figures = gui.add_button("Download figures (PDF)")
@@ -280,7 +281,7 @@ class ServoApp:
         c.bind(self.preset, Choice(tuple(presets())))
         c.bind(self.upload, Upload(MAX_FILE_BYTES))
         c.bind(self.robot.upload, Upload(MAX_URDF_BYTES))
-        c.bind(self.export_format, Choice(EXPORT_FORMATS))
+        c.bind(self.export_format, Choice(TRAJECTORY_FORMATS))
         for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise):
             c.bind(handle, Flag())
         c.bind(self.sensor_scale, Number(1.0, 20.0, "x"))
@@ -299,10 +300,10 @@ class ServoApp:
         self.undo_target.on_click(g(self._undo_target))
         self.reset_view.on_click(g(self._reset_view))
         self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
-        self.download_scenario.on_click(g(self._download_scenario))
-        self.download.on_click(g(self._download_trajectory))
-        self.download_png.on_click(g(self._download_image))
-        self.download_figures.on_click(g(self._download_figures))
+        self.download_scenario.on_click(g(lambda e: download_scenario(e, self.session)))
+        self.download.on_click(g(lambda e: download_trajectory(e, self.session, self.export_format.value)))
+        self.download_png.on_click(g(lambda e: download_image(e, self.render(self.session.state()))))
+        self.download_figures.on_click(g(lambda e: download_figures(e, self.session, self._notify)))
         for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise, self.sensor_scale):
             handle.on_update(g(self._display_changed))
         self.image_layout.on_update(g(lambda e: self.image.set_layout(self.image_layout.value)))
@@ -486,28 +487,6 @@ class ServoApp:
             self._notify(event.client, "Scenario loaded", f"{f.name}: {len(scenario.lines)} lines", color="green")
 
         self._confirm(event, "Load the uploaded scenario?", "Loading it", load)
-
-    def _download_scenario(self, event: Any) -> None:
-        sc = self.session.scenario
-        event.client.send_file_download(f"{sc.name}.json", (sc.to_json() + "\n").encode(), save_immediately=True)
-
-    def _download_trajectory(self, event: Any) -> None:
-        fmt, tr, sc = self.export_format.value, self.session.trajectory(), self.session.scenario
-        if fmt == CSV_ZIP:  # the CSV with its units side-car, as the CLI writes them
-            event.client.send_file_download("trajectory.zip", csv_zip(tr, sc), save_immediately=True)
-            return
-        event.client.send_file_download(f"trajectory.{fmt}", export_bytes(tr, fmt, sc), save_immediately=True)
-
-    def _download_figures(self, event: Any) -> None:
-        n = self.session.state().recorded
-        if n and event.client is not None:  # a few seconds for a long recording: say it is under way
-            self._notify(event.client, "Figures", f"building the PDF of {n} recorded steps...", color="blue")
-        event.client.send_file_download("figures.pdf", figures_pdf(self.session), save_immediately=True)
-
-    def _download_image(self, event: Any) -> None:
-        event.client.send_file_download(
-            "omni_image.png", encode_png(self.render(self.session.state())), save_immediately=True
-        )
 
     def _display_changed(self, event: Any) -> None:
         self.scene.show_planes = bool(self.show_planes.value)
