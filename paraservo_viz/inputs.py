@@ -50,14 +50,22 @@ LIMITS: dict[str, tuple[int, str]] = {
     "lines": (_MIB, "a lines file (JSON)"),
 }
 
-#: What a path that is not a regular file is, for the message (``stat.S_IS*`` tests).
-_FILE_KINDS = (
+#: What a non-regular file is, for messages: (test of st_mode, description).
+FILE_KINDS = (
     (stat.S_ISDIR, "a directory"),
     (stat.S_ISCHR, "a character device"),
     (stat.S_ISBLK, "a block device"),
     (stat.S_ISFIFO, "a FIFO (named pipe)"),
     (stat.S_ISSOCK, "a socket"),
 )
+
+
+def file_kind(mode: int) -> str | None:
+    """What a file of ``st_mode`` ``mode`` is when it is not a regular file ("a character
+    device", ...; None: a regular file), for messages (readers and writers alike)."""
+    if stat.S_ISREG(mode):
+        return None
+    return next((what for test, what in FILE_KINDS if test(mode)), "not a regular file")
 
 
 def printable(text: str) -> str:
@@ -97,10 +105,6 @@ def describe(v: Any) -> str:
     return repr(v) if kind == "HugeInt" else f"a value of type {kind}"
 
 
-def _kind_of(mode: int) -> str:
-    return next((what for test, what in _FILE_KINDS if test(mode)), "not a regular file")
-
-
 def read_input(path: str | os.PathLike[str], kind: str, label: str | None = None) -> bytes:
     """The bytes of the regular file ``path`` of at most ``LIMITS[kind]`` bytes, else
     ScenarioError(``label``, reason); ``label`` names the file in the message (default: the path,
@@ -114,7 +118,7 @@ def read_input(path: str | os.PathLike[str], kind: str, label: str | None = None
     def regular(mode: int, link: bool) -> None:
         if not stat.S_ISREG(mode):
             via = "a symbolic link to " if link else ""
-            raise ScenarioError(name, f"is {via}{_kind_of(mode)}, not {what}")
+            raise ScenarioError(name, f"is {via}{file_kind(mode)}, not {what}")
 
     try:
         link = stat.S_ISLNK(os.lstat(path).st_mode)
@@ -214,7 +218,7 @@ def check_input_path(path: str | os.PathLike[str], kind: str, label: str | None 
     except OSError as exc:
         raise ScenarioError(name, f"cannot read: {exc.strerror or type(exc).__name__}") from None
     if not stat.S_ISREG(st.st_mode):
-        raise ScenarioError(name, f"is {'a symbolic link to ' if link else ''}{_kind_of(st.st_mode)}, not {what}")
+        raise ScenarioError(name, f"is {'a symbolic link to ' if link else ''}{file_kind(st.st_mode)}, not {what}")
     if st.st_size > max_bytes:
         raise ScenarioError(name, f"{st.st_size} bytes, over the {_size(max_bytes)} limit of {what}")
     return Path(path)

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from .errors import ParaservoError
+from .inputs import file_kind
 
 _TEMP_PREFIX = ".paraservo-"
 
@@ -48,25 +49,9 @@ def _label(path: str | Path, option: str | None) -> str:
     return f"{option} {shown(path)}" if option else shown(path)
 
 
-#: What a non-regular file is, for messages: (test of st_mode, description).
-FILE_KINDS = (
-    (stat.S_ISDIR, "a directory"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-    (stat.S_ISFIFO, "a FIFO (named pipe)"),
-    (stat.S_ISSOCK, "a socket"),
-)
 #: Longest file name (bytes) where the file system does not say; longest path + 1 (Linux).
 NAME_MAX = 255
 PATH_MAX = 4096
-
-
-def file_kind(mode: int) -> str | None:
-    """What a file of ``st_mode`` ``mode`` is when it is not a regular file ("a character
-    device", ...; None: a regular file), for messages (readers and writers alike)."""
-    if stat.S_ISREG(mode):
-        return None
-    return next((what for test, what in FILE_KINDS if test(mode)), "not a regular file")
 
 
 def write_target(path: str | Path) -> Path:

@@ -29,7 +29,7 @@ RANKS = {
     "version": 0,
     "console": 0.5,
     "outputs": 0.5,
-    "inputs": 0.5,
+    "inputs": 0.4,
     "core": 1,
     "sensors": 2,
     "control": 3,
