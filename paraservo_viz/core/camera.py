@@ -1,6 +1,6 @@
 """Paracatadioptric camera: parabolic mirror + orthographic camera (paper Section 2.1).
 
-Point projection, eq. (3)-(4) (conventions in ``shared/paper/README.md``):
+Point projection, eq. (3)-(4) (conventions in ``docs/conventions.md``):
 ``x = a_p X / (Z + rho)``, ``y = a_p Y / (Z + rho)``, ``rho = |X|``, ``a_p = 2 p``, and pixels
 ``u = K (x, y, 1)`` (eq. 1-2). The camera looks along +Z at the mirror: the image centre is the
 direction +Z (where the camera sees itself), the horizon Z = 0 is the circle of radius ``a_p`` and

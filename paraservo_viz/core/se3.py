@@ -1,6 +1,6 @@
 """Rigid-body poses and twists (pure numpy, vectorised over leading axes).
 
-Conventions (``shared/paper/README.md``):
+Conventions (``docs/conventions.md``):
 
 * A pose vector ``r = (tx, ty, tz, tux, tuy, tuz)`` is ``cMo``, the pose of the world (object) frame
   in the camera frame: ``X_c = R X_w + t`` with ``R = exp([theta u]x)``. Translation in metres,

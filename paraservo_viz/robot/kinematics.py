@@ -20,7 +20,7 @@ origin, w the angular velocity, both in base coordinates): with ``z_i`` the axis
 entries that are not on the path are 0.
 
 The **camera-frame Jacobian** J_c maps qdot to the camera twist ``T = (v, w)``, the camera's velocity
-in its own frame (the project's convention, ``shared/paper/README.md``): ``bMc = bMe eMc`` and
+in its own frame (the project's convention, ``docs/conventions.md``): ``bMc = bMe eMc`` and
 ``bMc(q)^-1 bMc(q + dq) = exp(J_c dq) + O(|dq|^2)``. The camera origin moves with
 ``v_b = J_v qdot + w_b x (p_c - p_e)``, so
 
