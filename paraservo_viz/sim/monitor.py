@@ -86,6 +86,8 @@ SETTLE_RATIO = 0.9
 #: :data:`MIN_SETTLE_STEPS` steps.
 SETTLE_TIME_CONSTANTS = 3.0
 MIN_SETTLE_STEPS = 50
+#: the longest window: past any run's max_steps (a gain of 1e-320 1/s gives an infinite one)
+MAX_SETTLE_STEPS = 10**12
 
 
 def settle_window(law: ControlLaw, dt: float) -> int:
@@ -94,7 +96,8 @@ def settle_window(law: ControlLaw, dt: float) -> int:
     noise-free run shrinks |e| by ~e^-3 = 0.05 per window, far below :data:`SETTLE_RATIO`."""
     g = law.gain
     lam = g.gain_at_infinity if isinstance(g, AdaptiveGain) else float(g)
-    return max(MIN_SETTLE_STEPS, math.ceil(SETTLE_TIME_CONSTANTS / (lam * dt)))
+    window = SETTLE_TIME_CONSTANTS / (lam * dt)  # inf for a denormal gain: no window ever ends
+    return max(MIN_SETTLE_STEPS, math.ceil(min(window, MAX_SETTLE_STEPS)))
 
 
 class SettleWatch:

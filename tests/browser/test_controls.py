@@ -255,8 +255,8 @@ def test_download_trajectory_matches_the_recording(app, ui, tmp_path: Path):
     dl.value.save_as(path)
     header = path.read_text().splitlines()[0].split(",")
     assert header == csv_columns(len(app.session.scenario.lines))
-    got = read_table(path)
-    assert np.array_equal(np.column_stack([got[c] for c in header]), table)  # row for row, bit for bit
+    got = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)  # the plain CSV (the zip choice adds its side-car)
+    assert np.array_equal(got, table)  # row for row, bit for bit
 
     ui.select("trajectory format", "json")
     ui.wait(lambda: app.export_format.value == "json", what="format json")
