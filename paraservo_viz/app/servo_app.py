@@ -82,6 +82,7 @@ class ServoApp:
         self.style = RenderStyle(font_scale=PANEL_FONT_SCALE)
         self._stop = threading.Event()
         self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
+        self._redraw = threading.Event()  # set by a display change: draw the images even if the state is the same
         self._viewer: threading.Thread | None = None
         self._lock = threading.Lock()  # guards the GUI mirror of the scenario (no feedback loops)
         self.frames_sent = 0
@@ -500,6 +501,8 @@ class ServoApp:
         )
         self.perspective_image.visible = bool(self.show_perspective.value) or self.servo_camera.value == "perspective"
         self._scene_revision = -1
+        self._redraw.set()  # the images again, with the new display settings, also while paused
+        self._wake.set()
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
         """A page opened or reloaded (viser calls this after its first camera message). The 3D view
@@ -541,7 +544,10 @@ class ServoApp:
                     continue
                 state = self.session.state()
                 moved = False
-                redraw = self._scene_revision == -1 and not redrawn  # a display change, a new page: once
+                # a display change (asked explicitly: it may come while a new page's quiet pass
+                # already redrew), a new page: once
+                redraw = (self._scene_revision == -1 and not redrawn) or self._redraw.is_set()
+                self._redraw.clear()
                 redrawn = self._scene_revision == -1
                 if state.revision != last_revision or redraw:
                     last_revision = state.revision

@@ -202,7 +202,7 @@ def test_servo_camera_switch_lost_line_pause_and_back(app, ui):
     assert not st.running and st.k == 1 and st.recorded == 1  # no step taken, the recording kept
     assert f"step 1: paused: {first}" in app.session.trajectory().events
     ui.wait(
-        lambda: ui.status_text().startswith("paused") and f"paused: {first}" in ui.status_text(),
+        lambda: ui.status_text().startswith("paused") and first in ui.status_text(),
         what="the page to show 'paused' and the reason",
     )
     gui_image(ui, PERSPECTIVE).scroll_into_view_if_needed()

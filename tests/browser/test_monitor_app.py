@@ -123,7 +123,7 @@ def test_a_camera_that_flies_off_pauses_the_run_and_the_server_serves_on(app, ui
         note.first.wait_for(state="visible", timeout=5_000)
         assert notification_text(note.first) == st.message
         ui.wait(
-            lambda: ui.status_text().startswith("paused") and st.message in ui.status_text(),
+            lambda: ui.status_text().startswith("paused") and st.stop_reason in ui.status_text(),
             what="the page's status to say paused and why",
         )
         ui.wait(lambda: ui.status_step() == st.k, what=f"the page at step {st.k}")
@@ -187,6 +187,8 @@ def test_the_basin_panel_refuses_an_arm_then_maps_the_paper_scenario(app, ui):
     ui.shot("monitor_06_basin_refuses_the_arm")
 
     upload_scenario(ui, "paper_scenario.json", PAPER.read_bytes())
+    # the arm's run is recorded: loading another scenario asks first
+    ui.page.get_by_role("button", name="Loading it and clear the recording", exact=True).click()
     ui.wait(lambda: app.session.scenario.robot is None, what="the paper scenario to load")
     ui.button("Run basin map").click()
     ui.wait(lambda: app.basin.busy or app.basin._future is not None, what="the basin job to start")

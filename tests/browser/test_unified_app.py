@@ -59,7 +59,8 @@ def test_camera_model_and_xi_change_the_image_and_the_mirror_and_a_late_page_see
     assert abs(lens - para) > 1e-3
     # the image sent is another one: the lines' conics and the field of the xi = 0.5 camera
     changed = np.abs(app.render(app.session.state()).astype(int) - img0).max(-1) > 30
-    assert changed.mean() > 0.05, changed.mean()
+    # (4.97 % of the pixels since the panel's legend font grew: it covers the same pixels in both)
+    assert changed.mean() > 0.04, changed.mean()
     ui.shot("unified_02_xi_0.5")
 
     ui.select("camera model", "hyperbolic")
