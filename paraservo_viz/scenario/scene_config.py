@@ -13,10 +13,12 @@
 * ``background`` 0..1: the grey of rays that meet no quad.
 
 ``"auto"`` (and a scenario without the key, when a camera image is asked for) builds, for every
-line of the scenario, a dark strip :data:`AUTO_STRIP_M` wide with one long edge on the line, between
-two light textured bands :data:`AUTO_BAND_M` wide, all in the plane through the line that faces the
-camera (:func:`auto_scene`): each line is a contrast edge. A line that lies on no edge of the scene
-is reported by :func:`scene_warnings` (no contrast along its image).
+line of the scenario, a dark strip :data:`AUTO_STRIP_PX` px wide in the camera image (its width
+[m] ``AUTO_STRIP_PX / (px per m)`` at the line's point nearest the camera at the initial pose, in
+[:data:`AUTO_STRIP_RANGE_M`]; :data:`AUTO_STRIP_M` where that point has no image) with one long
+edge on the line, between two light textured bands :data:`AUTO_BAND_M` wide, all in the plane
+through the line that faces the camera (:func:`auto_scene`): each line is a contrast edge.
+A line that lies on no edge of the scene is reported by :func:`scene_warnings` (no contrast along its image).
 """
 
 from __future__ import annotations
@@ -45,6 +47,10 @@ TEXTURE_SCALE_RANGE = (1e-4, 1e3)
 #: The ``"auto"`` scene: strip width, band width on each side [m], albedos and the length [m] of
 #: the strip of an infinite line (centred on the line's point nearest the cameras).
 AUTO_STRIP_M = 0.04
+#: The auto strip's width in the image [px] (at the line's point nearest the initial camera) and
+#: the range [m] its width is kept in: a few px, so that its far edge is apart from the line's.
+AUTO_STRIP_PX = 6.0
+AUTO_STRIP_RANGE_M = (0.005, 0.5)
 AUTO_BAND_M = 0.3
 AUTO_STRIP_ALBEDO = 0.15
 AUTO_BAND_ALBEDO = 0.75
@@ -148,10 +154,32 @@ def camera_centres(scenario: Any) -> FloatArray:
     return np.array(out)
 
 
-def auto_scene(lines: Lines, viewpoint: FloatArray, background: float = 0.35) -> Scene:
+def strip_width_m(camera: Any, cMo: FloatArray, A: FloatArray, B: FloatArray, w: FloatArray) -> float:
+    """Width [m] of an auto strip across direction ``w`` (world, unit) that is :data:`AUTO_STRIP_PX`
+    px wide in ``camera``'s image at pose ``cMo``, at the point of segment AB (world [m]) nearest the
+    camera: ``AUTO_STRIP_PX / |d uv / d x|`` (a 1 mm finite difference along w), clipped to
+    :data:`AUTO_STRIP_RANGE_M`; :data:`AUTO_STRIP_M` when that point has no image."""
+    R, t = cMo[:3, :3], cMo[:3, 3]
+    centre = -R.T @ t
+    d = B - A
+    s = float(np.clip((centre - A) @ d / max(float(d @ d), 1e-300), 0.0, 1.0))
+    P = A + s * d
+    eps = 1e-3
+    uv = camera.project(np.array([R @ P + t, R @ (P + eps * w) + t]))
+    scale = float(np.linalg.norm(uv[1] - uv[0])) / eps  # px per m
+    if not np.isfinite(scale) or scale <= 0.0:
+        return AUTO_STRIP_M
+    return float(np.clip(AUTO_STRIP_PX / scale, *AUTO_STRIP_RANGE_M))
+
+
+def auto_scene(
+    lines: Lines, viewpoint: FloatArray, background: float = 0.35, camera: Any = None, cMo: FloatArray | None = None
+) -> Scene:
     """For every line a dark strip with one long edge on the line, between two light textured bands,
     in the plane through the line whose normal points most toward ``viewpoint`` (world [m]); an
-    infinite line's strip is :data:`AUTO_LENGTH_M` long, centred on its point nearest ``viewpoint``."""
+    infinite line's strip is :data:`AUTO_LENGTH_M` long, centred on its point nearest ``viewpoint``.
+    The strip is :data:`AUTO_STRIP_M` wide, or with ``camera`` and ``cMo`` (a pose that sees the
+    lines) :data:`AUTO_STRIP_PX` px wide in that camera's image (:func:`strip_width_m`)."""
     quads: list[Quad] = []
     for i, (n, u) in enumerate(zip(lines.n, lines.u)):
         if lines.segments is not None and lines.finite[i]:
@@ -165,11 +193,12 @@ def auto_scene(lines: Lines, viewpoint: FloatArray, background: float = 0.35) ->
         if np.linalg.norm(m) < 1e-9:  # the viewpoint on the line: any plane through it
             m = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
         w = np.cross(m / np.linalg.norm(m), u)
+        strip = AUTO_STRIP_M if camera is None or cMo is None else strip_width_m(camera, cMo, A, B, w)
         where = f"scene (auto, line {i + 1})"
         for lo, hi, albedo in (
             (-AUTO_BAND_M, 0.0, AUTO_BAND_ALBEDO),
-            (0.0, AUTO_STRIP_M, AUTO_STRIP_ALBEDO),
-            (AUTO_STRIP_M, AUTO_STRIP_M + AUTO_BAND_M, AUTO_BAND_ALBEDO),
+            (0.0, strip, AUTO_STRIP_ALBEDO),
+            (strip, strip + AUTO_BAND_M, AUTO_BAND_ALBEDO),
         ):
             corners = np.array([A + lo * w, B + lo * w, B + hi * w, A + hi * w])
             quads.append(Quad(corners, albedo, "noise", AUTO_TEXTURE_SCALE_M, where))
@@ -181,7 +210,9 @@ def scene_of(scenario: Any) -> Scene:
     scene = getattr(scenario, "scene", None)
     if isinstance(scene, Scene):
         return scene
-    return auto_scene(scenario.lines, camera_centres(scenario).mean(axis=0))
+    camera = getattr(scenario, "camera", None)
+    cMo = pose_to_matrix(scenario.initial_pose)
+    return auto_scene(scenario.lines, camera_centres(scenario).mean(axis=0), camera=camera, cMo=cMo)
 
 
 def scene_warnings(scenario: Any) -> list[str]:

@@ -14,11 +14,19 @@ import pytest
 
 from paraservo_viz import Scenario
 from paraservo_viz.cli import main
+from paraservo_viz.core.camera import ParaCatadioptricCamera
 from paraservo_viz.core.scene import Scene
+from paraservo_viz.core.se3 import pose_to_matrix
 from paraservo_viz.errors import ScenarioError
 from paraservo_viz.imaging.camera_image import CameraRenderer
 from paraservo_viz.scenario import load_scenario, scenario_from_dict, scenario_from_json
-from paraservo_viz.scenario.scene_config import MAX_QUADS, MAX_TEXTURE_BYTES
+from paraservo_viz.scenario.scene_config import (
+    AUTO_STRIP_PX,
+    AUTO_STRIP_RANGE_M,
+    MAX_QUADS,
+    MAX_TEXTURE_BYTES,
+    scene_of,
+)
 
 SQUARE = [[-1.0, -1.0, 0.5], [1.0, -1.0, 0.5], [1.0, 1.0, 0.5], [-1.0, 1.0, 0.5]]
 DART = [[0.0, 0.0, 0.5], [2.0, 0.0, 0.5], [0.5, 0.5, 0.5], [0.0, 2.0, 0.5]]  # concave at its third corner
@@ -183,3 +191,31 @@ def r_pose(sc: Scenario) -> np.ndarray:
     from paraservo_viz.core.se3 import pose_to_matrix
 
     return pose_to_matrix(sc.initial_pose)
+
+
+def _strip_px(sc: Scenario) -> list[float]:
+    """Each auto strip's width in the image [px] at the initial pose: the distance between the
+    images of its two long edges' points nearest the camera (a strip is the 2nd of 3 quads a line)."""
+    cMo = pose_to_matrix(sc.initial_pose)
+    centre = -cMo[:3, :3].T @ cMo[:3, 3]
+    out = []
+    for q in scene_of(sc).quads[1::3]:
+        A, B, C, D = q.corners  # A-B on the line, D-C the far edge
+        s = np.clip((centre - A) @ (B - A) / ((B - A) @ (B - A)), 0.0, 1.0)
+        P, Q = A + s * (B - A), D + s * (C - D)
+        uv = sc.camera.project(np.array([cMo[:3, :3] @ X + cMo[:3, 3] for X in (P, Q)]))
+        out.append(float(np.linalg.norm(uv[1] - uv[0])))
+    return out
+
+
+def test_auto_strips_are_a_few_pixels_wide_whatever_the_image_size() -> None:
+    paper = Scenario.paper()
+    K = [[2400.0, 0.0, 159.5], [0.0, 2400.0, 159.5], [0.0, 0.0, 1.0]]  # the paper's camera at 320 px
+    small = paper.replace(camera=ParaCatadioptricCamera(image_size=(320, 320), K=K))
+    for sc in (paper, small):
+        widths = _strip_px(sc)
+        assert np.allclose(widths, AUTO_STRIP_PX, rtol=0.1), widths
+    # the same pixels: the 320 px image's strips are 800/320 times wider in metres (4 cm -> ~12 cm)
+    metres = [[np.linalg.norm(q.corners[3] - q.corners[0]) for q in scene_of(sc).quads[1::3]] for sc in (paper, small)]
+    assert np.allclose(np.divide(metres[1], metres[0]), 2.5, rtol=0.05), metres
+    assert all(AUTO_STRIP_RANGE_M[0] < m < AUTO_STRIP_RANGE_M[1] for m in metres[0] + metres[1])
