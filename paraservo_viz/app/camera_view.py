@@ -6,6 +6,13 @@ pose (:class:`~paraservo_viz.imaging.camera_image.CameraRenderer`: grey, with th
 ``imaging`` effects, the noise seeded by the step), with the current and desired conics and the
 status line drawn over it. The renderer is built once per camera, lines, scene and imaging key
 (the pixel rays are cached per camera), in the viewer thread.
+
+With tracked features (feature source ``"tracked"``) the camera view shows what the tracker saw
+(choosing that source turns the view to ``camera``): the image of the last measured step (the one
+the servo rendered, kept by the sensor, else rendered again with the same noise seed) with the
+fitted conics and the good and rejected sites over it
+(:func:`~paraservo_viz.imaging.tracker_overlay.draw_tracked`); the Sensor folder's tracker panel
+(:mod:`.tracker_panel`) re-initialises a line from two clicked points.
 """
 
 from __future__ import annotations
@@ -17,8 +24,10 @@ import numpy as np
 from ..imaging.camera_image import CameraRenderer
 from ..imaging.omni import render_scenario
 from ..imaging.style import RenderStyle
-from ..live.session import SessionState
+from ..imaging.tracker_overlay import draw_tracked
+from ..live.session import ServoSession, SessionState
 from .images import status_line
+from .tracker_panel import TrackerPanel
 
 IMAGE_VIEWS = ("schematic", "camera")
 _BLACK = (0, 0, 0)
@@ -54,14 +63,38 @@ def composite(grey: np.ndarray, overlay: np.ndarray) -> np.ndarray:
 class CameraView:
     """The "image view" dropdown and the camera image of a session state (:meth:`render`)."""
 
-    def __init__(self, gui: Any) -> None:
+    def __init__(self, gui: Any, session: ServoSession) -> None:
         self.choice = gui.add_dropdown("image view", IMAGE_VIEWS, initial_value=IMAGE_VIEWS[0])
+        self.session = session
+        self.tracker: TrackerPanel | None = None
+        self._synced: tuple[str | None, int] = (None, -1)  # (feature source, lines) last followed
         self._key: tuple[Any, ...] | None = None
         self._renderer: CameraRenderer | None = None
 
+    def add_tracker_panel(self, server: Any, guard: Any, notify: Any, frame_view: Any) -> TrackerPanel:
+        """The tracker's controls (call inside the Sensor folder); its board shows :meth:`tracked_pair`."""
+        self.tracker = TrackerPanel(server, self.session, guard, notify, self.tracked_pair, frame_view)
+        server.on_client_disconnect(self.tracker.forget)
+        return self.tracker
+
+    def sync(self) -> None:
+        """Follow the session (after a load, a change of feature source; also at each :attr:`active`
+        read, the viewer's): the view turns to ``camera`` when the features become tracked, the
+        tracker panel shows while they are."""
+        sc = self.session.scenario
+        key = (sc.feature_source, len(sc.lines))
+        if key == self._synced:
+            return
+        if key[0] == "tracked" and self._synced[0] != "tracked":
+            self.choice.value = "camera"
+        self._synced = key
+        if self.tracker is not None:
+            self.tracker.sync()
+
     @property
     def active(self) -> bool:
-        """Whether the camera image is the one shown."""
+        """Whether the camera image is the one shown (the session followed first, :meth:`sync`)."""
+        self.sync()
         return self.choice.value == "camera"
 
     def renderer(self, state: SessionState) -> CameraRenderer:
@@ -72,7 +105,28 @@ class CameraView:
         return self._renderer
 
     def render(self, state: SessionState) -> np.ndarray:
-        """The camera image (H, W, 3) RGB at the state's pose, conics and status line over it."""
+        """The camera image (H, W, 3) RGB at the state's pose, conics and status line over it; with
+        tracked features, the tracker's view of the last measured step (:meth:`tracked`)."""
+        tracked = self.tracked(state)
+        if tracked is not None:
+            return tracked[0]
         grey = self.renderer(state).render(state.cMo, frame=state.k)
         overlay = render_scenario(state.scenario, state.cMo, style=OVERLAY_STYLE, status_text=status_line(state))
         return composite(grey, overlay)
+
+    def tracked(self, state: SessionState) -> tuple[np.ndarray, np.ndarray] | None:
+        """(RGB overlay, grey image) of what the tracker saw at the state's last measured step, or
+        None when that step was not measured by the tracker."""
+        last = state.last
+        m = last.measurement if last is not None else None
+        if m is None or m.good_sites is None:
+            return None
+        run = getattr(self.session.sensor, "run", None)
+        grey = run.image_at(last.k) if run is not None else None
+        if grey is None:  # the servo moved on: the same image again (same pose, same noise seed)
+            grey = self.renderer(state).render(last.cMo, frame=last.k)
+        return draw_tracked(grey, state.scenario.camera, m, status_line(state)), grey
+
+    def tracked_pair(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """:meth:`tracked` of the session's current state (the tracker panel's board)."""
+        return self.tracked(self.session.state())

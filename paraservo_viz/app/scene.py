@@ -86,6 +86,13 @@ def scene_view(points: np.ndarray) -> tuple[tuple[float, float, float], tuple[fl
     return tuple(float(v) for v in pos), tuple(float(v) for v in centre)  # type: ignore[return-value]
 
 
+def frame_client(client: viser.ClientHandle, scenario: Scenario) -> None:
+    """A page's view set to one that frames the scenario (:func:`scene_view`), the app's up (-z)."""
+    position, look_at = scene_view(scene_points(scenario))
+    client.camera.position, client.camera.look_at = position, look_at
+    client.camera.up_direction = (0.0, 0.0, -1.0)
+
+
 class Scene3D:
     """Handles of the 3D scene; :meth:`update` moves what the servo moved."""
 

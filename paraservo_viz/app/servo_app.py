@@ -59,7 +59,7 @@ from .downloads import (
 from .images import omni_image, perspective_image, status_markdown
 from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
-from .scene import MAX_TRAJECTORY_POINTS, Scene3D, scene_points, scene_view
+from .scene import MAX_TRAJECTORY_POINTS, Scene3D, frame_client
 from .sensor_panel import MODELS, SensorPanel
 from .target import TargetHistory
 from .urls import app_url
@@ -168,7 +168,7 @@ class ServoApp:
         g = self._guard
         w, h = sc.camera.image_size
         self.image = ImageViews(gui, (w, h), self.config.jpeg_quality)
-        self.camera_view = CameraView(gui)  # schematic / camera image (issue 21)
+        self.camera_view = CameraView(gui, self.session)  # schematic / camera image, tracked overlay (issue 21)
         self.perspective_image = gui.add_image(
             np.zeros((h, w, 3), np.uint8),
             label="perspective image",
@@ -206,6 +206,7 @@ class ServoApp:
             self.sensor_panel = SensorPanel(
                 gui, self.session, self._camera_model_changed, g, lambda c, t, b: self._notify(c, t, b, "yellow")
             )
+            self.camera_view.add_tracker_panel(self.server, g, self._notify, self._frame_view)
         with gui.add_folder("Desired pose (cMo*)"):
             self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)
             self.desired_r = gui.add_vector3("theta u* [rad]", (0.0, 0.0, 0.0), step=0.01)
@@ -344,6 +345,7 @@ class ServoApp:
             else:
                 self.servo_camera.value = "omni"
             self.sensor_panel.sync()
+            self.camera_view.sync()
 
     def _camera_model_changed(self) -> None:
         """The Sensor folder changed the camera model: the 3D view's mirror follows."""
@@ -439,9 +441,7 @@ class ServoApp:
             self._frame_view(event.client)
 
     def _frame_view(self, client: viser.ClientHandle) -> None:
-        position, look_at = scene_view(scene_points(self.session.scenario))
-        client.camera.position, client.camera.look_at = position, look_at
-        client.camera.up_direction = (0.0, 0.0, -1.0)
+        frame_client(client, self.session.scenario)
 
     def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
         """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""

@@ -357,6 +357,13 @@ class LineTracker:
             self.config = config
         return frame
 
+    def adopt_line(self, i: int, other: LineTracker, j: int = 0) -> None:
+        """Line ``i`` takes the whole state of ``other``'s line ``j`` (same camera): normal, arc,
+        polarity, references and last result (a line re-initialised by the user)."""
+        self.n[i], self.e1[i], self.lo[i], self.hi[i] = other.n[j], other.e1[j], other.lo[j], other.hi[j]
+        self.ext[i], self.polarity[i], self.refs[i] = other.ext[j], other.polarity[j], other.refs[j]
+        self.good[i], self.rms_px[i], self.lost[i] = other.good[j], other.rms_px[j], other.lost[j]
+
     def _references(self, sites: Sites) -> FloatArray:
         """Each site's reference contrast: the previous frame's good site of its line nearest in
         angle (NaN, no test, for a line with none yet)."""

@@ -40,8 +40,11 @@ from .recording import DEFAULT_CAPACITY, Recorder
 log = logging.getLogger("paraservo_viz.session")
 
 SPEED_RANGE = (0.1, 10.0)
-#: at most this many iterations per loop wake-up when catching up (keeps the lock short)
+#: at most this many iterations per loop wake-up when catching up (keeps the lock short), and for
+#: at most this long [s] (a step that renders and tracks a camera image takes tens of ms: a burst of
+#: 50 held the lock for over a second and the viewer drew nothing meanwhile)
 MAX_BURST = 50
+MAX_BURST_S = 0.05
 
 
 @dataclass(frozen=True)
@@ -129,17 +132,23 @@ class ServoSession:
                 time.sleep(min(next_t - now, 0.05))
                 continue
             due = min(int((now - next_t) / period) + 1, MAX_BURST)
+            cut = False
             try:
                 with self._lock:
-                    for _ in range(due):
+                    for done in range(1, due + 1):
                         if not self._running:
                             break
                         self._step_locked()
+                        if time.perf_counter() - now > MAX_BURST_S:
+                            due, cut = done, True  # the rest after a pause that lets the readers in
+                            break
             except Exception:  # never let the loop die; pause with the reason
                 log.exception("servo loop error")
                 with self._lock:
                     self._pause_locked("internal error in the servo loop (details in the log)")
             next_t += due * period
+            if cut:
+                time.sleep(0.002)  # a lock is not fair: without this the loop takes it straight back
             if time.perf_counter() - next_t > 1.0:  # too far behind (slow machine): drop the backlog
                 next_t = time.perf_counter()
 
@@ -228,6 +237,15 @@ class ServoSession:
             self._clear_stop()  # a pause reason of the other camera no longer applies
             self._adopt_features()
             self._evaluate_now()
+
+    def adjust_sensor(self, change: Any) -> Any:
+        """``change(sensor)`` on the session's sensor under the lock (e.g. a tracked line
+        re-initialised by the user), then the features at the current pose measured again; returns
+        what ``change`` returned. A ParaservoError from ``change`` leaves everything as it was."""
+        with self._lock:
+            out = change(self._sim.sensor)
+            self._evaluate_now()
+            return out
 
     @property
     def sensor(self) -> LineSensor:

@@ -1,0 +1,52 @@
+"""What the tracker saw, drawn (issue 21 item 4, the app's tracked overlay): the grey camera image
+with each line's fitted image (the conic of the tracker's normal n_hat, eq. 10 / the unified
+model's, through ``camera.project``) and its moving-edge sites, good (the fit's inliers) and
+rejected (no edge passed the tests there, or an outlier of the fit) in distinct colours.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.unified import CentralCamera
+from ..sensors import Measurement
+from .curves import bounded_runs, conic_polylines, field_radii
+from .draw import draw_dots, draw_polylines, put_text
+
+#: RGB colours: the fitted conics, the good sites, the rejected sites.
+FITTED = (40, 230, 60)
+GOOD = (255, 220, 0)
+REJECTED = (255, 40, 200)
+SITE_RADIUS = 2.5
+LEGEND = (("fitted conic", FITTED), ("good site", GOOD), ("rejected site", REJECTED))
+
+
+def draw_tracked(
+    grey: NDArray[np.uint8],
+    camera: CentralCamera,
+    measurement: Measurement,
+    status_text: str | None = None,
+    font_scale: float = 0.8,
+) -> NDArray[np.uint8]:
+    """RGB uint8 (H, W, 3): ``grey`` (H, W) with the tracker's ``measurement`` over it (its fitted
+    normals ``n_hat`` (N, 3) as conics, its sites ``pixels`` (N, M, 2) [px] with ``mask`` (N, M)
+    True for the good ones), a legend and ``status_text`` at the top."""
+    img = np.repeat(np.asarray(grey, dtype=np.uint8)[..., None], 3, axis=-1)
+    bound = field_radii(camera)[0]
+    n = np.asarray(measurement.n_hat, dtype=float).reshape(-1, 3)
+    for runs in conic_polylines(camera, n, bound, 0.2):
+        draw_polylines(img, bounded_runs(camera, runs), FITTED, 2)
+    pix = np.asarray(measurement.pixels, dtype=float)
+    mask = np.asarray(measurement.mask, dtype=bool)
+    finite = np.isfinite(pix).all(axis=-1)
+    draw_dots(img, pix[finite & ~mask], REJECTED, SITE_RADIUS)
+    draw_dots(img, pix[finite & mask], GOOD, SITE_RADIUS)
+    h = img.shape[0]
+    y = h - 12.0
+    for label, colour in reversed(LEGEND):
+        put_text(img, label, (12.0, y), 0.5 * font_scale / 0.8, colour)
+        y -= 20.0 * font_scale / 0.8
+    if status_text:
+        put_text(img, status_text, (12.0, 24.0 * font_scale / 0.8), 0.55 * font_scale / 0.8, (255, 255, 255))
+    return img

@@ -1,0 +1,89 @@
+"""The tracked sensor in a live session (the app's tracked overlay and its click-two-points init):
+the same step measured again at the same pose continues the tracker, a reset starts it from the
+model, a line re-initialised from two image points takes that line, the images the tracker saw are
+kept and drawn with its sites, and the pick board's pixel <-> click ray mapping."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from paraservo_viz import Scenario
+from paraservo_viz.control import ControlLaw
+from paraservo_viz.core.camera import ParaCatadioptricCamera
+from paraservo_viz.errors import ParaservoError
+from paraservo_viz.imaging.tracker_overlay import GOOD, REJECTED, draw_tracked
+from paraservo_viz.live.session import ServoSession
+
+SMALL = ParaCatadioptricCamera(image_size=(320, 320), K=[[2400.0, 0.0, 159.5], [0.0, 2400.0, 159.5], [0.0, 0.0, 1.0]])
+
+
+def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(min(1.0, abs(a @ b) / np.linalg.norm(a) / np.linalg.norm(b)))))
+
+
+@pytest.fixture
+def session() -> ServoSession:
+    return ServoSession(Scenario.paper().replace(feature_source="tracked", camera=SMALL))
+
+
+def test_a_repeated_step_continues_the_tracker_and_a_reset_starts_it_again(session):
+    run = session.sensor.run
+    first = run.tracker
+    session.update(control=ControlLaw(gain=0.7))  # measured again at step 0, same pose
+    assert run.tracker is first and run.last_k == 0
+    for _ in range(3):
+        session.step()
+    assert run.tracker is first and run.last_k == 2
+    assert run.image_at(2) is not None and run.image_at(2).shape == (320, 320) and run.image_at(-5) is None
+    session.reset()
+    assert run.tracker is not first and run.last_k == 0
+
+
+def test_a_line_reinitialised_from_two_points_is_tracked_again(session):
+    st = session.state()
+    run = session.sensor.run
+    m = st.last.measurement
+    good = m.pixels[1][m.mask[1]]
+    points = good[[len(good) // 4, 3 * len(good) // 4]]
+    t = run.tracker
+    c, s = np.cos(0.06), np.sin(0.06)
+    R = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+    t.n[1], t.e1[1] = R @ t.n[1], R @ t.e1[1]  # line 2 off by a few degrees
+    n_true = session.scenario.lines.in_camera(st.cMo)[0][1]
+    assert _angle_deg(t.n[1], n_true) > 2.0
+    other = t.n[0].copy()
+    count = session.adjust_sensor(lambda sensor: sensor.run.reinit_line(1, points, run.image_at(st.k)))
+    assert count >= 20
+    assert _angle_deg(run.tracker.n[1], n_true) < 0.3
+    assert np.allclose(run.tracker.n[0], other, atol=1e-3)  # line 1 tracked on, from its own state
+    assert session.state().last.measurement.good_sites[1] >= 20
+    with pytest.raises(ParaservoError, match="line 5 does not exist"):
+        run.reinit_line(4, points, run.image_at(st.k))
+    with pytest.raises(ParaservoError, match="one image point"):
+        run.reinit_line(0, [points[0], points[0]], run.image_at(st.k))
+
+
+def test_the_overlay_draws_good_and_rejected_sites_where_the_tracker_put_them(session):
+    st = session.state()
+    m = st.last.measurement
+    img = draw_tracked(session.sensor.run.image_at(st.k), SMALL, m, "step 0")
+    assert img.shape == (320, 320, 3)
+    for mask, colour in ((m.mask, GOOD), (~m.mask & np.isfinite(m.pixels).all(-1), REJECTED)):
+        uv = np.round(m.pixels[mask]).astype(int)
+        assert len(uv) > 5
+        assert np.mean(np.all(np.abs(img[uv[:, 1], uv[:, 0]].astype(int) - colour) < 30, axis=-1)) > 0.5
+
+
+def test_the_pick_board_maps_click_rays_to_the_pixels_drawn_there():
+    pytest.importorskip("viser")
+    from paraservo_viz.app.tracker_panel import BOARD_CENTRE, BOARD_R, board_local, board_pixel
+
+    size = (800, 600)
+    uv = np.array([[0.0, 0.0], [799.0, 599.0], [123.4, 456.7]])
+    world = BOARD_CENTRE + board_local(uv, size) @ BOARD_R.T
+    eye = BOARD_CENTRE + 2.0 * BOARD_R[:, 2] + [0.1, -0.2, 0.05]
+    for p, want in zip(world, uv):
+        assert np.allclose(board_pixel(eye, p - eye, size), want, atol=1e-9)
+    assert board_pixel(eye, eye - world[2], size) is None  # pointing away
+    assert board_pixel(eye, BOARD_CENTRE + 5.0 * BOARD_R[:, 0] - eye, size) is None  # beside the image
