@@ -37,7 +37,8 @@ Configurations: the product's ``AppConfig()`` (3D scene at 10 Hz) and the browse
 ``AppConfig(scene_hz=1)``; with software WebGL every 3D update costs the page a few frames of
 60-150 ms each (viser keeps drawing for 250 ms after each update), during which images wait:
 that is what separates them (a GPU browser does not pay this). ``--image-fps`` overrides the
-product's image rate.
+product's image rate. ``--features tracked``: the servo measures with the moving-edge tracker in
+camera images (issue 21) and the page shows the tracked overlay (the camera view).
 
 Run: ``python bench/app_stream.py [--seconds 5] [--trials 10] [--viewport 1280x800]
 [--scene-hz 10 1]``. Prints figures only.
@@ -165,10 +166,14 @@ def run_config(
     trials: int,
     hide_3d: bool = False,
     image_fps: float | None = None,
+    features: str = "analytic",
 ) -> None:
     app = ServoApp(
         AppConfig(port=0, scene_hz=scene_hz, **({} if image_fps is None else {"image_fps": image_fps}))
     ).start()
+    if features != "analytic":
+        app.session.update(feature_source=features)
+        app._sync_gui()  # the controls (and the camera view, for tracked features) follow
     frames, gizmo_calls = instrument(app)
     ctx = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     ctx.add_init_script(PAGE_PROBE)
@@ -259,7 +264,9 @@ def run_config(
     def ms(xs: list) -> str:
         return f"median {statistics.median(xs):6.1f} ms, max {max(xs):6.1f} ms" if xs else "n/a"
 
-    extra = ", 3D canvas hidden (diagnostic)" if hide_3d else ""
+    extra = (", 3D canvas hidden (diagnostic)" if hide_3d else "") + (
+        f", features {features}" if features != "analytic" else ""
+    )
     print(
         f"scene_hz {scene_hz:g} (image_fps {app.config.image_fps:g}), viewport {viewport[0]}x{viewport[1]}, image 800x800 JPEG q{app.config.jpeg_quality}{extra}:"
     )
@@ -284,6 +291,7 @@ def main() -> None:
     ap.add_argument("--viewport", default="1280x800", help="browser viewport WxH")
     ap.add_argument("--scene-hz", type=float, nargs="+", default=[10.0, 1.0], help="AppConfig.scene_hz values to run")
     ap.add_argument("--image-fps", type=float, default=None, help="AppConfig.image_fps (default: the product's)")
+    ap.add_argument("--features", default="analytic", help="feature source: analytic, image or tracked")
     ap.add_argument(
         "--hide-3d",
         action="store_true",
@@ -303,7 +311,14 @@ def main() -> None:
                 for hide in (False, True) if args.hide_3d else (False,):
                     try:
                         run_config(
-                            browser, hz, (w, h), args.seconds, args.trials, hide_3d=hide, image_fps=args.image_fps
+                            browser,
+                            hz,
+                            (w, h),
+                            args.seconds,
+                            args.trials,
+                            hide_3d=hide,
+                            image_fps=args.image_fps,
+                            features=args.features,
                         )
                     except Exception as exc:  # one failed configuration should not hide the others
                         print(f"scene_hz {hz:g}{' (3D hidden)' if hide else ''}: failed: {type(exc).__name__}: {exc}")
