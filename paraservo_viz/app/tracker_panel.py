@@ -7,7 +7,8 @@ tracked overlay appears in the 3D view as a board (a viser scene image, :data:`B
 page's view turns to face it; two clicks on the line's image there give two image points [px]
 (the click's ray met with the board's plane), from which that line's tracker starts again
 (:meth:`~paraservo_viz.imaging.tracker_sensor.TrackerRun.reinit_line`: the points' lifted rays fit
-the normal, the arc grows along its edge in that image); the view then goes back. Other pages go
+the normal, the arc grows along its edge in that image); the view then goes back (the button pressed
+again cancels the pick). Other pages go
 on as before (a pick is the page's own; the board is hidden when no page picks).
 
 Board geometry: the image's width is :data:`BOARD_WIDTH_M` in the scene, its local x to the right
@@ -115,6 +116,10 @@ class TrackerPanel:
         client = event.client
         if client is None:
             return
+        if self.picks.pop(client.client_id, None) is not None:  # pressed again: the pick is cancelled
+            self._end(client)
+            self.info.content = "pick cancelled"
+            return
         self._run(self.session.sensor)
         self.session.pause()
         shown = self._overlay()
@@ -125,7 +130,7 @@ class TrackerPanel:
         self.picks[client.client_id] = Pick(i, image, grey)
         self._show_board(image)
         self._face_board(client, image.shape[1], image.shape[0])
-        self.info.content = f"**click two points on line {i + 1}'s image** (in the 3D view)"
+        self.info.content = f"**click two points on line {i + 1}'s image** (in the 3D view; the button again cancels)"
 
     def _show_board(self, image: np.ndarray) -> None:
         H, W = image.shape[:2]

@@ -90,6 +90,11 @@ def test_two_clicked_points_reinitialise_that_lines_tracker(app, ui):
     ui.wait(lambda: panel.line.value == "line 2", what="line 2 chosen")
     ui.button("Click two points on its image").click()
     ui.wait(lambda: ui.client_id in panel.picks and panel.board.visible, what="the pick board on the server")
+    ui.button("Click two points on its image").click()  # pressed again: cancelled
+    ui.wait(lambda: ui.client_id not in panel.picks and not panel.board.visible, what="the pick cancelled")
+    assert not calls
+    ui.button("Click two points on its image").click()
+    ui.wait(lambda: ui.client_id in panel.picks and panel.board.visible, what="the pick board again")
     size = (app.session.scenario.camera.image_size[0], app.session.scenario.camera.image_size[1])
     local = board_local(targets, size)
 
