@@ -110,14 +110,15 @@ def test_two_clicked_points_reinitialise_that_lines_tracker(app, ui):
     for x, y in pts:
         patch = shot[int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3].reshape(-1, 3).astype(int)
         assert np.any((patch[:, 0] > 150) & (patch[:, 1] > 120) & (patch[:, 2] < 110)), patch
-    for x, y in pts:
-        ui.page.mouse.click(x, y)
-        ui.page.wait_for_timeout(300)  # two separate clicks, not a double click
+    ui.page.mouse.click(*pts[0])
+    pick = panel.picks[ui.client_id]
+    ui.wait(lambda: len(pick.points) == 1, what="the first point on the server")
+    ui.page.mouse.click(*pts[1])
     ui.wait(lambda: calls, timeout=20, what="line 2's tracker re-initialised on the server")
     i, points = calls[0]
     assert i == 1
     assert np.abs(points - targets).max() < 4.0, (points, targets)  # the clicked pixels (page px ~ 0.8 image px)
-    assert ui.client_id not in panel.picks and not panel.board.visible
+    ui.wait(lambda: ui.client_id not in panel.picks and not panel.board.visible, what="the board hidden after the pick")
     after = app.session.sensor.run.tracker
     n_true = app.session.scenario.lines.in_camera(app.session.state().cMo)[0][1]
     n_true = n_true / np.linalg.norm(n_true)
