@@ -55,6 +55,9 @@ RC = {
     "pdf.fonttype": 42,
 }
 _AXES = ("x", "y", "z")
+#: Columns of the min/max envelope a long run's curves are drawn with (:func:`decimate`): more than
+#: the run figure's axes have pixels at 300 dpi (~5.8 in wide: 1750 px), so the picture is the same.
+DRAW_COLUMNS = 2000
 
 
 @dataclass(frozen=True)
@@ -185,13 +188,40 @@ def _unit_label(features: FeatureUnits) -> str:
     return ", ".join(f"${_symbol(c)}$: {u}" for c, u in zip(features.components, features.units))
 
 
+def decimate(t: FloatArray, y: FloatArray, columns: int = DRAW_COLUMNS) -> tuple[FloatArray, FloatArray]:
+    """The points of a curve that its drawing at ``columns`` pixel columns needs: with more than
+    ``2 columns`` samples, the samples are cut into ``columns`` equal runs of consecutive steps and
+    each run keeps its smallest and its largest value (a NaN, a gap of a log axis, counts as the
+    largest, so a gap stays a gap), in time order, plus the first and last sample. A line drawn
+    through those spans, in each column, its run's min to max, as the line through all of them does:
+    at the figure's resolution the same picture (zoomed into a PDF, the wiggles within one column
+    are gone), with at most ``2 columns + 2`` points (a 10 000-step run: 4002, 2.5x fewer path
+    vertices to lay out and write). Shorter curves are returned as they are."""
+    n = len(t)
+    if n <= 2 * columns:
+        return t, y
+    column = np.arange(n) * columns // n  # run of consecutive samples of each sample
+    order = np.lexsort((y, column))  # by column, then by value (NaN last)
+    ends = np.flatnonzero(np.diff(column[order])) + 1
+    first = np.concatenate([[0], ends])  # the smallest of each column
+    last = np.concatenate([ends - 1, [n - 1]])  # the largest (or a NaN)
+    keep = np.unique(np.concatenate([[0, n - 1], order[first], order[last]]))
+    return t[keep], y[keep]
+
+
+def _curve(ax: Axes, t: FloatArray, y: FloatArray, log: bool = False, **style) -> None:
+    """``ax.plot`` (``semilogy`` with ``log``) of ``y`` over ``t`` through :func:`decimate`."""
+    (ax.semilogy if log else ax.plot)(*decimate(t, y), **style)
+
+
 def _errors(ax: Axes, run: RunData) -> None:
     colours = line_colors(run.n_lines)
     f = run.features
     for i in range(run.n_lines):
         c = _rgb(colours[i])
         for j, comp in enumerate(f.components):
-            ax.plot(
+            _curve(
+                ax,
                 run.t,
                 run.error[:, f.per_line * i + j],
                 color=c,
@@ -204,13 +234,14 @@ def _errors(ax: Axes, run: RunData) -> None:
 def _velocities(axes: Sequence[Axes], run: RunData) -> None:
     for ax, (off, sym, unit) in zip(axes, ((0, "v", "m/s"), (3, r"\omega", "rad/s"))):
         for k, a in enumerate(_AXES):
-            ax.plot(run.t, run.twist[:, off + k], color=AXIS_COLORS[k], label=f"${sym}_{a}$")  # the app's
+            _curve(ax, run.t, run.twist[:, off + k], color=AXIS_COLORS[k], label=f"${sym}_{a}$")  # the app's
         ax.set_ylabel(f"{'translational' if off == 0 else 'rotational'} [{unit}]")
         _legend_right(ax)
 
 
 def _norm(ax: Axes, run: RunData) -> None:
-    ax.semilogy(run.t, np.where(run.error_norm > 0, run.error_norm, np.nan), color="0.15", label=r"$\|s - s^*\|$")
+    norm = np.where(run.error_norm > 0, run.error_norm, np.nan)
+    _curve(ax, run.t, norm, log=True, color="0.15", label=r"$\|s - s^*\|$")
     ax.set_ylabel(f"$\\|s - s^*\\|$ [{run.features.norm_unit}]")
     _legend_right(ax)
 
@@ -218,7 +249,7 @@ def _norm(ax: Axes, run: RunData) -> None:
 def _pose(axes: Sequence[Axes], run: RunData) -> None:
     te, re = run.pose_errors()
     for ax, values, label in zip(axes, (te, re), ("translation error [m]", "rotation error [rad]")):
-        ax.semilogy(run.t, np.where(values > 0, values, np.nan), color="0.15", label=label.split(" [")[0])
+        _curve(ax, run.t, np.where(values > 0, values, np.nan), log=True, color="0.15", label=label.split(" [")[0])
         ax.set_ylabel(label)
 
 

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..control import PseudoInverse, condition_numbers
+from ..control import condition_numbers
 from ..core.se3 import matrix_to_pose
 from ..scenario.scenario import Scenario
 from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits, LineSensor, camera_sensor
@@ -139,7 +139,7 @@ class Recorder:
         tracked = self.n_lines if self.tracked else 0
         self._good_sites = np.zeros((c, tracked), dtype=np.int64)
         self._residual_px = np.full((c, tracked), np.nan)
-        self._pending: list[tuple[int, PseudoInverse]] = []
+        self._pending: list[tuple[Step, np.ndarray, int]] = []  # rows not written yet (:meth:`_flush`)
         self.size = 0
         self.decimated = 0
         self.appended = 0
@@ -171,48 +171,58 @@ class Recorder:
         )
 
     def append(self, st: Step, s_star: np.ndarray) -> None:
+        """Record one step (``s_star``: the desired features it was servoed to). The step waits,
+        with up to :data:`_COND_BLOCK` others, until :meth:`_flush` writes them all at once (one
+        numpy call per column and one LAPACK call for cond(L), instead of a dozen small row writes
+        per step); every read of the columns flushes first."""
         if self.size == self.capacity:
             self._decimate()
-        i = self.size
-        self._k[i] = st.k
-        self._t[i] = st.t
-        self._cMo[i] = st.cMo
-        self._twist[i] = st.control.T
-        self._s[i] = st.s
-        self._error[i] = st.error
-        self._error_norm[i] = st.error_norm
-        rank = int(st.control.pinv.rank)
-        self._rank[i] = rank
-        self._pending.append((i, st.control.pinv))
-        self._gain[i] = st.control.gain
-        self._s_star[i] = s_star
-        if self._kind is not None:
-            self._kind[i] = self._part
-        if self.joint_names:
-            self._q[i] = st.q
-            self._qdot[i] = st.qdot
-        if self.tracked:
-            m = st.measurement
-            if m is not None and m.good_sites is not None and m.residual_px is not None:
-                self._good_sites[i], self._residual_px[i] = m.good_sites, m.residual_px
-            else:
-                self._good_sites[i], self._residual_px[i] = 0, np.nan
+        self._pending.append((st, s_star, self._part))
         self.size += 1
         self.appended += 1
-        if self.min_rank is None or rank < self.min_rank:
-            self.min_rank = rank
         if len(self._pending) >= _COND_BLOCK:
             self._flush()
 
     def _flush(self) -> None:
-        """cond(L) of the rows still waiting for it (:func:`condition_numbers`: the same values as
-        each report's ``cond``, many at once)."""
-        if self._pending:
-            rows = np.fromiter((i for i, _ in self._pending), dtype=np.int64, count=len(self._pending))
-            cond = condition_numbers([p for _, p in self._pending])
-            self._cond[rows] = cond
-            self.max_cond = max(self.max_cond, float(np.max(cond)))
-            self._pending.clear()
+        """Write the rows still waiting (the last ``len(_pending)`` rows), with their cond(L)
+        (:func:`condition_numbers`: the same values as each report's ``cond``, many at once)."""
+        pending = self._pending
+        if not pending:
+            return
+        n = len(pending)
+        rows = slice(self.size - n, self.size)
+        steps = [st for st, _, _ in pending]
+        controls = [st.control for st in steps]
+        self._k[rows] = [st.k for st in steps]
+        self._t[rows] = [st.t for st in steps]
+        self._cMo[rows] = [st.cMo for st in steps]
+        self._twist[rows] = [c.T for c in controls]
+        self._s[rows] = [st.s for st in steps]
+        self._error[rows] = [st.error for st in steps]
+        self._error_norm[rows] = [st.error_norm for st in steps]
+        ranks = [int(c.pinv.rank) for c in controls]
+        self._rank[rows] = ranks
+        self._gain[rows] = [c.gain for c in controls]
+        self._s_star[rows] = [s_star for _, s_star, _ in pending]
+        if self._kind is not None:
+            self._kind[rows] = [part for _, _, part in pending]
+        if self.joint_names:
+            self._q[rows] = [st.q for st in steps]
+            self._qdot[rows] = [st.qdot for st in steps]
+        if self.tracked:
+            for i, st in enumerate(steps, rows.start):
+                m = st.measurement
+                if m is not None and m.good_sites is not None and m.residual_px is not None:
+                    self._good_sites[i], self._residual_px[i] = m.good_sites, m.residual_px
+                else:
+                    self._good_sites[i], self._residual_px[i] = 0, np.nan
+        low = min(ranks)
+        if self.min_rank is None or low < self.min_rank:
+            self.min_rank = low
+        cond = condition_numbers([c.pinv for c in controls])
+        self._cond[rows] = cond
+        self.max_cond = max(self.max_cond, float(np.max(cond)))
+        pending.clear()
 
     def _decimate(self) -> None:
         self._flush()
@@ -236,8 +246,7 @@ class Recorder:
         """A view of one recorded column: k, t, twist, s, error, error_norm, rank, cond, gain, s_star,
         q, qdot, good_sites, residual_px (tracked features), kind (each row's index into
         :attr:`features` ``.parts``, 0 with one sensor)."""
-        if name == "cond":
-            self._flush()
+        self._flush()
         if name == "kind" and self._kind is None:
             return np.zeros(self.size if last is None else min(last, self.size), dtype=np.int8)
         col = getattr(self, f"_{name}")[: self.size]
@@ -247,6 +256,7 @@ class Recorder:
         """Camera centres in the world frame (size, 3): ``-R^T t`` of each cMo [m]; at most
         ``max_points`` of them, evenly spread over the recording (first and last kept), so that
         the cost does not grow with the recording."""
+        self._flush()
         n = self.size
         M = (
             self._cMo[:n]
