@@ -16,6 +16,7 @@ from paraservo_viz.imaging.figures import (
     PANELS,
     RunData,
     RunInfo,
+    decimate,
     figure_bytes,
     figure_format,
     parse_panels,
@@ -74,6 +75,41 @@ def test_run_figure_has_the_papers_panels_with_units_and_data(run):
     assert any(f"{len(tr)} steps; {tr.stop_reason}" in t for t in _texts(fig))
     for ax in (errors, trans, rot, norm):  # legends beside the data, not on it
         assert ax.get_legend().get_bbox_to_anchor().x0 > ax.get_window_extent().x1 - 1
+
+
+def test_a_long_run_is_drawn_through_its_min_max_envelope():
+    """decimate: more than 2 x columns samples -> per column of consecutive samples its min and max
+    (a NaN kept as a gap), first and last, in time order; shorter curves untouched."""
+    rng = np.random.default_rng(1)
+    t = np.arange(9001) * 0.01
+    y = np.sin(3 * t) + 0.1 * rng.normal(size=t.size)
+    y[4000:4003] = np.nan
+    td, yd = decimate(t, y, 100)
+    assert 100 <= len(td) <= 202 and np.all(np.diff(td) > 0)
+    assert td[0] == t[0] and td[-1] == t[-1] and np.isnan(yd).any()
+    column = np.arange(t.size) * 100 // t.size
+    kept_column = column[np.searchsorted(t, td)]
+    for c in (0, 37, 99):  # each column's extremes are drawn
+        ours = y[column == c]
+        drawn = yd[kept_column == c]
+        assert np.nanmax(drawn) == np.nanmax(ours) and np.nanmin(drawn) == np.nanmin(ours)
+    assert np.array_equal(yd, y[np.searchsorted(t, td)], equal_nan=True)  # points of the curve, not new values
+    t_short, y_short = t[:200], y[:200]
+    assert all(a is b for a, b in zip(decimate(t_short, y_short, 100), (t_short, y_short)))
+    K = 9000  # through run_figure: every curve of a 9000-step run has at most 2 x DRAW_COLUMNS + 2 points
+    run = RunData(
+        t=np.arange(K) * 0.01,
+        twist=rng.normal(size=(K, 6)),
+        error=rng.normal(size=(K, 6)),
+        error_norm=np.abs(rng.normal(size=K)) + 1e-3,
+        pose=np.tile([0.0, 0.0, 1.0, 0.0, 0.0, 0.1], (K, 1)) + 1e-3 * rng.normal(size=(K, 6)),
+        desired_pose=np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+    )
+    fig = run_figure(run)
+    curves = [ln for ax in fig.axes for ln in ax.lines]
+    assert len(curves) == 6 + 6 + 1 + 2
+    assert all(len(ln.get_xdata()) <= 4002 for ln in curves)
+    assert max(np.nanmax(ln.get_ydata()) for ln in fig.axes[1].lines) == run.twist[:, :3].max()
 
 
 def test_run_figure_panels_are_chosen_and_checked(run):
