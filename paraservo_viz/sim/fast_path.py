@@ -45,12 +45,17 @@ BAND_MARGIN = 1e-12
 
 
 class FastPathResult(NamedTuple):
-    """What the fast path gives: s, s - s* (2N,), |s - s*| and the law's output."""
+    """What the fast path gives: s, s - s* (2N,), |s - s*| and the law's output; ``pose`` and
+    ``twist``: the first 12 entries of cMo (row-major) and T (certified finite) as Python floats,
+    for the simulator's pose update (:func:`~paraservo_viz.core.se3.integrate_entries`, the
+    arithmetic of ``integrate_twist`` on the same floats)."""
 
     s: FloatArray
     error: FloatArray
     error_norm: float
     control: ControlOutput
+    pose: list[float]
+    twist: list[float]
 
 
 class OmniFastPath:
@@ -142,4 +147,4 @@ class OmniFastPath:
             acc = acc + x * x
         pinv = PseudoInverse(A[0, :, :6], self.sv_threshold, None, normal[0, :, :6], cond_bound=self.limit)
         control = ControlOutput(np.array(T), np.array(out[:6]), np.float64(g), pinv, np.float64(1.0))
-        return FastPathResult(np.array(s), np.array(e), math.sqrt(acc), control)
+        return FastPathResult(np.array(s), np.array(e), math.sqrt(acc), control, c[:12], T)

@@ -21,7 +21,7 @@ import numpy as np
 from ..control import ControlLaw, ControlOutput, control_law
 from ..core.features import stack_interaction
 from ..core.kernels import FloatArray
-from ..core.se3 import integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
+from ..core.se3 import integrate_entries, integrate_twist, matrix_to_pose, pose_error, pose_to_matrix
 from ..errors import DegenerateGeometryError, ParaservoError
 from ..robot import ArmStep
 from ..scenario.scenario import Scenario
@@ -95,6 +95,7 @@ class Simulator:
         self.sensor = _checked_sensor(scenario, sensor)
         self.use_fast_path = use_fast_path
         self.fast_path: OmniFastPath | None = None
+        self._fast = None  # the fast path's result of the step being taken
         self.arm = scenario.robot.arm if scenario.robot is not None else None
         #: the arm's last step (velocities, damping, limits), None before the first or without an arm
         self.last_arm_step: ArmStep | None = None
@@ -204,6 +205,7 @@ class Simulator:
         if self.fast_path is not None and self.sensor is self._fast_path_sensor:
             r = self.fast_path.evaluate(self.cMo)
             if r is not None:
+                self._fast = r
                 return Step(self.k, self.t, self.cMo, r.s, r.error, r.error_norm, r.control, None, ())
         sc = self._scenario
         cMo = self.cMo[None]
@@ -239,7 +241,15 @@ class Simulator:
     def step(self) -> Step:
         """One iteration: evaluate at the current pose, then move the camera by exp(T dt) (with an arm:
         q by qdot dt, ``qdot = J_c^+ T`` within the limits; the step gains q, qdot and the arm's warnings)."""
+        self._fast = None
         st = self.evaluate()
+        fast = self._fast
+        if fast is not None and self.arm is None:  # the fast path's floats: T is certified finite
+            out = integrate_entries(fast.pose, fast.twist, float(self._scenario.dt))
+            self.cMo = np.array(out + (0.0, 0.0, 0.0, 1.0)).reshape(4, 4)  # as integrate_twist
+            self.k += 1
+            self.t = self.k * self._scenario.dt
+            return st
         if not all(map(math.isfinite, st.control.T.tolist())):
             raise DegenerateGeometryError("the control law gave a non-finite velocity; the step was refused")
         if self.arm is not None:

@@ -5,8 +5,8 @@ Each step runs exactly the arithmetic of :class:`~paraservo_viz.sim.simulator.Si
 :func:`~paraservo_viz.sim.simulator.law_step` and :func:`~paraservo_viz.core.se3.integrate_twist`), so every
 scenario's trajectory is bit for bit the single simulator's (``tests/studies/test_batch.py``): the core
 evaluates the same written-out formulas on Python floats for one scenario and on arrays for many,
-and its matrix products and LAPACK calls are per scenario. Runs are stepped in chunks of
-:data:`CHUNK` scenarios, dropping the ones that stop. A scenario
+and its matrix products and LAPACK calls are per scenario. Runs are stepped in equal pieces of at
+most :data:`CHUNK` scenarios, dropping the ones that stop. A scenario
 stops, as :func:`~paraservo_viz.sim.simulator.simulate` would, when |e| falls under the tolerance
 (after that step's motion), when a line is lost or degenerate (before moving), when the velocity
 is not finite, when the camera has flown off or |e| diverges (the rules of
@@ -71,11 +71,13 @@ class BatchResult:
         return kept & pose_reached(self.translation_error, self.rotation_error, translation_tol, rotation_tol)
 
 
-#: Scenarios stepped together: large enough that numpy's per-call cost (~1 us) is shared by many,
-#: small enough that the per-step arrays stay in cache (the runs are independent; steady CPU time
-#: per scenario-iteration here: 0.47 / 0.38 / 0.32 / 0.30 / 0.32 us at 1024 / 2048 / 4096 / 8192 /
-#: 16384; 4096 is also the sweep's chunk, its unit of resumable work).
-CHUNK = 4096
+#: Most scenarios stepped together: large enough that numpy's per-call cost (~1 us) is shared by
+#: many, small enough that the per-step arrays stay in cache. A batch of B runs is stepped in
+#: ``ceil(B / CHUNK)`` equal pieces (the runs are independent: the same bits however they are cut).
+#: Steady CPU time per scenario-iteration here (bench/batch.py's runs, load 3-5): 0.34 / 0.28 /
+#: 0.27 / 0.25 / 0.25 us in pieces of 1500 / 3000 / 3334 / 5000 / 8000; B = 10000 took 0.29-0.31
+#: in the former unequal pieces of 4096 + 4096 + 1808, 0.25-0.26 in 2 x 5000.
+CHUNK = 8192
 #: Fewer running scenarios than this take the composed path (numpy's per-call cost would dominate
 #: the fast step's; the same bits either way). CPU us per step measured here (loaded machine), composed
 #: vs fast: B = 1: 172 vs 318, 2: 418 vs 339, 4: 464 vs 350, 8: 544 vs 413, 32: 614 vs 452 (it was 32,
@@ -139,8 +141,9 @@ def simulate_batch(
         if seeds.shape != (B,):
             raise ParaservoError(f"seeds must have one seed per initial pose ({B}), got shape {seeds.shape}")
         generators = [np.random.default_rng(int(s)) for s in seeds]
-    for start in range(0, B, CHUNK):
-        part = slice(start, min(start + CHUNK, B))
+    pieces = -(-B // CHUNK)
+    for j in range(pieces):  # equal pieces: no small tail piece, where the per-call cost weighs more
+        part = slice(j * B // pieces, (j + 1) * B // pieces)
         gens = None if generators is None else generators[part]
         _run(scenario, sensor, ref, total, cMo[part], status[part], taken[part], last_norm[part], gens)
     status[status == RUNNING] = MAX_STEPS
