@@ -62,7 +62,7 @@ class OmniFastPath:
     """The fast path for one scenario and its desired features (built by the simulator whenever
     they change); ``OmniFastPath.build`` gives None where it does not apply."""
 
-    __slots__ = ("a_p", "band", "mode", "gain", "limit", "sv_threshold", "rows", "s_star", "L_star")
+    __slots__ = ("a_p", "band", "mode", "gain", "limit", "sv_threshold", "rows", "s_star", "L_star", "_scalars")
 
     def __init__(self, scenario: Scenario, s_star: FloatArray, L_star: FloatArray, a_p: float) -> None:
         law = scenario.control
@@ -77,6 +77,7 @@ class OmniFastPath:
         self.rows = tuple(zip(*scenario.lines.rows))
         self.s_star = s_star.tolist()
         self.L_star = L_star.tolist()
+        self._scalars = np.float64(self.gain), np.float64(1.0)  # the output's gain and saturation (immutable)
 
     @classmethod
     def build(
@@ -146,5 +147,6 @@ class OmniFastPath:
         for x in e[1:]:
             acc = acc + x * x
         pinv = PseudoInverse(A[0, :, :6], self.sv_threshold, None, normal[0, :, :6], cond_bound=self.limit)
-        control = ControlOutput(np.array(T), np.array(out[:6]), np.float64(g), pinv, np.float64(1.0))
+        gain, saturation = self._scalars
+        control = ControlOutput(np.array(T), np.array(out[:6]), gain, pinv, saturation)
         return FastPathResult(np.array(s), np.array(e), math.sqrt(acc), control, c[:12], T)

@@ -203,7 +203,11 @@ class Recorder:
         ranks = [int(c.pinv.rank) for c in controls]
         self._rank[rows] = ranks
         self._gain[rows] = [c.gain for c in controls]
-        self._s_star[rows] = [s_star for _, s_star, _ in pending]
+        first = pending[0][1]
+        if all(s_star is first for _, s_star, _ in pending):  # the usual case: one target for the block
+            self._s_star[rows] = first
+        else:
+            self._s_star[rows] = [s_star for _, s_star, _ in pending]
         if self._kind is not None:
             self._kind[rows] = [part for _, _, part in pending]
         if self.joint_names:
