@@ -109,7 +109,7 @@ class OmniFastPath:
         a_p, s_star, L_star, mode, band = self.a_p, self.s_star, self.L_star, self.mode, self.band
         s: list[float] = []
         e: list[float] = []
-        aug: list[list[float]] = []
+        aug: list[float] = []  # [M | e] row by row, flat
         for i, (nl, ul) in enumerate(self.rows):
             nx, ny, nz, ux, uy, uz = frame_change_entries(*pose, *nl, *ul)
             dist = math.sqrt((nx * nx + ny * ny) + nz * nz)  # as OmniLineSensor.check
@@ -128,13 +128,15 @@ class OmniFastPath:
                 r1, r2 = L_star[2 * i], L_star[2 * i + 1]
             else:
                 L = interaction_entries(nx, ny, nz, ux, uy, uz, a_p)
-                r1, r2 = list(L[:6]), list(L[6:])
+                r1, r2 = L[:6], L[6:]
                 if mode == "mean":  # as interaction_for_law: 0.5 * (L + L*)
                     r1 = [0.5 * (x + y) for x, y in zip(r1, L_star[2 * i])]
                     r2 = [0.5 * (x + y) for x, y in zip(r2, L_star[2 * i + 1])]
-            aug.append([*r1, ex])
-            aug.append([*r2, ey])
-        A = np.array(aug)[None]  # [M | e] (1, 2N, 7), laid out as the control law's
+            aug += r1
+            aug.append(ex)
+            aug += r2
+            aug.append(ey)
+        A = np.array(aug).reshape(1, len(e), 7)  # [M | e] (1, 2N, 7), laid out as the control law's
         normal = np.matmul(np.swapaxes(A[..., :6], -1, -2), A)
         out = NORMAL_EQUATIONS(sqrt_or_nan, *normal.reshape(42).tolist())
         if not out[7] < self.limit * out[8]:  # cond(M) not certified by the first bound
