@@ -195,10 +195,11 @@ class Recorder:
         controls = [st.control for st in steps]
         self._k[rows] = [st.k for st in steps]
         self._t[rows] = [st.t for st in steps]
-        self._cMo[rows] = [st.cMo for st in steps]
-        self._twist[rows] = [c.T for c in controls]
-        self._s[rows] = [st.s for st in steps]
-        self._error[rows] = [st.error for st in steps]
+        # np.concatenate into the (contiguous) rows: ~2x cheaper than assigning a list of arrays
+        np.concatenate([st.cMo for st in steps], out=self._cMo[rows].reshape(-1, 4))
+        np.concatenate([c.T for c in controls], out=self._twist[rows].reshape(-1))
+        np.concatenate([st.s for st in steps], out=self._s[rows].reshape(-1))
+        np.concatenate([st.error for st in steps], out=self._error[rows].reshape(-1))
         self._error_norm[rows] = [st.error_norm for st in steps]
         ranks = [int(c.pinv.rank) for c in controls]
         self._rank[rows] = ranks
