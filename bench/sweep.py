@@ -6,7 +6,10 @@ ratios with their range (targets: 2 local workers >= 1.8x of 1; Dask with 2 work
 local worker), the load average (``uptime``), the per-chunk overhead of Dask (many tiny chunks on
 a 1-worker LocalCluster against the same chunks in this process), and the estimate for a 1M-run,
 2000-step basin on N cores from the measured per-core rate.
-Run: python bench/sweep.py [--runs 12000] [--steps 400] [--repeat 3] [--no-dask]
+``--basin``: the runs of issue 22's ``basin --scenario paper --samples 12000 --camera omni --mode
+current`` instead (the scenario's stop tolerance, ``--steps`` default 3000: each run stops when it
+converges, ~2200-2500 steps here), so that the per-chunk fixed costs weigh what they weigh there.
+Run: python bench/sweep.py [--runs 12000] [--steps 400] [--repeat 3] [--no-dask] [--basin]
 """
 
 from __future__ import annotations
@@ -24,11 +27,16 @@ def load() -> str:
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
+STEPS_TAKEN: list[int] = []  # iterations of all runs of the last sweep timed
+
+
 def timed(sc: Scenario, design: SweepDesign, ex) -> float:
     run_sweep(sc, SweepDesign(samples=256 * ex.workers, steps=5), ex)  # warm the workers
     t0 = time.perf_counter()
-    run_sweep(sc, design, ex)
-    return time.perf_counter() - t0
+    result = run_sweep(sc, design, ex)
+    seconds = time.perf_counter() - t0
+    STEPS_TAKEN[:] = [int(result.table["steps"].sum())]
+    return seconds
 
 
 def chunk_overhead(sc: Scenario, chunks: int = 64) -> tuple[float, float]:
@@ -53,13 +61,18 @@ def chunk_overhead(sc: Scenario, chunks: int = 64) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=12000)
-    ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--steps", type=int, default=None, help="default 400 (--basin: 3000)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--basin", action="store_true", help="the basin's runs: converged runs stop")
     a = ap.parse_args()
-    sc = Scenario.paper().replace(stop_tolerance=0.0)  # nobody stops: every run takes every step
+    a.steps = a.steps or (3000 if a.basin else 400)
+    sc = Scenario.paper()
+    if not a.basin:
+        sc = sc.replace(stop_tolerance=0.0)  # nobody stops: every run takes every step
     design = SweepDesign(samples=a.runs, steps=a.steps)  # chunk 0: the default chunking
-    print(f"{a.runs} runs x {a.steps} steps, default chunks; {available_cores()} cores; load {load()}")
+    kind = "basin runs (converged runs stop)" if a.basin else "every run taking every step"
+    print(f"{a.runs} runs x {a.steps} steps ({kind}), default chunks; {available_cores()} cores; load {load()}")
     for w in (1, 2):
         c = design.with_chunk(w)
         print(f"  {w} worker{'s' if w > 1 else ''}: {len(c.chunks())} chunks of {c.chunk} runs")
@@ -83,7 +96,7 @@ def main() -> None:
             ex.close()
     print(f"\n{'executor':10} {'best s':>8} {'runs/s':>9} {'scenario-it/s':>14} {'us/it/worker':>13}")
     for label, ts in times.items():
-        it = a.runs * a.steps / min(ts)
+        it = STEPS_TAKEN[0] / min(ts)
         print(f"{label:10} {min(ts):8.2f} {a.runs / min(ts):9.0f} {it:14.3g} {int(label[-1]) / it * 1e6:13.3f}")
 
     def ratio(base: str, other: str, target: float) -> None:
@@ -102,7 +115,8 @@ def main() -> None:
     if not a.no_dask:
         per, extra = chunk_overhead(sc)
         print(f"\nper-chunk cost (8 runs x 1 step): {per * 1e3:.2f} ms inline, +{extra * 1e3:.2f} ms on Dask")
-    per_core = a.runs * a.steps / min(times["local 1"])
+    print(f"iterations per sweep: {STEPS_TAKEN[0]} ({STEPS_TAKEN[0] / a.runs:.0f} per run)")
+    per_core = STEPS_TAKEN[0] / min(times["local 1"])
     total = 1_000_000 * 2000
     print("\n1M-run basin of 2000 steps (every run taking every step; converged runs stop earlier):")
     for n in (1, 2, 8, 32, 128):
