@@ -255,7 +255,9 @@ def _pose(axes: Sequence[Axes], run: RunData) -> None:
 
 def run_figure(run: RunData, info: RunInfo = RunInfo(), what: Sequence[str] = tuple(PANELS)) -> Figure:
     """The figure of a run: one row of axes per panel of ``what`` (keys of :data:`PANELS`), time
-    [s] on every x axis, units on every y axis, the title block of ``info`` on top."""
+    [s] on every x axis, units on every y axis, the title block of ``info`` on top. A run of more
+    than ``2 DRAW_COLUMNS`` steps is drawn at the figure's pixel resolution: each curve through its
+    min/max envelope over :data:`DRAW_COLUMNS` columns (:func:`decimate`), not every sample."""
     panels = parse_panels(what)
     rows = sum(PANELS[p][1] for p in panels)
     with mpl.rc_context(RC):
