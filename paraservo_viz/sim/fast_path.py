@@ -45,19 +45,24 @@ BAND_MARGIN = 1e-12
 
 
 class FastPathResult(NamedTuple):
-    """What the fast path gives: s, s - s* (2N,), |s - s*| and the law's output."""
+    """What the fast path gives: s, s - s* (2N,), |s - s*| and the law's output; ``pose`` and
+    ``twist``: the first 12 entries of cMo (row-major) and T (certified finite) as Python floats,
+    for the simulator's pose update (:func:`~paraservo_viz.core.se3.integrate_entries`, the
+    arithmetic of ``integrate_twist`` on the same floats)."""
 
     s: FloatArray
     error: FloatArray
     error_norm: float
     control: ControlOutput
+    pose: list[float]
+    twist: list[float]
 
 
 class OmniFastPath:
     """The fast path for one scenario and its desired features (built by the simulator whenever
     they change); ``OmniFastPath.build`` gives None where it does not apply."""
 
-    __slots__ = ("a_p", "band", "mode", "gain", "limit", "sv_threshold", "rows", "s_star", "L_star")
+    __slots__ = ("a_p", "band", "mode", "gain", "limit", "sv_threshold", "rows", "s_star", "L_star", "_scalars")
 
     def __init__(self, scenario: Scenario, s_star: FloatArray, L_star: FloatArray, a_p: float) -> None:
         law = scenario.control
@@ -72,6 +77,7 @@ class OmniFastPath:
         self.rows = tuple(zip(*scenario.lines.rows))
         self.s_star = s_star.tolist()
         self.L_star = L_star.tolist()
+        self._scalars = np.float64(self.gain), np.float64(1.0)  # the output's gain and saturation (immutable)
 
     @classmethod
     def build(
@@ -103,7 +109,7 @@ class OmniFastPath:
         a_p, s_star, L_star, mode, band = self.a_p, self.s_star, self.L_star, self.mode, self.band
         s: list[float] = []
         e: list[float] = []
-        aug: list[list[float]] = []
+        aug: list[float] = []  # [M | e] row by row, flat
         for i, (nl, ul) in enumerate(self.rows):
             nx, ny, nz, ux, uy, uz = frame_change_entries(*pose, *nl, *ul)
             dist = math.sqrt((nx * nx + ny * ny) + nz * nz)  # as OmniLineSensor.check
@@ -122,13 +128,15 @@ class OmniFastPath:
                 r1, r2 = L_star[2 * i], L_star[2 * i + 1]
             else:
                 L = interaction_entries(nx, ny, nz, ux, uy, uz, a_p)
-                r1, r2 = list(L[:6]), list(L[6:])
+                r1, r2 = L[:6], L[6:]
                 if mode == "mean":  # as interaction_for_law: 0.5 * (L + L*)
                     r1 = [0.5 * (x + y) for x, y in zip(r1, L_star[2 * i])]
                     r2 = [0.5 * (x + y) for x, y in zip(r2, L_star[2 * i + 1])]
-            aug.append([*r1, ex])
-            aug.append([*r2, ey])
-        A = np.array(aug)[None]  # [M | e] (1, 2N, 7), laid out as the control law's
+            aug += r1
+            aug.append(ex)
+            aug += r2
+            aug.append(ey)
+        A = np.array(aug).reshape(1, len(e), 7)  # [M | e] (1, 2N, 7), laid out as the control law's
         normal = np.matmul(np.swapaxes(A[..., :6], -1, -2), A)
         out = NORMAL_EQUATIONS(sqrt_or_nan, *normal.reshape(42).tolist())
         if not out[7] < self.limit * out[8]:  # cond(M) not certified by the first bound
@@ -141,5 +149,6 @@ class OmniFastPath:
         for x in e[1:]:
             acc = acc + x * x
         pinv = PseudoInverse(A[0, :, :6], self.sv_threshold, None, normal[0, :, :6], cond_bound=self.limit)
-        control = ControlOutput(np.array(T), np.array(out[:6]), np.float64(g), pinv, np.float64(1.0))
-        return FastPathResult(np.array(s), np.array(e), math.sqrt(acc), control)
+        gain, saturation = self._scalars
+        control = ControlOutput(np.array(T), np.array(out[:6]), gain, pinv, saturation)
+        return FastPathResult(np.array(s), np.array(e), math.sqrt(acc), control, c[:12], T)
