@@ -113,27 +113,6 @@ SEND = """([wxyz, pos]) => { const t = performance.timeOrigin + performance.now(
 SHOWN_SINCE = "(i) => window.__shown.slice(i)"
 
 
-class ImageProbe:
-    """Stands in for ``app.image``: forwards to the viser handle, logs every pushed image."""
-
-    def __init__(self, handle: Any, log: list, tag: dict) -> None:
-        object.__setattr__(self, "_h", handle)
-        object.__setattr__(self, "_log", log)
-        object.__setattr__(self, "_tag", tag)
-
-    @property
-    def image(self) -> np.ndarray:
-        return self._h.image
-
-    @image.setter
-    def image(self, arr: np.ndarray) -> None:
-        self._h.image = arr
-        self._log.append((time.time(), len(self._h.jpeg()), self._tag.get("cdMo")))
-
-    def __getattr__(self, name: str) -> Any:  # everything else: the real handle
-        return getattr(self._h, name)
-
-
 def instrument(app: ServoApp) -> tuple[list, list]:
     """Log pushed images (time, JPEG bytes, cdMo rendered) and gizmo callbacks (time)."""
     frames: list = []
@@ -141,12 +120,13 @@ def instrument(app: ServoApp) -> tuple[list, list]:
     tag: dict = {}
     render = app.render
 
-    def tagged_render(state: Any) -> np.ndarray:
+    def tagged_render(state: Any, *key: Any) -> np.ndarray:
         tag["cdMo"] = state.cdMo
-        return render(state)
+        return render(state, *key)
 
     app.render = tagged_render  # type: ignore[method-assign]
-    app.image = ImageProbe(app.image, frames, tag)  # type: ignore[assignment]
+    # every image encoded for the pages (one per distinct view: the page's)
+    app.pages.on_push = lambda jpeg: frames.append((time.time(), len(jpeg), tag.get("cdMo")))
     on_drag = app.scene._on_desired_drag
 
     def logged(cdMo: np.ndarray, client: Any) -> None:

@@ -54,15 +54,16 @@ def composite(grey: np.ndarray, overlay: np.ndarray) -> np.ndarray:
 class CameraView:
     """The "image view" dropdown and the camera image of a session state (:meth:`render`)."""
 
-    def __init__(self, gui: Any) -> None:
-        self.choice = gui.add_dropdown("image view", IMAGE_VIEWS, initial_value=IMAGE_VIEWS[0])
+    def __init__(self, gui: Any = None) -> None:
+        # no ``gui``: the renderer only (the app's pages each have their own "image view": .page_display)
+        self.choice = None if gui is None else gui.add_dropdown("image view", IMAGE_VIEWS, initial_value=IMAGE_VIEWS[0])
         self._key: tuple[Any, ...] | None = None
         self._renderer: CameraRenderer | None = None
 
     @property
     def active(self) -> bool:
         """Whether the camera image is the one shown."""
-        return self.choice.value == "camera"
+        return self.choice is not None and self.choice.value == "camera"
 
     def renderer(self, state: SessionState) -> CameraRenderer:
         sc = state.scenario

@@ -166,6 +166,10 @@ class Controls:
             handle.on_update(lambda event: self._updated(control, event))
         return handle
 
+    def unbind(self, handle: Any) -> None:
+        """Forget a control whose page left (a page's own controls: see :mod:`.page_display`)."""
+        self._controls.pop(handle._impl.uuid, None)
+
     def control(self, handle: Any) -> Control:
         """The control of a handle (declared, or inferred from its widget)."""
         c = self._controls.get(handle._impl.uuid)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import viser
+from viser._scene_api import _encode_image_binary
 
 #: Choices of the "image" dropdown: in the control panel, or large in its own panel.
 IMAGE_LAYOUTS = ("control panel", "large, docked left", "large, floating")
@@ -33,11 +34,14 @@ class ImageViews:
 
     Assigning :attr:`image` pushes it to the view that is shown (JPEG, ``jpeg_quality``)."""
 
-    def __init__(self, gui: viser.GuiApi, size: tuple[int, int], jpeg_quality: int) -> None:
+    def __init__(self, gui: viser.GuiApi, size: tuple[int, int], jpeg_quality: int, order: float | None = None) -> None:
         w, h = size
         blank = np.zeros((h, w, 3), np.uint8)
-        self.small = gui.add_image(blank, label="omnidirectional image", format="jpeg", jpeg_quality=jpeg_quality)
-        self.enlarge = gui.add_button("Large image (docked left)", icon=viser.Icon.ARROWS_MAXIMIZE)
+        o = (lambda i: None) if order is None else (lambda i: order + 0.01 * i)  # at ``order`` in the panel
+        self.small = gui.add_image(
+            blank, label="omnidirectional image", format="jpeg", jpeg_quality=jpeg_quality, order=o(0)
+        )
+        self.enlarge = gui.add_button("Large image (docked left)", icon=viser.Icon.ARROWS_MAXIMIZE, order=o(1))
         self.panel = gui.add_panel(visible=False)
         with self.panel.add_tab("omnidirectional image", icon=viser.Icon.PHOTO):
             self.large = gui.add_image(blank, label=None, format="jpeg", jpeg_quality=jpeg_quality)
@@ -45,6 +49,7 @@ class ImageViews:
         self.layout = IMAGE_LAYOUTS[0]
         self.width = LARGE_IMAGE_WIDTH
         self._image = blank
+        self._encoded: tuple[str, bytes] | None = None
 
     @property
     def shown(self) -> viser.GuiImageHandle:
@@ -57,8 +62,13 @@ class ImageViews:
 
     @image.setter
     def image(self, image: np.ndarray) -> None:
-        self._image = image
+        self._image, self._encoded = image, None
         self.shown.image = image
+
+    def show(self, image: np.ndarray, encoded: tuple[str, bytes]) -> None:
+        """Push an image already encoded (``(format, bytes)``, see :func:`encode`) to the view shown."""
+        self._image, self._encoded = image, encoded
+        put_encoded(self.shown, image, encoded)
 
     def jpeg(self) -> bytes:
         """The encoded bytes of the image shown, as sent to the browsers."""
@@ -72,7 +82,10 @@ class ImageViews:
             return
         self.layout = layout
         large = layout != IMAGE_LAYOUTS[0]
-        self.shown.image = self._image  # the view that appears shows the present at once
+        if self._encoded is not None:  # the view that appears shows the present at once
+            put_encoded(self.shown, self._image, self._encoded)
+        else:
+            self.shown.image = self._image
         if large:
             if layout == IMAGE_LAYOUTS[1]:
                 self.panel.dock_left()
@@ -86,6 +99,18 @@ class ImageViews:
         self.width = float(width)
         if self.layout != IMAGE_LAYOUTS[0]:
             self.panel.set_width(self.width)
+
+
+def encode(image: np.ndarray, jpeg_quality: int) -> tuple[str, bytes]:
+    """(format, bytes) of an RGB image as viser sends it (JPEG): encoded once for every page
+    that shows it (viser's ``GuiImageHandle.image`` encodes again for each handle)."""
+    return _encode_image_binary(image, "jpeg", jpeg_quality=jpeg_quality)
+
+
+def put_encoded(handle: viser.GuiImageHandle, image: np.ndarray, encoded: tuple[str, bytes]) -> None:
+    """What ``handle.image = image`` does, with the bytes already encoded (viser 1.1.1's setter)."""
+    handle._image = image
+    handle._format, handle._data = encoded
 
 
 class GpuHint:

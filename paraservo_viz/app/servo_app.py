@@ -38,16 +38,7 @@ from .camera_view import CameraView
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
 from .confirm import ask_first
 from .controls import Controls, add_number_box, number_text
-from .display import (
-    CONTROL_WIDTH,
-    CONTROL_WIDTH_RANGE,
-    IMAGE_LAYOUTS,
-    LARGE_IMAGE_WIDTH,
-    LARGE_IMAGE_WIDTH_RANGE,
-    NO_GPU_SCENE_HZ,
-    GpuHint,
-    ImageViews,
-)
+from .display import NO_GPU_SCENE_HZ, GpuHint
 from .downloads import (
     CSV_ZIP,
     TRAJECTORY_FORMATS,
@@ -57,6 +48,7 @@ from .downloads import (
     download_trajectory,
 )
 from .images import omni_image, perspective_image, status_markdown
+from .page_display import DEFAULT_KEY, ImageKey, PageDisplays, Places
 from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
 from .scene import MAX_TRAJECTORY_POINTS, Scene3D, scene_points, scene_view
@@ -79,7 +71,7 @@ class ServoApp:
         sc = scenario if scenario is not None else resolve_scenario(config.scenario)
         self.session = ServoSession(sc, run_ends=config.run_ends)
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
-        self.style = RenderStyle(font_scale=PANEL_FONT_SCALE)
+        self.style = RenderStyle(font_scale=PANEL_FONT_SCALE)  # each page's overlays: .page_display
         self._stop = threading.Event()
         self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
         self._redraw = threading.Event()  # set by a display change: draw the images even if the state is the same
@@ -102,6 +94,7 @@ class ServoApp:
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
         self.server.on_client_disconnect(self.plots.detach)
+        self.server.on_client_disconnect(self.pages.detach)
         self.server.on_client_disconnect(self.controls.forget)
         self.server.on_client_disconnect(self.robot.joint_plots.detach)
 
@@ -166,17 +159,8 @@ class ServoApp:
     def _build_gui(self, sc: Scenario) -> None:
         gui = self.server.gui
         g = self._guard
-        w, h = sc.camera.image_size
-        self.image = ImageViews(gui, (w, h), self.config.jpeg_quality)
-        self.camera_view = CameraView(gui)  # schematic / camera image (issue 21)
-        self.perspective_image = gui.add_image(
-            np.zeros((h, w, 3), np.uint8),
-            label="perspective image",
-            format="jpeg",
-            jpeg_quality=self.config.jpeg_quality,
-            visible=False,
-        )
-        self.status = gui.add_markdown("starting...")
+        self.camera_view = CameraView()  # the camera image's renderer (issue 21); each page chooses its view
+        self.status = gui.add_markdown("starting...")  # each page's image above it (.page_display)
         self.gpu_hint = GpuHint(gui)
         with gui.add_folder("Servo"):
             self.run_button = gui.add_button("Run", color="green", icon=viser.Icon.PLAYER_PLAY)
@@ -195,14 +179,13 @@ class ServoApp:
             self.mode = gui.add_dropdown("interaction matrix", INTERACTION_MODES, initial_value="current")
             self.vmax = add_number_box(gui, "max |v|", "m/s", 0.0, 0.0, 10.0, "0 = off")
             self.wmax = add_number_box(gui, "max |w|", "rad/s", 0.0, 0.0, 10.0, "0 = off")
-        with gui.add_folder("Sensor"):
+        with gui.add_folder("Sensor") as sensor_folder:
             self.noise = gui.add_slider(
                 "noise [px]", min=NOISE_RANGE[0], max=NOISE_RANGE[1], step=0.1, initial_value=1.0
             )
             self.source = gui.add_dropdown("features from", FEATURE_SOURCES, initial_value=FEATURE_SOURCES[0])
             self.servo_camera = gui.add_dropdown("servo camera", CAMERAS, initial_value="omni")
             self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
-            self.show_perspective = gui.add_checkbox("show perspective image", False)
             self.sensor_panel = SensorPanel(
                 gui, self.session, self._camera_model_changed, g, lambda c, t, b: self._notify(c, t, b, "yellow")
             )
@@ -223,11 +206,10 @@ class ServoApp:
             self.download = gui.add_button("Download trajectory")
             self.download_png = gui.add_button("Download image (PNG)")
             self.download_figures = gui.add_button("Download figures (PDF)")
-        with gui.add_folder("Display", expand_by_default=False):
+        with gui.add_folder("Display", expand_by_default=False) as display_folder:
+            gui.add_markdown("<small>The 3D view (all browsers):</small>")
             self.show_planes = gui.add_checkbox("interpretation planes", False)
             self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
-            self.show_grid = gui.add_checkbox("elevation grid", True)
-            self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
             self.sensor_scale = gui.add_slider(
                 "sensor size in 3D (x, display only)",
                 min=1.0,
@@ -238,13 +220,11 @@ class ServoApp:
             self.scene_rate = gui.add_slider(
                 "3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz
             )
-            self.image_layout = gui.add_dropdown("image", IMAGE_LAYOUTS, initial_value=IMAGE_LAYOUTS[0])
-            self.image_width = gui.add_slider(
-                "large image width [px]", *LARGE_IMAGE_WIDTH_RANGE, step=10.0, initial_value=LARGE_IMAGE_WIDTH
-            )
-            self.control_width = gui.add_slider(
-                "control panel width [px]", *CONTROL_WIDTH_RANGE, step=10.0, initial_value=CONTROL_WIDTH
-            )
+            gui.add_markdown("<small>The image and the panels (this browser only):</small>")
+        places = Places(self.status.order - 0.5, sensor_folder, self.fov.order, display_folder)
+        size = lambda: self.session.scenario.camera.image_size  # noqa: E731
+        perspective = lambda: self.servo_camera.value == "perspective"  # noqa: E731
+        self.pages = PageDisplays(size, self.config.jpeg_quality, places, self.controls, g, self._wake.set, perspective)
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
             self.robot = RobotPanel(self.server, self.session, self._load_asked, g)
@@ -268,9 +248,6 @@ class ServoApp:
         c.bind(self.source, Choice(FEATURE_SOURCES), lambda e: self.session.update(feature_source=self.source.value))
         c.bind(self.servo_camera, Choice(CAMERAS), self._camera_changed)
         c.bind(self.fov, Number(40.0, 170.0, "deg"), self._camera_changed)
-        c.bind(self.show_perspective, Flag())
-        self.show_perspective.on_update(g(self._display_changed))
-        self.camera_view.choice.on_update(g(self._display_changed))
         c.bind(self.desired_t, Vector(3, -1000.0, 1000.0, "m"), self._desired_typed)
         c.bind(self.desired_r, Vector(3, unit="rad", max_norm=np.pi), self._desired_typed)
         sp = self.sensor_panel  # its callbacks apply; the values are checked here first
@@ -283,13 +260,10 @@ class ServoApp:
         c.bind(self.upload, Upload(MAX_FILE_BYTES))
         c.bind(self.robot.upload, Upload(MAX_URDF_BYTES))
         c.bind(self.export_format, Choice(TRAJECTORY_FORMATS))
-        for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise):
+        for handle in (self.show_planes, self.show_curves):
             c.bind(handle, Flag())
         c.bind(self.sensor_scale, Number(1.0, 20.0, "x"))
         c.bind(self.scene_rate, Number(0.2, 30.0, "Hz"))
-        c.bind(self.image_layout, Choice(IMAGE_LAYOUTS))
-        c.bind(self.image_width, Number(*LARGE_IMAGE_WIDTH_RANGE, "px"))
-        c.bind(self.control_width, Number(*CONTROL_WIDTH_RANGE, "px"))
         c.bind(self.basin.samples, Number(20, 1000))
         c.bind(self.basin.max_t)
         c.bind(self.basin.max_r)
@@ -303,15 +277,12 @@ class ServoApp:
         self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
         self.download_scenario.on_click(g(lambda e: download_scenario(e, self.session)))
         self.download.on_click(g(lambda e: download_trajectory(e, self.session, self.export_format.value)))
-        self.download_png.on_click(g(lambda e: download_image(e, self.render(self.session.state()))))
+        self.download_png.on_click(
+            g(lambda e: download_image(e, self.render(self.session.state(), self.pages.key_of(e.client))))
+        )
         self.download_figures.on_click(g(lambda e: download_figures(e, self.session, self._notify)))
-        for handle in (self.show_planes, self.show_curves, self.show_grid, self.show_noise, self.sensor_scale):
+        for handle in (self.show_planes, self.show_curves, self.sensor_scale):
             handle.on_update(g(self._display_changed))
-        self.image_layout.on_update(g(lambda e: self.image.set_layout(self.image_layout.value)))
-        self.image.enlarge.on_click(g(lambda e: setattr(self.image_layout, "value", IMAGE_LAYOUTS[1])))
-        self.image.shrink.on_click(g(lambda e: setattr(self.image_layout, "value", IMAGE_LAYOUTS[0])))
-        self.image_width.on_update(g(lambda e: self.image.set_width(float(self.image_width.value))))
-        self.control_width.on_update(g(lambda e: gui.main_panel.set_width(float(self.control_width.value))))
         self.scene_rate.on_update(lambda e: self.gpu_hint.follow(float(self.scene_rate.value)))
         self.gpu_hint.button.on_click(g(lambda e: setattr(self.scene_rate, "value", NO_GPU_SCENE_HZ)))
         self.gpu_hint.follow(float(self.scene_rate.value))
@@ -490,24 +461,20 @@ class ServoApp:
         self._confirm(event, "Load the uploaded scenario?", "Loading it", load)
 
     def _display_changed(self, event: Any) -> None:
+        """A shared display setting (the 3D view's) or the servo camera changed."""
         self.scene.show_planes = bool(self.show_planes.value)
         self.scene.show_mirror_curves = bool(self.show_curves.value)
         self.scene.set_sensor_scale(float(self.sensor_scale.value))
-        self.style = replace(
-            self.style,
-            show_grid=bool(self.show_grid.value),
-            show_noise=bool(self.show_noise.value),
-            show_estimated=bool(self.show_noise.value),
-        )
-        self.perspective_image.visible = bool(self.show_perspective.value) or self.servo_camera.value == "perspective"
+        self.pages.follow_servo_camera()  # each page's perspective image, drawn again also while paused
         self._scene_revision = -1
-        self._redraw.set()  # the images again, with the new display settings, also while paused
+        self._redraw.set()
         self._wake.set()
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
         """A page opened or reloaded (viser calls this after its first camera message). The 3D view
         is not updated for :data:`CONNECT_QUIET_S`: in a browser without a GPU every tab's 3D frames
         share one (software) GPU process, and a new tab's first image waited for the others' frames."""
+        self.pages.attach(client)  # its own image, image style and layout (the viewer draws it at once)
         self._quiet_until = time.perf_counter() + CONNECT_QUIET_S
         self._frame_view(client)
         self.controls.install(client.gui)  # the page's own controls (a modal's buttons) are checked first
@@ -515,11 +482,13 @@ class ServoApp:
         attach_when_caught_up(client, self.server, (self.plots, self.robot.joint_plots))
 
     # ---- viewer -------------------------------------------------------------------------------
-    def render(self, state: SessionState) -> np.ndarray:
-        """The omnidirectional image of a session state, with every overlay (or the camera image)."""
-        if self.camera_view.active:
+    def render(self, state: SessionState, key: ImageKey = DEFAULT_KEY) -> np.ndarray:
+        """The image of a session state as a page with the choices ``key`` shows it: the schematic
+        omnidirectional image with its overlays, or the camera image."""
+        if key.view != "schematic":
             return self.camera_view.render(state)
-        return omni_image(self.session, state, self.style)
+        style = replace(self.style, show_grid=key.grid, show_noise=key.noise, show_estimated=key.noise)
+        return omni_image(self.session, state, style)
 
     def render_perspective(self, state: SessionState) -> np.ndarray:
         """What a perspective camera at the same pose sees (lost lines marked)."""
@@ -549,12 +518,13 @@ class ServoApp:
                 redraw = (self._scene_revision == -1 and not redrawn) or self._redraw.is_set()
                 self._redraw.clear()
                 redrawn = self._scene_revision == -1
-                if state.revision != last_revision or redraw:
+                new = state.revision != last_revision or redraw
+                if new or self.pages.any_dirty():  # every page, or those whose choices changed
                     last_revision = state.revision
                     self.announcer.announce(state)
-                    self.image.image = self.render(state)
-                    if self.perspective_image.visible:
-                        self.perspective_image.image = self.render_perspective(state)
+                    drawn = self.pages.draw(new, state, self.render, self.render_perspective)
+                    if not drawn and self.config.render_without_clients:
+                        self.render(state)
                     self.frames_sent += 1
                     moved = last_cdMo is not None and not np.array_equal(state.cdMo, last_cdMo)
                     last_cdMo = state.cdMo

@@ -227,7 +227,9 @@ def test_a_gizmo_drag_sends_its_image_before_touching_the_3d_scene(app, monkeypa
     events: list = []
     render, set_desired, update, flush = app.render, app.scene.set_desired, app.scene.update, app.server.flush
     monkeypatch.setattr(app.server, "flush", lambda: (events.append(("flush", None)), flush())[1])
-    monkeypatch.setattr(app, "render", lambda state: (events.append(("image", state.cdMo.copy())), render(state))[1])
+    monkeypatch.setattr(
+        app, "render", lambda state, *a: (events.append(("image", state.cdMo.copy())), render(state, *a))[1]
+    )
     monkeypatch.setattr(
         app.scene, "set_desired", lambda cdMo: (events.append(("ghost", np.array(cdMo))), set_desired(cdMo))
     )

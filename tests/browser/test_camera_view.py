@@ -21,7 +21,7 @@ def test_camera_view_shows_a_camera_like_image(app, ui):
     r = np.hypot(xx - (w - 1) / 2, yy - (h - 1) / 2) / (w / 800)
     field = (r > 80) & (r < 330)  # inside the mirror rim, outside the blind centre
     ui.select("image view", "camera")
-    ui.wait(lambda: app.camera_view.active, what="the camera view on the server")
+    ui.wait(lambda: app.pages.of(ui.client_id).key.view == "camera", what="the camera view on the server")
     seen: list[np.ndarray] = []
 
     def changed() -> bool:

@@ -35,10 +35,9 @@ def omni_again(app):
         app.session.pause()
         app.servo_camera.value = "omni"
         app.fov.value = 100.0
-        app.show_perspective.value = False  # its callback (_display_changed) hides the image
         app.session.set_sensor(OmniLineSensor(app.session.scenario.camera))
-        app._display_changed(None)
-        assert not app.perspective_image.visible
+        app._display_changed(None)  # each page's perspective image follows (a new page has the box off)
+        assert not any(p.perspective.visible for p in app.pages.pages())
 
     back()
     yield
@@ -97,9 +96,9 @@ def set_fov(ui, deg: int) -> None:
 # ---- 1. the perspective image -------------------------------------------------------------------
 def test_perspective_image_shows_updates_and_marks_lost_lines(app, ui):
     page = ui.page
-    assert blob_images(ui) == 1 and not app.perspective_image.visible  # only the omni image
+    assert blob_images(ui) == 1 and not app.pages.of(ui.client_id).perspective.visible  # only the omni image
     page.get_by_label("show perspective image", exact=True).check()
-    ui.wait(lambda: app.perspective_image.visible, what="the perspective image to be made visible")
+    ui.wait(lambda: app.pages.of(ui.client_id).perspective.visible, what="the perspective image to be made visible")
     gui_image(ui, PERSPECTIVE).wait_for(state="visible")
     assert blob_images(ui) == 2
     assert isinstance(app.session.sensor, OmniLineSensor)  # only shown: the servo camera is still omni
@@ -148,7 +147,7 @@ def test_perspective_image_shows_updates_and_marks_lost_lines(app, ui):
     assert mean_diff(moved, img) > 1.5, "the perspective image did not change with the pose"
 
     page.get_by_label("show perspective image", exact=True).uncheck()
-    ui.wait(lambda: not app.perspective_image.visible, what="the perspective image to be hidden")
+    ui.wait(lambda: not app.pages.of(ui.client_id).perspective.visible, what="the perspective image to be hidden")
     gui_image(ui, PERSPECTIVE).wait_for(state="detached")
     assert blob_images(ui) == 1
 
@@ -168,7 +167,7 @@ def test_servo_camera_switch_lost_line_pause_and_back(app, ui):
     np.testing.assert_allclose(st.s_star, sensor.features(n_d, u_d).reshape(st.s_star.shape), atol=1e-12)
     # A perspective servo shows its image although the checkbox is off.
     gui_image(ui, PERSPECTIVE).wait_for(state="visible")
-    assert app.perspective_image.visible and not app.show_perspective.value
+    assert app.pages.of(ui.client_id).perspective.visible and not app.pages.of(ui.client_id).show_perspective.value
     page_matches_server(ui, PERSPECTIVE, lambda: app.render_perspective(app.session.state()))
     # ... and it really servos with it.
     ui.button("Step").click()
@@ -213,7 +212,7 @@ def test_servo_camera_switch_lost_line_pause_and_back(app, ui):
     ui.wait(lambda: isinstance(app.session.sensor, OmniLineSensor), what="the session's sensor to be omni")
     np.testing.assert_allclose(app.session.state().s_star, omni_star, atol=1e-12)
     gui_image(ui, PERSPECTIVE).wait_for(state="detached")
-    assert not app.perspective_image.visible
+    assert not app.pages.of(ui.client_id).perspective.visible
     ui.button("Reset").click()
     ui.page.get_by_role("button", name="Reset and clear the recording", exact=True).click()
     ui.wait(lambda: app.session.state().recorded == 0, what="the reset")

@@ -10,9 +10,10 @@
 
 from __future__ import annotations
 
-from pages import SCENE_HZ
+from pages import SCENE_HZ, mean_diff, shown_image, type_number
 
-from paraservo_viz.app.display import IMAGE_LAYOUTS, NO_GPU_SCENE_HZ
+from paraservo_viz.app.display import CONTROL_WIDTH, IMAGE_LAYOUTS, NO_GPU_SCENE_HZ
+from paraservo_viz.app.page_display import DEFAULT_KEY
 
 _WIDEST_IMAGE = """() => { let best = null;
   for (const i of document.querySelectorAll("img[src^='blob:']")) {
@@ -23,10 +24,11 @@ _CANVAS_AT = "([x, y]) => { const e = document.elementFromPoint(x, y); return e 
 
 
 def test_the_large_image_is_larger_keeps_updating_and_keeps_the_3d_view(app, ui):
+    mine = app.pages.of(ui.client_id)
     small = ui.page.evaluate(_WIDEST_IMAGE)
     assert small and small["w"] < 420  # in the control panel (384 px wide)
     ui.button("Large image (docked left)").click()
-    ui.wait(lambda: app.image.layout == IMAGE_LAYOUTS[1], 10, "the large layout")
+    ui.wait(lambda: mine.image.layout == IMAGE_LAYOUTS[1], 10, "the large layout")
     large = ui.wait(
         lambda: (b := ui.page.evaluate(_WIDEST_IMAGE)) and b["w"] > 1.4 * small["w"] and b, 15, "a wider image"
     )
@@ -45,12 +47,11 @@ def test_the_large_image_is_larger_keeps_updating_and_keeps_the_3d_view(app, ui)
     assert ui.page.evaluate(_CANVAS_AT, [x, 400]) == "CANVAS"
     ui.shot("display_large_image")
     # the width slider widens it; the button puts it back
-    app.image_width.value = 900.0
+    mine.image_width.value = 900.0
     ui.wait(lambda: ui.page.evaluate(_WIDEST_IMAGE)["w"] > large["w"] + 150, 15, "a still wider image")
     ui.button("Image back into the control panel").click()
-    ui.wait(lambda: app.image.layout == IMAGE_LAYOUTS[0], 10, "the control-panel layout")
+    ui.wait(lambda: mine.image.layout == IMAGE_LAYOUTS[0], 10, "the control-panel layout")
     ui.wait(lambda: ui.page.evaluate(_WIDEST_IMAGE)["w"] < 420, 15, "the small image again")
-    app.image_width.value = 640.0
 
 
 def test_the_no_gpu_hint_lowers_the_3d_rate_in_one_click(app, open_ui):
@@ -68,3 +69,55 @@ def test_the_no_gpu_hint_lowers_the_3d_rate_in_one_click(app, open_ui):
         ui.wait(lambda: float(box.input_value()) == NO_GPU_SCENE_HZ, 10, "the slider at 1 Hz")
     finally:
         app.scene_rate.value = SCENE_HZ
+
+
+_PANEL_WIDTH = """() => { const e = [...document.querySelectorAll('*')].find(n => n.textContent === 'Connected');
+  let n = e; while (n && n.getBoundingClientRect().width < 250) n = n.parentElement;
+  return n ? n.getBoundingClientRect().width : null; }"""
+
+
+def _gain_box(ui):
+    return ui.row_inputs("gain lambda [1/s]").first
+
+
+def test_display_settings_are_per_browser_and_the_servo_is_shared(app, open_ui):
+    """Issue 20: a display choice made in one page (layout, panel width, image view, overlays)
+    leaves another page as it was; the servo and its controls are the same in both."""
+    a, b = open_ui("display_a"), open_ui("display_b")
+    pa, pb = app.pages.of(a.client_id), app.pages.of(b.client_id)
+    assert pa is not None and pb is not None and pa is not pb
+    width_b = b.page.evaluate(_PANEL_WIDTH)
+    small_b = b.page.evaluate(_WIDEST_IMAGE)
+    # page A: the large image, a wider control panel, the camera view, no grid
+    a.button("Large image (docked left)").click()
+    a.wait(lambda: pa.image.layout == IMAGE_LAYOUTS[1], 10, "page A's large layout")
+    a.wait(lambda: a.page.evaluate(_WIDEST_IMAGE)["w"] > 1.4 * small_b["w"], 15, "page A's large image")
+    if not a.page.get_by_text("control panel width [px]", exact=True).is_visible():
+        a.page.get_by_text("Display", exact=True).click()
+    a.page.get_by_text("control panel width [px]", exact=True).wait_for(state="visible")
+    a.select("image view", "camera")
+    a.wait(lambda: pa.key.view == "camera", 10, "page A's camera view")
+    type_number(a, "control panel width [px]", "600")
+    a.wait(lambda: pa.control_width.value == 600.0, 10, "page A's control width")
+    a.wait(lambda: (w := a.page.evaluate(_PANEL_WIDTH)) and w > width_b + 150, 15, "page A's wider panel")
+    a.page.get_by_label("elevation grid", exact=True).uncheck()
+    a.wait(lambda: not pa.key.grid, 10, "page A's grid off")
+    a.shot("display_per_browser_a")
+    # page B as it was: small image in the panel, same width, schematic with the grid
+    assert pb.image.layout == IMAGE_LAYOUTS[0] and pb.key == DEFAULT_KEY and pb.control_width.value == CONTROL_WIDTH
+    assert b.page.evaluate(_WIDEST_IMAGE)["w"] < 420
+    assert abs(b.page.evaluate(_PANEL_WIDTH) - width_b) < 2
+    assert b.page.get_by_role("combobox", name="image view", exact=True).input_value() == "schematic"
+    b.shot("display_per_browser_b")
+    # B shows the schematic image with its grid (the default), A got the camera image
+    schematic = app.render(app.session.state())
+    b.wait(lambda: mean_diff(shown_image(b, "omnidirectional image")[1], schematic) < 3, 15, "B's schematic image")
+    assert mean_diff(pa.image.image, schematic) > 10
+    # the servo is shared: a run started in A steps in B's status; a gain typed in B shows in A
+    a.button("Run").click()
+    b.wait(lambda: (b.status_step() or 0) >= 20, 30, "page B to show the steps of A's run")
+    a.button("Pause").click()
+    a.wait(lambda: not app.session.state().running, 10, "the pause")
+    type_number(b, "gain lambda [1/s]", "0.8")
+    a.wait(lambda: float(_gain_box(a).input_value()) == 0.8, 15, "page A to show B's gain")
+    assert float(app.session.scenario.control.gain) == 0.8

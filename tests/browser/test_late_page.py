@@ -101,7 +101,8 @@ def check_present(ui, app) -> None:
 
     def same_image() -> bool:
         sent = cv2.cvtColor(
-            cv2.imdecode(np.frombuffer(app.image.jpeg(), np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB
+            cv2.imdecode(np.frombuffer(app.pages.of(ui.client_id).image.jpeg(), np.uint8), cv2.IMREAD_COLOR),
+            cv2.COLOR_BGR2RGB,
         )
         diffs.append(mean_diff(shown_image(ui, "omnidirectional image")[1], sent))
         return diffs[-1] < 0.01  # the very bytes the server sent last

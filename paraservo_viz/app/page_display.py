@@ -1,0 +1,259 @@
+"""Display settings per browser (issue 20): each page has its own image, image style and layout.
+
+The servo, its controls and the 3D view are shared by every browser; what a page shows of the
+image is its own (viser's per-client GUI, ``client.gui``, placed in the server's panel):
+
+* at the top of the control panel: the omnidirectional image (in the panel or large, docked or
+  floating: :class:`~.display.ImageViews`), its "image view" (schematic / camera) and the
+  perspective image;
+* in the Sensor folder: "show perspective image";
+* in the Display folder, under "this browser only": the image's elevation grid and noise
+  overlays, where the image is shown and the two panel widths.
+
+A choice made in one page changes that page only. The viewer draws each distinct image once per
+state (pages that show the same view and overlays share one render and one JPEG encoding:
+:meth:`PageDisplays.draw`). Every per-page control is declared to the app's
+:class:`~.controls.Controls` (checked on the server like the shared ones) and forgotten when the
+page leaves.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import viser
+
+from ..live.session import SessionState
+from .accepts import Choice, Flag, Number
+from .camera_view import IMAGE_VIEWS
+from .controls import Controls
+from .display import (
+    CONTROL_WIDTH,
+    CONTROL_WIDTH_RANGE,
+    IMAGE_LAYOUTS,
+    LARGE_IMAGE_WIDTH,
+    LARGE_IMAGE_WIDTH_RANGE,
+    ImageViews,
+    encode,
+    put_encoded,
+)
+
+
+@dataclass(frozen=True)
+class ImageKey:
+    """What an image looks like: its view (:data:`~.camera_view.IMAGE_VIEWS`) and overlays."""
+
+    view: str = IMAGE_VIEWS[0]
+    grid: bool = True
+    noise: bool = True
+
+
+#: the image a page shows before it changes anything (and the one drawn without a page)
+DEFAULT_KEY = ImageKey()
+
+
+@dataclass
+class Places:
+    """Where a page's elements go in the shared panel: ``top`` (an order below the status line's),
+    the Sensor folder (its elements after the order ``sensor_after``) and the Display folder."""
+
+    top: float
+    sensor: viser.GuiFolderHandle
+    sensor_after: float
+    display: viser.GuiFolderHandle
+
+
+def _pushed(push: Callable[..., None], *args: Any) -> None:
+    """Push to one page; a page that just left (its handles removed before its detach) is skipped."""
+    try:
+        push(*args)
+    except RuntimeError:  # "Cannot assign to '_image' on a removed GuiImageHandle"
+        pass
+
+
+_BUILD_LOCK = threading.Lock()  # a server folder takes one `with` at a time (pages connect in parallel)
+
+
+class PageDisplay:
+    """One page's image views and display choices (see the module doc)."""
+
+    def __init__(self, client: viser.ClientHandle, size: tuple[int, int], jpeg_quality: int, places: Places) -> None:
+        gui = client.gui
+        self.client = client
+        w, h = size
+        with _BUILD_LOCK:
+            self.image = ImageViews(gui, size, jpeg_quality, order=places.top)
+            self.view = gui.add_dropdown(
+                "image view", IMAGE_VIEWS, initial_value=IMAGE_VIEWS[0], order=places.top + 0.1
+            )
+            self.perspective = gui.add_image(
+                np.zeros((h, w, 3), np.uint8),
+                label="perspective image",
+                format="jpeg",
+                jpeg_quality=jpeg_quality,
+                visible=False,
+                order=places.top + 0.2,
+            )
+            with places.sensor:
+                self.show_perspective = gui.add_checkbox(
+                    "show perspective image", False, order=places.sensor_after + 0.5, hint="in this browser"
+                )
+            with places.display:
+                self.show_grid = gui.add_checkbox("elevation grid", True)
+                self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
+                self.layout = gui.add_dropdown("image", IMAGE_LAYOUTS, initial_value=IMAGE_LAYOUTS[0])
+                self.image_width = gui.add_slider(
+                    "large image width [px]", *LARGE_IMAGE_WIDTH_RANGE, step=10.0, initial_value=LARGE_IMAGE_WIDTH
+                )
+                self.control_width = gui.add_slider(
+                    "control panel width [px]", *CONTROL_WIDTH_RANGE, step=10.0, initial_value=CONTROL_WIDTH
+                )
+        #: draw this page's images at the next viewer pass even if the state is the same
+        self.dirty = True
+
+    @property
+    def key(self) -> ImageKey:
+        return ImageKey(str(self.view.value), bool(self.show_grid.value), bool(self.show_noise.value))
+
+    def handles(self) -> tuple[Any, ...]:
+        """The page's controls (what :class:`~.controls.Controls` checks)."""
+        return (
+            self.view,
+            self.show_perspective,
+            self.show_grid,
+            self.show_noise,
+            self.layout,
+            self.image_width,
+            self.control_width,
+            self.image.enlarge,
+            self.image.shrink,
+        )
+
+
+class PageDisplays:
+    """The connected pages' displays: made at a page's connection (:meth:`attach`), dropped when
+    it leaves (:meth:`detach`), drawn by the viewer (:meth:`draw`).
+
+    ``size()``: the image size [px] now (a new page's blank image); ``guard(fn)``: the app's
+    callback wrapper (a refusal shown, never a traceback); ``wake()``: the viewer draws at once;
+    ``servo_perspective()``: whether the servo camera is the perspective one (every page then
+    shows the perspective image)."""
+
+    def __init__(
+        self,
+        size: Callable[[], tuple[int, int]],
+        jpeg_quality: int,
+        places: Places,
+        controls: Controls,
+        guard: Callable[[Callable[[Any], None]], Callable[[Any], None]],
+        wake: Callable[[], None],
+        servo_perspective: Callable[[], bool],
+    ) -> None:
+        self.size, self.jpeg_quality, self.places = size, jpeg_quality, places
+        self._controls, self._guard, self._wake, self._servo_perspective = controls, guard, wake, servo_perspective
+        self._pages: dict[int, PageDisplay] = {}
+        self._lock = threading.Lock()
+        #: bench hook: called with the bytes of each image encoded for the pages
+        self.on_push: Callable[[bytes], None] | None = None
+
+    # ---- pages --------------------------------------------------------------------------------
+    def attach(self, client: viser.ClientHandle) -> PageDisplay:
+        page = PageDisplay(client, self.size(), self.jpeg_quality, self.places)
+        c, g = self._controls, self._guard
+        c.bind(page.view, Choice(IMAGE_VIEWS))
+        c.bind(page.layout, Choice(IMAGE_LAYOUTS))
+        c.bind(page.image_width, Number(*LARGE_IMAGE_WIDTH_RANGE, "px"))
+        c.bind(page.control_width, Number(*CONTROL_WIDTH_RANGE, "px"))
+        for flag in (page.show_perspective, page.show_grid, page.show_noise):
+            c.bind(flag, Flag())
+        for h in (page.view, page.show_perspective, page.show_grid, page.show_noise):
+            h.on_update(g(lambda e, p=page: self.changed(p)))
+        page.layout.on_update(g(lambda e, p=page: p.image.set_layout(p.layout.value)))
+        page.image.enlarge.on_click(g(lambda e, p=page: setattr(p.layout, "value", IMAGE_LAYOUTS[1])))
+        page.image.shrink.on_click(g(lambda e, p=page: setattr(p.layout, "value", IMAGE_LAYOUTS[0])))
+        page.image_width.on_update(g(lambda e, p=page: p.image.set_width(float(p.image_width.value))))
+        page.control_width.on_update(
+            g(lambda e, p=page: p.client.gui.main_panel.set_width(float(p.control_width.value)))
+        )
+        self._follow(page)
+        with self._lock:
+            self._pages[client.client_id] = page
+        self._wake()
+        return page
+
+    def detach(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            page = self._pages.pop(client.client_id, None)
+        if page is not None:
+            for h in page.handles():
+                self._controls.unbind(h)
+
+    def of(self, client_id: int) -> PageDisplay | None:
+        """A page's display (None: not connected, or not attached yet)."""
+        with self._lock:
+            return self._pages.get(client_id)
+
+    def key_of(self, client: Any) -> ImageKey:
+        """The image a page shows (:data:`DEFAULT_KEY` for none)."""
+        page = self.of(getattr(client, "client_id", -1))
+        return page.key if page is not None else DEFAULT_KEY
+
+    def pages(self) -> list[PageDisplay]:
+        with self._lock:
+            return list(self._pages.values())
+
+    def any_dirty(self) -> bool:
+        return any(p.dirty for p in self.pages())
+
+    def changed(self, page: PageDisplay) -> None:
+        """A page's image choice changed: its images again (also while paused)."""
+        self._follow(page)
+        page.dirty = True
+        self._wake()
+
+    def follow_servo_camera(self) -> None:
+        """The servo camera changed: every page shows or hides its perspective image."""
+        for page in self.pages():
+            self.changed(page)
+
+    def _follow(self, page: PageDisplay) -> None:
+        page.perspective.visible = bool(page.show_perspective.value) or self._servo_perspective()
+
+    # ---- drawing ------------------------------------------------------------------------------
+    def draw(
+        self,
+        new_state: bool,
+        state: SessionState,
+        render: Callable[[SessionState, ImageKey], np.ndarray],
+        render_perspective: Callable[[SessionState], np.ndarray],
+    ) -> int:
+        """Push the images to the pages that need them (all on a ``new_state``, else those whose
+        choices changed): one render and one encoding per distinct :class:`ImageKey`, one
+        perspective image for all that show it. Returns the number of pages drawn."""
+        pages = [p for p in self.pages() if new_state or p.dirty]
+        groups: dict[ImageKey, list[PageDisplay]] = {}
+        for p in pages:
+            p.dirty = False  # before drawing: a change made meanwhile draws again at the next pass
+            groups.setdefault(p.key, []).append(p)
+        for key, group in groups.items():
+            image = render(state, key)
+            encoded = self._encode(image)
+            for p in group:
+                _pushed(p.image.show, image, encoded)
+        shown = [p for p in pages if p.perspective.visible]
+        if shown:
+            image = render_perspective(state)
+            encoded = self._encode(image)
+            for p in shown:
+                _pushed(put_encoded, p.perspective, image, encoded)
+        return len(pages)
+
+    def _encode(self, image: np.ndarray) -> tuple[str, bytes]:
+        encoded = encode(image, self.jpeg_quality)
+        if self.on_push is not None:
+            self.on_push(encoded[1])
+        return encoded
