@@ -10,7 +10,12 @@
 
 from __future__ import annotations
 
+import asyncio
+import math
+
+import viser
 from pages import SCENE_HZ, mean_diff, shown_image, type_number
+from viser._messages import GuiUpdateMessage
 
 from paraservo_viz.app.display import CONTROL_WIDTH, IMAGE_LAYOUTS, NO_GPU_SCENE_HZ
 from paraservo_viz.app.page_display import DEFAULT_KEY
@@ -121,3 +126,41 @@ def test_display_settings_are_per_browser_and_the_servo_is_shared(app, open_ui):
     type_number(b, "gain lambda [1/s]", "0.8")
     a.wait(lambda: float(_gain_box(a).input_value()) == 0.8, 15, "page A to show B's gain")
     assert float(app.session.scenario.control.gain) == 0.8
+
+
+def _raw(app, client_id: int, handle, value) -> None:
+    """What any websocket client can send: viser's GuiUpdateMessage, awaited on the server's loop."""
+    gui = app.server.get_clients()[client_id].gui
+    msg = GuiUpdateMessage(handle._impl.uuid, {"value": value})
+    asyncio.run_coroutine_threadsafe(gui._handle_gui_updates(client_id, msg), gui._event_loop).result(10)
+
+
+def _holds(handle, value) -> bool:
+    """Whether the widget itself can hold ``value`` (the oracle, not the app's declarations)."""
+    if isinstance(handle, viser.GuiButtonHandle):
+        return value is True
+    if isinstance(handle, viser.GuiCheckboxHandle):
+        return isinstance(value, bool)
+    if isinstance(handle, viser.GuiDropdownHandle):
+        return value in handle.options
+    num = isinstance(value, (int, float)) and not isinstance(value, bool)
+    return num and math.isfinite(value) and handle.min <= value <= handle.max
+
+
+def test_per_browser_controls_are_checked_on_the_server(app, ui):
+    """A page's own display controls are checked like the shared ones: a raw value the widget
+    cannot hold changes nothing (the handle, the page's image choices), and the page is told."""
+    mine = app.pages.of(ui.client_id)
+    key, layout = mine.key, mine.image.layout
+    checked = 0
+    for handle in mine.handles():
+        for value in (math.nan, "abc", 1e308, -5, "../../etc/passwd", [1, 2, 3], None, "large"):
+            if _holds(handle, value):
+                continue
+            shown = handle.value
+            _raw(app, ui.client_id, handle, value)
+            assert handle.value == shown, (handle.label, value)
+            checked += 1
+    assert checked >= 50
+    assert mine.key == key and mine.image.layout == layout
+    ui.notification("Refused").first.wait_for(state="visible")
