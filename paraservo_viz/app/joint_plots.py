@@ -2,9 +2,11 @@
 joint velocities qdot_i against the velocity limits.
 
 * "joint positions": q_i(t) [rad, m for a prismatic joint] solid, the URDF's lower / upper limits
-  ``q_i,min``, ``q_i,max`` as flat dashed series in the same colour (a joint without a limit, e.g. a
-  continuous one, has none). The limits take no part in the charts' auto-range (uPlot's series
-  ``auto: false``): the axes fit the data, and a limit is drawn only when the data come near it.
+  ``q_i,min``, ``q_i,max`` as flat dashed series in the same colour, only for a limit the data
+  come near (:func:`near_limits`: within :data:`NEAR` of the joint's range; a joint without a
+  limit, e.g. a continuous one, has none). The legend then holds t and the joints (7 entries for
+  the UR5e, not 19) until a joint nears a limit; the charts are remade when that set changes. The
+  limits take no part in the auto-range (uPlot's series ``auto: false``): the axes fit the data.
   Before a run the charts show the start q0 (not uPlot's placeholder axes of empty data).
 * "joint velocities": qdot_i(t) [rad/s or m/s], the velocity actually applied over each step
   ``(q_{k+1} - q_k) / dt``, solid, and ``+-qdot_i,max`` dashed.
@@ -18,6 +20,8 @@ camera (no arm) the folder is hidden and holds no chart.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import viser
 import viser.uplot as uplot
@@ -29,13 +33,38 @@ from .plots import PLOT_WINDOW, BrowserCharts, add_chart, consistent_recent, dec
 #: One colour per joint (cycled beyond 8), the limits dashed in their joint's colour.
 JOINT_COLORS = ("#e8564a", "#48c26e", "#4a8cff", "#f0b429", "#b86bff", "#3cc8c8", "#ff7eb6", "#c8c8c8")
 LIMIT_DASH = (6, 4)
+#: a limit is drawn when the data come this close to it, as a fraction of the joint's range
+#: (hi - lo; of max(1, |limit|) for a joint limited on one side only)
+NEAR = 0.1
+
+#: per joint, (lower near, upper near): which limits a chart draws
+Near = tuple[tuple[bool, bool], ...]
+
+
+def near_limits(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Near:
+    """For each joint (column of ``x``, shape (N, n)), whether its data come within :data:`NEAR` of
+    its lower and upper limit (a limit that is not finite: never)."""
+    out = []
+    for i in range(x.shape[1]):
+        span = (
+            hi[i] - lo[i] if np.isfinite(hi[i] - lo[i]) else max(1.0, abs(lo[i]) if np.isfinite(lo[i]) else abs(hi[i]))
+        )
+        margin = NEAR * span
+        out.append(
+            (
+                bool(np.isfinite(lo[i]) and x[:, i].min() - lo[i] < margin),
+                bool(np.isfinite(hi[i]) and hi[i] - x[:, i].max() < margin),
+            )
+        )
+    return tuple(out)
 
 
 def joint_chart_data(session: ServoSession, robot: RobotConfig | None) -> dict[str, tuple[np.ndarray, ...]] | None:
-    """The two charts' columns: ``{"q": (t, q1, q1_min, q1_max, q2, ...), "qdot": (t, qdot1, -qdot1_max,
-    qdot1_max, ...)}`` with t [s], q [rad or m], qdot [rad/s or m/s]; a limit that is not finite has
-    no column. None without an arm, before two steps, or when the recording is of another arm (a
-    scenario being loaded)."""
+    """The two charts' columns: ``{"q": (t, q1, [q1_min], [q1_max], q2, ...), "qdot": (t, qdot1,
+    [-qdot1_max], [qdot1_max], ...)}`` with t [s], q [rad or m], qdot [rad/s or m/s]; a limit has a
+    column only when the data come near it (:func:`near_limits`, given in ``"near"``: ``{"q": Near,
+    "qdot": Near}``). None without an arm, before two steps, or when the recording is of another
+    arm (a scenario being loaded)."""
     if robot is None:
         return None
     arm = robot.arm
@@ -44,32 +73,34 @@ def joint_chart_data(session: ServoSession, robot: RobotConfig | None) -> dict[s
     if len(t) < 2 or q.shape != (len(t), n) or qdot.shape != (len(t), n):
         return None
     idx = decimated(len(t))
-    t, q, qdot = t[idx], q[idx], qdot[idx]
+    return _columns(t[idx], q[idx], qdot[idx], robot)
+
+
+def _columns(t: np.ndarray, q: np.ndarray, qdot: np.ndarray, robot: RobotConfig) -> dict[str, Any]:
+    arm = robot.arm
+    bounds = {"q": (arm.lower, arm.upper), "qdot": (-arm.max_velocity, arm.max_velocity)}
+    near = {k: near_limits(x, *bounds[k]) for k, x in (("q", q), ("qdot", qdot))}
     return {
-        "q": (t, *_with_limits(q, arm.lower, arm.upper)),
-        "qdot": (t, *_with_limits(qdot, -arm.max_velocity, arm.max_velocity)),
+        "q": (t, *_with_limits(q, *bounds["q"], near["q"])),
+        "qdot": (t, *_with_limits(qdot, *bounds["qdot"], near["qdot"])),
+        "near": near,
     }
 
 
-def _with_limits(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
-    """Each joint's column followed by its finite limits as constant columns."""
+def _with_limits(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, near: Near) -> list[np.ndarray]:
+    """Each joint's column followed by its near limits as constant columns."""
     cols: list[np.ndarray] = []
     for i in range(x.shape[1]):
         cols.append(x[:, i])
-        cols.extend(np.full(len(x), float(b)) for b in (lo[i], hi[i]) if np.isfinite(b))
+        cols.extend(np.full(len(x), float(b)) for b, shown in zip((lo[i], hi[i]), near[i]) if shown)
     return cols
 
 
 def start_data(robot: RobotConfig) -> dict[str, tuple[np.ndarray, ...]]:
     """The charts before a run: q0 (and zero velocities) over t = 0..dt, so that their axes are
     those of the arm's start (not uPlot's 0..100 placeholder of empty data)."""
-    arm = robot.arm
-    t = np.array([0.0, 0.02])
     q = np.repeat(np.asarray(robot.q0, float)[None], 2, axis=0)
-    return {
-        "q": (t, *_with_limits(q, arm.lower, arm.upper)),
-        "qdot": (t, *_with_limits(np.zeros_like(q), -arm.max_velocity, arm.max_velocity)),
-    }
+    return _columns(np.array([0.0, 0.02]), q, np.zeros_like(q), robot)
 
 
 def _layout(robot: RobotConfig | None) -> tuple | None:
@@ -81,7 +112,7 @@ def _layout(robot: RobotConfig | None) -> tuple | None:
     return arm.joint_names, arm.robot.joint_types, bounds, robot.limits
 
 
-def _series(robot: RobotConfig, symbol: str, per_s: bool) -> tuple[uplot.Series, ...]:
+def _series(robot: RobotConfig, symbol: str, per_s: bool, near: Near) -> tuple[uplot.Series, ...]:
     """The legend entries matching :func:`joint_chart_data`'s columns."""
     arm = robot.arm
     kinds = arm.robot.joint_types
@@ -91,8 +122,8 @@ def _series(robot: RobotConfig, symbol: str, per_s: bool) -> tuple[uplot.Series,
         unit = ("m" if kinds[i] == "prismatic" else "rad") + ("/s" if per_s else "")
         color = JOINT_COLORS[i % len(JOINT_COLORS)]
         out.append(uplot.Series(label=f"{symbol}{i + 1} [{unit}]", stroke=color, width=1.5))
-        for b, which in ((lo[i], "min"), (hi[i], "max")):
-            if np.isfinite(b):  # auto=False: the chart is scaled to the data, a limit shows only when near
+        for which, shown in zip(("min", "max"), near[i]):
+            if shown:  # auto=False: the chart is scaled to the data
                 out.append(
                     uplot.Series(label=f"{symbol}{i + 1} {which}", stroke=color, width=1.0, dash=LIMIT_DASH, auto=False)
                 )
@@ -108,6 +139,7 @@ class JointPlots(BrowserCharts):
             # that opening never ends inside a closed folder (the Robot folder): the charts stayed 0 px high
             self.caption = gui.add_markdown("q_i and qdot_i solid, their limits dashed in the joint's colour")
         self._robot = robot
+        self._near: dict[str, Near] | None = None  # the limits the charts draw (see near_limits)
         self.folder.visible = robot is not None
 
     @property
@@ -139,20 +171,29 @@ class JointPlots(BrowserCharts):
         with self._lock:
             if robot is not self._robot:  # another arm was loaded meanwhile
                 return
+            if data["near"] != self._near:  # a limit to draw, or one no longer near: other series
+                self._recreate(data)
             self._push(data)
 
     def _create(self, client: viser.ClientHandle) -> None:
         robot = self._robot
         if robot is None:
             return
-        q_series, qdot_series = _series(robot, "q", False), _series(robot, "qdot", True)
         data = self._latest or start_data(robot)
-        limits = "limits dashed" if robot.limits else "limits dashed (not enforced)"
+        self._near = data["near"]
+        q_series, qdot_series = (
+            _series(robot, "q", False, self._near["q"]),
+            _series(robot, "qdot", True, self._near["qdot"]),
+        )
+        limits = "limits dashed when near" if robot.limits else "limits dashed when near (not enforced)"
         gui = client.gui
         with self.folder:  # a client's element in a server folder (the lock keeps one `with` at a time)
             self._charts[client.client_id] = {
-                "q": add_chart(gui, data["q"], q_series, f"joint positions q [rad / m], {limits}", 1.4),
-                "qdot": add_chart(
-                    gui, data["qdot"], qdot_series, f"joint velocities qdot [rad/s / m/s], {limits}", 1.4
+                "q": add_chart(
+                    gui, data["q"], q_series, f"joint positions q [rad / m], {limits}", 1.4, y_label="q [rad / m]"
                 ),
-            }
+                "qdot": add_chart(
+                    gui, data["qdot"], qdot_series, f"joint velocities qdot [rad/s / m/s], {limits}", 1.4,
+                    y_label="qdot [rad/s / m/s]",
+                ),
+            }  # fmt: skip

@@ -34,9 +34,10 @@ from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
 PLOT_POINTS = 600
 #: Recorded steps the charts span at most (the last ones).
 PLOT_WINDOW = 20 * PLOT_POINTS
-#: uPlot's padding (top, right, bottom, left) [px], viser's default, given so that a change of the
-#: panel's width resizes the charts instead of remaking them (see the module doc)
-PADDING = (0, 24, 0, 0)
+#: uPlot's padding (top, right, bottom, left) [px], given so that a change of the panel's width
+#: resizes the charts instead of remaking them (see the module doc); 10 px on top: the top tick's
+#: label is not clipped (viser's default 0 cut it in half)
+PADDING = (10, 24, 0, 0)
 #: s a page may take to answer :func:`attach_when_caught_up` (it gets its charts anyway then)
 CATCH_UP_TIMEOUT = 30.0
 AXES = ("x", "y", "z")
@@ -47,6 +48,32 @@ X_SCALE = {"x": uplot.Scale(time=False, auto=True)}
 
 
 log = logging.getLogger("paraservo_viz.app")
+
+#: the linear charts, whose values are shown scaled by 10^e (:func:`display_exponent`)
+SCALED = ("errors", "v", "w")
+
+
+def display_exponent(max_abs: float, current: int = 0) -> int:
+    """The power of ten e (a multiple of 3, <= 0) by which a chart's values are divided for
+    display, so that its tick labels never read "0 / 0 / -0": uPlot formats ticks with at most 3
+    decimals (2e-5 shows as "0"), which is enough while max|x| / 10^e >= 0.005. The ``current`` e
+    is kept while max|x| / 10^e stays in [0.005, 5000] (each change remakes the charts); else e
+    is the largest multiple of 3 not above log10 max|x| (the values then read 1..1000)."""
+    if not np.isfinite(max_abs) or max_abs <= 0.0:
+        return current
+    if 0.005 <= max_abs / 10.0**current <= 5000.0:
+        return current
+    return min(0, 3 * int(np.floor(np.log10(max_abs) / 3)))
+
+
+def scaled_unit(unit: str, e: int) -> str:
+    """A unit with the display factor of :func:`display_exponent`: ``m/s`` or ``1e-3 m/s``."""
+    return unit if e == 0 else f"1e{e} {unit}"
+
+
+def axes(y_label: str) -> tuple[uplot.Axis, uplot.Axis]:
+    """A chart's axes with their labels: x the time [s], y ``y_label`` (with its unit)."""
+    return (uplot.Axis(label="t [s]"), uplot.Axis(label=y_label))
 
 
 def _hex(rgb: np.ndarray) -> str:
@@ -97,14 +124,15 @@ class BrowserCharts:
             self._clients.pop(client.client_id, None)
             self._charts.pop(client.client_id, None)  # its GUI went with its connection
 
-    def _recreate(self) -> None:
-        """Remove every browser's charts and make them anew (a new layout; empty until the next update)."""
+    def _recreate(self, latest: dict[str, tuple[np.ndarray, ...]] | None = None) -> None:
+        """Remove every browser's charts and make them anew (a new layout), showing ``latest`` (None:
+        empty until the next update)."""
         with self._lock, warnings.catch_warnings():
             # a browser that left but is not detached yet: viser warns that its handles are gone and
             # that messages to it will not arrive; its detach follows
             warnings.filterwarnings("ignore", "Attempted to remove an already removed", UserWarning)
             warnings.filterwarnings("ignore", "Queued a .* on a closed connection", UserWarning)
-            self._latest = None
+            self._latest = latest
             for client in list(self._clients.values()):
                 for h in self._charts.pop(client.client_id, {}).values():
                     try:
@@ -137,9 +165,11 @@ def add_chart(
     title: str,
     aspect: float,
     scales: dict[str, uplot.Scale] = X_SCALE,
+    y_label: str = "",
 ) -> viser.GuiUplotHandle:
-    """One live chart: x in seconds (:data:`X_SCALE`), the fixed :data:`PADDING`."""
-    return gui.add_uplot(data, series, title=title, scales=scales, aspect=aspect, padding=PADDING)
+    """One live chart: x in seconds (:data:`X_SCALE`), the axes labelled (:func:`axes`), the fixed
+    :data:`PADDING`."""
+    return gui.add_uplot(data, series, title=title, scales=scales, aspect=aspect, padding=PADDING, axes=axes(y_label))
 
 
 def attach_when_caught_up(
@@ -170,8 +200,9 @@ def attach_when_caught_up(
 def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | None:
     """The four charts' columns from the last :data:`PLOT_WINDOW` recorded steps, decimated to
     :data:`PLOT_POINTS`: ``{"errors": (t, e1x, e1y, ...), "v": (t, vx, vy, vz), "w": (t, wx, wy, wz),
-    "norm": (t, |e|)}`` with t [s], e and |e| in the sensor's units (``session.feature_units``: k
-    columns per line), v [m/s], w [rad/s]; None before two steps.
+    "norm": (t, log10 |e|)}`` with t [s], e and |e| in the sensor's units (``session.feature_units``: k
+    columns per line), v [m/s], w [rad/s]; None before two steps. |e| is plotted as its log10 on
+    a linear axis: uPlot's own log axis labels 1e-4 "0" (at most 3 decimals).
 
     The columns are read one by one while the servo may append rows: they are read again until
     t is the same before and after (else the errors would be plotted a few steps off their t)."""
@@ -184,7 +215,7 @@ def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | Non
         "errors": (t, *err.T),
         "v": (t, *twist[:, :3].T),
         "w": (t, *twist[:, 3:].T),
-        "norm": (t, norm),
+        "norm": (t, np.log10(norm)),
     }
 
 
@@ -196,6 +227,8 @@ class Plots(BrowserCharts):
         self.gui = gui
         self._n_lines = n_lines
         self._features = features
+        #: each linear chart's display exponent (:func:`display_exponent`)
+        self.exponents: dict[str, int] = dict.fromkeys(SCALED, 0)
 
     @property
     def n_lines(self) -> int:
@@ -212,6 +245,7 @@ class Plots(BrowserCharts):
         with self._lock:
             self._n_lines = n_lines
             self._features = self._features if features is None else features
+            self.exponents = dict.fromkeys(SCALED, 0)
             self._recreate()
 
     def update(self, session: ServoSession) -> None:
@@ -226,7 +260,16 @@ class Plots(BrowserCharts):
         with self._lock:
             if len(data["errors"]) != 1 + features.per_line * self._n_lines:  # other lines are being loaded
                 return
-            self._push(data)
+            exponents = {
+                k: display_exponent(max(float(np.abs(c).max()) for c in data[k][1:]), self.exponents[k]) for k in SCALED
+            }
+            shown = {
+                k: (v[0], *(c / 10.0 ** exponents[k] for c in v[1:])) if k in SCALED else v for k, v in data.items()
+            }
+            if exponents != self.exponents:  # other units on the axes: new charts
+                self.exponents = exponents
+                self._recreate(shown)
+            self._push(shown)
 
     def _create(self, client: viser.ClientHandle) -> None:
         n, f = self._n_lines, self._features
@@ -235,9 +278,13 @@ class Plots(BrowserCharts):
             "errors": (zeros,) * (1 + f.per_line * n),
             "v": (zeros,) * 4,
             "w": (zeros,) * 4,
-            "norm": (zeros, np.ones(2)),
+            "norm": (zeros, zeros),
         }
         colors = [_hex(c) for c in line_colors(n)]
+        e = self.exponents
+        err_unit, v_unit, w_unit = (
+            scaled_unit(u, e[k]) for u, k in ((f.unit_label, "errors"), ("m/s", "v"), ("rad/s", "w"))
+        )
         err_series = [uplot.Series(label="t [s]")]
         for i in range(n):
             for j, c in enumerate(f.components):  # solid, dashed, dotted
@@ -245,36 +292,34 @@ class Plots(BrowserCharts):
                 style = {"dash": ((5, 4), (1, 3))[j - 1]} if j else {}
                 err_series.append(uplot.Series(label=label, stroke=colors[i], width=1.5, **style))
         gui = client.gui
+        t = (uplot.Series(label="t [s]"),)
+
+        def xyz(symbol: str, unit: str) -> tuple[uplot.Series, ...]:
+            return t + tuple(
+                uplot.Series(label=f"{symbol}{a} [{unit}]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
+            )
+
         with self.folder:  # a client's element in a server folder (the lock keeps one `with` at a time)
             charts = {
                 "errors": add_chart(
-                    gui, data["errors"], tuple(err_series), f"feature errors s - s* [{f.unit_label}] (Fig. 5)", 1.6
+                    gui, data["errors"], tuple(err_series), f"feature errors s - s* [{err_unit}] (Fig. 5)", 1.6,
+                    y_label=f"s - s* [{err_unit}]",
                 ),
                 "v": add_chart(
-                    gui,
-                    data["v"],
-                    (uplot.Series(label="t [s]"),)
-                    + tuple(uplot.Series(label=f"v{a} [m/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)),
-                    "translational velocity [m/s] (Fig. 4a)",
-                    1.8,
+                    gui, data["v"], xyz("v", v_unit), f"translational velocity [{v_unit}] (Fig. 4a)", 1.8,
+                    y_label=f"v [{v_unit}]",
                 ),
                 "w": add_chart(
-                    gui,
-                    data["w"],
-                    (uplot.Series(label="t [s]"),)
-                    + tuple(
-                        uplot.Series(label=f"w{a} [rad/s]", stroke=c, width=1.5) for a, c in zip(AXES, AXIS_COLORS)
-                    ),
-                    "rotational velocity [rad/s] (Fig. 4b)",
-                    1.8,
+                    gui, data["w"], xyz("w", w_unit), f"rotational velocity [{w_unit}] (Fig. 4b)", 1.8,
+                    y_label=f"omega [{w_unit}]",
                 ),
                 "norm": add_chart(
                     gui,
                     data["norm"],
-                    (uplot.Series(label="t [s]"), uplot.Series(label="|e|", stroke="#dddddd", width=1.5)),
+                    t + (uplot.Series(label="log10 |e|", stroke="#dddddd", width=1.5),),
                     f"|s - s*| [{f.norm_unit}] (log scale)",
                     1.8,
-                    scales={**X_SCALE, "y": uplot.Scale(distr=3, log=10)},
+                    y_label=f"log10 of |s - s*| [{f.norm_unit}]",
                 ),
-            }
+            }  # fmt: skip
         self._charts[client.client_id] = charts

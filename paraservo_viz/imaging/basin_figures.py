@@ -146,9 +146,9 @@ def rate_curves(result: BasinResult, freeze: bool = True) -> Figure:
         axes[0].set_ylabel("success rate [%]")
         axes[0].set_ylim(-2.0, 102.0)
         axes[0].yaxis.set_major_formatter(PercentFormatter(decimals=0))
-        axes[1].legend(
-            loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, borderaxespad=0.0, title="camera / L"
-        )
+        # a figure legend "outside": the constrained layout makes room for it (an axes legend
+        # anchored right of the axes was cut at the figure's edge)
+        fig.legend(*axes[1].get_legend_handles_labels(), loc="outside right upper", frameon=False, title="camera / L")
         fig.suptitle(
             f"success rate per bin ({cfg.samples} starts, {cfg.bins} bins; bands: 95 % Wilson intervals)", fontsize=9.0
         )

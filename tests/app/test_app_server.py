@@ -338,8 +338,9 @@ def test_chart_data_starts_at_zero_and_keeps_its_columns_aligned(app):
 
 def test_joint_charts_are_the_recorded_q_and_qdot_with_their_limits_and_absent_for_the_free_camera():
     """Issue 15: the Robot folder's joint charts plot the recording's q and qdot columns against
-    flat limit series (URDF lower/upper [rad], +-max velocity [rad/s]); the free camera has none."""
-    from paraservo_viz.app.joint_plots import joint_chart_data
+    flat limit series (URDF lower/upper [rad], +-max velocity [rad/s]) drawn only when the data
+    come near them (issue 20: 19 legend entries for the UR5e, now 7); the free camera has none."""
+    from paraservo_viz.app.joint_plots import _series, _with_limits, joint_chart_data, near_limits
     from paraservo_viz.scenario.scenario_file import load_scenario
 
     a = ServoApp(AppConfig(port=0), scenario=load_scenario(ROOT / "assets" / "robot_scenario.json"))
@@ -352,16 +353,23 @@ def test_joint_charts_are_the_recorded_q_and_qdot_with_their_limits_and_absent_f
         data = joint_chart_data(s, s.scenario.robot)
         rec = s.trajectory()
         n = arm.n_joints
-        assert len(data["q"]) == len(data["qdot"]) == 1 + 3 * n  # t, then each joint with its two limits
+        # t, then each joint; its limits only when the data come near them (the UR5e here: never)
+        assert data["near"] == {"q": ((False, False),) * n, "qdot": ((False, False),) * n}
+        assert len(data["q"]) == len(data["qdot"]) == 1 + n
         t = data["q"][0]
         assert len(t) == 60 and np.array_equal(t, rec.t) and np.array_equal(data["qdot"][0], rec.t)
         for i in range(n):
-            q, lo, hi = data["q"][1 + 3 * i : 4 + 3 * i]
-            assert np.array_equal(q, rec.q[:, i]) and np.ptp(q) > 0  # the joint moves
-            assert np.all(lo == arm.lower[i]) and np.all(hi == arm.upper[i])
-            qdot, vlo, vhi = data["qdot"][1 + 3 * i : 4 + 3 * i]
-            assert np.array_equal(qdot, rec.qdot[:, i])
-            assert np.all(vlo == -arm.max_velocity[i]) and np.all(vhi == arm.max_velocity[i])
+            assert np.array_equal(data["q"][1 + i], rec.q[:, i]) and np.ptp(data["q"][1 + i]) > 0  # the joint moves
+            assert np.array_equal(data["qdot"][1 + i], rec.qdot[:, i])
+        # a joint near its upper limit: that limit drawn (a flat series), in the legend after the joint
+        near = near_limits(np.array([[0.0, 0.95], [0.1, 0.97]]), np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
+        assert near == ((False, False), (False, True))
+        cols = _with_limits(np.array([[0.0, 0.95], [0.1, 0.97]]), np.array([-1.0, -1.0]), np.array([1.0, 1.0]), near)
+        assert len(cols) == 3 and np.all(cols[2] == 1.0)
+        labels = [
+            x["label"] for x in _series(s.scenario.robot, "q", False, ((False, False),) * (n - 1) + ((True, False),))
+        ]
+        assert labels[-2:] == [f"q{n} [rad]", f"q{n} min"] and len(labels) == 2 + n
         # the free camera: no data, the folder hidden; back to the arm: shown again
         a._load(s.scenario.replace(robot=None, initial_pose=s.scenario.initial_pose))
         s.step()

@@ -130,7 +130,7 @@ def test_a_late_page_and_a_reload_show_the_present(app, open_ui):
     app.session.run()
     before = set(app.server.get_clients())
     first.page.reload()  # while the servo runs
-    wait_started(first.page, app, before)
+    first.client_id = wait_started(first.page, app, before)  # a new viser client
     first.wait(lambda: app.session.state().t >= RUN_TO_T + 15.0, RUN_WAIT_S, "the servo to run on")
     app.session.pause()
     check_present(first, app)

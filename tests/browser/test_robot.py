@@ -117,7 +117,7 @@ def check_joint_charts(ui, app) -> None:
     )
     assert sorted(c[0] for c in charts) == ["q1 [rad]", "qdot1 [rad/s]"], charts
     for _label, end, lo, hi, n_series in charts:
-        assert n_series == 1 + 3 * n  # t, each joint and its two limits
+        assert n_series == 1 + n  # t and each joint (its limits are drawn only when near: not here)
         assert lo <= 1e-9 and abs(hi - end) < 1e-9, charts  # the whole run in view (no frozen zoom)
     wait_for(
         lambda: ui.page.evaluate(_JOINT_CHARTS_SEEN) == [True, True], timeout=10, what="both joint charts on screen"
