@@ -45,12 +45,24 @@ AXES = ("x", "y", "z")
 
 #: x is simulated time in seconds, not a date (uPlot's default x scale is a time axis)
 X_SCALE = {"x": uplot.Scale(time=False, auto=True)}
+#: the scaled charts' y scale: at least [-0.01, 0.01] of the display unit (uPlot's soft limits,
+#: mode 1: active while the data lie inside them), so that data of ~0 (rounding noise shown as 0)
+#: get ticks -0.01 / 0 / 0.01, not a range of 1e-16 printed "-0 / 0 / 0"
+SCALED_SCALES = {
+    **X_SCALE,
+    "y": uplot.Scale(auto=True, range={"min": {"soft": -0.01, "mode": 1}, "max": {"soft": 0.01, "mode": 1}}),
+}
 
 
 log = logging.getLogger("paraservo_viz.app")
 
 #: the linear charts, whose values are shown scaled by 10^e (:func:`display_exponent`)
 SCALED = ("errors", "v", "w")
+#: the smallest display exponent: below 1e-12 of the unit a value is rounding noise (a pure
+#: translation's rotational velocity, ~1e-18 rad/s), shown as 0 (see :func:`shown_values`)
+MIN_EXPONENT = -12
+#: decimals kept of a displayed value (uPlot prints 3; the display unit keeps max|x| >= 0.005)
+SHOWN_DECIMALS = 4
 
 
 def display_exponent(max_abs: float, current: int = 0) -> int:
@@ -63,7 +75,13 @@ def display_exponent(max_abs: float, current: int = 0) -> int:
         return current
     if 0.005 <= max_abs / 10.0**current <= 5000.0:
         return current
-    return min(0, 3 * int(np.floor(np.log10(max_abs) / 3)))
+    return max(MIN_EXPONENT, min(0, 3 * int(np.floor(np.log10(max_abs) / 3))))
+
+
+def shown_values(x: np.ndarray, e: int) -> np.ndarray:
+    """A chart's values in its display unit 10^e, rounded to :data:`SHOWN_DECIMALS` (what is
+    below is noise at that scale, and uPlot would range its axis on it: "0 / 0 / -0")."""
+    return np.round(x / 10.0**e, SHOWN_DECIMALS)
 
 
 def scaled_unit(unit: str, e: int) -> str:
@@ -264,7 +282,8 @@ class Plots(BrowserCharts):
                 k: display_exponent(max(float(np.abs(c).max()) for c in data[k][1:]), self.exponents[k]) for k in SCALED
             }
             shown = {
-                k: (v[0], *(c / 10.0 ** exponents[k] for c in v[1:])) if k in SCALED else v for k, v in data.items()
+                k: (v[0], *(shown_values(c, exponents[k]) for c in v[1:])) if k in SCALED else v
+                for k, v in data.items()
             }
             if exponents != self.exponents:  # other units on the axes: new charts
                 self.exponents = exponents
@@ -303,14 +322,17 @@ class Plots(BrowserCharts):
             charts = {
                 "errors": add_chart(
                     gui, data["errors"], tuple(err_series), f"feature errors s - s* [{err_unit}] (Fig. 5)", 1.6,
+                    scales=SCALED_SCALES,
                     y_label=f"s - s* [{err_unit}]",
                 ),
                 "v": add_chart(
                     gui, data["v"], xyz("v", v_unit), f"translational velocity [{v_unit}] (Fig. 4a)", 1.8,
+                    scales=SCALED_SCALES,
                     y_label=f"v [{v_unit}]",
                 ),
                 "w": add_chart(
                     gui, data["w"], xyz("w", w_unit), f"rotational velocity [{w_unit}] (Fig. 4b)", 1.8,
+                    scales=SCALED_SCALES,
                     y_label=f"omega [{w_unit}]",
                 ),
                 "norm": add_chart(

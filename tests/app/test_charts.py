@@ -61,6 +61,7 @@ def test_display_exponent_keeps_tick_labels_printable():
     assert display_exponent(0.25, current=-3) == -3  # kept (250 in 1e-3 units)
     assert display_exponent(30.0, current=-3) == 0  # 30000 in 1e-3 units: back
     assert display_exponent(0.0, current=-6) == -6 and display_exponent(np.nan) == 0
+    assert display_exponent(1e-18) == -12  # the floor: below, rounding noise
     assert scaled_unit("m/s", 0) == "m/s" and scaled_unit("m/s", -6) == "1e-6 m/s"
 
 
@@ -75,13 +76,17 @@ def test_a_converged_run_is_shown_in_scaled_units_not_as_zeros(server):
         s.step()
     plots, charts = _charts(server, s, 302)
     raw = chart_data(s)
-    for name in ("errors", "v", "w"):
+    for name in ("errors", "v"):
         e = plots.exponents[name]
         assert e < 0, (name, e)
         shown = max(float(np.abs(c).max()) for c in charts[name].data[1:])
         assert 0.005 <= shown <= 5000.0, (name, shown)
-        np.testing.assert_allclose(charts[name].data[1], raw[name][1] / 10.0**e)
+        np.testing.assert_allclose(charts[name].data[1], raw[name][1] / 10.0**e, atol=1e-4)
         assert f"[1e{e} " in charts[name].title and f"[1e{e} " in charts[name].axes[1]["label"]
+    # a pure translation: the rotational velocity is rounding noise (~1e-18 rad/s), shown as 0
+    assert max(float(np.abs(c).max()) for c in raw["w"][1:]) < 1e-15
+    assert plots.exponents["w"] == -12 and all(np.all(np.abs(c) <= 1e-3) for c in charts["w"].data[1:])
+    assert charts["w"].scales["y"]["range"]["max"]["soft"] == 0.01  # a range of at least +-0.01 of the unit
     assert charts["v"].series[1]["label"] == f"vx [1e{plots.exponents['v']} m/s]"
 
 
