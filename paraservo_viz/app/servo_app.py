@@ -280,7 +280,7 @@ class ServoApp:
         self.download_png.on_click(
             g(lambda e: download_image(e, self.render(self.session.state(), self.pages.key_of(e.client))))
         )
-        self.download_figures.on_click(g(lambda e: download_figures(e, self.session, self._notify)))
+        self.download_figures.on_click(g(lambda e: download_figures(e, self.session)))
         for handle in (self.show_planes, self.show_curves, self.sensor_scale):
             handle.on_update(g(self._display_changed))
         self.scene_rate.on_update(lambda e: self.gpu_hint.follow(float(self.scene_rate.value)))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 from paraservo_viz.app.figures_download import figures_pdf
@@ -24,3 +25,38 @@ def test_download_figures_gives_the_pdf_of_the_recording(app, ui, tmp_path: Path
     assert data.startswith(b"%PDF")
     assert data.count(b"/Type /Pages") == 1 and data.count(b"/Type /Page") == 3  # two pages
     assert data == figures_pdf(app.session)  # the paused session's figures, byte for byte
+
+
+def test_the_page_says_how_far_the_figures_pdf_is_while_it_is_drawn(app, ui, monkeypatch):
+    """Issue 20: the PDF of a long recording takes seconds: a note with a spinner says which page
+    is being drawn, a second click meanwhile is refused, and the note says "ready" at the end. The
+    drawing of page 2 is held (an event, not a sleep) until the page has shown the note."""
+    from paraservo_viz.app import figures_download
+
+    shown = threading.Event()
+    real = figures_download.omni_figure
+
+    def held(*args, **kwargs):
+        assert shown.wait(60), "the test never saw the note"
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(figures_download, "omni_figure", held)
+    for _ in range(20):
+        app.session.step()
+    ui.expand_folder("Scenario and export", "Download figures (PDF)")
+    try:
+        with ui.page.expect_download(timeout=60_000) as dl:
+            ui.button("Download figures (PDF)").click()
+            note = ui.notification("Figures (PDF)", "page 2 of 2")
+            note.wait_for(state="visible")
+            assert note.locator("[class*=oader]").count() >= 1  # Mantine's loader: the spinner
+            ui.button("Download figures (PDF)").click()  # while it is drawn
+            ui.notification("Refused", "being drawn already").wait_for(state="visible")
+            shown.set()
+    finally:
+        shown.set()
+    assert dl.value.suggested_filename == "figures.pdf"
+    done = ui.notification("Figures (PDF) ready", "figures.pdf")
+    done.wait_for(state="visible")
+    assert "20 steps" in done.inner_text()
+    ui.shot("figures_pdf_ready")
