@@ -23,7 +23,9 @@ class AppConfig:
     plot_hz: float = 4.0
     jpeg_quality: int = 75
     autostart: bool = False
-    sensor_scale: float = 5.0
+    #: the sensor drawn in 3D this many times its size (None: "enlarged", app/scene.enlarged_scale:
+    #: as large as it can be without covering its target's ghost or a line; an arm: true size)
+    sensor_scale: float | None = None
     #: draw (encode images, update the 3D view and charts) while no browser is connected: off, the
     #: viewer then only follows the session (the servo keeps its pace); tests without a browser set it
     render_without_clients: bool = False

@@ -76,6 +76,40 @@ def gizmo_scale(points: np.ndarray) -> float:
     return max(0.3, 0.15 * _extent(points))
 
 
+#: the sensor choices in 3D: its true size, or enlarged (:func:`enlarged_scale`)
+SENSOR_DRAWN = ("true size", "enlarged")
+#: the enlarged sensor and its target's ghost keep this fraction of their centres' distance apart
+#: (no overlap), and the sensor reaches at most half way to the nearest line
+ENLARGED_GAP = 0.9
+#: the range of the "sensor size in 3D" slider
+SENSOR_SCALE_RANGE = (1.0, 20.0)
+
+
+def sensor_radius(scenario: Scenario) -> float:
+    """The drawn sensor's bounding-sphere radius [m] at true size: half the diagonal of the box of
+    its mirror (or lens) and camera body (the paper's: 0.13 m)."""
+    cam = scenario.camera
+    v = np.vstack([mirror_mesh(cam).vertices, camera_body_mesh(cam).vertices])
+    return float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)) / 2)
+
+
+def enlarged_scale(scenario: Scenario) -> float:
+    """The "enlarged" sensor scale k: the largest whole factor (1-20) at which the sensor drawn at
+    the start and its ghost at the target do not overlap (2 k R <= ENLARGED_GAP d, d the distance
+    of their centres, R :func:`sensor_radius`) and the sensor reaches at most half way to the
+    nearest (infinite) line; 1 with an arm (its wrist is the sensor's size: an enlarged sensor
+    hides it). The paper's scene: d = 0.57 m, R = 0.13 m -> 2."""
+    if scenario.robot is not None:
+        return 1.0
+    centres = scene_points(scenario)[:2]  # start, target
+    lines = scenario.lines
+    p0 = closest_point(lines.n, lines.u)
+    to_lines = min(float(np.linalg.norm(np.cross(c - p0, lines.u), axis=1).min()) for c in centres)
+    r = sensor_radius(scenario)
+    k = min(ENLARGED_GAP * float(np.linalg.norm(centres[0] - centres[1])) / (2 * r), 0.5 * to_lines / r)
+    return float(np.clip(np.floor(k), *SENSOR_SCALE_RANGE))
+
+
 def scene_view(points: np.ndarray) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """(camera position, look-at) [m] of a browser's view that frames :func:`scene_points`: their
     centre seen from a fixed direction above the lines (the viewer's up is -Z), at 1.6 times their

@@ -51,7 +51,15 @@ from .images import omni_image, perspective_image, status_markdown
 from .page_display import DEFAULT_KEY, ImageKey, PageDisplays, Places
 from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
-from .scene import MAX_TRAJECTORY_POINTS, Scene3D, scene_points, scene_view
+from .scene import (
+    MAX_TRAJECTORY_POINTS,
+    SENSOR_DRAWN,
+    SENSOR_SCALE_RANGE,
+    Scene3D,
+    enlarged_scale,
+    scene_points,
+    scene_view,
+)
 from .sensor_panel import MODELS, SensorPanel
 from .target import TargetHistory
 from .urls import app_url
@@ -61,6 +69,7 @@ log = logging.getLogger("paraservo_viz.app")
 CONNECT_QUIET_S = 2.0
 #: the image's text size: its legend readable when the 800 px image is shown ~370 px wide in the panel
 PANEL_FONT_SCALE = 0.8
+ENLARGED_HINT = "enlarged: as large as drawn without covering its target or a line (with an arm: true size)"
 
 
 class ServoApp:
@@ -89,7 +98,7 @@ class ServoApp:
         self.announcer = Announcer(lambda title, body, colour: self._notify(None, title, body, colour))
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
-        self._start_scale = 1.0 if sc.robot is not None else config.sensor_scale  # an arm: true size (see _load)
+        self._start_scale = enlarged_scale(sc) if config.sensor_scale is None else config.sensor_scale
         self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=self._start_scale)
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
@@ -210,12 +219,9 @@ class ServoApp:
             gui.add_markdown("<small>The 3D view (all browsers):</small>")
             self.show_planes = gui.add_checkbox("interpretation planes", False)
             self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
+            self.sensor_drawn = gui.add_button_group("sensor in 3D", SENSOR_DRAWN, hint=ENLARGED_HINT)
             self.sensor_scale = gui.add_slider(
-                "sensor size in 3D (x, display only)",
-                min=1.0,
-                max=20.0,
-                step=1.0,
-                initial_value=self._start_scale,
+                "sensor size in 3D (x, display only)", *SENSOR_SCALE_RANGE, step=1.0, initial_value=self._start_scale
             )
             self.scene_rate = gui.add_slider(
                 "3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz
@@ -262,7 +268,9 @@ class ServoApp:
         c.bind(self.export_format, Choice(TRAJECTORY_FORMATS))
         for handle in (self.show_planes, self.show_curves):
             c.bind(handle, Flag())
-        c.bind(self.sensor_scale, Number(1.0, 20.0, "x"))
+        c.bind(self.sensor_scale, Number(*SENSOR_SCALE_RANGE, "x"))
+        drawn = {SENSOR_DRAWN[0]: lambda: 1.0, SENSOR_DRAWN[1]: lambda: enlarged_scale(self.session.scenario)}
+        self.sensor_drawn.on_click(g(lambda e: setattr(self.sensor_scale, "value", drawn[self.sensor_drawn.value]())))
         c.bind(self.scene_rate, Number(0.2, 30.0, "Hz"))
         c.bind(self.basin.samples, Number(20, 1000))
         c.bind(self.basin.max_t)
@@ -437,8 +445,8 @@ class ServoApp:
         else:
             self.scene.set_gizmo(self.session.state().cdMo)
         self.robot.build(scenario)
-        if scenario.robot is not None and old.robot is None:  # enlarged, the mirror hides the arm's wrist
-            self.sensor_scale.value = 1.0  # true size (runs _display_changed)
+        if float(self.sensor_scale.value) == enlarged_scale(old):  # "enlarged" follows the scene (an arm: 1)
+            self.sensor_scale.value = enlarged_scale(scenario)  # (runs _display_changed)
         self._sync_gui()
         if source in presets():
             self.preset.value = source

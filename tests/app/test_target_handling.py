@@ -2,6 +2,7 @@
 view that frames the scene, the gizmo sized to it, the desired pose drawn as the camera."""
 
 import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ from paraservo_viz.app.scene import gizmo_scale, scene_points, scene_view
 from paraservo_viz.app.target import TargetHistory
 from paraservo_viz.core.se3 import pose_to_matrix
 from paraservo_viz.errors import ParaservoError
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -62,3 +65,31 @@ def test_the_view_frames_the_scene_and_the_gizmo_is_sized_to_it(app, paper):
     assert gizmo_scale(pts) == pytest.approx(0.15 * np.linalg.norm(np.ptp(pts, axis=0)))
     assert app.scene.gizmo.scale > 0.25  # larger than before (0.25 m)
     assert app.scene.ghost_body.scale == app.scene.ghost.scale == app.scene.sensor_scale  # the camera, ghosted
+
+
+def test_the_sensor_is_drawn_true_size_or_enlarged_never_over_its_target(app, paper):
+    """"sensor in 3D": true size, or enlarged as far as the sensor at the start and its ghost at
+    the target do not overlap (the app starts so: x2 for the paper, where x5 hid the target); an
+    arm is drawn with a true-size sensor (an enlarged one hid the wrist), and back without one
+    "enlarged" follows the scene."""
+    from paraservo_viz.app.scene import enlarged_scale, sensor_radius
+    from paraservo_viz.scenario.scenario_file import load_scenario
+
+    app._load(paper)
+    k = enlarged_scale(paper)
+    assert k == 2.0 and app.sensor_scale.value == k and app.scene.sensor_scale == k
+    start, target = scene_points(paper)[:2]
+    assert 2 * k * sensor_radius(paper) <= np.linalg.norm(start - target)  # no overlap
+    assert 2 * (k + 1) * sensor_radius(paper) > 0.9 * np.linalg.norm(start - target)  # the largest such
+    (click,) = app.sensor_drawn._impl.update_cb
+    app.sensor_drawn.value = "true size"
+    click(types.SimpleNamespace(client=None, target=app.sensor_drawn))
+    assert app.sensor_scale.value == 1.0 and app.scene.sensor_scale == 1.0
+    app.sensor_drawn.value = "enlarged"
+    click(types.SimpleNamespace(client=None, target=app.sensor_drawn))
+    assert app.scene.sensor_scale == k
+    robot = load_scenario(ROOT / "assets" / "robot_scenario.json")
+    app._load(robot)
+    assert enlarged_scale(robot) == 1.0 and app.scene.sensor_scale == 1.0
+    app._load(paper)
+    assert app.scene.sensor_scale == k
