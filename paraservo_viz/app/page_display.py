@@ -10,6 +10,12 @@ image is its own (viser's per-client GUI, ``client.gui``, placed in the server's
 * in the Display folder, under "this browser only": the image's elevation grid and noise
   overlays, where the image is shown and the two panel widths.
 
+A choice made in one page changes that page only. A page's own elements exist only once it has
+connected (viser: its first camera message, after it has applied the replay of the shared GUI):
+until then it shows the shared **preview** (the latest default image, at most
+:data:`PREVIEW_PERIOD_S` old), which comes with the replay, so that a new tab shows an image at
+once; its attach hides the preview for that page alone (a ``visible`` update sent to it only).
+
 A choice made in one page changes that page only. The viewer draws each distinct image once per
 state (pages that show the same view and overlays share one render and one JPEG encoding:
 :meth:`PageDisplays.draw`). Every per-page control is declared to the app's
@@ -20,12 +26,15 @@ page leaves.
 from __future__ import annotations
 
 import threading
+import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import viser
+from viser._messages import GuiUpdateMessage
 
 from ..live.session import SessionState
 from .accepts import Choice, Flag, Number
@@ -54,6 +63,8 @@ class ImageKey:
 
 #: the image a page shows before it changes anything (and the one drawn without a page)
 DEFAULT_KEY = ImageKey()
+#: [s] the shared preview a new page shows until its own image comes is updated this often
+PREVIEW_PERIOD_S = 1.0
 
 
 @dataclass
@@ -68,9 +79,12 @@ class Places:
 
 
 def _pushed(push: Callable[..., None], *args: Any) -> None:
-    """Push to one page; a page that just left (its handles removed before its detach) is skipped."""
+    """Push to one page; a page that just left (its handles removed or its connection closed before
+    its detach) is skipped."""
     try:
-        push(*args)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", "Queued a .* on a closed connection", UserWarning)
+            push(*args)
     except RuntimeError:  # "Cannot assign to '_image' on a removed GuiImageHandle"
         pass
 
@@ -159,6 +173,16 @@ class PageDisplays:
         self._lock = threading.Lock()
         #: bench hook: called with the bytes of each image encoded for the pages
         self.on_push: Callable[[bytes], None] | None = None
+        self.preview: viser.GuiImageHandle | None = None
+        self._preview_t = -float("inf")
+
+    def add_preview(self, gui: viser.GuiApi) -> None:
+        """The shared preview at the page image's place (see the module doc)."""
+        w, h = self.size()
+        blank = np.zeros((h, w, 3), np.uint8)
+        self.preview = gui.add_image(
+            blank, label=None, format="jpeg", jpeg_quality=self.jpeg_quality, order=self.places.top - 0.001
+        )
 
     # ---- pages --------------------------------------------------------------------------------
     def attach(self, client: viser.ClientHandle) -> PageDisplay:
@@ -180,6 +204,8 @@ class PageDisplays:
             g(lambda e, p=page: p.client.gui.main_panel.set_width(float(p.control_width.value)))
         )
         self._follow(page)
+        if self.preview is not None:  # this page has its own image now: the preview hidden for it alone
+            client.gui._websock_interface.queue_message(GuiUpdateMessage(self.preview._impl.uuid, {"visible": False}))
         with self._lock:
             self._pages[client.client_id] = page
         self._wake()
@@ -239,11 +265,18 @@ class PageDisplays:
         for p in pages:
             p.dirty = False  # before drawing: a change made meanwhile draws again at the next pass
             groups.setdefault(p.key, []).append(p)
+        preview = self.preview is not None and new_state and time.monotonic() - self._preview_t >= PREVIEW_PERIOD_S
+        if preview:
+            groups.setdefault(DEFAULT_KEY, [])
         for key, group in groups.items():
             image = render(state, key)
             encoded = self._encode(image)
             for p in group:
                 _pushed(p.image.show, image, encoded)
+            if preview and key == DEFAULT_KEY:
+                assert self.preview is not None
+                put_encoded(self.preview, image, encoded)
+                self._preview_t = time.monotonic()
         shown = [p for p in pages if p.perspective.visible]
         if shown:
             image = render_perspective(state)

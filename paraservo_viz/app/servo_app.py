@@ -102,6 +102,7 @@ class ServoApp:
         self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=self._start_scale)
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
+        self.server._websock_server.on_client_connect(self._page_opened)  # its websocket: before its replay
         self.server.on_client_disconnect(self.plots.detach)
         self.server.on_client_disconnect(self.pages.detach)
         self.server.on_client_disconnect(self.controls.forget)
@@ -231,6 +232,7 @@ class ServoApp:
         size = lambda: self.session.scenario.camera.image_size  # noqa: E731
         perspective = lambda: self.servo_camera.value == "perspective"  # noqa: E731
         self.pages = PageDisplays(size, self.config.jpeg_quality, places, self.controls, g, self._wake.set, perspective)
+        self.pages.add_preview(gui)  # what a new page shows until it has its own image
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
             self.robot = RobotPanel(self.server, self.session, self._load_asked, g)
@@ -477,6 +479,11 @@ class ServoApp:
         self._scene_revision = -1
         self._redraw.set()
         self._wake.set()
+
+    async def _page_opened(self, connection: Any) -> None:
+        """A page's websocket opened: no 3D updates while it applies the replay and draws its first
+        frames (its tab shares the browser's software GPU with the others; see _client_connected)."""
+        self._quiet_until = time.perf_counter() + CONNECT_QUIET_S
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
         """A page opened or reloaded (viser calls this after its first camera message). The 3D view

@@ -230,7 +230,11 @@ def wait_started(page: Page, app: ServoApp, before: set[int]) -> int:
     :data:`PAGE_START_S` for each."""
     new = wait_for(lambda: set(app.server.get_clients()) - before, timeout=PAGE_START_S, what="the page's viser client")
     page.wait_for_selector("img[src^='blob:']", state="attached", timeout=PAGE_START_S * 1000)
-    return next(iter(new))
+    client_id = next(iter(new))
+    # its own image and display settings (made in its connect callback; until then the page shows
+    # the shared preview image)
+    wait_for(lambda: app.pages.of(client_id), timeout=PAGE_START_S, what="the page's own display")
+    return client_id
 
 
 def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0) -> tuple[Ui, Any]:

@@ -164,3 +164,33 @@ def test_per_browser_controls_are_checked_on_the_server(app, ui):
     assert checked >= 50
     assert mine.key == key and mine.image.layout == layout
     ui.notification("Refused").first.wait_for(state="visible")
+
+
+_FIRST_IMAGE = """() => { window.__firstImg = null;
+  new MutationObserver(() => { if (window.__firstImg) return;
+    const i = document.querySelector("img[src^='blob:']");
+    if (i) window.__firstImg = {label: (i.parentElement.parentElement.innerText || '').trim(), src: i.src}; })
+  .observe(document, {subtree: true, childList: true, attributes: true}); }"""
+
+
+def test_a_new_tab_shows_the_shared_preview_until_its_own_image_comes(app, ui):
+    """Issue 20 (a second tab's first image): a page's own image exists only once it has connected
+    (its first camera message, after the replay); until then it shows the shared preview, which
+    comes with the replay. The preview is then hidden for that page alone: the first page keeps
+    its own image and shows no preview."""
+    app.session.step()  # a state the preview shows (paused: it stays)
+    ui.wait(lambda: app.pages.preview.image is not None and app.pages.preview._data, 10, "the preview")
+    tab = ui.page.context.new_page()  # a second tab of the same browser
+    tab.add_init_script("(" + _FIRST_IMAGE + ")()")
+    before = set(app.server.get_clients())
+    tab.goto(app.url)
+    first = ui.wait(lambda: tab.evaluate("() => window.__firstImg"), 60, "the tab's first image")
+    assert first["label"] == "", first  # the preview (no label), not the page's own image
+    new = ui.wait(lambda: set(app.server.get_clients()) - before, 60, "the tab's viser client")
+    (client_id,) = new
+    ui.wait(lambda: app.pages.of(client_id), 30, "the tab's own display")
+    own = tab.locator("xpath=//img[starts-with(@src, 'blob:')][normalize-space(../..)='omnidirectional image']")
+    own.wait_for(state="visible", timeout=30_000)
+    ui.wait(lambda: tab.locator("img[src^='blob:']").count() == 1, 30, "the preview hidden in the tab")
+    assert ui.page.locator("img[src^='blob:']").count() == 1  # the first page: its own image only
+    tab.close()
