@@ -68,7 +68,7 @@ def test_the_view_frames_the_scene_and_the_gizmo_is_sized_to_it(app, paper):
 
 
 def test_the_sensor_is_drawn_true_size_or_enlarged_never_over_its_target(app, paper):
-    """"sensor in 3D": true size, or enlarged as far as the sensor at the start and its ghost at
+    """The "sensor in 3D" choice: true size, or enlarged as far as the sensor at the start and its ghost at
     the target do not overlap (the app starts so: x2 for the paper, where x5 hid the target); an
     arm is drawn with a true-size sensor (an enlarged one hid the wrist), and back without one
     "enlarged" follows the scene."""
