@@ -489,10 +489,10 @@ class ServoApp:
         """A page opened or reloaded (viser calls this after its first camera message). The 3D view
         is not updated for :data:`CONNECT_QUIET_S`: in a browser without a GPU every tab's 3D frames
         share one (software) GPU process, and a new tab's first image waited for the others' frames."""
+        self.controls.install(client.gui)  # its own controls (display, modal buttons) are checked first
         self.pages.attach(client)  # its own image, image style and layout (the viewer draws it at once)
         self._quiet_until = time.perf_counter() + CONNECT_QUIET_S
         self._frame_view(client)
-        self.controls.install(client.gui)  # the page's own controls (a modal's buttons) are checked first
         # its own charts and joint charts (with an arm), once it has read its replay (see .plots)
         attach_when_caught_up(client, self.server, (self.plots, self.robot.joint_plots))
 
