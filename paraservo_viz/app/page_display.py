@@ -176,13 +176,14 @@ class PageDisplays:
         self.preview: viser.GuiImageHandle | None = None
         self._preview_t = -float("inf")
 
-    def add_preview(self, gui: viser.GuiApi) -> None:
-        """The shared preview at the page image's place (see the module doc)."""
-        w, h = self.size()
-        blank = np.zeros((h, w, 3), np.uint8)
-        self.preview = gui.add_image(
-            blank, label=None, format="jpeg", jpeg_quality=self.jpeg_quality, order=self.places.top - 0.001
-        )
+    @staticmethod
+    def make_preview(gui: viser.GuiApi, size: tuple[int, int], jpeg_quality: int) -> viser.GuiImageHandle:
+        """The shared preview (see the module doc), made before anything else of the app: a new
+        page's replay holds the GUI and scene messages in the order they were made, sent in
+        windows of at most 128 messages, so it comes in the first one (its default order puts it
+        above the status line, where the page's own image goes)."""
+        w, h = size
+        return gui.add_image(np.zeros((h, w, 3), np.uint8), label=None, format="jpeg", jpeg_quality=jpeg_quality)
 
     # ---- pages --------------------------------------------------------------------------------
     def attach(self, client: viser.ClientHandle) -> PageDisplay:

@@ -80,6 +80,7 @@ class ServoApp:
         sc = scenario if scenario is not None else resolve_scenario(config.scenario)
         self.session = ServoSession(sc, run_ends=config.run_ends)
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
+        self._preview = PageDisplays.make_preview(self.server.gui, sc.camera.image_size, config.jpeg_quality)
         self.style = RenderStyle(font_scale=PANEL_FONT_SCALE)  # each page's overlays: .page_display
         self._stop = threading.Event()
         self._wake = threading.Event()  # set by the GUI: draw the next image now, not at the next tick
@@ -232,7 +233,7 @@ class ServoApp:
         size = lambda: self.session.scenario.camera.image_size  # noqa: E731
         perspective = lambda: self.servo_camera.value == "perspective"  # noqa: E731
         self.pages = PageDisplays(size, self.config.jpeg_quality, places, self.controls, g, self._wake.set, perspective)
-        self.pages.add_preview(gui)  # what a new page shows until it has its own image
+        self.pages.preview = self._preview  # what a new page shows until it has its own image
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
             self.robot = RobotPanel(self.server, self.session, self._load_asked, g)

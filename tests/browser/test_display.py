@@ -193,4 +193,8 @@ def test_a_new_tab_shows_the_shared_preview_until_its_own_image_comes(app, ui):
     own.wait_for(state="visible", timeout=30_000)
     ui.wait(lambda: tab.locator("img[src^='blob:']").count() == 1, 30, "the preview hidden in the tab")
     assert ui.page.locator("img[src^='blob:']").count() == 1  # the first page: its own image only
+    mine = app.pages.of(client_id)
+    assert all(h._impl.uuid in app.controls._controls for h in mine.handles()[:7])  # declared
     tab.close()
+    ui.wait(lambda: app.pages.of(client_id) is None, 30, "the closed tab's display dropped")
+    assert not any(h._impl.uuid in app.controls._controls for h in mine.handles())  # and its controls
