@@ -4,7 +4,7 @@ What the server sends in the uPlot options: both axes labelled with their units,
 (the top tick's label was cut in half), tick values that uPlot can print (its labels have at
 most 3 decimals: values of a converged run, ~1e-6, printed "0 / 0 / -0": they are now shown in
 a scaled unit, 1e-6 m/s), |e| as its log10 on a linear axis (uPlot's log axis printed 1e-4 as
-"0"). The browser side: tests/browser/test_charts.py.
+"0"). The browser side: tests/browser/test_charts_page.py.
 """
 
 from __future__ import annotations
