@@ -61,7 +61,8 @@ SCALED = ("errors", "v", "w")
 #: the smallest display exponent: below 1e-12 of the unit a value is rounding noise (a pure
 #: translation's rotational velocity, ~1e-18 rad/s), shown as 0 (see :func:`shown_values`)
 MIN_EXPONENT = -12
-#: decimals kept of a displayed value (uPlot prints 3; the display unit keeps max|x| >= 0.005)
+#: a displayed value below 10^-4 of its unit is shown as 0 (uPlot prints 3 decimals; the display
+#: unit keeps max|x| >= 0.005)
 SHOWN_DECIMALS = 4
 
 
@@ -79,9 +80,10 @@ def display_exponent(max_abs: float, current: int = 0) -> int:
 
 
 def shown_values(x: np.ndarray, e: int) -> np.ndarray:
-    """A chart's values in its display unit 10^e, rounded to :data:`SHOWN_DECIMALS` (what is
-    below is noise at that scale, and uPlot would range its axis on it: "0 / 0 / -0")."""
-    return np.round(x / 10.0**e, SHOWN_DECIMALS)
+    """A chart's values in its display unit 10^e, those below 10^-SHOWN_DECIMALS of it set to 0
+    (noise at that scale, on which uPlot would range its axis: "0 / 0 / -0"); the others exact."""
+    y = x / 10.0**e
+    return np.where(np.abs(y) < 10.0**-SHOWN_DECIMALS, 0.0, y)
 
 
 def scaled_unit(unit: str, e: int) -> str:
