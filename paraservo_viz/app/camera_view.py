@@ -8,7 +8,7 @@ status line drawn over it. The renderer is built once per camera, lines, scene a
 (the pixel rays are cached per camera), in the viewer thread.
 
 With tracked features (feature source ``"tracked"``) the camera view shows what the tracker saw
-(choosing that source turns the view to ``camera``): the image of the last measured step (the one
+(choosing that source turns every page's view to ``camera``): the image of the last measured step (the one
 the servo rendered, kept by the sensor, else rendered again with the same noise seed) with the
 fitted conics and the good and rejected sites over it
 (:func:`~paraservo_viz.imaging.tracker_overlay.draw_tracked`); the Sensor folder's tracker panel
@@ -17,6 +17,7 @@ fitted conics and the good and rejected sites over it
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -61,11 +62,13 @@ def composite(grey: np.ndarray, overlay: np.ndarray) -> np.ndarray:
 
 
 class CameraView:
-    """The "image view" dropdown and the camera image of a session state (:meth:`render`)."""
+    """The camera image of a session state (:meth:`render`), the tracker's view and its panel."""
 
-    def __init__(self, gui: Any, session: ServoSession) -> None:
-        self.choice = gui.add_dropdown("image view", IMAGE_VIEWS, initial_value=IMAGE_VIEWS[0])
+    def __init__(self, session: ServoSession, on_tracked: Callable[[], None] | None = None) -> None:
+        # the renderer and the tracker's panel; each page has its own "image view" (.page_display):
+        # ``on_tracked`` turns them to ``camera`` when the features become tracked (:meth:`sync`)
         self.session = session
+        self.on_tracked = on_tracked
         self.tracker: TrackerPanel | None = None
         self._synced: tuple[str | None, int] = (None, -1)  # (feature source, lines) last followed
         self._key: tuple[Any, ...] | None = None
@@ -78,24 +81,18 @@ class CameraView:
         return self.tracker
 
     def sync(self) -> None:
-        """Follow the session (after a load, a change of feature source; also at each :attr:`active`
-        read, the viewer's): the view turns to ``camera`` when the features become tracked, the
+        """Follow the session (after a load, a change of feature source; also at each
+        :meth:`render`, the viewer's): the view turns to ``camera`` when the features become tracked, the
         tracker panel shows while they are."""
         sc = self.session.scenario
         key = (sc.feature_source, len(sc.lines))
         if key == self._synced:
             return
-        if key[0] == "tracked" and self._synced[0] != "tracked":
-            self.choice.value = "camera"
+        if key[0] == "tracked" and self._synced[0] != "tracked" and self.on_tracked is not None:
+            self.on_tracked()
         self._synced = key
         if self.tracker is not None:
             self.tracker.sync()
-
-    @property
-    def active(self) -> bool:
-        """Whether the camera image is the one shown (the session followed first, :meth:`sync`)."""
-        self.sync()
-        return self.choice.value == "camera"
 
     def renderer(self, state: SessionState) -> CameraRenderer:
         sc = state.scenario
@@ -107,6 +104,7 @@ class CameraView:
     def render(self, state: SessionState) -> np.ndarray:
         """The camera image (H, W, 3) RGB at the state's pose, conics and status line over it; with
         tracked features, the tracker's view of the last measured step (:meth:`tracked`)."""
+        self.sync()
         tracked = self.tracked(state)
         if tracked is not None:
             return tracked[0]

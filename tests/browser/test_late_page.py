@@ -101,7 +101,8 @@ def check_present(ui, app) -> None:
 
     def same_image() -> bool:
         sent = cv2.cvtColor(
-            cv2.imdecode(np.frombuffer(app.image.jpeg(), np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB
+            cv2.imdecode(np.frombuffer(app.pages.of(ui.client_id).image.jpeg(), np.uint8), cv2.IMREAD_COLOR),
+            cv2.COLOR_BGR2RGB,
         )
         diffs.append(mean_diff(shown_image(ui, "omnidirectional image")[1], sent))
         return diffs[-1] < 0.01  # the very bytes the server sent last
@@ -129,7 +130,7 @@ def test_a_late_page_and_a_reload_show_the_present(app, open_ui):
     app.session.run()
     before = set(app.server.get_clients())
     first.page.reload()  # while the servo runs
-    wait_started(first.page, app, before)
+    first.client_id = wait_started(first.page, app, before)  # a new viser client
     first.wait(lambda: app.session.state().t >= RUN_TO_T + 15.0, RUN_WAIT_S, "the servo to run on")
     app.session.pause()
     check_present(first, app)

@@ -23,7 +23,8 @@ def tracked(app, ui) -> None:
     """Switch the page's "features from" to tracked and wait for a tracked measurement."""
     ui.select("features from", "tracked")
     ui.wait(lambda: app.session.scenario.feature_source == "tracked", what="tracked features on the server")
-    ui.wait(lambda: app.camera_view.active, what="the camera view")
+    pages = app.pages.pages()
+    ui.wait(lambda: pages and all(p.key.view == "camera" for p in pages), what="the page's view turned to camera")
 
     def measured() -> bool:
         last = app.session.state().last
