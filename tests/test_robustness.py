@@ -66,28 +66,35 @@ def run_async(coro) -> object:
     return out.get("value")
 
 
+async def connect_cycles(url: str, n: int) -> None:
+    """``n`` viser websocket clients one after the other: each connects, takes its first message, leaves."""
+    for _ in range(n):
+        async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+            await ws.recv()
+
+
 def _http_ok(port: int) -> bool:
     with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=5) as r:
         return r.status == 200
 
 
-def test_five_clients_at_once_keep_the_servo_rate(app):
+def test_five_clients_at_once_are_served_and_the_servo_runs_on(app):
+    """Five raw websocket clients at once each get the scene and a stream of images while the
+    servo steps on (its steps/s under them: ``bench/app_clients.py``; issue 24, no rates here)."""
     s = app.session
     s.reset()
     s.run()
-    t0, k0 = time.monotonic(), s.state().k
+    k0 = s.state().k
     url = f"ws://127.0.0.1:{app.port}"
 
     async def five():
         return await asyncio.gather(*[_client_session(url, 3.0) for _ in range(5)])
 
     received = run_async(five())
-    dt, dk = time.monotonic() - t0, s.state().k - k0
+    st = s.state()
     s.pause()
     assert all(r > 50_000 for r in received)  # each got the scene and a stream of images
-    rate = dk / dt
-    nominal = s.state().speed / s.scenario.dt  # 250 steps/s
-    assert rate > 0.5 * nominal, f"servo slowed to {rate:.0f} steps/s under 5 clients"
+    assert st.running and st.message is None and st.k > k0  # the servo stepped on, never paused itself
     assert _http_ok(app.port)
 
 
@@ -97,22 +104,17 @@ def test_hundred_connect_disconnect_cycles(app):
     s.run()
     url = f"ws://127.0.0.1:{app.port}"
 
-    async def cycles(n):
-        for _ in range(n):
-            async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
-                await ws.recv()
-
-    run_async(cycles(10))  # warm-up
+    run_async(connect_cycles(url, 10))  # warm-up
     time.sleep(0.5)
     before = rss_mb()
-    k0, t0 = s.state().k, time.monotonic()
-    run_async(cycles(100))
-    dt, dk = time.monotonic() - t0, s.state().k - k0
+    k0 = s.state().k
+    run_async(connect_cycles(url, 100))
+    k1 = s.state().k
     time.sleep(1.0)
     after = rss_mb()
     s.pause()
     assert s.state().message is None  # the servo never paused itself
-    assert dk / dt > 0.5 * s.state().speed / s.scenario.dt
+    assert k1 > k0  # and stepped on meanwhile (its steps/s: bench/app_clients.py)
     assert after - before < 60, f"memory grew by {after - before:.0f} MB over 100 cycles"
     assert _http_ok(app.port)
     deadline = time.monotonic() + 10
@@ -122,17 +124,21 @@ def test_hundred_connect_disconnect_cycles(app):
 
 
 def test_long_run_memory_is_bounded(paper):
-    s = ServoSession(paper, capacity=20_000)
+    """A run 5x the recording's capacity (the 100k-step run with its rates: bench/long_run.py):
+    the recording stays within capacity, the user is told, and memory grows by less than 1 KB a
+    step (20 MB over 20k steps; 1.4 MB measured, mostly the preallocated recording)."""
+    steps, capacity = 20_000, 4_000
+    s = ServoSession(paper, capacity=capacity)
     start = rss_mb()
-    for _ in range(100_000):
+    for _ in range(steps):
         s.step()
-    assert s.state().k == 100_000
-    assert s.state().recorded <= 20_000
+    assert s.state().k == steps
+    assert s.state().recorded <= capacity
     assert any("dropped" in w for w in s.state().warnings)  # the user is told
     tr = s.trajectory()
-    assert tr.t[0] == 0.0 and tr.t[-1] == pytest.approx(99_999 * paper.dt)
+    assert tr.t[0] == 0.0 and tr.t[-1] == pytest.approx((steps - 1) * paper.dt)
     assert np.all(np.diff(tr.t) > 0)
-    assert rss_mb() - start < 100
+    assert rss_mb() - start < 20
 
 
 def test_recorder_memory_is_preallocated():

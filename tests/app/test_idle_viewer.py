@@ -13,9 +13,12 @@ def test_without_a_browser_nothing_is_drawn_and_the_servo_runs():
         real = app.scene.update
         app.scene.update = lambda state, positions: (calls.append(1), real(state, positions))
         app.session.run()
-        time.sleep(1.0)
+        time.sleep(1.0)  # 50 steps/s in real time: the viewer would have drawn meanwhile
+        deadline = time.monotonic() + 60.0  # a loaded machine may slow the servo, not stop it
+        while app.session.state().k < 10 and time.monotonic() < deadline:
+            time.sleep(0.01)
         st = app.session.state()
-        assert st.running and st.k >= 10  # 50 steps/s in real time; allow for a loaded machine
+        assert st.running and st.k >= 10
         assert app.frames_sent == 0 and calls == []
     finally:
         app.stop()

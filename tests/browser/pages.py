@@ -14,7 +14,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-from playwright.sync_api import Browser, Locator, Page
+from playwright.sync_api import Browser, BrowserContext, Locator, Page
 
 from paraservo_viz.app import ServoApp
 from paraservo_viz.scenario.scenario import Scenario
@@ -163,6 +163,10 @@ class Ui:
         """Start logging the distinct blob: srcs of the omni image (every change, via a MutationObserver)."""
         self.page.evaluate(_START_SRC_LOG)
 
+    def images_so_far(self) -> int:
+        """Distinct new image srcs since :meth:`start_counting_images`; the log goes on."""
+        return int(self.page.evaluate("() => window.__srcSeen.size - 1"))
+
     def counted_images(self) -> tuple[int, float]:
         """(distinct new image srcs, seconds) since :meth:`start_counting_images` (page clock)."""
         n, dt = self.page.evaluate(_READ_SRC_LOG)
@@ -233,16 +237,59 @@ def wait_started(page: Page, app: ServoApp, before: set[int]) -> int:
     return next(iter(new))
 
 
-def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0) -> tuple[Ui, Any]:
-    """Open a page in a new context and wait until it has started (:func:`wait_started`); ``slow``:
-    a factor on the page's default timeout, for a machine loaded by other jobs."""
-    before = set(app.server.get_clients())
+def _new_context(browser: Browser) -> BrowserContext:
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
+    return ctx
+
+
+_SHARED: dict[int, tuple[Browser, BrowserContext]] = {}
+
+
+def shared_context(browser: Browser) -> BrowserContext:
+    """One browser context per Chromium for the pages of :func:`connect`: a page starts in ~2.3 s
+    in it against ~4.1 s in a context of its own (measured here, 2 cores under load), and a
+    viser page keeps nothing in its context (no cookie, no storage: viser's localStorage API is
+    only read by the app)."""
+    got = _SHARED.get(id(browser))
+    if got is None or got[0] is not browser or got[1] not in browser.contexts:
+        got = _SHARED[id(browser)] = (browser, _new_context(browser))
+    return got[1]
+
+
+class Pages:
+    """What :func:`connect` opened: its page and the tabs opened with :meth:`new_page`;
+    :meth:`close` closes them all (and the context, when the page had one of its own)."""
+
+    def __init__(self, context: BrowserContext, page: Page, own: bool) -> None:
+        self.context, self._pages, self._own = context, [page], own
+
+    def new_page(self) -> Page:
+        """Another tab of the same browser."""
+        page = self.context.new_page()
+        self._pages.append(page)
+        return page
+
+    def close(self) -> None:
+        if self._own:
+            self.context.close()
+            return
+        for page in self._pages:
+            if not page.is_closed():
+                page.close()
+
+
+def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0, fresh: bool = False) -> tuple[Ui, Pages]:
+    """Open a page and wait until it has started (:func:`wait_started`); ``slow``: a factor on the
+    page's default timeout, for a machine loaded by other jobs. The page opens in the browser's
+    :func:`shared_context`, or with ``fresh`` in a context of its own (another browser profile).
+    The caller closes it with ``.close()`` of the returned :class:`Pages`."""
+    before = set(app.server.get_clients())
+    ctx = _new_context(browser) if fresh else shared_context(browser)
     page = ctx.new_page()
     page.set_default_timeout(15_000 * slow)
     page.goto(app.url)
-    return Ui(page, app, wait_started(page, app, before), name), ctx
+    return Ui(page, app, wait_started(page, app, before), name), Pages(ctx, page, fresh)
 
 
 def gui_image(ui, label: str):
@@ -336,3 +383,77 @@ def counted_notifications(ui: Ui, title: str, text: str = "") -> int:
     :func:`start_counting_notifications` (those already on the page then included)."""
     texts = ui.page.evaluate("() => window.__noteTexts")
     return sum(1 for t in texts if t.startswith(title) and text in t)
+
+
+# ---- several pages on one running servo (test_many_browsers.py, bench/many_browsers.py) -------
+_START_RUN_LOG = r"""() => {
+  const re = /(running|paused)\*{0,2} \(x([\d.]+)\) - step (\d+), t = /;
+  const log = window.__many = {img: [], status: [], clicks: []};
+  const now = () => performance.timeOrigin + performance.now();
+  document.addEventListener('click', () => log.clicks.push(now()), true);
+  let src = null, key = null;
+  const check = () => {
+    const img = document.querySelector("img[src^='blob:']");
+    if (img && img.src !== src) { src = img.src; log.img.push(now()); }
+    for (const p of document.querySelectorAll('p')) {
+      const m = p.textContent.match(re);
+      if (m) {
+        if (m[0] !== key) { key = m[0]; log.status.push([now(), m[1], Number(m[2]), Number(m[3])]); }
+        break;
+      }
+    }
+  };
+  if (window.__manyObserver) window.__manyObserver.disconnect();
+  window.__manyObserver = new MutationObserver(check);
+  window.__manyObserver.observe(document.body, {subtree: true, childList: true, characterData: true, attributes: true, attributeFilter: ['src']});
+  check();
+}"""
+# [images logged, last status: state, speed, step]
+_RUN_SUMMARY = "() => { const l = window.__many, s = l.status[l.status.length - 1] || [0, null, null, null]; return [l.img.length, s[1], s[2], s[3]]; }"
+
+
+def start_run_log(ui: Ui) -> None:
+    """Log, in the page, every new omni image src and every new status (state, speed, step), each
+    with its time (epoch ms), and every click: ``window.__many`` (read with :func:`run_log`).
+    Reading a page that streams costs a round trip of 0.5-1.5 s here, so the log is read once."""
+    ui.page.evaluate(_START_RUN_LOG)
+
+
+def run_log(ui: Ui) -> dict:
+    """The page's log since :func:`start_run_log`: ``{"img": [t], "status": [[t, state, speed, step]], "clicks": [t]}``."""
+    return ui.page.evaluate("() => window.__many")
+
+
+def run_summary(ui: Ui) -> tuple[int, str | None, float | None, int | None]:
+    """(images logged, and the last status shown: state, speed, step) of the page's log."""
+    n, state, speed, step = ui.page.evaluate(_RUN_SUMMARY)
+    return int(n), state, speed, step
+
+
+def wait_all(pages: list[Ui], pred: Callable[[Ui], Any], what: str, timeout: float = 20.0) -> None:
+    """Poll ``pred(page)`` until it holds for every page (each page is dropped once it holds)."""
+    pending, t0 = list(pages), time.monotonic()
+    while pending:
+        pending = [u for u in pending if not pred(u)]
+        if pending and time.monotonic() - t0 > timeout:
+            raise AssertionError(f"timed out after {timeout:.1f} s waiting for {what} in {[u.name for u in pending]}")
+        time.sleep(0.02)
+
+
+def follow_the_run(pages: list[Ui], speed: float, timeout: float = 20.0) -> None:
+    """Every page (logging, :func:`start_run_log`) shows the run at x``speed`` with a step that
+    advanced, and got new omni images."""
+    start = {u.name: run_summary(u) for u in pages}
+
+    def following(u: Ui) -> bool:
+        n, state, shown_speed, step = run_summary(u)
+        n0, _, _, step0 = start[u.name]
+        return (
+            state == "running"
+            and shown_speed == speed
+            and n > n0
+            and step is not None
+            and step > (-1 if step0 is None else step0)
+        )
+
+    wait_all(pages, following, f"the page to follow the run at x{speed:g}", timeout)

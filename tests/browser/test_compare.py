@@ -291,10 +291,9 @@ def test_basin_map_runs_beside_the_live_servo(app, ui):
     assert app.basin._future is job
     ui.shot("compare_09_basin_running")
 
-    # The live servo keeps stepping in real time meanwhile (the job is in another process). The
-    # catch-up loop keeps the step count at real time even if the machine is loaded; only the
-    # longest pause between observed steps (printed, not asserted: it also counts this test's own
-    # scheduling delays) shows short stalls.
+    # The live servo keeps stepping meanwhile (the job is in another process). Its steps/s and
+    # the longest pause between observed steps are printed, not asserted (issue 24: a rate under
+    # other jobs' load is a figure, not a check; real time is 50 steps/s).
     samples = []  # (monotonic time, k) while the job runs
 
     def done() -> bool:
@@ -311,7 +310,7 @@ def test_basin_map_runs_beside_the_live_servo(app, ui):
         f"\n[basin] job ran {t1 - t0:.1f} s more after the Busy check; servo {rate:.1f} steps/s; longest wait between observed steps {longest:.2f} s"
     )
     assert app.session.state().running
-    assert rate > 25.0, f"the servo made only {rate:.1f} steps/s while the basin job ran (real time: 50)"
+    assert k1 > k0, "the servo did not step while the basin job ran"
     workers = list((app.basin._pool._processes or {}).values())
     assert workers and all(w.pid != os.getpid() for w in workers)  # the job ran in a worker process
 

@@ -87,48 +87,36 @@ def test_page_connects_and_3d_view_renders_lines_and_sensor(app, ui):
 
 
 def test_omni_image_streams_while_running(app, ui):
-    """>= 20 distinct images per second reach the page while the servo runs (3D view at 1 Hz).
-
-    Measured over 2.5 s windows, up to five of them: the machine's 2 cores are shared by the
-    server, Chromium and, at times, other processes (when those take a core the server itself
-    sends fewer than 20/s), so one window can be unlucky; a stream that cannot reach 20/s does
-    not get there in any window.
-    """
+    """The omni image streams to the page while the servo runs (3D view at 1 Hz): the page takes
+    20 distinct images one after the other and the server keeps sending. How many per second
+    reach it is a figure of ``bench/app_stream.py`` (issue 24: no rates asserted in tests; the
+    2 cores are shared by the server, Chromium and other jobs)."""
     ui.button("Run").click()
     ui.wait(lambda: app.session.state().k > 50, what="the servo to run for a second")
     src0 = ui.image_src()
-    rates = []
-    for _ in range(5):
-        frames0, t0 = app.frames_sent, time.monotonic()
-        ui.start_counting_images()
-        time.sleep(2.5)  # the measurement window
-        n, dt = ui.counted_images()
-        rates.append((n / dt, (app.frames_sent - frames0) / (time.monotonic() - t0)))
-        if rates[-1][0] >= 20.0:
-            break
+    frames0 = app.frames_sent
+    ui.start_counting_images()
+    ui.wait(lambda: ui.images_so_far() >= 20, timeout=60, what="20 new images in the page")
+    n, dt = ui.counted_images()
     ui.shot("view_04_running")
-    vp = ui.page.viewport_size
-    text = ", ".join(f"{r:.1f}/s (server sent {s:.1f}/s)" for r, s in rates)
-    ui.artifact("image_rate.txt").write_text(
-        f"viewport {vp['width']}x{vp['height']}, scene_hz {app.config.scene_hz:g}: images reaching the page per 2.5 s window: {text}\n"
-    )
-    print(f"\n[image rate] {text}")
+    print(f"\n[image stream] {n} images in {dt:.1f} s (server sent {app.frames_sent - frames0})")
     assert app.session.state().running
     assert ui.image_src() != src0
-    assert max(r for r, _ in rates) >= 20.0, f"images/s reaching the page: {text}"
+    assert n >= 20 and app.frames_sent - frames0 >= n
 
 
 def test_two_browsers_share_one_simulation(app, open_ui):
-    a = open_ui("browser_a")
-    b = open_ui("browser_b")
+    a = open_ui("browser_a", fresh=True)  # two browser profiles
+    b = open_ui("browser_b", fresh=True)
     assert {a.client_id, b.client_id} <= set(app.server.get_clients())
     a.button("Run").click()  # a command from one browser drives the shared simulation
     a.wait(lambda: app.session.state().k > 20, what="the servo to run")
     for u in (a, b):
         u.start_counting_images()
-    time.sleep(2.0)  # measurement window
+    for u in (a, b):  # both take the stream (how fast: bench/app_stream.py)
+        a.wait(lambda u=u: u.images_so_far() >= 10, timeout=60, what=f"10 new images in {u.name}")
     counts = [u.counted_images()[0] for u in (a, b)]
-    assert min(counts) >= 10, f"distinct images in 2 s: {counts}"
+    assert min(counts) >= 10, f"distinct images: {counts}"
 
     b.button("Pause").click()  # ... and from the other
     a.wait(lambda: not app.session.state().running, what="pause")

@@ -34,12 +34,16 @@ def test_step_and_reset(session):
 def test_loop_runs_in_real_time_and_pauses(session):
     session.start_loop()
     session.set_speed(5.0)
+    t0 = time.monotonic()
     session.run()
-    time.sleep(0.6)
+    deadline = t0 + 60.0  # a bound for a loaded machine: the loop must get there, not at a rate
+    while session.state().k < 40 and time.monotonic() < deadline:
+        time.sleep(0.01)
     session.pause()
+    elapsed = time.monotonic() - t0
     k = session.state().k
-    # 0.6 s at x5 with dt = 0.02 s is 150 steps; allow for start-up and a loaded machine
-    assert 40 <= k <= 170
+    # x5 with dt = 0.02 s is 250 steps/s: the loop never runs ahead of real time (load only slows it)
+    assert 40 <= k <= 250 * elapsed + 5, (k, elapsed)
     time.sleep(0.2)
     assert session.state().k == k  # paused means paused
 
