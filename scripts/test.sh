@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs everything the tests need, lints (ruff) and runs the whole suite (README: "Run every test").
+# Installs everything the tests need, lints (ruff) and runs the whole suite on two workers (README: "Tests").
 # As root on Debian it also installs Chromium for the browser tests (apt); elsewhere it expects
 # /usr/bin/chromium or $PARASERVO_CHROMIUM to exist.
 set -euo pipefail
@@ -9,4 +9,6 @@ if [ ! -x "${PARASERVO_CHROMIUM:-/usr/bin/chromium}" ] && [ "$(id -u)" = 0 ] && 
 fi
 python -m pip install -q -e ".[test]"
 python -m ruff check .
-exec python -m pytest "$@"
+# two workers (pytest-xdist): the browser tests together on one (one Chromium, one at a time, run
+# first), every other test file a group the other worker takes (tests/conftest.py); -n 0: serial
+exec python -m pytest -n 2 --dist loadgroup --no-loadscope-reorder "$@"

@@ -23,7 +23,14 @@ def set_key(d, path, value):
         d[last] = value
 
 
-DELETE = object()
+class _Delete:
+    """A key to delete (its repr names it: the same test ids in every process, as pytest-xdist needs)."""
+
+    def __repr__(self) -> str:
+        return "DELETE"
+
+
+DELETE = _Delete()
 NAN = float("nan")
 #: A 400-digit integer: json parses it to a Python int that no float can hold.
 HUGE = 10**399

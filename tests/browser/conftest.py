@@ -54,6 +54,16 @@ def browser() -> Iterator[Browser]:
         b.close()
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _no_page_left(browser: Browser) -> Iterator[None]:
+    """After each module, close any page a test left open: an open viser page keeps Chromium's
+    GPU process rendering WebGL in software (up to ~40 % of a core) for the rest of the session."""
+    yield
+    for ctx in browser.contexts:
+        for page in ctx.pages:
+            page.close()
+
+
 @pytest.fixture(scope="module")
 def app() -> Iterator[ServoApp]:
     a = ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ, run_ends=False)).start()  # runs until paused (the tests')
