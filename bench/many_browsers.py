@@ -81,7 +81,7 @@ MAX_CLICK_S = 2.0
 
 def open_logged(browser, app, opened: list, name: str):
     """A connected page in a context of its own, shrunk to SMALL, logging its images and status."""
-    u, ctx = connect(browser, app, name, fresh=True)
+    u, ctx = connect(browser, app, name)
     opened.append(ctx)
     u.page.set_viewport_size(SMALL)
     start_run_log(u)

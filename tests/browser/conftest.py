@@ -10,9 +10,8 @@
   8-12 frames/s (measured, 1280x800). At 2 Hz: 20-25/s; at 1 Hz: 27-30/s of the 30 sent. The
   3D view still follows the servo (once a second).
 * ``browser`` (session scope): one Chromium, launched as in shared/notes/browser-testing.md.
-* ``ui`` (function scope): a fresh page (its own viser client; a tab of the browser's shared
-  context, see ``pages.shared_context``, or with ``open_ui(name, fresh=True)`` a context of its
-  own, e.g. for tests of several browsers) connected to ``app``; before it connects the session is put back to the paper scenario
+* ``ui`` (function scope): a fresh page (its own browser context = its own viser client)
+  connected to ``app``; before it connects the session is put back to the paper scenario
   (paused, step 0, recording empty) so tests do not depend on each other. ``open_ui`` opens
   more pages (two-browser test).
 
@@ -72,17 +71,16 @@ def app() -> Iterator[ServoApp]:
 
 
 @pytest.fixture
-def open_ui(browser: Browser, app: ServoApp) -> Iterator[Callable[..., Ui]]:
-    """Factory: ``open_ui(name, fresh=False)`` -> a connected :class:`Ui` (``fresh``: in a browser
-    context of its own); all are closed after the test.
+def open_ui(browser: Browser, app: ServoApp) -> Iterator[Callable[[str], Ui]]:
+    """Factory: ``open_ui(name)`` -> a connected :class:`Ui`; all are closed after the test.
 
     The session is restored (see :func:`restore`) before the first page opens.
     """
     restore(app)
     opened: list[tuple[Ui, Any]] = []
 
-    def _open(name: str, fresh: bool = False) -> Ui:
-        ui, ctx = connect(browser, app, name, fresh=fresh)
+    def _open(name: str) -> Ui:
+        ui, ctx = connect(browser, app, name)
         opened.append((ui, ctx))
         return ui
 

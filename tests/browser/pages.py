@@ -14,7 +14,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-from playwright.sync_api import Browser, BrowserContext, Locator, Page
+from playwright.sync_api import Browser, Locator, Page
 
 from paraservo_viz.app import ServoApp
 from paraservo_viz.scenario.scenario import Scenario
@@ -237,59 +237,18 @@ def wait_started(page: Page, app: ServoApp, before: set[int]) -> int:
     return next(iter(new))
 
 
-def _new_context(browser: Browser) -> BrowserContext:
+def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0) -> tuple[Ui, Any]:
+    """Open a page in a new context and wait until it has started (:func:`wait_started`); ``slow``:
+    a factor on the page's default timeout, for a machine loaded by other jobs. Each page has a
+    context of its own: two pages in one context (tabs, ~2.3 s to start against ~4.1 s) made the
+    late-page test fail 2 times in 6 (a reloaded page's charts left under their axes), 0 in 6 so."""
+    before = set(app.server.get_clients())
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
-    return ctx
-
-
-_SHARED: dict[int, tuple[Browser, BrowserContext]] = {}
-
-
-def shared_context(browser: Browser) -> BrowserContext:
-    """One browser context per Chromium for the pages of :func:`connect`: a page starts in ~2.3 s
-    in it against ~4.1 s in a context of its own (measured here, 2 cores under load), and a
-    viser page keeps nothing in its context (no cookie, no storage: viser's localStorage API is
-    only read by the app)."""
-    got = _SHARED.get(id(browser))
-    if got is None or got[0] is not browser or got[1] not in browser.contexts:
-        got = _SHARED[id(browser)] = (browser, _new_context(browser))
-    return got[1]
-
-
-class Pages:
-    """What :func:`connect` opened: its page and the tabs opened with :meth:`new_page`;
-    :meth:`close` closes them all (and the context, when the page had one of its own)."""
-
-    def __init__(self, context: BrowserContext, page: Page, own: bool) -> None:
-        self.context, self._pages, self._own = context, [page], own
-
-    def new_page(self) -> Page:
-        """Another tab of the same browser."""
-        page = self.context.new_page()
-        self._pages.append(page)
-        return page
-
-    def close(self) -> None:
-        if self._own:
-            self.context.close()
-            return
-        for page in self._pages:
-            if not page.is_closed():
-                page.close()
-
-
-def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0, fresh: bool = False) -> tuple[Ui, Pages]:
-    """Open a page and wait until it has started (:func:`wait_started`); ``slow``: a factor on the
-    page's default timeout, for a machine loaded by other jobs. The page opens in the browser's
-    :func:`shared_context`, or with ``fresh`` in a context of its own (another browser profile).
-    The caller closes it with ``.close()`` of the returned :class:`Pages`."""
-    before = set(app.server.get_clients())
-    ctx = _new_context(browser) if fresh else shared_context(browser)
     page = ctx.new_page()
     page.set_default_timeout(15_000 * slow)
     page.goto(app.url)
-    return Ui(page, app, wait_started(page, app, before), name), Pages(ctx, page, fresh)
+    return Ui(page, app, wait_started(page, app, before), name), ctx
 
 
 def gui_image(ui, label: str):

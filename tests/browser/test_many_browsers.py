@@ -2,7 +2,7 @@
 
 One test, in phases, with the servo at x10 (the speed slider's maximum: 500 steps/s, so the
 server's servo loop does ten times the real-time work); each page is a browser context of its
-own (another browser profile):
+own:
 
 1. **one page** connects while the servo runs and follows the run (status "running (x10)",
    a step that advances, new omni images);
@@ -44,8 +44,8 @@ MAX_RSS_CREEP_MB = 30.0
 
 
 def open_logged(open_ui, name: str):
-    """A connected page in a context of its own, shrunk to SMALL, logging its images and status."""
-    u = open_ui(name, fresh=True)
+    """A connected page (a context of its own), shrunk to SMALL, logging its images and status."""
+    u = open_ui(name)
     u.page.set_viewport_size(SMALL)
     start_run_log(u)
     return u

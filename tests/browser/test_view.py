@@ -106,8 +106,8 @@ def test_omni_image_streams_while_running(app, ui):
 
 
 def test_two_browsers_share_one_simulation(app, open_ui):
-    a = open_ui("browser_a", fresh=True)  # two browser profiles
-    b = open_ui("browser_b", fresh=True)
+    a = open_ui("browser_a")
+    b = open_ui("browser_b")
     assert {a.client_id, b.client_id} <= set(app.server.get_clients())
     a.button("Run").click()  # a command from one browser drives the shared simulation
     a.wait(lambda: app.session.state().k > 20, what="the servo to run")
