@@ -18,7 +18,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     a serial run does) while the other worker takes the rest; every other test file is a group
     of its own, so a file's module-scoped fixtures (app servers, long simulations) are made once.
     Without ``-n`` nothing changes."""
-    if not getattr(config.option, "numprocesses", None):
+    if not hasattr(config, "workerinput"):  # a pytest-xdist worker (the controller collects nothing)
         return
     browser = [it for it in items if BROWSER in it.path.resolve().parents]
     rest = [it for it in items if BROWSER not in it.path.resolve().parents]
