@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PolyCollection
 from matplotlib.image import AxesImage
 from matplotlib.patches import Rectangle
@@ -195,9 +196,15 @@ def test_basin_rate_curves_have_wilson_bands_and_an_outside_legend(basin):
             centres, rate, counts = basin.rate_by(key, axis)
             assert np.allclose(line.get_ydata(), 100 * rate[counts > 0])
         assert len(ax.get_xticks()) >= 4  # regular ticks, not only 0 and the maximum
-    legend = ax_r.get_legend()
+    assert ax_r.get_legend() is None and len(fig.legends) == 1  # one figure legend, beside the data
+    legend = fig.legends[0]
     assert [t.get_text() for t in legend.get_texts()] == [f"{c} / {m}" for c, m in basin.runs]
-    assert legend.get_bbox_to_anchor().x0 > ax_r.get_window_extent().x1 - 1
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()  # the constrained layout places the legend
+    renderer = canvas.get_renderer()
+    box = legend.get_window_extent(renderer)
+    assert box.x0 > ax_r.get_window_extent(renderer).x1 - 1  # right of the plots, not over the curves
+    assert box.x1 <= fig.bbox.x1 + 0.5 and box.y0 >= -0.5  # and wholly inside the figure (not cut off)
 
 
 def test_omni_figure_draws_the_model_with_legend_and_caption():
