@@ -41,10 +41,12 @@ log = logging.getLogger("paraservo_viz.session")
 
 SPEED_RANGE = (0.1, 10.0)
 #: at most this many iterations per loop wake-up when catching up (keeps the lock short), and for
-#: at most this long [s] (a step that renders and tracks a camera image takes tens of ms: a burst of
-#: 50 held the lock for over a second and the viewer drew nothing meanwhile)
+#: at most this long [s] (a step that renders and tracks a camera image takes ~20 ms: a burst of
+#: 50 held the lock for over a second and the viewer drew nothing meanwhile; at 50 ms the viewer got
+#: the lock between bursts of three such steps, 14 images/s reached a page, at 15 ms 29 /s:
+#: bench/app_stream.py --features tracked)
 MAX_BURST = 50
-MAX_BURST_S = 0.05
+MAX_BURST_S = 0.015
 
 
 @dataclass(frozen=True)
