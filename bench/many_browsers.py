@@ -55,6 +55,7 @@ from pages import (  # noqa: E402  (the browser tests' helpers)
     restore,
     run_log,
     run_summary,
+    shot_image,
     start_run_log,
     wait_all,
     wait_for,
@@ -86,12 +87,6 @@ def open_logged(browser, app, opened: list, name: str):
     u.page.set_viewport_size(SMALL)
     start_run_log(u)
     return u
-
-
-def shot_image(u, name: str) -> None:
-    """A screenshot with the panel scrolled to the omni image (test-artifacts/browser/)."""
-    u.page.evaluate("() => document.querySelector(\"img[src^='blob:']\").scrollIntoView({block: 'start'})")
-    u.shot(name)
 
 
 class Window:

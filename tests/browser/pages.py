@@ -420,3 +420,9 @@ def follow_the_run(pages: list[Ui], speed: float, timeout: float = 20.0) -> None
         )
 
     wait_all(pages, following, f"the page to follow the run at x{speed:g}", timeout)
+
+
+def shot_image(u, name: str) -> None:
+    """A screenshot with the panel scrolled to the omni image (test-artifacts/browser/)."""
+    u.page.evaluate("() => document.querySelector(\"img[src^='blob:']\").scrollIntoView({block: 'start'})")
+    u.shot(name)

@@ -30,7 +30,7 @@ from __future__ import annotations
 import urllib.request
 
 import viser
-from pages import follow_the_run, run_log, run_summary, start_run_log, wait_all, wait_for
+from pages import follow_the_run, run_log, run_summary, shot_image, start_run_log, wait_all, wait_for
 from websockets.sync.client import connect as ws_connect
 
 from paraservo_viz.live.recording import rss_mb
@@ -49,12 +49,6 @@ def open_logged(open_ui, name: str):
     u.page.set_viewport_size(SMALL)
     start_run_log(u)
     return u
-
-
-def shot_image(u, name: str) -> None:
-    """A screenshot for the reviewer with the panel scrolled to the omni image."""
-    u.page.evaluate("() => document.querySelector(\"img[src^='blob:']\").scrollIntoView({block: 'start'})")
-    u.shot(name)
 
 
 def test_five_browsers_share_the_servo(app, open_ui):
