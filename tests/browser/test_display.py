@@ -117,7 +117,9 @@ def test_display_settings_are_per_browser_and_the_servo_is_shared(app, open_ui):
     # B shows the schematic image with its grid (the default), A got the camera image
     schematic = app.render(app.session.state())
     b.wait(lambda: mean_diff(shown_image(b, "omnidirectional image")[1], schematic) < 3, 15, "B's schematic image")
-    assert mean_diff(pa.image.image, schematic) > 10
+    # (the viewer draws A's new choices at its next pass: the camera renderer's first image takes a
+    # while on a loaded machine, so waited for, not read at once)
+    a.wait(lambda: mean_diff(pa.image.image, schematic) > 10, 30, "A's camera image, not the schematic one")
     # the servo is shared: a run started in A steps in B's status; a gain typed in B shows in A
     a.button("Run").click()
     b.wait(lambda: (b.status_step() or 0) >= 20, 30, "page B to show the steps of A's run")
