@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import time
 
 import viser
 from pages import SCENE_HZ, mean_diff, shown_image, type_number
@@ -185,8 +186,18 @@ def test_a_new_tab_shows_the_shared_preview_until_its_own_image_comes(app, ui):
     tab = ui.page.context.new_page()  # a second tab of the same browser
     tab.add_init_script("(" + _FIRST_IMAGE + ")()")
     before = set(app.server.get_clients())
-    tab.goto(app.url)
-    first = ui.wait(lambda: tab.evaluate("() => window.__firstImg"), 60, "the tab's first image")
+    attach = app.pages.attach
+
+    def late_attach(client):  # the page's own display comes late, as on a loaded machine (on an
+        time.sleep(2.0)  # idle one it may come before the preview is drawn: then it is the first)
+        return attach(client)
+
+    app.pages.attach = late_attach
+    try:
+        tab.goto(app.url)
+        first = ui.wait(lambda: tab.evaluate("() => window.__firstImg"), 60, "the tab's first image")
+    finally:
+        app.pages.attach = attach
     assert first["label"] == "", first  # the preview (no label), not the page's own image
     new = ui.wait(lambda: set(app.server.get_clients()) - before, 60, "the tab's viser client")
     (client_id,) = new
