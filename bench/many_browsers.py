@@ -50,6 +50,7 @@ from pages import (  # noqa: E402  (the browser tests' helpers)
     CHROMIUM,
     CHROMIUM_ARGS,
     SCENE_HZ,
+    close_all_but_last,
     connect,
     follow_the_run,
     restore,
@@ -227,13 +228,7 @@ def measure(browser, app, opened: list) -> str:
     lap("pause/run from pages 3/5 seen in all")
 
     # 4. close four pages: the fifth goes on
-    for u in pages[:4]:
-        u.page.context.close()
-    wait_for(
-        lambda: not ({u.client_id for u in pages[:4]} & set(app.server.get_clients())), what="four pages to disconnect"
-    )
-    last = pages[4]
-    assert last.client_id in app.server.get_clients()
+    last = close_all_but_last(app, pages)
     wa = Window(app, 2 * WINDOW)  # one longer window: a single figure, so less burst noise
     fig_after = wa.page_figures(run_log(last), nominal)
     follow_the_run([last], SPEED)

@@ -426,3 +426,14 @@ def shot_image(u, name: str) -> None:
     """A screenshot with the panel scrolled to the omni image (test-artifacts/browser/)."""
     u.page.evaluate("() => document.querySelector(\"img[src^='blob:']\").scrollIntoView({block: 'start'})")
     u.shot(name)
+
+
+def close_all_but_last(app, pages: list):
+    """Close every page but the last (their contexts) and wait for the server to see them gone;
+    the last one is still connected. Returns it."""
+    *gone, last = pages
+    for u in gone:
+        u.page.context.close()
+    wait_for(lambda: not ({u.client_id for u in gone} & set(app.server.get_clients())), what="the pages to disconnect")
+    assert last.client_id in app.server.get_clients()
+    return last

@@ -30,7 +30,16 @@ from __future__ import annotations
 import urllib.request
 
 import viser
-from pages import follow_the_run, run_log, run_summary, shot_image, start_run_log, wait_all, wait_for
+from pages import (
+    close_all_but_last,
+    follow_the_run,
+    run_log,
+    run_summary,
+    shot_image,
+    start_run_log,
+    wait_all,
+    wait_for,
+)
 from websockets.sync.client import connect as ws_connect
 
 from paraservo_viz.live.recording import rss_mb
@@ -100,13 +109,7 @@ def test_five_browsers_share_the_servo(app, open_ui):
     follow_the_run(pages, SPEED)
 
     # 4. close four pages: the fifth goes on
-    for u in pages[:4]:
-        u.page.context.close()
-    wait_for(
-        lambda: not ({u.client_id for u in pages[:4]} & set(app.server.get_clients())), what="four pages to disconnect"
-    )
-    last = pages[4]
-    assert last.client_id in app.server.get_clients()
+    last = close_all_but_last(app, pages)
     follow_the_run([last], SPEED)
     shot_image(last, "many_06_last_page_running")
     rss["end"] = rss_mb()
