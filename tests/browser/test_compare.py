@@ -7,14 +7,17 @@ bytes of the GUI images fetched from their blob: URLs inside the page).
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import time
 
 import numpy as np
 import pytest
+from held_job import held_basin_job
 from pages import gui_image, mean_diff, shown_image
 
+from paraservo_viz.app import basin_panel
 from paraservo_viz.sensors import OmniLineSensor
 from paraservo_viz.sensors.perspective import PerspectiveLineSensor, image_segment
 
@@ -262,8 +265,13 @@ def test_refused_fov_is_not_left_in_the_page(app, ui):
 
 
 # ---- 3. the convergence-basin panel ---------------------------------------------------------------
-def test_basin_map_runs_beside_the_live_servo(app, ui):
+def test_basin_map_runs_beside_the_live_servo(app, ui, monkeypatch, tmp_path):
     page = ui.page
+    # The job waits in its worker process for the go file (tests/browser/held_job.py): 20 samples
+    # take well under a second on a fast machine, and what the app does while a job runs must be
+    # checked while it surely runs.
+    go = tmp_path / "go"
+    monkeypatch.setattr(basin_panel, "basin_job", functools.partial(held_basin_job, str(go)))
     assert not app.basin.busy and not app.basin.image.visible
     ui.expand_folder("Convergence basin", "Run basin map")
     thumb = ui.slider_thumb("samples")
@@ -290,9 +298,14 @@ def test_basin_map_runs_beside_the_live_servo(app, ui):
     assert app.basin._future is job
     ui.shot("compare_09_basin_running")
 
-    # The live servo keeps stepping meanwhile (the job is in another process). Its steps/s and
-    # the longest pause between observed steps are printed, not asserted (issue 24: a rate under
-    # other jobs' load is a figure, not a check; real time is 50 steps/s).
+    # The live servo keeps stepping meanwhile (the job is in another process): while it is held,
+    # then while it computes. Its steps/s and the longest pause between observed steps are printed,
+    # not asserted (issue 24: a rate under other jobs' load is a figure, not a check; real time is
+    # 50 steps/s).
+    k_held = app.session.state().k
+    ui.wait(lambda: app.session.state().k > k_held + 5, what="the servo to step while the job is held")
+    assert app.basin.busy
+    go.touch()
     samples = []  # (monotonic time, k) while the job runs
 
     def done() -> bool:
@@ -301,15 +314,13 @@ def test_basin_map_runs_beside_the_live_servo(app, ui):
 
     ui.wait(done, timeout=60, what="the basin job to finish")
     (t0, k0), (t1, k1) = samples[0], samples[-1]
-    assert t1 - t0 > 0.5, f"the job ran only {t1 - t0:.2f} s after the Busy check: nothing measured"
-    rate = (k1 - k0) / (t1 - t0)
+    rate = (k1 - k0) / max(t1 - t0, 1e-9)
     step_seen = [t for (t, k), (_, k_next) in zip(samples, samples[1:]) if k_next > k]
     longest = max(np.diff(step_seen), default=0.0)
     print(
-        f"\n[basin] job ran {t1 - t0:.1f} s more after the Busy check; servo {rate:.1f} steps/s; longest wait between observed steps {longest:.2f} s"
+        f"\n[basin] job ran {t1 - t0:.1f} s after its go; servo {rate:.1f} steps/s; longest wait between observed steps {longest:.2f} s"
     )
     assert app.session.state().running
-    assert k1 > k0, "the servo did not step while the basin job ran"
     workers = list((app.basin._pool._processes or {}).values())
     assert workers and all(w.pid != os.getpid() for w in workers)  # the job ran in a worker process
 
