@@ -304,8 +304,11 @@ def test_errors_name_the_option_typed(tmp_path, args, option):
 
 
 def _start(args, cwd, stderr=subprocess.PIPE):
+    # PYTHONFAULTHANDLER: a process that does not end after its Ctrl-C is sent SIGABRT by
+    # _interrupt and prints every thread's stack, so that the failure says where it hung
+    env = {**os.environ, "PYTHONFAULTHANDLER": "1"}
     return subprocess.Popen(
-        [sys.executable, "-m", "paraservo_viz", *args], stdout=subprocess.PIPE, stderr=stderr, cwd=cwd
+        [sys.executable, "-m", "paraservo_viz", *args], stdout=subprocess.PIPE, stderr=stderr, cwd=cwd, env=env
     )
 
 
@@ -326,7 +329,12 @@ def _read_until(fd, marker: bytes, timeout=60.0) -> bytes:
 
 def _interrupt(p, seen=b""):
     p.send_signal(signal.SIGINT)
-    stdout, stderr = p.communicate(timeout=60)
+    try:
+        stdout, stderr = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        p.send_signal(signal.SIGABRT)  # the faulthandler's stacks of every thread
+        stdout, stderr = p.communicate(timeout=30)
+        pytest.fail("not ended 60 s after its Ctrl-C; its threads:\n" + (stderr or b"").decode()[-6000:])
     return stdout.decode(), (seen + (stderr or b"")).decode()
 
 
@@ -485,3 +493,18 @@ def test_batched_commands_refuse_an_arm_before_any_work(tmp_path, command):
         "limits and reach are not batched; run it with simulate, or remove the scenario's robot key"
     )
     assert not out.exists()
+
+
+def test_an_interrupted_command_ends_the_processes_it_left():
+    """A pool interrupted while it started a worker has not registered it: the Ctrl-C path ends
+    every child process itself (Python's exit would join it forever)."""
+    import multiprocessing
+
+    from paraservo_viz.cli.common import stop_children
+
+    child = multiprocessing.get_context("spawn").Process(target=time.sleep, args=(120,))
+    child.start()
+    t0 = time.monotonic()
+    stop_children(timeout_s=5.0)
+    assert not child.is_alive() and time.monotonic() - t0 < 5.0
+    assert child.exitcode is not None and child.exitcode < 0  # ended by a signal, not by its end

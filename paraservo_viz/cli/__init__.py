@@ -25,7 +25,7 @@ from collections.abc import Sequence
 
 from ..console import EXIT_BAD_INPUT, Parser, guarded_main, log_where, open_std_streams, say, setup_logging
 from ..errors import ParaservoError
-from .common import EXIT_INTERRUPTED, STATUS
+from .common import EXIT_INTERRUPTED, STATUS, stop_children
 
 log = logging.getLogger("paraservo_viz")
 #: The commands (a module of this package each), in the order ``--help`` lists them.
@@ -74,6 +74,7 @@ def _run(argv: Sequence[str]) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         _end_status()
+        stop_children()
         say("interrupted")
         return EXIT_INTERRUPTED
 

@@ -304,3 +304,18 @@ def remove_folders(created: list[Path]) -> None:
             p.rmdir()
         except OSError:
             pass
+
+
+def stop_children(timeout_s: float = 2.0) -> None:
+    """End the worker processes a Ctrl-C left behind (a pool interrupted while it was starting one
+    has not registered it, and Python's exit would wait for that process forever)."""
+    import multiprocessing  # here: most commands start no process
+
+    children = multiprocessing.active_children()
+    for p in children:
+        p.terminate()
+    end = time.monotonic() + timeout_s
+    for p in children:
+        p.join(max(0.0, end - time.monotonic()))
+        if p.is_alive():
+            p.kill()
