@@ -126,11 +126,14 @@ def test_hundred_connect_disconnect_cycles(app):
 def test_long_run_memory_is_bounded(paper):
     """A run 5x the recording's capacity (the 100k-step run with its rates: bench/long_run.py):
     the recording stays within capacity, the user is told, and memory grows by less than 1 KB a
-    step (20 MB over 20k steps; 1.4 MB measured, mostly the preallocated recording)."""
-    steps, capacity = 20_000, 4_000
+    step after the first 200 (6 MB over 6000 steps; 1.4 MB was measured over 20k steps, mostly
+    the preallocated recording)."""
+    warm, steps, capacity = 200, 6_000, 1_200
     s = ServoSession(paper, capacity=capacity)
+    for _ in range(warm):  # the first steps' one-off allocations (imports, caches) are not growth
+        s.step()
     start = rss_mb()
-    for _ in range(steps):
+    for _ in range(steps - warm):
         s.step()
     assert s.state().k == steps
     assert s.state().recorded <= capacity
@@ -138,7 +141,7 @@ def test_long_run_memory_is_bounded(paper):
     tr = s.trajectory()
     assert tr.t[0] == 0.0 and tr.t[-1] == pytest.approx((steps - 1) * paper.dt)
     assert np.all(np.diff(tr.t) > 0)
-    assert rss_mb() - start < 20
+    assert rss_mb() - start < steps / 1000  # [MB]: 1 KB a step
 
 
 def test_recorder_memory_is_preallocated():
