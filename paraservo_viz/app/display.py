@@ -27,6 +27,8 @@ CONTROL_WIDTH_RANGE = (300.0, 1000.0)
 CONTROL_WIDTH = 384.0  # viser's control_width="large" (24 em)
 #: The 3D rate [Hz] the hint's button sets, and above which the hint is shown.
 NO_GPU_SCENE_HZ = 1.0
+#: Range [Hz] of each page's "3D view updates" slider (and of ``--scene-hz``, its initial value).
+SCENE_HZ_RANGE = (0.2, 30.0)
 
 
 class ImageViews:
@@ -114,16 +116,19 @@ def put_encoded(handle: viser.GuiImageHandle, image: np.ndarray, encoded: tuple[
 
 
 class GpuHint:
-    """The no-GPU hint and its button, shown while the 3D rate is above :data:`NO_GPU_SCENE_HZ`."""
+    """The no-GPU hint and its button, shown while the 3D rate is above :data:`NO_GPU_SCENE_HZ`
+    (each page's own, for its own 3D rate: :mod:`.page_display`)."""
 
     TEXT = (
         "<small>Image stuttering? A browser without a GPU draws no image while it draws the 3D view: "
         "update the 3D view once a second.</small>"
     )
 
-    def __init__(self, gui: viser.GuiApi) -> None:
-        self.text = gui.add_markdown(self.TEXT)
-        self.button = gui.add_button(f"3D view at {NO_GPU_SCENE_HZ:g} Hz (no GPU)", icon=viser.Icon.GAUGE)
+    def __init__(self, gui: viser.GuiApi, order: float | None = None) -> None:
+        o = (lambda i: None) if order is None else (lambda i: order + 0.01 * i)  # at ``order`` in the panel
+        self.text = gui.add_markdown(self.TEXT, order=o(0))
+        label = f"3D view at {NO_GPU_SCENE_HZ:g} Hz (no GPU)"
+        self.button = gui.add_button(label, icon=viser.Icon.GAUGE, hint="in this browser", order=o(1))
 
     def follow(self, scene_hz: float) -> None:
         """Show the hint only while the 3D rate is above the no-GPU rate."""

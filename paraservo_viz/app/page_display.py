@@ -1,13 +1,17 @@
 """Display settings per browser (issue 20): each page has its own image, image style and layout.
 
-The servo, its controls and the 3D view are shared by every browser; what a page shows of the
-image is its own (viser's per-client GUI, ``client.gui``, placed in the server's panel):
+The servo, its controls and the 3D scene's content are shared by every browser; what a page shows
+of the image, and how often its 3D view follows the servo, are its own (viser's per-client GUI,
+``client.gui``, placed in the server's panel):
 
 * at the top of the control panel: the omnidirectional image (in the panel or large, docked or
   floating: :class:`~.display.ImageViews`), its "image view" (schematic / camera) and the
   perspective image;
 * in the Sensor folder: "show perspective image";
-* in the Display folder, under "this browser only": the image's elevation grid and noise
+* under the status line: the no-GPU hint (:class:`~.display.GpuHint`), shown while the page's
+  3D rate is above 1 Hz;
+* in the Display folder, under "this browser only": the 3D view's update rate ("3D view updates
+  [Hz]": this page's moving 3D nodes, :mod:`.page_scene`), the image's elevation grid and noise
   overlays, where the image is shown and the two panel widths.
 
 A choice made in one page changes that page only. A page's own elements exist only once it has
@@ -46,6 +50,9 @@ from .display import (
     IMAGE_LAYOUTS,
     LARGE_IMAGE_WIDTH,
     LARGE_IMAGE_WIDTH_RANGE,
+    NO_GPU_SCENE_HZ,
+    SCENE_HZ_RANGE,
+    GpuHint,
     ImageViews,
     encode,
     put_encoded,
@@ -70,15 +77,17 @@ PREVIEW_PERIOD_S = 1.0
 @dataclass
 class Places:
     """Where a page's elements go in the shared panel: ``top`` (an order below the status line's),
-    the Sensor folder (its elements after the order ``sensor_after``) and the Display folder."""
+    the Sensor folder (its elements after the order ``sensor_after``), the Display folder and
+    ``hint`` (the no-GPU hint's order, just after the status line's)."""
 
     top: float
     sensor: viser.GuiFolderHandle
     sensor_after: float
     display: viser.GuiFolderHandle
+    hint: float | None = None
 
 
-def _pushed(push: Callable[..., None], *args: Any) -> None:
+def pushed(push: Callable[..., None], *args: Any) -> None:
     """Push to one page; a page that just left (its handles removed or its connection closed before
     its detach) is skipped."""
     try:
@@ -95,7 +104,9 @@ _BUILD_LOCK = threading.Lock()  # a server folder takes one `with` at a time (pa
 class PageDisplay:
     """One page's image views and display choices (see the module doc)."""
 
-    def __init__(self, client: viser.ClientHandle, size: tuple[int, int], jpeg_quality: int, places: Places) -> None:
+    def __init__(
+        self, client: viser.ClientHandle, size: tuple[int, int], jpeg_quality: int, places: Places, scene_hz: float
+    ) -> None:
         gui = client.gui
         self.client = client
         w, h = size
@@ -116,7 +127,11 @@ class PageDisplay:
                 self.show_perspective = gui.add_checkbox(
                     "show perspective image", False, order=places.sensor_after + 0.5, hint="in this browser"
                 )
+            self.gpu_hint = GpuHint(gui, order=places.hint)
             with places.display:
+                self.scene_rate = gui.add_slider(
+                    "3D view updates [Hz]", *SCENE_HZ_RANGE, step=0.1, initial_value=scene_hz, hint="in this browser"
+                )
                 self.show_grid = gui.add_checkbox("elevation grid", True)
                 self.show_noise = gui.add_checkbox("noise points and fitted conics", True)
                 self.layout = gui.add_dropdown("image", IMAGE_LAYOUTS, initial_value=IMAGE_LAYOUTS[0])
@@ -128,6 +143,8 @@ class PageDisplay:
                 )
         #: draw this page's images at the next viewer pass even if the state is the same
         self.dirty = True
+        #: this page's own 3D nodes (:mod:`.page_scene`; made at its first 3D update)
+        self.scene: Any = None
 
     @property
     def key(self) -> ImageKey:
@@ -143,8 +160,10 @@ class PageDisplay:
             self.layout,
             self.image_width,
             self.control_width,
+            self.scene_rate,
             self.image.enlarge,
             self.image.shrink,
+            self.gpu_hint.button,
         )
 
 
@@ -155,7 +174,7 @@ class PageDisplays:
     ``size()``: the image size [px] now (a new page's blank image); ``guard(fn)``: the app's
     callback wrapper (a refusal shown, never a traceback); ``wake()``: the viewer draws at once;
     ``servo_perspective()``: whether the servo camera is the perspective one (every page then
-    shows the perspective image)."""
+    shows the perspective image); ``scene_hz``: a new page's 3D rate [Hz]."""
 
     def __init__(
         self,
@@ -166,8 +185,9 @@ class PageDisplays:
         guard: Callable[[Callable[[Any], None]], Callable[[Any], None]],
         wake: Callable[[], None],
         servo_perspective: Callable[[], bool],
+        scene_hz: float,
     ) -> None:
-        self.size, self.jpeg_quality, self.places = size, jpeg_quality, places
+        self.size, self.jpeg_quality, self.places, self.scene_hz = size, jpeg_quality, places, scene_hz
         self._controls, self._guard, self._wake, self._servo_perspective = controls, guard, wake, servo_perspective
         self._pages: dict[int, PageDisplay] = {}
         self._lock = threading.Lock()
@@ -189,8 +209,9 @@ class PageDisplays:
 
     # ---- pages --------------------------------------------------------------------------------
     def attach(self, client: viser.ClientHandle) -> PageDisplay:
-        page = PageDisplay(client, self.size(), self.jpeg_quality, self.places)
+        page = PageDisplay(client, self.size(), self.jpeg_quality, self.places, self.scene_hz)
         c, g = self._controls, self._guard
+        c.bind(page.scene_rate, Number(*SCENE_HZ_RANGE, "Hz"))
         c.bind(page.view, Choice(IMAGE_VIEWS))
         c.bind(page.layout, Choice(IMAGE_LAYOUTS))
         c.bind(page.image_width, Number(*LARGE_IMAGE_WIDTH_RANGE, "px"))
@@ -206,6 +227,9 @@ class PageDisplays:
         page.control_width.on_update(
             g(lambda e, p=page: p.client.gui.main_panel.set_width(float(p.control_width.value)))
         )
+        page.scene_rate.on_update(lambda e, p=page: p.gpu_hint.follow(float(p.scene_rate.value)))
+        page.gpu_hint.button.on_click(g(lambda e, p=page: setattr(p.scene_rate, "value", NO_GPU_SCENE_HZ)))
+        page.gpu_hint.follow(float(page.scene_rate.value))
         page.view.value = self.initial_view
         self._follow(page)
         if self.preview is not None:  # this page has its own image now: the preview hidden for it alone
@@ -283,7 +307,7 @@ class PageDisplays:
             image = render(state, key)
             encoded = self._encode(image)
             for p in group:
-                _pushed(p.image.show, image, encoded)
+                pushed(p.image.show, image, encoded)
             if preview and key == DEFAULT_KEY:
                 assert self.preview is not None
                 put_encoded(self.preview, image, encoded)
@@ -293,7 +317,7 @@ class PageDisplays:
             image = render_perspective(state)
             encoded = self._encode(image)
             for p in shown:
-                _pushed(put_encoded, p.perspective, image, encoded)
+                pushed(put_encoded, p.perspective, image, encoded)
         return len(pages)
 
     def _encode(self, image: np.ndarray) -> tuple[str, bytes]:

@@ -1,7 +1,8 @@
 """The app's "Robot" folder and the arm in the 3D view (eye-in-hand, issue 15).
 
 * 3D: the scenario's arm drawn by viser's :class:`~viser.extras.ViserUrdf` under the frame
-  ``/robot`` placed at the base pose wMb, its joints set to the session's q at every 3D tick (the
+  ``/robot`` placed at the base pose wMb (its meshes shared by every page), its joint frames set
+  to the session's q at each page's own 3D tick (:meth:`RobotPanel.links`, :mod:`.page_scene`; the
   mirror and camera body, drawn by :mod:`.scene` at cMo, sit at ``wMb bMe(q) eMc`` by construction:
   the simulator's cMo is the forward kinematics of q).
 * GUI: free camera / arm, the arm (a built-in URDF or an uploaded one), the joint limits on/off,
@@ -24,6 +25,7 @@ import logging
 import tempfile
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -99,6 +101,16 @@ def placed_robot(scenario: Scenario, urdf: str, q0: np.ndarray | None = None, li
                        base_pose=matrix_to_pose(wMb), limits=limits)  # fmt: skip
 
 
+@dataclass(frozen=True)
+class Links:
+    """The arm's joint frames at one q: the drawn arm (``drawn``: changes when it is drawn again),
+    each frame's scene name and its (wxyz, position [m]) in its parent frame."""
+
+    drawn: int
+    names: tuple[str, ...]
+    poses: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]
+
+
 class RobotPanel:
     """The Robot folder's controls, the arm's 3D nodes and its joint table."""
 
@@ -114,6 +126,7 @@ class RobotPanel:
         self._urdf: ViserUrdf | None = None
         self._frame: viser.FrameHandle | None = None
         self._drawn: RobotConfig | None = None
+        self._draws = 0  # how many times the arm was drawn (a page's own links follow: Links.drawn)
         self._upload_dir = Path(tempfile.mkdtemp(prefix="paraservo-urdf-"))
         gui = server.gui
         sc = session.scenario
@@ -149,6 +162,7 @@ class RobotPanel:
             self.joint_plots.build(robot)
 
     def _draw(self, robot: RobotConfig | None) -> None:
+        self._draws += 1
         self._urdf = None  # its nodes are children of /robot: removed with it
         if self._frame is not None:
             self._frame.remove()
@@ -186,7 +200,15 @@ class RobotPanel:
                 self._sliders.append(s)
 
     def update(self, state: SessionState) -> None:
-        """Each 3D tick: the arm at the session's q, the joint table."""
+        """The shared arm at the session's q (what a page shows before its own links,
+        :mod:`.page_scene`), and the joint table."""
+        with self._lock:
+            self.update_table(state)
+            if self._urdf is not None and state.q is not None and state.scenario.robot is self._drawn:
+                self._urdf.update_cfg(state.q)
+
+    def update_table(self, state: SessionState) -> None:
+        """Each 3D tick: the joint table (and the arm drawn again if the scenario's changed)."""
         with self._lock:
             robot = state.scenario.robot
             if robot is not self._drawn:
@@ -194,9 +216,23 @@ class RobotPanel:
             if robot is None or state.q is None:
                 self.table.content = "free-flying camera (vpSimulatorCamera)"
                 return
-            if self._urdf is not None:
-                self._urdf.update_cfg(state.q)
             self.table.content = joint_table(robot, state)
+
+    def links(self, state: SessionState) -> Links | None:
+        """The arm's moving frames at the session's q (None: no arm drawn): their names in the
+        shared arm and their poses in their parents, as viser's ``ViserUrdf.update_cfg`` sets them
+        (computed once for every page, sent to each page's own frames by :mod:`.page_scene`)."""
+        with self._lock:
+            urdf = self._urdf
+            if urdf is None or state.q is None or state.scenario.robot is not self._drawn:
+                return None
+            model = urdf._urdf  # viser 1.1.1's ViserUrdf: its yourdfpy model, joints and joint frames
+            model.update_cfg(state.q)
+            poses = []
+            for joint in urdf._joint_map_values:
+                T = model.get_transform(joint.child, joint.parent, collision_geometry=not urdf._load_meshes)
+                poses.append((tuple(vtf.SO3.from_matrix(T[:3, :3]).wxyz), tuple(T[:3, 3] * urdf._scale)))
+            return Links(self._draws, tuple(f.name for f in urdf._joint_frames), tuple(poses))
 
     # ---- callbacks ------------------------------------------------------------------------------------
     def _mode_changed(self, event: Any) -> None:

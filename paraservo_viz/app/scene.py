@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import viser
@@ -157,7 +159,8 @@ class Scene3D:
         sc.add_frame("/world", axes_length=0.25, axes_radius=0.006)
         sc.add_grid("/ground", width=6.0, height=6.0, cell_size=0.25, section_size=1.0, position=(0.0, 0.0, 0.7))
         self._handles: list = []
-        self._last_positions: tuple[int, int] | None = None
+        #: bumped at each build: a page's own nodes are made again (:mod:`.page_scene`)
+        self.generation = 0
         # build() runs in GUI callbacks (preset, upload) while the viewer thread calls update():
         # without this lock update() can hit handles build() has just removed.
         self._lock = threading.RLock()
@@ -169,7 +172,6 @@ class Scene3D:
             self._build(scenario)
 
     def _build(self, scenario: Scenario) -> None:
-        self._last_positions = None  # the new trajectory node needs its points
         for h in self._handles:
             if h.name.count("/") == 1:  # removing a node removes its children
                 h.remove()
@@ -186,7 +188,18 @@ class Scene3D:
         )
         wxyz, pos = world_pose(pose_to_matrix(scenario.initial_pose))
         size = sensor_scale(cam)  # a_p for the paper's mirror
-        self.camera = sc.add_frame("/camera", axes_length=3 * size, axes_radius=0.1 * size, wxyz=wxyz, position=pos)
+        self._a_p = size
+        self._segments = segs
+        self._colors = colors
+        self.generation += 1
+        #: the shared moving nodes: what a page shows until it has its own (:mod:`.page_scene`)
+        self.shared = MovingNodes(sc, self, wxyz, pos)
+        self.camera, self.trajectory, self.planes, self.curves = (
+            self.shared.camera,
+            self.shared.trajectory,
+            self.shared.planes,
+            self.shared.curves,
+        )
         mirror = mirror_mesh(cam)
         body = camera_body_mesh(cam)
         self.mirror = sc.add_mesh_trimesh("/camera/mirror", mirror)
@@ -206,26 +219,6 @@ class Scene3D:
             "/desired_gizmo", scale=gizmo_scale(scene_points(scenario)), wxyz=dwxyz, position=dpos, depth_test=False
         )
         self.gizmo.on_update(self._gizmo_moved)
-        self.trajectory = sc.add_spline_catmull_rom(
-            "/trajectory", points=np.array([pos, pos]), color=(250, 200, 60), thickness=3.0, thickness_units="screen"
-        )
-        self.planes = sc.add_mesh_simple(
-            "/planes",
-            np.zeros((3, 3), np.float32),
-            np.array([[0, 1, 2]]),
-            color=(150, 180, 255),
-            opacity=0.18,
-            side="double",
-            visible=False,
-        )
-        self.curves = sc.add_line_segments(
-            "/camera/curves",
-            points=np.zeros((1, 2, 3), np.float32),
-            colors=(255, 255, 255),
-            thickness=3.0,
-            thickness_units="screen",
-            visible=False,
-        )
         self._handles = [
             self.lines,
             self.camera,
@@ -239,9 +232,6 @@ class Scene3D:
             self.planes,
             self.curves,
         ]
-        self._segments = segs
-        self._colors = colors
-        self._a_p = size
         #: what the 3D view shows of the camera model (the browser test reads it)
         self.mirror_vertices = int(len(mirror.vertices))
         self._apply_sensor_scale()
@@ -258,8 +248,12 @@ class Scene3D:
         with self.server.atomic():
             for h in (self.mirror, self.body, self.ghost, self.ghost_body):
                 h.scale = k
-            self.camera.axes_length, self.camera.axes_radius = 3 * self._a_p * k, 0.1 * self._a_p * k
+            self.camera.axes_length, self.camera.axes_radius = self.camera_axes()
             self.desired.axes_length, self.desired.axes_radius = 3 * self._a_p * k, 0.06 * self._a_p * k
+
+    def camera_axes(self) -> tuple[float, float]:
+        """(length, radius) [m] of the camera frame's axes at the sensor scale in force."""
+        return 3 * self._a_p * self.sensor_scale, 0.1 * self._a_p * self.sensor_scale
 
     def _gizmo_moved(self, event: viser.TransformControlsEvent) -> None:
         wMcd = np.eye(4)
@@ -280,38 +274,41 @@ class Scene3D:
         with self._lock:
             self.gizmo.wxyz, self.gizmo.position = wxyz, pos
 
-    def update(self, state: SessionState, positions: np.ndarray) -> None:
-        """Move the sensor, extend the trajectory and refresh the optional overlays."""
-        wxyz, pos = world_pose(state.cMo)
-        with self._lock, self.server.atomic():
-            self.camera.wxyz, self.camera.position = wxyz, pos
-            dwxyz, dpos = world_pose(state.cdMo)
-            self.desired.wxyz, self.desired.position = dwxyz, dpos
-            key = (state.k, state.recorded)  # positions may be a subsample: its length says little
-            if key != self._last_positions:
-                self._last_positions = key
-                pts = positions if len(positions) >= 2 else np.array([pos, pos])
-                if len(pts) > MAX_TRAJECTORY_POINTS:
-                    pts = pts[np.linspace(0, len(pts) - 1, MAX_TRAJECTORY_POINTS).astype(int)]
-                self.trajectory.points = np.asarray(pts, dtype=float)
-            self.planes.visible = self.show_planes
-            if self.show_planes:
-                self._update_planes(np.asarray(pos))
-            self.curves.visible = self.show_mirror_curves
-            if self.show_mirror_curves:
-                self._update_curves(state)
+    def moving(self, state: SessionState, positions: np.ndarray) -> Moving:
+        """What moves at ``state`` (``positions``: the camera centres so far [m]), computed once for
+        every page that shows it."""
+        with self._lock:
+            wxyz, pos = world_pose(state.cMo)
+            pts = positions if len(positions) >= 2 else np.array([pos, pos])
+            if len(pts) > MAX_TRAJECTORY_POINTS:
+                pts = pts[np.linspace(0, len(pts) - 1, MAX_TRAJECTORY_POINTS).astype(int)]
+            planes = self._planes(np.asarray(pos)) if self.show_planes else None
+            curves = self._curves(state) if self.show_mirror_curves else None
+            # positions may be a subsample: its length says little; (k, recorded) says what it holds
+            key = (state.k, state.recorded)
+            return Moving(self.generation, (wxyz, pos), key, np.asarray(pts, float), planes, curves)
 
-    def _update_planes(self, centre: np.ndarray) -> None:
-        """Interpretation planes (eq. 7): the triangle focus - line end points, per line."""
+    def update(self, state: SessionState, positions: np.ndarray) -> None:
+        """The shared nodes (what a page shows before its own, :mod:`.page_scene`) at ``state``:
+        the sensor, the trajectory, the optional overlays and the desired frame."""
+        m = self.moving(state, positions)
+        with self._lock, self.server.atomic():
+            if m.generation == self.generation:
+                self.shared.apply(m)
+            self.desired.wxyz, self.desired.position = world_pose(state.cdMo)
+
+    def _planes(self, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Interpretation planes (eq. 7): the triangle focus - line end points, per line
+        (vertices [m], faces)."""
         N = len(self._segments)
         verts = np.concatenate([np.repeat(centre[None], N, 0)[:, None], self._segments], axis=1).reshape(-1, 3)
         faces = np.arange(3 * N).reshape(N, 3)
-        self.planes.vertices = verts.astype(np.float32)
-        self.planes.faces = faces.astype(np.uint32)
+        return verts.astype(np.float32), faces.astype(np.uint32)
 
-    def _update_curves(self, state: SessionState) -> None:
+    def _curves(self, state: SessionState) -> tuple[np.ndarray, np.ndarray] | None:
         """The line images on the mirror surface (S_p, Fig. 1): mirror points a_p d/(1 + d_z) (any
-        camera's mirror or lens: :func:`~paraservo_viz.imaging.mesh.mirror_points`)."""
+        camera's mirror or lens: :func:`~paraservo_viz.imaging.mesh.mirror_points`); (segments [m],
+        colours), None when no line is seen."""
         sc = state.scenario
         n_c, u_c = sc.lines.in_camera(state.cMo)
         ends = sc.lines.segments_in(state.cMo)
@@ -324,6 +321,73 @@ class Scene3D:
                 p = pts[i][mask[i]]
                 segs.append(np.stack([p[:-1], p[1:]], axis=1))
                 cols.append(np.repeat(vertex_colors(self._colors[i])[None, None], len(p) - 1, 0).repeat(2, 1))
-        if segs:
-            self.curves.points = np.concatenate(segs).astype(np.float32)
-            self.curves.colors = np.concatenate(cols).astype(np.uint8)
+        if not segs:
+            return None
+        return np.concatenate(segs).astype(np.float32), np.concatenate(cols).astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class Moving:
+    """What the servo moves in the 3D view at one state (:meth:`Scene3D.moving`): the camera's
+    (wxyz, position) in the world, the trajectory (its key and points [m]), the interpretation
+    planes and the mirror curves (None: not shown / none seen), for the scene ``generation``."""
+
+    generation: int
+    camera: tuple[tuple[float, ...], tuple[float, ...]]
+    trajectory_key: tuple[int, int]
+    trajectory: np.ndarray
+    planes: tuple[np.ndarray, np.ndarray] | None
+    curves: tuple[np.ndarray, np.ndarray] | None
+
+
+class MovingNodes:
+    """The nodes the servo moves, in one scene scope: ``server.scene`` (shared) or a page's own
+    ``client.scene`` (:mod:`.page_scene`). A page's nodes have the shared ones' names, so they
+    shadow them for that page alone (viser 1.1.1: a client-scoped node shadows the server's of the
+    same name; the server's children of ``/camera``, the mirror and the body, hang from whichever
+    variant the page shows)."""
+
+    def __init__(self, api: viser.SceneApi, scene: Scene3D, wxyz: Any = (1, 0, 0, 0), pos: Any = (0, 0, 0)) -> None:
+        length, radius = scene.camera_axes()
+        self.scene = scene
+        self.generation = scene.generation
+        self.camera = api.add_frame("/camera", axes_length=length, axes_radius=radius, wxyz=wxyz, position=pos)
+        self.trajectory = api.add_spline_catmull_rom(
+            "/trajectory", points=np.array([pos, pos]), color=(250, 200, 60), thickness=3.0, thickness_units="screen"
+        )
+        self.planes = api.add_mesh_simple(
+            "/planes",
+            np.zeros((3, 3), np.float32),
+            np.array([[0, 1, 2]]),
+            color=(150, 180, 255),
+            opacity=0.18,
+            side="double",
+            visible=False,
+        )
+        self.curves = api.add_line_segments(
+            "/camera/curves",
+            points=np.zeros((1, 2, 3), np.float32),
+            colors=(255, 255, 255),
+            thickness=3.0,
+            thickness_units="screen",
+            visible=False,
+        )
+        self._trajectory_key: tuple[int, int] | None = None
+
+    def apply(self, m: Moving) -> None:
+        """Move the nodes to ``m`` (only what changed is sent)."""
+        self.camera.wxyz, self.camera.position = m.camera
+        self.camera.axes_length, self.camera.axes_radius = self.scene.camera_axes()
+        if m.trajectory_key != self._trajectory_key:
+            self._trajectory_key = m.trajectory_key
+            self.trajectory.points = m.trajectory
+        self.planes.visible = m.planes is not None
+        if m.planes is not None:
+            self.planes.vertices, self.planes.faces = m.planes
+        self.curves.visible = self.scene.show_mirror_curves
+        if m.curves is not None:
+            self.curves.points, self.curves.colors = m.curves
+
+    def remove(self) -> None:
+        for h in (self.camera, self.trajectory, self.planes):  # the curves: with the camera frame
+            h.remove()

@@ -38,7 +38,6 @@ from .camera_view import CameraView
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
 from .confirm import ask_first
 from .controls import Controls, add_number_box, number_text
-from .display import NO_GPU_SCENE_HZ, GpuHint
 from .downloads import (
     CSV_ZIP,
     TRAJECTORY_FORMATS,
@@ -49,6 +48,7 @@ from .downloads import (
 )
 from .images import omni_image, perspective_image, status_markdown
 from .page_display import DEFAULT_KEY, ImageKey, PageDisplays, Places
+from .page_scene import PageScenes
 from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
 from .scene import (
@@ -171,8 +171,7 @@ class ServoApp:
         g = self._guard
         # the camera image's renderer and the tracked overlay (issue 21); each page chooses its view
         self.camera_view = CameraView(self.session, lambda: self.pages.show_view("camera"))
-        self.status = gui.add_markdown("starting...")  # each page's image above it (.page_display)
-        self.gpu_hint = GpuHint(gui)
+        self.status = gui.add_markdown("starting...")  # each page's image above it, its no-GPU hint below
         with gui.add_folder("Servo"):
             self.run_button = gui.add_button("Run", color="green", icon=viser.Icon.PLAYER_PLAY)
             self.pause_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
@@ -219,25 +218,28 @@ class ServoApp:
             self.download_png = gui.add_button("Download image (PNG)")
             self.download_figures = gui.add_button("Download figures (PDF)")
         with gui.add_folder("Display", expand_by_default=False) as display_folder:
-            gui.add_markdown("<small>The 3D view (all browsers):</small>")
+            gui.add_markdown("<small>The 3D view's content (all browsers):</small>")
             self.show_planes = gui.add_checkbox("interpretation planes", False)
             self.show_curves = gui.add_checkbox("line images on the mirror (S_p)", False)
             self.sensor_drawn = gui.add_button_group("sensor in 3D", SENSOR_DRAWN, hint=ENLARGED_HINT)
             self.sensor_scale = gui.add_slider(
                 "sensor size in 3D (x, display only)", *SENSOR_SCALE_RANGE, step=1.0, initial_value=self._start_scale
             )
-            self.scene_rate = gui.add_slider(
-                "3D view updates [Hz]", min=0.2, max=30.0, step=0.1, initial_value=self.config.scene_hz
-            )
-            gui.add_markdown("<small>The image and the panels (this browser only):</small>")
-        places = Places(self.status.order - 0.5, sensor_folder, self.fov.order, display_folder)
+            gui.add_markdown("<small>The 3D view's rate, the image and the panels (this browser only):</small>")
+        places = Places(self.status.order - 0.5, sensor_folder, self.fov.order, display_folder, self.status.order + 0.5)
         size = lambda: self.session.scenario.camera.image_size  # noqa: E731
         perspective = lambda: self.servo_camera.value == "perspective"  # noqa: E731
-        self.pages = PageDisplays(size, self.config.jpeg_quality, places, self.controls, g, self._wake.set, perspective)
+        self.pages = PageDisplays(
+            size, self.config.jpeg_quality, places, self.controls, g, self._wake.set, perspective, self.config.scene_hz
+        )
         self.pages.preview = self._preview  # what a new page shows until it has its own image
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
             self.robot = RobotPanel(self.server, self.session, self._load_asked, g)
+        # each page's 3D view at its own rate (with no page, as the app's test mode: at scene_hz)
+        positions = lambda: self.session.camera_positions(MAX_TRAJECTORY_POINTS)  # noqa: E731
+        shared_hz = self.config.scene_hz if self.config.render_without_clients else None
+        self.page_scenes = PageScenes(self.pages, self.scene, self.robot, positions, shared_hz)
         with gui.add_folder("Convergence basin", expand_by_default=False):
             self.basin = BasinPanel(gui, self.session, self._notify, self._guard, fov_deg=lambda: float(self.fov.value))
 
@@ -275,7 +277,6 @@ class ServoApp:
         c.bind(self.sensor_scale, Number(*SENSOR_SCALE_RANGE, "x"))
         drawn = {SENSOR_DRAWN[0]: lambda: 1.0, SENSOR_DRAWN[1]: lambda: enlarged_scale(self.session.scenario)}
         self.sensor_drawn.on_click(g(lambda e: setattr(self.sensor_scale, "value", drawn[self.sensor_drawn.value]())))
-        c.bind(self.scene_rate, Number(0.2, 30.0, "Hz"))
         c.bind(self.basin.samples, Number(20, 1000))
         c.bind(self.basin.max_t)
         c.bind(self.basin.max_r)
@@ -295,9 +296,6 @@ class ServoApp:
         self.download_figures.on_click(g(lambda e: download_figures(e, self.session)))
         for handle in (self.show_planes, self.show_curves, self.sensor_scale):
             handle.on_update(g(self._display_changed))
-        self.scene_rate.on_update(lambda e: self.gpu_hint.follow(float(self.scene_rate.value)))
-        self.gpu_hint.button.on_click(g(lambda e: setattr(self.scene_rate, "value", NO_GPU_SCENE_HZ)))
-        self.gpu_hint.follow(float(self.scene_rate.value))
         self._sync_gui()
 
     def _sync_gui(self) -> None:
@@ -483,8 +481,13 @@ class ServoApp:
 
     async def _page_opened(self, connection: Any) -> None:
         """A page's websocket opened: no 3D updates while it applies the replay and draws its first
-        frames (its tab shares the browser's software GPU with the others; see _client_connected)."""
+        frames (its tab shares the browser's software GPU with the others; see _client_connected).
+        The shared 3D nodes are set to the present first: its replay shows it until its own come."""
         self._quiet_until = time.perf_counter() + CONNECT_QUIET_S
+        try:
+            self.page_scenes.show_present(self.session.state())
+        except Exception:
+            log.exception("3D view of a new page")
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
         """A page opened or reloaded (viser calls this after its first camera message). The 3D view
@@ -513,14 +516,15 @@ class ServoApp:
 
     def _view_loop(self) -> None:
         """Images at ``image_fps`` (each new session state, at once when the GUI wakes it up);
-        the 3D scene with the status line at the "3D view updates" rate and the plots at
-        ``plot_hz``, both by the clock (not by loop passes: a loaded viewer must not slow them)."""
+        each page's 3D view at its own "3D view updates" rate (.page_scene), the status line with
+        any page's, and the plots at ``plot_hz``, by the clock (not by loop passes: a loaded viewer
+        must not slow them)."""
         period = 1.0 / self.config.image_fps
         last_revision = -1
         last_cdMo: np.ndarray | None = None
         ghost_due = False  # the ghost follows a new target one pass after the image that shows it
         redrawn = False  # the image was drawn again for the pending full redraw (_scene_revision == -1)
-        next_t = last_scene = last_plot = time.perf_counter()
+        next_t = last_plot = time.perf_counter()
         while not self._stop.is_set():
             try:
                 now = time.perf_counter()
@@ -559,16 +563,10 @@ class ServoApp:
                 # The 3D scene, status and plots catch up with the last change at their next tick
                 # (else a Pause or a Step that lands between two ticks would leave them stale).
                 # A page that just connected gets its first images before any 3D update.
-                if (
-                    not alone
-                    and now >= self._quiet_until
-                    and self._scene_revision != state.revision
-                    and (now - last_scene >= 1.0 / float(self.scene_rate.value) or self._scene_revision == -1)
-                ):
-                    last_scene = now
-                    self.scene.update(state, self.session.camera_positions(MAX_TRAJECTORY_POINTS))
-                    self.robot.update(state)
-                    self.status.content = status_markdown(state, self.session.pose_error())
+                if not alone and now >= self._quiet_until:
+                    if self.page_scenes.tick(state, now, force=self._scene_revision == -1):
+                        self.robot.update_table(state)
+                        self.status.content = status_markdown(state, self.session.pose_error())
                     self._scene_revision = state.revision
                 if self._plot_revision != state.revision and now - last_plot >= 1.0 / self.config.plot_hz:
                     last_plot = now

@@ -176,17 +176,19 @@ def test_sensor_scale_is_display_only(app):
     assert app.scene.mirror.scale == 5.0
 
 
-def test_scene_rate_is_a_live_control(app):
-    """The 3D view's update rate is read by the viewer at every tick (a software-WebGL browser
-    needs ~1 Hz to keep the image stream smooth): at 1 Hz the scene is sent about once a second
-    while running, and at 10 Hz at once more often. Intervals between the next updates, not
-    counts in a fixed time: a loaded machine slows the viewer's passes (and shifts each update
-    within its pass by up to a pass), never to below the rate's period on average."""
+def test_the_3d_rate_with_no_page_is_a_live_setting(app):
+    """The 3D view's update rate is read by the viewer at every tick: with no page (this app's
+    ``render_without_clients`` mode: the shared nodes, at ``PageScenes.shared_hz``, which is
+    ``scene_hz``; each page's own rate: tests/browser/test_page_scene.py) at 1 Hz the scene is
+    sent about once a second while running, and at 10 Hz at once more often. Intervals between the
+    next updates, not counts in a fixed time: a loaded machine slows the viewer's passes (and
+    shifts each update within its pass by up to a pass), never to below the rate's period on average."""
     import time as _time
 
     from paraservo_viz.scenario.scenario import Scenario
 
     app._load(Scenario.paper())
+    assert app.page_scenes.shared_hz == app.config.scene_hz
     calls: list[float] = []
     real = app.scene.update
     app.scene.update = lambda state, positions: (calls.append(_time.monotonic()), real(state, positions))
@@ -202,15 +204,15 @@ def test_scene_rate_is_a_live_control(app):
         return np.diff(calls[1 : n + 1])
 
     try:
-        app.scene_rate.value = 1.0
+        app.page_scenes.shared_hz = 1.0
         app.session.run()
         slow = intervals(5)
-        app.scene_rate.value = 10.0
+        app.page_scenes.shared_hz = 10.0
         fast = intervals(7)
     finally:
         app.session.pause()
         app.scene.update = real
-        app.scene_rate.value = app.config.scene_hz
+        app.page_scenes.shared_hz = app.config.scene_hz
     assert slow.mean() >= 0.75, slow  # about once a second (1 s between the passes that send)
     assert np.median(fast) < 0.6 * slow.mean(), (slow, fast)  # the new rate, read at the next tick
 

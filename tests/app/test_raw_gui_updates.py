@@ -245,20 +245,6 @@ def test_a_refusal_typed_key_by_key_shows_one_notification(app):
     assert len(new) == 3 and [n._impl.removed for n in new] == [True, True, False]
 
 
-def test_the_viewer_never_sees_a_zero_rate(app, caplog):
-    """3D view updates = 0 used to raise ZeroDivisionError ~40 times a second in the viewer."""
-    import time
-
-    with caplog.at_level(logging.INFO, logger="paraservo_viz"):
-        for v in (0, 0.0, -1, math.nan, "0"):
-            send(app, app.scene_rate, {"value": v})
-        app.session.run()
-        time.sleep(0.5)
-        app.session.pause()
-    assert app.scene_rate.value == app.config.scene_hz
-    assert not [r for r in caplog.records if r.levelno >= logging.ERROR]
-
-
 def test_typing_in_a_number_box_waits_for_the_typing_to_stop(app):
     """A number box sends its whole text at each key: "1e" and "1e-" on the way to "1e-1" are
     not refused (the typing goes on), "1e-1" is applied as 0.1; text left unusable ("abc") is
