@@ -78,7 +78,8 @@ def test_a_page_connected_late_shows_the_values_in_force(app, open_ui):
     gain = first.row_inputs("gain lambda [1/s]").last
     gain.fill("1.5")
     first.wait(lambda: app.session.scenario.control.gain == 1.5, what="the gain to be applied")
-    for handle, value in ((app.speed, 1e9), (app.scene_rate, 0), (app.vmax, "x" * 100_000), (app.mode, "fisheye")):
+    scale = app.sensor_scale.value
+    for handle, value in ((app.speed, 1e9), (app.sensor_scale, 0), (app.vmax, "x" * 100_000), (app.mode, "fisheye")):
         message = GuiUpdateMessage(handle._impl.uuid, {"value": value})
         coro = app.server.gui._handle_gui_updates(first.client_id, message)  # what a raw websocket runs
         asyncio.run_coroutine_threadsafe(coro, app.server.gui._event_loop).result(timeout=10)
@@ -87,4 +88,6 @@ def test_a_page_connected_late_shows_the_values_in_force(app, open_ui):
     assert late.row_inputs("speed (x real time)").last.input_value() == "1"
     assert late.row_inputs("max |v| [m/s] (0-10; 0 = off)").last.input_value() == "0"
     assert late.page.get_by_role("combobox", name="interaction matrix", exact=True).input_value() == "current"
-    assert app.scene_rate.value == app.config.scene_hz and app.speed.value == 1.0
+    assert app.sensor_scale.value == scale and app.speed.value == 1.0
+    # its own 3D rate (issue 20: per page) starts at the server's --scene-hz
+    assert float(late.row_inputs("3D view updates [Hz]").last.input_value()) == app.config.scene_hz

@@ -5,7 +5,8 @@
   the servo runs, and the 3D canvas is still on the page, visible between the two panels. The
   image width slider widens it; "Image back into the control panel" restores the small view.
 * At a 3D rate above 1 Hz the top of the control panel shows the no-GPU hint; its button sets
-  the 3D rate to 1 Hz (the servo's viewer then updates the 3D view once a second) and the hint goes.
+  that page's 3D rate to 1 Hz (the servo's viewer then updates its 3D view once a second) and the
+  hint goes.
 """
 
 from __future__ import annotations
@@ -60,21 +61,20 @@ def test_the_large_image_is_larger_keeps_updating_and_keeps_the_3d_view(app, ui)
     ui.wait(lambda: ui.page.evaluate(_WIDEST_IMAGE)["w"] < 420, 15, "the small image again")
 
 
-def test_the_no_gpu_hint_lowers_the_3d_rate_in_one_click(app, open_ui):
-    app.scene_rate.value = 10.0
-    try:
-        ui = open_ui("no_gpu_hint")
-        hint = ui.button(f"3D view at {NO_GPU_SCENE_HZ:g} Hz (no GPU)")
-        hint.wait_for(state="visible")
-        assert ui.page.get_by_text("A browser without a GPU draws no image").is_visible()
-        ui.shot("display_no_gpu_hint")
-        hint.click()
-        ui.wait(lambda: app.scene_rate.value == NO_GPU_SCENE_HZ, 10, "the 3D rate at 1 Hz")
-        hint.wait_for(state="hidden")
-        box = ui.row_inputs("3D view updates [Hz]").first  # the slider's value (in the closed Display folder)
-        ui.wait(lambda: float(box.input_value()) == NO_GPU_SCENE_HZ, 10, "the slider at 1 Hz")
-    finally:
-        app.scene_rate.value = SCENE_HZ
+def test_the_no_gpu_hint_lowers_the_3d_rate_in_one_click(app, ui):
+    """Each page's own hint and rate (issue 20): its click sets that page's 3D rate to 1 Hz."""
+    mine = app.pages.of(ui.client_id)
+    hint = ui.button(f"3D view at {NO_GPU_SCENE_HZ:g} Hz (no GPU)")
+    assert mine.scene_rate.value == SCENE_HZ and not hint.is_visible()  # a new page: --scene-hz (1 Hz here)
+    mine.scene_rate.value = 10.0
+    hint.wait_for(state="visible")
+    assert ui.page.get_by_text("A browser without a GPU draws no image").is_visible()
+    ui.shot("display_no_gpu_hint")
+    hint.click()
+    ui.wait(lambda: mine.scene_rate.value == NO_GPU_SCENE_HZ, 10, "the 3D rate at 1 Hz")
+    hint.wait_for(state="hidden")
+    box = ui.row_inputs("3D view updates [Hz]").first  # the slider's value (in the closed Display folder)
+    ui.wait(lambda: float(box.input_value()) == NO_GPU_SCENE_HZ, 10, "the slider at 1 Hz")
 
 
 _PANEL_WIDTH = """() => { const e = [...document.querySelectorAll('*')].find(n => n.textContent === 'Connected');
@@ -207,7 +207,7 @@ def test_a_new_tab_shows_the_shared_preview_until_its_own_image_comes(app, ui):
     ui.wait(lambda: tab.locator("img[src^='blob:']").count() == 1, 30, "the preview hidden in the tab")
     assert ui.page.locator("img[src^='blob:']").count() == 1  # the first page: its own image only
     mine = app.pages.of(client_id)
-    assert all(h._impl.uuid in app.controls._controls for h in mine.handles()[:7])  # declared
+    assert all(h._impl.uuid in app.controls._controls for h in mine.handles()[:8])  # declared
     tab.close()
     ui.wait(lambda: app.pages.of(client_id) is None, 30, "the closed tab's display dropped")
     assert not any(h._impl.uuid in app.controls._controls for h in mine.handles())  # and its controls
