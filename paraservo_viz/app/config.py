@@ -19,6 +19,7 @@ class AppConfig:
     scenario: str = "paper"
     #: above 30 so that 30 images/s reach a page that drops a few (bench/app_stream.py)
     image_fps: float = 40.0
+    #: [Hz] a new page's 3D view rate (each page then has its own: app/page_scene.py)
     scene_hz: float = 10.0
     plot_hz: float = 4.0
     jpeg_quality: int = 75

@@ -56,7 +56,7 @@ def build_parser() -> Parser:
         "--scene-hz",
         type=float,
         default=10.0,
-        help="3D view updates per second (lower it, e.g. 1, for browsers without a GPU)",
+        help="a new page's 3D view updates per second (each page can change its own; e.g. 1 without a GPU)",
     )
     return parser
 
