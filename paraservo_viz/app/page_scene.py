@@ -41,7 +41,8 @@ class PageScene:
     def __init__(self, client: viser.ClientHandle, scene: Scene3D) -> None:
         self.client, self.scene = client, scene
         self.nodes: MovingNodes | None = None
-        self._links: dict[str, viser.FrameHandle] = {}
+        #: the arm's joint frames of this page (by name; they shadow the shared arm's)
+        self.link_frames: dict[str, viser.FrameHandle] = {}
         self._links_drawn: int | None = None
         self.revision = -1
         self.last = -float("inf")
@@ -70,16 +71,16 @@ class PageScene:
     def _update_links(self, links: Links | None) -> None:
         drawn = None if links is None else links.drawn
         if drawn != self._links_drawn:
-            for name, frame in self._links.items():  # a parent's removal removes its children
-                if name.rsplit("/", 1)[0] not in self._links:
+            for name, frame in self.link_frames.items():  # a parent's removal removes its children
+                if name.rsplit("/", 1)[0] not in self.link_frames:
                     frame.remove()
-            self._links, self._links_drawn = {}, drawn
+            self.link_frames, self._links_drawn = {}, drawn
             if links is not None:  # parents first: no anchor is made for a frame of the arm
                 for name in sorted(links.names, key=lambda n: n.count("/")):
-                    self._links[name] = self.client.scene.add_frame(name, show_axes=False)
+                    self.link_frames[name] = self.client.scene.add_frame(name, show_axes=False)
         if links is not None:
             for name, (wxyz, pos) in zip(links.names, links.poses):
-                frame = self._links[name]
+                frame = self.link_frames[name]
                 frame.wxyz, frame.position = wxyz, pos
 
 

@@ -64,6 +64,9 @@ def test_the_arm_is_drawn_moves_with_the_servo_and_a_late_page_sees_the_present(
         )
         moved = world(page, "/wrist_3_link")
         assert np.linalg.norm(moved - start) > 5e-3  # the wrist moved with the servo
+        # moved by the page's own joint frames (issue 20: each page's 3D view at its own rate)
+        own = app.pages.of(ui.client_id).scene
+        assert own is not None and any(n.endswith("/wrist_3_link") for n in own.link_frames)
         assert flange_to_camera_ok(page)
         ui.shot("robot_running")
         late, ctx2 = connect(browser, app, "robot-late")
