@@ -34,13 +34,16 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser
 from viser._messages import GuiUpdateMessage
 
 from ..live.session import SessionState
+
+if TYPE_CHECKING:
+    from .page_scene import PageScene
 from .accepts import Choice, Flag, Number
 from .camera_view import IMAGE_VIEWS
 from .controls import Controls
@@ -144,7 +147,7 @@ class PageDisplay:
         #: draw this page's images at the next viewer pass even if the state is the same
         self.dirty = True
         #: this page's own 3D nodes (:mod:`.page_scene`; made at its first 3D update)
-        self.scene: Any = None
+        self.scene: PageScene | None = None
 
     @property
     def key(self) -> ImageKey:

@@ -10,8 +10,9 @@ def test_without_a_browser_nothing_is_drawn_and_the_servo_runs():
     app = ServoApp(AppConfig(port=0)).start()
     try:
         calls = []
-        real = app.scene.update
+        real, tick = app.scene.update, app.page_scenes.tick
         app.scene.update = lambda state, positions: (calls.append(1), real(state, positions))
+        app.page_scenes.tick = lambda *a, **k: (calls.append(2), tick(*a, **k))[1]  # each page's 3D view
         app.session.run()
         time.sleep(1.0)  # 50 steps/s in real time: the viewer would have drawn meanwhile
         deadline = time.monotonic() + 60.0  # a loaded machine may slow the servo, not stop it
