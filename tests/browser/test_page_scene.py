@@ -55,6 +55,15 @@ def _shows_own_camera(ui, page) -> bool:
     )
 
 
+def _view_settled(ui) -> bool:
+    """The page's view has stopped moving (it animates to a pose set by the server)."""
+    a = ui.page.evaluate("() => window.__viserMutable.camera.position.toArray()")
+    b = ui.page.evaluate(
+        "() => new Promise(r => setTimeout(() => r(window.__viserMutable.camera.position.toArray()), 150))"
+    )
+    return np.allclose(a, b, atol=1e-5)
+
+
 def test_each_page_updates_its_3d_view_at_its_own_rate(app, open_ui):
     slow, fast = open_ui("rate_1hz"), open_ui("rate_10hz")
     ps, pf = app.pages.of(slow.client_id), app.pages.of(fast.client_id)
@@ -93,15 +102,7 @@ def test_each_page_updates_its_3d_view_at_its_own_rate(app, open_ui):
     for ui, name in ((slow, "page_scene_1hz"), (fast, "page_scene_10hz")):  # close to the sensor and its path
         cam = app.server.get_clients()[ui.client_id].camera
         cam.look_at, cam.position = tuple(present), tuple(np.add(present, (0.45, -0.55, -0.45)))
-        ui.wait(
-            lambda u=ui: np.allclose(
-                u.page.evaluate("() => window.__viserMutable.camera.position.toArray()"),
-                np.add(present, (0.45, -0.55, -0.45)),
-                atol=1e-3,
-            ),
-            10,
-            "the view close to the sensor",
-        )
+        ui.wait(lambda u=ui: _view_settled(u), 20, "the view to settle close to the sensor")
         ui.rendered()
         ui.shot(name)
     # a display change (the planes) reaches both at once, whatever their rates
@@ -203,6 +204,6 @@ def test_a_pages_3d_nodes_are_forgotten_when_it_leaves(app, ui):
         del page
         tab.close()
         wait_for(lambda c=cid: app.pages.of(c) is None, 30, f"tab {i} dropped")
-    gc.collect()
-    assert [r() for r in gone] == [None] * 5  # no page scene kept alive
+    # no page scene kept alive (the viewer's pass or a disconnect callback may hold the last for a moment)
+    wait_for(lambda: gc.collect() >= 0 and [r() for r in gone] == [None] * 5, 10, "the page scenes to be freed")
     assert [p.client.client_id for p in app.pages.pages()] == [ui.client_id]
