@@ -34,16 +34,13 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import viser
 from viser._messages import GuiUpdateMessage
 
 from ..live.session import SessionState
-
-if TYPE_CHECKING:
-    from .page_scene import PageScene
 from .accepts import Choice, Flag, Number
 from .camera_view import IMAGE_VIEWS
 from .controls import Controls
@@ -146,8 +143,9 @@ class PageDisplay:
                 )
         #: draw this page's images at the next viewer pass even if the state is the same
         self.dirty = True
-        #: this page's own 3D nodes (:mod:`.page_scene`; made at its first 3D update)
-        self.scene: PageScene | None = None
+        #: this page's own 3D nodes, a :class:`~.page_scene.PageScene` made at its first 3D update
+        #: (typed Any: page_scene imports this module)
+        self.scene: Any = None
 
     @property
     def key(self) -> ImageKey:
