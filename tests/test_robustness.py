@@ -7,7 +7,6 @@ import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -16,6 +15,7 @@ import numpy as np
 import pytest
 import viser
 import websockets
+from run_async import run_async
 
 from paraservo_viz.live.recording import Recorder, rss_mb
 from paraservo_viz.live.session import ServoSession
@@ -45,25 +45,6 @@ async def _client_session(url: str, seconds: float) -> int:
             except asyncio.TimeoutError:
                 break
     return got
-
-
-def run_async(coro) -> object:
-    """asyncio.run in a thread of its own: the browser tests' session-scoped Playwright keeps an
-    event loop running in the main thread."""
-    out: dict[str, object] = {}
-
-    def target() -> None:
-        try:
-            out["value"] = asyncio.run(coro)
-        except BaseException as exc:  # re-raised in the caller
-            out["error"] = exc
-
-    t = threading.Thread(target=target)
-    t.start()
-    t.join()
-    if "error" in out:
-        raise out["error"]  # type: ignore[misc]
-    return out.get("value")
 
 
 async def connect_cycles(url: str, n: int) -> None:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import viser
+from run_async import run_async
 
 from paraservo_viz.app import AppConfig, ServoApp
 from paraservo_viz.app.basin_panel import basin_job
@@ -131,12 +132,11 @@ def test_noise_box_refuses_values_out_of_the_slider_range(app):
     s = app.session
     before = s.scenario
     app.last_error = None
-    import asyncio
 
     from viser._messages import GuiUpdateMessage
 
     def typed(value: float) -> None:  # what the number box beside the slider sends
-        asyncio.run(app.server.gui._handle_gui_updates(0, GuiUpdateMessage(app.noise._impl.uuid, {"value": value})))
+        run_async(app.server.gui._handle_gui_updates(0, GuiUpdateMessage(app.noise._impl.uuid, {"value": value})))
 
     typed(40.0)
     assert "noise: must be in [0, 5] px, got 40" in app.last_error

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pytest
 import viser
+from run_async import run_async
 from viser._messages import GuiUpdateMessage
 
 from paraservo_viz.app import AppConfig, ServoApp
@@ -103,7 +104,7 @@ def app():
 
 
 def send(app: ServoApp, handle: Any, updates: Any) -> None:
-    asyncio.run(app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(handle._impl.uuid, updates)))
+    run_async(app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(handle._impl.uuid, updates)))
 
 
 def must_refuse(handle: Any, value: Any) -> bool | None:
@@ -261,11 +262,11 @@ def test_typing_in_a_number_box_waits_for_the_typing_to_stop(app):
     app.controls.typing_seconds = 0.3
     try:
         notes = len(app.page.notes)
-        asyncio.run(typing("1", "1e", "1e-", "1e-1", pause=0.5))
+        run_async(typing("1", "1e", "1e-", "1e-1", pause=0.5))
         assert app.session.scenario.control.max_linear_speed == pytest.approx(0.1)
         assert len(app.page.notes) == notes, [n.body for n in app.page.notes[notes:]]
         sent = len(app.sent)
-        asyncio.run(typing("a", "ab", "abc", pause=0.5))
+        run_async(typing("a", "ab", "abc", pause=0.5))
         assert (
             len(app.page.notes) == notes + 1 and "max |v|: must be a number in [0, 10] m/s" in app.page.notes[-1].body
         )
@@ -286,7 +287,7 @@ def test_uploads_larger_than_accepted_or_lying_about_their_size_keep_nothing(app
     states = api._current_file_upload_states
 
     def incoming(message: Any) -> None:  # the websocket's dispatch, every handler of the message
-        asyncio.run(api._websock_interface._handle_incoming_message(CLIENT_ID, message))
+        run_async(api._websock_interface._handle_incoming_message(CLIENT_ID, message))
 
     notes = len(app.page.notes)
     incoming(FileTransferStartUpload(uuid, "t1", "big.json", "application/json", 1000, 10**9))
