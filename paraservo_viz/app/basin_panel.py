@@ -4,6 +4,7 @@ engine (:mod:`paraservo_viz.studies.sweep`) on local processes, one per core."""
 
 from __future__ import annotations
 
+import functools
 import logging
 import multiprocessing
 import threading
@@ -28,6 +29,10 @@ log = logging.getLogger("paraservo_viz.app")
 #: What the panel's boxes accept: the largest start displacement sampled [m] and [rad].
 MAX_TRANSLATION_RANGE = (0.01, 2.0)
 MAX_ROTATION_RANGE = (0.01, 3.14)
+#: The panel's line before a map is drawn (and after a load: the map was of another scenario).
+INTRO = (
+    "Random initial poses around the desired one; success = converged within 1 mm and 0.1 deg, every line kept in view."
+)
 
 
 def basin_job(
@@ -61,15 +66,13 @@ class BasinPanel:
         self._lock = threading.Lock()  # viser runs click handlers concurrently: one job at a time
         self._pool: ProcessPoolExecutor | None = None
         self._future: Future | None = None
+        self._generation = 0  # counts the loads (forget): a job's result is shown only for its own
         self.samples = gui.add_slider("samples", min=20, max=1000, step=10, initial_value=100)
         self.max_t = add_number_box(gui, "max translation", "m", 0.3, *MAX_TRANSLATION_RANGE)
         self.max_r = add_number_box(gui, "max rotation", "rad", 0.6, *MAX_ROTATION_RANGE)
         self.cameras = gui.add_dropdown("cameras", ("both", "omni", "perspective"), initial_value="both")
         self.run = gui.add_button("Run basin map")
-        self.status = gui.add_markdown(
-            "Random initial poses around the desired one; success = converged within 1 mm and 0.1 deg, "
-            "every line kept in view."
-        )
+        self.status = gui.add_markdown(INTRO)
         self.image = gui.add_image(
             np.full((330, 760, 3), 255, np.uint8),
             label="success rate vs initial displacement",
@@ -104,9 +107,22 @@ class BasinPanel:
             f"running {config['samples']} samples x {len(config['cameras'])} camera(s) in the background..."
         )
         self._future = self._pool.submit(basin_job, self.session.scenario.to_json(), config)
-        self._future.add_done_callback(self._done)
+        self._future.add_done_callback(functools.partial(self._done, generation=self._generation))
 
-    def _done(self, future: Future) -> None:
+    def forget(self) -> None:
+        """A new scenario is loaded: the map shown (or being drawn) is of the previous one: hidden,
+        and a job still running is reported as such when it ends."""
+        self._generation += 1
+        self.image.visible = False
+        self.status.content = INTRO
+
+    def _done(self, future: Future, generation: int) -> None:
+        if generation != self._generation:
+            if not future.cancelled():
+                self.status.content = (
+                    "a basin map of the previous scenario ended (not shown): run it again for this one"
+                )
+            return
         try:
             img, summary = future.result()
         except Exception as exc:

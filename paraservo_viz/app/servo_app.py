@@ -436,6 +436,7 @@ class ServoApp:
         old = self.session.scenario
         self.session.load_scenario(scenario)
         self.targets.clear()
+        self.basin.forget()
         if (
             len(scenario.lines) != len(old.lines)
             or scenario.camera.image_size != old.camera.image_size

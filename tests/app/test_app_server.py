@@ -399,3 +399,30 @@ def test_the_basin_panel_refuses_an_arm_scenario(app):
     assert app.basin._future is None and app.session.state().k == k
     app._guard(app._uploaded)(_upload_event("paper.json", Scenario.paper().to_json().encode()))
     assert app.session.scenario.robot is None
+
+
+def test_a_load_hides_the_basin_map_of_the_previous_scenario(app):
+    """A basin map is of the scenario it was run on: a load hides it, and a job that ends after
+    the load is reported, not shown as this scenario's map."""
+    from concurrent.futures import Future
+
+    from paraservo_viz import Scenario
+    from paraservo_viz.app.basin_panel import INTRO
+
+    panel = app.basin
+    chart = np.zeros((20, 30, 3), np.uint8)
+
+    def finished() -> Future:
+        f: Future = Future()
+        f.set_result((chart, {"omni/current": 0.9}))
+        return f
+
+    panel._done(finished(), generation=panel._generation)  # a map of the present scenario
+    assert panel.image.visible and panel.status.content == "success rate: omni/current 90%"
+    started = panel._generation  # a job started now ...
+    app._load(Scenario.paper().replace(noise_px=0.0))  # ... then another scenario is loaded
+    assert not panel.image.visible and panel.status.content == INTRO
+    panel._done(finished(), generation=started)  # ... and the job ends
+    assert not panel.image.visible
+    assert panel.status.content.startswith("a basin map of the previous scenario ended (not shown)")
+    app._load(Scenario.paper())
