@@ -39,6 +39,8 @@ class AppConfig:
 #: widening the slider to it (never clamped: the control shows what the servo uses).
 GAIN_RANGE = (0.05, 5.0)
 NOISE_RANGE = (0.0, 5.0)
+#: Range [Hz] of each page's "3D view updates" slider and of ``--scene-hz`` (a new page's rate).
+SCENE_HZ_RANGE = (0.2, 30.0)
 
 
 #: The eye-in-hand example (a UR5e carrying the camera).

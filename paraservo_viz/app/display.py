@@ -27,8 +27,6 @@ CONTROL_WIDTH_RANGE = (300.0, 1000.0)
 CONTROL_WIDTH = 384.0  # viser's control_width="large" (24 em)
 #: The 3D rate [Hz] the hint's button sets, and above which the hint is shown.
 NO_GPU_SCENE_HZ = 1.0
-#: Range [Hz] of each page's "3D view updates" slider (and of ``--scene-hz``, its initial value).
-SCENE_HZ_RANGE = (0.2, 30.0)
 
 
 class ImageViews:

@@ -26,6 +26,7 @@ from typing import Any
 
 from ..console import EXIT_BAD_INPUT, Parser, log_where, open_std_streams, say, setup_logging
 from ..errors import ParaservoError
+from .config import SCENE_HZ_RANGE
 from .urls import app_url
 
 log = logging.getLogger("paraservo_viz")
@@ -196,8 +197,9 @@ def _start(args: Any) -> Any:
 def _check_args(args: Any) -> None:
     if not 0 <= args.port <= 65535:
         raise ParaservoError(f"--port must be in 0..65535, got {args.port}")
-    if not 0.2 <= args.scene_hz <= 30:
-        raise ParaservoError(f"--scene-hz must be in [0.2, 30], got {args.scene_hz:g}")
+    lo, hi = SCENE_HZ_RANGE
+    if not lo <= args.scene_hz <= hi:
+        raise ParaservoError(f"--scene-hz must be in [{lo:g}, {hi:g}], got {args.scene_hz:g}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -43,6 +43,7 @@ from viser._messages import GuiUpdateMessage
 from ..live.session import SessionState
 from .accepts import Choice, Flag, Number
 from .camera_view import IMAGE_VIEWS
+from .config import SCENE_HZ_RANGE
 from .controls import Controls
 from .display import (
     CONTROL_WIDTH,
@@ -51,7 +52,6 @@ from .display import (
     LARGE_IMAGE_WIDTH,
     LARGE_IMAGE_WIDTH_RANGE,
     NO_GPU_SCENE_HZ,
-    SCENE_HZ_RANGE,
     GpuHint,
     ImageViews,
     encode,

@@ -125,9 +125,10 @@ class PageScenes:
         return len(due)
 
     def _shared_tick(self, state: SessionState, now: float, force: bool) -> int:
-        hz = self.shared_hz
-        due = force or (state.revision != self._shared_revision and now - self._shared_last >= 1.0 / (hz or 1.0))
-        if hz is None or not due:
+        if self.shared_hz is None:
+            return 0
+        due = force or (state.revision != self._shared_revision and now - self._shared_last >= 1.0 / self.shared_hz)
+        if not due:
             return 0
         self.show_present(state)
         self._shared_last, self._shared_revision = now, state.revision
