@@ -4,6 +4,7 @@ helpers from here (``from pages import ...``), never from a conftest module."""
 
 from __future__ import annotations
 
+import asyncio
 import base64
 import os
 import re
@@ -15,6 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 from playwright.sync_api import Browser, Locator, Page
+from viser._messages import GuiUpdateMessage
 
 from paraservo_viz.app import ServoApp
 from paraservo_viz.scenario.scenario import Scenario
@@ -437,3 +439,12 @@ def close_all_but_last(app, pages: list):
     wait_for(lambda: not ({u.client_id for u in gone} & set(app.server.get_clients())), what="the pages to disconnect")
     assert last.client_id in app.server.get_clients()
     return last
+
+
+def send_raw(app: ServoApp, client_id: int, handle: Any, value: Any, page_gui: bool = True) -> None:
+    """What any websocket client can send: viser's GuiUpdateMessage setting ``handle``'s value to
+    ``value``, as from ``client_id``, awaited on the server's event loop; ``page_gui``: the handle is
+    one of that page's own controls (its client GUI), else of the shared server GUI."""
+    gui = app.server.get_clients()[client_id].gui if page_gui else app.server.gui
+    msg = GuiUpdateMessage(handle._impl.uuid, {"value": value})
+    asyncio.run_coroutine_threadsafe(gui._handle_gui_updates(client_id, msg), gui._event_loop).result(10)

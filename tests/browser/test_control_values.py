@@ -5,11 +5,8 @@ late shows the values in force, also after raw websocket values were refused."""
 
 from __future__ import annotations
 
-import asyncio
-
 import pytest
-from pages import counted_notifications, start_counting_notifications
-from viser._messages import GuiUpdateMessage
+from pages import counted_notifications, send_raw, start_counting_notifications
 
 
 def refused_once(ui, text: str) -> None:
@@ -80,9 +77,7 @@ def test_a_page_connected_late_shows_the_values_in_force(app, open_ui):
     first.wait(lambda: app.session.scenario.control.gain == 1.5, what="the gain to be applied")
     scale = app.sensor_scale.value
     for handle, value in ((app.speed, 1e9), (app.sensor_scale, 0), (app.vmax, "x" * 100_000), (app.mode, "fisheye")):
-        message = GuiUpdateMessage(handle._impl.uuid, {"value": value})
-        coro = app.server.gui._handle_gui_updates(first.client_id, message)  # what a raw websocket runs
-        asyncio.run_coroutine_threadsafe(coro, app.server.gui._event_loop).result(timeout=10)
+        send_raw(app, first.client_id, handle, value, page_gui=False)  # what a raw websocket runs
     late = open_ui("late")
     late.wait(lambda: late.row_inputs("gain lambda [1/s]").last.input_value() == "1.5", what="gain 1.5")
     assert late.row_inputs("speed (x real time)").last.input_value() == "1"

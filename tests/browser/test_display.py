@@ -11,13 +11,11 @@
 
 from __future__ import annotations
 
-import asyncio
 import math
 import time
 
 import viser
-from pages import SCENE_HZ, mean_diff, shown_image, type_number
-from viser._messages import GuiUpdateMessage
+from pages import SCENE_HZ, mean_diff, send_raw, shown_image, type_number
 
 from paraservo_viz.app.display import CONTROL_WIDTH, IMAGE_LAYOUTS, NO_GPU_SCENE_HZ
 from paraservo_viz.app.page_display import DEFAULT_KEY
@@ -131,13 +129,6 @@ def test_display_settings_are_per_browser_and_the_servo_is_shared(app, open_ui):
     assert float(app.session.scenario.control.gain) == 0.8
 
 
-def _raw(app, client_id: int, handle, value) -> None:
-    """What any websocket client can send: viser's GuiUpdateMessage, awaited on the server's loop."""
-    gui = app.server.get_clients()[client_id].gui
-    msg = GuiUpdateMessage(handle._impl.uuid, {"value": value})
-    asyncio.run_coroutine_threadsafe(gui._handle_gui_updates(client_id, msg), gui._event_loop).result(10)
-
-
 def _holds(handle, value) -> bool:
     """Whether the widget itself can hold ``value`` (the oracle, not the app's declarations)."""
     if isinstance(handle, viser.GuiButtonHandle):
@@ -161,7 +152,7 @@ def test_per_browser_controls_are_checked_on_the_server(app, ui):
             if _holds(handle, value):
                 continue
             shown = handle.value
-            _raw(app, ui.client_id, handle, value)
+            send_raw(app, ui.client_id, handle, value)
             assert handle.value == shown, (handle.label, value)
             checked += 1
     assert checked >= 50

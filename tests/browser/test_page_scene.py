@@ -8,15 +8,13 @@ draws for /camera is its own, at its own last pose, with the shared mirror hangi
 
 from __future__ import annotations
 
-import asyncio
 import gc
 import logging
 import math
 import weakref
 
 import numpy as np
-from pages import type_number, wait_for
-from viser._messages import GuiUpdateMessage
+from pages import send_raw, type_number, wait_for
 
 from paraservo_viz.app.display import NO_GPU_SCENE_HZ
 from paraservo_viz.app.scene import world_pose
@@ -159,12 +157,6 @@ def test_a_late_page_gets_the_present_in_3d(app, open_ui):
     late.shot("page_scene_late_page")
 
 
-def _raw(app, client_id: int, handle, value) -> None:
-    gui = app.server.get_clients()[client_id].gui
-    msg = GuiUpdateMessage(handle._impl.uuid, {"value": value})
-    asyncio.run_coroutine_threadsafe(gui._handle_gui_updates(client_id, msg), gui._event_loop).result(10)
-
-
 def test_hostile_rates_are_refused_on_the_server(app, ui, caplog):
     """3D view updates = 0 used to raise ZeroDivisionError ~40 times a second in the viewer; every
     value the slider cannot hold is refused before viser stores it, the page is told once (the
@@ -174,7 +166,7 @@ def test_hostile_rates_are_refused_on_the_server(app, ui, caplog):
     box = ui.row_inputs("3D view updates [Hz]").last
     with caplog.at_level(logging.INFO, logger="paraservo_viz"):
         for v in (0, 0.0, -1, math.nan, math.inf, "0", "abc", 31.0, 1e308, None, [1, 2]):
-            _raw(app, ui.client_id, page.scene_rate, v)
+            send_raw(app, ui.client_id, page.scene_rate, v)
             assert page.scene_rate.value == app.config.scene_hz, v
         app.session.run()
         ui.wait(lambda: page.scene is not None and page.scene.updates >= 2, 30, "its 3D view updating")
@@ -185,7 +177,7 @@ def test_hostile_rates_are_refused_on_the_server(app, ui, caplog):
     assert note.count() == 1
     ui.wait(lambda: float(box.input_value()) == app.config.scene_hz, 10, "the box at the rate in force")
     # a value in range is taken (the same path)
-    _raw(app, ui.client_id, page.scene_rate, 2.5)
+    send_raw(app, ui.client_id, page.scene_rate, 2.5)
     assert page.scene_rate.value == 2.5
 
 
