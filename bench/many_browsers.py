@@ -47,6 +47,7 @@ from websockets.sync.client import connect as ws_connect
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "browser"))
 from pages import (  # noqa: E402  (the browser tests' helpers)
+    BUSY_CLICK_TIMEOUT_MS,
     CHROMIUM,
     CHROMIUM_ARGS,
     SCENE_HZ,
@@ -205,7 +206,7 @@ def measure(browser, app, opened: list) -> str:
     t0 = time.monotonic()
     # a real click (mouse events at the button's centre) without Playwright's actionability
     # waits: they take 4-12 s on a page this busy (each needs several animation frames)
-    pages[2].button("Pause").click(force=True)
+    pages[2].button("Pause").click(force=True, timeout=BUSY_CLICK_TIMEOUT_MS)
     wait_for(lambda: not s.state().running, what="Pause from page 3 to pause the session")
     pause_s, paused_at = time.monotonic() - t0, time.time()
     k = s.state().k

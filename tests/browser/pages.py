@@ -39,6 +39,9 @@ ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "browser"
 #: s a page may take to start (its viser client, then its first omni image): 1-2.5 s on 2 idle
 #: cores, over 15 s when other work shares them (seen at a load average of 17)
 PAGE_START_S = 60.0
+#: ms a click on a page that streams at full rate may take to find its button (Playwright's default
+#: 15 s was exceeded once by the five-page test on a slow CI machine: the page's main thread busy)
+BUSY_CLICK_TIMEOUT_MS = 60_000
 
 
 def wait_for(pred: Callable[[], Any], timeout: float = 10.0, what: str = "condition", interval: float = 0.02) -> Any:

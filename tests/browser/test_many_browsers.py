@@ -31,6 +31,7 @@ import urllib.request
 
 import viser
 from pages import (
+    BUSY_CLICK_TIMEOUT_MS,
     close_all_but_last,
     follow_the_run,
     run_log,
@@ -94,7 +95,7 @@ def test_five_browsers_share_the_servo(app, open_ui):
     rss["5 pages, streamed"] = rss_mb()
     # a real click (mouse events at the button's centre) without Playwright's actionability
     # waits: they take 4-12 s on a page this busy (each needs several animation frames)
-    pages[2].button("Pause").click(force=True)
+    pages[2].button("Pause").click(force=True, timeout=BUSY_CLICK_TIMEOUT_MS)
     wait_for(lambda: not s.state().running, timeout=60, what="Pause from page 3 to pause the session")
     k = s.state().k
     wait_all(pages, lambda u: run_summary(u)[1:] == ("paused", SPEED, k), f"the pages to show paused at step {k}")
