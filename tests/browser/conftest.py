@@ -1,7 +1,8 @@
 """Fixtures for the browser tests: the app in-process, real headless Chromium (Playwright, sync API).
 
-* ``app`` (module scope): ``ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ, run_ends=False))`` on
-  127.0.0.1: its runs go on until paused (the tests run the noisy paper scenario for longer than it
+* ``app`` (module scope): ``ServoApp(app_config(run_ends=False))`` (pages.app_config: port 0,
+  ``SCENE_HZ``, ``IMAGE_FPS`` = 15 images/s, a CPU saving; the five-browser test keeps the
+  product's 40) on 127.0.0.1: its runs go on until paused (the tests run the noisy paper scenario for longer than it
   takes to settle); ``test_run_states_page.py`` has an app whose runs end as in the CLI.
   ``SCENE_HZ`` is lowered from the product's 10 Hz to 1 Hz: Chromium here renders WebGL in
   software (SwiftShader, 2 cores shared with the server), one frame of the 3D view costs
@@ -30,10 +31,10 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from pages import CHROMIUM, CHROMIUM_ARGS, SCENE_HZ, Ui, connect, restore, wait_for
+from pages import CHROMIUM, CHROMIUM_ARGS, Ui, app_config, connect, restore, wait_for
 from playwright.sync_api import Browser, sync_playwright
 
-from paraservo_viz.app import AppConfig, ServoApp
+from paraservo_viz.app import ServoApp
 
 HERE = Path(__file__).resolve().parent
 
@@ -65,7 +66,7 @@ def _no_page_left(browser: Browser) -> Iterator[None]:
 
 @pytest.fixture(scope="module")
 def app() -> Iterator[ServoApp]:
-    a = ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ, run_ends=False)).start()  # runs until paused (the tests')
+    a = ServoApp(app_config(run_ends=False)).start()  # runs until paused (the tests')
     yield a
     a.stop()
 

@@ -18,7 +18,7 @@ import numpy as np
 from playwright.sync_api import Browser, Locator, Page
 from viser._messages import GuiUpdateMessage
 
-from paraservo_viz.app import ServoApp
+from paraservo_viz.app import AppConfig, ServoApp
 from paraservo_viz.scenario.scenario import Scenario
 
 CHROMIUM = os.environ.get("PARASERVO_CHROMIUM", "/usr/bin/chromium")
@@ -35,6 +35,11 @@ CHROMIUM_ARGS = [
 ]
 VIEWPORT = {"width": 1280, "height": 800}
 SCENE_HZ = 1.0
+#: [images/s] the tests' image rate (the product's is AppConfig.image_fps = 40): what the tests
+#: check is what the images show, not how many arrive (bench/app_stream.py, bench/many_browsers.py
+#: measure the product's rate); at 15/s the browser tests cost 19 % less CPU (server encoding,
+#: Chromium decoding) and take 15 % less time (measured on three test files, 2 cores)
+IMAGE_FPS = 15.0
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "browser"
 #: s a page may take to start (its viser client, then its first omni image): 1-2.5 s on 2 idle
 #: cores, over 15 s when other work shares them (seen at a load average of 17)
@@ -220,6 +225,12 @@ class Ui:
         return wait_for(pred, timeout=timeout, what=what)
 
     displayed_rgb = staticmethod(displayed_rgb)
+
+
+def app_config(**kw: Any) -> AppConfig:
+    """The browser tests' app settings: port 0 (a free one), :data:`SCENE_HZ`, :data:`IMAGE_FPS`,
+    and ``kw`` (any other AppConfig field, or these overridden)."""
+    return AppConfig(**{"port": 0, "scene_hz": SCENE_HZ, "image_fps": IMAGE_FPS, **kw})
 
 
 def restore(app: ServoApp) -> None:

@@ -28,10 +28,13 @@ pages are shrunk to 640x400 and pages 2-5 connect while the servo is paused.
 from __future__ import annotations
 
 import urllib.request
+from collections.abc import Iterator
 
+import pytest
 import viser
 from pages import (
     BUSY_CLICK_TIMEOUT_MS,
+    app_config,
     close_all_but_last,
     follow_the_run,
     run_log,
@@ -43,6 +46,7 @@ from pages import (
 )
 from websockets.sync.client import connect as ws_connect
 
+from paraservo_viz.app import AppConfig, ServoApp
 from paraservo_viz.live.recording import rss_mb
 
 SPEED = 10.0  # the slider's maximum: 500 steps/s with the paper's dt = 0.02 s
@@ -51,6 +55,15 @@ SMALL = {"width": 640, "height": 400}
 #: while the five pages stream (no per-client backlog may pile up).
 MAX_RSS_GROWTH_MB = 100.0
 MAX_RSS_CREEP_MB = 30.0
+
+
+@pytest.fixture(scope="module")
+def app() -> Iterator[ServoApp]:
+    """The product's image rate (the other browser tests' is lowered: pages.IMAGE_FPS): this is
+    the test of the load five streaming pages put on the server."""
+    a = ServoApp(app_config(run_ends=False, image_fps=AppConfig.image_fps)).start()
+    yield a
+    a.stop()
 
 
 def open_logged(open_ui, name: str):

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pages import SCENE_HZ, connect, wait_for
+from pages import app_config, connect, wait_for
 
-from paraservo_viz.app import AppConfig, ServoApp
+from paraservo_viz.app import ServoApp
 from paraservo_viz.scenario.scenario_file import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "assets" / "robot_scenario.json"
@@ -28,7 +28,7 @@ _WORLD = """(suffix) => { const m = window.__viserMutable;
 
 @pytest.fixture(scope="module")
 def robot_app() -> Iterator[ServoApp]:
-    a = ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ), scenario=load_scenario(EXAMPLE)).start()
+    a = ServoApp(app_config(), scenario=load_scenario(EXAMPLE)).start()
     yield a
     a.stop()
 

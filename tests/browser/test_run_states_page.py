@@ -9,10 +9,10 @@ import time
 
 import numpy as np
 import pytest
-from pages import SCENE_HZ, connect, restore, wait_for
+from pages import app_config, connect, restore, wait_for
 
 from paraservo_viz import simulate
-from paraservo_viz.app import AppConfig, ServoApp
+from paraservo_viz.app import ServoApp
 from paraservo_viz.scenario.scenario import Scenario
 
 #: :func:`pages.connect`'s timeouts times this: pages on 2 cores shared with other jobs
@@ -22,7 +22,7 @@ SLOW = 4.0
 @pytest.fixture(scope="module")
 def app():
     """The product's run ends (conftest's app runs until paused)."""
-    a = ServoApp(AppConfig(port=0, scene_hz=SCENE_HZ)).start()
+    a = ServoApp(app_config()).start()
     yield a
     a.stop()
 
