@@ -44,8 +44,11 @@ ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "browser"
 #: s a page may take to start (its viser client, then its first omni image): 1-2.5 s on 2 idle
 #: cores, over 15 s when other work shares them (seen at a load average of 17)
 PAGE_START_S = 60.0
-#: ms a click on a page that streams at full rate may take to find its button (Playwright's default
-#: 15 s was exceeded once by the five-page test on a slow CI machine: the page's main thread busy)
+#: ms a page's Playwright actions wait (locators, clicks, fills) before failing: Playwright's own
+#: default (it was 15 s here, which a slow CI machine exceeded once); a passing test never waits that long
+PAGE_TIMEOUT_MS = 30_000
+#: ms a click on a page that streams at full rate may take to find its button (15 s were exceeded
+#: once by the five-page test on a slow CI machine: the page's main thread busy)
 BUSY_CLICK_TIMEOUT_MS = 60_000
 
 
@@ -266,7 +269,7 @@ def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0) -> tu
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
     page = ctx.new_page()
-    page.set_default_timeout(15_000 * slow)
+    page.set_default_timeout(PAGE_TIMEOUT_MS * slow)
     page.goto(app.url)
     return Ui(page, app, wait_started(page, app, before), name), ctx
 
