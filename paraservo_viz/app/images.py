@@ -9,6 +9,7 @@ from ..imaging.curves import feature_scale
 from ..imaging.omni import format_status, render_scenario
 from ..imaging.perspective import render_perspective
 from ..imaging.style import RenderStyle
+from ..live.pace import BEHIND_FRACTION
 from ..live.session import ServoSession, SessionState
 from ..sensors import PerspectiveCamera, PerspectiveLineSensor, feature_normals
 from .announce import stop_line, warning_summary
@@ -65,6 +66,9 @@ def status_markdown(state: SessionState, pose_error: tuple[float, float]) -> str
     last = state.last
     run = "running" if state.running else "paused"
     lines = [f"**{run}** (x{state.speed:g}) - step {state.k}, t = {state.t:.2f} s, {state.recorded} recorded"]
+    achieved = state.achieved_speed
+    if state.running and achieved is not None and achieved < BEHIND_FRACTION * state.speed:
+        lines.append(f"behind real time: x{achieved:.2g} of x{state.speed:g} (a step takes longer than dt / speed)")
     if last is not None:
         lines.append(
             f"|e| = {last.error_norm:.3e}, rank(L) = {last.control.pinv.rank}, cond(L) = {last.control.pinv.cond:.3g}, "

@@ -35,6 +35,7 @@ from ..sensors import FeatureUnits, LineSensor
 from ..sim import Simulator, Step, Trajectory
 from ..sim.monitor import WarningLog, control_warnings, distance_scale
 from ..sim.stop_rules import StopRules, degenerate_reason, stop_kind, target_problem
+from .pace import PaceMeter
 from .recording import DEFAULT_CAPACITY, Recorder
 
 log = logging.getLogger("paraservo_viz.session")
@@ -76,6 +77,9 @@ class SessionState:
     #: the run (a load, Reset or Restart starts the next) and how often each kind of warning began in it
     run: int = 0
     warning_counts: tuple[tuple[str, int], ...] = ()
+    #: x real time the run has gone at over its last seconds (:class:`~.pace.PaceMeter`); None
+    #: when paused or in its first second. Below ``speed`` where a step costs more than dt / speed.
+    achieved_speed: float | None = None
 
 
 class ServoSession:
@@ -100,6 +104,7 @@ class ServoSession:
         self._run = 0
         self._log = WarningLog()
         self._target_paused = False  # the pause reason is the target's (cleared by a good target)
+        self._pace = PaceMeter()
         self._resume = False  # ... which then runs again if it was running
         self._scale = distance_scale(self._sim.cMo, self._sim.cdMo)
         self._rules = self._new_rules()
@@ -125,6 +130,8 @@ class ServoSession:
             with self._lock:
                 running, period = self._running, self._sim.scenario.dt / self._speed
             if not running:
+                with self._lock:
+                    self._pace.clear()  # a run measures its pace from its start
                 self._wake.wait(0.05)
                 self._wake.clear()
                 next_t = time.perf_counter()
@@ -144,6 +151,7 @@ class ServoSession:
                         if time.perf_counter() - now > MAX_BURST_S:
                             due, cut = done, True  # the rest after a pause that lets the readers in
                             break
+                    self._pace.add(time.perf_counter(), self._sim.t)
             except Exception:  # never let the loop die; pause with the reason
                 log.exception("servo loop error")
                 with self._lock:
@@ -209,6 +217,7 @@ class ServoSession:
             raise ScenarioError("speed", f"must be in [{lo:g}, {hi:g}], got {speed!r}")
         with self._lock:
             self._speed = float(speed)
+            self._pace.clear()
             self._bump()
 
     def update(self, **changes: Any) -> None:
@@ -306,6 +315,7 @@ class ServoSession:
                 stop_kind=stop_kind(self._stop_reason) if self._stop_reason else None,
                 run=self._run,
                 warning_counts=tuple(self._log.counts.items()),
+                achieved_speed=self._pace.achieved() if self._running else None,
             )
 
     def trajectory(self) -> Trajectory:
