@@ -139,12 +139,12 @@ def test_paper_camera_as_xi_1_measures_the_same_normals(poses):
 
 def test_hyperbolic_scenario_converges_from_image_features():
     sc = Scenario.paper().replace(
-        camera=CAMERAS["hyperbolic"], feature_source="image", control=ControlLaw(gain=1.0), max_steps=700
+        camera=CAMERAS["hyperbolic"], feature_source="image", control=ControlLaw(gain=1.0), max_steps=400
     )
     sensor = make_sensor(sc)
     assert sensor.feature_source == "image" and isinstance(sensor, UnifiedLineSensor)
     tr = simulate(sc, sensor=sensor)  # the paper's 1 px noise on the drawn arcs
-    te, re = tr.final_pose_error
+    te, re = tr.final_pose_error  # at 400 steps (8 s at gain 1) 0.42 mm, 0.011 deg (700: 0.09 mm)
     assert te < 2e-3 and np.degrees(re) < 0.2, (te, np.degrees(re))
     assert tr.error_norm[-1] < tr.error_norm[0] / 100
 
