@@ -14,15 +14,18 @@ import viser.transforms as vtf
 from ..core.arcs import sample_visible_arc, segment_phi_range
 from ..core.lines import closest_point
 from ..core.se3 import inverse, pose_to_matrix
-from ..imaging.mesh import camera_body_mesh, mirror_mesh, mirror_points, sensor_scale
+from ..imaging.mesh import camera_body_mesh, mirror_mesh, mirror_points, scene_quad_meshes, sensor_scale
 from ..imaging.style import line_colors
 from ..live.session import SessionState
 from ..scenario import Scenario
+from ..scenario.scene_config import scene_of
 
 #: Half length [m] drawn of an infinite line.
 LINE_HALF_LENGTH = 2.5
 #: Trajectory polyline: at most this many points (older ones decimated).
 MAX_TRAJECTORY_POINTS = 2000
+#: Opacity of a scenario's scene quads in 3D (walls and floors must not hide the lines and camera).
+SCENE_OPACITY = 0.4
 
 
 def world_pose(cMo: np.ndarray) -> tuple[tuple[float, float, float, float], tuple[float, float, float]]:
@@ -219,7 +222,9 @@ class Scene3D:
             "/desired_gizmo", scale=gizmo_scale(scene_points(scenario)), wxyz=dwxyz, position=dpos, depth_test=False
         )
         self.gizmo.on_update(self._gizmo_moved)
+        self.scene_quads = self._add_scene(scenario)
         self._handles = [
+            *([self.scene_quads] if self.scene_quads is not None else []),
             self.lines,
             self.camera,
             self.mirror,
@@ -235,6 +240,27 @@ class Scene3D:
         #: what the 3D view shows of the camera model (the browser test reads it)
         self.mirror_vertices = int(len(mirror.vertices))
         self._apply_sensor_scale()
+
+    def _add_scene(self, scenario: Scenario) -> viser.FrameHandle | None:
+        """A scenario with a ``scene`` key (explicit quads or "auto"): its quads, translucent, one
+        mesh per grey level (:func:`~paraservo_viz.imaging.mesh.scene_quad_meshes`) under one node."""
+        if scenario.scene is None:
+            return None
+        sc = self.server.scene
+        root = sc.add_frame("/scene_quads", show_axes=False)
+        for i, (grey, vertices, faces) in enumerate(scene_quad_meshes(scene_of(scenario))):
+            sc.add_mesh_simple(
+                f"/scene_quads/grey_{i}",
+                vertices.astype(np.float32),
+                faces,
+                color=(max(grey, 40),) * 3,  # the darkest still shows on the dark background
+                opacity=SCENE_OPACITY,
+                side="double",
+                flat_shading=True,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+        return root
 
     def set_sensor_scale(self, scale: float) -> None:
         """Draw the sensor ``scale`` times its size (display only; the focus stays where it is)."""

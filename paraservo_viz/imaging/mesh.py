@@ -23,6 +23,7 @@ import trimesh
 
 from ..core.camera import ParaCatadioptricCamera
 from ..core.kernels import FloatArray
+from ..core.scene import Scene
 from ..core.unified import CentralCamera, UnifiedCamera
 
 #: Radius [m] of the generic lens drawn for a unified camera without mirror parameters.
@@ -108,3 +109,23 @@ def camera_body_mesh(camera: CentralCamera) -> trimesh.Trimesh:
     lens.visual.face_colors = (40, 40, 45, 255)
     body.visual.face_colors = (70, 70, 80, 255)
     return trimesh.util.concatenate([lens, body])
+
+
+#: Albedo steps the 3D view groups a scene's quads by (one mesh per grey level).
+SCENE_GREY_LEVELS = 32
+
+
+def scene_quad_meshes(scene: Scene) -> list[tuple[int, FloatArray, np.ndarray]]:
+    """A scene's quads for the 3D view, world [m]: ``(grey 0-255, vertices (4 Q, 3), faces (2 Q, 3))``
+    per albedo level (albedo rounded to 1/:data:`SCENE_GREY_LEVELS`), two triangles per quad
+    (corners 0-1-2 and 0-2-3: a convex quad's corners go round it). Textures are not drawn."""
+    groups: dict[int, list[FloatArray]] = {}
+    for q in scene.quads:
+        groups.setdefault(round(q.albedo * SCENE_GREY_LEVELS), []).append(q.corners)
+    out = []
+    for level, corners in sorted(groups.items()):
+        vertices = np.concatenate(corners).astype(float)
+        base = 4 * np.arange(len(corners))[:, None]
+        faces = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]]).astype(np.int32)
+        out.append((round(255 * level / SCENE_GREY_LEVELS), vertices, faces))
+    return out
