@@ -26,7 +26,7 @@ from ..control import ControlLaw
 from ..core.kernels import FloatArray
 from ..core.unified import UnifiedCamera
 from ..errors import ParaservoError, ScenarioError
-from ..inputs import LIMITS, printable, read_input
+from ..inputs import LIMITS, file_kind, printable, read_input
 from ..scenario.camera_config import read_calibration
 from ..sensors import UnifiedLineSensor
 from ..sim.simulator import law_step
@@ -62,6 +62,9 @@ class FrameSource:
             if not ok or frame is None:
                 raise ParaservoError(f"{self.label}: not a video OpenCV can read, or a video with no frame")
             self.first = _grey(frame)
+        elif p.exists():  # a device, a FIFO, a socket: never opened (a FIFO would block)
+            kind = file_kind(p.stat().st_mode)
+            raise ParaservoError(f"{self.label}: is {kind}, not a video file or a folder of images")
         else:
             raise ParaservoError(f"{self.label}: no such file or folder")
 
@@ -118,7 +121,7 @@ def calibrated_camera(path: str, frame_size: tuple[int, int]) -> UnifiedCamera:
         if not sized:
             camera = UnifiedCamera.from_calibration(data, image_size=frame_size)
     except ScenarioError as exc:
-        where = exc.where.removeprefix("camera.calibration").removeprefix("calibration").lstrip(".")
+        where = exc.where.removeprefix("camera.calibration").removeprefix("calibration").lstrip(".: ")
         raise ParaservoError(f"--calibration{' ' + where if where else ''}: {exc.why}") from None
     if tuple(camera.image_size) != tuple(frame_size):
         w, h = camera.image_size

@@ -4,6 +4,7 @@ features against the model's at the poses the frames were rendered at), and its 
 from __future__ import annotations
 
 import json
+import os
 
 import cv2
 import numpy as np
@@ -118,6 +119,15 @@ def test_bad_inputs(seq, tmp_path, capsys):
     refused("not a video OpenCV can read", source=tmp_path / "empty.mp4")
     (tmp_path / "nothing").mkdir()
     refused("a folder with no image", source=tmp_path / "nothing")
+    refused("SOURCE /dev/null: is a character device, not a video file or a folder of images", source="/dev/null")
+    os.mkfifo(tmp_path / "pipe.mp4")  # never opened: a FIFO would block the reader
+    refused("is a FIFO (named pipe), not a video file or a folder of images", source=tmp_path / "pipe.mp4")
+    os.mkfifo(tmp_path / "pipe.yaml")
+    refused(
+        f"--calibration {tmp_path / 'pipe.yaml'}: is a FIFO (named pipe), not a calibration file",
+        calibration=tmp_path / "pipe.yaml",
+    )
+    refused("missing.mp4: no such file or folder", source=tmp_path / "missing.mp4")
     big = {"xi": 1.0, "camera_matrix": np.eye(3).tolist(), "image_size": [400, 300]}
     (tmp_path / "big.yaml").write_text(json.dumps(big))
     refused("calibrated for 400x300 px images", calibration=tmp_path / "big.yaml")
