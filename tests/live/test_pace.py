@@ -7,7 +7,7 @@ import pytest
 
 from paraservo_viz.app.images import status_markdown
 from paraservo_viz.live.pace import BEHIND_FRACTION, PACE_WINDOW_S, PaceMeter
-from paraservo_viz.live.session import ServoSession
+from paraservo_viz.live.session import ServoSession, SessionState
 from paraservo_viz.sim.simulator import Simulator
 
 
@@ -34,6 +34,17 @@ def test_the_meter_keeps_the_last_window_and_bounded_samples():
     assert len(m) <= 1.2 * PACE_WINDOW_S / 1e-3  # about one sample per millisecond
 
 
+def measured_run(session: ServoSession, speed: float) -> SessionState:
+    """Run ``session`` at ``speed`` until it has an achieved speed (a bound, not a rate: 60 s)."""
+    session.set_speed(speed)
+    session.run()
+    t0 = time.monotonic()
+    while session.state().achieved_speed is None:
+        assert time.monotonic() - t0 < 60, "no achieved speed after 60 s of running"
+        time.sleep(0.05)
+    return session.state()
+
+
 def test_a_run_whose_steps_cost_more_than_dt_over_speed_is_behind(paper, monkeypatch):
     step = Simulator.step
 
@@ -45,17 +56,10 @@ def test_a_run_whose_steps_cost_more_than_dt_over_speed_is_behind(paper, monkeyp
     s = ServoSession(paper.replace(noise_px=0.0))
     s.start_loop()
     try:
-        s.set_speed(10.0)
-        s.run()
-        t0 = time.monotonic()
-        while s.state().achieved_speed is None:
-            assert time.monotonic() - t0 < 60, "no achieved speed after 60 s of running"
-            time.sleep(0.05)
-        st = s.state()
+        st = measured_run(s, 10.0)
         assert 0 < st.achieved_speed <= 2.0 + 1e-9, st.achieved_speed  # load can only lower it
-        assert "behind real time: x" in status_markdown(st, s.pose_error()) and "of x10" in status_markdown(
-            st, s.pose_error()
-        )
+        text = status_markdown(st, s.pose_error())
+        assert "behind real time: x" in text and "of x10" in text, text
         s.pause()
         assert s.state().achieved_speed is None
     finally:
@@ -66,13 +70,7 @@ def test_a_run_never_goes_faster_than_asked(paper):
     s = ServoSession(paper.replace(noise_px=0.0))
     s.start_loop()
     try:
-        s.set_speed(0.5)
-        s.run()
-        t0 = time.monotonic()
-        while s.state().achieved_speed is None:
-            assert time.monotonic() - t0 < 60, "no achieved speed after 60 s of running"
-            time.sleep(0.05)
-        assert s.state().achieved_speed <= 0.5 * 1.1, s.state().achieved_speed
+        assert measured_run(s, 0.5).achieved_speed <= 0.5 * 1.1
     finally:
         s.stop_loop()
 
