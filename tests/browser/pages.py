@@ -50,10 +50,16 @@ PAGE_TIMEOUT_MS = 30_000
 #: ms a click on a page that streams at full rate may take to find its button (15 s were exceeded
 #: once by the five-page test on a slow CI machine: the page's main thread busy)
 BUSY_CLICK_TIMEOUT_MS = 60_000
+#: every :func:`wait_for` / :func:`wait_all` timeout is this many times the one a test names: the
+#: names are what 2 cores here need with margin, and CI machines ran the suite up to 1.8x slower
+#: (a timeout only bounds a failure: a passing test never waits it)
+TIMEOUT_FACTOR = 3.0
 
 
 def wait_for(pred: Callable[[], Any], timeout: float = 10.0, what: str = "condition", interval: float = 0.02) -> Any:
-    """Poll ``pred`` until it returns something truthy (returned) or fail after ``timeout`` s."""
+    """Poll ``pred`` until it returns something truthy (returned) or fail after ``timeout`` s
+    (times :data:`TIMEOUT_FACTOR`)."""
+    timeout *= TIMEOUT_FACTOR
     t0 = time.monotonic()
     while True:
         value = pred()
@@ -413,7 +419,9 @@ def run_summary(ui: Ui) -> tuple[int, str | None, float | None, int | None]:
 
 
 def wait_all(pages: list[Ui], pred: Callable[[Ui], Any], what: str, timeout: float = 20.0) -> None:
-    """Poll ``pred(page)`` until it holds for every page (each page is dropped once it holds)."""
+    """Poll ``pred(page)`` until it holds for every page (each page is dropped once it holds), for
+    ``timeout`` s times :data:`TIMEOUT_FACTOR`."""
+    timeout *= TIMEOUT_FACTOR
     pending, t0 = list(pages), time.monotonic()
     while pending:
         pending = [u for u in pending if not pred(u)]
