@@ -129,9 +129,9 @@ class ServoSession:
         while not self._stop.is_set():
             with self._lock:
                 running, period = self._running, self._sim.scenario.dt / self._speed
-            if not running:
-                with self._lock:
+                if not running:
                     self._pace.clear()  # a run measures its pace from its start
+            if not running:
                 self._wake.wait(0.05)
                 self._wake.clear()
                 next_t = time.perf_counter()
