@@ -1,5 +1,6 @@
 """A scenario with a scene (issue 21's "scene" key) in a real page: its quads in the 3D view, and
-a run whose steps cost more than dt / speed says on the page's status line that it is behind.
+a run whose steps cost more than dt / speed says on the page's status line that it is behind;
+a page that connects late, while the run is behind, shows both.
 (Both found using the corridor scene as a user: the walls and floor were in the camera image
 only, and a tracked run at x0.3 showed "running (x1)".)"""
 
@@ -40,14 +41,7 @@ def test_the_scene_is_drawn_in_3d_and_a_slow_run_says_it_is_behind(browser, corr
     ui, ctx = connect(browser, app, "scene")
     try:
         groups = scene_quad_meshes(scene_of(app.session.scenario))
-        meshes = wait_for(
-            lambda: len(m := ui.page.evaluate(_QUAD_MESHES)) == len(groups) and m, 30, "the scene's quads in the page"
-        )
-        assert sorted(n for n, _, _ in meshes) == [f"/scene_quads/grey_{i}" for i in range(len(groups))]
-        # every quad's 4 corners reach the page (viser may index or not: 4 or 6 vertices a quad)
-        quads = [len(v) // 4 for _, v, _ in groups]
-        assert all(count in (4 * q, 6 * q) for (_, count, _), q in zip(sorted(meshes), quads, strict=True)), meshes
-        assert all(0 < opacity < 1 for _, _, opacity in meshes)  # translucent: lines and camera show through
+        assert_quads_drawn(ui, groups)
         ui.shot("scene_corridor_3d")
 
         step = Simulator.step
@@ -65,8 +59,28 @@ def test_the_scene_is_drawn_in_3d_and_a_slow_run_says_it_is_behind(browser, corr
         achieved = float(text.split("behind real time: x")[1].split(" ")[0])
         assert 0 < achieved <= 2.0 and "of x10 " in text, text
         ui.shot("scene_behind_real_time")
+        # a page that connects late, while the run is behind: the quads and the same line
+        late, late_ctx = connect(browser, app, "scene-late")
+        try:
+            assert_quads_drawn(late, groups)
+            wait_for(lambda: "behind real time: x" in late.status_text(), 60, "the late page to say it is behind")
+            late.shot("scene_late_page")
+        finally:
+            late_ctx.close()
         app.session.pause()
         wait_for(lambda: "behind real time" not in ui.status_text(), 30, "no 'behind' line once paused")
     finally:
         app.session.pause()
         ctx.close()
+
+
+def assert_quads_drawn(ui, groups) -> None:
+    """The page's /scene_quads meshes are the scene's groups: one each, every quad's corners, translucent."""
+    meshes = wait_for(
+        lambda: len(m := ui.page.evaluate(_QUAD_MESHES)) == len(groups) and m, 30, "the scene's quads in the page"
+    )
+    assert sorted(n for n, _, _ in meshes) == [f"/scene_quads/grey_{i}" for i in range(len(groups))]
+    # every quad's 4 corners reach the page (viser may index or not: 4 or 6 vertices a quad)
+    quads = [len(v) // 4 for _, v, _ in groups]
+    assert all(count in (4 * q, 6 * q) for (_, count, _), q in zip(sorted(meshes), quads, strict=True)), meshes
+    assert all(0 < opacity < 1 for _, _, opacity in meshes)  # translucent: lines and camera show through
