@@ -25,25 +25,29 @@ _WIDEST_IMAGE = """() => { let best = null;
     const r = i.getBoundingClientRect();
     if (r.width > 0 && (!best || r.width > best.w)) best = {w: r.width, h: r.height, x: r.left, src: i.src};
   } return best; }"""
+
+
+def wait_widest(ui, test, what: str) -> dict:
+    """Wait (15 s) until the page's widest shown image (``_WIDEST_IMAGE``: w, h, x, src) passes
+    ``test``; it is returned. While a layout change re-places the image there may be none (null):
+    then the wait goes on."""
+    return ui.wait(lambda: (r := ui.page.evaluate(_WIDEST_IMAGE)) and test(r) and r, 15, what)
+
+
 _CANVAS_AT = "([x, y]) => { const e = document.elementFromPoint(x, y); return e ? e.tagName : null; }"
 
 
 def test_the_large_image_is_larger_keeps_updating_and_keeps_the_3d_view(app, ui):
     mine = app.pages.of(ui.client_id)
-    small = ui.page.evaluate(_WIDEST_IMAGE)
-    assert small and small["w"] < 420  # in the control panel (384 px wide)
+    small = wait_widest(ui, lambda r: r["w"] < 420, "the image in the control panel (384 px wide)")
     ui.button("Large image (docked left)").click()
     ui.wait(lambda: mine.image.layout == IMAGE_LAYOUTS[1], 10, "the large layout")
-    large = ui.wait(
-        lambda: (b := ui.page.evaluate(_WIDEST_IMAGE)) and b["w"] > 1.4 * small["w"] and b, 15, "a wider image"
-    )
+    large = wait_widest(ui, lambda r: r["w"] > 1.4 * small["w"], "a wider image")
     assert large["x"] < 100  # docked at the left edge of the window
     # it keeps updating while the servo runs
     app.session.run()
     srcs = {large["src"]}
-    ui.wait(
-        lambda: srcs.add(ui.page.evaluate(_WIDEST_IMAGE)["src"]) or len(srcs) >= 5, 15, "new images in the large view"
-    )
+    wait_widest(ui, lambda r: srcs.add(r["src"]) or len(srcs) >= 5, "new images in the large view")
     app.session.pause()
     # the 3D canvas is still there, between the image panel and the control panel
     canvas = ui.page.locator("canvas").first.bounding_box()
@@ -53,10 +57,10 @@ def test_the_large_image_is_larger_keeps_updating_and_keeps_the_3d_view(app, ui)
     ui.shot("display_large_image")
     # the width slider widens it; the button puts it back
     mine.image_width.value = 900.0
-    ui.wait(lambda: ui.page.evaluate(_WIDEST_IMAGE)["w"] > large["w"] + 150, 15, "a still wider image")
+    wait_widest(ui, lambda r: r["w"] > large["w"] + 150, "a still wider image")
     ui.button("Image back into the control panel").click()
     ui.wait(lambda: mine.image.layout == IMAGE_LAYOUTS[0], 10, "the control-panel layout")
-    ui.wait(lambda: ui.page.evaluate(_WIDEST_IMAGE)["w"] < 420, 15, "the small image again")
+    wait_widest(ui, lambda r: r["w"] < 420, "the small image again")
 
 
 def test_the_no_gpu_hint_lowers_the_3d_rate_in_one_click(app, ui):
@@ -91,11 +95,11 @@ def test_display_settings_are_per_browser_and_the_servo_is_shared(app, open_ui):
     pa, pb = app.pages.of(a.client_id), app.pages.of(b.client_id)
     assert pa is not None and pb is not None and pa is not pb
     width_b = b.page.evaluate(_PANEL_WIDTH)
-    small_b = b.page.evaluate(_WIDEST_IMAGE)
+    small_b = wait_widest(b, lambda r: True, "page B's image")
     # page A: the large image, a wider control panel, the camera view, no grid
     a.button("Large image (docked left)").click()
     a.wait(lambda: pa.image.layout == IMAGE_LAYOUTS[1], 10, "page A's large layout")
-    a.wait(lambda: a.page.evaluate(_WIDEST_IMAGE)["w"] > 1.4 * small_b["w"], 15, "page A's large image")
+    wait_widest(a, lambda r: r["w"] > 1.4 * small_b["w"], "page A's large image")
     if not a.page.get_by_text("control panel width [px]", exact=True).is_visible():
         a.page.get_by_text("Display", exact=True).click()
     a.page.get_by_text("control panel width [px]", exact=True).wait_for(state="visible")
