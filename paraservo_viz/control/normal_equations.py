@@ -145,6 +145,36 @@ def least_squares(
         out = solve_normal_equations(normal)
         x = out[:6].T.copy()
         trace, bound, det = out[6:]
+    return _certify_or_svd(M, e, normal, x, trace, bound, det, limit, sv_threshold)
+
+
+def least_squares_from_cholesky(
+    M: FloatArray, e: FloatArray, normal: FloatArray, out: FloatArray, sv_threshold: float
+) -> tuple[FloatArray, NDArray[np.int64] | None, FloatArray | None]:
+    """:func:`least_squares` (the same results, bit for bit) for B scenarios whose normal equations
+    ``normal`` = [M^T M | M^T e] (B, 6, 7) and Cholesky solve ``out`` = :func:`solve_normal_equations`
+    (9, B) are already computed: only the second bound and the SVD are left to do. The batched step
+    hands over the few scenarios its first bound does not certify (a handful of B = 5000 in a step):
+    recomputing their products and the ~180-operation Cholesky on a few columns cost ~5 % of the step.
+    """
+    x = out[:6].T.copy()
+    trace, bound, det = out[6:]
+    return _certify_or_svd(M, e, normal, x, trace, bound, det, certified_cond_limit(sv_threshold), sv_threshold)
+
+
+def _certify_or_svd(
+    M: FloatArray,
+    e: FloatArray,
+    normal: FloatArray,
+    x: FloatArray,
+    trace: FloatArray,
+    bound: FloatArray,
+    det: FloatArray,
+    limit: float,
+    sv_threshold: float,
+) -> tuple[FloatArray, NDArray[np.int64] | None, FloatArray | None]:
+    """The end of :func:`least_squares` once the Cholesky solve ``x`` and its first bound are known."""
+    B = len(M)
     ok = bound < limit * det
     rest = np.flatnonzero(~ok & (det > 0.0))  # the second bound, where the first one is not enough
     if len(rest):

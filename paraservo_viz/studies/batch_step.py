@@ -12,7 +12,8 @@ on the same contiguous (B, 2N, 7) array, the Cholesky solve of
 :func:`~paraservo_viz.control.normal_equations.solve_normal_equations`, the pose update of
 :func:`~paraservo_viz.core.se3.integrate_entries`), so every run keeps the single simulator's bits
 (``tests/studies/test_batch.py``). The few scenarios the first condition bound does not certify are
-handed to :func:`~paraservo_viz.control.normal_equations.least_squares` (its second bound, or the SVD).
+handed to :func:`~paraservo_viz.control.normal_equations.least_squares_from_cholesky` (the end of
+``least_squares``: its second bound, or the SVD, on the normal equations and Cholesky solve made here).
 bench/batch.py: 0.41-0.42 us per scenario-iteration at B = 1000 (0.51 before the row layout, the
 in-place Cholesky and the written-out pose product).
 """
@@ -22,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control.normal_equations import least_squares, solve_normal_equations
+from ..control.normal_equations import least_squares_from_cholesky, solve_normal_equations
 from ..core.features import interaction_entries
 from ..core.kernels import FloatArray
 from ..core.lines import frame_change_entries
@@ -112,7 +113,8 @@ class BatchStep:
         x = out[:6]  # (6, B)
         bad = np.flatnonzero(~(out[7] < fp.limit * out[8]))
         if len(bad):  # the second bound or the SVD, as the composed law
-            x[:, bad] = least_squares(aug[bad, :, :6], aug[bad, :, 6], fp.sv_threshold)[0].T
+            M, e = aug[bad, :, :6], aug[bad, :, 6]
+            x[:, bad] = least_squares_from_cholesky(M, e, normal[bad], out[:, bad], fp.sv_threshold)[0].T
         T = x * -fp.gain  # (6, B): each component contiguous
         acc = ex[0] * ex[0]  # as error_norm: the squares summed in the order of s
         acc += ey[0] * ey[0]

@@ -129,6 +129,33 @@ def test_batched_law_is_bit_for_bit_the_single_one(rng):
             assert batch.gain[i] == one.gain[0] and batch.saturation[i] == one.saturation[0]
 
 
+def test_least_squares_from_a_batchs_cholesky_is_least_squares(rng):
+    """The batched step hands the scenarios its first bound leaves uncertified, with the normal
+    equations and Cholesky solve it made for the whole batch, to least_squares_from_cholesky: the
+    same x, rank and M^T M as least_squares on those scenarios alone, bit for bit, on every path
+    (second bound, SVD, rank 5), for one scenario and for several."""
+    from paraservo_viz.control import normal_equations as C
+
+    Ls = [rng.normal(size=(6, 6)) for _ in range(C.FLOAT_LOOP_MAX + 10)]  # the batch's array form
+    Ls += [_with_singular_values(rng, [1, 0.5, 0.1, 0.03, 0.01, 0.002]) for _ in range(3)]  # second bound
+    Ls += [_with_singular_values(rng, [1, 1, 1, 1, 1, 1e-5]), _with_singular_values(rng, [3, 2, 1, 1, 0.5, 1e-9])]
+    M, e, thr = np.array(Ls), rng.normal(size=(len(Ls), 6)), 1e-6
+    aug = np.concatenate([M, e[..., None]], axis=-1)
+    normal = np.matmul(np.swapaxes(aug[..., :6], -1, -2), aug)
+    out = C.solve_normal_equations(normal)
+    uncertified = np.flatnonzero(~(out[7] < C.certified_cond_limit(thr) * out[8]))
+    assert len(uncertified) >= 5  # the spread, ill and rank-5 ones at least
+    paths = set()
+    for pick in [uncertified, uncertified[:1], uncertified[-1:], np.arange(len(M))]:
+        x0, rank0, n0 = C.least_squares(M[pick], e[pick], thr)
+        x1, rank1, n1 = C.least_squares_from_cholesky(M[pick], e[pick], normal[pick], out[:, pick], thr)
+        assert np.array_equal(x0, x1)
+        assert (rank0 is None and rank1 is None) or np.array_equal(rank0, rank1)
+        assert (n0 is None and n1 is None) or np.array_equal(n0, n1)
+        paths.add("svd" if rank0 is not None else "certified")
+    assert paths == {"svd", "certified"}
+
+
 def test_straight_line_kernel_is_the_loops(rng):
     """The compiled straight-line elimination computes exactly the loop-written kernel."""
     from paraservo_viz.control import normal_equations as C
