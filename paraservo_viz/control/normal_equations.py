@@ -134,17 +134,14 @@ def least_squares(
     B = len(M)
     aug = np.concatenate([M, e[..., None]], axis=-1)  # contiguous: the same matrix product for any B
     normal = np.matmul(np.swapaxes(aug[..., :6], -1, -2), aug)  # [M^T M | M^T e] (B, 6, 7)
+    if B != 1:  # a batch (or none): the arrays
+        return least_squares_from_cholesky(M, e, normal, solve_normal_equations(normal), sv_threshold)
     limit = certified_cond_limit(sv_threshold)
-    if B == 1:
-        out = NORMAL_EQUATIONS(sqrt_or_nan, *normal.reshape(42).tolist())
-        x = np.array([out[:6]])
-        if out[7] < limit * out[8]:
-            return x, None, normal[..., :6]
-        trace, bound, det = (np.array([v]) for v in out[6:])
-    else:
-        out = solve_normal_equations(normal)
-        x = out[:6].T.copy()
-        trace, bound, det = out[6:]
+    out = NORMAL_EQUATIONS(sqrt_or_nan, *normal.reshape(42).tolist())
+    x = np.array([out[:6]])
+    if out[7] < limit * out[8]:
+        return x, None, normal[..., :6]
+    trace, bound, det = (np.array([v]) for v in out[6:])
     return _certify_or_svd(M, e, normal, x, trace, bound, det, limit, sv_threshold)
 
 
@@ -154,8 +151,9 @@ def least_squares_from_cholesky(
     """:func:`least_squares` (the same results, bit for bit) for B scenarios whose normal equations
     ``normal`` = [M^T M | M^T e] (B, 6, 7) and Cholesky solve ``out`` = :func:`solve_normal_equations`
     (9, B) are already computed: only the second bound and the SVD are left to do. The batched step
-    hands over the few scenarios its first bound does not certify (a handful of B = 5000 in a step):
-    recomputing their products and the ~180-operation Cholesky on a few columns cost ~5 % of the step.
+    hands over the few scenarios its first bound does not certify (9-14 of a 5000-run piece in most
+    steps): recomputing their products and the Python-float Cholesky of each took 5.7 ms per 60 steps
+    of B = 10000, this 2.3 ms (~1 % of the step). :func:`least_squares` ends here for any B but 1.
     """
     x = out[:6].T.copy()
     trace, bound, det = out[6:]
