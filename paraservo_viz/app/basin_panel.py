@@ -22,7 +22,7 @@ from ..scenario import scenario_from_json
 from ..sensors import CAMERAS
 from ..studies.basin import BasinConfig, run_basin
 from ..studies.batch import check_batchable
-from ..studies.executors import make_executor
+from ..studies.executors import make_executor, stop_pool
 from .controls import add_number_box
 
 log = logging.getLogger("paraservo_viz.app")
@@ -65,6 +65,7 @@ class BasinPanel:
         self._fov_deg = fov_deg  # the app's perspective field of view, read at each run
         self._lock = threading.Lock()  # viser runs click handlers concurrently: one job at a time
         self._pool: ProcessPoolExecutor | None = None
+        self._stopped = False
         self._future: Future | None = None
         self._generation = 0  # counts the loads (forget): a job's result is shown only for its own
         self.samples = gui.add_slider("samples", min=20, max=1000, step=10, initial_value=100)
@@ -117,6 +118,8 @@ class BasinPanel:
         self.status.content = INTRO
 
     def _done(self, future: Future, generation: int) -> None:
+        if self._stopped:  # the app is ending: its worker was stopped, nothing to show
+            return
         if generation != self._generation:
             if not future.cancelled():
                 self.status.content = (
@@ -138,5 +141,6 @@ class BasinPanel:
         return self._future is not None and not self._future.done()
 
     def shutdown(self) -> None:
+        self._stopped = True
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            stop_pool(self._pool)

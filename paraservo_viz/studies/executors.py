@@ -106,6 +106,25 @@ def _context() -> Any:
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+def stop_pool(pool: ProcessPoolExecutor, timeout_s: float = 5.0) -> None:
+    """Stop ``pool`` now: its processes terminated rather than after their current task, and its
+    manager thread waited for (each wait at most ``timeout_s`` s). Left running, that thread closes
+    its wake-up pipe while Python 3.11's exit hook (``concurrent.futures.process._python_exit``)
+    writes to it without a lock: a Ctrl-C'd sweep then printed an ``OSError: [Errno 9]`` traceback
+    after "interrupted" (seen once in CI)."""
+    # private to concurrent.futures, and dropped by shutdown(): read first
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        if p.is_alive():
+            p.terminate()
+    for p in processes:
+        p.join(timeout=timeout_s)
+    if manager is not None and manager is not threading.current_thread():
+        manager.join(timeout=timeout_s)
+
+
 class LocalExecutor:
     """``workers`` local processes; at most 2 chunks per worker in flight (bounded memory)."""
 
@@ -171,16 +190,8 @@ class LocalExecutor:
 
     def _kill(self) -> None:
         pool, self._pool = self._pool, None
-        if pool is None:
-            return
-        # the pool's processes: stopped now rather than after their current chunk
-        processes = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for p in processes:
-            if p.is_alive():
-                p.terminate()
-        for p in processes:
-            p.join(timeout=5)
+        if pool is not None:
+            stop_pool(pool)
 
     def close(self) -> None:
         self._kill()

@@ -426,3 +426,24 @@ def test_a_load_hides_the_basin_map_of_the_previous_scenario(app):
     assert not panel.image.visible
     assert panel.status.content.startswith("a basin map of the previous scenario ended (not shown)")
     app._load(Scenario.paper())
+
+
+def test_stopping_the_app_ends_a_running_basin_job_at_once():
+    """The app's exit does not wait for a basin map still being drawn: its worker process and the
+    pool's manager thread are ended, and the job's end (the stopped worker) is not reported."""
+    a = ServoApp(AppConfig(port=0)).start()
+    try:
+        panel = a.basin
+        panel.samples.value = 1000
+        a.last_error = None
+        a._guard(panel._start)(types.SimpleNamespace(client=None, target=panel.run))
+        assert a.last_error is None and panel.busy
+        status = panel.status.content
+        pool = panel._pool
+        manager = pool._executor_manager_thread
+        processes = list(pool._processes.values())
+    finally:
+        a.stop()
+    assert processes and not any(p.is_alive() for p in processes)
+    assert not manager.is_alive()
+    assert panel._future.done() and panel.status.content == status and not panel.image.visible

@@ -141,6 +141,29 @@ def test_a_dead_workers_chunk_is_run_again(tmp_path):
     assert ex.restarts >= 1 and Path(marker).exists()
 
 
+def sleep_long(task):
+    import time
+
+    time.sleep(task)
+    return task
+
+
+def test_closing_a_pool_in_flight_ends_its_processes_and_manager_thread():
+    """Ctrl-C's path: the chunk in flight is not waited for, and nothing of the pool is left for
+    Python's exit hook (a manager thread still ending raced with it: an OSError traceback)."""
+    ex = LocalExecutor(1)
+    it = ex.map_unordered(sleep_long, [0.0, 600.0])
+    assert next(it) == (0, 0.0)
+    pool = ex._pool
+    processes = list(pool._processes.values())
+    manager = pool._executor_manager_thread
+    assert processes and manager.is_alive()
+    ex.close()
+    it.close()
+    assert not any(p.is_alive() for p in processes)
+    assert not manager.is_alive()
+
+
 def _cli(*args, cwd):
     return subprocess.run(
         [sys.executable, "-m", "paraservo_viz", *args], capture_output=True, text=True, cwd=cwd, timeout=120
