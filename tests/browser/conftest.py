@@ -11,10 +11,10 @@
   8-12 frames/s (measured, 1280x800). At 2 Hz: 20-25/s; at 1 Hz: 27-30/s of the 30 sent. The
   3D view still follows the servo (once a second).
 * ``browser`` (session scope): one Chromium, launched as in shared/notes/browser-testing.md.
-* ``ui`` (function scope): a fresh page (its own browser context = its own viser client)
-  connected to ``app``; before it connects the session is put back to the paper scenario
-  (paused, step 0, recording empty) so tests do not depend on each other. ``open_ui`` opens
-  more pages (two-browser test).
+* ``ui`` (function scope): a fresh page load (its own viser client; its own browser context, a
+  tab ``page_pool`` kept from an earlier test when there is one) connected to ``app``; before it
+  connects the session is put back to the paper scenario (paused, step 0, recording empty) so
+  tests do not depend on each other. ``open_ui`` opens more pages (two-browser test).
 
 Every test in this folder is marked ``browser`` (``pytest -m "not browser"`` leaves them out: the
 inner loop), also those of files added later: the mark is given here, by folder.
@@ -28,10 +28,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
-from pages import CHROMIUM, CHROMIUM_ARGS, Ui, app_config, connect, restore, wait_for
+from pages import CHROMIUM, CHROMIUM_ARGS, PagePool, Ui, app_config, connect, restore, wait_for
 from playwright.sync_api import Browser, sync_playwright
 
 from paraservo_viz.app import ServoApp
@@ -54,14 +53,22 @@ def browser() -> Iterator[Browser]:
         b.close()
 
 
+@pytest.fixture(scope="session")
+def page_pool() -> PagePool:
+    """The pages ``open_ui`` opens are kept (at about:blank) for the next tests: see PagePool."""
+    return PagePool()
+
+
 @pytest.fixture(scope="module", autouse=True)
-def _no_page_left(browser: Browser) -> Iterator[None]:
-    """After each module, close any page a test left open: an open viser page keeps Chromium's
-    GPU process rendering WebGL in software (up to ~40 % of a core) for the rest of the session."""
+def _no_page_left(browser: Browser, page_pool: PagePool) -> Iterator[None]:
+    """After each module, close any page a test left open (but the pool's, at about:blank): an open
+    viser page keeps Chromium's GPU process rendering WebGL in software (up to ~40 % of a core) for
+    the rest of the session."""
     yield
     for ctx in browser.contexts:
         for page in ctx.pages:
-            page.close()
+            if page not in page_pool.free:
+                page.close()
 
 
 @pytest.fixture(scope="module")
@@ -72,26 +79,24 @@ def app() -> Iterator[ServoApp]:
 
 
 @pytest.fixture
-def open_ui(browser: Browser, app: ServoApp) -> Iterator[Callable[[str], Ui]]:
-    """Factory: ``open_ui(name)`` -> a connected :class:`Ui`; all are closed after the test.
+def open_ui(browser: Browser, app: ServoApp, page_pool: PagePool) -> Iterator[Callable[[str], Ui]]:
+    """Factory: ``open_ui(name)`` -> a connected :class:`Ui` (a new page load, in a tab the pool
+    kept when it has one); after the test every one leaves the app (back to the pool or closed).
 
     The session is restored (see :func:`restore`) before the first page opens.
     """
     restore(app)
-    opened: list[tuple[Ui, Any]] = []
+    opened: list[Ui] = []
 
     def _open(name: str) -> Ui:
-        ui, ctx = connect(browser, app, name)
-        opened.append((ui, ctx))
+        ui, _ctx = connect(browser, app, name, page=page_pool.take())
+        opened.append(ui)
         return ui
 
     yield _open
-    for _ui, ctx in opened:
-        try:
-            ctx.close()
-        except Exception:
-            pass
-    ids = {ui.client_id for ui, _ in opened}
+    for ui in opened:
+        page_pool.give_back(ui.page)
+    ids = {ui.client_id for ui in opened}
     wait_for(lambda: not (ids & set(app.server.get_clients())), timeout=10, what="closed pages to disconnect")
     app.session.pause()
 

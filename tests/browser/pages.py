@@ -266,18 +266,70 @@ def wait_started(page: Page, app: ServoApp, before: set[int]) -> int:
     return client_id
 
 
-def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0) -> tuple[Ui, Any]:
-    """Open a page in a new context and wait until it has started (:func:`wait_started`); ``slow``:
-    a factor on the page's default timeout, for a machine loaded by other jobs. Each page has a
-    context of its own: two pages in one context (tabs, ~2.3 s to start against ~4.1 s) made the
-    late-page test fail 2 times in 6 (a reloaded page's charts left under their axes), 0 in 6 so."""
+def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0, page: Page | None = None) -> tuple[Ui, Any]:
+    """Open the app in ``page`` (one a :class:`PagePool` kept, at about:blank) or in a new page of a
+    new context, and wait until it has started (:func:`wait_started`); ``slow``: a factor on the
+    page's default timeout, for a machine loaded by other jobs. Each page has a context of its own:
+    two pages in one context (tabs, ~2.3 s to start against ~4.1 s) made the late-page test fail 2
+    times in 6 (a reloaded page's charts left under their axes), 0 in 6 so."""
     before = set(app.server.get_clients())
-    ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
-    ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
-    page = ctx.new_page()
+    if page is None:
+        ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+        ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
+        page = ctx.new_page()
+    else:
+        page.set_viewport_size(VIEWPORT)  # a test may have changed it
     page.set_default_timeout(PAGE_TIMEOUT_MS * slow)
     page.goto(app.url)
-    return Ui(page, app, wait_started(page, app, before), name), ctx
+    return Ui(page, app, wait_started(page, app, before), name), page.context
+
+
+class PagePool:
+    """Pages kept between tests, each in a context of its own, at about:blank (no viser client,
+    nothing drawn) until :func:`connect` opens the next test's app in one: a page load in a tab
+    whose renderer process has already compiled viser's client (its 818 kB inline script) costs
+    Chromium ~3.5 CPU-s and ~2.5 s against ~6.5 CPU-s and ~4 s in a new context (measured here:
+    new context, reload, and about:blank then the same or another app server, 3 turns each; the
+    renderer's share falls most). Every load is still a whole new page: its JS state, its websocket
+    and its viser client are new; what a context keeps (cookies, localStorage, cache) is per
+    origin, and every app of the tests has a port of its own."""
+
+    def __init__(self, keep: int = 2) -> None:
+        self.keep = keep
+        self.free: list[Page] = []
+
+    def take(self) -> Page | None:
+        """A kept page (at about:blank), or None: :func:`connect` then makes one."""
+        while self.free:
+            page = self.free.pop()
+            if not page.is_closed():
+                return page
+        return None
+
+    def give_back(self, page: Page) -> None:
+        """``page`` leaves its app (about:blank: the server sees it disconnect) and is kept, the other
+        tabs of its context closed; a page the test closed, or one more than ``keep``, is dropped."""
+        if page.is_closed():
+            return
+        try:
+            for other in page.context.pages:
+                if other is not page:
+                    other.close()
+            page.goto("about:blank")
+        except Exception:  # a page that no longer answers: its context goes
+            _close_quietly(page.context)
+            return
+        if len(self.free) < self.keep and page not in self.free:
+            self.free.append(page)
+        else:
+            _close_quietly(page.context)
+
+
+def _close_quietly(ctx: Any) -> None:
+    try:
+        ctx.close()
+    except Exception:
+        pass
 
 
 def gui_image(ui, label: str):
