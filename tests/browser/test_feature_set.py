@@ -79,13 +79,15 @@ def test_sphere_features_live_then_normal_ratio_then_the_paracatadioptric_camera
     ui.shot("features_03_paracatadioptric_hidden")
 
 
-def test_a_late_page_sees_the_sphere_charts_and_the_paracatadioptric_camera_goes_back_to_normal_ratio(app, ui, browser):
+def test_a_late_page_sees_the_sphere_charts_and_the_paracatadioptric_camera_goes_back_to_normal_ratio(
+    app, ui, browser, page_pool
+):
     pick_unified_sphere(ui, app)
     for _ in range(30):
         app.session.step()
     error_chart(ui, 3, "1")
 
-    late, ctx = connect(browser, app, "features-late")
+    late, _ = connect(browser, app, "features-late", page=page_pool.take())
     try:
         wait_for(lambda: features_box(late).input_value() == SPHERE, timeout=15, what="the late page's features")
         assert error_chart(late, 3, "1")[:4] == ["t [s]", "e1x", "e1y", "e1z"]
@@ -103,4 +105,4 @@ def test_a_late_page_sees_the_sphere_charts_and_the_paracatadioptric_camera_goes
             error_chart(page, 2, "1/m")
         late.shot("features_05_back_to_normal_ratio")
     finally:
-        ctx.close()
+        page_pool.give_back(late.page)

@@ -44,9 +44,9 @@ def flange_to_camera_ok(page) -> bool:
     return tool is not None and cam is not None and abs(np.linalg.norm(cam - tool) - 0.1) < 1e-4
 
 
-def test_the_arm_is_drawn_moves_with_the_servo_and_a_late_page_sees_the_present(browser, robot_app):
+def test_the_arm_is_drawn_moves_with_the_servo_and_a_late_page_sees_the_present(browser, robot_app, page_pool):
     app = robot_app
-    ui, ctx = connect(browser, app, "robot")
+    ui, _ = connect(browser, app, "robot", page=page_pool.take())
     try:
         page = ui.page
         wait_for(lambda: world(page, "/wrist_3_link") is not None, timeout=30, what="the arm's nodes")
@@ -69,7 +69,7 @@ def test_the_arm_is_drawn_moves_with_the_servo_and_a_late_page_sees_the_present(
         assert own is not None and any(n.endswith("/wrist_3_link") for n in own.link_frames)
         assert flange_to_camera_ok(page)
         ui.shot("robot_running")
-        late, ctx2 = connect(browser, app, "robot-late")
+        late, _ = connect(browser, app, "robot-late", page=page_pool.take())
         try:
             wait_for(
                 lambda: (p := world(late.page, "/wrist_3_link")) is not None and np.linalg.norm(p - moved) < 1e-4,
@@ -78,9 +78,9 @@ def test_the_arm_is_drawn_moves_with_the_servo_and_a_late_page_sees_the_present(
             )
             assert np.linalg.norm(world(late.page, "/camera") - expected) < 1e-4
         finally:
-            ctx2.close()
+            page_pool.give_back(late.page)
     finally:
-        ctx.close()
+        page_pool.give_back(ui.page)
 
 
 #: viser's e2e testpoint, the joint charts only (their first series after t is q1 or qdot1): the
@@ -127,15 +127,15 @@ def check_joint_charts(ui, app) -> None:
     )
 
 
-def test_the_joint_charts_show_q_and_qdot_up_to_the_present_also_on_a_late_page(browser, robot_app):
+def test_the_joint_charts_show_q_and_qdot_up_to_the_present_also_on_a_late_page(browser, robot_app, page_pool):
     app = robot_app
     app.session.reset()
-    ui, ctx = connect(browser, app, "robot-joints")
+    ui, _ = connect(browser, app, "robot-joints", page=page_pool.take())
     try:
         app.session.set_speed(10.0)
         app.session.run()
         wait_for(lambda: app.session.state().k > 300, timeout=60, what="300 servo steps")
-        late, ctx2 = connect(browser, app, "robot-joints-late")  # opens while the servo runs
+        late, _ = connect(browser, app, "robot-joints-late", page=page_pool.take())  # opens while the servo runs
         try:
             wait_for(lambda: app.session.state().k > 500, timeout=60, what="the servo to run on")
             app.session.pause()
@@ -143,6 +143,6 @@ def test_the_joint_charts_show_q_and_qdot_up_to_the_present_also_on_a_late_page(
             check_joint_charts(late, app)
             late.shot("robot_joint_charts")
         finally:
-            ctx2.close()
+            page_pool.give_back(late.page)
     finally:
-        ctx.close()
+        page_pool.give_back(ui.page)

@@ -28,12 +28,12 @@ def app():
 
 
 @pytest.fixture
-def ui(app, browser, request):
+def ui(app, browser, page_pool, request):
     """conftest's ``ui`` (the app restored, then a fresh page) with a loaded machine's timeouts."""
     restore(app)
-    page, ctx = connect(browser, app, request.node.name, slow=SLOW)
+    page, _ = connect(browser, app, request.node.name, slow=SLOW, page=page_pool.take())
     yield page
-    ctx.close()
+    page_pool.give_back(page.page)
     wait_for(lambda: page.client_id not in app.server.get_clients(), timeout=20, what="the page to disconnect")
     app.session.pause()
 
@@ -45,7 +45,7 @@ def _run_until(app, ui, kind: str, timeout: float) -> None:
     ui.notification(f"Servo {kind}").first.wait_for()  # first: it closes itself after 8 s
 
 
-def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_it(app, ui, browser):
+def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_it(app, ui, browser, page_pool):
     sc = Scenario.paper().replace(noise_px=0.0)
     app._load(sc)
     _run_until(app, ui, "converged", timeout=90)
@@ -58,7 +58,7 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
     assert app.session.state().k == st.k  # paused there
     assert app.session.trajectory().stop_reason == tr.stop_reason  # the exports carry it
 
-    late, ctx = connect(browser, app, "late", slow=SLOW)  # a page that connects after the stop
+    late, ctx = connect(browser, app, "late", slow=SLOW, page=page_pool.take())  # a page that connects after the stop
     try:
         late.wait(lambda: "converged at step" in late.status_text(), timeout=30, what="the late page's stop line")
         assert late.status_step() == st.k
@@ -71,7 +71,7 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
         print(f"second tab of the same browser: first image after {time.monotonic() - t0:.2f} s")
         tab.close()
     finally:
-        ctx.close()
+        page_pool.give_back(late.page)
 
     ui.button("Run").click()  # continues, with a note
     ui.wait(lambda: app.session.state().k > st.k + 5, what="the run to go on")

@@ -36,9 +36,9 @@ def corridor_app() -> Iterator[ServoApp]:
     a.stop()
 
 
-def test_the_scene_is_drawn_in_3d_and_a_slow_run_says_it_is_behind(browser, corridor_app, monkeypatch):
+def test_the_scene_is_drawn_in_3d_and_a_slow_run_says_it_is_behind(browser, corridor_app, monkeypatch, page_pool):
     app = corridor_app
-    ui, ctx = connect(browser, app, "scene")
+    ui, _ = connect(browser, app, "scene", page=page_pool.take())
     try:
         groups = scene_quad_meshes(scene_of(app.session.scenario))
         assert_quads_drawn(ui, groups)
@@ -60,18 +60,18 @@ def test_the_scene_is_drawn_in_3d_and_a_slow_run_says_it_is_behind(browser, corr
         assert 0 < achieved <= 2.0 and "of x10 " in text, text
         ui.shot("scene_behind_real_time")
         # a page that connects late, while the run is behind: the quads and the same line
-        late, late_ctx = connect(browser, app, "scene-late")
+        late, _ = connect(browser, app, "scene-late", page=page_pool.take())
         try:
             assert_quads_drawn(late, groups)
             wait_for(lambda: "behind real time: x" in late.status_text(), 60, "the late page to say it is behind")
             late.shot("scene_late_page")
         finally:
-            late_ctx.close()
+            page_pool.give_back(late.page)
         app.session.pause()
         wait_for(lambda: "behind real time" not in ui.status_text(), 30, "no 'behind' line once paused")
     finally:
         app.session.pause()
-        ctx.close()
+        page_pool.give_back(ui.page)
 
 
 def assert_quads_drawn(ui, groups) -> None:

@@ -34,7 +34,7 @@ def shows_the_camera(page, app) -> bool:
     return g is not None and abs(g[0] - expected_radius(app)) < 1e-6
 
 
-def test_camera_model_and_xi_change_the_image_and_the_mirror_and_a_late_page_sees_them(app, ui, browser):
+def test_camera_model_and_xi_change_the_image_and_the_mirror_and_a_late_page_sees_them(app, ui, browser, page_pool):
     page = ui.page
     combo = page.get_by_role("combobox", name="camera model", exact=True)
     combo.wait_for(state="visible")
@@ -71,7 +71,7 @@ def test_camera_model_and_xi_change_the_image_and_the_mirror_and_a_late_page_see
     assert abs(hyper - lens) > 1e-3 and cam.field_deg < cam.mirror_limit_deg
     ui.shot("unified_03_hyperbolic")
 
-    late, ctx = connect(browser, app, "unified-late")
+    late, _ = connect(browser, app, "unified-late", page=page_pool.take())
     try:
         lp = late.page
         combo = lp.get_by_role("combobox", name="camera model", exact=True)
@@ -79,7 +79,7 @@ def test_camera_model_and_xi_change_the_image_and_the_mirror_and_a_late_page_see
         wait_for(lambda: shows_the_camera(lp, app), timeout=30, what="the late page's hyperboloid")
         late.shot("unified_04_late_page")
     finally:
-        ctx.close()
+        page_pool.give_back(late.page)
 
     # a refused value snaps back and keeps the camera
     ui.select("camera model", "unified")
