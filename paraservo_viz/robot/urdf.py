@@ -20,7 +20,8 @@ left out), in rad (revolute, continuous) or m (prismatic).
 
 Checks, each a one-line :class:`~paraservo_viz.errors.ScenarioError` on the scenario's key path:
 ``robot.urdf`` (no such robot or file, unreadable or not a URDF, not a tree, unsupported joint:
-floating, planar, a mimic joint on the path, zero axis, non-unit prismatic axis, non-finite origin,
+floating, planar, a mimic joint on the path, zero axis, non-unit prismatic axis, a non-finite origin
+anywhere - joints, links' visuals, collisions, inertials -,
 limits NaN / infinite / lower > upper, negative velocity limit), ``robot.end_effector`` (not a link of the file),
 ``robot.q0`` (wrong length, NaN or infinite entry, beyond a joint's position limit).
 A velocity limit of 0 (some files use it for "unspecified") counts as absent.
@@ -48,7 +49,7 @@ from ..core.kernels import FloatArray
 from ..errors import ScenarioError
 from ..inputs import LIMITS, check_input_path, describe, printable, read_input
 from .kinematics import JOINT_TYPES, KinematicChain
-from .urdf_checks import Names, check_graph, check_path, parse_xml
+from .urdf_checks import Names, check_finite_origins, check_graph, check_path, parse_xml
 
 #: Environment variable naming an extra folder of built-in ``NAME.urdf`` files.
 ROBOTS_ENV = "PARASERVO_ROBOTS"
@@ -321,6 +322,7 @@ def load_robot(urdf: str | os.PathLike[str], end_effector: str | None = None) ->
     label = printable(path.name)
     names = Names(tuple(j.name for j in joints), links, trusted=is_trusted(path))
     base = check_graph(joints, links, names, label)
+    check_finite_origins(model.robot, names, label)
     for j in joints:
         if j.type not in JOINT_TYPES:
             kinds = ", ".join(JOINT_TYPES[:-1]) + " and " + JOINT_TYPES[-1]
@@ -390,13 +392,15 @@ def _parse(path: Path, with_bytes: bool = False) -> Any:
 @contextmanager
 def quiet_parsers() -> Iterator[None]:
     """yourdfpy's (and trimesh's) log records dropped while it parses a file: they quote the file
-    and would reach stderr through the root logger's last-resort handler."""
+    and would reach stderr through the root logger's last-resort handler; numpy's warnings of the
+    origins it composes (a RuntimeWarning naming trimesh's file) silenced."""
     loggers = [logging.getLogger(name) for name in ("yourdfpy", "trimesh")]
     before = [lg.disabled for lg in loggers]
     for lg in loggers:
         lg.disabled = True
     try:
-        yield
+        with np.errstate(all="ignore"):  # an inf in an origin: checked after (check_finite_origins)
+            yield
     finally:
         for lg, was in zip(loggers, before):
             lg.disabled = was

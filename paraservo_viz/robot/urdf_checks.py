@@ -8,6 +8,8 @@
   has two parent joints, exactly one root, every link reached from the root (so no cycle).
 * :func:`check_path`: the chain base -> end effector has at least one actuated joint, and the end
   effector is not the base.
+* :func:`check_finite_origins`: every ``<origin>`` (joints, links' visuals, collisions and
+  inertials) is finite: the 3D view draws every link, not only the chain's.
 
 Names that come from the file are shown only for the built-in robots (:class:`Names`); a user's
 file is described by element numbers (``<joint> 3``: the third ``<joint>`` of the file), so that no
@@ -20,6 +22,8 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..errors import ScenarioError
 
@@ -118,3 +122,19 @@ def check_path(path_joints: Sequence[Any], base: str, end_effector: str, names: 
             "robot.end_effector",
             f"{label}: every joint between the base and the end effector is fixed: nothing moves the camera",
         )
+
+
+def check_finite_origins(robot: Any, names: Names, label: str) -> None:
+    """Every origin of yourdfpy's ``robot`` (its joints', and its links' visual, collision and
+    inertial ones; 4x4, metres and radians as composed by yourdfpy) is finite, else the one-line
+    ScenarioError naming the first element that is not (a NaN or an infinite xyz / rpy)."""
+    for j in robot.joints:
+        if j.origin is not None and not np.all(np.isfinite(j.origin)):
+            raise ScenarioError(WHERE, f"{label}: {names.joint(j.name)}: origin is not finite")
+    for link in robot.links:
+        parts = [("a visual", v) for v in link.visuals] + [("a collision", c) for c in link.collisions]
+        if link.inertial is not None:
+            parts.append(("an inertial", link.inertial))
+        for kind, part in parts:
+            if part.origin is not None and not np.all(np.isfinite(part.origin)):
+                raise ScenarioError(WHERE, f"{label}: {names.link(link.name)}: {kind} origin is not finite")

@@ -103,6 +103,42 @@ def test_bad_urdf_gives_one_line(tmp_path, what, text, ee, words):
     assert "\n" not in msg
 
 
+ORIGINS = [
+    # (where the origin is, xyz, rpy, expected words)
+    ("joint", "0 0 inf", "0 0 0", "<joint> 1: origin is not finite"),
+    ("joint", "0 0 0", "0 nan 0", "<joint> 1: origin is not finite"),
+    ("visual", "1e400 0 0", "0 0 0", "<link> 2: a visual origin is not finite"),
+    ("collision", "0 0 0", "0 0 -inf", "<link> 2: a collision origin is not finite"),
+    ("inertial", "nan 0 0", "0 0 0", "<link> 2: an inertial origin is not finite"),
+]
+
+
+@pytest.mark.parametrize("where, xyz, rpy, words", ORIGINS, ids=[f"{o[0]}-{o[1]}-{o[2]}" for o in ORIGINS])
+def test_a_non_finite_origin_anywhere_is_refused_in_one_line_without_a_warning(tmp_path, where, xyz, rpy, words):
+    """Off the chain too (the 3D view draws every link): a NaN or infinite xyz / rpy is refused,
+    and numpy's warnings of the matrices yourdfpy composes from it (naming trimesh's file) are not
+    shown."""
+    import warnings
+
+    origin = f'<origin xyz="{xyz}" rpy="{rpy}"/>'
+    text = TWO_LINKS.format(type="revolute", axis="0 0 1", lower="-1", upper="1", velocity="1")
+    if where == "joint":
+        text = text.replace('<parent link="base"/>', origin + '<parent link="base"/>')
+    else:
+        part = {
+            "visual": f"<visual>{origin}<geometry><box size='1 1 1'/></geometry></visual>",
+            "collision": f"<collision>{origin}<geometry><box size='1 1 1'/></geometry></collision>",
+            "inertial": f"<inertial>{origin}<mass value='1'/>"
+            "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial>",
+        }[where]
+        text = text.replace('<link name="tip"/>', f'<link name="tip">{part}</link>')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ScenarioError) as info:
+            load_robot(write(tmp_path, text), "tip")
+    assert words in str(info.value) and "\n" not in str(info.value), str(info.value)
+
+
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(ScenarioError, match=r"^robot.urdf: .*missing.urdf: neither a built-in robot"):
         load_robot(str(tmp_path / "missing.urdf"))
