@@ -76,12 +76,17 @@ def check_present(ui, app) -> None:
     # each chart holds the data up to t and shows it all (x range = the data's: the last PLOT_WINDOW
     # steps, 240 s; a slow page lets the servo run past that)
     first_t = float(app.session.recent("t", PLOT_WINDOW)[0])
+    # laid out too: a chart just (re)made has a plot area 0 px wide until uPlot sizes it (seen once
+    # in CI, on the reloaded page: the width read in that frame)
     state = ui.wait(
         lambda: (
-            (c := ui.page.evaluate(_CHART_STATE)) and len(c) == 4 and all(abs(e - last_t) < 1e-9 for e, *_ in c) and c
+            (c := ui.page.evaluate(_CHART_STATE))
+            and len(c) == 4
+            and all(abs(e - last_t) < 1e-9 and w > 0 for e, _, _, w, _ in c)
+            and c
         ),
         15,
-        "four charts ending at the last step",
+        "four charts ending at the last step, laid out",
     )
     for end, lo, hi, _width, first in state:
         assert abs(first - first_t) < 1e-9 and lo <= first + 1e-9 and abs(hi - end) < 1e-9, (state, first_t)
