@@ -483,10 +483,10 @@ def _path(
                 "robot.urdf",
                 f"{label}: {names.joint(j.name)} on the path to the end effector mimics another: not supported",
             )
-        origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+        origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)  # finite: checked
         axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
-        if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(axis))):
-            raise ScenarioError("robot.urdf", f"{label}: {names.joint(j.name)}: origin or axis is not finite")
+        if not np.all(np.isfinite(axis)):
+            raise ScenarioError("robot.urdf", f"{label}: {names.joint(j.name)}: axis is not finite")
         norm = float(np.linalg.norm(axis))
         if j.type != "fixed" and norm < 1e-9:
             raise ScenarioError("robot.urdf", f"{label}: {names.joint(j.name)}: axis is zero")

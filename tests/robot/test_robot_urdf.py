@@ -81,6 +81,7 @@ BAD = [
     ("inverted", ("revolute", "0 0 1", "1", "-1", "1"), "tip", "<joint> 1: lower limit 1.0 is above upper limit -1.0"),
     ("negative velocity", ("revolute", "0 0 1", "-1", "1", "-2"), "tip", "velocity limit -2.0 is negative"),
     ("zero axis", ("revolute", "0 0 0", "-1", "1", "1"), "tip", "<joint> 1: axis is zero"),
+    ("nan axis", ("revolute", "0 nan 1", "-1", "1", "1"), "tip", "<joint> 1: axis is not finite"),
     ("prismatic axis", ("prismatic", "0 0 2", "-1", "1", "1"), "tip", "a prismatic axis must be a unit vector"),
     ("missing link", ("revolute", "0 0 1", "-1", "1", "1"), "tool", "a string of 4 characters is not a link of"),
 ]
