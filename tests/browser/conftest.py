@@ -30,7 +30,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
-from pages import CHROMIUM, CHROMIUM_ARGS, PagePool, Ui, app_config, connect, restore, wait_for
+from pages import CHROMIUM, CHROMIUM_ARGS, PagePool, Ui, app_config, connect, restore, tidy, wait_for
 from playwright.sync_api import Browser, sync_playwright
 
 from paraservo_viz.app import ServoApp
@@ -101,7 +101,38 @@ def open_ui(browser: Browser, app: ServoApp, page_pool: PagePool) -> Iterator[Ca
     app.session.pause()
 
 
+@pytest.fixture(scope="module")
+def _shared_page(app: ServoApp, page_pool: PagePool) -> Iterator[dict[str, Ui]]:
+    """The page a ``SHARED_PAGE`` module's tests share (made by the first test that asks for
+    ``ui``); at the module's end it leaves the app and goes back to the pool."""
+    held: dict[str, Ui] = {}
+    yield held
+    if "ui" in held:
+        page_pool.give_back(held["ui"].page)
+        cid = held["ui"].client_id
+        wait_for(lambda: cid not in app.server.get_clients(), timeout=10, what="the shared page to disconnect")
+
+
 @pytest.fixture
-def ui(app: ServoApp, open_ui: Callable[[str], Ui], request: pytest.FixtureRequest) -> Ui:
-    """A fresh page connected to the restored app."""
-    return open_ui(request.node.name)
+def ui(
+    app: ServoApp,
+    browser: Browser,
+    open_ui: Callable[[str], Ui],
+    page_pool: PagePool,
+    _shared_page: dict[str, Ui],
+    request: pytest.FixtureRequest,
+) -> Ui:
+    """A fresh page connected to the restored app; in a module that sets ``SHARED_PAGE = True``
+    (tests that need no new page load: what they check is the server's answer to the page's
+    controls) one page stays connected from test to test, tidied (:func:`pages.tidy`) after the
+    app is restored. A page load costs Chromium ~3.5 s of CPU."""
+    if not getattr(request.module, "SHARED_PAGE", False):
+        return open_ui(request.node.name)
+    held = _shared_page.get("ui")
+    if held is None or held.page.is_closed() or held.client_id not in app.server.get_clients():
+        held, _ctx = connect(browser, app, request.node.name, page=page_pool.take())
+        _shared_page["ui"] = held
+    else:
+        tidy(held)
+    held.name = request.node.name
+    return held

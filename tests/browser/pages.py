@@ -32,6 +32,10 @@ CHROMIUM_ARGS = [
     "--disable-sync",
     "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader",
+    # no multisampling of WebGL canvases (SwiftShader): while the servo runs, the GPU process's CPU
+    # falls by ~20 % (5.0 -> 3.9-4.0 s per 8 s with one page; 1.0-1.3 -> 0.9-1.1 s paused); only
+    # the edges of the 3D view differ
+    "--webgl-msaa-sample-count=0",
 ]
 VIEWPORT = {"width": 1280, "height": 800}
 SCENE_HZ = 1.0
@@ -264,6 +268,25 @@ def wait_started(page: Page, app: ServoApp, before: set[int]) -> int:
     # the shared preview image)
     wait_for(lambda: app.pages.of(client_id), timeout=PAGE_START_S, what="the page's own display")
     return client_id
+
+
+_CLOSE_NOTIFICATIONS = """() => { const ns = document.querySelectorAll('.mantine-Notification-root');
+  for (const n of ns) { const b = n.querySelector('button'); if (b) b.click(); } return ns.length; }"""
+
+
+def tidy(ui: Ui) -> None:
+    """Make a page that stays connected between tests (a module's ``SHARED_PAGE``, see conftest)
+    look as a fresh load would, after :func:`restore` put the app back: no dialog or open
+    dropdown (Escape), no focused box (a click on the canvas corner), no notification (each one's
+    close button, until none is left: Mantine shows at most 5 at once and queues the rest), the
+    test viewport, the panel scrolled to its top, and the restored state shown (paused, step 0)."""
+    page = ui.page
+    page.keyboard.press("Escape")
+    page.mouse.click(5, 5)
+    page.set_viewport_size(VIEWPORT)
+    wait_for(lambda: page.evaluate(_CLOSE_NOTIFICATIONS) == 0, what="the notifications to close")
+    page.evaluate("() => { for (const e of document.querySelectorAll('*')) if (e.scrollTop) e.scrollTop = 0; }")
+    wait_for(lambda: ui.status_step() == 0 and ui.status_text().startswith("paused"), what="the page to show step 0")
 
 
 def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0, page: Page | None = None) -> tuple[Ui, Any]:

@@ -9,6 +9,9 @@ import pytest
 
 from paraservo_viz.scenario.scenario import Scenario
 
+#: one page for the module's tests (conftest ``ui``): they check the server's answers to its controls
+SHARED_PAGE = True
+
 
 @pytest.fixture
 def recorded(app, ui):

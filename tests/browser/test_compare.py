@@ -21,6 +21,9 @@ from paraservo_viz.app import basin_panel
 from paraservo_viz.sensors import OmniLineSensor
 from paraservo_viz.sensors.perspective import PerspectiveLineSensor, image_segment
 
+#: one page for the module's tests (conftest ``ui``): they check the server's answers to its controls
+SHARED_PAGE = True
+
 PERSPECTIVE = "perspective image"
 BASIN_IMAGE = "success rate vs initial displacement"
 LOST_WHY = "lost: its image left the perspective camera's field of view"

@@ -8,6 +8,9 @@ from __future__ import annotations
 import pytest
 from pages import counted_notifications, send_raw, start_counting_notifications
 
+#: one page for the module's tests (conftest ``ui``): they check the server's answers to its controls
+SHARED_PAGE = True
+
 
 def refused_once(ui, text: str) -> None:
     """Exactly one "Refused" notification containing ``text`` has been shown (counting started)."""

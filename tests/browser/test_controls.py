@@ -12,6 +12,9 @@ from paraservo_viz.app.scene import world_pose
 from paraservo_viz.core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from paraservo_viz.export import csv_columns, read_table, trajectory_table
 
+#: one page for the module's tests (conftest ``ui``): they check the server's answers to its controls
+SHARED_PAGE = True
+
 
 def error_norm(app) -> float:
     last = app.session.state().last

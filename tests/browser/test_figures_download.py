@@ -7,6 +7,9 @@ from pathlib import Path
 
 from paraservo_viz.app.figures_download import figures_pdf
 
+#: one page for the module's tests (conftest ``ui``): they check the server's answers to its controls
+SHARED_PAGE = True
+
 
 def test_download_figures_gives_the_pdf_of_the_recording(app, ui, tmp_path: Path):
     ui.expand_folder("Scenario and export", "Download figures (PDF)")
