@@ -14,7 +14,9 @@
 * ``ui`` (function scope): a fresh page load (its own viser client; its own browser context, a
   tab ``page_pool`` kept from an earlier test when there is one) connected to ``app``; before it
   connects the session is put back to the paper scenario (paused, step 0, recording empty) so
-  tests do not depend on each other. ``open_ui`` opens more pages (two-browser test).
+  tests do not depend on each other. ``open_ui`` opens more pages (two-browser test). In a module
+  that sets ``SHARED_PAGE = True`` the tests share one page (restored app, page tidied:
+  ``pages.tidy``) instead of a page load each.
 
 Every test in this folder is marked ``browser`` (``pytest -m "not browser"`` leaves them out: the
 inner loop), also those of files added later: the mark is given here, by folder.
