@@ -1,3 +1,4 @@
+import contextlib
 import json
 import math
 import os
@@ -8,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from child_signals import signal_state
 from full_disk import FullDisk
 
 from paraservo_viz.export import read_table
@@ -306,9 +308,15 @@ def test_errors_name_the_option_typed(tmp_path, args, option):
 def _start(args, cwd, stderr=subprocess.PIPE):
     # PYTHONFAULTHANDLER: a process that does not end after its Ctrl-C is sent SIGABRT by
     # _interrupt and prints every thread's stack, so that the failure says where it hung
+    # (a session of its own: a child that hangs is ended with its workers, which hold its pipes)
     env = {**os.environ, "PYTHONFAULTHANDLER": "1"}
     return subprocess.Popen(
-        [sys.executable, "-m", "paraservo_viz", *args], stdout=subprocess.PIPE, stderr=stderr, cwd=cwd, env=env
+        [sys.executable, "-m", "paraservo_viz", *args],
+        stdout=subprocess.PIPE,
+        stderr=stderr,
+        cwd=cwd,
+        env=env,
+        start_new_session=True,
     )
 
 
@@ -328,14 +336,24 @@ def _read_until(fd, marker: bytes, timeout=60.0) -> bytes:
 
 
 def _interrupt(p, seen=b""):
+    """Ctrl-C ``p``; its (stdout, stderr). A child that does not end with exit 130 fails the test
+    with its stance towards SIGINT just before (child_signals.signal_state)."""
+    state = signal_state(p.pid)
     p.send_signal(signal.SIGINT)
     try:
         stdout, stderr = p.communicate(timeout=60)
     except subprocess.TimeoutExpired:
         p.send_signal(signal.SIGABRT)  # the faulthandler's stacks of every thread
+        try:
+            p.wait(timeout=30)
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)  # its workers too, which hold its pipes
         stdout, stderr = p.communicate(timeout=30)
-        pytest.fail("not ended 60 s after its Ctrl-C; its threads:\n" + (stderr or b"").decode()[-6000:])
-    return stdout.decode(), (seen + (stderr or b"")).decode()
+        pytest.fail(f"not ended 60 s after its Ctrl-C ({state}); its threads:\n" + (stderr or b"").decode()[-6000:])
+    text = (seen + (stderr or b"")).decode()
+    assert p.returncode == 130, f"exit {p.returncode} after its Ctrl-C ({state}):\n{text[-3000:]}"
+    return stdout.decode(), text
 
 
 def test_ctrl_c_writes_the_steps_done_marked_interrupted(tmp_path):
@@ -362,6 +380,7 @@ def test_ctrl_c_on_a_terminal_ends_the_progress_line_first(tmp_path):
     p = _start(["simulate", "--steps", "5000000"], tmp_path, stderr=slave)
     os.close(slave)
     seen = _read_until(master, b"\rstep ")  # the progress line is on screen
+    state = signal_state(p.pid)
     p.send_signal(signal.SIGINT)
     p.communicate(timeout=60)
     text = seen
@@ -374,7 +393,7 @@ def test_ctrl_c_on_a_terminal_ends_the_progress_line_first(tmp_path):
             break
         text += data
     os.close(master)
-    assert p.returncode == 130, text
+    assert p.returncode == 130, (state, text)
     lines = [ln.strip("\r") for ln in text.decode().split("\n")]
     assert "interrupted" in lines, repr(text[-300:])
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from child_signals import signal_state
 
 from paraservo_viz.errors import ParaservoError
 from paraservo_viz.studies.executors import DaskExecutor, LocalExecutor
@@ -239,9 +240,10 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
         except (OSError, ValueError, KeyError):
             pass
         time.sleep(0.05)
+    state = signal_state(p.pid)  # said if it does not end as a Ctrl-C'd sweep
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
+    assert p.returncode == 130, (state, err)
     assert "kept" in err and err.strip().endswith("interrupted"), err
     meta = json.loads((out / MANIFEST).read_text())
     assert 1 <= len(meta["done"]) < 10 and not meta["complete"]

@@ -1,0 +1,32 @@
+"""How a test's child process stands towards SIGINT, read from /proc (Linux): what a Ctrl-C test
+says when its child did not end as a Ctrl-C'd process should (one such failure was seen under load
+in a whole-suite run: a `basin` and a `sweep` on 2 workers ran on after their SIGINT, and the
+`basin` one did not end on SIGABRT within 30 s either, its workers holding its pipes)."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+
+_FIELDS = ("SigPnd", "ShdPnd", "SigBlk", "SigIgn", "SigCgt")
+
+
+def signal_state(pid: int) -> str:
+    """One line: whether SIGINT is pending, blocked, ignored or caught in process ``pid`` (its main
+    thread's mask), and how many of its threads block it."""
+    bit = 1 << (signal.SIGINT - 1)
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+        fields = dict(line.split(":\t", 1) for line in lines if ":\t" in line)
+    except OSError as exc:
+        return f"pid {pid}: no /proc status ({exc.strerror})"
+    said = [f"{k} {'yes' if int(fields[k], 16) & bit else 'no'}" for k in _FIELDS if k in fields]
+    blocking, threads = 0, 0
+    for task in Path(f"/proc/{pid}/task").glob("*/status"):
+        try:
+            blk = next(line for line in task.read_text().splitlines() if line.startswith("SigBlk:"))
+        except (OSError, StopIteration):
+            continue
+        threads += 1
+        blocking += bool(int(blk.split(":\t", 1)[1], 16) & bit)
+    return f"pid {pid}, SIGINT: {', '.join(said)}; blocked in {blocking} of {threads} threads"
