@@ -19,6 +19,13 @@ def test_importing_the_cli_and_building_a_batch_command_loads_no_imaging_or_app_
     )
 
 
+def test_the_full_parser_of_help_loads_no_plotting_or_app_library():
+    """``paraservo-viz --help`` (every command's parser) imports neither matplotlib nor viser:
+    ``plot``'s panel names come from imaging.panels (1.4 -> 0.5 s of CPU for ``--help`` here)."""
+    loaded = _loaded("import paraservo_viz.cli as c\nc.build_parser()")
+    assert "matplotlib" not in loaded and "viser" not in loaded, loaded
+
+
 def test_the_full_parser_still_lists_every_command():
     from paraservo_viz.cli import COMMANDS, build_parser
 

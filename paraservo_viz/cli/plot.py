@@ -33,7 +33,7 @@ TRAJECTORY_FORMAT = "paraservo-viz trajectory"
 
 def register(sub: Any) -> None:
     """Add the ``plot`` command to the subparsers ``sub``."""
-    from ..imaging.figures import PANELS
+    from ..imaging.panels import PANELS
 
     p = sub.add_parser("plot", help="figure of a run (Fig. 4, Fig. 5, |e|, pose error): PNG, PDF or SVG")
     p.add_argument("run", metavar="RUN", help="'paper', a scenario file, or an exported trajectory (.csv/.json/.npz)")

@@ -5,7 +5,8 @@
 * :mod:`.omni`, :mod:`.perspective`: the synthetic omnidirectional and perspective images;
 * :mod:`.image_features`, :mod:`.image_sensor`: features measured from the rendered image, and
   :func:`make_sensor`, the one factory of a scenario's sensor;
-* :mod:`.figures`, :mod:`.basin_figures`, :mod:`.omni_figure`: publication figures (matplotlib);
+* :mod:`.figures`, :mod:`.basin_figures`, :mod:`.omni_figure`: publication figures (matplotlib;
+  :mod:`.panels`: the run figure's panel names and formats, without it);
   :mod:`.mesh`: the mirror and camera meshes of
   the 3D view (trimesh).
 

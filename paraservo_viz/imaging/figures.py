@@ -27,16 +27,9 @@ from ..core.kernels import FloatArray
 from ..core.se3 import pose_error, pose_to_matrix
 from ..errors import ParaservoError
 from ..sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
+from .panels import FIGURE_FORMATS, PANELS
 from .style import AXIS_COLORS, line_colors
 
-#: The panels ``plot --what`` knows, in drawing order: key -> (title, number of axes).
-PANELS: dict[str, tuple[str, int]] = {
-    "errors": ("feature errors (Fig. 5)", 1),
-    "velocities": ("camera velocity (Fig. 4)", 2),
-    "norm": ("error norm", 1),
-    "pose": ("pose error", 2),
-}
-FIGURE_FORMATS = ("png", "pdf", "svg")
 #: Matplotlib settings of every figure: print-friendly sizes, no chart junk, deterministic output.
 RC = {
     "font.size": 8.5,
