@@ -5,7 +5,9 @@ in a whole-suite run: a `basin` and a `sweep` on 2 workers ran on after their SI
 
 from __future__ import annotations
 
+import os
 import signal
+import threading
 from pathlib import Path
 
 _FIELDS = ("SigPnd", "ShdPnd", "SigBlk", "SigIgn", "SigCgt")
@@ -29,4 +31,18 @@ def signal_state(pid: int) -> str:
             continue
         threads += 1
         blocking += bool(int(blk.split(":\t", 1)[1], 16) & bit)
-    return f"pid {pid}, SIGINT: {', '.join(said)}; blocked in {blocking} of {threads} threads"
+    return f"pid {pid}, SIGINT: {', '.join(said)}; blocked in {blocking} of {threads} threads{RESTORED[0]}"
+
+
+#: what :func:`let_children_take_sigint` found in this (the test) process, said by signal_state
+RESTORED = [""]
+
+
+def let_children_take_sigint() -> None:
+    """Before a Ctrl-C test starts its child: a child inherits an ignored SIGINT, and Python then
+    leaves it ignored (``simulate`` installs its own handler, ``basin`` and ``sweep`` do not: they
+    ran on after their Ctrl-C with SigIgn set, seen twice in whole-suite runs). If this process
+    ignores SIGINT, its default handler is put back (and signal_state says so)."""
+    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        RESTORED[0] = f" (the test process {os.getpid()} had SIGINT ignored: restored before the child)"

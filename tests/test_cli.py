@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from child_signals import signal_state
+from child_signals import let_children_take_sigint, signal_state
 from full_disk import FullDisk
 
 from paraservo_viz.export import read_table
@@ -310,6 +310,7 @@ def _start(args, cwd, stderr=subprocess.PIPE):
     # _interrupt and prints every thread's stack, so that the failure says where it hung
     # (a session of its own: a child that hangs is ended with its workers, which hold its pipes)
     env = {**os.environ, "PYTHONFAULTHANDLER": "1"}
+    let_children_take_sigint()
     return subprocess.Popen(
         [sys.executable, "-m", "paraservo_viz", *args],
         stdout=subprocess.PIPE,
