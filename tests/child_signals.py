@@ -1,7 +1,7 @@
-"""How a test's child process stands towards SIGINT, read from /proc (Linux): what a Ctrl-C test
-says when its child did not end as a Ctrl-C'd process should (one such failure was seen under load
-in a whole-suite run: a `basin` and a `sweep` on 2 workers ran on after their SIGINT, and the
-`basin` one did not end on SIGABRT within 30 s either, its workers holding its pipes)."""
+"""How a test's child process stands towards SIGINT, read from /proc (Linux), and a test
+process that ignores SIGINT made to pass it on: a suite started as an asynchronous command of a
+non-interactive shell (``( bash scripts/test.sh & )``) runs with SIGINT ignored (POSIX), which
+every child inherits; a ``basin`` or ``sweep`` child then ran on after its Ctrl-C."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ RESTORED = [""]
 def let_children_take_sigint() -> None:
     """Before a Ctrl-C test starts its child: a child inherits an ignored SIGINT, and Python then
     leaves it ignored (``simulate`` installs its own handler, ``basin`` and ``sweep`` do not: they
-    ran on after their Ctrl-C with SigIgn set, seen twice in whole-suite runs). If this process
+    ran on after their Ctrl-C with SigIgn set, in suites started in the background). If this process
     ignores SIGINT, its default handler is put back (and signal_state says so)."""
     if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)
