@@ -380,8 +380,16 @@ class MovingNodes:
         self.scene = scene
         self.generation = scene.generation
         self.camera = api.add_frame("/camera", axes_length=length, axes_radius=radius, wxyz=wxyz, position=pos)
+        # segments: one per pair of points, so the line passes through every point sent (viser's
+        # client samples the spline at ``segments + 1`` evenly spaced parameters, 21 by default:
+        # 2000 points were drawn as 20 chords, the first of them cutting off most of the path)
         self.trajectory = api.add_spline_catmull_rom(
-            "/trajectory", points=np.array([pos, pos]), color=(250, 200, 60), thickness=3.0, thickness_units="screen"
+            "/trajectory",
+            points=np.array([pos, pos]),
+            color=(250, 200, 60),
+            thickness=3.0,
+            thickness_units="screen",
+            segments=1,
         )
         self.planes = api.add_mesh_simple(
             "/planes",
@@ -409,6 +417,7 @@ class MovingNodes:
         if m.trajectory_key != self._trajectory_key:
             self._trajectory_key = m.trajectory_key
             self.trajectory.points = m.trajectory
+            self.trajectory.segments = len(m.trajectory) - 1  # through every point (see __init__)
         self.planes.visible = m.planes is not None
         if m.planes is not None:
             self.planes.vertices, self.planes.faces = m.planes

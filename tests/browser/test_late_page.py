@@ -20,6 +20,7 @@ import numpy as np
 from pages import mean_diff, shown_image, wait_started
 
 from paraservo_viz.app.plots import PLOT_WINDOW
+from paraservo_viz.app.scene import MAX_TRAJECTORY_POINTS
 from paraservo_viz.core.se3 import inverse
 
 SPEED = 10.0
@@ -28,12 +29,13 @@ RUN_TO_T = 20.0  # s of servo time (2 s of wall time at x10)
 #: work shares them (the servo thread then falls behind real time)
 RUN_WAIT_S = 120.0
 
-#: end of the 3D trajectory as the page draws it (Line2 segments, in the world frame)
-_TRAJECTORY_END = """() => { let end = null;
+#: the 3D trajectory as the page draws it: the vertices of its Line2 segments (the first one's
+#: start, then every segment's end), in the world frame
+_TRAJECTORY = """() => { let pts = null;
   window.__viserMutable.nodeRefFromName['/trajectory'].traverse(o => {
-    const a = o.geometry && o.geometry.attributes && o.geometry.attributes.instanceEnd;
-    if (a) end = [a.getX(a.count - 1), a.getY(a.count - 1), a.getZ(a.count - 1)]; });
-  return end; }"""
+    const g = o.geometry && o.geometry.attributes, s = g && g.instanceStart, e = g && g.instanceEnd;
+    if (e) { pts = [[s.getX(0), s.getY(0), s.getZ(0)]]; for (let i = 0; i < e.count; i++) pts.push([e.getX(i), e.getY(i), e.getZ(i)]); } });
+  return pts; }"""
 
 
 #: viser's own e2e testpoint: each chart's last x, its x range and its first x
@@ -94,13 +96,17 @@ def check_present(ui, app) -> None:
     ends = chart_ends(ui)
     tol = 2.0 * (last_t - first_t) / min(w for _, _, _, w, _ in state)
     assert len(ends) == 4 and all(abs(e - last_t) <= tol for e in ends), (ends, last_t, tol)
-    # the 3D trajectory ends at the sensor's position
+    # the 3D trajectory ends at the sensor's position and passes through every camera centre sent
+    # (at most MAX_TRAJECTORY_POINTS of them: viser's spline drew 2000 points as 20 chords)
     centre = inverse(st.cMo)[:3, 3]
-    ui.wait(
-        lambda: (end := ui.page.evaluate(_TRAJECTORY_END)) and np.allclose(end, centre, atol=1e-3),
+    drawn = ui.wait(
+        lambda: (pts := ui.page.evaluate(_TRAJECTORY)) and np.allclose(pts[-1], centre, atol=1e-3) and [np.array(pts)],
         15,
         "the page's trajectory to end at the sensor",
-    )
+    )[0]
+    sent = app.session.camera_positions(MAX_TRAJECTORY_POINTS)
+    assert len(sent) > 1000  # t > 20 s at dt = 0.02 s
+    assert drawn.shape == sent.shape and np.allclose(drawn, sent, atol=1e-6), (drawn.shape, sent.shape)
     # the image is the server's present image, the speed control shows x10
     diffs: list[float] = []
 
