@@ -22,8 +22,11 @@ from ..scenario.scene_config import scene_of
 
 #: Half length [m] drawn of an infinite line.
 LINE_HALF_LENGTH = 2.5
-#: Trajectory polyline: at most this many points (older ones decimated).
+#: Camera centres read from the recording for the trajectory: at most this many, evenly spread
+#: over the run (so that the cost does not grow with the recording)...
 MAX_TRAJECTORY_POINTS = 2000
+#: ... of which the 3D view draws at most this many, evenly spread along the path (:func:`along_path`).
+DRAWN_TRAJECTORY_POINTS = 500
 #: Opacity of a scenario's scene quads in 3D (walls and floors must not hide the lines and camera).
 SCENE_OPACITY = 0.4
 
@@ -130,6 +133,24 @@ def frame_client(client: viser.ClientHandle, scenario: Scenario) -> None:
     position, look_at = scene_view(scene_points(scenario))
     client.camera.position, client.camera.look_at = position, look_at
     client.camera.up_direction = (0.0, 0.0, -1.0)
+
+
+def along_path(points: np.ndarray, n: int) -> np.ndarray:
+    """At most ``n`` (>= 2) of ``points`` (k, 3) [m], in order, spread evenly along the path's length:
+    for each of ``n`` evenly spaced distances along it, the first point at or past it, and the last
+    point (so the first and the last are kept, and two kept points are at most one spacing plus one
+    step of the path apart). All of them when there are ``n`` or fewer.
+
+    The camera of a converging servo covers most of its path in the first seconds and then barely
+    moves: points spread evenly over time put most of them where nothing moves."""
+    if len(points) <= n:
+        return points
+    with np.errstate(over="ignore", invalid="ignore"):
+        length = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))))
+    if not np.isfinite(length[-1]):  # a camera flown off beyond float range: evenly over time
+        return points[np.linspace(0, len(points) - 1, n).astype(int)]
+    kept = np.searchsorted(length, np.linspace(0.0, length[-1], n - 1))
+    return points[np.unique(np.append(kept, len(points) - 1))]
 
 
 class Scene3D:
@@ -307,9 +328,7 @@ class Scene3D:
         every page that shows it."""
         with self._lock:
             wxyz, pos = world_pose(state.cMo)
-            pts = positions if len(positions) >= 2 else np.array([pos, pos])
-            if len(pts) > MAX_TRAJECTORY_POINTS:
-                pts = pts[np.linspace(0, len(pts) - 1, MAX_TRAJECTORY_POINTS).astype(int)]
+            pts = along_path(positions, DRAWN_TRAJECTORY_POINTS) if len(positions) >= 2 else np.array([pos, pos])
             planes = self._planes(np.asarray(pos)) if self.show_planes else None
             curves = self._curves(state) if self.show_mirror_curves else None
             # positions may be a subsample: its length says little; (k, recorded) says what it holds

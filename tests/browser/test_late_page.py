@@ -20,7 +20,7 @@ import numpy as np
 from pages import mean_diff, shown_image, wait_started
 
 from paraservo_viz.app.plots import PLOT_WINDOW
-from paraservo_viz.app.scene import MAX_TRAJECTORY_POINTS
+from paraservo_viz.app.scene import DRAWN_TRAJECTORY_POINTS, MAX_TRAJECTORY_POINTS, along_path
 from paraservo_viz.core.se3 import inverse
 
 SPEED = 10.0
@@ -96,17 +96,19 @@ def check_present(ui, app) -> None:
     ends = chart_ends(ui)
     tol = 2.0 * (last_t - first_t) / min(w for _, _, _, w, _ in state)
     assert len(ends) == 4 and all(abs(e - last_t) <= tol for e in ends), (ends, last_t, tol)
-    # the 3D trajectory ends at the sensor's position and passes through every camera centre sent
-    # (at most MAX_TRAJECTORY_POINTS of them: viser's spline drew 2000 points as 20 chords)
+    # the 3D trajectory ends at the sensor's position and passes through every camera centre the
+    # server chose to draw, from the start (viser's spline had drawn 2000 points as 20 chords)
     centre = inverse(st.cMo)[:3, 3]
     drawn = ui.wait(
         lambda: (pts := ui.page.evaluate(_TRAJECTORY)) and np.allclose(pts[-1], centre, atol=1e-3) and [np.array(pts)],
         15,
         "the page's trajectory to end at the sensor",
     )[0]
-    sent = app.session.camera_positions(MAX_TRAJECTORY_POINTS)
-    assert len(sent) > 1000  # t > 20 s at dt = 0.02 s
+    recorded = app.session.camera_positions(MAX_TRAJECTORY_POINTS)
+    assert len(recorded) > DRAWN_TRAJECTORY_POINTS  # t > 20 s at dt = 0.02 s: some are left out
+    sent = along_path(recorded, DRAWN_TRAJECTORY_POINTS)
     assert drawn.shape == sent.shape and np.allclose(drawn, sent, atol=1e-6), (drawn.shape, sent.shape)
+    assert np.allclose(drawn[0], recorded[0], atol=1e-6)
     # the image is the server's present image, the speed control shows x10
     diffs: list[float] = []
 
