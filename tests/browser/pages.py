@@ -127,6 +127,27 @@ new MutationObserver(() => {
 }).observe(document, {subtree: true, childList: true});
 """
 
+#: The tests' pages draw their 3D view at half resolution (viser's ``fixedDpr`` URL parameter)
+#: and call requestAnimationFrame callbacks at most every RAF_MIN_MS (an init script): in software
+#: WebGL a 3D update costs the GPU process its frames of viser's 250 ms settle window (~55 ms of CPU
+#: each at 1280x800, ~30 at half resolution), and fewer, cheaper frames cost less. Four browser
+#: files (17 tests, 2 turns each): 137-152 s of busy CPU as the product draws, 122-124 at half
+#: resolution, 130-150 with the rAF cap alone, 111-112 with both (docs/test-times.md). What the
+#: tests check is what a page shows and does, not its frame rate (bench/app_stream.py and
+#: bench/page_rates.py load the product's page as it is); the 3D part of a screenshot is coarser.
+FIXED_DPR = 0.5
+RAF_MIN_MS = 100
+_RAF_CAP = f"""(() => {{ const raf = window.requestAnimationFrame.bind(window); let last = 0;
+  const run = (cb) => (t) => {{ last = performance.now(); cb(t); }};
+  window.requestAnimationFrame = (cb) => raf((t) => {{ const wait = last + {RAF_MIN_MS} - performance.now();
+    if (wait <= 0) run(cb)(t); else setTimeout(() => raf(run(cb)), wait); }}); }})();"""
+
+
+def page_url(app: ServoApp) -> str:
+    """The app's page as the tests load it (:data:`FIXED_DPR`)."""
+    return f"{app.url}/?fixedDpr={FIXED_DPR}"
+
+
 _TWO_FRAMES = "() => new Promise(r => { window.__viserMutable.requestRender(); requestAnimationFrame(() => requestAnimationFrame(() => requestAnimationFrame(r))); })"
 
 
@@ -299,11 +320,12 @@ def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0, page:
     if page is None:
         ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
         ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
+        ctx.add_init_script(_RAF_CAP)
         page = ctx.new_page()
     else:
         page.set_viewport_size(VIEWPORT)  # a test may have changed it
     page.set_default_timeout(PAGE_TIMEOUT_MS * slow)
-    page.goto(app.url)
+    page.goto(page_url(app))
     return Ui(page, app, wait_started(page, app, before), name), page.context
 
 

@@ -15,7 +15,7 @@ import math
 import time
 
 import viser
-from pages import SCENE_HZ, mean_diff, send_raw, shown_image, type_number
+from pages import SCENE_HZ, mean_diff, page_url, send_raw, shown_image, type_number
 
 from paraservo_viz.app.display import CONTROL_WIDTH, IMAGE_LAYOUTS, NO_GPU_SCENE_HZ
 from paraservo_viz.app.page_display import DEFAULT_KEY
@@ -189,7 +189,7 @@ def test_a_new_tab_shows_the_shared_preview_until_its_own_image_comes(app, ui):
 
     app.pages.attach = late_attach
     try:
-        tab.goto(app.url)
+        tab.goto(page_url(app))
         first = ui.wait(lambda: tab.evaluate("() => window.__firstImg"), 60, "the tab's first image")
     finally:
         app.pages.attach = attach

@@ -14,7 +14,7 @@ import math
 import weakref
 
 import numpy as np
-from pages import send_raw, type_number, wait_for
+from pages import page_url, send_raw, type_number, wait_for
 
 from paraservo_viz.app.display import NO_GPU_SCENE_HZ
 from paraservo_viz.app.scene import world_pose
@@ -188,7 +188,7 @@ def test_a_pages_3d_nodes_are_forgotten_when_it_leaves(app, ui):
     for i in range(3):  # three tabs in turn (each a page load: ~3.5 s of Chromium's CPU)
         tab = ctx.new_page()
         before = set(app.server.get_clients())
-        tab.goto(app.url)
+        tab.goto(page_url(app))
         (cid,) = wait_for(lambda b=before: set(app.server.get_clients()) - b, 60, f"tab {i}'s viser client")
         page = wait_for(lambda c=cid: app.pages.of(c), 60, f"tab {i}'s display")
         wait_for(lambda p=page: p.scene is not None and p.scene.updates > 0, 30, f"tab {i}'s own 3D nodes")

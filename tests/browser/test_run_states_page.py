@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from pages import app_config, connect, restore, wait_for
+from pages import app_config, connect, page_url, restore, wait_for
 
 from paraservo_viz import simulate
 from paraservo_viz.app import ServoApp
@@ -68,7 +68,7 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
         # a second tab of the same browser (one software-GPU process for both): its first image arrives
         t0 = time.monotonic()
         tab = ctx.new_page()
-        tab.goto(app.url)
+        tab.goto(page_url(app))
         tab.wait_for_selector("img[src^='blob:']", state="attached", timeout=30_000 * SLOW)  # it arrives
         print(f"second tab of the same browser: first image after {time.monotonic() - t0:.2f} s")
         tab.close()
