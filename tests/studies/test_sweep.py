@@ -234,10 +234,10 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
     import time
 
     out = tmp_path / "s"
-    # 10 chunks of 400 runs x 2000 steps (~0.3 s of CPU each here): the first is done well before
+    # 8 chunks of 400 runs x 1200 steps (~0.2 s of CPU each here): the first is done well before
     # the last on any machine (400 runs x 400 steps in chunks of 40 all finished before the Ctrl-C
     # reached the process on an idle machine: exit 0)
-    args = ["sweep", "--samples", "4000", "--steps", "2000", "--chunk", "400", "--workers", "2", "--out", str(out)]
+    args = ["sweep", "--samples", "3200", "--steps", "1200", "--chunk", "400", "--workers", "2", "--out", str(out)]
     p = subprocess.Popen(
         [sys.executable, "-m", "paraservo_viz", *args], stderr=subprocess.PIPE, text=True, cwd=tmp_path
     )
@@ -255,12 +255,12 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
     assert p.returncode == 130, (state, err)
     assert "kept" in err and err.strip().endswith("interrupted"), err
     meta = json.loads((out / MANIFEST).read_text())
-    assert 1 <= len(meta["done"]) < 10 and not meta["complete"]
+    assert 1 <= len(meta["done"]) < 8 and not meta["complete"]
     for i in meta["done"]:  # every chunk listed is there and complete
         with np.load(out / "chunks" / f"c{i:06d}.npz") as z:
             assert len(z["steps"]) == 400
     r = _cli(*args[:-4], "--workers", "1", "--out", str(out), cwd=tmp_path)  # resume on another executor
-    assert r.returncode == 0 and f"resuming: {len(meta['done'])} of 10 chunks" in r.stderr, r.stderr
+    assert r.returncode == 0 and f"resuming: {len(meta['done'])} of 8 chunks" in r.stderr, r.stderr
 
 
 def test_missing_dask_is_one_clear_line(monkeypatch):
