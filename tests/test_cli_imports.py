@@ -44,4 +44,7 @@ def test_the_app_refuses_a_bad_argument_or_scenario_before_loading_viser():
         "    assert main(['--scene-hz', '999']) == 2 and main(['--scenario', '/nope.json', '--port', '0']) == 2"
     )
     assert _loaded(code) == []
-    assert _loaded("from paraservo_viz.app import ServoApp") == ["matplotlib", "cv2", "viser"]
+    # and the app itself loads matplotlib only to draw a figure: the first "Download figures" or
+    # basin job (in the job's process)
+    assert _loaded("from paraservo_viz.app import ServoApp") == ["cv2", "viser"]
+    assert _loaded("from paraservo_viz.app.basin_panel import basin_job") == ["cv2", "viser"]

@@ -15,8 +15,6 @@ from typing import Any
 import numpy as np
 import viser
 
-from ..imaging.basin_figures import rate_curves
-from ..imaging.figures import figure_rgb
 from ..live.session import ServoSession
 from ..scenario import scenario_from_json
 from ..sensors import CAMERAS
@@ -39,7 +37,11 @@ def basin_job(
     scenario_json: str, config: dict[str, Any], workers: int | None = None
 ) -> tuple[np.ndarray, dict[str, float]]:
     """Run in the job process: (rate-curves chart RGB, success rate per camera/mode), on the sweep
-    engine with ``workers`` local processes (default: every core; the results do not depend on it)."""
+    engine with ``workers`` local processes (default: every core; the results do not depend on it).
+    matplotlib is imported here, in the job process, not when the app starts."""
+    from ..imaging.basin_figures import rate_curves
+    from ..imaging.figures import figure_rgb
+
     executor = make_executor(workers)
     chunk = max(32, -(-int(config["samples"]) // executor.workers))  # one chunk per worker and camera
     try:

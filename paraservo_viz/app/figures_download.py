@@ -6,15 +6,17 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..errors import ParaservoError
-from ..imaging.figures import RunData, RunInfo, pdf_pages, run_figure
-from ..imaging.omni_figure import omni_figure
 from ..live.session import ServoSession
 
 
 def figures_pdf(session: ServoSession, progress: Callable[[str], None] = lambda line: None) -> bytes:
     """A two-page PDF: the run figure of the recording (Fig. 4, Fig. 5, |e|, pose error) and the
     omnidirectional image at the current pose with the trail of the run. Refused (one line) when
-    nothing is recorded yet. ``progress(line)`` is told each stage as it starts (the page's note)."""
+    nothing is recorded yet. ``progress(line)`` is told each stage as it starts (the page's note).
+    matplotlib is imported at the first download, not when the app starts."""
+    from ..imaging.figures import RunData, RunInfo, pdf_pages, run_figure
+    from ..imaging.omni_figure import omni_figure
+
     tr = session.trajectory()
     if not len(tr):
         raise ParaservoError("figures: nothing recorded yet (run or step the servo first)")
