@@ -34,16 +34,16 @@ def test_the_page_says_how_far_the_figures_pdf_is_while_it_is_drawn(app, ui, mon
     """Issue 20: the PDF of a long recording takes seconds: a note with a spinner says which page
     is being drawn, a second click meanwhile is refused, and the note says "ready" at the end. The
     drawing of page 2 is held (an event, not a sleep) until the page has shown the note."""
-    from paraservo_viz.app import figures_download
+    from paraservo_viz.imaging import omni_figure  # figures_download imports it at each download
 
     shown = threading.Event()
-    real = figures_download.omni_figure
+    real = omni_figure.omni_figure
 
     def held(*args, **kwargs):
         assert shown.wait(60), "the test never saw the note"
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(figures_download, "omni_figure", held)
+    monkeypatch.setattr(omni_figure, "omni_figure", held)
     for _ in range(20):
         app.session.step()
     ui.expand_folder("Scenario and export", "Download figures (PDF)")
