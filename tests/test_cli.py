@@ -437,7 +437,7 @@ def test_compare_judges_success_by_the_final_pose():
     assert d["omni"]["success"] is True  # 1 px noise: |e| never reaches 1e-9, the pose is within 1 mm, 0.1 deg
     assert d["omni"]["translation_error_m"] < 1e-3
     assert d["tolerance"] == {"translation_m": 1e-3, "rotation_rad": pytest.approx(math.radians(0.1))}
-    r = cli("compare", "--steps", "3000")
+    r = cli("compare", "--steps", "3000", "--noise", "0")  # the text report (noise-free: 10x cheaper steps)
     assert "translation error [m]" in r.stdout and "rotation error [deg]" in r.stdout
     assert "reached r_d (1 mm, 0.1 deg)" in r.stdout
 

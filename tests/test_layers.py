@@ -192,10 +192,11 @@ def test_every_layer_is_known_and_documented():
     ids=["upward", "lazy-upward", "cv2-in-core", "viser-in-live", "private-name", "cycle", "long-file"],
 )
 def test_a_planted_violation_is_caught(tmp_path, file, planted, words):
-    """The check is not vacuous: each rule fails on a copy of the package with one bad line added."""
+    """The check is not vacuous: each rule fails on a copy of the package with one bad line added
+    (the copy without it is the package, which test_the_package_keeps_its_layers finds clean: every
+    line found here names the file planted in)."""
     copy = tmp_path / PACKAGE.name
     shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
-    assert violations(copy) == []
     if "cycle" in words:  # with the planted camera -> features, features -> camera closes a cycle
         (copy / "core" / "features.py").write_text(
             (copy / "core" / "features.py").read_text() + "\nfrom .camera import ParaCatadioptricCamera\n"
@@ -203,4 +204,5 @@ def test_a_planted_violation_is_caught(tmp_path, file, planted, words):
     target = copy / file
     target.write_text(target.read_text() + "\n" + planted)
     found = violations(copy)
-    assert any(words in v for v in found), found
+    module = f"{PACKAGE.name}.{file.removesuffix('.py').replace('/', '.')}"
+    assert any(words in v for v in found) and all(file in v or module in v for v in found), found

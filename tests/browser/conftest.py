@@ -1,7 +1,7 @@
 """Fixtures for the browser tests: the app in-process, real headless Chromium (Playwright, sync API).
 
 * ``app`` (module scope): ``ServoApp(app_config(run_ends=False))`` (pages.app_config: port 0,
-  ``SCENE_HZ``, ``IMAGE_FPS`` = 15 images/s, a CPU saving; the five-browser test keeps the
+  ``SCENE_HZ``, ``IMAGE_FPS`` = 10 images/s, a CPU saving; the five-browser test keeps the
   product's 40) on 127.0.0.1: its runs go on until paused (the tests run the noisy paper scenario for longer than it
   takes to settle); ``test_run_states_page.py`` has an app whose runs end as in the CLI.
   ``SCENE_HZ`` is lowered from the product's 10 Hz to 1 Hz: Chromium here renders WebGL in

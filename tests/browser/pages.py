@@ -42,8 +42,9 @@ SCENE_HZ = 1.0
 #: [images/s] the tests' image rate (the product's is AppConfig.image_fps = 40): what the tests
 #: check is what the images show, not how many arrive (bench/app_stream.py, bench/many_browsers.py
 #: measure the product's rate); at 15/s the browser tests cost 19 % less CPU (server encoding,
-#: Chromium decoding) and take 15 % less time (measured on three test files, 2 cores)
-IMAGE_FPS = 15.0
+#: Chromium decoding) and take 15 % less time (measured on three test files, 2 cores); 10/s: see
+#: FIXED_DPR
+IMAGE_FPS = 10.0
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "browser"
 #: s a page may take to start (its viser client, then its first omni image): 1-2.5 s on 2 idle
 #: cores, over 15 s when other work shares them (seen at a load average of 17)
@@ -132,7 +133,9 @@ new MutationObserver(() => {
 #: WebGL a 3D update costs the GPU process its frames of viser's 250 ms settle window (~55 ms of CPU
 #: each at 1280x800, ~30 at half resolution), and fewer, cheaper frames cost less. Four browser
 #: files (17 tests, 2 turns each): 137-152 s of busy CPU as the product draws, 122-124 at half
-#: resolution, 130-150 with the rAF cap alone, 111-112 with both (docs/test-times.md). What the
+#: resolution, 130-150 with a 100 ms rAF cap alone, 111-112 with both (docs/test-times.md); then
+#: 124-129 s (a slower hour) against 100-104 with the cap at 200 ms and IMAGE_FPS 10, but the 57
+#: browser tests no cheaper with the 200 ms cap (tests that wait on the 3D view wait longer). What the
 #: tests check is what a page shows and does, not its frame rate (bench/app_stream.py and
 #: bench/page_rates.py load the product's page as it is); the 3D part of a screenshot is coarser.
 FIXED_DPR = 0.5
