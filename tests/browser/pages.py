@@ -16,6 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 from playwright.sync_api import Browser, Locator, Page
+from playwright.sync_api import Error as PlaywrightError
 from viser._messages import GuiUpdateMessage
 
 from paraservo_viz.app import AppConfig, ServoApp
@@ -391,6 +392,22 @@ def shown_image(ui, label: str) -> tuple[str, np.ndarray]:
     src, b64 = gui_image(ui, label).evaluate(_FETCH_B64)
     bgr = cv2.imdecode(np.frombuffer(base64.b64decode(b64), np.uint8), cv2.IMREAD_COLOR)
     return src, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def own_image(ui, label: str = "omnidirectional image", timeout: float = 30.0) -> np.ndarray:
+    """The RGB pixels the page shows under ``label`` once they are the image the server last sent
+    this page (its own display's JPEG; a new page first shows the shared preview, of another size)."""
+    display = ui.app.pages.of(ui.client_id)
+
+    def same() -> list[np.ndarray] | None:
+        sent = cv2.imdecode(np.frombuffer(display.image.jpeg(), np.uint8), cv2.IMREAD_COLOR)
+        try:
+            shown = shown_image(ui, label)[1]
+        except PlaywrightError:  # the image changed while it was read (its blob: URL revoked)
+            return None
+        return [shown] if mean_diff(shown, cv2.cvtColor(sent, cv2.COLOR_BGR2RGB)) < 1.0 else None
+
+    return wait_for(same, timeout=timeout, what=f"the page's own {label}")[0]
 
 
 def mean_diff(a: np.ndarray, b: np.ndarray) -> float:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pages import mean_diff, shown_image
+from pages import mean_diff, own_image, shown_image
+from playwright.sync_api import Error as PlaywrightError
 
 LABEL = "omnidirectional image"
 
@@ -15,7 +16,7 @@ def grey_fraction(img: np.ndarray, mask: np.ndarray) -> float:
 
 
 def test_camera_view_shows_a_camera_like_image(app, ui):
-    _, schematic = shown_image(ui, LABEL)
+    schematic = own_image(ui, LABEL)  # not the shared preview a new page shows first (another size)
     h, w = schematic.shape[:2]
     yy, xx = np.mgrid[0:h, 0:w]
     r = np.hypot(xx - (w - 1) / 2, yy - (h - 1) / 2) / (w / 800)
@@ -24,11 +25,14 @@ def test_camera_view_shows_a_camera_like_image(app, ui):
     ui.wait(lambda: app.pages.of(ui.client_id).key.view == "camera", what="the camera view on the server")
     seen: list[np.ndarray] = []
 
-    def changed() -> bool:
-        seen.append(shown_image(ui, LABEL)[1])
-        return mean_diff(seen[-1], schematic) > 5
+    def camera_like() -> bool:
+        try:
+            seen.append(shown_image(ui, LABEL)[1])
+        except PlaywrightError:  # the image changed while it was read (its blob: URL revoked)
+            return False
+        return mean_diff(seen[-1], schematic) > 5 and grey_fraction(seen[-1], field) > 0.75
 
-    ui.wait(changed, timeout=30, what="the camera image in the page")
+    ui.wait(camera_like, timeout=30, what="the camera image in the page")
     camera = seen[-1]
     ui.shot("camera_view")
     # grey levels of a scene (textured strips, background), not the schematic's tinted field
