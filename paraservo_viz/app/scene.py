@@ -137,9 +137,9 @@ def frame_client(client: viser.ClientHandle, scenario: Scenario) -> None:
 
 def along_path(points: np.ndarray, n: int) -> np.ndarray:
     """At most ``n`` (>= 2) of ``points`` (k, 3) [m], in order, spread evenly along the path's length:
-    for each of ``n`` evenly spaced distances along it, the first point at or past it, and the last
-    point (so the first and the last are kept, and two kept points are at most one spacing plus one
-    step of the path apart). All of them when there are ``n`` or fewer.
+    for each of ``n - 1`` evenly spaced distances from 0 to the path's length, the first point at or
+    past it, then the last point (so the first and the last are kept, and two kept points are at
+    most one spacing plus one step of the path apart). All of them when there are ``n`` or fewer.
 
     The camera of a converging servo covers most of its path in the first seconds and then barely
     moves: points spread evenly over time put most of them where nothing moves."""
