@@ -12,8 +12,8 @@
   3D view still follows the servo (once a second).
 * ``browser`` (session scope): one Chromium per test process (Debian's, headless, software WebGL:
   ``pages.CHROMIUM_ARGS``); under ``-n 2`` the worker that runs the browser tail
-  (tests/suite_split.py) starts its own. Its pages draw the 3D view at half resolution and run
-  requestAnimationFrame callbacks at most every 100 ms (``pages.FIXED_DPR``, ``RAF_MIN_MS``: CPU).
+  (tests/suite_split.py) starts its own. Its pages draw the 3D view at half resolution
+  (``pages.FIXED_DPR``: CPU).
 * ``ui`` (function scope): a fresh page load (its own viser client; its own browser context, a
   tab ``page_pool`` kept from an earlier test when there is one) connected to ``app``; before it
   connects the session is put back to the paper scenario (paused, step 0, recording empty) so

@@ -43,8 +43,8 @@ SCENE_HZ = 1.0
 #: [images/s] the tests' image rate (the product's is AppConfig.image_fps = 40): what the tests
 #: check is what the images show, not how many arrive (bench/app_stream.py, bench/many_browsers.py
 #: measure the product's rate); at 15/s the browser tests cost 19 % less CPU (server encoding,
-#: Chromium decoding) and take 15 % less time (measured on three test files, 2 cores); 10/s: see
-#: FIXED_DPR
+#: Chromium decoding) and take 15 % less time (measured on three test files, 2 cores); 10/s
+#: (2026-12-25: each image costs a streaming page ~16 ms of Chromium CPU)
 IMAGE_FPS = 10.0
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "browser"
 #: s a page may take to start (its viser client, then its first omni image): 1-2.5 s on 2 idle
@@ -129,22 +129,16 @@ new MutationObserver(() => {
 }).observe(document, {subtree: true, childList: true});
 """
 
-#: The tests' pages draw their 3D view at half resolution (viser's ``fixedDpr`` URL parameter)
-#: and call requestAnimationFrame callbacks at most every RAF_MIN_MS (an init script): in software
-#: WebGL a 3D update costs the GPU process its frames of viser's 250 ms settle window (~55 ms of CPU
-#: each at 1280x800, ~30 at half resolution), and fewer, cheaper frames cost less. Four browser
-#: files (17 tests, 2 turns each): 137-152 s of busy CPU as the product draws, 122-124 at half
-#: resolution, 130-150 with a 100 ms rAF cap alone, 111-112 with both (docs/test-times.md); then
-#: 124-129 s (a slower hour) against 100-104 with the cap at 200 ms and IMAGE_FPS 10, but the 57
-#: browser tests no cheaper with the 200 ms cap (tests that wait on the 3D view wait longer). What the
-#: tests check is what a page shows and does, not its frame rate (bench/app_stream.py and
-#: bench/page_rates.py load the product's page as it is); the 3D part of a screenshot is coarser.
+#: The tests' pages draw their 3D view at half resolution (viser's ``fixedDpr`` URL parameter): in
+#: software WebGL a 3D update costs the GPU process its frames of viser's 250 ms settle window
+#: (~55 ms of CPU each at 1280x800, ~30 at half resolution). Four browser files (17 tests, 2 turns
+#: each): 137-152 s of busy CPU as the product draws, 122-124 at half resolution (docs/test-times.md).
+#: A cap on requestAnimationFrame (100 ms) saved more (111-112 s with both) but made the tracker's
+#: "click two points" test fail 1 time in 4 (the page's camera, moved to face the board, did not
+#: end there): not kept. What the tests check is what a page shows and does, not its frame rate
+#: (bench/app_stream.py and bench/page_rates.py load the product's page as it is); the 3D part of a
+#: screenshot is coarser.
 FIXED_DPR = 0.5
-RAF_MIN_MS = 100
-_RAF_CAP = f"""(() => {{ const raf = window.requestAnimationFrame.bind(window); let last = 0;
-  const run = (cb) => (t) => {{ last = performance.now(); cb(t); }};
-  window.requestAnimationFrame = (cb) => raf((t) => {{ const wait = last + {RAF_MIN_MS} - performance.now();
-    if (wait <= 0) run(cb)(t); else setTimeout(() => raf(run(cb)), wait); }}); }})();"""
 
 
 def page_url(app: ServoApp) -> str:
@@ -324,7 +318,6 @@ def connect(browser: Browser, app: ServoApp, name: str, slow: float = 1.0, page:
     if page is None:
         ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
         ctx.add_init_script(_CLOSE_SOFTWARE_GL_TOAST)
-        ctx.add_init_script(_RAF_CAP)
         page = ctx.new_page()
     else:
         page.set_viewport_size(VIEWPORT)  # a test may have changed it
