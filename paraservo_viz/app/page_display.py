@@ -87,13 +87,21 @@ class Places:
     hint: float | None = None
 
 
+def ignore_left_page_warnings() -> None:
+    """Silence, for the process, viser's two warnings about a page that just left: a message queued
+    on its closed connection, a removal of its already removed handles (a push or a chart rebuild
+    that races its detach). Installed once, not around each push: ``warnings.catch_warnings`` is
+    not thread-safe, and a thread leaving it restored the filters while another pushed (a warning
+    on the console in the five-browser test)."""
+    warnings.filterwarnings("ignore", "Queued a .* on a closed connection", UserWarning)
+    warnings.filterwarnings("ignore", "Attempted to remove an already removed", UserWarning)
+
+
 def pushed(push: Callable[..., None], *args: Any) -> None:
     """Push to one page; a page that just left (its handles removed or its connection closed before
-    its detach) is skipped."""
+    its detach) is skipped (and not warned of: :func:`ignore_left_page_warnings`)."""
     try:
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", "Queued a .* on a closed connection", UserWarning)
-            push(*args)
+        push(*args)
     except RuntimeError:  # "Cannot assign to '_image' on a removed GuiImageHandle"
         pass
 

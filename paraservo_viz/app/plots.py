@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import logging
 import threading
-import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -147,11 +146,9 @@ class BrowserCharts:
     def _recreate(self, latest: dict[str, tuple[np.ndarray, ...]] | None = None) -> None:
         """Remove every browser's charts and make them anew (a new layout), showing ``latest`` (None:
         empty until the next update)."""
-        with self._lock, warnings.catch_warnings():
-            # a browser that left but is not detached yet: viser warns that its handles are gone and
-            # that messages to it will not arrive; its detach follows
-            warnings.filterwarnings("ignore", "Attempted to remove an already removed", UserWarning)
-            warnings.filterwarnings("ignore", "Queued a .* on a closed connection", UserWarning)
+        with self._lock:
+            # a browser that left but is not detached yet: viser's warnings that its handles are
+            # gone and that messages to it will not arrive are silenced (ignore_left_page_warnings)
             self._latest = latest
             for client in list(self._clients.values()):
                 for h in self._charts.pop(client.client_id, {}).values():

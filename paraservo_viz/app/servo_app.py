@@ -47,7 +47,7 @@ from .downloads import (
     download_trajectory,
 )
 from .images import omni_image, perspective_image, status_markdown
-from .page_display import DEFAULT_KEY, ImageKey, PageDisplays, Places
+from .page_display import DEFAULT_KEY, ImageKey, PageDisplays, Places, ignore_left_page_warnings
 from .page_scene import PageScenes
 from .plots import Plots, attach_when_caught_up
 from .robot_panel import RobotPanel
@@ -76,6 +76,7 @@ class ServoApp:
 
     def __init__(self, config: AppConfig = AppConfig(), scenario: Scenario | None = None) -> None:
         self.config = config
+        ignore_left_page_warnings()
         sc = scenario if scenario is not None else resolve_scenario(config.scenario)
         self.session = ServoSession(sc, run_ends=config.run_ends)
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)

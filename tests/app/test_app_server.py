@@ -511,3 +511,27 @@ def test_stopping_the_app_after_a_basin_map_leaves_no_temporary_folder(tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "folders 1" in r.stdout and "alive 0" in r.stdout, r.stdout  # the job made one; it ended
     assert list(tmp_path.glob("pymp-*")) == []
+
+
+def test_viser_warnings_about_a_page_that_left_are_silenced_for_the_process():
+    """A push or chart rebuild racing a page's detach made viser warn on the console (a message
+    queued on a closed connection, handles already removed): the app installs the filters once,
+    for the process (``warnings.catch_warnings`` around each push is not thread-safe)."""
+    import warnings
+
+    from paraservo_viz.app import AppConfig, ServoApp
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        app = ServoApp(AppConfig(port=0))
+        try:
+            warnings.warn("Queued a GuiUpdateMessage on a closed connection (e.g. ...)", UserWarning, stacklevel=1)
+            warnings.warn("Attempted to remove an already removed node", UserWarning, stacklevel=1)
+            warnings.warn("another warning", UserWarning, stacklevel=1)
+        finally:
+            app.stop()
+    assert [
+        str(w.message)
+        for w in seen
+        if "another" in str(w.message) or "connection" in str(w.message) or "removed" in str(w.message)
+    ] == ["another warning"]
