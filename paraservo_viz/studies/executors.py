@@ -245,10 +245,12 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
 
     from distributed.comm import connect
 
+    deadline = time.monotonic() + timeout
     _check_reachable(address, timeout)
+    left = deadline - time.monotonic()  # the TCP check's time counts against the same deadline
 
     async def identity() -> Any:
-        comm = await connect(address, timeout=timeout)
+        comm = await connect(address, timeout=left)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
@@ -259,7 +261,7 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
 
     def ask() -> None:
         try:
-            answer.append(asyncio.run(asyncio.wait_for(identity(), timeout)))
+            answer.append(asyncio.run(asyncio.wait_for(identity(), left)))
         except Exception:  # OSError, TimeoutError, MemoryError or ValueError from junk bytes: no scheduler
             pass
 
@@ -269,18 +271,22 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
     try:  # a thread of its own: distributed's retries and clean-up cannot stretch the deadline
         thread = threading.Thread(target=ask, name="dask-probe", daemon=True)
         thread.start()
-        thread.join(timeout)
+        thread.join(left)
     finally:
         quiet.setLevel(level)
     reply = answer[0] if answer else None
     if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
-        raise ParaservoError(f"--dask {address}: no Dask scheduler answered within {timeout:g} s")
+        raise _no_answer(address, timeout)
+
+
+def _no_answer(address: str, timeout: float) -> ParaservoError:
+    return ParaservoError(f"--dask {address}: no Dask scheduler answered within {timeout:g} s")
 
 
 def _check_reachable(address: str, timeout: float) -> None:
     """:class:`ParaservoError` at once when ``address``'s host does not resolve, cannot be reached
-    or its port refuses a TCP connection; a host that does not answer is left to the Dask probe
-    and its deadline."""
+    or its port refuses a TCP connection, and after ``timeout`` s when it does not answer (then no
+    Dask handshake could come within the probe's deadline either: it is not waited for again)."""
     host, port = _host_port(address)
     try:
         infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
@@ -294,7 +300,7 @@ def _check_reachable(address: str, timeout: float) -> None:
         except ConnectionRefusedError:
             raise ParaservoError(f"--dask {address}: nothing listens there (connection refused)") from None
         except TimeoutError:
-            pass  # silent: the probe's deadline says so
+            raise _no_answer(address, timeout) from None
         except OSError as exc:  # e.g. no route to the host
             raise ParaservoError(f"--dask {address}: cannot be reached ({exc.strerror or exc})") from None
 

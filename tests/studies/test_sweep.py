@@ -498,6 +498,42 @@ def test_an_address_that_does_not_speak_dask_is_refused_in_time(handler):
         listener.close()
 
 
+def test_a_host_that_never_answers_is_waited_for_once(monkeypatch):
+    """A silent host (its TCP connect times out): the probe's one timeout is spent by the TCP check
+    and distributed is not asked to wait for it again (that doubled the wait)."""
+    distributed_comm = pytest.importorskip("distributed.comm")
+    from paraservo_viz.studies import executors
+
+    class SilentSocket:
+        def __init__(self, *args):
+            self.timeouts = []
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def settimeout(self, t):
+            self.timeouts.append(t)
+
+        def connect(self, where):
+            raise TimeoutError
+
+    asked = []
+    import socket
+    import types
+
+    fake = types.SimpleNamespace(getaddrinfo=socket.getaddrinfo, SOCK_STREAM=socket.SOCK_STREAM, socket=SilentSocket)
+    monkeypatch.setattr(executors, "socket", fake)  # this module's socket only: asyncio keeps the real one
+    monkeypatch.setattr(distributed_comm, "connect", lambda *a, **k: asked.append(a))
+    with pytest.raises(
+        ParaservoError, match=r"^--dask tcp://192\.0\.2\.1:8786: no Dask scheduler answered within 2 s$"
+    ):
+        executors.probe_scheduler("tcp://192.0.2.1:8786", timeout=2.0)
+    assert asked == []
+
+
 def test_a_real_scheduler_passes_the_probe():
     distributed = pytest.importorskip("distributed")
     from paraservo_viz.studies.executors import probe_scheduler
