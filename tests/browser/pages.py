@@ -387,10 +387,12 @@ def shown_image(ui, label: str) -> tuple[str, np.ndarray]:
     return src, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
-def own_image(ui, label: str = "omnidirectional image", timeout: float = 30.0) -> np.ndarray:
+def own_image(ui, label: str = "omnidirectional image", timeout: float = 30.0, within: float = 1.0) -> np.ndarray:
     """The RGB pixels the page shows under ``label`` once they are the image the server last sent
-    this page (its own display's JPEG; a new page first shows the shared preview, of another size)."""
+    this page (its own display's JPEG, to a mean difference under ``within`` levels; a new page
+    first shows the shared preview, of another size). A timeout says the last differences."""
     display = ui.app.pages.of(ui.client_id)
+    diffs: list[float] = []
 
     def same() -> list[np.ndarray] | None:
         sent = cv2.imdecode(np.frombuffer(display.image.jpeg(), np.uint8), cv2.IMREAD_COLOR)
@@ -398,9 +400,13 @@ def own_image(ui, label: str = "omnidirectional image", timeout: float = 30.0) -
             shown = shown_image(ui, label)[1]
         except PlaywrightError:  # the image changed while it was read (its blob: URL revoked)
             return None
-        return [shown] if mean_diff(shown, cv2.cvtColor(sent, cv2.COLOR_BGR2RGB)) < 1.0 else None
+        diffs.append(mean_diff(shown, cv2.cvtColor(sent, cv2.COLOR_BGR2RGB)))
+        return [shown] if diffs[-1] < within else None
 
-    return wait_for(same, timeout=timeout, what=f"the page's own {label}")[0]
+    try:
+        return wait_for(same, timeout=timeout, what=f"the page's own {label}")[0]
+    except AssertionError as exc:
+        raise AssertionError(f"{exc}; mean differences {diffs[-3:]}") from None
 
 
 def mean_diff(a: np.ndarray, b: np.ndarray) -> float:

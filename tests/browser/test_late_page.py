@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import re
 
-import cv2
 import numpy as np
-from pages import mean_diff, shown_image, wait_started
+from pages import own_image, wait_started
 
 from paraservo_viz.app.plots import PLOT_WINDOW
 from paraservo_viz.app.scene import DRAWN_TRAJECTORY_POINTS, MAX_TRAJECTORY_POINTS, along_path
@@ -109,21 +108,8 @@ def check_present(ui, app) -> None:
     sent = along_path(recorded, DRAWN_TRAJECTORY_POINTS)
     assert drawn.shape == sent.shape and np.allclose(drawn, sent, atol=1e-6), (drawn.shape, sent.shape)
     assert np.allclose(drawn[0], recorded[0], atol=1e-6)
-    # the image is the server's present image, the speed control shows x10
-    diffs: list[float] = []
-
-    def same_image() -> bool:
-        sent = cv2.cvtColor(
-            cv2.imdecode(np.frombuffer(app.pages.of(ui.client_id).image.jpeg(), np.uint8), cv2.IMREAD_COLOR),
-            cv2.COLOR_BGR2RGB,
-        )
-        diffs.append(mean_diff(shown_image(ui, "omnidirectional image")[1], sent))
-        return diffs[-1] < 0.01  # the very bytes the server sent last
-
-    try:
-        ui.wait(same_image, 15, "the page's image to be the server's")
-    except AssertionError as exc:
-        raise AssertionError(f"{exc}; mean differences {diffs[-3:]}") from None
+    # the image is the server's present image (the very bytes it sent last), the speed control x10
+    own_image(ui, "omnidirectional image", timeout=15, within=0.01)
     speed_box = ui.row_inputs("speed (x real time)").first
     assert float(speed_box.input_value()) == SPEED
 
