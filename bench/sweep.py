@@ -9,12 +9,17 @@ a 1-worker LocalCluster against the same chunks in this process), and the estima
 ``--basin``: the runs of issue 22's ``basin --scenario paper --samples 12000 --camera omni --mode
 current`` instead (the scenario's stop tolerance, ``--steps`` default 3000: each run stops when it
 converges, ~2200-2500 steps here), so that the per-chunk fixed costs weigh what they weigh there.
+In each repeat, beside the sweeps: the machine's own ceiling for 2 workers, a CPU-only Python loop
+(no numpy, no memory traffic) in 1 and then 2 processes of a pool (best of 3 turns of each), with the CPU time the hypervisor
+took from the 2 vCPUs meanwhile (``steal`` in /proc/stat): where that loop does not reach 2x, no
+sweep can, and the sweep's ratio is printed beside the ceiling of its repeat.
 Run: python bench/sweep.py [--runs 12000] [--steps 400] [--repeat 3] [--no-dask] [--basin]
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import time
 
@@ -37,6 +42,58 @@ def timed(sc: Scenario, design: SweepDesign, ex) -> float:
     seconds = time.perf_counter() - t0
     STEPS_TAKEN[:] = [int(result.table["steps"].sum())]
     return seconds
+
+
+SPIN = 10**7  # Python additions of the ceiling's loop: ~0.5 s here when the machine is fast
+
+
+def spin(n: int) -> float:
+    """CPU-only work, a Python loop of n additions (a few hundred bytes of memory): its wall seconds."""
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i
+    return time.perf_counter() - t0
+
+
+def steal_seconds() -> float | None:
+    """CPU seconds the hypervisor has taken from this machine's vCPUs since boot (None off Linux)."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+class Ceiling:
+    """What 2 processes reach on this machine for work that shares nothing: the loop once in one
+    process, then twice at once in two (a pool kept warm, as the sweep's workers)."""
+
+    def __init__(self) -> None:
+        self.pool = multiprocessing.get_context("spawn").Pool(2)
+        self.pool.map(spin, [1000, 1000], chunksize=1)
+
+    def measure(self, turns: int = 3) -> tuple[float, float | None]:
+        """(2 x t(1 loop) / t(2 loops at once), the best of ``turns`` alternations of each, and the
+        seconds stolen during the pairs)."""
+        one, two, stolen = [], [], []
+        for _ in range(turns):
+            t0 = time.perf_counter()
+            self.pool.map(spin, [SPIN], chunksize=1)
+            t1 = time.perf_counter()
+            s0 = steal_seconds()
+            self.pool.map(spin, [SPIN, SPIN], chunksize=1)
+            t2, s1 = time.perf_counter(), steal_seconds()
+            one.append(t1 - t0)
+            two.append(t2 - t1)
+            if s0 is not None and s1 is not None:
+                stolen.append(s1 - s0)
+        return 2 * min(one) / min(two), (sum(stolen) / len(stolen) if stolen else None)
+
+    def close(self) -> None:
+        self.pool.close()
+        self.pool.join()
 
 
 def chunk_overhead(sc: Scenario, chunks: int = 64) -> tuple[float, float]:
@@ -86,12 +143,20 @@ def main() -> None:
         except Exception as exc:  # dask missing: say so and go on
             print(f"{label}: skipped ({exc})")
     times: dict[str, list[float]] = {k: [] for k in executors}
+    ceiling, ceilings = Ceiling(), []
     try:
         for r in range(a.repeat):
             for label, ex in executors.items():
                 times[label].append(timed(sc, design, ex))
-            print(f"repeat {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items()) + f"; load {load()}")
+            ceilings.append(ceiling.measure())
+            stolen = "" if ceilings[-1][1] is None else f", {ceilings[-1][1]:.2f} s stolen"
+            print(
+                f"repeat {r + 1}: "
+                + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in times.items())
+                + f"; ceiling {ceilings[-1][0]:.2f}x{stolen}; load {load()}"
+            )
     finally:
+        ceiling.close()
         for ex in executors.values():
             ex.close()
     print(f"\n{'executor':10} {'best s':>8} {'runs/s':>9} {'scenario-it/s':>14} {'us/it/worker':>13}")
@@ -108,6 +173,16 @@ def main() -> None:
             )
 
     print()
+    cs = [c for c, _ in ceilings]
+    stolen = [x for _, x in ceilings if x is not None]
+    print(
+        f"machine ceiling (a CPU-only loop, 1 -> 2 processes): {min(cs):.2f}-{max(cs):.2f}x"
+        + (f", {min(stolen):.2f}-{max(stolen):.2f} s stolen by the hypervisor per pair" if stolen else "")
+    )
+    for other in ("local 2", "dask 2"):
+        if "local 1" in times and other in times:
+            of = [b / o / c for b, o, c in zip(times["local 1"], times[other], cs)]
+            print(f"  local 1 -> {other} as a fraction of its repeat's ceiling: {min(of):.2f}-{max(of):.2f}")
     ratio("local 1", "local 2", 1.8)
     ratio("local 1", "dask 2", 1.7)
     ratio("dask 1", "dask 2", 1.7)
