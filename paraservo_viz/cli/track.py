@@ -69,12 +69,13 @@ def cmd_track(args: argparse.Namespace) -> int:
         raise ParaservoError(f"--gain must be in (0, 1000] 1/s, got {args.gain:g}")
     if args.desired is not None and args.desired < 0:
         raise ParaservoError(f"--desired must be a frame number >= 0, got {args.desired}")
+    inputs = [("SOURCE", args.source), ("calibration file", args.calibration), ("lines file", args.lines)]
     if args.out is not None:
-        check_destination(args.out, "--out", FORMATS)
+        check_destination(args.out, "--out", FORMATS, inputs)
         if Path(args.out).suffix.lower() == ".csv":  # the CSV's units and metadata go beside it, as simulate's
-            check_destination(sidecar_path(args.out), "--out")
+            check_destination(sidecar_path(args.out), "--out", None, inputs)
     if args.overlay is not None:
-        check_destination(args.overlay, "--overlay", ("mp4",))
+        check_destination(args.overlay, "--overlay", ("mp4",), inputs)
     source = FrameSource(args.source)
     h, w = source.first.shape
     camera = calibrated_camera(args.calibration, (w, h))

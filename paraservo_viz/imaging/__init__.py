@@ -14,6 +14,14 @@ May import: numpy, OpenCV, trimesh, matplotlib, and every layer below (core, sen
 sim). No viser.
 """
 
+import os
+
+#: FFmpeg (OpenCV's video backend, :mod:`.tracker_footage`) prints its own messages ("moov atom not
+#: found") on the process's stderr, beside the command's one-line error; OpenCV reads this level
+#: once, when FFmpeg is first used, so it is set here, before any of the layer's OpenCV calls
+#: (-8: quiet; a value the user set is kept).
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+
 from .image_sensor import ImageLineSensor, ImageUnifiedLineSensor, make_sensor, sensor_like
 
 __all__ = ["ImageLineSensor", "ImageUnifiedLineSensor", "make_sensor", "sensor_like"]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,26 +48,32 @@ class FrameSource:
 
     def __init__(self, path: str) -> None:
         self.label = f"SOURCE {printable(path)}"
+        if not path:
+            raise ParaservoError("SOURCE: empty name (a video file or a folder of images)")
         p = Path(path)
         self.files: list[Path] | None = None
         self.capture: Any = None
-        if p.is_dir():
+        try:
+            mode = p.stat().st_mode
+        except (FileNotFoundError, NotADirectoryError):
+            raise ParaservoError(f"{self.label}: no such file or folder") from None
+        except (OSError, ValueError) as exc:  # a name too long, a NUL, no permission
+            why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not a usable path"
+            raise ParaservoError(f"{self.label}: cannot read ({why})") from None
+        if stat.S_ISDIR(mode):
             self.files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_EXTENSIONS and f.is_file())
             if not self.files:
                 raise ParaservoError(f"{self.label}: a folder with no image ({', '.join(IMAGE_EXTENSIONS)})")
             self.first = self._image(0)
-        elif p.is_file():
+        elif stat.S_ISREG(mode):
             cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
             self.capture = cv2.VideoCapture(str(p))
             ok, frame = self.capture.read() if self.capture.isOpened() else (False, None)
             if not ok or frame is None:
                 raise ParaservoError(f"{self.label}: not a video OpenCV can read, or a video with no frame")
             self.first = _grey(frame)
-        elif p.exists():  # a device, a FIFO, a socket: never opened (a FIFO would block)
-            kind = file_kind(p.stat().st_mode)
-            raise ParaservoError(f"{self.label}: is {kind}, not a video file or a folder of images")
-        else:
-            raise ParaservoError(f"{self.label}: no such file or folder")
+        else:  # a device, a FIFO, a socket: never opened (a FIFO would block)
+            raise ParaservoError(f"{self.label}: is {file_kind(mode)}, not a video file or a folder of images")
 
     @property
     def count(self) -> int | None:

@@ -106,12 +106,13 @@ def _refused(capsys, rc: int, *pieces: str) -> None:
         assert p in err, err
 
 
-def test_bad_inputs(seq, tmp_path, capsys):
+def test_bad_inputs(seq, tmp_path, capfd):
+    """capfd: what reaches the process's stderr file descriptor is checked too (FFmpeg writes there)."""
     d, *_ = seq
     out = tmp_path / "out.csv"
 
     def refused(why: str, *extra, **files) -> None:
-        _refused(capsys, _track(d, "--out", out, *extra, **files), why)
+        _refused(capfd, _track(d, "--out", out, *extra, **files), why)
 
     (tmp_path / "text.mp4").write_text("not a video\n")
     refused("not a video OpenCV can read", source=tmp_path / "text.mp4")
@@ -128,6 +129,9 @@ def test_bad_inputs(seq, tmp_path, capsys):
         calibration=tmp_path / "pipe.yaml",
     )
     refused("missing.mp4: no such file or folder", source=tmp_path / "missing.mp4")
+    rc = main(["track", "", "--calibration", str(d / "cam.yaml"), "--lines", str(d / "lines.json")])
+    _refused(capfd, rc, "SOURCE: empty name")
+    refused("cannot read (File name too long)", source=tmp_path / ("a" * 300) / "x.mp4")
     big = {"xi": 1.0, "camera_matrix": np.eye(3).tolist(), "image_size": [400, 300]}
     (tmp_path / "big.yaml").write_text(json.dumps(big))
     refused("calibrated for 400x300 px images", calibration=tmp_path / "big.yaml")
@@ -143,6 +147,25 @@ def test_bad_inputs(seq, tmp_path, capsys):
     refused("not a JSON file", lines=tmp_path / "junk.json")
     refused("--desired 12: SOURCE has 12 frames", "--desired", 12)
     assert not out.exists() and not list(tmp_path.glob(".*tmp*"))
+
+
+def test_an_output_that_is_an_input_is_refused(seq, tmp_path, capsys):
+    """--out or --overlay naming SOURCE, the calibration or the lines file: refused before any frame is
+    read, the input untouched (it was once replaced by the features, or the video by its overlay)."""
+    d, *_ = seq
+    for name in ("run.mp4", "lines.json"):
+        (tmp_path / name).write_bytes((d / name).read_bytes())
+    (tmp_path / "cam.json").write_bytes((d / "cam.yaml").read_bytes())
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    cases = [
+        (["--out", tmp_path / "lines.json"], "--out", "is the lines file"),
+        (["--out", tmp_path / "cam.json"], "--out", "is the calibration file"),
+        (["--overlay", tmp_path / "run.mp4"], "--overlay", "is the SOURCE"),
+    ]
+    for extra, option, words in cases:
+        rc = _track(tmp_path, *extra, source="run.mp4", calibration="cam.json")
+        _refused(capsys, rc, f"{option} {extra[1]}: {words}", "(it would be overwritten)")
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
 
 
 def test_a_lost_line_reports_its_frame_and_keeps_the_frames_before(seq, tmp_path, capsys):
