@@ -62,11 +62,15 @@ def write_target(path: str | Path) -> Path:
 
 
 def _check_name_length(p: Path, where: str) -> None:
-    """Refuse a file name longer than the folder's file system allows (``NAME_MAX`` bytes), or a
-    path longer than the system's limit (``PATH_MAX``, 4096 bytes on Linux)."""
+    """Refuse a file name longer than the folder's file system allows (``NAME_MAX`` bytes), a
+    folder name on the way longer than ``NAME_MAX`` (any test of such a path fails with "File name
+    too long"), or a path longer than the system's limit (``PATH_MAX``, 4096 bytes on Linux)."""
     length = len(os.fsencode(str(p)))
     if length >= PATH_MAX:
         raise ParaservoError(f"{where}: the path is {length} bytes long, over the limit of {PATH_MAX - 1}")
+    for part in p.parent.parts:
+        if (size := len(os.fsencode(part))) > NAME_MAX:
+            raise ParaservoError(f"{where}: a folder name in the path is {size} bytes long, over the limit {NAME_MAX}")
     size = len(os.fsencode(p.name))
     try:
         limit = os.pathconf(p.parent, "PC_NAME_MAX")
@@ -154,6 +158,7 @@ def check_folder(path: str | Path, option: str | None = "--out") -> Path:
         raise ParaservoError(f"{option or 'output'}: empty folder name")
     p = Path(path)
     where = _label(path, option)
+    _check_name_length(p / "x", where)
     existing = p
     while not existing.exists():
         if existing.parent == existing:

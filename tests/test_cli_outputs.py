@@ -158,6 +158,30 @@ def test_a_file_name_too_long_is_refused_before_the_run(cli, folder, command, na
     assert snapshot(folder) == before
 
 
+LONG = "a" * 300
+
+
+@pytest.mark.parametrize(
+    "command, out",
+    [
+        (["simulate", "--steps", "3"], f"{LONG}/x.csv"),
+        (["simulate", "--steps", "3"], f"sub/{LONG}/x.csv"),
+        (["render"], f"{LONG}/x.png"),
+        (["basin", "--samples", "2", "--steps", "1"], LONG),
+        (["basin", "--samples", "2", "--steps", "1"], f"{LONG}/b"),
+        (["sweep", "--steps", "1"], LONG),
+    ],
+    ids=["simulate", "simulate-deeper", "render", "basin", "basin-parent", "sweep"],
+)
+def test_a_folder_name_too_long_is_refused_before_the_run(cli, folder, command, out):
+    """A folder name over 255 bytes on the way to --out (every test of such a path fails with "File
+    name too long"): one line, exit 2, not an internal error."""
+    before = snapshot(folder)
+    r = cli(*command, "--out", out, cwd=folder)
+    refused(r, "a folder name in the path is 300 bytes long, over the limit 255")
+    assert snapshot(folder) == before
+
+
 def test_an_atomic_write_never_replaces_a_device_through_a_link(tmp_path):
     """Any writer (a sweep's chunk store, an export), not only the CLI's checked --out: a link to a
     device is refused and the device stays a device (a sweep once replaced /dev/zero this way)."""
