@@ -24,10 +24,12 @@ from .urdf import (
     is_robot_name,
     load_robot,
     load_with_meshes,
+    looks_like_path,
     mesh_path,
     package_roots,
     resolve_urdf,
     robots_dir,
+    unknown_robot,
 )
 
 __all__ = [
@@ -50,8 +52,10 @@ __all__ = [
     "is_robot_name",
     "load_robot",
     "load_with_meshes",
+    "looks_like_path",
     "mesh_path",
     "package_roots",
     "resolve_urdf",
     "robots_dir",
+    "unknown_robot",
 ]

@@ -229,6 +229,10 @@ def load_with_meshes(path: str | os.PathLike[str], server_files: bool = True) ->
     return model, ()
 
 
+#: Longest URDF path [characters] a message repeats; a longer value (or a name) is described instead.
+MAX_SHOWN_PATH = 1024
+
+
 def resolve_urdf(urdf: str | os.PathLike[str], where: str = "robot.urdf") -> Path:
     """A built-in NAME, ``example-robot-data:NAME`` or a path -> the URDF file. A plain name (no
     folder, no ``.urdf``) is looked up among the built-ins first."""
@@ -238,15 +242,31 @@ def resolve_urdf(urdf: str | os.PathLike[str], where: str = "robot.urdf") -> Pat
     if text.startswith(f"{EXAMPLE_ROBOT_DATA}:"):
         return _example_robot(text, where)
     folder = robots_dir()
-    if folder is not None and os.sep not in text and "/" not in text and not text.endswith(".urdf"):
+    if folder is not None and not looks_like_path(text):
         builtin = folder / f"{text}.urdf"
-        if builtin.is_file():
-            return builtin
+        try:
+            if builtin.is_file():
+                return builtin
+        except (OSError, ValueError):  # a name too long for a file name, a NUL: no built-in robot
+            pass
     path = Path(text).expanduser()
     if os.path.lexists(path):  # a device, FIFO or folder is refused by the reader, naming what it is
         return path
+    raise unknown_robot(text, where)
+
+
+def looks_like_path(urdf: str) -> bool:
+    """A ``robot.urdf`` value written as a file path (a folder in it, or the ``.urdf`` suffix), not as a name."""
+    return os.sep in urdf or "/" in urdf or urdf.endswith(".urdf")
+
+
+def unknown_robot(urdf: str, where: str = "robot.urdf") -> ScenarioError:
+    """The error for a ``robot.urdf`` that names nothing: a path is shown as typed (escaped, as the
+    other files' paths), a name (or a path too long to be one) only described."""
     names = ", ".join(builtin_robots()) or "none found"
-    raise ScenarioError(where, f"{printable(text)}: neither a built-in robot ({names}) nor a URDF file")
+    if looks_like_path(urdf) and len(urdf) <= MAX_SHOWN_PATH:
+        return ScenarioError(where, f"{printable(urdf)}: no such URDF file (built-in robots: {names})")
+    return ScenarioError(where, f"{describe(urdf)}: neither a built-in robot ({names}) nor a URDF file")
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +31,7 @@ from ..core.kernels import FloatArray
 from ..core.se3 import matrix_to_pose
 from ..errors import ScenarioError
 from ..inputs import describe, printable
-from ..robot import Arm, builtin_robots, is_robot_name
+from ..robot import Arm, builtin_robots, is_robot_name, looks_like_path, unknown_robot
 from .camera_config import UPLOAD_NO_FILES
 from .validate import numbers
 
@@ -70,10 +71,12 @@ class RobotConfig:
     arm: Arm = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.urdf, str):
+        if not isinstance(self.urdf, str) or not self.urdf.strip():
             raise ScenarioError(
                 "robot.urdf", f"must be a built-in robot name or a URDF path, got {describe(self.urdf)}"
             )
+        if not (is_robot_name(self.urdf) or looks_like_path(self.urdf) or os.path.lexists(self.urdf_path)):
+            raise unknown_robot(self.urdf)  # a plain name (joined to the folder below): described, not repeated
         if self.end_effector is not None and not isinstance(self.end_effector, str):
             raise ScenarioError("robot.end_effector", f"must be a link name, got {describe(self.end_effector)}")
         if not isinstance(self.limits, bool):

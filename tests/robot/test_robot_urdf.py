@@ -64,7 +64,7 @@ def test_a_urdf_with_package_meshes_loads_for_kinematics_only(tmp_path):
 
 BAD = [
     # (what, text or None for the builtin name, end_effector, expected words)
-    ("no such robot", "no_such_robot", None, "robot.urdf: no_such_robot: neither a built-in robot (panda, "),
+    ("no such robot", "no_such_robot", None, "robot.urdf: a string of 13 characters: neither a built-in robot"),
     ("not xml", "<robot><link", None, "robot.urdf: robot.urdf: not valid XML (line 1)"),
     ("not a robot", "<html/>", None, "robot.urdf: robot.urdf: not a URDF (the root element is not <robot>)"),
     ("two roots", '<robot name="x"><link name="a"/><link name="b"/></robot>', None, "needs exactly one root link"),
@@ -148,8 +148,23 @@ def test_a_non_finite_origin_anywhere_is_refused_in_one_line_without_a_warning(t
 
 
 def test_missing_file_is_named(tmp_path):
-    with pytest.raises(ScenarioError, match=r"^robot.urdf: .*missing.urdf: neither a built-in robot"):
+    with pytest.raises(ScenarioError, match=r"^robot.urdf: .*missing.urdf: no such URDF file \(built-in robots: panda"):
         load_robot(str(tmp_path / "missing.urdf"))
+
+
+@pytest.mark.parametrize(
+    "urdf",
+    ["sk-live-SECRET", "a" * 5000, "x/" + "b" * 5000 + ".urdf", "nul\0name"],
+    ids=["name", "long", "path", "nul"],
+)
+def test_a_robot_name_that_names_nothing_is_described_not_repeated(urdf):
+    """A name (or a value too long to be a path, where a file system test would fail with "File name
+    too long") is described: the message repeats nothing of the scenario file's text."""
+    with pytest.raises(ScenarioError) as info:
+        load_robot(urdf)
+    msg = str(info.value)
+    assert msg.startswith(f"robot.urdf: a string of {len(urdf)} characters: neither a built-in robot"), msg
+    assert "SECRET" not in msg and "aaaa" not in msg and "bbbb" not in msg and "\n" not in msg
 
 
 @pytest.mark.parametrize(

@@ -90,7 +90,10 @@ BAD_ROBOT = [
     (("robot", "q0", 2), 3.5, "robot.q0[2]", "elbow_joint's upper limit"),
     (("robot", "q0", 1), "x", "robot.q0[1]", "must be a number"),
     (("robot", "q0"), "fast", "robot.q0", "must be a list"),
-    (("robot", "urdf"), "no_such_robot", "robot.urdf", "neither a built-in robot"),
+    (("robot", "urdf"), "no_such_robot", "robot.urdf", "a string of 13 characters: neither a built-in robot"),
+    (("robot", "urdf"), "sk-live-SECRET", "robot.urdf", "a string of 14 characters: neither a built-in robot"),
+    (("robot", "urdf"), "", "robot.urdf", "got a string of 0 characters"),  # not the scenario's folder
+    (("robot", "urdf"), " ", "robot.urdf", "got a string of 1 character"),
     (("robot", "urdf"), 7, "robot.urdf", "must be a built-in robot name"),
     (("robot", "end_effector"), "hand", "robot.end_effector", "a string of 4 characters is not a link of ur5e.urdf"),
     (("robot", "eMc"), [0, 0, 0.1, 0, 0], "robot.eMc", "6 numbers"),
