@@ -17,7 +17,7 @@ from typing import Any
 
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import check_folder, json_safe, write_files
-from .common import STATUS, add_settle_arg, print_control_warnings
+from .common import OPTION_KEYS, STATUS, add_settle_arg, print_control_warnings
 
 #: Without --workers/--dask, a sweep or basin of fewer runs runs in this process.
 INLINE_RUNS = 512
@@ -37,12 +37,11 @@ def add_executor_args(p: argparse.ArgumentParser) -> None:
 
 def check_executor_args(args: argparse.Namespace) -> None:
     """The executor options, refused before any work (one line each)."""
-    from ..studies.executors import check_dask_address, dask_modules
+    from ..studies.executors import check_dask_address, check_workers, dask_modules
 
     if args.chunk is not None and not 1 <= args.chunk <= 1_000_000:
         raise ParaservoError(f"--chunk: must be in 1..1000000 runs, got {args.chunk}")
-    if args.workers is not None and not 1 <= args.workers <= 1024:
-        raise ParaservoError(f"--workers: must be in 1..1024, got {args.workers}")
+    check_workers(args.workers, args.dask)
     if args.dask is not None:
         check_dask_address(args.dask)
         dask_modules()
@@ -180,8 +179,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         for camera in design.cameras:
             for fov in design.fovs:
                 camera_sensor(camera, sc.camera, fov)
-    except ScenarioError as exc:
-        raise ParaservoError(f"--{exc.where}: {exc.why}") from None
+    except ScenarioError as exc:  # the design's fields are named as their options; a sensor's keys through OPTION_KEYS
+        raise ParaservoError(f"{OPTION_KEYS.get(exc.where, '--' + exc.where)}: {exc.why}") from None
     for gain in dict.fromkeys(design.gains):  # what each gain and dt say, before any work
         print_control_warnings(sc.control if gain is None else replace(sc.control, gain=gain), sc.dt)
     if not 1 <= args.bins <= 50:

@@ -65,8 +65,11 @@ def scenario_from_json(
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario file: a regular file of at most :data:`MAX_FILE_BYTES` bytes.
 
-    A directory, device, FIFO or socket is refused (:func:`~paraservo_viz.inputs.read_input`).
+    A directory, device, FIFO or socket is refused (:func:`~paraservo_viz.inputs.read_input`), and
+    so is an empty name (``Path("")`` would be the working folder).
     """
+    if not str(path):
+        raise ScenarioError("", "empty scenario file name (give 'paper' or a scenario JSON file)")
     p = Path(path)
     data = read_input(p, "scenario")
     return scenario_from_json(data, source=str(p), base_dir=p.parent)

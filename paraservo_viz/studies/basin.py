@@ -33,7 +33,7 @@ from ..sensors import CAMERAS
 from ..sim.trajectory import POSE_TOLERANCE_M, POSE_TOLERANCE_RAD
 from ..version import __version__
 from .batch import STATUS_NAMES
-from .sweep import SweepDesign, SweepResult, point_labels, run_sweep
+from .sweep import MAX_RUNS, SweepDesign, SweepResult, point_labels, run_sweep
 
 
 @dataclass(frozen=True)
@@ -76,6 +76,15 @@ class BasinConfig:
                 raise ScenarioError("mode", f"must be one of {', '.join(INTERACTION_MODES)} or all, got {m!r}")
         if not 1 <= self.bins <= 50:
             raise ScenarioError("bins", f"must be in 1..50, got {self.bins}")
+        if self.runs > MAX_RUNS:  # as a sweep's design
+            raise ScenarioError("samples", f"the basin has {self.runs} runs, more than {MAX_RUNS}")
+
+    @property
+    def runs(self) -> int:
+        """Runs of the basin: each sample for every camera (with ``xis``: one per xi, and the
+        perspective camera once if asked for) and every mode."""
+        cameras = len(self.xis) + ("perspective" in self.cameras) if self.xis else len(self.cameras)
+        return self.samples * cameras * len(self.modes)
 
 
 @dataclass

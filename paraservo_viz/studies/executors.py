@@ -365,12 +365,28 @@ class DaskExecutor:
             self._cluster.close()
 
 
+#: Most local worker processes per core ``--workers`` may ask for (the runs are CPU-bound: more
+#: processes than cores only share them, and each costs its start-up and memory).
+WORKERS_PER_CORE = 4
+
+
+def check_workers(workers: int | None, dask: str | None = None) -> None:
+    """ParaservoError (one line) for a ``--workers`` out of range: local processes (no ``dask``, or
+    ``local``) at most :data:`WORKERS_PER_CORE` per core of this machine, a cluster's at most 1024."""
+    if workers is None:
+        return
+    local = dask is None or dask == "local"
+    cap = WORKERS_PER_CORE * available_cores() if local else 1024
+    if not 1 <= workers <= cap:
+        why = f" (local processes: {WORKERS_PER_CORE} per core of this machine's {available_cores()})" if local else ""
+        raise ParaservoError(f"--workers: must be in 1..{cap}{why}, got {workers}")
+
+
 def make_executor(workers: int | None = None, dask: str | None = None) -> Executor:
     """The engine the options ask for: ``dask`` (``local`` or an address) or ``workers`` local
     processes (default: every core; 1: this process)."""
+    check_workers(workers, dask)
     if dask is not None:
         return DaskExecutor(dask, workers)
     n = available_cores() if workers is None else workers
-    if n < 1:
-        raise ParaservoError(f"--workers must be >= 1, got {n}")
     return InlineExecutor() if n == 1 else LocalExecutor(n)

@@ -202,6 +202,28 @@ def test_bad_sweep_options_exit_2_with_one_line(args, says, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_more_workers_than_the_machine_runs_and_a_basin_over_the_run_limit_are_refused(tmp_path):
+    """In this process (cli_run): the caps are the machine's (WORKERS_PER_CORE per core) and a
+    sweep's (MAX_RUNS, which a basin of 100 xi values x 3 modes once passed, starting 303M runs)."""
+    from cli_run import run_cli
+
+    from paraservo_viz.studies.executors import WORKERS_PER_CORE, available_cores
+    from paraservo_viz.studies.sweep import MAX_RUNS
+
+    cap = WORKERS_PER_CORE * available_cores()
+    xis = ",".join(f"{i / 100:g}" for i in range(100))
+    for args, says in [
+        (["basin", "--workers", str(cap + 1)], f"--workers: must be in 1..{cap} (local processes:"),
+        (["sweep", "--workers", str(cap + 1), "--dask", "local"], f"--workers: must be in 1..{cap}"),
+        (["basin", "--samples", "1000000", "--mode", "all", "--xi", xis], f"303000000 runs, more than {MAX_RUNS}"),
+        (["sweep", "--camera", "perspective", "--fov", "0"], "--fov: must be in [1, 170] degrees"),  # not the key
+    ]:
+        r = run_cli(*args, "--out", tmp_path / "o", cwd=tmp_path)
+        lines = [ln for ln in r.stderr.splitlines() if not ln.startswith("note:")]
+        assert r.returncode == 2 and len(lines) == 1 and says in lines[0], (args, r.stderr)
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize(
     "address, words",
     [
