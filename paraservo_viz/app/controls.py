@@ -45,9 +45,18 @@ log = logging.getLogger("paraservo_viz.app")
 
 #: Seconds a refusal notification stays on the page.
 NOTE_SECONDS = 8.0
-#: Seconds a number typed in a text box may stay unusable ("1e", "-", "0" on the way to "0.5")
-#: before it is refused: each key sends the whole text, so a refusal waits for the typing to stop.
+#: Seconds a number typed in a box may stay unusable ("1e", "-", "0" on the way to "0.5", "6" on
+#: the way to "60" in [40, 170]) before it is refused: each key sends the whole text, so a
+#: refusal waits for the typing to stop, and a usable value typed meanwhile cancels it.
 TYPING_SECONDS = 1.0
+#: Widgets a value is typed into key by key (a slider's and a vector's number boxes too).
+TYPED = (
+    viser.GuiTextHandle,
+    viser.GuiNumberHandle,
+    viser.GuiSliderHandle,
+    viser.GuiVector2Handle,
+    viser.GuiVector3Handle,
+)
 
 
 def number_text(value: float) -> str:
@@ -119,6 +128,14 @@ class Control:
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Two values of a control equal (tuples of vectors too; NaN never is)."""
+    try:
+        return bool(a == b)
+    except (TypeError, ValueError):
+        return False
+
+
 def _typed(handle: Any, accepts: Accepts) -> Accepts:
     """An integer-valued slider accepts whole numbers only (its value stays an int)."""
     if isinstance(accepts, Number) and isinstance(handle.value, int) and not isinstance(handle.value, bool):
@@ -143,6 +160,8 @@ class Controls:
         self._notes: dict[tuple[int, str], Any] = {}
         self._notes_lock = threading.Lock()
         self._typing: dict[tuple[int, str], asyncio.TimerHandle] = {}
+        #: per (page, control): the value in force when that page began typing, and its last key's time
+        self._bursts: dict[tuple[int, str], tuple[Any, float]] = {}
         #: seconds before a text box's unusable text is refused (0: at once, e.g. in tests)
         self.typing_seconds = TYPING_SECONDS
 
@@ -236,9 +255,14 @@ class Controls:
         if handle is None or handle._impl.removed:
             return
         control = self.control(handle)
-        typing = self._typing.pop((client_id, handle._impl.uuid), None)
+        key = (client_id, handle._impl.uuid)
+        typing = self._typing.pop(key, None)
         if typing is not None:  # a newer text from that page: the refusal waiting for it is moot
             typing.cancel()
+        if isinstance(handle, TYPED):
+            now = asyncio.get_running_loop().time()
+            start, last = self._bursts.get(key, (None, -float("inf")))
+            self._bursts[key] = (handle.value if now - last > self.typing_seconds else start, now)
         updates = getattr(message, "updates", None)
         if not isinstance(updates, dict) or list(updates) != ["value"]:
             keys = f"{len(updates)} properties" if isinstance(updates, dict) else "no properties"
@@ -255,7 +279,7 @@ class Controls:
         """Refused before viser stored it: the page that sent it shows the value in force again
         (a text box: once the typing stopped for :attr:`typing_seconds`)."""
         handle = control.handle
-        if isinstance(handle, viser.GuiTextHandle) and self.typing_seconds > 0 and not now:
+        if isinstance(handle, TYPED) and self.typing_seconds > 0 and not now:
             key = (client_id, handle._impl.uuid)
             self._typing[key] = asyncio.get_running_loop().call_later(
                 self.typing_seconds, self._typing_stopped, api, client_id, control, why
@@ -266,8 +290,28 @@ class Controls:
         self._tell(api._resolve_client(client_id), control, control.title, f"{control.name}: {why}")
 
     def _typing_stopped(self, api: viser.GuiApi, client_id: int, control: Control, why: str) -> None:
-        self._typing.pop((client_id, control.handle._impl.uuid), None)
-        self._refuse_update(api, client_id, control, why, now=True)
+        """The page stopped typing on a refused value: refused after all. A usable value it typed on
+        the way ("1" of "15") was applied meanwhile: the value in force before the typing is
+        applied again (in viser's thread pool, as a page's update is), so a refusal leaves the
+        session as it was, not at a value the user never chose."""
+        key = (client_id, control.handle._impl.uuid)
+        self._typing.pop(key, None)
+        start = self._bursts.pop(key, (None, 0.0))[0]
+        handle = control.handle
+        if control.apply is None or start is None or _same(handle.value, start):
+            self._refuse_update(api, client_id, control, why, now=True)
+            return
+
+        def restore() -> None:
+            client = api._resolve_client(client_id)
+            try:
+                handle.value = start  # every page shows it; the callback records it in force
+                if client is not None:
+                    self._updated(control, viser.GuiEvent(client_id=client_id, client=client, target=handle))
+            finally:
+                self._refuse_update(api, client_id, control, why, now=True)
+
+        api._thread_executor.submit(restore)
 
     # ---- layer 2: the callback ----------------------------------------------------------------
     def _updated(self, control: Control, event: Any) -> None:
@@ -307,11 +351,13 @@ class Controls:
             self._tell(client, control, title or control.title, line)
 
     def forget(self, client: Any) -> None:
-        """A page left: drop its notification handles."""
+        """A page left: drop its notification handles and what it was typing."""
         cid = getattr(client, "client_id", id(client))
         with self._notes_lock:
             for key in [k for k in self._notes if k[0] == cid]:
                 del self._notes[key]
+        for key in [k for k in list(self._bursts) if k[0] == cid]:
+            self._bursts.pop(key, None)
 
     def _tell(self, client: Any, control: Control, title: str, line: str) -> None:
         self._refused(line)

@@ -138,7 +138,11 @@ def test_noise_box_refuses_values_out_of_the_slider_range(app):
     def typed(value: float) -> None:  # what the number box beside the slider sends
         run_async(app.server.gui._handle_gui_updates(0, GuiUpdateMessage(app.noise._impl.uuid, {"value": value})))
 
-    typed(40.0)
+    seconds, app.controls.typing_seconds = app.controls.typing_seconds, 0.0  # refused at once, not after a pause
+    try:
+        typed(40.0)
+    finally:
+        app.controls.typing_seconds = seconds
     assert "noise: must be in [0, 5] px, got 40" in app.last_error
     assert s.scenario is before and app.noise.value == 1.0  # the box shows the noise in force again
     app.noise.value = 2.5  # (no page connected: the handler stores it, the callback is the app's)

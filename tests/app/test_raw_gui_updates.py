@@ -278,6 +278,42 @@ def test_typing_in_a_number_box_waits_for_the_typing_to_stop(app):
         app._load(Scenario.paper())
 
 
+def test_a_value_typed_key_by_key_is_judged_when_the_typing_stops(app):
+    """A slider's number box too sends each key: "0" on the way to "0.2" (gain in [0.05, 5]) and "6"
+    on the way to "60" (fov in [40, 170]) are not refused, nor put back in the box while the user
+    types (which once merged with the next keys: "0.25", "0100"); the value typed is applied. A
+    refused value typed over a usable one ("1" then "15" in max |v| in [0, 10]) leaves the session
+    at the value before the typing (it stayed at 1, a speed limit the user never chose)."""
+
+    async def typing(box: Any, *values: Any, pause: float = 0.5) -> None:
+        for v in values:
+            await app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(box._impl.uuid, {"value": v}))
+            await asyncio.sleep(0.05)
+        await asyncio.sleep(pause)
+
+    app._load(Scenario.paper())
+    app.controls.typing_seconds = 0.3
+    try:
+        notes, sent = len(app.page.notes), len(app.sent)
+        run_async(typing(app.gain, 0.0, 0.2))
+        run_async(typing(app.fov, 6.0, 60.0))
+        assert app.session.scenario.control.gain == pytest.approx(0.2) and app.gain.value == pytest.approx(0.2)
+        assert app.fov.value == pytest.approx(60.0)
+        assert len(app.page.notes) == notes, [n.body for n in app.page.notes[notes:]]
+        refused_keys = [(app.gain._impl.uuid, 0.0), (app.fov._impl.uuid, 6.0)]
+        assert not [m for m in app.sent[sent:] if (m.uuid, m.updates.get("value")) in refused_keys]
+        assert app.session.scenario.control.max_linear_speed is None
+        before = app.vmax.value
+        run_async(typing(app.vmax, "1", "15"))
+        assert app.session.scenario.control.max_linear_speed is None and app.vmax.value == before
+        assert len(app.page.notes) == notes + 1
+        assert "max |v|: must be in [0, 10] m/s, got 15" in app.page.notes[-1].body, app.page.notes[-1].body
+        assert [m.updates for m in app.sent[sent:] if m.uuid == app.vmax._impl.uuid][-1] == {"value": before}
+    finally:
+        app.controls.typing_seconds = 0.0
+        app._load(Scenario.paper())
+
+
 def test_uploads_larger_than_accepted_or_lying_about_their_size_keep_nothing(app):
     """A raw transfer declaring 1 GB is refused before any byte is kept; one whose parts outgrow
     the size it declared is dropped; a file within the limit still arrives."""

@@ -49,12 +49,40 @@ def test_a_number_box_takes_exponent_notation_and_refuses_text_once(app, ui):
     box.fill("")
     box.press_sequentially("1e-1", delay=80)  # "1", "1e", "1e-", "1e-1": one key at a time
     ui.wait(lambda: app.session.scenario.control.max_linear_speed == pytest.approx(0.1), what="max |v| = 0.1")
+    ui.page.wait_for_timeout(1200)  # the typing stopped: 0.1 is the value in force (not the one before "1e-1")
     box.fill("abc")
     refused_once(ui, "max |v|: must be a number in [0, 10] m/s, got a string of 3 characters")
     ui.wait(lambda: box.input_value() == "0.1", what="the box to show 0.1 again")
     assert app.session.scenario.control.max_linear_speed == pytest.approx(0.1)
     assert counted_notifications(ui, "Refused") == 1
     ui.shot("control_values_text_refused")
+
+
+def test_a_slider_box_typed_key_by_key_takes_the_value_typed(app, ui):
+    """As a user types: the first key of "0.2" (gain in [0.05, 5]) or of "60" (fov in [40, 170]) is
+    out of range; it is neither refused nor put back in the box while the typing goes on (the old
+    value once merged with the next keys: "0.25", "0100"). A refused value typed over a usable one
+    ("1" then "15" in max |v|) leaves the value before the typing, in the box and the session."""
+    start_counting_notifications(ui)
+    for label, typed, value in (("gain lambda [1/s]", "0.2", 0.2), ("perspective fov [deg]", "60", 60.0)):
+        box = ui.row_inputs(label).last
+        box.click()
+        box.press("Control+a")
+        box.press_sequentially(typed, delay=120)  # one key at a time, as a person types
+        handle = app.gain if label.startswith("gain") else app.fov
+        ui.wait(lambda h=handle, v=value: h.value == pytest.approx(v), what=f"{label} = {typed}")
+        ui.page.wait_for_timeout(1500)  # the typing pause: nothing is put back, nothing refused
+        assert box.input_value() == typed and handle.value == pytest.approx(value)
+    assert app.session.scenario.control.gain == pytest.approx(0.2)
+    assert counted_notifications(ui, "Refused") == 0, ui.page.evaluate("() => window.__noteTexts")
+    before, shown = app.session.scenario.control.max_linear_speed, app.vmax.value
+    box = ui.row_inputs("max |v| [m/s] (0-10; 0 = off)").last
+    box.click()
+    box.press("Control+a")
+    box.press_sequentially("15", delay=120)
+    refused_once(ui, "max |v|: must be in [0, 10] m/s, got 15")
+    ui.wait(lambda: box.input_value() == shown, what=f"the box to show {shown} again")
+    assert app.session.scenario.control.max_linear_speed == before and app.vmax.value == shown
 
 
 def test_typing_a_target_key_by_key_gives_at_most_one_warning_per_kind(app, ui):
