@@ -57,7 +57,16 @@ def status_line(state: SessionState) -> str:
     last = state.last
     if last is None:
         return f"step {state.k}   {state.message or ''}"
-    return format_status(state.k, last.error_norm, last.control.pinv.cond, f"t = {state.t:.2f} s")
+    return format_status(state.k, last.error_norm, last.control.pinv.cond, f"t = {state.t:.2f} s", last.k)
+
+
+def length_text(metres: float) -> str:
+    """A distance for the status: mm below 1 m, m above (a diverging run's 3.4e+04 m, not 34232308.78 mm)."""
+    if not np.isfinite(metres):
+        return f"{metres} m"
+    if metres < 1.0:
+        return f"{metres * 1000:.2f} mm"
+    return f"{metres:.3f} m" if metres < 1e4 else f"{metres:.3g} m"
 
 
 def status_markdown(state: SessionState, pose_error: tuple[float, float]) -> str:
@@ -69,10 +78,11 @@ def status_markdown(state: SessionState, pose_error: tuple[float, float]) -> str
     achieved = state.achieved_speed
     if state.running and achieved is not None and achieved < BEHIND_FRACTION * state.speed:
         lines.append(f"behind real time: x{achieved:.2g} of x{state.speed:g} (a step takes longer than dt / speed)")
-    if last is not None:
+    if last is not None:  # the last measurement (step k-1, before its motion), the pose now (step k)
         lines.append(
-            f"|e| = {last.error_norm:.3e}, rank(L) = {last.control.pinv.rank}, cond(L) = {last.control.pinv.cond:.3g}, "
-            f"lambda = {last.control.gain:.3g}; pose error {te * 1000:.2f} mm, {np.degrees(re):.3f} deg"
+            f"|e| = {last.error_norm:.3e} (step {last.k}), rank(L) = {last.control.pinv.rank}, "
+            f"cond(L) = {last.control.pinv.cond:.3g}, lambda = {last.control.gain:.3g}; "
+            f"pose error {length_text(te)}, {np.degrees(re):.3f} deg"
         )
     stop = stop_line(state)
     if stop is not None:

@@ -320,9 +320,12 @@ def render_lines_only(
     return img
 
 
-def format_status(step: int, error_norm: float, cond: float, extra: str = "") -> str:
-    """The status line: ``step k  |e| = ...  cond(L) = ...`` (+ ``extra``)."""
-    text = f"step {step}   |e| = {error_norm:.3e}   cond(L) = {cond:.3g}"
+def format_status(step: int, error_norm: float, cond: float, extra: str = "", measured_at: int | None = None) -> str:
+    """The status line: ``step k  |e| = ...  cond(L) = ...`` (+ ``extra``); ``measured_at``: the step
+    whose measurement |e| and cond(L) are, when it is not ``step`` (a live run shows the pose
+    after that step's motion: ``|e| = ... (step k-1)``)."""
+    at = f" (step {measured_at})" if measured_at is not None and measured_at != step else ""
+    text = f"step {step}   |e| = {error_norm:.3e}{at}   cond(L) = {cond:.3g}"
     return f"{text}   {extra}" if extra else text
 
 

@@ -1,0 +1,36 @@
+"""The status texts of a live run (``app/images.py``): which step |e| was measured at, and a
+pose error in a unit a person reads."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from paraservo_viz import Scenario, Simulator
+from paraservo_viz.app.images import length_text, status_line, status_markdown
+from paraservo_viz.live.session import ServoSession
+
+
+def test_the_status_names_the_step_its_error_was_measured_at():
+    """After k steps the pose is step k's, the last measurement step k-1's (it moved the camera):
+    the status says so, and its |e| is that measurement's (the single simulator's first |e|)."""
+    sc = Scenario.paper().replace(noise_px=0.0)
+    s = ServoSession(sc)
+    s.step()
+    st = s.state()
+    first = Simulator(sc).step()
+    assert st.k == 1 and st.last.k == 0
+    text = status_markdown(st, s.pose_error())
+    assert "step 1, t = 0.02 s" in text, text
+    assert f"|e| = {first.error_norm:.3e} (step 0)" in text, text
+    line = status_line(st)
+    assert line.startswith(f"step 1   |e| = {first.error_norm:.3e} (step 0)   cond(L) = "), line
+
+
+@pytest.mark.parametrize(
+    "metres, text",
+    [(0.57159, "571.59 mm"), (0.0, "0.00 mm"), (2.5, "2.500 m"), (34232.30878, "3.42e+04 m"), (math.inf, "inf m")],
+)
+def test_a_pose_error_is_in_mm_below_a_metre_and_in_m_above(metres, text):
+    assert length_text(metres) == text
