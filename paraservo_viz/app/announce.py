@@ -55,7 +55,12 @@ def warning_summary(state: SessionState) -> str | None:
 
 
 def stop_line(state: SessionState) -> str | None:
-    """The status line of a stop: which state, where, and that Run continues."""
-    if state.stop_kind is None or state.stop_reason is None:
+    """The status line of a stop: which state, the reason as ``simulate`` gives it (``at step k``,
+    0-based: the step whose measurement stopped the run), and that Run continues."""
+    kind, reason = state.stop_kind, state.stop_reason
+    if kind is None or reason is None:
         return None
-    return f"**{state.stop_kind}** at step {state.k}: {state.stop_reason} - the servo paused there; Run continues"
+    text = f"**{kind}**{reason[len(kind) :]}" if reason.startswith(kind) else f"**{kind}**: {reason}"
+    if "at step" not in reason and state.last is not None:
+        text += f" at step {state.last.k}"
+    return f"{text} - the servo paused there; Run continues"

@@ -34,3 +34,21 @@ def test_the_status_names_the_step_its_error_was_measured_at():
 )
 def test_a_pose_error_is_in_mm_below_a_metre_and_in_m_above(metres, text):
     assert length_text(metres) == text
+
+
+def test_a_stop_line_names_the_step_once_as_simulate_does():
+    """The line gives simulate's reason and step (0-based, the step whose measurement stopped the
+    run), the kind in bold once: not "converged at step 2407: converged ... at step 2406"."""
+    from paraservo_viz import simulate
+    from paraservo_viz.app.announce import stop_line
+
+    sc = Scenario.paper().replace(noise_px=0.0)
+    tr = simulate(sc)
+    s = ServoSession(sc)
+    while s.state().stop_reason is None:
+        s.step()
+    st = s.state()
+    assert st.stop_reason == tr.stop_reason, (st.stop_reason, tr.stop_reason)
+    line = stop_line(st)
+    assert line == f"**converged**: |e| < 1e-09 at step {len(tr) - 1} - the servo paused there; Run continues", line
+    assert line.count("converged") == 1 and line.count("at step") == 1

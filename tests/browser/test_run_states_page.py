@@ -54,7 +54,7 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
     st = app.session.state()
     tr = simulate(sc)
     assert not st.running and st.k == len(tr) and st.stop_reason == tr.stop_reason == "converged: |e| < 1e-09"
-    ui.wait(lambda: f"converged at step {st.k}: converged: |e| < 1e-09" in ui.status_text(), what="the stop line")
+    ui.wait(lambda: f"converged: |e| < 1e-09 at step {st.k - 1} - the" in ui.status_text(), what="the stop line")
     ui.shot("run_states_01_converged")
     time.sleep(0.5)
     assert app.session.state().k == st.k  # paused there
@@ -62,7 +62,7 @@ def test_a_noise_free_run_converges_stops_and_a_late_page_and_a_second_tab_show_
 
     late, ctx = connect(browser, app, "late", slow=SLOW, page=page_pool.take())  # a page that connects after the stop
     try:
-        late.wait(lambda: "converged at step" in late.status_text(), timeout=30, what="the late page's stop line")
+        late.wait(lambda: "converged: |e| < 1e-09 at step" in late.status_text(), timeout=30, what="its stop line")
         assert late.status_step() == st.k
         late.shot("run_states_02_late_page_converged")
         # a second tab of the same browser (one software-GPU process for both): its first image arrives
@@ -87,7 +87,9 @@ def test_a_noisy_run_settles(app, ui):
     st = app.session.state()
     assert st.stop_reason.startswith("settled (mean |e|") and st.stop_reason.endswith(f"at step {st.k - 1}")
     assert st.stop_reason == simulate(Scenario.paper().replace(settle=True)).stop_reason
-    ui.wait(lambda: "settled at step" in ui.status_text(), what="the page's stop line")
+    ui.wait(lambda: "settled (mean |e|" in ui.status_text(), what="the page's stop line")
+    (line,) = [x for x in ui.status_text().splitlines() if "the servo paused there" in x]
+    assert f"at step {st.k - 1} - the servo paused there" in line and line.count("settled") == 1, line
     ui.shot("run_states_03_settled")
 
 
