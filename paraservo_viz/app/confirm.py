@@ -21,14 +21,15 @@ def ask_first(
     cancel: Callable[[], None] | None = None,
 ) -> None:
     """``action()`` at once when nothing is recorded (or the server itself asked: ``client`` None),
-    else after the page's "``what`` and clear the recording" in a modal titled ``title``; "Cancel"
+    else after the page's "``what`` and clear the recording" (``what`` a verb: "Load") in a modal
+    titled ``title``; "Cancel"
     runs ``cancel()`` (the controls back to the session). Both go through ``guard`` (a refusal is
     a notification, never a traceback)."""
     if recorded == 0 or client is None:
         action()
         return
     with client.gui.add_modal(title) as modal:
-        client.gui.add_markdown(f"The recording holds {recorded} steps. {what} clears it.")
+        client.gui.add_markdown(f"The recording holds {recorded} steps; this clears it.")
         yes = client.gui.add_button(f"{what} and clear the recording", color="red")
         no = client.gui.add_button("Cancel")
 

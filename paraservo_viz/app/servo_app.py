@@ -369,7 +369,7 @@ class ServoApp:
         if sensor.features_per_line == self.session.sensor.features_per_line:  # the recording is kept
             switch()
         else:  # a new recording (other columns): ask first
-            self._confirm(event, "Switch the servo camera?", "Switching", switch, cancel=self._sync_gui)
+            self._confirm(event, "Switch the servo camera?", "Switch", switch, cancel=self._sync_gui)
 
     def _desired_typed(self, event: Any) -> None:
         r = np.array([*self.desired_t.value, *self.desired_r.value], dtype=float)
@@ -428,7 +428,7 @@ class ServoApp:
     def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
         """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""
         self._confirm(
-            event, "Switch the arm?", "Switching", lambda: self._load(scenario),
+            event, "Switch the arm?", "Switch", lambda: self._load(scenario),
             cancel=lambda: self.robot.build(self.session.scenario),
         )  # fmt: skip
 
@@ -460,7 +460,7 @@ class ServoApp:
     def _load_preset_clicked(self, event: Any) -> None:
         name = self.preset.value
         scenario = presets()[name]()
-        self._confirm(event, f"Load the preset {name!r}?", "Loading it", lambda: self._load(scenario, name))
+        self._confirm(event, f"Load the preset {name!r}?", "Load", lambda: self._load(scenario, name))
 
     def _uploaded(self, event: Any) -> None:
         f = event.target.value
@@ -470,7 +470,7 @@ class ServoApp:
             self._load(scenario, f"{f.name} (uploaded)")
             self._notify(event.client, "Scenario loaded", f"{f.name}: {len(scenario.lines)} lines", color="green")
 
-        self._confirm(event, "Load the uploaded scenario?", "Loading it", load)
+        self._confirm(event, "Load the uploaded scenario?", "Load", load)
 
     def _display_changed(self, event: Any) -> None:
         """A shared display setting (the 3D view's) or the servo camera changed."""

@@ -188,7 +188,7 @@ def test_the_basin_panel_refuses_an_arm_then_maps_the_paper_scenario(app, ui):
 
     upload_scenario(ui, "paper_scenario.json", PAPER.read_bytes())
     # the arm's run is recorded: loading another scenario asks first
-    ui.page.get_by_role("button", name="Loading it and clear the recording", exact=True).click()
+    ui.page.get_by_role("button", name="Load and clear the recording", exact=True).click()
     ui.wait(lambda: app.session.scenario.robot is None, what="the paper scenario to load")
     ui.button("Run basin map").click()
     ui.wait(lambda: app.basin.busy or app.basin._future is not None, what="the basin job to start")

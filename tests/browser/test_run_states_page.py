@@ -121,7 +121,7 @@ def test_restart_load_preset_and_the_arm_switch_ask_before_discarding_the_record
     for open_it, confirm in (
         (lambda: ui.button("Restart from current pose").click(), "Restart and clear the recording"),
         (lambda: (ui.expand_folder("Scenario and export", "Load preset"), ui.button("Load preset").click()),
-         "Loading it and clear the recording"),
+         "Load and clear the recording"),
     ):  # fmt: skip
         open_it()
         dialog.get_by_text("The recording holds 12 steps").wait_for()
