@@ -29,7 +29,7 @@ from ..core.camera import ParaCatadioptricCamera
 from ..core.unified import XI_MAX, CentralCamera, UnifiedCamera, normalised_K
 from ..errors import ScenarioError
 from ..live.session import ServoSession
-from ..sensors import PARACATADIOPTRIC_FEATURES
+from ..sensors import PARACATADIOPTRIC_FEATURES, RHO_THETA_FEATURES, PerspectiveLineSensor
 from ..sensors.unified import FEATURE_SETS
 from .controls import add_number_box, number_text
 
@@ -168,16 +168,24 @@ class SensorPanel:
         feature_set = self.session.scenario.feature_set
         self.features.value = FEATURE_LABELS[feature_set]
         self.features.visible = model != "paracatadioptric"
-        self.info.content = describe(cam, feature_set)
+        sensor = self.session.sensor
+        fov = float(sensor.camera.fov_deg) if isinstance(sensor, PerspectiveLineSensor) else None
+        self.info.content = describe(cam, feature_set, fov)
 
 
-def describe(camera: CentralCamera, feature_set: str = "normal_ratio") -> str:
-    """The panel's line under the controls: the camera, its field and its features (with units)."""
+def describe(camera: CentralCamera, feature_set: str = "normal_ratio", perspective_fov: float | None = None) -> str:
+    """The panel's line under the controls: the camera, its field and its features (with units);
+    ``perspective_fov`` [deg]: the servo runs on the perspective camera instead, whose features say so."""
     if isinstance(camera, ParaCatadioptricCamera):
-        return f"parabolic mirror, a_p = {camera.a_p:g} m (xi = 1)  \nfeatures: {PARACATADIOPTRIC_FEATURES.definition}"
-    field = f"field {camera.field_deg:.1f} deg, blind {camera.blind_deg:.1f} deg"
-    if camera.mirror is not None:  # a hyperbolic mirror of foci distance d and parameter p
-        what = f"hyperbolic mirror, d = {camera.mirror[0]:g} m, p = {camera.mirror[1]:g} m (xi = {camera.xi:.4g})"
-    else:  # the unified model of any xi: no mirror named
-        what = f"unified model, xi = {camera.xi:.4g}"
-    return f"{what}; {field}  \nfeatures: {FEATURE_SETS[feature_set].definition}"
+        what, features = f"parabolic mirror, a_p = {camera.a_p:g} m (xi = 1)", PARACATADIOPTRIC_FEATURES.definition
+    else:
+        field = f"field {camera.field_deg:.1f} deg, blind {camera.blind_deg:.1f} deg"
+        if camera.mirror is not None:  # a hyperbolic mirror of foci distance d and parameter p
+            kind = f"hyperbolic mirror, d = {camera.mirror[0]:g} m, p = {camera.mirror[1]:g} m (xi = {camera.xi:.4g})"
+        else:  # the unified model of any xi: no mirror named
+            kind = f"unified model, xi = {camera.xi:.4g}"
+        what, features = f"{kind}; {field}", FEATURE_SETS[feature_set].definition
+    if perspective_fov is not None:
+        servo = f"the servo camera is the perspective one (fov {perspective_fov:g} deg)"
+        return f"{what}  \n{servo}: {RHO_THETA_FEATURES.definition}"
+    return f"{what}  \nfeatures: {features}"

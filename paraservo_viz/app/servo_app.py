@@ -364,6 +364,7 @@ class ServoApp:
 
         def switch() -> None:
             self.session.set_sensor(sensor)
+            self.sensor_panel.sync()  # its features line names the servo camera's
             self._display_changed(event)
 
         if sensor.features_per_line == self.session.sensor.features_per_line:  # the recording is kept

@@ -90,6 +90,25 @@ def test_describe_names_the_features_and_their_unit():
     assert "h = n/|n| [1]" in describe(cam, "sphere") and "(n_x, n_y)/n_z [1]" in describe(cam)
 
 
+def test_the_features_line_follows_the_servo_camera(paper):
+    """With the perspective servo camera the folder says its features, (rho, theta), not eq. 17's
+    (it kept describing the omni camera's features after the switch)."""
+    from paraservo_viz.imaging.image_sensor import make_sensor
+    from paraservo_viz.sensors import RHO_THETA_FEATURES
+
+    app, panel = paper, paper.sensor_panel
+    app.session.set_sensor(make_sensor(app.session.scenario, "perspective", 80.0))
+    try:
+        panel.sync()
+        line = "the servo camera is the perspective one (fov 80 deg): " + RHO_THETA_FEATURES.definition
+        assert panel.info.content.endswith(line) and "s = (rho [1], theta [rad])" in line, panel.info.content
+        assert "(eq. 17)" not in panel.info.content
+    finally:
+        app.session.set_sensor(make_sensor(app.session.scenario, "omni"))
+        panel.sync()
+    assert panel.info.content.endswith("features: s = (n_x, n_y)/(a_p n_z) [1/m] (eq. 17)")
+
+
 def test_sphere_live_then_paracatadioptric_goes_back_to_normal_ratio(paper):
     app, panel, s, page = paper, paper.sensor_panel, paper.session, FakeClient()
     assert not panel.features.visible  # the paper's camera: its features are eq. 17's
