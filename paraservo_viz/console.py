@@ -35,7 +35,13 @@ ENVIRONMENT_ERRORS = {
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit 2) instead of usage dumps."""
+    """argparse with one-line errors (exit 2) instead of usage dumps, and options spelled out:
+    no prefix matching (``--no 1`` would silently be ``--noise 1``, and a new option could change
+    what an old abbreviation means)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise ParaservoError(f"{self.prog}: {message} (see --help)")

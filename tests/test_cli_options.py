@@ -50,3 +50,13 @@ def test_an_option_out_of_the_scenarios_range_is_refused_before_any_run(
     errors = [ln for ln in out.err.splitlines() if not ln.startswith("note: ")]
     assert code == 2 and errors == [f"error: {option}: {scenario_reason(build)}"], out.err
     assert out.out == "" and list(tmp_path.iterdir()) == []  # no run, nothing written
+
+
+@pytest.mark.parametrize("args", [["simulate", "--no", "1"], ["simulate", "--nois", "1"], ["basin", "--sampl", "5"]])
+def test_an_abbreviated_option_is_refused_not_guessed(tmp_path, monkeypatch, capsys, args):
+    """argparse's prefix matching is off: "--no 1" is not silently "--noise 1"."""
+    monkeypatch.chdir(tmp_path)
+    code = main([*args, "--steps", "1"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.endswith(f"unrecognized arguments: {' '.join(args[1:])} (see --help)\n"), err
+    assert list(tmp_path.iterdir()) == []
