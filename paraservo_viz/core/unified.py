@@ -484,12 +484,24 @@ def _matrix(v: Any, where: str) -> FloatArray:
         return isinstance(x, (int, float)) and not isinstance(x, bool)
 
     if not numeric(v, 0):
-        raise ScenarioError(where, f"must be a matrix of numbers, got {describe(v)}")
+        hint = ""
+        if isinstance(v, str) and _reads_as_number(v):  # YAML 1.1 reads 1e-3 (no dot) as text
+            hint = " (YAML reads a number without a dot, as 1e-3, as text: write 1.0e-3)"
+        raise ScenarioError(where, f"must be a number or a matrix of numbers{hint}, got {describe(v)}")
     try:
         with np.errstate(over="ignore"):
             return np.array(v, dtype=float)
     except (TypeError, ValueError, OverflowError):  # ragged rows, an integer beyond the float range
         raise ScenarioError(where, f"must be a matrix of numbers, got {describe(v)}") from None
+
+
+def _reads_as_number(text: str) -> bool:
+    """A number in exponent notation without a dot (``1e-3``, ``1e400``): YAML 1.1 reads it as text."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return "." not in text and "e" in text.lower()
 
 
 def _coefficients(v: Any, where: str) -> tuple[float, float, float, float]:

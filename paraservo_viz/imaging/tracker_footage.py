@@ -127,13 +127,17 @@ def calibrated_camera(path: str, frame_size: tuple[int, int]) -> UnifiedCamera:
         sized = any(k in data or k in data.get("cam0", {}) for k in ("resolution", "image_size", "image_width"))
         if not sized:
             camera = UnifiedCamera.from_calibration(data, image_size=frame_size)
-    except ScenarioError as exc:
-        where = exc.where.removeprefix("camera.calibration").removeprefix("calibration").lstrip(".: ")
-        raise ParaservoError(f"--calibration{' ' + where if where else ''}: {exc.why}") from None
+    except ScenarioError as exc:  # named as typed: --calibration FILE: key: why
+        label = f"--calibration {printable(path)}"
+        where = exc.where
+        for prefix in (f"camera.calibration: {printable(path)}", "camera.calibration", "calibration", "camera."):
+            where = where.removeprefix(prefix).lstrip(".: ")
+        raise ParaservoError(f"{label}: {where + ': ' if where else ''}{exc.why}") from None
     if tuple(camera.image_size) != tuple(frame_size):
         w, h = camera.image_size
         raise ParaservoError(
-            f"--calibration: calibrated for {w}x{h} px images, the frames are {frame_size[0]}x{frame_size[1]} px"
+            f"--calibration {printable(path)}: calibrated for {w}x{h} px images, "
+            f"the frames are {frame_size[0]}x{frame_size[1]} px"
         )
     return camera
 

@@ -134,7 +134,11 @@ def test_bad_inputs(seq, tmp_path, capfd):
     refused("cannot read (File name too long)", source=tmp_path / ("a" * 300) / "x.mp4")
     big = {"xi": 1.0, "camera_matrix": np.eye(3).tolist(), "image_size": [400, 300]}
     (tmp_path / "big.yaml").write_text(json.dumps(big))
-    refused("calibrated for 400x300 px images", calibration=tmp_path / "big.yaml")
+    refused(
+        f"--calibration {tmp_path / 'big.yaml'}: calibrated for 400x300 px images", calibration=tmp_path / "big.yaml"
+    )
+    (tmp_path / "nan.yaml").write_text("xi: .nan\ncamera_matrix: [[280, 0, 159.5], [0, 281, 159.5], [0, 0, 1]]\n")
+    refused(f"--calibration {tmp_path / 'nan.yaml'}: xi: must be a finite number", calibration=tmp_path / "nan.yaml")
     (tmp_path / "bad.yaml").write_text("xi: [1, 2\n")
     refused("not valid YAML", calibration=tmp_path / "bad.yaml")
     (tmp_path / "far.json").write_text(json.dumps([[[10, 10], [20, 20]], [[500, 10], [20, 20]]]))

@@ -95,7 +95,16 @@ def test_mirror_parameters_have_one_range(tmp_path, camera, where, words):
 )  # fmt: skip
 def test_a_number_given_as_a_string_is_refused(tmp_path, calibration, where):
     msg = _refused(tmp_path, {"calibration": "cam.yaml"}, calibration)
-    assert msg.startswith(f"{where}: must be a matrix of numbers, got "), msg
+    assert msg.startswith(f"{where}: must be a number or a matrix of numbers, got "), msg
+
+
+def test_a_yaml_number_without_a_dot_gets_a_hint(tmp_path):
+    """YAML 1.1 reads 1e-3 (exponent, no dot) as text: the refusal says how to write it."""
+    msg = _refused(
+        tmp_path, {"calibration": "cam.yaml"}, "xi: 1e400\ncamera_matrix: [[300, 0, 400], [0, 300, 400], [0, 0, 1]]\n"
+    )
+    assert msg.startswith("camera.calibration.xi: must be a number or a matrix of numbers (YAML reads"), msg
+    assert "write 1.0e-3), got a string of 5 characters" in msg and "1e400" not in msg, msg
 
 
 def test_a_good_kalibr_file_loads(tmp_path):
