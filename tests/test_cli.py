@@ -213,6 +213,18 @@ def test_full_disk_exits_2_and_leaves_nothing(tmp_path, monkeypatch, capsys, ext
     assert _no_files(tmp_path) == []
 
 
+def test_a_sweep_whose_first_manifest_cannot_be_written_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    """A full disk at the sweep's manifest: one line naming --out, and the folders it made (here
+    two levels) are gone again."""
+    from paraservo_viz.cli import main
+
+    FullDisk(monkeypatch, tmp_path, room=100)
+    code = main(["sweep", "--samples", "4", "--steps", "1", "--out", str(tmp_path / "a" / "s")])
+    err = [ln for ln in capsys.readouterr().err.splitlines() if not ln.startswith("note:")]
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: --out ") and "No space left" in err[0], err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_basin_out_checked_first_and_no_folder_on_bad_options(tmp_path):
     r = cli("basin", "--samples", "0", "--out", str(tmp_path / "b"))
     assert r.returncode == 2 and not (tmp_path / "b").exists()

@@ -200,18 +200,24 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if done:
             print(f"resuming: {len(done)} of {n_chunks} chunks already in {out}", file=sys.stderr)
         res = run_sweep(sc, store.design, executor, store, rate_progress())
-    except KeyboardInterrupt:
-        executor.close()
+    except KeyboardInterrupt:  # say what is kept first: a second Ctrl-C while the workers stop must not lose it
         STATUS.end()
         print(f"kept {len(store.done)} of {n_chunks} chunks in {out}: run the same command to resume", file=sys.stderr)
         raise
     finally:
         executor.close()
     STATUS.end()
-    files = dict(sweep_files(res, sc))
-    if not design.translations and not design.rotations:
-        files.update(_basin_files(res, sc, args.bins))
-    write_files([(out / name, content) for name, content in files.items()], "--out")
+    try:
+        files = dict(sweep_files(res, sc))
+        if not design.translations and not design.rotations:
+            files.update(_basin_files(res, sc, args.bins))
+        write_files([(out / name, content) for name, content in files.items()], "--out")
+    except KeyboardInterrupt:  # every chunk is kept: the same command writes the outputs from them
+        print(
+            f"kept {n_chunks} of {n_chunks} chunks in {out}: run the same command to write the outputs",
+            file=sys.stderr,
+        )
+        raise
     summary = res.summary()
     if args.json:
         print(json.dumps(json_safe({"success_rate": summary, "runs": design.runs, "out": str(out)}), allow_nan=False))

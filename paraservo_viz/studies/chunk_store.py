@@ -216,7 +216,21 @@ class ChunkStore:
         self.write_manifest()
 
     def write_manifest(self) -> None:
+        """The manifest, atomically; the folders this creates are removed again if it cannot be
+        written (a full disk at the first one leaves no empty folder behind)."""
+        new = [p for p in (self.folder, *self.folder.parents) if not p.exists()]
         self.folder.mkdir(parents=True, exist_ok=True)
+        try:
+            self._write_manifest()
+        except BaseException:
+            for p in new:  # innermost first; a folder that is not empty (chunks written) stays
+                try:
+                    p.rmdir()
+                except OSError:
+                    break
+            raise
+
+    def _write_manifest(self) -> None:
         done = sorted(self.done)
         meta = {
             "format": "paraservo-viz sweep manifest",
@@ -230,4 +244,4 @@ class ChunkStore:
             "sha256": {str(i): self.done[i] for i in done},
             "complete": len(done) == len(self.chunks),
         }
-        write_files([(self.folder / MANIFEST, json.dumps(meta) + "\n")])
+        write_files([(self.folder / MANIFEST, json.dumps(meta) + "\n")], "--out")

@@ -260,8 +260,12 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
     # the last on any machine (400 runs x 400 steps in chunks of 40 all finished before the Ctrl-C
     # reached the process on an idle machine: exit 0)
     args = ["sweep", "--samples", "3200", "--steps", "1200", "--chunk", "400", "--workers", "2", "--out", str(out)]
-    p = subprocess.Popen(
-        [sys.executable, "-m", "paraservo_viz", *args], stderr=subprocess.PIPE, text=True, cwd=tmp_path
+    p = subprocess.Popen(  # its own process group: Ctrl-C in a terminal signals the whole group, workers too
+        [sys.executable, "-m", "paraservo_viz", *args],
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        start_new_session=True,
     )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -272,7 +276,7 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
             pass
         time.sleep(0.05)
     state = signal_state(p.pid)  # said if it does not end as a Ctrl-C'd sweep
-    p.send_signal(signal.SIGINT)
+    os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, (state, err)
     assert "kept" in err and err.strip().endswith("interrupted"), err
