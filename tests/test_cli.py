@@ -156,7 +156,7 @@ def test_basin_writes_csv_and_png(tmp_path):
         (["basin", "--samples", "0"], "samples"),
         (["basin", "--max-rotation", "5"], "max-rotation"),
         (["compare", "--fov", "500"], "fov"),
-        (["simulate", "--mode", "all"], "only for the basin"),
+        (["simulate", "--mode", "all"], "argument --mode: invalid choice: 'all'"),
     ],
 )
 def test_bad_batch_options(args, words):

@@ -195,3 +195,17 @@ def test_an_atomic_write_never_replaces_a_device_through_a_link(tmp_path):
     with pytest.raises(ParaservoError, match="is a character device, not a regular file"):
         write_files([(link, b"data")])
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode) and link.is_symlink()
+
+
+@pytest.mark.parametrize(
+    "command, name",
+    [(["simulate", "--steps", "3"], "x\x1b[2Jy.csv"), (["render"], "x\x1b[2Jy.png"), (["plot", "paper"], "x\ny.pdf")],
+    ids=["simulate", "render", "plot"],
+)
+def test_the_wrote_line_escapes_control_characters_of_the_name(cli, folder, command, name):
+    """A name with an escape sequence or a newline is written as named, and the "wrote" line shows it
+    escaped (the error lines did; this one printed it raw and cleared the terminal)."""
+    r = cli(*command, "--out", name, cwd=folder)
+    assert r.returncode == 0 and (folder / name).is_file(), r.stderr
+    (line,) = [x for x in r.stdout.splitlines() if x.startswith("wrote ")]
+    assert "\x1b" not in r.stdout and ("\\x1b" in line or "\\n" in line), line

@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from ..errors import ParaservoError, ScenarioError
-from ..outputs import check_folder, json_safe, write_files
+from ..outputs import check_folder, json_safe, shown, write_files
 from .common import (
     STATUS,
     add_scenario_args,
@@ -23,20 +23,28 @@ from .sweep import add_executor_args, check_executor_args, make_executor_from_ar
 def register(sub: Any) -> None:
     """Add the ``basin`` command to the subparsers ``sub``."""
     p = sub.add_parser("basin", help="convergence-basin map from random initial poses (batched)")
-    add_scenario_args(p)
-    p.add_argument("--samples", type=int, default=500)
-    p.add_argument("--max-translation", type=float, default=0.3, metavar="M", help="[m]")
-    p.add_argument("--max-rotation", type=float, default=0.6, metavar="R", help="[rad]")
-    p.add_argument("--camera", choices=("omni", "perspective", "both"), default="both")
+    add_scenario_args(p, all_modes=True)
+    p.add_argument("--samples", type=int, default=500, metavar="N", help="random starts (default 500)")
+    p.add_argument(
+        "--max-translation", type=float, default=0.3, metavar="M", help="largest start offset [m] (default 0.3)"
+    )
+    p.add_argument(
+        "--max-rotation", type=float, default=0.6, metavar="R", help="largest start rotation [rad] (default 0.6)"
+    )
+    p.add_argument(
+        "--camera", choices=("omni", "perspective", "both"), default="both", help="the servo camera(s) (default both)"
+    )
     p.add_argument("--fov", type=float, metavar="DEG", help="perspective field of view [deg] (default 100)")
-    p.add_argument("--bins", type=int, default=6)
+    p.add_argument("--bins", type=int, default=6, metavar="N", help="bins of the rate tables and maps (default 6)")
     p.add_argument(
         "--xi", default=None, metavar="LIST", help="run the omni camera as UnifiedCamera(xi) for each value: 0,0.5,1"
     )
-    p.add_argument("--steps", type=int, default=3000, help="iterations per run")
+    p.add_argument("--steps", type=int, default=3000, metavar="N", help="most iterations per run (default 3000)")
     add_executor_args(p)
-    p.add_argument("--out", default="basin", metavar="DIR", help="folder of the files (created after the runs)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument(
+        "--out", default="basin", metavar="DIR", help="folder of the files, created after the runs (default basin/)"
+    )
+    p.add_argument("--json", action="store_true", help="print the success rates as JSON")
     p.set_defaults(func=cmd_basin)
 
 
@@ -128,5 +136,5 @@ def cmd_basin(args: argparse.Namespace) -> int:
     else:
         for k, v in summary.items():
             print(f"{k:24} success {v * 100:5.1f}% of {cfg.samples}")
-        print(f"wrote {out}/{', '.join(files)}")
+        print(f"wrote {shown(out)}/{', '.join(files)}")
     return 0

@@ -48,17 +48,18 @@ def check_dpi(dpi: int | None) -> None:
         raise ParaservoError(f"--dpi: must be in {DPI_RANGE[0]}..{DPI_RANGE[1]}, got {dpi}")
 
 
-def add_scenario_args(p: argparse.ArgumentParser, scenario: bool = True) -> None:
+def add_scenario_args(p: argparse.ArgumentParser, scenario: bool = True, all_modes: bool = False) -> None:
     """The scenario options of a run command (``scenario=False``: without ``--scenario``, for a
-    command whose positional argument names the scenario)."""
+    command whose positional argument names the scenario; ``all_modes``: ``--mode all`` is
+    offered, for a command that runs every mode)."""
     if scenario:
         p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
     p.add_argument("--noise", type=float, metavar="PX", help="image noise amplitude [px] (paper: 1)")
     p.add_argument("--seed", type=int, help="random seed of the noise")
     p.add_argument(
         "--mode",
-        choices=("current", "desired", "mean", "all"),
-        help="interaction matrix used by the law ('all': basin only)",
+        choices=("current", "desired", "mean", "all") if all_modes else ("current", "desired", "mean"),
+        help="interaction matrix used by the law" + (" ('all': each of the three)" if all_modes else ""),
     )
     p.add_argument("--gain", type=float, metavar="G", help="constant gain lambda [1/s]")
     p.add_argument("--dt", type=float, metavar="S", help="control period [s]")
@@ -182,8 +183,6 @@ def apply_options(sc, args: argparse.Namespace):
         changes["feature_set"] = args.feature_set
     if getattr(args, "settle", None):
         changes["settle"] = True
-    if args.mode == "all" and args.command != "basin":
-        raise ParaservoError("--mode all is only for the basin command")
     if (args.mode is not None and args.mode != "all") or args.gain is not None:
         law = sc.control
         changes["control"] = ControlLaw(

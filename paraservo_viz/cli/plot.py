@@ -15,7 +15,7 @@ from typing import Any
 
 from ..errors import ParaservoError
 from ..inputs import printable, read_input
-from ..outputs import check_destination
+from ..outputs import check_destination, shown
 from .common import (
     STATUS,
     StopOnCtrlC,
@@ -125,5 +125,5 @@ def cmd_plot(args: argparse.Namespace) -> int:
         raise ParaservoError(f"{args.run}: the run has no step to plot")
     fig = run_figure(run, info, what)
     atomic_write(out, figure_bytes(fig, out.suffix.lower().lstrip("."), args.dpi), "--out")
-    print(f"wrote {out} ({', '.join(what)}; {len(run.t)} steps)", file=sys.stdout)
+    print(f"wrote {shown(out)} ({', '.join(what)}; {len(run.t)} steps)", file=sys.stdout)
     return 0

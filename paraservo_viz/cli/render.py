@@ -13,7 +13,7 @@ import argparse
 from typing import Any
 
 from ..errors import ParaservoError
-from ..outputs import check_destination
+from ..outputs import check_destination, shown
 from .common import (
     IMAGE_EXTENSIONS,
     add_dpi_arg,
@@ -91,13 +91,13 @@ def cmd_render(args: argparse.Namespace) -> int:
 
         fig = omni_figure(sc, pose_to_matrix(pose), trajectory=traj, step=0 if args.pose == "initial" else None)
         atomic_write(out, figure_bytes(fig, out.suffix.lower().lstrip("."), args.dpi), "--out")
-        print(f"wrote {args.out} (figure)")
+        print(f"wrote {shown(args.out)} (figure)")
         return 0
     img = render_scenario(
         sc, pose_to_matrix(pose), trajectory=traj, style=FIGURE_STYLE if traj is not None else RenderStyle()
     )
     atomic_write(out, encode_png(img) if out.suffix.lower() == ".png" else encode_jpeg(img, 95), "--out")
-    print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]})")
+    print(f"wrote {shown(args.out)} ({img.shape[1]}x{img.shape[0]})")
     return 0
 
 
@@ -116,5 +116,5 @@ def _camera_image(sc: Any, pose: Any, out: Any, args: argparse.Namespace) -> int
     img = renderer.render(pose_to_matrix(pose))
     atomic_write(out, encode_image(img, out.suffix), "--out")
     kind = "RGB" if args.color else "grey"
-    print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]}, camera image, {kind})")
+    print(f"wrote {shown(args.out)} ({img.shape[1]}x{img.shape[0]}, camera image, {kind})")
     return 0

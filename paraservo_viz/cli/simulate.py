@@ -7,7 +7,7 @@ import json
 import sys
 from typing import Any
 
-from ..outputs import json_safe
+from ..outputs import json_safe, shown
 from .common import (
     EXIT_INTERRUPTED,
     STATUS,
@@ -46,9 +46,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     STATUS.end()
     from ..sim.monitor import control_warnings
 
-    shown = set(control_warnings(sc.control, sc.dt))  # printed at load (scenario_from_args)
+    printed = set(control_warnings(sc.control, sc.dt))  # printed at load (scenario_from_args)
     for ev in tr.events:
-        if ev not in shown:
+        if ev not in printed:
             print(f"warning: {ev}", file=sys.stderr)
     if args.out is not None:
         write_trajectory(tr, args.out, sc, option="--out")
@@ -64,7 +64,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             f"final |e| = {summary['final_error_norm']:.3e}, "
             f"translation error = {summary['translation_error_m']:.3e} m, "
             f"rotation error = {summary['rotation_error_rad']:.3e} rad"
-            + (f"\nwrote {args.out}" if args.out is not None else "")
+            + (f"\nwrote {shown(args.out)}" if args.out is not None else "")
         )
     if ctrl_c.asked:
         print("interrupted", file=sys.stderr)

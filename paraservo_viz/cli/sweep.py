@@ -16,7 +16,7 @@ from dataclasses import replace
 from typing import Any
 
 from ..errors import ParaservoError, ScenarioError
-from ..outputs import check_folder, json_safe, write_files
+from ..outputs import check_folder, json_safe, shown, write_files
 from .common import OPTION_KEYS, STATUS, add_settle_arg, print_control_warnings
 
 #: Without --workers/--dask, a sweep or basin of fewer runs runs in this process.
@@ -225,7 +225,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         per = len(design.seeds) * design.samples
         for k, v in summary.items():
             print(f"{k:32} success {v * 100:5.1f}% of {per}")
-        print(f"{design.runs} runs on {executor.name}; wrote {out}/{', '.join(files)}")
+        print(f"{design.runs} runs on {executor.name}; wrote {shown(out)}/{', '.join(files)}")
     return 0
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import ParaservoError
 from ..export import sidecar_path
-from ..outputs import check_destination, json_text, write_files
+from ..outputs import check_destination, json_text, shown, write_files
 from ..version import __version__
 
 FORMATS = ("csv", "json", "npz")
@@ -122,7 +122,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     finally:
         if overlay is not None:
             overlay.discard()
-    written = " ".join(p for p in (args.out, args.overlay) if p is not None)
+    written = " ".join(shown(p) for p in (args.out, args.overlay) if p is not None)
     if track.lost is not None:
         kept = f"frames 0-{frames - 1} tracked" if frames else "no frame tracked"
         kept += f", written to {written}" if written and frames else ""
