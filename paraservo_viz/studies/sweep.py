@@ -36,6 +36,7 @@ import numpy as np
 from ..control import INTERACTION_MODES
 from ..control.law import MAX_GAIN
 from ..errors import ScenarioError
+from ..inputs import describe
 from ..outputs import json_text, text_writer
 from ..scenario.scenario import MAX_NOISE_PX, Scenario
 from ..sensors import CAMERAS, camera_sensor
@@ -110,7 +111,7 @@ class SweepDesign:
                 )
         for s in self.seeds:
             if not 0 <= s < 2**63:
-                raise ScenarioError("seed", f"values must be in 0..2^63-1, got {s}")
+                raise ScenarioError("seed", f"values must be in 0..2^63-1, got {describe(s)}")
         if self.runs > MAX_RUNS:
             raise ScenarioError("samples", f"the design has {self.runs} runs, more than {MAX_RUNS}")
 
