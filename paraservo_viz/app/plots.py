@@ -340,7 +340,7 @@ class Plots(BrowserCharts):
                     t + (uplot.Series(label="log10 |e|", stroke="#dddddd", width=1.5),),
                     f"|s - s*| [{f.norm_unit}] (log scale)",
                     1.8,
-                    y_label=f"log10 of |s - s*| [{f.norm_unit}]",
+                    y_label=f"log10 |e| [{f.norm_unit}]",  # "log10 of |s - s*| [1/m]" was cut on the page
                 ),
             }  # fmt: skip
         self._charts[client.client_id] = charts
