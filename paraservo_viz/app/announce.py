@@ -46,12 +46,13 @@ class Announcer:
 
 
 def warning_summary(state: SessionState) -> str | None:
-    """The status line's count of this run's warnings: ``warnings this run: 5 (2 kinds)``."""
+    """The status line's count of this run's step warnings (not the settings' warnings shown
+    beside them, e.g. lambda dt): ``step warnings this run: 5 (2 kinds; ...)``."""
     if not state.warning_counts:
         return None
     n = sum(c for _, c in state.warning_counts)
     kinds = len(state.warning_counts)
-    return f"warnings this run: {n} ({kinds} kind{'s' if kinds > 1 else ''}; each notified once)"
+    return f"step warnings this run: {n} ({kinds} kind{'s' if kinds > 1 else ''}; each notified once)"
 
 
 def stop_line(state: SessionState) -> str | None:
