@@ -190,6 +190,7 @@ class RobotPanel:
         for s in self._sliders:
             s.remove()
         self._sliders = []
+        self._slider_folder.visible = robot is not None  # a free camera has no q0: no empty folder
         if robot is None:
             return
         arm = robot.arm

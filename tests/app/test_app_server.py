@@ -475,6 +475,21 @@ def test_an_uploaded_urdf_is_kept_in_a_folder_of_its_own_until_the_app_stops():
     assert not folder.exists()
 
 
+def test_the_q0_folder_is_shown_with_an_arm_only():
+    """A free camera has no joints: no empty "q0 [rad]" folder (it showed one)."""
+    from paraservo_viz import Scenario
+    from paraservo_viz.scenario import resolve_scenario
+
+    a = ServoApp(AppConfig(port=0), resolve_scenario(str(ROOT / "assets" / "robot_scenario.json"))).start()
+    try:
+        folder = a.robot._slider_folder
+        assert folder._impl.props.visible and len(a.robot._sliders) == a.session.scenario.robot.arm.n_joints
+        a._load(Scenario.paper())
+        assert not folder._impl.props.visible and not a.robot._sliders
+    finally:
+        a.stop()
+
+
 _BASIN_THEN_STOP = """
 import os, pathlib, sys, time, types
 from paraservo_viz.app import AppConfig, ServoApp
