@@ -44,6 +44,14 @@ def test_plot_refuses_bad_input_in_one_line_before_any_run(capsys, tmp_path):
     garbage.write_bytes(b"not a zip file at all")
     lonely = tmp_path / "lonely.csv"
     lonely.write_text(run.read_text())  # no side-car: no desired pose, no title
+    meta = (tmp_path / "r.csv.meta.json").read_text()
+    cut, edited = tmp_path / "cut.csv", tmp_path / "edited.csv"
+    rows = run.read_text().splitlines()
+    cut.write_text("\n".join(rows[:5]) + "\n")  # the header and 4 of 50 rows
+    rows[3] = "nan" + rows[3][rows[3].index(",") :]  # a time edited to NaN
+    edited.write_text("\n".join(rows) + "\n")
+    for f in (cut, edited):
+        (tmp_path / f"{f.name}.meta.json").write_text(meta)
     cases = [
         (["plot", "paper", "--what", "errors,speed", "--out", str(tmp_path / "a.png")], "--what"),
         (["plot", "paper", "--out", str(tmp_path / "a.jpg")], "unknown extension"),
@@ -51,6 +59,8 @@ def test_plot_refuses_bad_input_in_one_line_before_any_run(capsys, tmp_path):
         (["plot", str(run), "--gain", "2", "--out", str(tmp_path / "a.png")], "--gain: only for a scenario RUN"),
         (["plot", str(garbage), "--out", str(tmp_path / "a.png")], "not a readable paraservo-viz trajectory"),
         (["plot", str(lonely), "--out", str(tmp_path / "a.png")], "side-car"),
+        (["plot", str(cut), "--out", str(tmp_path / "a.png")], "cut.csv: holds 4 rows, its metadata says 50"),
+        (["plot", str(edited), "--out", str(tmp_path / "a.png")], "its t column is not finite and increasing"),
         (["plot", str(tmp_path / "none.json"), "--out", str(tmp_path / "a.png")], "none.json"),
     ]
     for argv, words in cases:

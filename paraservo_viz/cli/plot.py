@@ -68,6 +68,7 @@ def _read_trajectory(path: Path, data: bytes):
         raise ParaservoError(
             f"{printable(str(path))}: not a paraservo-viz trajectory (no format / desired_pose in its metadata)"
         )
+    _check_rows(path, meta, table)
     try:
         run = RunData.from_columns(table, meta["desired_pose"], features_of(meta))
     except (ValueError, TypeError, KeyError, IndexError) as exc:
@@ -82,6 +83,21 @@ def _read_trajectory(path: Path, data: bytes):
         except ParaservoError:
             pass  # a scenario this version cannot read: the file name stands in the title
     return run, info
+
+
+def _check_rows(path: Path, meta: dict, table: dict) -> None:
+    """The rows a trajectory holds are the ones its metadata counts, at finite increasing times: a
+    file cut short, or edited (a NaN time), is refused rather than plotted as if whole."""
+    import numpy as np
+
+    t = np.asarray(table.get("t", ()), dtype=float)
+    rows = meta.get("rows")
+    if isinstance(rows, int) and not isinstance(rows, bool) and rows != len(t):
+        raise ParaservoError(
+            f"{printable(str(path))}: holds {len(t)} rows, its metadata says {rows} (a file cut short or edited?)"
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+        raise ParaservoError(f"{printable(str(path))}: its t column is not finite and increasing (an edited file?)")
 
 
 def check_trajectory_out(out: Path, path: Path) -> None:
