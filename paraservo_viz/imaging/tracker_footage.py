@@ -27,7 +27,7 @@ from ..control import ControlLaw
 from ..core.kernels import FloatArray
 from ..core.unified import UnifiedCamera
 from ..errors import ParaservoError, ScenarioError
-from ..inputs import LIMITS, file_kind, printable, read_input
+from ..inputs import LIMITS, describe, file_kind, printable, read_input
 from ..scenario.camera_config import read_calibration
 from ..sensors import UnifiedLineSensor
 from ..sim.simulator import law_step
@@ -154,16 +154,47 @@ def read_lines_file(path: str, camera: UnifiedCamera) -> list[np.ndarray]:
         raise ParaservoError(str(exc)) from None
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
         raise ParaservoError(f"--lines {printable(path)}: not a JSON file") from None
+    if isinstance(data, dict):
+        _known_keys(data, ("lines",), "--lines")
     lines = data.get("lines") if isinstance(data, dict) else data
     if not isinstance(lines, list) or not lines:
         raise ParaservoError("--lines: must hold a non-empty list of lines (each a list of [u, v] image points)")
     if len(lines) > MAX_TRACKED_LINES:
         raise ParaservoError(f"--lines: at most {MAX_TRACKED_LINES} lines, got {len(lines)}")
-    return [_line_points(item, i, camera) for i, item in enumerate(lines)]
+    points = [_line_points(item, i, camera) for i, item in enumerate(lines)]
+    _distinct(points, camera)
+    return points
+
+
+#: Two lines whose interpretation planes' normals are closer than this [rad] are the same line.
+SAME_LINE_RAD = 1e-3
+
+
+def _known_keys(d: dict, keys: tuple[str, ...], where: str) -> None:
+    """Refuse a key a lines file does not have (a typo would be ignored); ``_...`` keys are comments."""
+    for k in d:
+        if k not in keys and not str(k).startswith("_"):
+            raise ParaservoError(f"{where}: an unknown key, {describe(str(k))} (expected: {', '.join(keys)})")
+
+
+def _distinct(points: list[np.ndarray], camera: UnifiedCamera) -> None:
+    """Refuse two lines given by points of the same image conic (the same interpretation plane,
+    within :data:`SAME_LINE_RAD`): the tracker would follow one edge twice."""
+    normals = []
+    for a in points:
+        rays = camera.lift(a)
+        _, _, vt = np.linalg.svd(rays, full_matrices=True)
+        normals.append(vt[-1])  # the plane through the focus nearest to every ray (eq. 4's n, unit)
+    for i in range(len(normals)):
+        for j in range(i):
+            if abs(float(normals[i] @ normals[j])) > np.cos(SAME_LINE_RAD):
+                raise ParaservoError(f"--lines: line {i + 1} is the same line as line {j + 1} (one image conic)")
 
 
 def _line_points(item: Any, i: int, camera: UnifiedCamera) -> np.ndarray:
     where = f"--lines: line {i + 1}"
+    if isinstance(item, dict):
+        _known_keys(item, ("points", "name"), where)
     pts = item.get("points") if isinstance(item, dict) else item
     try:
         a = np.array(pts, dtype=float)

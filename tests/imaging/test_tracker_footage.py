@@ -147,6 +147,16 @@ def test_bad_inputs(seq, tmp_path, capfd):
     refused("line 1: its points are less than 1 px apart", lines=tmp_path / "one.json")
     (tmp_path / "x.json").write_text(json.dumps([[[100, 150], [900, 150]]]))
     refused("point 2 (900, 150) px is outside the 320x320 image", lines=tmp_path / "x.json")
+    lines = json.loads((d / "lines.json").read_text())["lines"]
+    (tmp_path / "twice.json").write_text(json.dumps([lines[0]["points"], lines[1]["points"], lines[0]["points"][::-1]]))
+    refused("--lines: line 3 is the same line as line 1", lines=tmp_path / "twice.json")
+    (tmp_path / "typo.json").write_text(json.dumps({"lines": lines, "line": []}))
+    refused("--lines: an unknown key, a string of 4 characters (expected: lines)", lines=tmp_path / "typo.json")
+    (tmp_path / "typo2.json").write_text(json.dumps({"lines": [{**lines[0], "pionts": []}, *lines[1:]]}))
+    refused(
+        "--lines: line 1: an unknown key, a string of 6 characters (expected: points, name)",
+        lines=tmp_path / "typo2.json",
+    )
     (tmp_path / "junk.json").write_text("{")
     refused("not a JSON file", lines=tmp_path / "junk.json")
     refused("--desired 12: SOURCE has 12 frames", "--desired", 12)
