@@ -246,27 +246,28 @@ def test_a_refusal_typed_key_by_key_shows_one_notification(app):
     assert len(new) == 3 and [n._impl.removed for n in new] == [True, True, False]
 
 
+async def type_keys(app: ServoApp, box: Any, *values: Any, pause: float = 0.5) -> None:
+    """What a page sends while a user types ``values`` in ``box`` one key every 50 ms, then a pause."""
+    for v in values:
+        await app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(box._impl.uuid, {"value": v}))
+        await asyncio.sleep(0.05)
+    await asyncio.sleep(pause)
+
+
 def test_typing_in_a_number_box_waits_for_the_typing_to_stop(app):
     """A number box sends its whole text at each key: "1e" and "1e-" on the way to "1e-1" are
     not refused (the typing goes on), "1e-1" is applied as 0.1; text left unusable ("abc") is
     refused once, after the typing stopped, and the box shows the value in force again."""
     box = app.vmax
-
-    async def typing(*texts: str, pause: float = 0.0) -> None:
-        for t in texts:
-            await app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(box._impl.uuid, {"value": t}))
-            await asyncio.sleep(0.05)
-        await asyncio.sleep(pause)
-
     app._load(Scenario.paper())
     app.controls.typing_seconds = 0.3
     try:
         notes = len(app.page.notes)
-        run_async(typing("1", "1e", "1e-", "1e-1", pause=0.5))
+        run_async(type_keys(app, box, "1", "1e", "1e-", "1e-1"))
         assert app.session.scenario.control.max_linear_speed == pytest.approx(0.1)
         assert len(app.page.notes) == notes, [n.body for n in app.page.notes[notes:]]
         sent = len(app.sent)
-        run_async(typing("a", "ab", "abc", pause=0.5))
+        run_async(type_keys(app, box, "a", "ab", "abc"))
         assert (
             len(app.page.notes) == notes + 1 and "max |v|: must be a number in [0, 10] m/s" in app.page.notes[-1].body
         )
@@ -284,19 +285,12 @@ def test_a_value_typed_key_by_key_is_judged_when_the_typing_stops(app):
     types (which once merged with the next keys: "0.25", "0100"); the value typed is applied. A
     refused value typed over a usable one ("1" then "15" in max |v| in [0, 10]) leaves the session
     at the value before the typing (it stayed at 1, a speed limit the user never chose)."""
-
-    async def typing(box: Any, *values: Any, pause: float = 0.5) -> None:
-        for v in values:
-            await app.server.gui._handle_gui_updates(CLIENT_ID, GuiUpdateMessage(box._impl.uuid, {"value": v}))
-            await asyncio.sleep(0.05)
-        await asyncio.sleep(pause)
-
     app._load(Scenario.paper())
     app.controls.typing_seconds = 0.3
     try:
         notes, sent = len(app.page.notes), len(app.sent)
-        run_async(typing(app.gain, 0.0, 0.2))
-        run_async(typing(app.fov, 6.0, 60.0))
+        run_async(type_keys(app, app.gain, 0.0, 0.2))
+        run_async(type_keys(app, app.fov, 6.0, 60.0))
         assert app.session.scenario.control.gain == pytest.approx(0.2) and app.gain.value == pytest.approx(0.2)
         assert app.fov.value == pytest.approx(60.0)
         assert len(app.page.notes) == notes, [n.body for n in app.page.notes[notes:]]
@@ -304,7 +298,7 @@ def test_a_value_typed_key_by_key_is_judged_when_the_typing_stops(app):
         assert not [m for m in app.sent[sent:] if (m.uuid, m.updates.get("value")) in refused_keys]
         assert app.session.scenario.control.max_linear_speed is None
         before = app.vmax.value
-        run_async(typing(app.vmax, "1", "15"))
+        run_async(type_keys(app, app.vmax, "1", "15"))
         assert app.session.scenario.control.max_linear_speed is None and app.vmax.value == before
         assert len(app.page.notes) == notes + 1
         assert "max |v|: must be in [0, 10] m/s, got 15" in app.page.notes[-1].body, app.page.notes[-1].body
