@@ -68,7 +68,9 @@ class TrackerRun:
         """Line ``i``'s tracker re-initialised from two or more image points [px] of ``image``
         (:meth:`LineTracker.from_points`, grown along its edge in that image); the other lines keep
         their state. Returns the line's good sites in ``image``; ParaservoError (one line) for no
-        tracker yet, a line index out of range or points that give no line."""
+        tracker yet, a line index out of range, points that give no line, or points on no edge:
+        fewer good sites than the tracker's ``min_sites`` (it would lose the line at once; the
+        line keeps its state)."""
         t = self.tracker
         if t is None:
             raise ParaservoError("tracker: no tracked run yet (measure a step first)")
@@ -76,8 +78,14 @@ class TrackerRun:
             raise ParaservoError(f"tracker: line {i + 1} does not exist ({len(t.names)} lines)")
         new = LineTracker.from_points(t.camera, [points], t.config, [t.names[i]])
         frame = new.grow(image)
+        good = int(frame.good[0])
+        if good < t.config.min_sites:
+            raise ParaservoError(
+                f"tracker: line {i + 1}: those points found {good} good sites on an edge, fewer than the "
+                f"{t.config.min_sites} the tracker needs: click two points on the line's image (it keeps its state)"
+            )
         t.adopt_line(i, new)
-        return int(frame.good[0])
+        return good
 
 
 class _MeasuredByTracker:

@@ -62,6 +62,11 @@ def test_a_line_reinitialised_from_two_points_is_tracked_again(session):
         run.reinit_line(4, points, run.image_at(st.k))
     with pytest.raises(ParaservoError, match="one image point"):
         run.reinit_line(0, [points[0], points[0]], run.image_at(st.k))
+    # two points on no edge (a uniform corner of the image): refused, the line keeps its state
+    before = run.tracker.n[1].copy()
+    with pytest.raises(ParaservoError, match=r"line 2: those points found \d+ good sites on an edge, fewer than"):
+        run.reinit_line(1, [(3.0, 3.0), (12.0, 5.0)], run.image_at(st.k))
+    assert np.array_equal(run.tracker.n[1], before)
 
 
 def test_the_overlay_draws_good_and_rejected_sites_where_the_tracker_put_them(session):
