@@ -45,6 +45,12 @@ class Announcer:
         self._message = state.message
 
 
+def markdown_literal(text: str) -> str:
+    """``text`` shown as typed inside markdown: ``*``, ``_``, backquotes and brackets escaped (a
+    preset named "desired L*" broke the bold around it)."""
+    return "".join("\\" + c if c in "\\*_`[]<>#" else c for c in text)
+
+
 def warning_summary(state: SessionState) -> str | None:
     """The status line's count of this run's step warnings (not the settings' warnings shown
     beside them, e.g. lambda dt): ``step warnings this run: 5 (2 kinds; ...)``."""

@@ -129,6 +129,8 @@ class RobotPanel:
         self._drawn: RobotConfig | None = None
         self._draws = 0  # how many times the arm was drawn (a page's own links follow: Links.drawn)
         self._upload_dir: Path | None = None  # made at the first upload, removed by shutdown()
+        #: (lines, initial pose) of the free camera when an arm was attached: its start when detached
+        self._free_start: tuple[Any, np.ndarray] | None = None
         gui = server.gui
         sc = session.scenario
         self.mode = gui.add_dropdown("carrier", (FREE, ARM), initial_value=ARM if sc.robot else FREE)
@@ -239,11 +241,21 @@ class RobotPanel:
 
     # ---- callbacks ------------------------------------------------------------------------------------
     def _mode_changed(self, event: Any) -> None:
+        """Attach an arm (the free camera's start is remembered: the ur5e example's placement moves
+        it) or detach it (the free camera starts again where it did before the arm, in the same scene)."""
         sc = self.session.scenario
         want_arm = self.mode.value == ARM
         if want_arm == (sc.robot is not None):
             return
-        self._load(sc.replace(robot=self._new_robot(sc) if want_arm else None), event)
+        if want_arm:
+            self._free_start = (sc.lines, sc.initial_pose)
+            self._load(sc.replace(robot=self._new_robot(sc)), event)
+            return
+        free = sc.replace(robot=None)
+        lines, start = self._free_start if self._free_start is not None else (None, None)
+        if lines is sc.lines and start is not None:  # the scene the arm was attached in: its start again
+            free = free.replace(initial_pose=start)
+        self._load(free, event)
 
     def _new_robot(self, sc: Scenario) -> RobotConfig:
         if self.arm_name.value == UPLOADED:

@@ -32,7 +32,7 @@ from ..scenario import Scenario, resolve_scenario, scenario_from_json
 from ..scenario.scenario import FEATURE_SOURCES, MAX_FILE_BYTES, PAPER_DESIRED_POSE, check_pose
 from ..sensors import CAMERAS, PerspectiveCamera, PerspectiveLineSensor
 from .accepts import Choice, Flag, Number, Upload, Vector
-from .announce import Announcer
+from .announce import Announcer, markdown_literal
 from .basin_panel import BasinPanel
 from .camera_view import CameraView
 from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
@@ -212,7 +212,7 @@ class ServoApp:
         with gui.add_folder("Scenario and export", expand_by_default=False):
             self.preset = gui.add_dropdown("preset", tuple(presets()), initial_value=tuple(presets())[0])
             self.load_preset = gui.add_button("Load preset")
-            self.loaded = gui.add_markdown(f"loaded: {sc.name}")
+            self.loaded = gui.add_markdown(f"loaded: {markdown_literal(sc.name)}")
             self.upload = gui.add_upload_button("Upload scenario (JSON)", mime_type="application/json")
             self.download_scenario = gui.add_button("Download scenario")
             self.export_format = gui.add_dropdown("trajectory format", TRAJECTORY_FORMATS, initial_value=CSV_ZIP)
@@ -428,8 +428,9 @@ class ServoApp:
 
     def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
         """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""
+        title = "Switch the arm?" if scenario.robot is not None else "Go back to a free camera?"
         self._confirm(
-            event, "Switch the arm?", "Switch", lambda: self._load(scenario),
+            event, title, "Switch", lambda: self._load(scenario),
             cancel=lambda: self.robot.build(self.session.scenario),
         )  # fmt: skip
 
@@ -456,7 +457,8 @@ class ServoApp:
         if source in presets():
             self.preset.value = source
         arm = f", {scenario.robot.urdf} arm" if scenario.robot is not None else ""
-        self.loaded.content = f"loaded: **{source or scenario.name}** ({len(scenario.lines)} lines{arm})"
+        name = markdown_literal(source or scenario.name)
+        self.loaded.content = f"loaded: **{name}** ({len(scenario.lines)} lines{arm})"
 
     def _load_preset_clicked(self, event: Any) -> None:
         name = self.preset.value

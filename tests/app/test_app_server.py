@@ -475,6 +475,26 @@ def test_an_uploaded_urdf_is_kept_in_a_folder_of_its_own_until_the_app_stops():
     assert not folder.exists()
 
 
+def test_detaching_the_arm_gives_the_free_camera_its_start_again(app):
+    """The ur5e comes with its example's placement, which moves the camera's start; back on a free
+    camera the scene starts where it did before the arm (it stayed at the arm's start)."""
+    from paraservo_viz import Scenario
+    from paraservo_viz.app.robot_panel import ARM, FREE
+
+    app._load(Scenario.paper())
+    start = app.session.scenario.initial_pose.copy()
+    try:
+        app.robot.arm_name.value = "ur5e"
+        app.robot.mode.value = ARM
+        assert app.session.scenario.robot is not None
+        assert not np.allclose(app.session.scenario.initial_pose, start)  # the example's start
+        app.robot.mode.value = FREE
+        assert app.session.scenario.robot is None
+        np.testing.assert_array_equal(app.session.scenario.initial_pose, start)
+    finally:
+        app._load(Scenario.paper())
+
+
 def test_the_q0_folder_is_shown_with_an_arm_only():
     """A free camera has no joints: no empty "q0 [rad]" folder (it showed one)."""
     from paraservo_viz import Scenario

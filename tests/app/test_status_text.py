@@ -52,3 +52,12 @@ def test_a_stop_line_names_the_step_once_as_simulate_does():
     line = stop_line(st)
     assert line == f"**converged**: |e| < 1e-09 at step {len(tr) - 1} - the servo paused there; Run continues", line
     assert line.count("converged") == 1 and line.count("at step") == 1
+
+
+def test_a_name_is_shown_as_typed_in_markdown():
+    """A preset named "desired L*" broke the bold around it: markdown's characters are escaped."""
+    from paraservo_viz.app.announce import markdown_literal
+
+    text = markdown_literal("paper, desired L* (mode_desired) `x` [y]")
+    assert text == "paper, desired L\\* (mode\\_desired) \\`x\\` \\[y\\]"
+    assert markdown_literal("paper") == "paper"
