@@ -199,7 +199,11 @@ def test_an_atomic_write_never_replaces_a_device_through_a_link(tmp_path):
 
 @pytest.mark.parametrize(
     "command, name",
-    [(["simulate", "--steps", "3"], "x\x1b[2Jy.csv"), (["render"], "x\x1b[2Jy.png"), (["plot", "paper"], "x\ny.pdf")],
+    [
+        (["simulate", "--steps", "3"], "x\x1b[2Jy.csv"),
+        (["render"], "x\x1b[2Jy.png"),
+        (["plot", "paper", "--steps", "3", "--what", "norm"], "x\ny.png"),
+    ],
     ids=["simulate", "render", "plot"],
 )
 def test_the_wrote_line_escapes_control_characters_of_the_name(cli, folder, command, name):
