@@ -180,10 +180,13 @@ class ServoSession:
             self._bump()
 
     def step(self) -> Step | None:
-        """Exactly one iteration (pauses the loop first)."""
+        """Exactly one iteration (pauses the loop first); the last pause's message goes, as with Run
+        (a step that pauses again says so anew; a target that cannot be servoed to keeps its)."""
         with self._lock:
             self._running = False
             self._continue_locked()
+            if not self._target_paused:
+                self._message = None
             return self._step_locked()
 
     def reset(self) -> None:

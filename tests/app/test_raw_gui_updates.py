@@ -313,6 +313,7 @@ def test_uploads_larger_than_accepted_or_lying_about_their_size_keep_nothing(app
     the size it declared is dropped; a file within the limit still arrives."""
     from viser._messages import FileTransferPart, FileTransferStartUpload
 
+    app._load(Scenario.paper())  # nothing recorded (else the upload asks first): the test alone decides
     api, uuid = app.server.gui, app.upload._impl.uuid
     states = api._current_file_upload_states
 

@@ -31,6 +31,22 @@ def test_step_and_reset(session):
     assert np.allclose(st.cMo, Simulator(session.scenario).cMo)
 
 
+def test_a_step_after_a_pause_clears_its_message(session, monkeypatch):
+    """A step that could not be taken pauses with its reason; once the cause is gone (here: the
+    patched step), the next Step clears that line as Run does (it stayed on the status)."""
+    real = Simulator.step
+
+    def lost(self):
+        raise DegenerateGeometryError("lost by the tracker (0 good sites < 10)", 1)
+
+    monkeypatch.setattr(Simulator, "step", lost)
+    assert session.step() is None
+    assert "lost by the tracker" in (session.state().message or "")
+    monkeypatch.setattr(Simulator, "step", real)
+    assert session.step() is not None
+    assert session.state().message is None and session.state().k == 1
+
+
 def test_loop_runs_in_real_time_and_pauses(session):
     session.start_loop()
     session.set_speed(5.0)
