@@ -71,7 +71,7 @@ def test_a_slider_box_typed_key_by_key_takes_the_value_typed(app, ui):
         box.press_sequentially(typed, delay=120)  # one key at a time, as a person types
         handle = app.gain if label.startswith("gain") else app.fov
         ui.wait(lambda h=handle, v=value: h.value == pytest.approx(v), what=f"{label} = {typed}")
-        ui.page.wait_for_timeout(1500)  # the typing pause: nothing is put back, nothing refused
+        ui.page.wait_for_timeout(1200)  # past the typing pause (1 s): nothing is put back, nothing refused
         assert box.input_value() == typed and handle.value == pytest.approx(value)
     assert app.session.scenario.control.gain == pytest.approx(0.2)
     assert counted_notifications(ui, "Refused") == 0, ui.page.evaluate("() => window.__noteTexts")
