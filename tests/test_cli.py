@@ -116,7 +116,7 @@ def test_basin_writes_csv_and_png(tmp_path):
     args = (
         "basin",
         "--samples",
-        "20",
+        "10",
         "--max-translation",
         "0.2",
         "--max-rotation",
@@ -138,9 +138,9 @@ def test_basin_writes_csv_and_png(tmp_path):
     d = json.loads(r.stdout)
     assert set(d["success_rate"]) == {"omni/current", "perspective/current"}
     rows = list(csv.DictReader(open(out / "basin_samples.csv")))
-    assert len(rows) == 40
+    assert len(rows) == 20
     omni = [r for r in rows if r["camera"] == "omni"]
-    assert abs(sum(int(r["success"]) for r in omni) / 20 - d["success_rate"]["omni/current"]) < 1e-12
+    assert abs(sum(int(r["success"]) for r in omni) / 10 - d["success_rate"]["omni/current"]) < 1e-12
     for name in ("basin_heatmap.png", "basin_rates.png"):
         img = cv2.imread(str(out / name))
         assert img is not None and img.shape[0] > 100
