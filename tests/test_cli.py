@@ -313,7 +313,7 @@ def test_errors_name_the_option_typed(tmp_path, args, option):
     r = cli(*args, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     line = _one_error_line(r)
-    assert line.startswith(f"error: {option}"), line
+    assert line.startswith(f"error: {option}") or f": argument {option}: " in line, line  # a NaN: argparse's
     assert r.stdout == "" and "runs" not in r.stderr  # before any run
 
 

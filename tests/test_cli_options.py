@@ -60,3 +60,20 @@ def test_an_abbreviated_option_is_refused_not_guessed(tmp_path, monkeypatch, cap
     err = capsys.readouterr().err
     assert code == 2 and err.endswith(f"unrecognized arguments: {' '.join(args[1:])} (see --help)\n"), err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "option, typed, says",
+    [
+        ("--noise", "1e400", "must be a finite number, got 1e400"),  # not the "inf" it reads as
+        ("--gain", "nan", "must be a finite number, got nan"),
+        ("--dt", "9" * 400, "must be a finite number, got a 400-character number"),
+        ("--noise", "abc", "not a number (a text of 3 characters)"),
+    ],
+)
+def test_a_number_option_names_what_was_typed(tmp_path, monkeypatch, capsys, option, typed, says):
+    monkeypatch.chdir(tmp_path)
+    code = main(["simulate", option, typed])
+    err = capsys.readouterr().err
+    assert code == 2 and err == f"error: paraservo-viz simulate: argument {option}: {says} (see --help)\n", err
+    assert list(tmp_path.iterdir()) == []

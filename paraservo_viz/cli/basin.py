@@ -11,6 +11,7 @@ from ..outputs import check_folder, json_safe, shown, write_files
 from .common import (
     STATUS,
     add_scenario_args,
+    finite_float,
     make_folder,
     option_error,
     refuse_unused,
@@ -26,15 +27,15 @@ def register(sub: Any) -> None:
     add_scenario_args(p, all_modes=True)
     p.add_argument("--samples", type=int, default=500, metavar="N", help="random starts (default 500)")
     p.add_argument(
-        "--max-translation", type=float, default=0.3, metavar="M", help="largest start offset [m] (default 0.3)"
+        "--max-translation", type=finite_float, default=0.3, metavar="M", help="largest start offset [m] (default 0.3)"
     )
     p.add_argument(
-        "--max-rotation", type=float, default=0.6, metavar="R", help="largest start rotation [rad] (default 0.6)"
+        "--max-rotation", type=finite_float, default=0.6, metavar="R", help="largest start rotation [rad] (default 0.6)"
     )
     p.add_argument(
         "--camera", choices=("omni", "perspective", "both"), default="both", help="the servo camera(s) (default both)"
     )
-    p.add_argument("--fov", type=float, metavar="DEG", help="perspective field of view [deg] (default 100)")
+    p.add_argument("--fov", type=finite_float, metavar="DEG", help="perspective field of view [deg] (default 100)")
     p.add_argument("--bins", type=int, default=6, metavar="N", help="bins of the rate tables and maps (default 6)")
     p.add_argument(
         "--xi", default=None, metavar="LIST", help="run the omni camera as UnifiedCamera(xi) for each value: 0,0.5,1"

@@ -11,6 +11,7 @@ from ..errors import ParaservoError, ScenarioError
 from ..outputs import json_safe
 from .common import (
     add_scenario_args,
+    finite_float,
     option_error,
     scenario_from_args,
 )
@@ -20,7 +21,7 @@ def register(sub: Any) -> None:
     """Add the ``compare`` command to the subparsers ``sub``."""
     p = sub.add_parser("compare", help="servo the scenario with the omni camera and with a perspective camera")
     add_scenario_args(p)
-    p.add_argument("--fov", type=float, default=100.0, help="perspective camera horizontal field of view [deg]")
+    p.add_argument("--fov", type=finite_float, default=100.0, help="perspective camera horizontal field of view [deg]")
     p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_compare)

@@ -17,7 +17,7 @@ from typing import Any
 
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import check_folder, json_safe, shown, write_files
-from .common import OPTION_KEYS, STATUS, add_settle_arg, print_control_warnings
+from .common import OPTION_KEYS, STATUS, add_settle_arg, finite_float, print_control_warnings
 
 #: Without --workers/--dask, a sweep or basin of fewer runs runs in this process.
 INLINE_RUNS = 512
@@ -108,8 +108,8 @@ def register(sub: Any) -> None:
     p = sub.add_parser("sweep", help="a grid of batched runs on local processes or Dask, resumable")
     p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
     p.add_argument("--samples", type=int, default=100, help="starts per seed (default 100)")
-    p.add_argument("--max-translation", type=float, metavar="M", help="random starts up to M [m] (default 0.3)")
-    p.add_argument("--max-rotation", type=float, metavar="R", help="random starts up to R [rad] (default 0.6)")
+    p.add_argument("--max-translation", type=finite_float, metavar="M", help="random starts up to M [m] (default 0.3)")
+    p.add_argument("--max-rotation", type=finite_float, metavar="R", help="random starts up to R [rad] (default 0.6)")
     p.add_argument("--translation", type=_floats("translation", " [m]"), metavar="M,..", help="exact magnitudes [m]")
     p.add_argument("--rotation", type=_floats("rotation", " [rad]"), metavar="R,..", help="exact magnitudes [rad]")
     p.add_argument(

@@ -18,6 +18,7 @@ from ..errors import ParaservoError
 from ..export import sidecar_path
 from ..outputs import check_destination, json_text, shown, write_files
 from ..version import __version__
+from .common import finite_float
 
 FORMATS = ("csv", "json", "npz")
 TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
@@ -39,8 +40,8 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--out", metavar="FILE", help="per-frame features, sites, residuals, twist (.csv, .json or .npz)")
     p.add_argument("--overlay", metavar="OUT.mp4", help="the frames with the tracked conics drawn")
-    p.add_argument("--depth", type=float, default=1.0, metavar="M", help="assumed line distance for L [m]")
-    p.add_argument("--gain", type=float, default=0.5, metavar="G", help="the law's gain lambda [1/s]")
+    p.add_argument("--depth", type=finite_float, default=1.0, metavar="M", help="assumed line distance for L [m]")
+    p.add_argument("--gain", type=finite_float, default=0.5, metavar="G", help="the law's gain lambda [1/s]")
     p.set_defaults(func=cmd_track)
 
 
