@@ -30,6 +30,7 @@ from ..errors import ParaservoError, ScenarioError
 from ..inputs import LIMITS, describe, file_kind, printable, read_input
 from ..scenario.camera_config import read_calibration
 from ..sensors import UnifiedLineSensor
+from ..sensors.noise import fit_line_normals
 from ..sim.simulator import law_step
 from .tracker import LineTracker, TrackerConfig
 
@@ -180,11 +181,7 @@ def _known_keys(d: dict, keys: tuple[str, ...], where: str) -> None:
 def _distinct(points: list[np.ndarray], camera: UnifiedCamera) -> None:
     """Refuse two lines given by points of the same image conic (the same interpretation plane,
     within :data:`SAME_LINE_RAD`): the tracker would follow one edge twice."""
-    normals = []
-    for a in points:
-        rays = camera.lift(a)
-        _, _, vt = np.linalg.svd(rays, full_matrices=True)
-        normals.append(vt[-1])  # the plane through the focus nearest to every ray (eq. 4's n, unit)
+    normals = [fit_line_normals(camera.lift(a)[None])[0] for a in points]  # each line's plane through the focus
     for i in range(len(normals)):
         for j in range(i):
             if abs(float(normals[i] @ normals[j])) > np.cos(SAME_LINE_RAD):
