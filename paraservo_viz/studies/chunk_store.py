@@ -218,7 +218,7 @@ class ChunkStore:
     def write_manifest(self) -> None:
         """The manifest, atomically; the folders this creates are removed again if it cannot be
         written (a full disk at the first one leaves no empty folder behind)."""
-        new = [p for p in (self.folder, *self.folder.parents) if not p.exists()]
+        new = [] if self.folder.is_dir() else [p for p in (self.folder, *self.folder.parents) if not p.exists()]
         self.folder.mkdir(parents=True, exist_ok=True)
         try:
             self._write_manifest()
