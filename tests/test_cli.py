@@ -136,11 +136,11 @@ def test_basin_writes_csv_and_png(tmp_path):
     r = cli(*args)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert set(d["success_rate"]) == {"omni/current", "perspective/current"}
+    assert set(d["success_rate"]) == {"omni / current", "perspective / current"}
     rows = list(csv.DictReader(open(out / "basin_samples.csv")))
     assert len(rows) == 20
     omni = [r for r in rows if r["camera"] == "omni"]
-    assert abs(sum(int(r["success"]) for r in omni) / 10 - d["success_rate"]["omni/current"]) < 1e-12
+    assert abs(sum(int(r["success"]) for r in omni) / 10 - d["success_rate"]["omni / current"]) < 1e-12
     for name in ("basin_heatmap.png", "basin_rates.png"):
         img = cv2.imread(str(out / name))
         assert img is not None and img.shape[0] > 100

@@ -124,7 +124,7 @@ class BasinResult:
             return hits / counts
 
     def summary(self) -> dict[str, float]:
-        return {f"{c}/{m}": float(r["success"].mean()) for (c, m), r in self.runs.items()}
+        return {f"{c} / {m}": float(r["success"].mean()) for (c, m), r in self.runs.items()}
 
 
 def run_basin(

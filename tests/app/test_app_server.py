@@ -95,7 +95,7 @@ def test_basin_job_runs_off_the_servo_process(paper):
         {"samples": 20, "max_translation": 0.1, "max_rotation": 0.2, "cameras": ("omni",), "steps": 2500},
     )
     assert img.ndim == 3 and img.shape[2] == 3
-    assert summary["omni/current"] > 0.8
+    assert summary["omni / current"] > 0.8
 
 
 def _client_event(target):
@@ -418,11 +418,11 @@ def test_a_load_hides_the_basin_map_of_the_previous_scenario(app):
 
     def finished() -> Future:
         f: Future = Future()
-        f.set_result((chart, {"omni/current": 0.9}))
+        f.set_result((chart, {"omni / current": 0.9}))
         return f
 
     panel._done(finished(), generation=panel._generation)  # a map of the present scenario
-    assert panel.image.visible and panel.status.content == "success rate: omni/current 90%"
+    assert panel.image.visible and panel.status.content == "success rate: omni / current 90%"
     started = panel._generation  # a job started now ...
     app._load(Scenario.paper().replace(noise_px=0.0))  # ... then another scenario is loaded
     assert not panel.image.visible and panel.status.content == INTRO

@@ -336,7 +336,7 @@ def test_basin_map_runs_beside_the_live_servo(app, ui, monkeypatch, tmp_path):
         what="the page's chart to be the server's",
     )
     want = app.basin.status.content
-    m = re.fullmatch(r"success rate: omni/current (\d+)%, perspective/current (\d+)%", want)
+    m = re.fullmatch(r"success rate: omni / current (\d+)%, perspective / current (\d+)%", want)
     assert m, want
     ui.wait(lambda: want in page.inner_text("body"), what=f"the page to show {want!r}")
     assert "in the background" not in page.inner_text("body")

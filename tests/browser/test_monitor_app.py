@@ -195,7 +195,7 @@ def test_the_basin_panel_refuses_an_arm_then_maps_the_paper_scenario(app, ui):
     # done() turns true just before the job's callback writes the result: wait for the result itself
     ui.wait(lambda: "in the background" not in app.basin.status.content, timeout=45, what="the basin result")
     want = app.basin.status.content
-    assert re.fullmatch(r"success rate: omni/current \d+%", want), want
+    assert re.fullmatch(r"success rate: omni / current \d+%", want), want
     ui.wait(lambda: want in page.inner_text("body"), what=f"the page to show {want!r}")
     chart = gui_image(ui, BASIN_IMAGE)
     chart.wait_for(state="visible")
