@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from ..core.unified import CentralCamera, UnifiedCamera
 from .curves import elevation_radius, field_radii, mean_focal_px, metric_circle
-from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, put_text
+from .draw import DEGREE, Image, dashes, draw_dots, draw_marker, draw_polylines, put_text
 from .style import RenderStyle, line_colors, mix_rgb
 
 # ---- the static background: mirror field, horizon, grid, legend (cached) ----------------------
@@ -96,7 +96,7 @@ def _draw_field_lines(img: Image, camera: CentralCamera, style: RenderStyle) -> 
             if blind < r < rim:
                 draw_polylines(img, [metric_circle(camera, r, seg)], style.grid_color, 1)
                 uv = camera.metric_to_pixel(np.array([r * np.cos(-0.3), r * np.sin(-0.3)]))
-                put_text(img, f"{e:+.0f}", (uv[0] + 3, uv[1] - 3), fs, style.label_color, backdrop=False)
+                put_text(img, f"{e:+.0f}{DEGREE}", (uv[0] + 3, uv[1] - 3), fs, style.label_color, backdrop=False)
         step = style.grid_azimuth_step_deg
         if step > 0:
             spokes = []
@@ -108,7 +108,8 @@ def _draw_field_lines(img: Image, camera: CentralCamera, style: RenderStyle) -> 
             for az in range(0, 360, 90):
                 d = np.array([np.cos(np.radians(az)), np.sin(np.radians(az))])
                 uv = camera.metric_to_pixel(inner * d)
-                put_text(img, f"{az}", (uv[0] - 4.0 * len(str(az)), uv[1] + 4), fs, style.label_color, backdrop=False)
+                org = (uv[0] - 4.0 * len(str(az)) - 3, uv[1] + 4)  # centred, the degree ring included
+                put_text(img, f"{az}{DEGREE}", org, fs, style.label_color, backdrop=False)
     if style.show_horizon and np.isfinite(horizon):
         draw_polylines(img, [metric_circle(camera, horizon, seg)], style.horizon_color, 1)
         uv = camera.metric_to_pixel(np.array([horizon * np.cos(-0.3), horizon * np.sin(-0.3)]))

@@ -55,21 +55,32 @@ def dashes(polylines: Polylines, dash_px: float) -> FloatArray:
     return np.concatenate(out) if out else np.zeros((0, 2, 2))
 
 
+#: A trailing degree sign in :func:`put_text`'s text (OpenCV's Hershey fonts have only ASCII): drawn
+#: as a small ring after the text.
+DEGREE = "\u00b0"
+
+
 def put_text(img: Image, text: str, org: tuple[float, float], scale: float, color: RGB, backdrop: bool = True) -> None:
-    """Anti-aliased text at a pixel position (skipped when far outside), on a darkened box."""
+    """Anti-aliased text at a pixel position (skipped when far outside), on a darkened box; a
+    trailing :data:`DEGREE` is drawn as a ring of radius ~0.2 of the text's height."""
     h, w = img.shape[:2]
     x, y = org
     if not (np.isfinite(x) and np.isfinite(y)) or not (-w < x < 2 * w and -h < y < 2 * h):
         return
     p = (int(round(x)), int(round(y)))
+    degree = text.endswith(DEGREE)
+    text = text.removesuffix(DEGREE)
+    (tw, th), base = cv2.getTextSize(text, FONT, scale, 1)
+    r = max(int(round(0.2 * th)), 1)
     if backdrop:
-        (tw, th), base = cv2.getTextSize(text, FONT, scale, 1)
         y0, y1 = max(p[1] - th - 3, 0), min(p[1] + base + 1, h)
-        x0, x1 = max(p[0] - 3, 0), min(p[0] + tw + 3, w)
+        x0, x1 = max(p[0] - 3, 0), min(p[0] + tw + 3 + (2 * r + 2 if degree else 0), w)
         if y1 > y0 and x1 > x0:
             box = img[y0:y1, x0:x1]
             box[:] = box // 3
     cv2.putText(img, text, p, FONT, scale, color, 1, cv2.LINE_AA)
+    if degree:
+        cv2.circle(img, (p[0] + tw + r + 1, p[1] - th + r), r, color, 1, cv2.LINE_AA)
 
 
 def draw_dots(img: Image, uv: FloatArray, color: RGB, radius: float) -> None:

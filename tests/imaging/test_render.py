@@ -447,3 +447,21 @@ def test_paper_figure_with_trajectory(paper: Scenario) -> None:
     plain = render_scenario(paper, pose_to_matrix(paper.initial_pose))
     assert img.shape == plain.shape and np.sum(np.any(img != plain, -1)) > 2000
     assert format_status(12, 0.0123, 14.2) == "step 12   |e| = 1.230e-02   cond(L) = 14.2"
+
+
+def test_a_trailing_degree_sign_is_drawn_as_a_ring_after_the_text():
+    """OpenCV's Hershey fonts have no degree sign (it would draw "?"): put_text draws it as a ring
+    right of the text's box, at its top; the text itself is drawn as without it."""
+    from paraservo_viz.imaging.draw import DEGREE, FONT, put_text
+
+    (tw, th), _ = cv2.getTextSize("270", FONT, 0.5, 1)
+    plain = np.zeros((40, 80, 3), np.uint8)
+    ringed = plain.copy()
+    put_text(plain, "270", (10, 25), 0.5, (255, 255, 255), backdrop=False)
+    put_text(ringed, "270" + DEGREE, (10, 25), 0.5, (255, 255, 255), backdrop=False)
+    right = (slice(25 - th - 1, 25), slice(10 + tw, 80))  # right of the text, above its baseline
+    assert not plain[right].any()
+    assert ringed[right].max() > 100
+    assert np.array_equal(plain[:, : 10 + tw], ringed[:, : 10 + tw])
+    rows = np.flatnonzero(ringed[:, 10 + tw :].any(axis=(1, 2)))
+    assert rows.max() <= 25 - th / 2 + 1  # in the text's upper half, as a degree sign
