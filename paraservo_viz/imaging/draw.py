@@ -1,4 +1,4 @@
-"""OpenCV drawing primitives: anti-aliased subpixel polylines, dashes, dots, markers, text, encoding.
+"""OpenCV drawing primitives: anti-aliased subpixel polylines, dashes, dots, markers, text, line numbers, encoding.
 
 Coordinates are given to cv2 in fixed point with :data:`SHIFT` fractional bits (1/16 px); inputs
 must be bounded (:func:`~paraservo_viz.imaging.curves.bounded_runs`).
@@ -11,7 +11,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.kernels import FloatArray
-from .curves import Polylines
+from ..core.unified import CentralCamera
+from .curves import Polylines, normal_conic_centres_px
 from .style import RGB
 
 Image = NDArray[np.uint8]
@@ -134,3 +135,20 @@ def encode_png(img: Image, compression: int = 3) -> bytes:
     if not ok:
         raise ValueError("PNG encoding failed")
     return buf.tobytes()
+
+
+def label_lines(
+    img: Image, camera: CentralCamera, arcs: list[Polylines], n: FloatArray, colors: list[RGB], fs: float
+) -> None:
+    """Line number (1-based, in ``colors[i]``) next to the middle of each line's longest run of
+    ``arcs`` (per line, pixel polylines), outside its conic (of normal ``n[i]``, eq. 10) [px]."""
+    centres = normal_conic_centres_px(camera, n)
+    for i, runs in enumerate(arcs):
+        if not runs:
+            continue
+        p = max(runs, key=len)
+        mid = p[len(p) // 2]
+        away = mid - centres[i] if np.isfinite(centres[i]).all() else mid - camera.K[:2, 2]
+        norm = np.linalg.norm(away)
+        off = 13.0 * away / norm if norm > 1e-9 else np.array([0.0, -13.0])
+        put_text(img, str(i + 1), (mid[0] + off[0] - 4, mid[1] + off[1] + 5), fs, colors[i])

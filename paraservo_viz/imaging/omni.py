@@ -61,7 +61,6 @@ from ..core.unified import CentralCamera
 from ..sensors import Measurement
 from .background import LEGEND_LABELS, background, legend_box
 from .curves import (
-    Polylines,
     bounded_runs,
     conic_polylines,
     drawable_lines,
@@ -71,28 +70,12 @@ from .curves import (
     normal_conic_centres_px,
     trajectory_normals,
 )
-from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, put_text, subsample
+from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, label_lines, put_text, subsample
 from .style import LINES_ONLY_STYLE, RGB, RenderStyle, line_colors
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
     from ..sim import Trajectory
-
-
-def _label_lines(
-    img: Image, camera: CentralCamera, arcs: list[Polylines], n: FloatArray, colors: list[RGB], fs: float
-) -> None:
-    """Line number next to the middle of each line's longest visible run, outside its conic."""
-    centres = normal_conic_centres_px(camera, n)
-    for i, runs in enumerate(arcs):
-        if not runs:
-            continue
-        p = max(runs, key=len)
-        mid = p[len(p) // 2]
-        away = mid - centres[i] if np.isfinite(centres[i]).all() else mid - camera.K[:2, 2]
-        norm = np.linalg.norm(away)
-        off = 13.0 * away / norm if norm > 1e-9 else np.array([0.0, -13.0])
-        put_text(img, str(i + 1), (mid[0] + off[0] - 4, mid[1] + off[1] + 5), fs, colors[i])
 
 
 @dataclass(frozen=True)
@@ -277,7 +260,7 @@ def _render(
     if ov.centres:
         _draw_feature_points(img, camera, n_c, n_d, pal.line)
     if style.label_lines:
-        _label_lines(img, camera, arcs, n_c, pal.line, style.font_scale * 1.1)
+        label_lines(img, camera, arcs, n_c, pal.line, style.font_scale * 1.1)
     if status_text:
         put_text(img, status_text, (10.0, camera.image_size[1] - 12.0), style.font_scale * 1.1, style.text_color)
     box = legend_box(style, N, ov.flags())

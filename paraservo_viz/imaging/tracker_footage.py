@@ -32,6 +32,7 @@ from ..scenario.camera_config import read_calibration
 from ..sensors import UnifiedLineSensor
 from ..sensors.noise import fit_line_normals
 from ..sim.simulator import law_step
+from .draw import label_lines
 from .tracker import LineTracker, TrackerConfig
 
 #: Image files a SOURCE folder is read from, in name order.
@@ -275,19 +276,22 @@ def open_loop_twists(
 
 
 def draw_overlay(image: np.ndarray, tracker: LineTracker, sites: np.ndarray, good: np.ndarray) -> np.ndarray:
-    """The frame (BGR) with each tracked line's image (green) and its good (yellow) and rejected
-    (red) sites."""
+    """The frame (BGR) with each tracked line's image (green), numbered as the lines file, and its
+    good (yellow) and rejected (red) sites."""
     out = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
     cam = tracker.camera
+    arcs = []
     for i in range(len(tracker.n)):
         theta = np.linspace(tracker.lo[i], tracker.hi[i], 100)
         e2 = np.cross(tracker.n[i], tracker.e1[i])
         uv = cam.project(np.cos(theta)[:, None] * tracker.e1[i] + np.sin(theta)[:, None] * e2)
         uv = uv[np.all(np.isfinite(uv), axis=1)]
         cv2.polylines(out, [np.round(uv * 16).astype(np.int32)], False, (0, 220, 0), 1, cv2.LINE_AA, shift=4)
+        arcs.append([uv] if len(uv) else [])
         for p, ok in zip(sites[i], good[i]):
             if np.all(np.isfinite(p)):
                 cv2.circle(out, (int(round(p[0])), int(round(p[1]))), 1, (0, 220, 255) if ok else (0, 0, 255), -1)
+    label_lines(out, cam, arcs, tracker.n, [(0, 220, 0)] * len(arcs), 0.5)  # as the lines file numbers them
     return out
 
 

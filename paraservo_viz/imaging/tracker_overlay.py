@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ..core.unified import CentralCamera
 from ..sensors import Measurement
 from .curves import bounded_runs, conic_polylines, field_radii
-from .draw import draw_dots, draw_polylines, put_text
+from .draw import draw_dots, draw_polylines, label_lines, put_text
 
 #: RGB colours: the fitted conics, the good sites, the rejected sites.
 FITTED = (40, 230, 60)
@@ -31,17 +31,20 @@ def draw_tracked(
 ) -> NDArray[np.uint8]:
     """RGB uint8 (H, W, 3): ``grey`` (H, W) with the tracker's ``measurement`` over it (its fitted
     normals ``n_hat`` (N, 3) as conics, its sites ``pixels`` (N, M, 2) [px] with ``mask`` (N, M)
-    True for the good ones), a legend and ``status_text`` at the top."""
+    True for the good ones), each conic's line number (as the schematic image and the tracker panel
+    number them), a legend and ``status_text`` at the top."""
     img = np.repeat(np.asarray(grey, dtype=np.uint8)[..., None], 3, axis=-1)
     bound = field_radii(camera)[0]
     n = np.asarray(measurement.n_hat, dtype=float).reshape(-1, 3)
-    for runs in conic_polylines(camera, n, bound, 0.2):
-        draw_polylines(img, bounded_runs(camera, runs), FITTED, 2)
+    arcs = [bounded_runs(camera, runs) for runs in conic_polylines(camera, n, bound, 0.2)]
+    for runs in arcs:
+        draw_polylines(img, runs, FITTED, 2)
     pix = np.asarray(measurement.pixels, dtype=float)
     mask = np.asarray(measurement.mask, dtype=bool)
     finite = np.isfinite(pix).all(axis=-1)
     draw_dots(img, pix[finite & ~mask], REJECTED, SITE_RADIUS)
     draw_dots(img, pix[finite & mask], GOOD, SITE_RADIUS)
+    label_lines(img, camera, arcs, n, [FITTED] * len(n), 0.88 * font_scale)  # the numbers the panel uses
     h = img.shape[0]
     y = h - 12.0
     for label, colour in reversed(LEGEND):

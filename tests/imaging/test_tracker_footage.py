@@ -93,6 +93,26 @@ def test_round_trip_features_and_velocities(seq, tmp_path, capsys):
         np.testing.assert_array_equal(z["table"][:, 1:7], s)
 
 
+def test_the_overlay_numbers_every_tracked_line_in_every_frame(seq, tmp_path, capsys, monkeypatch):
+    """Each frame of --overlay labels the 3 lines 1, 2, 3 (as the lines file and the messages number
+    them) at their drawn arcs."""
+    from paraservo_viz.imaging import draw, tracker_footage
+
+    calls = []
+
+    def recording(img, camera, arcs, n, colors, fs):
+        calls.append([len(a) for a in arcs])
+        before = img.copy()
+        draw.label_lines(img, camera, arcs, n, colors, fs)
+        calls[-1].append(int(np.any(img != before, axis=-1).sum()))
+
+    monkeypatch.setattr(tracker_footage, "label_lines", recording)
+    d, *_ = seq
+    assert _track(d, "--out", tmp_path / "f.csv", "--overlay", tmp_path / "o.mp4") == 0
+    assert len(calls) == FRAMES
+    assert all(c[:3] == [1, 1, 1] and c[3] > 50 for c in calls), calls  # one arc per line, numbers drawn
+
+
 def test_video_source(seq, tmp_path, capsys):
     d, *_ = seq
     assert _track(d, "--out", tmp_path / "v.csv", source="run.mp4") == 0

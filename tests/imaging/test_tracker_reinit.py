@@ -80,6 +80,28 @@ def test_the_overlay_draws_good_and_rejected_sites_where_the_tracker_put_them(se
         assert np.mean(np.all(np.abs(img[uv[:, 1], uv[:, 0]].astype(int) - colour) < 30, axis=-1)) > 0.5
 
 
+def test_the_overlay_numbers_each_fitted_conic_once(session, monkeypatch):
+    """Each line's number (as the schematic image and the tracker panel number them) beside its
+    fitted conic: the pixels the numbers change are one blob per line, near that line's sites."""
+    import cv2
+
+    from paraservo_viz.imaging import tracker_overlay
+
+    st = session.state()
+    m = st.last.measurement
+    grey = session.sensor.run.image_at(st.k)
+    img = draw_tracked(grey, SMALL, m)
+    monkeypatch.setattr(tracker_overlay, "label_lines", lambda *args: None)
+    bare = draw_tracked(grey, SMALL, m)
+    changed = np.any(img != bare, axis=-1).astype(np.uint8)
+    count, blobs = cv2.connectedComponents(changed, connectivity=8)
+    assert count - 1 == len(m.n_hat) == 3
+    for b in range(1, count):
+        centre = np.argwhere(blobs == b).mean(axis=0)[::-1]  # (u, v) [px]
+        near = [np.min(np.linalg.norm(m.pixels[i][m.mask[i]] - centre, axis=-1)) for i in range(3)]
+        assert min(near) < 25.0, near
+
+
 def test_the_pick_board_maps_click_rays_to_the_pixels_drawn_there():
     pytest.importorskip("viser")
     from paraservo_viz.app.tracker_panel import BOARD_CENTRE, BOARD_R, board_local, board_pixel
