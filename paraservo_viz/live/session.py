@@ -255,9 +255,15 @@ class ServoSession:
     def adjust_sensor(self, change: Any) -> Any:
         """``change(sensor)`` on the session's sensor under the lock (e.g. a tracked line
         re-initialised by the user), then the features at the current pose measured again; returns
-        what ``change`` returned. A ParaservoError from ``change`` leaves everything as it was."""
+        what ``change`` returned. A stop on a step that could not be taken (kind "lost": a line the
+        tracker lost) ends with it: noted in the events, no longer shown (the measurement again
+        says whether the features are usable now). A ParaservoError from ``change`` leaves
+        everything as it was."""
         with self._lock:
             out = change(self._sim.sensor)
+            if self._stop_reason is not None and stop_kind(self._stop_reason) == "lost" and not self._target_paused:
+                self._recorder.events.append(f"step {self._sim.k}: the sensor was adjusted after: {self._stop_reason}")
+                self._clear_stop()
             self._evaluate_now()
             return out
 

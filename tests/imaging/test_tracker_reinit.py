@@ -69,6 +69,29 @@ def test_a_line_reinitialised_from_two_points_is_tracked_again(session):
     assert np.array_equal(run.tracker.n[1], before)
 
 
+def test_a_line_taken_again_after_a_loss_ends_the_lost_stop(session):
+    """A lost line pauses the servo with its reason; taking the lines again from the model ends that
+    stop (noted in the events, gone from the state: the status no longer says "lost"), and Run goes on."""
+    import dataclasses
+
+    session.step()
+    t = session.sensor.run.tracker
+    t.config = dataclasses.replace(t.config, min_sites=10**6)  # every line lost at the next step
+    assert session.step() is None
+    st = session.state()
+    assert st.stop_kind == "lost" and "lost by the tracker at step 1" in st.stop_reason and not st.running
+
+    def again(sensor):
+        sensor.run.tracker = None  # the app's "All lines from the model prediction"
+
+    session.adjust_sensor(again)
+    st = session.state()
+    assert st.stop_kind is None and st.stop_reason is None and st.message is None, (st.stop_reason, st.message)
+    assert st.last is not None and st.last.measurement.good_sites.min() >= 10
+    assert any("adjusted after: stopped at step 1" in e for e in session.trajectory().events)
+    assert session.step() is not None and session.state().k == 2
+
+
 def test_the_overlay_draws_good_and_rejected_sites_where_the_tracker_put_them(session):
     st = session.state()
     m = st.last.measurement
