@@ -4,6 +4,7 @@ No viser here beyond the event's client: each handler sends the bytes to the pag
 
 from __future__ import annotations
 
+import re
 import threading
 import time
 from typing import Any
@@ -20,17 +21,32 @@ CSV_ZIP = "csv + meta.json (zip)"
 TRAJECTORY_FORMATS = (*EXPORT_FORMATS, CSV_ZIP)
 
 
+#: Longest scenario-name part of a download's file name (characters).
+NAME_CHARS = 60
+
+
+def download_name(scenario_name: str, what: str, ext: str) -> str:
+    """A download's file name: the scenario's name (letters, digits, ``.``, ``-``, ``_``; any other
+    run of characters one ``_``; at most :data:`NAME_CHARS`; ``scenario`` when nothing is left),
+    then ``what`` (``trajectory``, ``image_step12``, ...), e.g. ``paper_trajectory.csv``: runs of
+    several scenarios downloaded into one folder keep their names apart."""
+    base = re.sub(r"[^\w.-]+", "_", scenario_name).strip("._")[:NAME_CHARS].strip("._") or "scenario"
+    return f"{base}_{what}.{ext}" if what else f"{base}.{ext}"
+
+
 def download_scenario(event: Any, session: ServoSession) -> None:
     sc = session.scenario
-    event.client.send_file_download(f"{sc.name}.json", (sc.to_json() + "\n").encode(), save_immediately=True)
+    data = (sc.to_json() + "\n").encode()
+    event.client.send_file_download(download_name(sc.name, "", "json"), data, save_immediately=True)
 
 
 def download_trajectory(event: Any, session: ServoSession, fmt: str) -> None:
     tr, sc = session.trajectory(), session.scenario
     if fmt == CSV_ZIP:  # the CSV with its units side-car, as the CLI writes them
-        event.client.send_file_download("trajectory.zip", csv_zip(tr, sc), save_immediately=True)
-        return
-    event.client.send_file_download(f"trajectory.{fmt}", export_bytes(tr, fmt, sc), save_immediately=True)
+        name, data = download_name(sc.name, "trajectory", "zip"), csv_zip(tr, sc)
+    else:
+        name, data = download_name(sc.name, "trajectory", fmt), export_bytes(tr, fmt, sc)
+    event.client.send_file_download(name, data, save_immediately=True)
 
 
 #: one figures PDF drawn at a time (it takes seconds for a long recording; a second click waits for none)
@@ -63,13 +79,15 @@ def _send_figures(client: Any, session: ServoSession) -> None:
         if note is not None:
             note.remove()
         raise
-    client.send_file_download("figures.pdf", data, save_immediately=True)
+    name = download_name(session.scenario.name, "figures", "pdf")
+    client.send_file_download(name, data, save_immediately=True)
     if note is not None:
         note.title = "Figures (PDF) ready"
-        note.body = f"figures.pdf: {len(data) / 1024:.0f} kB, {n} steps, drawn in {time.perf_counter() - t0:.1f} s"
+        note.body = f"{name}: {len(data) / 1024:.0f} kB, {n} steps, drawn in {time.perf_counter() - t0:.1f} s"
         note.loading, note.with_close_button, note.auto_close_seconds = False, True, 6.0
 
 
-def download_image(event: Any, image: Any) -> None:
-    """``image``: the (H, W, 3) uint8 image shown (the app's render of the present state)."""
-    event.client.send_file_download("omni_image.png", encode_png(image), save_immediately=True)
+def download_image(event: Any, image: Any, scenario_name: str, k: int) -> None:
+    """``image``: the (H, W, 3) uint8 image shown (the app's render of the present state, step ``k``)."""
+    name = download_name(scenario_name, f"image_step{k}", "png")
+    event.client.send_file_download(name, encode_png(image), save_immediately=True)

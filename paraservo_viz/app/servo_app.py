@@ -292,9 +292,7 @@ class ServoApp:
         self.upload.on_upload(self._guard(self._uploaded, refused="Refused: scenario not loaded"))
         self.download_scenario.on_click(g(lambda e: download_scenario(e, self.session)))
         self.download.on_click(g(lambda e: download_trajectory(e, self.session, self.export_format.value)))
-        self.download_png.on_click(
-            g(lambda e: download_image(e, self.render(self.session.state(), self.pages.key_of(e.client))))
-        )
+        self.download_png.on_click(g(self._download_image))
         self.download_figures.on_click(g(lambda e: download_figures(e, self.session)))
         for handle in (self.show_planes, self.show_curves, self.sensor_scale):
             handle.on_update(g(self._display_changed))
@@ -417,6 +415,11 @@ class ServoApp:
         if r is None:
             raise ParaservoError("undo: no earlier target (this run's target changes are all undone)")
         self._set_desired(r, remember=False)
+
+    def _download_image(self, event: Any) -> None:
+        """The image the asking page shows (its view and display settings) of the present state."""
+        st = self.session.state()
+        download_image(event, self.render(st, self.pages.key_of(event.client)), st.scenario.name, st.k)
 
     def _reset_view(self, event: Any) -> None:
         """The clicking page's view back to one that frames the scene."""

@@ -37,3 +37,25 @@ def test_the_figures_velocity_colours_are_the_app_charts(paper):
     assert len(axes) == 2
     for ax in axes:
         assert tuple(to_hex(line.get_color()) for line in ax.get_lines()) == plots.AXIS_COLORS
+
+
+def test_downloads_are_named_after_the_scenario_and_what_they_hold():
+    """Runs of several scenarios downloaded to one folder keep apart: the scenario's name (reduced
+    to letters, digits, '.', '-', '_'; nothing of a path; never empty or hidden) and what the file is."""
+    import types
+
+    from paraservo_viz.app.downloads import NAME_CHARS, download_image, download_name
+
+    assert download_name("paper", "trajectory", "csv") == "paper_trajectory.csv"
+    assert download_name("paper", "", "json") == "paper.json"
+    assert download_name("Fig. 4 run", "figures", "pdf") == "Fig._4_run_figures.pdf"
+    assert download_name("../../etc/passwd", "trajectory", "zip") == "etc_passwd_trajectory.zip"
+    assert download_name("Übung 3", "trajectory", "npz") == "Übung_3_trajectory.npz"
+    for empty in ("", "...", "/", " "):
+        assert download_name(empty, "trajectory", "csv") == "scenario_trajectory.csv"
+    long = download_name("x" * 200, "image_step3", "png")
+    assert long == "x" * NAME_CHARS + "_image_step3.png"
+    sent = []
+    client = types.SimpleNamespace(send_file_download=lambda name, data, save_immediately: sent.append((name, data)))
+    download_image(types.SimpleNamespace(client=client), np.zeros((4, 4, 3), np.uint8), "paper", 12)
+    assert sent[0][0] == "paper_image_step12.png" and sent[0][1].startswith(b"\x89PNG")

@@ -253,7 +253,7 @@ def test_download_trajectory_matches_the_recording(app, ui, tmp_path: Path):
     assert len(table) == app.session.state().recorded >= 40
     with ui.page.expect_download() as dl:
         ui.button("Download trajectory").click()
-    assert dl.value.suggested_filename == "trajectory.csv"
+    assert dl.value.suggested_filename == f"{app.session.scenario.name}_trajectory.csv"
     path = tmp_path / "trajectory.csv"
     dl.value.save_as(path)
     header = path.read_text().splitlines()[0].split(",")
@@ -265,7 +265,7 @@ def test_download_trajectory_matches_the_recording(app, ui, tmp_path: Path):
     ui.wait(lambda: app.export_format.value == "json", what="format json")
     with ui.page.expect_download() as dl:
         ui.button("Download trajectory").click()
-    assert dl.value.suggested_filename == "trajectory.json"
+    assert dl.value.suggested_filename == f"{app.session.scenario.name}_trajectory.json"
     jpath = tmp_path / "trajectory.json"
     dl.value.save_as(jpath)
     got = read_table(jpath)

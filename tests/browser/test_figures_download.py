@@ -21,7 +21,7 @@ def test_download_figures_gives_the_pdf_of_the_recording(app, ui, tmp_path: Path
     ui.wait(lambda: not app.session.state().running, what="pause")
     with ui.page.expect_download() as dl:
         ui.button("Download figures (PDF)").click()
-    assert dl.value.suggested_filename == "figures.pdf"
+    assert dl.value.suggested_filename == f"{app.session.scenario.name}_figures.pdf"
     path = tmp_path / "figures.pdf"
     dl.value.save_as(path)
     data = path.read_bytes()
@@ -58,8 +58,8 @@ def test_the_page_says_how_far_the_figures_pdf_is_while_it_is_drawn(app, ui, mon
             shown.set()
     finally:
         shown.set()
-    assert dl.value.suggested_filename == "figures.pdf"
-    done = ui.notification("Figures (PDF) ready", "figures.pdf")
+    assert dl.value.suggested_filename == f"{app.session.scenario.name}_figures.pdf"
+    done = ui.notification("Figures (PDF) ready", f"{app.session.scenario.name}_figures.pdf")
     done.wait_for(state="visible")
     assert "20 steps" in done.inner_text()
     ui.shot("figures_pdf_ready")
