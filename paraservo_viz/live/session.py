@@ -195,7 +195,7 @@ class ServoSession:
             self._running = False
             self._clear_stop()
             self._sim.reset()
-            self._recorder.clear()
+            self._recorder.clear(tracked=self._sim.sensor.feature_source == "tracked")
             self._new_run()
             self._evaluate_now()
 
@@ -210,7 +210,7 @@ class ServoSession:
                 self._sim.reset(q=self._sim.q)
             else:
                 self._sim.reset(pose=pose)
-            self._recorder.clear()
+            self._recorder.clear(tracked=self._sim.sensor.feature_source == "tracked")
             self._new_run()
             self._evaluate_now()
 
@@ -362,9 +362,12 @@ class ServoSession:
     def _adopt_features(self) -> None:
         """The recording follows the sensor: kept while its number of features per line stays (new
         units make it "mixed", the change is one of its events); another k per line starts a new
-        recording (the columns differ), with that reason as its first event."""
+        recording (the columns differ), with that reason as its first event. A tracking sensor adds
+        the tracker's columns (good sites, residual) to the rows from here."""
         sensor, k = self._sim.sensor, self._sim.k
         if self._recorder.set_features(sensor.feature_units, k):
+            if sensor.feature_source == "tracked":
+                self._recorder.track_sites()  # its columns from here (a live switch to tracked)
             return
         old = self._recorder.per_line
         self._recorder = Recorder.for_scenario(self._sim.scenario, self._recorder.capacity, sensor)

@@ -118,7 +118,21 @@ class Recorder:
         self._part = part
         return True
 
-    def clear(self) -> None:
+    def track_sites(self) -> None:
+        """The sensor now tracks (feature source "tracked", from a live switch): the rows hold each
+        line's good sites and fit residual [px] from here; the rows before have 0 sites and NaN."""
+        if self.tracked:
+            return
+        self._flush()
+        self.tracked = True
+        self._good_sites = np.zeros((self.capacity, self.n_lines), dtype=np.int64)
+        self._residual_px = np.full((self.capacity, self.n_lines), np.nan)
+
+    def clear(self, tracked: bool | None = None) -> None:
+        """Empty (a new recording); ``tracked``: whether its rows hold the tracker's columns (default:
+        as before)."""
+        if tracked is not None:
+            self.tracked = bool(tracked)
         c, n2 = self.capacity, self.per_line * self.n_lines
         self._parts: list[FeatureUnits] = [self._current]
         self._part = 0

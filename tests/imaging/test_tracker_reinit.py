@@ -137,3 +137,29 @@ def test_the_pick_board_maps_click_rays_to_the_pixels_drawn_there():
         assert np.allclose(board_pixel(eye, p - eye, size), want, atol=1e-9)
     assert board_pixel(eye, eye - world[2], size) is None  # pointing away
     assert board_pixel(eye, BOARD_CENTRE + 5.0 * BOARD_R[:, 0] - eye, size) is None  # beside the image
+
+
+def test_a_recording_switched_to_tracked_features_keeps_the_tracker_columns():
+    """The app's recording made for analytic features, switched live to tracked ones: its rows hold
+    the tracker's good sites and residuals from the switch (0 and NaN before), in every export;
+    a Reset starts a recording with them, and a Reset back on analytic features one without."""
+    from paraservo_viz.export import export_bytes
+
+    session = ServoSession(Scenario.paper().replace(camera=SMALL, noise_px=0.0))
+    session.step()
+    session.update(feature_source="tracked")
+    for _ in range(2):
+        session.step()
+    tr = session.trajectory()
+    assert tr.good_sites.shape == (3, 3) and tr.residual_px.shape == (3, 3)
+    assert np.all(tr.good_sites[0] == 0) and np.isnan(tr.residual_px[0]).all()
+    assert np.all(tr.good_sites[1:] >= 10) and np.all(tr.residual_px[1:] < 1.0)
+    header = export_bytes(tr, "csv", session.scenario).decode().splitlines()[0].split(",")
+    assert header[-6:] == ["sites1", "sites2", "sites3", "residual1_px", "residual2_px", "residual3_px"]
+    session.reset()
+    session.step()
+    assert session.trajectory().good_sites.shape == (1, 3)
+    session.update(feature_source="analytic")
+    session.reset()
+    session.step()
+    assert session.trajectory().good_sites is None
