@@ -26,7 +26,7 @@ import numpy as np
 import viser
 
 from ..core.camera import ParaCatadioptricCamera
-from ..core.unified import XI_MAX, CentralCamera, UnifiedCamera, normalised_K
+from ..core.unified import XI_MAX, CentralCamera, UnifiedCamera, model_summary, normalised_K
 from ..errors import ScenarioError
 from ..live.session import ServoSession
 from ..sensors import PARACATADIOPTRIC_FEATURES, RHO_THETA_FEATURES, PerspectiveLineSensor
@@ -177,14 +177,10 @@ def describe(camera: CentralCamera, feature_set: str = "normal_ratio", perspecti
     """The panel's line under the controls: the camera, its field and its features (with units);
     ``perspective_fov`` [deg]: the servo runs on the perspective camera instead, whose features say so."""
     if isinstance(camera, ParaCatadioptricCamera):
-        what, features = f"parabolic mirror, a_p = {camera.a_p:g} m (xi = 1)", PARACATADIOPTRIC_FEATURES.definition
+        what, features = model_summary(camera), PARACATADIOPTRIC_FEATURES.definition
     else:
         field = f"field {camera.field_deg:.1f} deg, blind {camera.blind_deg:.1f} deg"
-        if camera.mirror is not None:  # a hyperbolic mirror of foci distance d and parameter p
-            kind = f"hyperbolic mirror, d = {camera.mirror[0]:g} m, p = {camera.mirror[1]:g} m (xi = {camera.xi:.4g})"
-        else:  # the unified model of any xi: no mirror named
-            kind = f"unified model, xi = {camera.xi:.4g}"
-        what, features = f"{kind}; {field}", FEATURE_SETS[feature_set].definition
+        what, features = f"{model_summary(camera)}; {field}", FEATURE_SETS[feature_set].definition
     if perspective_fov is not None:
         servo = f"the servo camera is the perspective one (fov {perspective_fov:g} deg)"
         return f"{what}  \n{servo}: {RHO_THETA_FEATURES.definition}"

@@ -452,6 +452,17 @@ class UnifiedCamera:
 CentralCamera = ParaCatadioptricCamera | UnifiedCamera
 
 
+def model_summary(camera: CentralCamera) -> str:
+    """The camera's model in a few words: ``parabolic mirror, a_p = 0.025 m (xi = 1)``,
+    ``hyperbolic mirror, d = 0.1 m, p = 0.025 m (xi = 0.8944)`` or ``unified model, xi = 0.8``
+    (the app's sensor line, a recording's events)."""
+    if isinstance(camera, ParaCatadioptricCamera):
+        return f"parabolic mirror, a_p = {camera.a_p:g} m (xi = 1)"
+    if camera.mirror is not None:  # a hyperbolic mirror of foci distance d and parameter p
+        return f"hyperbolic mirror, d = {camera.mirror[0]:g} m, p = {camera.mirror[1]:g} m (xi = {camera.xi:.4g})"
+    return f"unified model, xi = {camera.xi:.4g}"  # any xi: no mirror named
+
+
 def normalised_K(camera: CentralCamera) -> FloatArray:
     """K in pixels per normalised image unit: a unified camera's own K, the paper's camera's
     ``K diag(a_p, a_p, 1)`` (:meth:`UnifiedCamera.from_paracatadioptric`)."""

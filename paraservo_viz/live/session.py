@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.unified import model_summary
 from ..errors import DegenerateGeometryError, ParaservoError, ScenarioError
 from ..imaging import make_sensor, sensor_like
 from ..robot import ArmStep
@@ -233,6 +234,8 @@ class ServoSession:
             old, old_sensor = self._sim.scenario, self._sim.sensor
             new = old.replace(**changes)
             same = (new.feature_source, new.feature_set) == (old.feature_source, old.feature_set)
+            if new.feature_source != "analytic" and type(new.camera) is not type(old.camera):
+                same = False  # another camera model measured in the image: the imaging layer's sensor for it
             sensor = None if same else sensor_like(old_sensor, new)
             try:
                 self._sim.reconfigure(new, sensor)
@@ -241,6 +244,8 @@ class ServoSession:
                 raise
             if Recorder.for_scenario(new, 4).joint_names != self._recorder.joint_names:  # another arm: new columns
                 self._recorder = Recorder.for_scenario(new, self._recorder.capacity, self._sim.sensor)
+            if new.camera is not old.camera and model_summary(new.camera) != model_summary(old.camera):
+                self._recorder.events.append(f"step {self._sim.k}: the camera is now a {model_summary(new.camera)}")
             self._adopt_features()
             self._evaluate_now()
 

@@ -163,3 +163,30 @@ def test_a_recording_switched_to_tracked_features_keeps_the_tracker_columns():
     session.reset()
     session.step()
     assert session.trajectory().good_sites is None
+
+
+@pytest.mark.parametrize("source", ["image", "tracked"])
+def test_the_camera_model_changes_live_with_features_measured_in_the_image(source):
+    """paracatadioptric -> unified (xi 0.8) -> paracatadioptric while the features come from the
+    image: each change applies (it was refused: the simulator rebuilt an analytic sensor for the
+    new model), the sensor measures in the new camera's image, the servo steps on, and the
+    recording's events say which camera its rows are from."""
+    import dataclasses
+
+    from paraservo_viz.core.unified import UnifiedCamera
+
+    session = ServoSession(Scenario.paper().replace(camera=SMALL, noise_px=0.0, feature_source=source))
+    session.step()
+    unified = dataclasses.replace(UnifiedCamera.from_paracatadioptric(SMALL), xi=0.8)
+    for cam in (unified, SMALL):
+        session.update(camera=cam)
+        assert session.scenario.camera is cam and session.sensor.camera is cam
+        assert session.sensor.feature_source == source
+        assert session.step() is not None and np.isfinite(session.state().last.error_norm)
+    events = [e for e in session.trajectory().events if "the camera is now" in e]
+    assert events == [
+        "step 1: the camera is now a unified model, xi = 0.8",
+        f"step 2: the camera is now a parabolic mirror, a_p = {SMALL.a_p:g} m (xi = 1)",
+    ]
+    session.update(camera=dataclasses.replace(SMALL))  # the same model again: no event
+    assert sum("the camera is now" in e for e in session.trajectory().events) == 2
