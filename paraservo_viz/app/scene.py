@@ -162,12 +162,14 @@ class Scene3D:
         scenario: Scenario,
         on_desired_drag: Callable[[np.ndarray, viser.ClientHandle | None], None],
         sensor_scale: float = 1.0,
+        on_drag_phase: Callable[[str, int | None], None] | None = None,
     ) -> None:
         self.server = server
         #: Display-only magnification of the sensor (mirror, body, ghost, frame axes) about its
         #: focus: the paper's mirror (a_p = 5 cm) is a few pixels wide beside metre-long lines.
         self.sensor_scale = float(sensor_scale)
         self._on_desired_drag = on_desired_drag
+        self._on_drag_phase = on_drag_phase
         self.show_planes = False
         self.show_mirror_curves = False
         sc = server.scene
@@ -244,6 +246,7 @@ class Scene3D:
         self.gizmo = sc.add_transform_controls(
             "/desired_gizmo", scale=gizmo_scale(scene_points(scenario)), wxyz=dwxyz, position=dpos, depth_test=False
         )
+        self.gizmo.on_update(self._gizmo_phase)  # async: on the event loop, in the messages' order
         self.gizmo.on_update(self._gizmo_moved)
         self.scene_quads = self._add_scene(scenario)
         self._handles = [
@@ -304,7 +307,15 @@ class Scene3D:
         """(length, radius) [m] of the camera frame's axes at the sensor scale in force."""
         return 3 * self._a_p * self.sensor_scale, 0.1 * self._a_p * self.sensor_scale
 
+    async def _gizmo_phase(self, event: viser.TransformControlsEvent) -> None:
+        """A grab (``start``) or release (``end``) of the gizmo by a page, reported before any of the
+        drag's moves is handled (they run in viser's thread pool, where a move could overtake a grab)."""
+        if event.phase != "update" and self._on_drag_phase is not None:
+            self._on_drag_phase(event.phase, event.client_id)
+
     def _gizmo_moved(self, event: viser.TransformControlsEvent) -> None:
+        if event.phase != "update":  # a grab or release: at the pose of the move around it
+            return
         wMcd = np.eye(4)
         wMcd[:3, :3] = vtf.SO3(np.asarray(event.target.wxyz, dtype=float)).as_matrix()
         wMcd[:3, 3] = np.asarray(event.target.position, dtype=float)

@@ -100,7 +100,9 @@ class ServoApp:
         self.server.gui.configure_theme(control_width="large", dark_mode=True, show_share_button=False)
         sc = self.session.scenario
         self._start_scale = enlarged_scale(sc) if config.sensor_scale is None else config.sensor_scale
-        self.scene = Scene3D(self.server, sc, self._desired_dragged, sensor_scale=self._start_scale)
+        self.scene = Scene3D(
+            self.server, sc, self._desired_dragged, sensor_scale=self._start_scale, on_drag_phase=self._drag_phase
+        )
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
         self.server._websock_server.on_client_connect(self._page_opened)  # its websocket: before its replay
@@ -383,11 +385,19 @@ class ServoApp:
         self.scene.set_gizmo(self.session.state().cdMo)
         self._sync_gui()
 
+    def _drag_phase(self, phase: str, client_id: int | None) -> None:
+        """A page grabbed (``start``) or released (``end``) the gizmo: the drag is one target change."""
+        if phase == "start":
+            self.targets.drag_started(client_id)
+        elif phase == "end":
+            self.targets.drag_ended(client_id)
+
     def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
         try:
             before = self.session.scenario.desired_pose
             self.session.update(desired_pose=matrix_to_pose(cdMo))
-            self.targets.before_change(before, continuous=True)  # a drag is one change
+            key = client.client_id if client is not None else None
+            self.targets.before_change(before, continuous=True, key=key)  # a drag is one change
             # The viewer pushes the image that shows the new target first and moves the ghost
             # at its next pass (see _view_loop).
             self._wake.set()

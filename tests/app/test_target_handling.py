@@ -56,6 +56,59 @@ def test_history_depth_and_gap():
     assert h.undo()[0] == 0.0
 
 
+def test_a_drag_from_grab_to_release_is_one_change_however_slow_its_messages():
+    """A busy page's gizmo messages come > 1 s apart: between viser's grab and release of one page
+    they are one change; a move handled just after the release (viser's thread pool) still is; the
+    next grab is a new change; pages' drags are told apart by their client."""
+    t = [0.0]
+    h = TargetHistory(clock=lambda: t[0])
+    h.drag_started(7)
+    for i in range(5):
+        t[0] += 1.5
+        h.before_change(np.full(6, float(i)), continuous=True, key=7)
+    h.drag_ended(7)
+    t[0] += 0.1
+    h.before_change(np.full(6, 5.0), continuous=True, key=7)  # a last move handled after the release
+    assert len(h) == 1
+    h.drag_started(7)
+    t[0] += 2.0
+    h.before_change(np.full(6, 6.0), continuous=True, key=7)
+    assert len(h) == 2 and h.undo()[0] == 6.0 and h.undo()[0] == 0.0
+
+
+def test_the_gizmo_grab_and_release_reach_the_history_through_viser(app):
+    """The scene's async phase callback and the drag callback, driven as viser does (phase start,
+    updates seconds apart, end): one undo takes the whole drag back."""
+    import asyncio
+
+    r1 = np.array([0.12, 0.1, 1.1, 0.39, 0.39, 0.39])
+    app._set_desired(r1)
+    app.targets.clear()
+    gizmo = app.scene.gizmo
+    client = types.SimpleNamespace(client_id=3)
+    clock = [100.0]
+    app.targets._clock = lambda: clock[0]
+    try:
+
+        def event(phase):
+            return types.SimpleNamespace(phase=phase, client=client, client_id=3, target=gizmo)
+
+        asyncio.run(app.scene._gizmo_phase(event("start")))
+        app.scene._gizmo_moved(event("start"))  # a grab moves nothing
+        assert len(app.targets) == 0
+        for i in range(4):
+            clock[0] += 2.0
+            m = pose_to_matrix(r1)
+            m[:3, 3] += [0.01 * (i + 1), 0.0, 0.0]
+            app._desired_dragged(m, client)
+        asyncio.run(app.scene._gizmo_phase(event("end")))
+        assert len(app.targets) == 1
+        app._undo_target(types.SimpleNamespace(client=None))
+        np.testing.assert_allclose(app.session.scenario.desired_pose, r1, atol=1e-12)
+    finally:
+        app.targets._clock = __import__("time").monotonic
+
+
 def test_the_view_frames_the_scene_and_the_gizmo_is_sized_to_it(app, paper):
     pts = scene_points(paper)
     pos, look = scene_view(pts)
