@@ -10,6 +10,7 @@ import errno
 import fcntl
 import io
 import logging
+import math
 import os
 import resource
 import sys
@@ -45,6 +46,45 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise ParaservoError(f"{self.prog}: {message} (see --help)")
+
+
+#: An integer option's most digits: a longer one is described by its count, never echoed.
+MAX_INT_DIGITS = 40
+
+
+def finite_float(text: str) -> float:
+    """An option's number: a finite float, else an argparse error naming what was typed (``1e400``,
+    ``nan``: the value typed, not the ``inf`` it reads as; 400 digits by their count; text only by
+    its length)."""
+    t = text.strip()
+    try:
+        value = float(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number ({a_text_of(t)})") from None
+    if not math.isfinite(value):
+        shown = t if len(t) <= 24 else f"a {len(t)}-character number"
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {shown}")
+    return value
+
+
+def option_int(text: str) -> int:
+    """An option's integer, else an argparse error: text only by its length, an integer of over
+    :data:`MAX_INT_DIGITS` digits by its count (the range checks after it then print a short one)."""
+    t = text.strip()
+    digits = len(t.lstrip("+-"))
+    if t.lstrip("+-").isdigit() and digits > MAX_INT_DIGITS:
+        raise argparse.ArgumentTypeError(
+            f"must be an integer of at most {MAX_INT_DIGITS} digits, got a {digits}-digit integer"
+        )
+    try:
+        return int(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer ({a_text_of(t)})") from None
+
+
+def a_text_of(text: str) -> str:
+    """What was typed, by its length only: ``a text of 1 character``, ``a text of 12 characters``."""
+    return f"a text of {len(text)} character{'s' if len(text) != 1 else ''}"
 
 
 def log_path() -> Path:

@@ -77,3 +77,33 @@ def test_a_number_option_names_what_was_typed(tmp_path, monkeypatch, capsys, opt
     err = capsys.readouterr().err
     assert code == 2 and err == f"error: paraservo-viz simulate: argument {option}: {says} (see --help)\n", err
     assert list(tmp_path.iterdir()) == []
+
+
+BIG = "9" * 400
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["basin", "--samples", BIG], "argument --samples: must be an integer of at most 40 digits, got a 400-digit"),
+        (["basin", "--bins", BIG], "argument --bins: must be an integer of at most 40 digits, got a 400-digit"),
+        (["sweep", "--chunk", BIG], "argument --chunk: must be an integer of at most 40 digits"),
+        (["sweep", "--workers", "x"], "argument --workers: not an integer (a text of 1 character)"),
+        (["sweep", "--gain", "1e400"], "argument --gain: item 1 of 1: must be a finite number, got 1e400"),
+        (["sweep", "--gain", BIG], "argument --gain: item 1 of 1: must be a finite number, got a 400-character"),
+        (["sweep", "--gain", "1,x"], "argument --gain: item 2 of 2 is not a number [1/s] (a text of 1 character)"),
+        (["render", "--pose", f"{BIG},0,1,0,0,0"], "--pose: item 1 of 6: must be a finite number, got a 400-char"),
+        (["render", "--pose", "1e400,0,1,0,0,0"], "--pose: item 1 of 6: must be a finite number, got 1e400"),
+        (["track", "x", "--calibration", "c", "--lines", "l", "--desired", BIG], "argument --desired: must be an"),
+    ],
+)
+def test_a_huge_or_infinite_number_is_described_not_echoed(tmp_path, monkeypatch, capsys, args, says):
+    """Every number option (integers and lists too): 400 digits by their count, 1e400 as typed (not
+    the inf it reads as), text by its length; the option named once; nothing written."""
+    monkeypatch.chdir(tmp_path)
+    code = main([*args, "--out", str(tmp_path / "o.png")])
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if not ln.startswith("note:")]
+    assert code == 2 and len(lines) == 1 and says in lines[0] and len(lines[0]) < 200, err
+    assert lines[0].count(args[1]) == 1 or args[0] == "track", err
+    assert list(tmp_path.iterdir()) == []

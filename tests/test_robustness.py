@@ -197,6 +197,8 @@ def test_binds_loopback_by_default_and_warns_otherwise():
         (["--host", ""], "--host is empty"),
         (["--bogus"], "unrecognized"),
         (["--scene-hz", "0"], "--scene-hz"),
+        (["--scene-hz", "1e400"], "argument --scene-hz: must be a finite number, got 1e400"),  # not inf
+        (["--port", "9" * 400], "argument --port: must be an integer of at most 40 digits, got a 400-digit"),
     ],
 )
 def test_app_bad_arguments(args, words):

@@ -24,7 +24,7 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..console import EXIT_BAD_INPUT, Parser, log_where, open_std_streams, say, setup_logging
+from ..console import EXIT_BAD_INPUT, Parser, finite_float, log_where, open_std_streams, option_int, say, setup_logging
 from ..errors import ParaservoError
 from .config import SCENE_HZ_RANGE
 from .urls import app_url
@@ -47,7 +47,9 @@ def build_parser() -> Parser:
         default="127.0.0.1",
         help="address to bind (default 127.0.0.1; 0.0.0.0 exposes the app, which has no authentication)",
     )
-    parser.add_argument("--port", type=int, default=8080, help="port (0 = any free port); a busy port is an error")
+    parser.add_argument(
+        "--port", type=option_int, default=8080, help="port (0 = any free port); a busy port is an error"
+    )
     parser.add_argument(
         "--next-free-port", action="store_true", help="if --port is busy, serve on the next free port after it"
     )
@@ -55,7 +57,7 @@ def build_parser() -> Parser:
     parser.add_argument("--run", action="store_true", help="start the servo right away")
     parser.add_argument(
         "--scene-hz",
-        type=float,
+        type=finite_float,
         default=10.0,
         help="a new page's 3D view updates per second (each page can change its own; e.g. 1 without a GPU)",
     )

@@ -101,7 +101,7 @@ class ServoApp:
         sc = self.session.scenario
         self._start_scale = enlarged_scale(sc) if config.sensor_scale is None else config.sensor_scale
         self.scene = Scene3D(
-            self.server, sc, self._desired_dragged, sensor_scale=self._start_scale, on_drag_phase=self._drag_phase
+            self.server, sc, self._desired_dragged, self._start_scale, on_drag_phase=self.targets.drag_phase
         )
         self._build_gui(sc)
         self.server.on_client_connect(self._client_connected)
@@ -384,13 +384,6 @@ class ServoApp:
             self.targets.before_change(before)
         self.scene.set_gizmo(self.session.state().cdMo)
         self._sync_gui()
-
-    def _drag_phase(self, phase: str, client_id: int | None) -> None:
-        """A page grabbed (``start``) or released (``end``) the gizmo: the drag is one target change."""
-        if phase == "start":
-            self.targets.drag_started(client_id)
-        elif phase == "end":
-            self.targets.drag_ended(client_id)
 
     def _desired_dragged(self, cdMo: np.ndarray, client: viser.ClientHandle | None) -> None:
         try:

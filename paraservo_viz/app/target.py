@@ -25,13 +25,14 @@ class TargetHistory:
         self._last = -np.inf
         self._drags: dict[object, bool] = {}  # a page's drag in progress -> its change remembered yet
 
-    def drag_started(self, key: object) -> None:
-        """A page (``key``) grabbed the gizmo: its next change is a new one, the rest of the drag
-        belongs to it whatever the time between the messages (a busy page's come > 1 s apart)."""
-        self._drags[key] = False
-
-    def drag_ended(self, key: object) -> None:
-        self._drags.pop(key, None)
+    def drag_phase(self, phase: str, key: object) -> None:
+        """A page (``key``) grabbed (``phase`` "start", viser's) the gizmo: its next change is a new
+        one, the rest of the drag belongs to it whatever the time between the messages (a busy
+        page's come > 1 s apart), until its release ("end")."""
+        if phase == "start":
+            self._drags[key] = False
+        elif phase == "end":
+            self._drags.pop(key, None)
 
     def before_change(self, current: np.ndarray, continuous: bool = False, key: object = None) -> None:
         """Remember ``current`` (the pose vector in force) unless this change continues a drag:

@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from ..console import option_int
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import check_folder, json_safe, shown, write_files
 from .common import (
@@ -25,7 +26,7 @@ def register(sub: Any) -> None:
     """Add the ``basin`` command to the subparsers ``sub``."""
     p = sub.add_parser("basin", help="convergence-basin map from random initial poses (batched)")
     add_scenario_args(p, all_modes=True)
-    p.add_argument("--samples", type=int, default=500, metavar="N", help="random starts (default 500)")
+    p.add_argument("--samples", type=option_int, default=500, metavar="N", help="random starts (default 500)")
     p.add_argument(
         "--max-translation", type=finite_float, default=0.3, metavar="M", help="largest start offset [m] (default 0.3)"
     )
@@ -36,11 +37,13 @@ def register(sub: Any) -> None:
         "--camera", choices=("omni", "perspective", "both"), default="both", help="the servo camera(s) (default both)"
     )
     p.add_argument("--fov", type=finite_float, metavar="DEG", help="perspective field of view [deg] (default 100)")
-    p.add_argument("--bins", type=int, default=6, metavar="N", help="bins of the rate tables and maps (default 6)")
+    p.add_argument(
+        "--bins", type=option_int, default=6, metavar="N", help="bins of the rate tables and maps (default 6)"
+    )
     p.add_argument(
         "--xi", default=None, metavar="LIST", help="run the omni camera as UnifiedCamera(xi) for each value: 0,0.5,1"
     )
-    p.add_argument("--steps", type=int, default=3000, metavar="N", help="most iterations per run (default 3000)")
+    p.add_argument("--steps", type=option_int, default=3000, metavar="N", help="most iterations per run (default 3000)")
     add_executor_args(p)
     p.add_argument(
         "--out", default="basin", metavar="DIR", help="folder of the files, created after the runs (default basin/)"

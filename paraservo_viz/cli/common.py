@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 import signal
 import sys
 import threading
@@ -13,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ..console import finite_float, option_int
 from ..errors import ParaservoError, ScenarioError
 
 log = logging.getLogger("paraservo_viz")
@@ -39,21 +39,8 @@ DEFAULT_DPI = 150
 DPI_RANGE = (50, 600)
 
 
-def finite_float(text: str) -> float:
-    """An option's number: a finite float, else an argparse error naming what was typed (``1e400``,
-    ``nan``: the value typed, not the ``inf`` it reads as; text only by its length)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number (a text of {len(text)} characters)") from None
-    if not math.isfinite(value):
-        shown = text.strip() if len(text.strip()) <= 24 else f"a {len(text.strip())}-character number"
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {shown}")
-    return value
-
-
 def add_dpi_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--dpi", type=int, metavar="N", help=f"PNG figure resolution (default {DEFAULT_DPI})")
+    p.add_argument("--dpi", type=option_int, metavar="N", help=f"PNG figure resolution (default {DEFAULT_DPI})")
 
 
 def check_dpi(dpi: int | None) -> None:
@@ -69,7 +56,7 @@ def add_scenario_args(p: argparse.ArgumentParser, scenario: bool = True, all_mod
     if scenario:
         p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
     p.add_argument("--noise", type=finite_float, metavar="PX", help="image noise amplitude [px] (paper: 1)")
-    p.add_argument("--seed", type=int, help="random seed of the noise")
+    p.add_argument("--seed", type=option_int, help="random seed of the noise")
     p.add_argument(
         "--mode",
         choices=("current", "desired", "mean", "all") if all_modes else ("current", "desired", "mean"),

@@ -7,6 +7,7 @@ import json
 import math
 from typing import Any
 
+from ..console import option_int
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import json_safe
 from .common import (
@@ -22,7 +23,7 @@ def register(sub: Any) -> None:
     p = sub.add_parser("compare", help="servo the scenario with the omni camera and with a perspective camera")
     add_scenario_args(p)
     p.add_argument("--fov", type=finite_float, default=100.0, help="perspective camera horizontal field of view [deg]")
-    p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations")
+    p.add_argument("--steps", type=option_int, metavar="N", help="maximum number of iterations")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_compare)
 

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ..console import option_int
 from ..errors import ParaservoError
 from ..inputs import printable, read_input
 from ..outputs import check_destination, shown
@@ -38,7 +39,7 @@ def register(sub: Any) -> None:
     p = sub.add_parser("plot", help="figure of a run (Fig. 4, Fig. 5, |e|, pose error): PNG, PDF or SVG")
     p.add_argument("run", metavar="RUN", help="'paper', a scenario file, or an exported trajectory (.csv/.json/.npz)")
     add_scenario_args(p, scenario=False)
-    p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations (RUN a scenario)")
+    p.add_argument("--steps", type=option_int, metavar="N", help="maximum number of iterations (RUN a scenario)")
     p.add_argument("--what", default=",".join(PANELS), help=f"panels, comma-separated: {', '.join(PANELS)}")
     p.add_argument("--out", default="run.pdf", metavar="FILE.png|.pdf|.svg")
     add_dpi_arg(p)

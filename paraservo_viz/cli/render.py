@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from ..console import a_text_of, finite_float, option_int
 from ..errors import ParaservoError
 from ..outputs import check_destination, shown
 from .common import (
@@ -31,7 +32,7 @@ def register(sub: Any) -> None:
     add_scenario_args(p)
     p.add_argument("--pose", default="initial", help="initial, desired, or tx,ty,tz,tux,tuy,tuz")
     p.add_argument("--trajectory", action="store_true", help="simulate first and draw the whole run (paper Fig. 3)")
-    p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations of the --trajectory run")
+    p.add_argument("--steps", type=option_int, metavar="N", help="maximum number of iterations of the --trajectory run")
     p.add_argument(
         "--style",
         choices=STYLES,
@@ -75,12 +76,19 @@ def cmd_render(args: argparse.Namespace) -> int:
     elif args.pose == "desired":
         pose = sc.desired_pose
     else:
-        try:
-            values = [float(v) for v in args.pose.split(",")]
-        except ValueError:
-            raise ParaservoError(
-                f"--pose must be initial, desired or 6 comma-separated numbers, got {args.pose!r}"
-            ) from None
+        items = args.pose.split(",")
+        values = []
+        for k, item in enumerate(items, 1):
+            try:
+                float(item)
+                values.append(finite_float(item))
+            except ValueError:
+                raise ParaservoError(
+                    f"--pose must be initial, desired or 6 comma-separated numbers; item {k} of {len(items)} is "
+                    f"not a number ({a_text_of(item.strip())})"
+                ) from None
+            except argparse.ArgumentTypeError as exc:
+                raise ParaservoError(f"--pose: item {k} of {len(items)}: {exc}") from None
         pose = check_pose(values, "--pose")
     if args.style == "camera":
         return _camera_image(sc, pose, out, args)

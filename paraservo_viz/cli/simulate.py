@@ -7,6 +7,7 @@ import json
 import sys
 from typing import Any
 
+from ..console import option_int
 from ..outputs import json_safe, shown
 from .common import (
     EXIT_INTERRUPTED,
@@ -23,7 +24,7 @@ def register(sub: Any) -> None:
     """Add the ``simulate`` command to the subparsers ``sub``."""
     p = sub.add_parser("simulate", help="run the servo headless and print a summary")
     add_scenario_args(p)
-    p.add_argument("--steps", type=int, metavar="N", help="maximum number of iterations")
+    p.add_argument("--steps", type=option_int, metavar="N", help="maximum number of iterations")
     p.add_argument(
         "--out", metavar="FILE", help="export the trajectory (.csv with FILE.csv.meta.json beside it, .json or .npz)"
     )

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
+from ..console import a_text_of, option_int
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import check_folder, json_safe, shown, write_files
 from .common import OPTION_KEYS, STATUS, add_settle_arg, finite_float, print_control_warnings
@@ -25,13 +26,16 @@ INLINE_RUNS = 512
 
 def add_executor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--workers", type=int, metavar="N", help="local processes (default: every core, this one for < 512 runs)"
+        "--workers", type=option_int, metavar="N", help="local processes (default: every core, this one for < 512 runs)"
     )
     p.add_argument(
         "--dask", metavar="ADDR", help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://HOST:8786"
     )
     p.add_argument(
-        "--chunk", type=int, metavar="RUNS", help="runs per chunk (default: up to 4 chunks per worker, 2048..4096 runs)"
+        "--chunk",
+        type=option_int,
+        metavar="RUNS",
+        help="runs per chunk (default: up to 4 chunks per worker, 2048..4096 runs)",
     )
 
 
@@ -77,9 +81,10 @@ def rate_progress() -> Callable[[int, int, int], None]:
     return show
 
 
-def _items(name: str, one: str, convert: Callable[[str], Any]) -> Callable[[str], tuple[Any, ...]]:
+def _items(one: str, convert: Callable[[str], Any]) -> Callable[[str], tuple[Any, ...]]:
     """The parser of ``--name A,B,..``: every item converted, none empty (what the user typed is
-    described by its position and length, never quoted)."""
+    described by its position and length, never quoted; argparse names the option). ``convert``
+    raises ValueError (then: "is not ``one``") or an ArgumentTypeError saying why."""
 
     def parse(text: str) -> tuple[Any, ...]:
         items = text.split(",")
@@ -87,43 +92,56 @@ def _items(name: str, one: str, convert: Callable[[str], Any]) -> Callable[[str]
         for k, item in enumerate(items, 1):
             where = f"item {k} of {len(items)}"
             if not item.strip():
-                raise argparse.ArgumentTypeError(f"--{name}: {where} is empty (expected {one} per item)")
+                raise argparse.ArgumentTypeError(f"{where} is empty (expected {one} per item)")
             try:
                 values.append(convert(item.strip()))
+            except argparse.ArgumentTypeError as exc:
+                raise argparse.ArgumentTypeError(f"{where}: {exc}") from None
             except ValueError:
-                raise argparse.ArgumentTypeError(
-                    f"--{name}: {where} is not {one} (a text of {len(item.strip())} characters)"
-                ) from None
+                raise argparse.ArgumentTypeError(f"{where} is not {one} ({a_text_of(item.strip())})") from None
         return tuple(values)
 
     return parse
 
 
-def _floats(name: str, unit: str = "") -> Callable[[str], tuple[float, ...]]:
-    return _items(name, f"a number{unit}", float)
+def _finite(text: str) -> float:
+    """A list item's number: :func:`finite_float` (1e400 or 400 digits: refused as typed, not as inf);
+    text that is no number at all: ValueError, for :func:`_items`' message."""
+    try:
+        float(text)
+    except ValueError:
+        raise ValueError(text) from None
+    return finite_float(text)
+
+
+def _integer(text: str) -> int:
+    """A list item's integer: :func:`option_int` (400 digits by their count); no integer: ValueError."""
+    if not text.lstrip("+-").isdigit():
+        raise ValueError(text)
+    return option_int(text)
+
+
+def _floats(unit: str = "") -> Callable[[str], tuple[float, ...]]:
+    return _items(f"a number{unit}", _finite)
 
 
 def register(sub: Any) -> None:
     """Add the ``sweep`` command to the subparsers ``sub``."""
     p = sub.add_parser("sweep", help="a grid of batched runs on local processes or Dask, resumable")
     p.add_argument("--scenario", default="paper", help="'paper' (Section 4) or a scenario JSON file")
-    p.add_argument("--samples", type=int, default=100, help="starts per seed (default 100)")
+    p.add_argument("--samples", type=option_int, default=100, help="starts per seed (default 100)")
     p.add_argument("--max-translation", type=finite_float, metavar="M", help="random starts up to M [m] (default 0.3)")
     p.add_argument("--max-rotation", type=finite_float, metavar="R", help="random starts up to R [rad] (default 0.6)")
-    p.add_argument("--translation", type=_floats("translation", " [m]"), metavar="M,..", help="exact magnitudes [m]")
-    p.add_argument("--rotation", type=_floats("rotation", " [rad]"), metavar="R,..", help="exact magnitudes [rad]")
-    p.add_argument(
-        "--camera", type=_items("camera", "a name", str), default=("omni",), metavar="C,..", help="omni, perspective"
-    )
-    p.add_argument(
-        "--mode", type=_items("mode", "a name", str), default=None, metavar="M,..", help="current, desired, mean"
-    )
-    p.add_argument("--gain", type=_floats("gain", " [1/s]"), metavar="G,..", help="constant gains [1/s]")
-    p.add_argument("--noise", type=_floats("noise", " [px]"), default=(0.0,), metavar="PX,..", help="[px]")
-    p.add_argument("--fov", type=_floats("fov", " [deg]"), metavar="DEG,..", help="perspective (default 100)")
-    p.add_argument("--seed", type=_items("seed", "an integer", int), default=(0,), metavar="S,..", help="sweep seeds")
-    p.add_argument("--steps", type=int, default=3000, help="iterations per run")
-    p.add_argument("--bins", type=int, default=6, help="displacement bins of the basin figures")
+    p.add_argument("--translation", type=_floats(" [m]"), metavar="M,..", help="exact magnitudes [m]")
+    p.add_argument("--rotation", type=_floats(" [rad]"), metavar="R,..", help="exact magnitudes [rad]")
+    p.add_argument("--camera", type=_items("a name", str), default=("omni",), metavar="C,..", help="omni, perspective")
+    p.add_argument("--mode", type=_items("a name", str), default=None, metavar="M,..", help="current, desired, mean")
+    p.add_argument("--gain", type=_floats(" [1/s]"), metavar="G,..", help="constant gains [1/s]")
+    p.add_argument("--noise", type=_floats(" [px]"), default=(0.0,), metavar="PX,..", help="[px]")
+    p.add_argument("--fov", type=_floats(" [deg]"), metavar="DEG,..", help="perspective (default 100)")
+    p.add_argument("--seed", type=_items("an integer", _integer), default=(0,), metavar="S,..", help="sweep seeds")
+    p.add_argument("--steps", type=option_int, default=3000, help="iterations per run")
+    p.add_argument("--bins", type=option_int, default=6, help="displacement bins of the basin figures")
     add_settle_arg(p)
     add_executor_args(p)
     p.add_argument("--out", default="sweep", metavar="DIR", help="folder of the chunks and tables (resumable)")

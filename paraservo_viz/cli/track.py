@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..console import option_int
 from ..errors import ParaservoError
 from ..export import sidecar_path
 from ..outputs import check_destination, json_text, shown, write_files
@@ -34,7 +35,7 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--desired",
-        type=int,
+        type=option_int,
         metavar="FRAME",
         help="frame whose features are s* (default: the last; a frame after a lost line: no twist)",
     )

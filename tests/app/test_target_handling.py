@@ -62,15 +62,15 @@ def test_a_drag_from_grab_to_release_is_one_change_however_slow_its_messages():
     next grab is a new change; pages' drags are told apart by their client."""
     t = [0.0]
     h = TargetHistory(clock=lambda: t[0])
-    h.drag_started(7)
+    h.drag_phase("start", 7)
     for i in range(5):
         t[0] += 1.5
         h.before_change(np.full(6, float(i)), continuous=True, key=7)
-    h.drag_ended(7)
+    h.drag_phase("end", 7)
     t[0] += 0.1
     h.before_change(np.full(6, 5.0), continuous=True, key=7)  # a last move handled after the release
     assert len(h) == 1
-    h.drag_started(7)
+    h.drag_phase("start", 7)
     t[0] += 2.0
     h.before_change(np.full(6, 6.0), continuous=True, key=7)
     assert len(h) == 2 and h.undo()[0] == 6.0 and h.undo()[0] == 0.0

@@ -217,7 +217,7 @@ def test_more_workers_than_the_machine_runs_and_a_basin_over_the_run_limit_are_r
         (["sweep", "--workers", str(cap + 1), "--dask", "local"], f"--workers: must be in 1..{cap}"),
         (["basin", "--samples", "1000000", "--mode", "all", "--xi", xis], f"303000000 runs, more than {MAX_RUNS}"),
         (["sweep", "--camera", "perspective", "--fov", "0"], "--fov: must be in [1, 170] degrees"),  # not the key
-        (["sweep", "--seed", "9" * 400], "--seed: values must be in 0..2^63-1, got a 400-digit integer"),
+        (["sweep", "--seed", "9" * 400], "--seed: item 1 of 1: must be an integer of at most 40 digits"),
     ]:
         r = run_cli(*args, "--out", tmp_path / "o", cwd=tmp_path)
         lines = [ln for ln in r.stderr.splitlines() if not ln.startswith("note:")]
