@@ -48,6 +48,7 @@ LIMITS: dict[str, tuple[int, str]] = {
     "chunk": (256 * _MIB, "a sweep chunk"),
     "texture": (64 * _MIB, "a texture image file"),
     "lines": (_MIB, "a lines file (JSON)"),
+    "frame": (256 * _MIB, "an image file"),
 }
 
 #: What a non-regular file is, for messages: (test of st_mode, description).

@@ -27,7 +27,7 @@ from ..control import ControlLaw
 from ..core.kernels import FloatArray
 from ..core.unified import UnifiedCamera
 from ..errors import ParaservoError, ScenarioError
-from ..inputs import LIMITS, describe, file_kind, printable, read_input
+from ..inputs import LIMITS, check_input_path, describe, file_kind, printable, read_input
 from ..scenario.camera_config import read_calibration
 from ..sensors import UnifiedLineSensor
 from ..sensors.noise import fit_line_normals
@@ -63,9 +63,14 @@ class FrameSource:
             why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not a usable path"
             raise ParaservoError(f"{self.label}: cannot read ({why})") from None
         if stat.S_ISDIR(mode):
-            self.files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_EXTENSIONS and f.is_file())
+            # every entry named as an image: one that is not a readable image file (a FIFO, a device or
+            # a folder so named, a link to one) is refused at its frame, not skipped (the frames after
+            # it would be renumbered, and the desired frame with them)
+            self.files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_EXTENSIONS)
             if not self.files:
                 raise ParaservoError(f"{self.label}: a folder with no image ({', '.join(IMAGE_EXTENSIONS)})")
+            for i, f in enumerate(self.files):  # all before the first frame is tracked
+                check_input_path(f, "frame", f"{self.label}: frame {i}")
             self.first = self._image(0)
         elif stat.S_ISREG(mode):
             cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
@@ -86,7 +91,10 @@ class FrameSource:
         return n if n > 0 else None
 
     def _image(self, i: int) -> np.ndarray:
-        img = cv2.imread(str(self.files[i]), cv2.IMREAD_UNCHANGED)  # type: ignore[index]
+        """Frame ``i`` of the folder, read by the bounded reader (a regular file, at most
+        ``LIMITS["frame"]``, never blocking) and decoded by OpenCV."""
+        data = read_input(self.files[i], "frame", f"{self.label}: frame {i}")  # type: ignore[index]
+        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
         if img is None or img.dtype != np.uint8:
             raise ParaservoError(f"{self.label}: frame {i} is not an 8-bit image OpenCV can read")
         return _grey(img)

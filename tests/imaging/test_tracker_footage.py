@@ -149,6 +149,19 @@ def test_bad_inputs(seq, tmp_path, capfd):
         calibration=tmp_path / "pipe.yaml",
     )
     refused("missing.mp4: no such file or folder", source=tmp_path / "missing.mp4")
+    # a frames folder with an entry named as an image that is none: refused before any frame is
+    # tracked (it was skipped, renumbering the frames after it and the desired frame)
+    for name, make, what in [
+        ("fifo", lambda f: os.mkfifo(f), "is a FIFO (named pipe), not an image file"),
+        ("zero", lambda f: os.symlink("/dev/zero", f), "is a symbolic link to a character device, not an image file"),
+        ("dir", lambda f: f.mkdir(), "is a directory, not an image file"),
+    ]:
+        frames = tmp_path / f"frames_{name}"
+        frames.mkdir()
+        for k, src in enumerate(sorted((d / "frames").iterdir())[:3]):
+            (frames / f"f{2 * k:03d}.png").write_bytes(src.read_bytes())
+        make(frames / "f003.png")  # between the 2nd and 3rd frames
+        refused(f"SOURCE {frames}: frame 2: {what}", source=frames)
     rc = main(["track", "", "--calibration", str(d / "cam.yaml"), "--lines", str(d / "lines.json")])
     _refused(capfd, rc, "SOURCE: empty name")
     refused("cannot read (File name too long)", source=tmp_path / ("a" * 300) / "x.mp4")
