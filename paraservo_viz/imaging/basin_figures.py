@@ -19,6 +19,10 @@ from ..core.kernels import FloatArray
 from ..studies.basin import BasinResult
 from .figures import RC, figure_bytes, freeze_layout, note_below
 
+#: A (camera, mode) label longer than this many characters (a sweep's, with its grid point) puts
+#: the heatmaps' rates on a second title line and the rate curves' legend below the axes.
+LONG_LABEL = 24
+
 #: z of the two-sided 95 % normal quantile, for the Wilson intervals.
 Z95 = 1.959963984540054
 COLORMAP = "cividis"
@@ -63,6 +67,9 @@ def heatmaps(result: BasinResult, freeze: bool = True) -> Figure:
         extent = (0.0, cfg.max_rotation, cfg.max_translation, 0.0)
         image = None
         empty_cells = 0
+        # a sweep's keys carry its grid point ("current g=0.5 noise=1px"): the rate on a second
+        # line of every title, which would otherwise run into the next panel's
+        split = "\n" if max(len(f"{c} / {m}") for c, m in keys) > LONG_LABEL else ": "
         for ax, key in zip(axes.flat, keys):
             rate, counts = _cells(result, key)
             image = ax.imshow(
@@ -92,7 +99,8 @@ def heatmaps(result: BasinResult, freeze: bool = True) -> Figure:
                                 color="black" if v > 55 else "white",
                             )
             overall = 100.0 * float(np.mean(result.runs[key]["success"]))
-            ax.set_title(f"{key[0]} / {key[1]}: {overall:.1f}% of {len(result.translation)}", loc="left")
+            rate_text = f"{overall:.1f}% of {len(result.translation)}"
+            ax.set_title(f"{key[0]} / {key[1]}{split}{rate_text}", loc="left")
             ax.set_xlabel("initial rotation [rad]")
             ax.set_ylabel("initial translation [m]")
             ax.xaxis.set_major_locator(MaxNLocator(5))
@@ -118,8 +126,10 @@ def rate_curves(result: BasinResult, freeze: bool = True) -> Figure:
     """Success rate [%] against the initial translation [m] and rotation [rad] (bin centres), one
     curve per (camera, mode), with 95 % Wilson intervals; the legend beside the data."""
     cfg = result.config
+    below = max((len(f"{c} / {m}") for c, m in result.runs), default=0) > LONG_LABEL
     with mpl.rc_context(RC):
-        fig = Figure(figsize=(7.2, 2.8), layout="constrained")
+        rows = math.ceil(len(result.runs) / 2) if below else 0  # the legend's, below the axes
+        fig = Figure(figsize=(7.2, 2.8 + 0.2 * rows + (0.3 if below else 0.0)), layout="constrained")
         axes = fig.subplots(1, 2, sharey=True)
         markers = "osD^v<>"
         for ax, axis, label in zip(
@@ -148,7 +158,11 @@ def rate_curves(result: BasinResult, freeze: bool = True) -> Figure:
         axes[0].yaxis.set_major_formatter(PercentFormatter(decimals=0))
         # a figure legend "outside": the constrained layout makes room for it (an axes legend
         # anchored right of the axes was cut at the figure's edge)
-        fig.legend(*axes[1].get_legend_handles_labels(), loc="outside right upper", frameon=False, title="camera / L")
+        handles, labels = axes[1].get_legend_handles_labels()
+        if below:  # a sweep's grid points: below, in columns
+            fig.legend(handles, labels, loc="outside lower center", frameon=False, ncols=2, title="camera / L")
+        else:
+            fig.legend(handles, labels, loc="outside right upper", frameon=False, title="camera / L")
         fig.suptitle(
             f"success rate per bin ({cfg.samples} starts, {cfg.bins} bins; bands: 95 % Wilson intervals)", fontsize=9.0
         )

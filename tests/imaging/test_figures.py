@@ -207,6 +207,37 @@ def test_basin_rate_curves_have_wilson_bands_and_an_outside_legend(basin):
     assert box.x1 <= fig.bbox.x1 + 0.5 and box.y0 >= -0.5  # and wholly inside the figure (not cut off)
 
 
+def test_a_sweeps_long_labels_overlap_nothing_in_the_basin_figures(basin):
+    """A sweep's (camera, mode) labels carry their grid point ("current g=0.5 noise=1px"): every
+    heatmap title stays over its own panel (the rate on a second line), and the rate curves'
+    legend goes below the axes, clear of the title and inside the figure (it ran into both)."""
+    import dataclasses
+
+    keys = [("omni", f"current g={g:g} noise={n}px") for g in (0.5, 1, 2) for n in (0, 1)]
+    runs = {k: basin.runs[next(iter(basin.runs))] for k in keys}
+    sweep_like = dataclasses.replace(basin, runs=runs)
+    fig = heatmaps(sweep_like)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    r = canvas.get_renderer()
+    panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>" and ax.get_visible()]
+    assert len(panels) == 6
+    for ax in panels:
+        title = ax.title.get_window_extent(r)
+        assert "\n" in ax.get_title(loc="left")
+        for other in panels:
+            if other is not ax:
+                assert not title.overlaps(other.title.get_window_extent(r)), ax.get_title(loc="left")
+    fig = rate_curves(sweep_like)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    r = canvas.get_renderer()
+    legend = fig.legends[0].get_window_extent(r)
+    assert not legend.overlaps(fig._suptitle.get_window_extent(r))
+    assert legend.y1 <= min(ax.get_window_extent(r).y0 for ax in fig.axes[:2])  # below the axes
+    assert legend.x0 >= -0.5 and legend.x1 <= fig.bbox.x1 + 0.5 and legend.y0 >= -0.5
+
+
 def test_omni_figure_draws_the_model_with_legend_and_caption():
     sc = Scenario.paper()
     sim = Simulator(sc)
