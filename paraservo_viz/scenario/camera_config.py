@@ -143,11 +143,24 @@ def _parse_yaml(text: str, label: str) -> Any:
     """YAML (a superset of JSON) text -> objects, OpenCV's dialect included (see :func:`read_calibration`)."""
     import yaml  # PyYAML: only calibration files need it
 
-    if text.startswith("%YAML:"):
-        text = text.split("\n", 1)[1] if "\n" in text else ""
+    if text.startswith("%YAML:"):  # dropped, its line kept: the messages' line numbers are the file's
+        text = "\n" + text.split("\n", 1)[1] if "\n" in text else ""
+
+    class Twice(Exception):
+        """A mapping's key given twice (PyYAML would keep the last silently), at 0-based ``line``."""
+
+        def __init__(self, line: int) -> None:
+            self.line = line
 
     class Loader(yaml.SafeLoader):
-        pass
+        def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+            seen: set[str] = set()
+            for key_node, _ in node.value:
+                if isinstance(key_node, yaml.ScalarNode):
+                    if key_node.value in seen:
+                        raise Twice(key_node.start_mark.line)
+                    seen.add(key_node.value)
+            return super().construct_mapping(node, deep=deep)
 
     def opencv_matrix(loader: yaml.SafeLoader, node: yaml.Node) -> dict[str, Any]:
         return loader.construct_mapping(node, deep=True)  # type: ignore[arg-type]
@@ -161,3 +174,5 @@ def _parse_yaml(text: str, label: str) -> Any:
         raise ScenarioError(label, f"not valid YAML/JSON{at}") from None
     except RecursionError:
         raise ScenarioError(label, "nested too deeply") from None
+    except Twice as exc:  # the key not quoted: a file's content is never echoed
+        raise ScenarioError(label, f"a key at line {exc.line + 1} appears twice in its mapping") from None

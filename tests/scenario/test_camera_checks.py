@@ -123,3 +123,19 @@ def test_an_image_size_given_as_strings_is_refused(tmp_path):
 def test_a_nul_in_a_calibration_path_is_one_line(tmp_path):
     msg = _refused(tmp_path, {"calibration": "cam\u0000.yaml"})
     assert "the file name holds a NUL character" in msg, msg
+
+
+@pytest.mark.parametrize(
+    "text, line",
+    [
+        ("%YAML:1.0\n---\nxi: 1.0\ncamera_matrix: [[300, 0, 400], [0, 300, 400], [0, 0, 1]]\nxi: 0.5\n", 5),
+        ('{"xi": 1.0, "camera_matrix": [[300, 0, 400], [0, 300, 400], [0, 0, 1]],\n "xi": 0.5}', 2),
+        ("cam0:\n  camera_model: omni\n  camera_model: pinhole\n", 3),
+    ],
+)
+def test_a_key_given_twice_in_a_calibration_is_refused_with_its_line(tmp_path, text, line):
+    """PyYAML keeps the last of two equal keys silently: refused as a scenario's duplicate keys are,
+    naming the file's line (OpenCV's %YAML first line counted), never the key's text."""
+    msg = _refused(tmp_path, {"calibration": "cam.yaml"}, text)
+    assert msg.endswith(f"cam.yaml: a key at line {line} appears twice in its mapping"), msg
+    assert "xi" not in msg.split("cam.yaml")[-1] and "camera_model" not in msg, msg
