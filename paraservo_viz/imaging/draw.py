@@ -61,9 +61,19 @@ def dashes(polylines: Polylines, dash_px: float) -> FloatArray:
 DEGREE = "\u00b0"
 
 
-def put_text(img: Image, text: str, org: tuple[float, float], scale: float, color: RGB, backdrop: bool = True) -> None:
+def put_text(
+    img: Image,
+    text: str,
+    org: tuple[float, float],
+    scale: float,
+    color: RGB,
+    backdrop: bool = True,
+    fit: bool = False,
+) -> None:
     """Anti-aliased text at a pixel position (skipped when far outside), on a darkened box; a
-    trailing :data:`DEGREE` is drawn as a ring of radius ~0.2 of the text's height."""
+    trailing :data:`DEGREE` is drawn as a ring of radius ~0.2 of the text's height. ``fit``: a
+    smaller ``scale`` where the text would run past the image's right edge (a status line with a
+    5-digit step), the same margin on the right as ``org``'s on the left."""
     h, w = img.shape[:2]
     x, y = org
     if not (np.isfinite(x) and np.isfinite(y)) or not (-w < x < 2 * w and -h < y < 2 * h):
@@ -72,6 +82,12 @@ def put_text(img: Image, text: str, org: tuple[float, float], scale: float, colo
     degree = text.endswith(DEGREE)
     text = text.removesuffix(DEGREE)
     (tw, th), base = cv2.getTextSize(text, FONT, scale, 1)
+    room = w - 2 * max(p[0], 0)
+    for _ in range(8 if fit and room > 0 else 0):  # Hershey widths are not linear in the scale
+        if tw <= room:
+            break
+        scale *= 0.99 * room / tw
+        (tw, th), base = cv2.getTextSize(text, FONT, scale, 1)
     r = max(int(round(0.2 * th)), 1)
     if backdrop:
         y0, y1 = max(p[1] - th - 3, 0), min(p[1] + base + 1, h)

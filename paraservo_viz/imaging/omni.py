@@ -262,7 +262,8 @@ def _render(
     if style.label_lines:
         label_lines(img, camera, arcs, n_c, pal.line, style.font_scale * 1.1)
     if status_text:
-        put_text(img, status_text, (10.0, camera.image_size[1] - 12.0), style.font_scale * 1.1, style.text_color)
+        y = camera.image_size[1] - 12.0
+        put_text(img, status_text, (10.0, y), style.font_scale * 1.1, style.text_color, fit=True)
     box = legend_box(style, N, ov.flags())
     img[box] = bg[box]  # the legend stays on top of the overlays
     return img

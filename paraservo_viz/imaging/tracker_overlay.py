@@ -51,5 +51,5 @@ def draw_tracked(
         put_text(img, label, (12.0, y), 0.5 * font_scale / 0.8, colour)
         y -= 20.0 * font_scale / 0.8
     if status_text:
-        put_text(img, status_text, (12.0, 24.0 * font_scale / 0.8), 0.55 * font_scale / 0.8, (255, 255, 255))
+        put_text(img, status_text, (12.0, 24.0 * font_scale / 0.8), 0.55 * font_scale / 0.8, (255, 255, 255), fit=True)
     return img

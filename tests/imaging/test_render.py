@@ -465,3 +465,23 @@ def test_a_trailing_degree_sign_is_drawn_as_a_ring_after_the_text():
     assert np.array_equal(plain[:, : 10 + tw], ringed[:, : 10 + tw])
     rows = np.flatnonzero(ringed[:, 10 + tw :].any(axis=(1, 2)))
     assert rows.max() <= 25 - th / 2 + 1  # in the text's upper half, as a degree sign
+
+
+def test_a_status_line_too_long_for_the_image_is_shrunk_to_fit():
+    """The app's status line at its panel font (0.88) with a 5-digit step ran past the image's right
+    edge (the time cut off): ``fit`` scales it down to keep the left margin on the right too."""
+    from paraservo_viz.imaging.draw import put_text
+    from paraservo_viz.imaging.omni import format_status
+
+    text = format_status(10844, 6.397e-2, 13.7, "t = 216.88 s", 10843)
+    cut, fitted = (np.zeros((60, 800, 3), np.uint8) for _ in range(2))
+    put_text(cut, text, (10.0, 40.0), 0.88, (255, 255, 255), backdrop=False)
+    put_text(fitted, text, (10.0, 40.0), 0.88, (255, 255, 255), backdrop=False, fit=True)
+    assert cut[:, 790:].any()  # as before: over the edge
+    cols = np.flatnonzero(fitted.any(axis=(0, 2)))
+    assert cols.min() >= 9 and cols.max() <= 791 and cols.max() > 700  # shrunk to the margins, not more
+    short = np.zeros_like(fitted)
+    put_text(short, "step 1", (10.0, 40.0), 0.88, (255, 255, 255), backdrop=False, fit=True)
+    plain = np.zeros_like(fitted)
+    put_text(plain, "step 1", (10.0, 40.0), 0.88, (255, 255, 255), backdrop=False)
+    assert np.array_equal(short, plain)  # a text that fits: as drawn without fit
