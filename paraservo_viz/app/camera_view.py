@@ -64,9 +64,10 @@ def composite(grey: np.ndarray, overlay: np.ndarray) -> np.ndarray:
 class CameraView:
     """The camera image of a session state (:meth:`render`), the tracker's view and its panel."""
 
-    def __init__(self, session: ServoSession, on_tracked: Callable[[], None] | None = None) -> None:
+    def __init__(self, session: ServoSession, on_tracked: Callable[[bool], None] | None = None) -> None:
         # the renderer and the tracker's panel; each page has its own "image view" (.page_display):
-        # ``on_tracked`` turns them to ``camera`` when the features become tracked (:meth:`sync`)
+        # ``on_tracked(True)`` turns them to ``camera`` when the features become tracked,
+        # ``on_tracked(False)`` when they no longer are (:meth:`sync`)
         self.session = session
         self.on_tracked = on_tracked
         self.tracker: TrackerPanel | None = None
@@ -82,14 +83,15 @@ class CameraView:
 
     def sync(self) -> None:
         """Follow the session (after a load, a change of feature source; also at each
-        :meth:`render`, the viewer's): the view turns to ``camera`` when the features become tracked, the
-        tracker panel shows while they are."""
+        :meth:`render`, the viewer's): the view turns to ``camera`` when the features become tracked
+        (and new pages start there only while they are), the tracker panel shows while they are."""
         sc = self.session.scenario
         key = (sc.feature_source, len(sc.lines))
         if key == self._synced:
             return
-        if key[0] == "tracked" and self._synced[0] != "tracked" and self.on_tracked is not None:
-            self.on_tracked()
+        was, now = self._synced[0] == "tracked", key[0] == "tracked"
+        if was != now and self.on_tracked is not None:
+            self.on_tracked(now)
         self._synced = key
         if self.tracker is not None:
             self.tracker.sync()

@@ -285,6 +285,14 @@ class PageDisplays:
         for page in self.pages():
             page.view.value = view  # (its update callback draws it again)
 
+    def follow_tracked(self, tracked: bool) -> None:
+        """The features became tracked: every page shows the tracker's image (:meth:`show_view`);
+        they no longer are: new pages start with the default view again, the open ones keep theirs."""
+        if tracked:
+            self.show_view("camera")
+        else:
+            self.initial_view = IMAGE_VIEWS[0]
+
     def follow_servo_camera(self) -> None:
         """The servo camera changed: every page shows or hides its perspective image."""
         for page in self.pages():

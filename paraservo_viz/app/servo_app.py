@@ -174,7 +174,7 @@ class ServoApp:
         gui = self.server.gui
         g = self._guard
         # the camera image's renderer and the tracked overlay (issue 21); each page chooses its view
-        self.camera_view = CameraView(self.session, lambda: self.pages.show_view("camera"))
+        self.camera_view = CameraView(self.session, lambda tracked: self.pages.follow_tracked(tracked))  # pages: below
         self.status = gui.add_markdown("starting...")  # each page's image above it, its no-GPU hint below
         with gui.add_folder("Servo"):
             self.run_button = gui.add_button("Run", color="green", icon=viser.Icon.PLAYER_PLAY)

@@ -189,3 +189,17 @@ def test_with_the_perspective_servo_camera_the_pick_waits_for_the_omni_camera(pa
     app.servo_camera.value = "omni"
     app._camera_changed(types.SimpleNamespace(client=None))
     assert s.feature_units == SPHERE_FEATURES and s.state().recorded == 0  # the omni camera's h, a new recording
+
+
+def test_new_pages_start_on_the_camera_view_only_while_the_features_are_tracked(paper):
+    """Choosing tracked features turns every page and each new page to the camera view (the
+    tracker's image); back on analytic features new pages start with the schematic image again
+    (they kept the camera view for ever), the open ones keep what they show."""
+    app = paper
+    assert app.pages.initial_view == "schematic"
+    app.session.update(feature_source="tracked")
+    app.camera_view.sync()
+    assert app.pages.initial_view == "camera"
+    app.session.update(feature_source="analytic")
+    app.camera_view.sync()
+    assert app.pages.initial_view == "schematic"
