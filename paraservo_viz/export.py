@@ -235,12 +235,20 @@ def export_bytes(tr: Trajectory, fmt: str, scenario: Scenario | None = None) -> 
 def csv_zip(tr: Trajectory, scenario: Scenario | None = None, name: str = "trajectory.csv") -> bytes:
     """A zip of the CSV ``name`` and its side-car ``name.meta.json`` (what :func:`write_trajectory`
     writes for a CSV: the metadata with every column's unit), for one download."""
+    import time
     import zipfile
 
     buf = io.BytesIO()
+    now = time.localtime()[:6]
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr(name, to_csv(tr))
-        z.writestr(sidecar_path(name).name, json_text({**metadata(tr, scenario), "csv": name}))
+        for member, text in (
+            (name, to_csv(tr)),
+            (sidecar_path(name).name, json_text({**metadata(tr, scenario), "csv": name})),
+        ):
+            info = zipfile.ZipInfo(member, date_time=now)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16  # rw-r--r-- (writestr's default 0600: owner only, once unzipped)
+            z.writestr(info, text)
     return buf.getvalue()
 
 

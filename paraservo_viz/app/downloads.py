@@ -43,7 +43,10 @@ def download_scenario(event: Any, session: ServoSession) -> None:
 def download_trajectory(event: Any, session: ServoSession, fmt: str) -> None:
     tr, sc = session.trajectory(), session.scenario
     if fmt == CSV_ZIP:  # the CSV with its units side-car, as the CLI writes them
-        name, data = download_name(sc.name, "trajectory", "zip"), csv_zip(tr, sc)
+        name, data = (
+            download_name(sc.name, "trajectory", "zip"),
+            csv_zip(tr, sc, download_name(sc.name, "trajectory", "csv")),
+        )
     else:
         name, data = download_name(sc.name, "trajectory", fmt), export_bytes(tr, fmt, sc)
     event.client.send_file_download(name, data, save_immediately=True)
