@@ -342,8 +342,21 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
     except ScenarioError:
         raise
     except (ValueError, KeyError, IndexError, TypeError, RecursionError) as exc:
-        why = "no such array or key" if isinstance(exc, KeyError) else type(exc).__name__
-        raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({why})") from None
+        raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({unreadable_why(exc)})") from None
+
+
+def unreadable_why(exc: BaseException) -> str:
+    """Why a trajectory file could not be read, in a few words (never the exception's text, which
+    can quote the file: numpy's "could not convert string 'secret' to float")."""
+    if isinstance(exc, KeyError):
+        return "no such array or key"
+    if isinstance(exc, IndexError):
+        return "a row or array shorter than its columns"
+    if isinstance(exc, TypeError):
+        return "a value of the wrong type"
+    if isinstance(exc, RecursionError):
+        return "nested too deeply"
+    return "a value or row that does not parse as numbers, or rows of unequal length"
 
 
 def _text(data: bytes, label: str) -> str:

@@ -45,7 +45,7 @@ def _k(i, j, v):
 
 # (change, expected key path in the message, expected words)
 BAD = [
-    ((("version",), 3), "version", "unsupported format version"),
+    ((("version",), 3), "version", "must be a format version this program reads (1, 2), got 3"),
     ((("version",), DELETE), "version", "missing"),
     ((("camera", "p"), 0), "camera.p", "> 0"),
     ((("camera", "p"), -0.1), "camera.p", "> 0"),
@@ -130,7 +130,7 @@ BAD = [
     ((("noise", "seed"), 10**300), "noise.seed", "0..9223372036854775807, got a 301-digit integer"),
     ((("noise", "points_per_line"), 10**300), "noise.points_per_line", "3..10000"),
     ((("noise", "pixels"), HUGE), "noise.pixels", "too large"),
-    ((("version",), HUGE), "version", "unsupported format version a 400-digit integer"),
+    ((("version",), HUGE), "version", "must be a format version this program reads (1, 2), got a 400-digit integer"),
     ((("lines", 0, "n"), [0, 0, HUGE]), "lines[0].n", "too large"),
     ((("lines", 0, "n"), [0, 0, -1e5]), "lines[0].n", "over 1000 m"),
     ((("lines", 1), {"points": [[1e308, 0, 0], [0, 1, 0]]}), "lines[1].points", "over 1000 m"),

@@ -50,7 +50,9 @@ def test_plot_refuses_bad_input_in_one_line_before_any_run(capsys, tmp_path):
     cut.write_text("\n".join(rows[:5]) + "\n")  # the header and 4 of 50 rows
     rows[3] = "nan" + rows[3][rows[3].index(",") :]  # a time edited to NaN
     edited.write_text("\n".join(rows) + "\n")
-    for f in (cut, edited):
+    half = tmp_path / "half.csv"
+    half.write_text(run.read_text()[:-40])  # cut in the middle of its last row
+    for f in (cut, edited, half):
         (tmp_path / f"{f.name}.meta.json").write_text(meta)
     cases = [
         (["plot", "paper", "--what", "errors,speed", "--out", str(tmp_path / "a.png")], "--what"),
@@ -61,6 +63,7 @@ def test_plot_refuses_bad_input_in_one_line_before_any_run(capsys, tmp_path):
         (["plot", str(lonely), "--out", str(tmp_path / "a.png")], "side-car"),
         (["plot", str(cut), "--out", str(tmp_path / "a.png")], "cut.csv: holds 4 rows, its metadata says 50"),
         (["plot", str(edited), "--out", str(tmp_path / "a.png")], "its t column is not finite and increasing"),
+        (["plot", str(half), "--out", str(tmp_path / "a.png")], "trajectory (a value or row that does not parse"),
         (["plot", str(tmp_path / "none.json"), "--out", str(tmp_path / "a.png")], "none.json"),
     ]
     for argv, words in cases:

@@ -110,8 +110,10 @@ def check_address(host: str, port: int, next_free: bool = False) -> int:
             return candidate
         if exc.errno != errno.EADDRINUSE:
             raise ParaservoError(f"--host {host}: cannot listen there ({exc.strerror or exc})")
-    if next_free:
+    if next_free and last > port:
         raise ParaservoError(f"--port {port}: it and the next {last - port} ports are in use on {host}")
+    if next_free and port:
+        raise ParaservoError(f"--port {port}: already in use on {host}, and no port after it to try")
     raise ParaservoError(f"--port {port}: already in use on {host} (--next-free-port takes the next free one)")
 
 

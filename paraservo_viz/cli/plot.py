@@ -60,7 +60,7 @@ def _trajectory_bytes(path: Path) -> bytes | None:
 
 def _read_trajectory(path: Path, data: bytes):
     """(RunData, RunInfo) of an exported trajectory; one-line errors for a file that is not one."""
-    from ..export import features_of, read_export
+    from ..export import features_of, read_export, unreadable_why
     from ..imaging.figures import RunData, RunInfo
     from ..scenario.scenario_file import scenario_from_dict
 
@@ -75,7 +75,7 @@ def _read_trajectory(path: Path, data: bytes):
     except (ValueError, TypeError, KeyError, IndexError) as exc:
         if isinstance(exc, ParaservoError):
             raise
-        why = type(exc).__name__
+        why = unreadable_why(exc)
         raise ParaservoError(f"{printable(str(path))}: not a readable paraservo-viz trajectory ({why})") from None
     info = RunInfo(name=printable(path.name), stop_reason=printable(str(meta.get("stop_reason", ""))))
     if isinstance(meta.get("scenario"), dict):

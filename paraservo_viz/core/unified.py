@@ -553,7 +553,7 @@ def _kalibr(data: Mapping[str, Any]) -> dict[str, Any]:
 def _opencv(data: Mapping[str, Any]) -> dict[str, Any]:
     xi = _matrix(data["xi"], "calibration.xi").reshape(-1)
     if len(xi) != 1:
-        raise ScenarioError("calibration.xi", f"must be one number, got {len(xi)}")
+        raise ScenarioError("calibration.xi", f"must be one number, got {len(xi)} numbers")
     K = data.get("camera_matrix", data.get("K"))
     if K is None:
         raise ScenarioError("calibration.camera_matrix", "is missing (the 3x3 intrinsic matrix)")

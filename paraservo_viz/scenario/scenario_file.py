@@ -12,6 +12,7 @@ at the initial and desired poses (else the message names the keys that decide it
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -113,7 +114,8 @@ def parse_json(text: str | bytes) -> Any:
     try:
         return json.loads(text, object_pairs_hook=no_duplicates, parse_int=parse_int)
     except json.JSONDecodeError as exc:
-        raise ScenarioError("", f"malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+        why = re.sub(r"( starting)? at$", "", exc.msg)  # "Unterminated string starting at" (the position follows)
+        raise ScenarioError("", f"malformed JSON at line {exc.lineno} column {exc.colno}: {why}") from None
     except RecursionError:
         raise ScenarioError("", "JSON nested too deeply") from None
 
@@ -171,8 +173,8 @@ def _from_dict(d: Any, base_dir: Path | None = None, upload: bool = False) -> Sc
     if version not in FORMAT_VERSIONS or isinstance(version, bool):
         raise ScenarioError(
             "version",
-            f"unsupported format version {describe(version)} (this program reads versions "
-            f"{', '.join(map(str, FORMAT_VERSIONS))})",
+            f"must be a format version this program reads ({', '.join(map(str, FORMAT_VERSIONS))}), "
+            f"got {describe(version)}",
         )
     name = check_name(top.get("name", "custom"))
     robot = _robot_key(top, version, base_dir, upload)

@@ -80,6 +80,19 @@ def test_a_busy_port_is_an_error_and_next_free_port_serves_beside_it(busy_port):
     assert check_address("127.0.0.1", busy_port, next_free=True) != busy_port
 
 
+def test_the_last_port_busy_with_next_free_port_says_there_is_none_after_it():
+    """--next-free-port at 65535: no "the next 0 ports" (nothing after it to try)."""
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", 65535))
+            s.listen()
+        except OSError:
+            pass  # taken by another process: busy all the same
+        with pytest.raises(ParaservoError) as info:
+            check_address("127.0.0.1", 65535, next_free=True)
+    assert str(info.value) == "--port 65535: already in use on 127.0.0.1, and no port after it to try"
+
+
 @pytest.mark.parametrize(
     "host, words", [("nonexistent.invalid", "cannot be resolved"), ("8.8.8.8", "cannot listen there")]
 )

@@ -1,6 +1,7 @@
 import copy
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +62,8 @@ def test_bad_scenarios(change, where, words):
     "text, words",
     [
         (b"{not json", "malformed JSON at line 1"),
+        (b'{"version": 2, "name": "tr', "malformed JSON at line 1 column 24: Unterminated string"),  # not "... at"
+        (b'{"version": "1"}', "must be a format version this program reads (1, 2), got a string of 1 character"),
         (b"\x89PNG\r\n\x1a\n\x00\x00garbage\xff", "not UTF-8"),
         (b"[1, 2, 3]", "must be a JSON object"),
         (b'{"version": 1, "version": 1}', "appears twice"),
@@ -68,7 +71,7 @@ def test_bad_scenarios(change, where, words):
     ],
 )
 def test_bad_files(text, words):
-    with pytest.raises(ScenarioError, match=words):
+    with pytest.raises(ScenarioError, match=re.escape(words)):
         scenario_from_json(text, source="f.json")
 
 
