@@ -107,3 +107,20 @@ def test_a_huge_or_infinite_number_is_described_not_echoed(tmp_path, monkeypatch
     assert code == 2 and len(lines) == 1 and says in lines[0] and len(lines[0]) < 200, err
     assert lines[0].count(args[1]) == 1 or args[0] == "track", err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_progress_to_a_file_comes_at_each_tenth_and_at_least_every_30_s(capsys, monkeypatch):
+    """Not a terminal: a line at each 10 % of the run, and every LOG_PROGRESS_S within a tenth
+    (a 10M-step run printed nothing for an hour between two tenths)."""
+    from paraservo_viz.cli import common
+
+    clock = [0.0]
+    monkeypatch.setattr(common.time, "perf_counter", lambda: clock[0])
+    show = common.progress_printer()
+    for t, k in ((0.5, 1000), (2.0, 2000), (10.0, 3000), (2.0 + common.LOG_PROGRESS_S, 4000), (40.0, 10**6 + 1)):
+        clock[0] = t
+        show(k, 10**7, 0.5)
+    common.STATUS.end()
+    err = capsys.readouterr().err
+    shown = [int(w.split("/")[0]) for w in err.replace("\r", "\n").split("step ")[1:]]
+    assert shown == [2000, 4000, 10**6 + 1], err

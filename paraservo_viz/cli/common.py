@@ -221,16 +221,25 @@ class StatusLine:
 STATUS = StatusLine()
 
 
+#: A progress line to a file or pipe (not a terminal): at each 10 % of the run, and at least this
+#: often [s] (a 10M-step run's 10 % can take an hour).
+LOG_PROGRESS_S = 30.0
+
+
 def progress_printer() -> Callable[[int, int, float], None]:
+    """The run's progress line on stderr after its first second: on a terminal at each call (every
+    1 % of the run and at least every 1000 steps: ``simulate``), to a file at each 10 % and at least
+    every :data:`LOG_PROGRESS_S`."""
     start = time.perf_counter()
     tty = sys.stderr.isatty()
-    last = [-1]
+    last = [-1, start]  # the 10 % bucket last shown, and when
 
     def show(k: int, total: int, err: float) -> None:
         pct = 100 * k // max(total, 1)
-        if time.perf_counter() - start < 1.0 or (not tty and pct // 10 == last[0]):
+        now = time.perf_counter()
+        if now - start < 1.0 or (not tty and pct // 10 == last[0] and now - last[1] < LOG_PROGRESS_S):
             return
-        last[0] = pct // 10
+        last[0], last[1] = pct // 10, now
         STATUS.show(f"step {k}/{total} ({pct}%) |e| = {err:.3e}")
 
     return show

@@ -280,7 +280,7 @@ def open_loop_twists(
         return s, np.full((F, 6), np.nan)
     L_star = sensor.interaction(n[desired], u[desired]).reshape(2 * N, 6)
     _, _, out = law_step(sensor, law, n, u, s, s[desired], L_star)
-    return s, np.asarray(out.T)
+    return s, np.asarray(out.T) + 0.0  # + 0.0: no "-0.0" in the files at the desired frame
 
 
 def draw_overlay(image: np.ndarray, tracker: LineTracker, sites: np.ndarray, good: np.ndarray) -> np.ndarray:

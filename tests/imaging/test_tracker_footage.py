@@ -76,6 +76,7 @@ def test_round_trip_features_and_velocities(seq, tmp_path, capsys):
     assert np.all(np.column_stack([table[f"residual{i}_px"] for i in (1, 2, 3)]) < 0.5)
     twist = np.column_stack([table[c] for c in ("vx", "vy", "vz", "wx", "wy", "wz")])
     np.testing.assert_allclose(twist[-1], 0.0, atol=1e-12)  # at the desired frame
+    assert "-0.0," not in out.read_text() and not np.signbit(twist[-1][twist[-1] == 0]).any()
     # the first frame's open-loop twist points where the law with the true 3D lines would go
     L_star = sensor.interaction(n[-1], u[-1]).reshape(6, 6)
     _, _, true = law_step(sensor, ControlLaw(gain=0.5), n[:1], u[:1], s_model[:1], s_model[-1], L_star)
