@@ -27,6 +27,7 @@ from ..imaging.omni import render_scenario
 from ..imaging.style import RenderStyle
 from ..imaging.tracker_overlay import draw_tracked
 from ..live.session import ServoSession, SessionState
+from .config import PANEL_FONT_SCALE
 from .images import status_line
 from .tracker_panel import TrackerPanel
 
@@ -48,6 +49,7 @@ OVERLAY_STYLE = RenderStyle(
     show_noise=False,
     show_estimated=False,
     show_feature_points=False,
+    font_scale=PANEL_FONT_SCALE,
 )
 #: An overlay pixel this bright (its largest channel) covers the camera image fully.
 OPAQUE_LEVEL = 160.0
@@ -125,7 +127,7 @@ class CameraView:
         grey = run.image_at(last.k) if run is not None else None
         if grey is None:  # the servo moved on: the same image again (same pose, same noise seed)
             grey = self.renderer(state).render(last.cMo, frame=last.k)
-        return draw_tracked(grey, state.scenario.camera, m, status_line(state)), grey
+        return draw_tracked(grey, state.scenario.camera, m, status_line(state), PANEL_FONT_SCALE), grey
 
     def tracked_pair(self) -> tuple[np.ndarray, np.ndarray] | None:
         """:meth:`tracked` of the session's current state (the tracker panel's board)."""

@@ -9,6 +9,10 @@ from pathlib import Path
 from ..control import AdaptiveGain, ControlLaw
 from ..scenario import Scenario, load_scenario
 
+#: The images' text size (the schematic's font_scale; the camera and tracked views match it): the
+#: legend readable when the 800 px image is shown ~370 px wide in the panel.
+PANEL_FONT_SCALE = 0.8
+
 
 @dataclass(frozen=True)
 class AppConfig:

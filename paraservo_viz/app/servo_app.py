@@ -35,7 +35,7 @@ from .accepts import Choice, Flag, Number, Upload, Vector
 from .announce import Announcer, markdown_literal
 from .basin_panel import BasinPanel
 from .camera_view import CameraView
-from .config import GAIN_RANGE, NOISE_RANGE, AppConfig, presets
+from .config import GAIN_RANGE, NOISE_RANGE, PANEL_FONT_SCALE, AppConfig, presets
 from .confirm import ask_first
 from .controls import Controls, add_number_box, number_text
 from .downloads import (
@@ -66,8 +66,6 @@ from .urls import app_url
 log = logging.getLogger("paraservo_viz.app")
 #: [s] no 3D updates for this long after a page connects (see ServoApp._client_connected)
 CONNECT_QUIET_S = 2.0
-#: the image's text size: its legend readable when the 800 px image is shown ~370 px wide in the panel
-PANEL_FONT_SCALE = 0.8
 ENLARGED_HINT = "enlarged: as large as drawn without covering its target or a line (with an arm: true size)"
 
 

@@ -44,12 +44,13 @@ def draw_tracked(
     finite = np.isfinite(pix).all(axis=-1)
     draw_dots(img, pix[finite & ~mask], REJECTED, SITE_RADIUS)
     draw_dots(img, pix[finite & mask], GOOD, SITE_RADIUS)
-    label_lines(img, camera, arcs, n, [FITTED] * len(n), 0.88 * font_scale)  # the numbers the panel uses
+    # the schematic image's sizes at the same font_scale (its line numbers and status line: 1.1 x)
+    label_lines(img, camera, arcs, n, [FITTED] * len(n), 1.1 * font_scale)
     h = img.shape[0]
     y = h - 12.0
     for label, colour in reversed(LEGEND):
-        put_text(img, label, (12.0, y), 0.5 * font_scale / 0.8, colour)
-        y -= 20.0 * font_scale / 0.8
+        put_text(img, label, (12.0, y), 0.9 * font_scale, colour)
+        y -= 30.0 * font_scale
     if status_text:
-        put_text(img, status_text, (12.0, 24.0 * font_scale / 0.8), 0.55 * font_scale / 0.8, (255, 255, 255), fit=True)
+        put_text(img, status_text, (12.0, 34.0 * font_scale), 1.1 * font_scale, (255, 255, 255), fit=True)
     return img
