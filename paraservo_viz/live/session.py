@@ -244,8 +244,7 @@ class ServoSession:
                 raise
             if Recorder.for_scenario(new, 4).joint_names != self._recorder.joint_names:  # another arm: new columns
                 self._recorder = Recorder.for_scenario(new, self._recorder.capacity, self._sim.sensor)
-            if new.camera is not old.camera and model_summary(new.camera) != model_summary(old.camera):
-                self._recorder.events.append(f"step {self._sim.k}: the camera is now a {model_summary(new.camera)}")
+            self._note_changes(old, new)
             self._adopt_features()
             self._evaluate_now()
 
@@ -363,6 +362,24 @@ class ServoSession:
     # ---- internals ----------------------------------------------------------------------------
     def _bump(self) -> None:
         self._revision += 1
+
+    def _note_changes(self, old: Scenario, new: Scenario) -> None:
+        """The recording's events say what a live change set and from which step: the target, the
+        gain, the feature source, the camera (a drag or a slider's burst: one event, its end)."""
+        k, note = self._sim.k, self._recorder.note
+        if not np.array_equal(new.desired_pose, old.desired_pose):
+            r = new.desired_pose
+            note("target", k, f"the desired pose is now t* = ({r[0]:.6g}, {r[1]:.6g}, {r[2]:.6g}) m, "
+                 f"theta u* = ({r[3]:.6g}, {r[4]:.6g}, {r[5]:.6g}) rad")  # fmt: skip
+        if new.control != old.control:
+            c = new.control
+            gain = f"lambda = {c.gain:g} 1/s" if isinstance(c.gain, float) else "an adaptive lambda"
+            limits = [f"max |{w}| {v:g}" for w, v in (("v", c.max_linear_speed), ("w", c.max_angular_speed)) if v]
+            note("control", k, f"the law is now {gain}, L {c.interaction}" + "".join(f", {x}" for x in limits))
+        if new.feature_source != old.feature_source:
+            note("source", k, f"the features are now {new.feature_source}")
+        if new.camera is not old.camera and model_summary(new.camera) != model_summary(old.camera):
+            note("camera", k, f"the camera is now a {model_summary(new.camera)}")
 
     def _adopt_features(self) -> None:
         """The recording follows the sensor: kept while its number of features per line stays (new

@@ -29,6 +29,10 @@ from .trajectory import RunTotals, Step, Trajectory
 DEFAULT_CAPACITY = 100_000
 #: Memory a recording may take by default [bytes]: with many lines the capacity in rows shrinks.
 MEMORY_BUDGET = 64 << 20
+#: Live-change notes (:meth:`Recorder.note`) of one kind this many steps apart or less are one.
+NOTE_MERGE_STEPS = 25
+#: A recording keeps at most this many events (the first and the latest).
+MAX_EVENTS = 1000
 #: cond(L) of this many steps is computed in one LAPACK call (the steps' reports wait meanwhile).
 _COND_BLOCK = 256
 
@@ -118,6 +122,22 @@ class Recorder:
         self._part = part
         return True
 
+    def note(self, kind: str, k: int, text: str) -> None:
+        """An event ``step k: text`` of a live change (``kind``: "target", "gain", "camera", ...). A
+        note of the same kind within :data:`NOTE_MERGE_STEPS` steps of the last event, itself
+        such a note, replaces it (a gizmo drag or a slider's burst is one event: its end); the
+        list keeps its first event and its last :data:`MAX_EVENTS` - 1 (memory stays bounded)."""
+        line = f"step {k}: {text}"
+        last = self._last_note
+        if last is not None and last[0] == kind and k - last[1] <= NOTE_MERGE_STEPS and last[2] == len(self.events):
+            self.events[-1] = line
+        else:
+            self.events.append(line)
+        if len(self.events) > MAX_EVENTS:
+            self.dropped_events += len(self.events) - MAX_EVENTS
+            del self.events[1 : len(self.events) - MAX_EVENTS + 1]
+        self._last_note = (kind, k, len(self.events))
+
     def track_sites(self) -> None:
         """The sensor now tracks (feature source "tracked", from a live switch): the rows hold each
         line's good sites and fit residual [px] from here; the rows before have 0 sites and NaN."""
@@ -160,6 +180,8 @@ class Recorder:
         self.min_rank: int | None = None
         self.max_cond = -math.inf
         self.events: list[str] = []
+        self.dropped_events = 0  # by :meth:`note`'s bound
+        self._last_note: tuple[str, int, int] | None = None  # (kind, step, len(events) after it)
 
     def __len__(self) -> int:
         return self.size
@@ -292,6 +314,8 @@ class Recorder:
         self._flush()
         n = self.size
         events = list(self.events) + ([self.notice] if self.notice else [])
+        if self.dropped_events:
+            events.insert(1, f"({self.dropped_events} events between the first and these were dropped)")
         if end_time is None:
             end_time = float(self._t[n - 1] + (self._t[n - 1] - self._t[n - 2] if n > 1 else 0.0)) if n else 0.0
         totals = RunTotals(

@@ -1,0 +1,43 @@
+"""A live recording says what was changed and from which step (the target, the law, the feature
+source, the camera): an export of a run whose target moved half-way no longer reads as one run to
+the last target; a drag or a slider's burst is one event, and the events stay bounded."""
+
+import numpy as np
+
+from paraservo_viz.control import ControlLaw
+from paraservo_viz.live.session import ServoSession
+from paraservo_viz.sim.recording import MAX_EVENTS, NOTE_MERGE_STEPS, Recorder
+
+
+def _events(session: ServoSession, words: str) -> list[str]:
+    return [e for e in session.trajectory().events if words in e]
+
+
+def test_target_law_and_source_changes_are_events_of_the_recording(paper):
+    s = ServoSession(paper.replace(noise_px=0.0))
+    for _ in range(10):
+        s.step()
+    r = np.array(paper.desired_pose)
+    for dz in (0.01, 0.02, 0.03):  # a drag: three moves at step 10
+        s.update(desired_pose=r + [0, 0, dz, 0, 0, 0])
+    for _ in range(NOTE_MERGE_STEPS + 1):
+        s.step()
+    s.update(desired_pose=r)
+    s.update(control=ControlLaw(gain=2.0, interaction="mean", max_linear_speed=0.5))
+    s.update(feature_source="image")
+    targets = _events(s, "the desired pose is now")
+    assert targets == [
+        f"step 10: the desired pose is now t* = (0.1, 0.1, {1.1 + 0.03:.6g}) m, theta u* = (0.392699, 0.392699, 0.392699) rad",
+        "step 36: the desired pose is now t* = (0.1, 0.1, 1.1) m, theta u* = (0.392699, 0.392699, 0.392699) rad",
+    ]
+    assert _events(s, "the law is now") == ["step 36: the law is now lambda = 2 1/s, L mean, max |v| 0.5"]
+    assert _events(s, "the features are now") == ["step 36: the features are now image"]
+
+
+def test_the_events_stay_bounded_and_keep_the_first():
+    rec = Recorder(3, 16)
+    rec.events.append("step 0: the first")
+    for k in range(3000):
+        rec.note("target" if k % 2 else "control", k * 100, f"change {k}")
+    assert len(rec.events) == MAX_EVENTS and rec.events[0] == "step 0: the first"
+    assert rec.events[-1] == "step 299900: change 2999" and rec.dropped_events == 3001 - MAX_EVENTS
