@@ -26,9 +26,10 @@ def test_target_law_and_source_changes_are_events_of_the_recording(paper):
     s.update(control=ControlLaw(gain=2.0, interaction="mean", max_linear_speed=0.5))
     s.update(feature_source="image")
     targets = _events(s, "the desired pose is now")
+    rot = "theta u* = (0.392699, 0.392699, 0.392699) rad"
     assert targets == [
-        f"step 10: the desired pose is now t* = (0.1, 0.1, {1.1 + 0.03:.6g}) m, theta u* = (0.392699, 0.392699, 0.392699) rad",
-        "step 36: the desired pose is now t* = (0.1, 0.1, 1.1) m, theta u* = (0.392699, 0.392699, 0.392699) rad",
+        f"step 10: the desired pose is now t* = (0.1, 0.1, {1.1 + 0.03:.6g}) m, {rot}",
+        f"step 36: the desired pose is now t* = (0.1, 0.1, 1.1) m, {rot}",
     ]
     assert _events(s, "the law is now") == ["step 36: the law is now lambda = 2 1/s, L mean, max |v| 0.5"]
     assert _events(s, "the features are now") == ["step 36: the features are now image"]
