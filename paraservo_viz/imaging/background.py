@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from ..core.unified import CentralCamera, UnifiedCamera
 from .curves import elevation_radius, field_radii, mean_focal_px, metric_circle
-from .draw import DEGREE, Image, dashes, draw_dots, draw_marker, draw_polylines, put_text
+from .draw import DEGREE, Image, dashes, draw_dots, draw_marker, draw_polylines, put_text, status_top
 from .style import RenderStyle, line_colors, mix_rgb
 
 # ---- the static background: mirror field, horizon, grid, legend (cached) ----------------------
@@ -86,6 +86,20 @@ def _field_band(camera: CentralCamera, style: RenderStyle, rows: slice) -> Image
     return np.clip(np.round(img), 0, 255).astype(np.uint8)
 
 
+def azimuth_labels(camera: CentralCamera, style: RenderStyle) -> list[tuple[str, tuple[float, float]]]:
+    """The azimuth labels (0, 90, 180, 270 deg) and their text origins [px]: just inside the rim,
+    centred on their spoke (the degree ring included), and above the status line (:func:`status_top`:
+    a rim near the image's bottom put the 90 deg label under it)."""
+    rim = field_radii(camera)[0]
+    inner = rim - 16.0 / mean_focal_px(camera)
+    lowest = status_top(camera.image_size[1], style.status_scale) - 3.0
+    out = []
+    for az in range(0, 360, 90):
+        uv = camera.metric_to_pixel(inner * np.array([np.cos(np.radians(az)), np.sin(np.radians(az))]))
+        out.append((f"{az}{DEGREE}", (uv[0] - 4.0 * len(str(az)) - 3, min(uv[1] + 4, lowest))))
+    return out
+
+
 def _draw_field_lines(img: Image, camera: CentralCamera, style: RenderStyle) -> None:
     """Rim, blind-centre lens rings, elevation circles, azimuth spokes and their labels."""
     (rim, blind, horizon), seg = field_radii(camera), style.curve_tolerance_px
@@ -104,12 +118,8 @@ def _draw_field_lines(img: Image, camera: CentralCamera, style: RenderStyle) -> 
                 d = np.array([np.cos(az), np.sin(az)])
                 spokes.append(camera.metric_to_pixel(np.outer(np.linspace(blind, rim, 2), d)))
             draw_polylines(img, spokes, style.grid_color, 1)
-            inner = rim - 16.0 / mean_focal_px(camera)  # labels just inside the rim
-            for az in range(0, 360, 90):
-                d = np.array([np.cos(np.radians(az)), np.sin(np.radians(az))])
-                uv = camera.metric_to_pixel(inner * d)
-                org = (uv[0] - 4.0 * len(str(az)) - 3, uv[1] + 4)  # centred, the degree ring included
-                put_text(img, f"{az}{DEGREE}", org, fs, style.label_color, backdrop=False)
+            for text, org in azimuth_labels(camera, style):
+                put_text(img, text, org, fs, style.label_color, backdrop=False)
     if style.show_horizon and np.isfinite(horizon):
         draw_polylines(img, [metric_circle(camera, horizon, seg)], style.horizon_color, 1)
         uv = camera.metric_to_pixel(np.array([horizon * np.cos(-0.3), horizon * np.sin(-0.3)]))

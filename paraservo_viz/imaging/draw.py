@@ -61,6 +61,17 @@ def dashes(polylines: Polylines, dash_px: float) -> FloatArray:
 DEGREE = "\u00b0"
 
 
+#: The status line's baseline, this many px above the image's bottom edge (:func:`status_top`).
+STATUS_MARGIN_PX = 12.0
+
+
+def status_top(height: int, scale: float) -> float:
+    """The top [px] of a status line of font ``scale`` on an image ``height`` px tall (its backdrop
+    included, baseline :data:`STATUS_MARGIN_PX` above the bottom): what the field's labels keep above."""
+    (_, th), _ = cv2.getTextSize("0", FONT, scale, 1)
+    return height - STATUS_MARGIN_PX - th - 3.0
+
+
 def put_text(
     img: Image,
     text: str,

@@ -70,7 +70,17 @@ from .curves import (
     normal_conic_centres_px,
     trajectory_normals,
 )
-from .draw import Image, dashes, draw_dots, draw_marker, draw_polylines, label_lines, put_text, subsample
+from .draw import (
+    STATUS_MARGIN_PX,
+    Image,
+    dashes,
+    draw_dots,
+    draw_marker,
+    draw_polylines,
+    label_lines,
+    put_text,
+    subsample,
+)
 from .style import LINES_ONLY_STYLE, RGB, RenderStyle, line_colors
 
 if TYPE_CHECKING:
@@ -262,8 +272,8 @@ def _render(
     if style.label_lines:
         label_lines(img, camera, arcs, n_c, pal.line, style.font_scale * 1.1)
     if status_text:
-        y = camera.image_size[1] - 12.0
-        put_text(img, status_text, (10.0, y), style.font_scale * 1.1, style.text_color, fit=True)
+        y = camera.image_size[1] - STATUS_MARGIN_PX
+        put_text(img, status_text, (10.0, y), style.status_scale, style.text_color, fit=True)
     box = legend_box(style, N, ov.flags())
     img[box] = bg[box]  # the legend stays on top of the overlays
     return img

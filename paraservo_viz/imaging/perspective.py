@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..sensors.perspective import PerspectiveCamera, image_segment
-from .draw import FONT, dashes, draw_polylines, put_text
+from .draw import FONT, STATUS_MARGIN_PX, dashes, draw_polylines, put_text
 from .style import line_colors
 
 Image = NDArray[np.uint8]
@@ -65,5 +65,5 @@ def render_perspective(
         cv2.rectangle(img, (0, 32), (w, 62), (150, 20, 20), -1)
         cv2.putText(img, msg, (10, 53), FONT, 0.55, (255, 255, 255), 1, cv2.LINE_AA)
     if status_text:
-        put_text(img, status_text, (10.0, h - 12.0), 0.45, (220, 220, 220), backdrop=False, fit=True)
+        put_text(img, status_text, (10.0, h - STATUS_MARGIN_PX), 0.45, (220, 220, 220), backdrop=False, fit=True)
     return img

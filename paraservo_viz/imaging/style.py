@@ -96,6 +96,11 @@ class RenderStyle:
     max_noise_dots: int = 120
     font_scale: float = 0.42
 
+    @property
+    def status_scale(self) -> float:
+        """The font scale of the image's status line (a little larger than the labels')."""
+        return 1.1 * self.font_scale
+
 
 #: Style of static figures (CLI ``render --trajectory``): ghost conics along the run, Fig. 3(b).
 FIGURE_STYLE = RenderStyle(trail_conics=8)

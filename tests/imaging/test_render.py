@@ -485,3 +485,30 @@ def test_a_status_line_too_long_for_the_image_is_shrunk_to_fit():
     plain = np.zeros_like(fitted)
     put_text(plain, "step 1", (10.0, 40.0), 0.88, (255, 255, 255), backdrop=False)
     assert np.array_equal(short, plain)  # a text that fits: as drawn without fit
+
+
+def test_the_azimuth_labels_stay_above_the_status_line():
+    """The unified cameras of the app's Sensor folder and the hyperbolic preset have their rim
+    ~25 px above the image's bottom: the 90 deg label sat on the app's status line (panel font 0.8)
+    and its bottom was under the line's backdrop."""
+    from paraservo_viz.app.config import PANEL_FONT_SCALE, hyperbolic_paper
+    from paraservo_viz.app.sensor_panel import build_camera
+    from paraservo_viz.core.unified import normalised_K
+    from paraservo_viz.imaging.background import azimuth_labels
+    from paraservo_viz.imaging.draw import STATUS_MARGIN_PX, put_text
+
+    paper = Scenario.paper().camera
+    unified = build_camera("unified", 1.0, 0.1, 0.025, normalised_K(paper), paper.image_size)
+    for camera in (hyperbolic_paper().camera, unified):
+        w, h = camera.image_size
+        for style in (RenderStyle(font_scale=PANEL_FONT_SCALE), RenderStyle()):
+            for status in ("step 1", format_status(10844, 6.397e-2, 13.7, "t = 216.88 s", 10843)):
+                strip = np.full((h, w, 3), 90, np.uint8)
+                put_text(strip, status, (10.0, h - STATUS_MARGIN_PX), style.status_scale, (255, 255, 255), fit=True)
+                top = np.flatnonzero((strip != 90).any(axis=(1, 2))).min()  # the backdrop's first row
+                labels = azimuth_labels(camera, style)
+                assert [t[:-1] for t, _ in labels] == ["0", "90", "180", "270"]
+                for text, org in labels:
+                    drawn = np.zeros((h, w, 3), np.uint8)
+                    put_text(drawn, text, org, 0.8 * style.font_scale, (255, 255, 255), backdrop=False)
+                    assert np.flatnonzero(drawn.any(axis=(1, 2))).max() < top, (text, status)
