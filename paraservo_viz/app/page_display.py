@@ -151,6 +151,9 @@ class PageDisplay:
                 )
         #: draw this page's images at the next viewer pass even if the state is the same
         self.dirty = True
+        #: the view this page showed before the app turned it to the tracker's (``camera``), put
+        #: back when the features are no longer tracked (:meth:`PageDisplays.follow_tracked`)
+        self.view_before_tracked: str | None = None
         #: this page's own 3D nodes, a :class:`~.page_scene.PageScene` made at its first 3D update
         #: (typed Any: page_scene imports this module)
         self.scene: Any = None
@@ -240,6 +243,8 @@ class PageDisplays:
         page.gpu_hint.button.on_click(g(lambda e, p=page: setattr(p.scene_rate, "value", NO_GPU_SCENE_HZ)))
         page.gpu_hint.follow(float(page.scene_rate.value))
         page.view.value = self.initial_view
+        if self.initial_view != IMAGE_VIEWS[0]:  # on the tracker's view because the features are tracked
+            page.view_before_tracked = IMAGE_VIEWS[0]
         self._follow(page)
         if self.preview is not None:  # this page has its own image now: the preview hidden for it alone
             client.gui._websock_interface.queue_message(GuiUpdateMessage(self.preview._impl.uuid, {"visible": False}))
@@ -287,11 +292,20 @@ class PageDisplays:
 
     def follow_tracked(self, tracked: bool) -> None:
         """The features became tracked: every page shows the tracker's image (:meth:`show_view`);
-        they no longer are: new pages start with the default view again, the open ones keep theirs."""
+        they no longer are: new pages start with the default view again, and each page the app had
+        turned goes back to the view it showed (one still on ``camera``: a page whose user chose
+        another view since, or chose ``camera`` before, keeps it)."""
         if tracked:
+            for page in self.pages():
+                if page.view.value != "camera":
+                    page.view_before_tracked = str(page.view.value)
             self.show_view("camera")
-        else:
-            self.initial_view = IMAGE_VIEWS[0]
+            return
+        self.initial_view = IMAGE_VIEWS[0]
+        for page in self.pages():
+            before, page.view_before_tracked = page.view_before_tracked, None
+            if before is not None and page.view.value == "camera":
+                page.view.value = before
 
     def follow_servo_camera(self) -> None:
         """The servo camera changed: every page shows or hides its perspective image."""

@@ -129,3 +129,28 @@ def test_two_clicked_points_reinitialise_that_lines_tracker(app, ui):
         angle(after.n[1], n_true),
     )
     assert app.session.state().last.measurement.good_sites[1] >= 50
+
+
+def test_back_on_analytic_features_the_page_shows_the_view_it_had(app, ui):
+    """The app turns a page to the camera view when the features become tracked; back on analytic
+    features it turns it back to what it showed (it stayed on the camera view), and a page whose
+    user chose the camera view himself keeps it."""
+    view = ui.page.get_by_role("combobox", name="image view", exact=True)
+    ui.select("features from", "analytic")
+    ui.wait(lambda: app.session.scenario.feature_source == "analytic", what="analytic features")
+    ui.select("image view", "schematic")
+    ui.wait(lambda: all(p.key.view == "schematic" for p in app.pages.pages()), what="the schematic view")
+    tracked(app, ui)
+    ui.wait(lambda: view.input_value() == "camera", what="the page's dropdown on camera")
+    ui.select("features from", "analytic")
+    ui.wait(lambda: all(p.key.view == "schematic" for p in app.pages.pages()), what="the page turned back")
+    ui.wait(lambda: view.input_value() == "schematic", what="the page's dropdown on schematic")
+    ui.select("image view", "camera")  # the user's own choice: kept through tracked and back
+    ui.wait(lambda: all(p.key.view == "camera" for p in app.pages.pages()), what="the camera view chosen")
+    tracked(app, ui)
+    ui.select("features from", "analytic")
+    ui.wait(lambda: app.session.scenario.feature_source == "analytic", what="analytic features again")
+    app.camera_view.sync()
+    ui.rendered()
+    assert all(p.key.view == "camera" for p in app.pages.pages())
+    assert view.input_value() == "camera"
