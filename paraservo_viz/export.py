@@ -168,6 +168,7 @@ def metadata(tr: Trajectory, scenario: Scenario | None) -> dict[str, Any]:
             "rows": len(tr),
             "rows_dropped": totals.decimated if totals is not None else 0,
             "events": list(tr.events),
+            "changed": list(tr.changed),
             "s_star": tr.s_star.tolist(),
             "final_pose": tr.final_pose.tolist(),
             "desired_pose": tr.desired_pose.tolist(),

@@ -23,7 +23,7 @@ def figures_pdf(session: ServoSession, progress: Callable[[str], None] = lambda 
     state = session.state()
     sc = state.scenario
     progress(f"page 1 of 2: the run figure of {len(tr)} steps...")
-    run = run_figure(RunData.from_trajectory(tr), RunInfo.from_scenario(sc, tr.stop_reason))
+    run = run_figure(RunData.from_trajectory(tr), RunInfo.from_scenario(sc, tr.stop_reason, tr.changed))
     last = state.last
     progress("page 2 of 2: the omnidirectional image with the run's trail...")
     image = omni_figure(

@@ -80,10 +80,22 @@ def _read_trajectory(path: Path, data: bytes):
     info = RunInfo(name=printable(path.name), stop_reason=printable(str(meta.get("stop_reason", ""))))
     if isinstance(meta.get("scenario"), dict):
         try:  # a file's content names no other file: the scenario is read with paths refused
-            info = RunInfo.from_scenario(scenario_from_dict(meta["scenario"], upload=True), info.stop_reason)
+            sc = scenario_from_dict(meta["scenario"], upload=True)
+            info = RunInfo.from_scenario(sc, info.stop_reason, changed_of(meta))
         except ParaservoError:
             pass  # a scenario this version cannot read: the file name stands in the title
     return run, info
+
+
+def changed_of(meta: dict) -> tuple[str, ...]:
+    """What changed during an exported run (its metadata's ``changed``: the known words of
+    :data:`~paraservo_viz.sim.recording.LIVE_CHANGES` only, each once, in its order; none in older exports)."""
+    from ..sim.recording import LIVE_CHANGES
+
+    raw = meta.get("changed")
+    if not isinstance(raw, list):
+        return ()
+    return tuple(dict.fromkeys(w for w in raw if isinstance(w, str) and w in LIVE_CHANGES))
 
 
 def _check_rows(path: Path, meta: dict, table: dict) -> None:

@@ -56,7 +56,8 @@ DRAW_COLUMNS = 2000
 @dataclass(frozen=True)
 class RunInfo:
     """What the title block says about a run: scenario name, interaction mode, gain [1/s] (or
-    "adaptive"), noise [px], seed, feature source, stop reason."""
+    "adaptive"), noise [px], seed, feature source, stop reason; ``changed``: what changed during
+    the run (the trajectory's ``changed``: the title's values are then those at its end)."""
 
     name: str = "run"
     mode: str = ""
@@ -65,10 +66,12 @@ class RunInfo:
     seed: int | None = None
     features: str = ""
     stop_reason: str = ""
+    changed: tuple[str, ...] = ()
 
     @classmethod
-    def from_scenario(cls, scenario, stop_reason: str = "") -> RunInfo:
-        """The title block of a :class:`~paraservo_viz.scenario.scenario.Scenario`'s run."""
+    def from_scenario(cls, scenario, stop_reason: str = "", changed: Sequence[str] = ()) -> RunInfo:
+        """The title block of a :class:`~paraservo_viz.scenario.scenario.Scenario`'s run (its
+        values at the run's end where ``changed`` is not empty)."""
         g = scenario.control.gain
         gain = f"{g:g} 1/s" if isinstance(g, float) else "adaptive"
         return cls(
@@ -79,6 +82,7 @@ class RunInfo:
             scenario.seed,
             scenario.feature_source,
             stop_reason,
+            tuple(changed),
         )
 
     def title(self) -> str:
@@ -91,7 +95,12 @@ class RunInfo:
             parts.append(f"noise {self.noise_px:g} px" + (f" (seed {self.seed})" if self.seed is not None else ""))
         if self.features:
             parts.append(f"features: {self.features}")
-        return ",  ".join(parts)
+        title = ",  ".join(parts)
+        if self.changed:
+            what = [f"the {w}" for w in self.changed]
+            words = what[0] if len(what) == 1 else ", ".join(what[:-1]) + " and " + what[-1]
+            title += f"\n({words} changed during the run: the values at its end; see the events)"
+        return title
 
 
 @dataclass(frozen=True)

@@ -375,9 +375,9 @@ class ServoSession:
             c = new.control
             gain = f"lambda = {c.gain:g} 1/s" if isinstance(c.gain, float) else "an adaptive lambda"
             limits = [f"max |{w}| {v:g}" for w, v in (("v", c.max_linear_speed), ("w", c.max_angular_speed)) if v]
-            note("control", k, f"the law is now {gain}, L {c.interaction}" + "".join(f", {x}" for x in limits))
+            note("law", k, f"the law is now {gain}, L {c.interaction}" + "".join(f", {x}" for x in limits))
         if new.feature_source != old.feature_source:
-            note("source", k, f"the features are now {new.feature_source}")
+            note("feature source", k, f"the features are now {new.feature_source}")
         if new.camera is not old.camera and model_summary(new.camera) != model_summary(old.camera):
             note("camera", k, f"the camera is now a {model_summary(new.camera)}")
 

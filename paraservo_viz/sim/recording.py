@@ -33,6 +33,8 @@ MEMORY_BUDGET = 64 << 20
 NOTE_MERGE_STEPS = 25
 #: A recording keeps at most this many events (the first and the latest).
 MAX_EVENTS = 1000
+#: What a live change of a run is (:meth:`Recorder.note`'s ``kind``), in the words the figures use.
+LIVE_CHANGES = ("target", "law", "feature source", "camera")
 #: cond(L) of this many steps is computed in one LAPACK call (the steps' reports wait meanwhile).
 _COND_BLOCK = 256
 
@@ -123,10 +125,14 @@ class Recorder:
         return True
 
     def note(self, kind: str, k: int, text: str) -> None:
-        """An event ``step k: text`` of a live change (``kind``: "target", "gain", "camera", ...). A
-        note of the same kind within :data:`NOTE_MERGE_STEPS` steps of the last event, itself
-        such a note, replaces it (a gizmo drag or a slider's burst is one event: its end); the
-        list keeps its first event and its last :data:`MAX_EVENTS` - 1 (memory stays bounded)."""
+        """An event ``step k: text`` of a live change (``kind``: one of :data:`LIVE_CHANGES`, kept in
+        :attr:`changed` in the order of their first change). A note of the same kind within
+        :data:`NOTE_MERGE_STEPS` steps of the last event, itself such a note, replaces it (a gizmo
+        drag or a slider's burst is one event: its end); the list keeps its first event and its
+        last :data:`MAX_EVENTS` - 1 (memory stays bounded)."""
+        if kind not in LIVE_CHANGES:
+            raise ValueError(f"a live change is one of {LIVE_CHANGES}, got {kind!r}")
+        self.changed.setdefault(kind)
         line = f"step {k}: {text}"
         last = self._last_note
         if last is not None and last[0] == kind and k - last[1] <= NOTE_MERGE_STEPS and last[2] == len(self.events):
@@ -182,6 +188,8 @@ class Recorder:
         self.events: list[str] = []
         self.dropped_events = 0  # by :meth:`note`'s bound
         self._last_note: tuple[str, int, int] | None = None  # (kind, step, len(events) after it)
+        #: the kinds of the live changes noted (:meth:`note`), in the order of their first
+        self.changed: dict[str, None] = {}
 
     def __len__(self) -> int:
         return self.size
@@ -340,6 +348,7 @@ class Recorder:
             desired_pose=np.asarray(desired_pose, dtype=float),
             stop_reason=stop_reason,
             events=events,
+            changed=tuple(self.changed),
             totals=totals,
             q=self._q[:n].copy() if self.joint_names else None,
             qdot=self._qdot[:n].copy() if self.joint_names else None,

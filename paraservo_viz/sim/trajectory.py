@@ -108,6 +108,9 @@ class Trajectory:
     desired_pose: FloatArray
     stop_reason: str
     events: list[str] = field(default_factory=list)
+    #: what changed during the run (:data:`~paraservo_viz.sim.recording.LIVE_CHANGES`): its
+    #: scenario holds the values at its end
+    changed: tuple[str, ...] = ()
     totals: RunTotals | None = None
     q: FloatArray | None = None
     qdot: FloatArray | None = None
