@@ -46,7 +46,10 @@ UNITS = {
     "sphere": (SPHERE_FEATURES, {"s1_x": "1", "s1_y": "1", "s1_z": "1", "e3_z": "1", "error_norm": "1"}),
     "unified": (NORMAL_RATIO_FEATURES, {"s1_x": "1", "s2_y": "1", "e3_x": "1", "error_norm": "1"}),
     "perspective": (RHO_THETA_FEATURES, {"s1_x": "1", "s1_y": "rad", "e2_y": "rad", "error_norm": "1"}),
-    "paper": (PARACATADIOPTRIC_FEATURES, {"s1_x": "1/m", "s2_y": "1/m", "e3_y": "1/m", "error_norm": "1/m"}),
+    "paper": (
+        PARACATADIOPTRIC_FEATURES.with_a_p(Scenario.paper().camera.a_p),
+        {"s1_x": "1/m", "s2_y": "1/m", "e3_y": "1/m", "error_norm": "1/m"},
+    ),
 }
 
 

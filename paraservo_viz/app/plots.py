@@ -236,6 +236,11 @@ def chart_data(session: ServoSession) -> dict[str, tuple[np.ndarray, ...]] | Non
     }
 
 
+def _series(f: FeatureUnits) -> tuple[tuple[str, ...], tuple[str, ...], str]:
+    """What the charts show of features: their components and units."""
+    return f.components, f.units, f.norm_unit
+
+
 class Plots(BrowserCharts):
     """The "Plots" folder and every connected browser's charts in it."""
 
@@ -267,10 +272,13 @@ class Plots(BrowserCharts):
 
     def update(self, session: ServoSession) -> None:
         """Push the recording's last steps to every browser's charts (new charts first when the
-        session's features changed: other series or units)."""
+        session's features changed their series or units; another a_p only their description)."""
         features = session.feature_units
-        if features != self._features:
+        if _series(features) != _series(self._features):
             self.build(self._n_lines, features)
+        else:
+            with self._lock:
+                self._features = features
         data = chart_data(session)
         if data is None:
             return

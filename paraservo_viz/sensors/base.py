@@ -7,8 +7,9 @@ Pluecker coordinates (n [m], u unit).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -27,7 +28,9 @@ class FeatureUnits:
     and the app's plots use): ``name`` the feature set, ``components`` the names of a line's k
     features, ``units`` the unit of each, ``norm_unit`` the unit of |s - s*|, ``definition`` the
     formula in words. ``parts``: the feature sets of a recording made with several sensors of k
-    features per line ("mixed"), in the order they were used; empty otherwise."""
+    features per line ("mixed"), in the order they were used; empty otherwise. ``a_p`` [m]: the
+    paper's features' a_p, where a sensor gave it (:meth:`with_a_p`; s depends on it: two values
+    are two feature sets, and a recording's rows give their normals with their own)."""
 
     name: str
     components: tuple[str, ...]
@@ -35,6 +38,12 @@ class FeatureUnits:
     norm_unit: str
     definition: str
     parts: tuple[FeatureUnits, ...] = ()
+    a_p: float | None = None
+
+    def with_a_p(self, a_p: float) -> FeatureUnits:
+        """These features with the camera's a_p [m] (the definition says its value)."""
+        base = replace(self, a_p=None, definition=self.definition.split("; a_p = ")[0])
+        return replace(base, a_p=float(a_p), definition=f"{base.definition}; a_p = {float(a_p):g} m")
 
     @property
     def per_line(self) -> int:
@@ -70,12 +79,17 @@ class FeatureUnits:
         }
         if self.parts:
             d["parts"] = [p.to_dict() for p in self.parts]
+        if self.a_p is not None:
+            d["a_p"] = self.a_p
         return d
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> FeatureUnits:
         """Inverse of :meth:`to_dict` (KeyError, TypeError or ValueError for a malformed one)."""
         parts = tuple(cls.from_dict(p) for p in d.get("parts", ()))
+        a_p = d.get("a_p")
+        if a_p is not None and (isinstance(a_p, bool) or not isinstance(a_p, (int, float)) or not 0 < a_p < math.inf):
+            raise ValueError("features: a_p must be a positive number of metres")
         units = cls(
             str(d["name"]),
             tuple(str(c) for c in d["components"]),
@@ -83,6 +97,7 @@ class FeatureUnits:
             str(d["norm_unit"]),
             str(d["definition"]),
             parts,
+            None if a_p is None else float(a_p),
         )
         if len(units.units) != units.per_line or not 1 <= units.per_line <= len(COLUMN_AXES):
             raise ValueError(f"features: {units.per_line} components with {len(units.units)} units")
@@ -138,9 +153,10 @@ RHO_THETA_FEATURES = FeatureUnits(
 def feature_normals(units: FeatureUnits, s: ArrayLike, a_p: float = 1.0, kind: ArrayLike | None = None) -> FloatArray:
     """Unit interpretation-plane normals (K, N, 3) (the sign of the true n) of recorded features
     s (K, k N) (or (K, N, k)) of ``units``; ``a_p`` [m] the paracatadioptric camera's (eq. 17:
-    ``n ~ (a_p s, 1)``); ratio features ``n ~ (s, 1)``; sphere ``n = h``; (rho, theta)
-    ``n ~ (cos theta, sin theta, -rho)``. A "mixed" recording needs ``kind`` (K,), each row's
-    index into ``units.parts``. NaN where a row has no normal (e.g. an unknown kind)."""
+    ``n ~ (a_p s, 1)``) where ``units`` carry none (``units.a_p`` first); ratio features
+    ``n ~ (s, 1)``; sphere ``n = h``; (rho, theta) ``n ~ (cos theta, sin theta, -rho)``. A
+    "mixed" recording needs ``kind`` (K,), each row's index into ``units.parts``. NaN where a row
+    has no normal (e.g. an unknown kind)."""
     s = np.asarray(s, dtype=float)
     k = units.per_line
     s = s.reshape(len(s), -1, k)
@@ -158,8 +174,10 @@ def feature_normals(units: FeatureUnits, s: ArrayLike, a_p: float = 1.0, kind: A
         if units.name == "rho_theta":
             n = np.stack([np.cos(s[..., 1]), np.sin(s[..., 1]), -s[..., 0]], axis=-1)
             return n / np.linalg.norm(n, axis=-1, keepdims=True)
-        if units.name in ("paracatadioptric", "normal_ratio"):
-            return normals_from_features(s, a_p if units.name == "paracatadioptric" else 1.0)
+        if units.name == "paracatadioptric":
+            return normals_from_features(s, a_p if units.a_p is None else units.a_p)
+        if units.name == "normal_ratio":
+            return normals_from_features(s, 1.0)
     return np.full(s.shape[:2] + (3,), np.nan)
 
 

@@ -64,9 +64,12 @@ class OmniLineSensor:
     camera: ParaCatadioptricCamera
     name: str = "omni"
     feature_source: ClassVar[str] = "analytic"
-    #: s = (n_x, n_y)/(a_p n_z) [1/m], 2 per line
-    feature_units: ClassVar[FeatureUnits] = PARACATADIOPTRIC_FEATURES
     features_per_line: ClassVar[int] = 2
+
+    @property
+    def feature_units(self) -> FeatureUnits:
+        """s = (n_x, n_y)/(a_p n_z) [1/m], 2 per line, with this camera's a_p."""
+        return PARACATADIOPTRIC_FEATURES.with_a_p(self.camera.a_p)
 
     def features(self, n: FloatArray, u: FloatArray) -> FloatArray:
         return line_features(n, self.camera.a_p)

@@ -73,13 +73,14 @@ def test_the_plots_follow_the_sensors_features(app):
     for _ in range(5):
         s.step()
     app.plots.update(s)
-    assert app.plots.features == PARACATADIOPTRIC_FEATURES
+    paper_units = PARACATADIOPTRIC_FEATURES.with_a_p(s.scenario.camera.a_p)
+    assert app.plots.features == paper_units
     app.servo_camera.value = "perspective"
     app._camera_changed(types.SimpleNamespace(client=None))
     for _ in range(5):
         s.step()
     app.plots.update(s)
-    assert app.plots.features.parts == (PARACATADIOPTRIC_FEATURES, RHO_THETA_FEATURES)  # one recording, two units
+    assert app.plots.features.parts == (paper_units, RHO_THETA_FEATURES)  # one recording, two units
     page = types.SimpleNamespace(client_id=987655, gui=app.server.gui)
     app.plots.attach(page)
     title = app.plots.charts(page.client_id)["errors"].title

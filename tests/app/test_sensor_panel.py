@@ -139,7 +139,7 @@ def test_sphere_live_then_paracatadioptric_goes_back_to_normal_ratio(paper):
 
     pick(app, panel.model, "paracatadioptric", page)
     assert app.last_error is None and s.scenario.feature_set == "normal_ratio"
-    assert s.feature_units == PARACATADIOPTRIC_FEATURES and not panel.features.visible
+    assert s.feature_units == PARACATADIOPTRIC_FEATURES.with_a_p(s.scenario.camera.a_p) and not panel.features.visible
     assert page.notes[-1][0] == "Features: normal ratio (n_x, n_y)/n_z" and "sphere" in page.notes[-1][1]
     app.plots.update(s)
     errors = app.plots.charts(chart.client_id)["errors"]

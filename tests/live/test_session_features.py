@@ -65,7 +65,8 @@ def test_a_change_of_units_keeps_the_rows_and_says_so(paper):
         for _ in range(3):
             s.step()
         tr = s.trajectory()
-        assert len(tr) == 7 and tr.feature_units.parts == (PARACATADIOPTRIC_FEATURES, NORMAL_RATIO_FEATURES)
+        paper_units = PARACATADIOPTRIC_FEATURES.with_a_p(paper.camera.a_p)
+        assert len(tr) == 7 and tr.feature_units.parts == (paper_units, NORMAL_RATIO_FEATURES)
         assert tr.feature_kind.tolist() == [0] * 4 + [1] * 3
         assert any(e.startswith("step 4: the features from here are s = (n_x, n_y)/n_z") for e in tr.events)
         meta = metadata(tr, s.scenario)
@@ -76,5 +77,38 @@ def test_a_change_of_units_keeps_the_rows_and_says_so(paper):
         s.step()
         assert s.trajectory().s.shape == (1, 9)
         assert np.isfinite(s.trajectory().s).all()
+    finally:
+        s.stop_loop()
+
+
+def test_each_rows_normals_come_from_its_own_a_p_after_the_camera_changed(paper):
+    """The paper's features depend on a_p (eq. 17): after a change of mirror (another p) or of model
+    (unified), the rows before keep theirs: the trails are drawn from each row's true normal
+    (they used the camera at the end's a_p for every row)."""
+    import dataclasses
+
+    from paraservo_viz.imaging.curves import trajectory_normals
+
+    s = ServoSession(paper.replace(noise_px=0.0))
+    try:
+        for _ in range(4):
+            s.step()
+        s.update(camera=dataclasses.replace(paper.camera, p=0.04))  # a_p 0.05 -> 0.08 m
+        for _ in range(3):
+            s.step()
+        s.update(camera=UnifiedCamera(1.0))
+        for _ in range(2):
+            s.step()
+        tr = s.trajectory()
+        parts = tr.feature_units.parts
+        assert [p.a_p for p in parts] == [0.05, 0.08, None] and tr.feature_kind.tolist() == [0] * 4 + [1] * 3 + [2] * 2
+        assert "a_p = 0.08 m" in parts[1].definition and "a_p = 0.08 m" in metadata(tr, s.scenario)["units_note"]
+        from paraservo_viz.core.se3 import pose_to_matrix
+
+        n_true = s.scenario.lines.in_camera(pose_to_matrix(tr.pose))[0]
+        n_true = n_true / np.linalg.norm(n_true, axis=-1, keepdims=True)
+        n_true *= np.sign(n_true[..., 2:])
+        got = trajectory_normals(s.scenario.camera, tr)
+        assert np.allclose(got, n_true, atol=1e-9), np.abs(got - n_true).max(axis=(1, 2))
     finally:
         s.stop_loop()

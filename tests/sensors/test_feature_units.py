@@ -32,9 +32,10 @@ def _lines(rng, N=7):
     return np.cross(P, u), u
 
 
+OMNI = PARACATADIOPTRIC_FEATURES.with_a_p(ParaCatadioptricCamera().a_p)  # s depends on the camera's a_p
 SENSORS = {
-    "omni": (OmniLineSensor(ParaCatadioptricCamera()), PARACATADIOPTRIC_FEATURES, ("1/m", "1/m"), "1/m"),
-    "image omni": (ImageLineSensor(ParaCatadioptricCamera()), PARACATADIOPTRIC_FEATURES, ("1/m", "1/m"), "1/m"),
+    "omni": (OmniLineSensor(ParaCatadioptricCamera()), OMNI, ("1/m", "1/m"), "1/m"),
+    "image omni": (ImageLineSensor(ParaCatadioptricCamera()), OMNI, ("1/m", "1/m"), "1/m"),
     "unified": (UnifiedLineSensor(UnifiedCamera(0.8)), NORMAL_RATIO_FEATURES, ("1", "1"), "1"),
     "sphere": (UnifiedLineSensor(UnifiedCamera(0.8), "sphere"), SPHERE_FEATURES, ("1", "1", "1"), "1"),
     "image sphere": (ImageUnifiedLineSensor(UnifiedCamera(0.8), "sphere"), SPHERE_FEATURES, ("1",) * 3, "1"),
@@ -73,6 +74,8 @@ def test_feature_normals_invert_each_sensors_features(name, rng):
     s = np.stack([sensor.features(n * (1 + 0.1 * k), u) for k in range(K)]).reshape(K, -1)  # (K, k N)
     a_p = sensor.camera.a_p if name == "omni" else 1.0
     got = feature_normals(features, s, a_p)
+    if name == "omni":  # the features carry their a_p: the argument is not needed
+        assert np.array_equal(feature_normals(features, s, 123.0), got)
     h = n / np.linalg.norm(n, axis=-1, keepdims=True)
     if name in ("omni", "unified"):  # n ~ (a_p s, 1): the normal with n_z > 0 (the same plane)
         h = h * np.sign(h[:, 2:3])
@@ -112,7 +115,7 @@ def test_camera_sensor_builds_the_feature_set_and_refuses_bad_ones():
     uni, para = UnifiedCamera(0.8), ParaCatadioptricCamera()
     assert camera_sensor("omni", uni, feature_set="sphere").feature_units == SPHERE_FEATURES
     assert camera_sensor("omni", uni).feature_units == NORMAL_RATIO_FEATURES
-    assert camera_sensor("omni", para).feature_units == PARACATADIOPTRIC_FEATURES
+    assert camera_sensor("omni", para).feature_units == PARACATADIOPTRIC_FEATURES.with_a_p(para.a_p)
     assert camera_sensor("perspective", uni, feature_set="sphere").feature_units == RHO_THETA_FEATURES
     assert check_feature_set("sphere", uni) == "sphere" and check_feature_set("normal_ratio", para) == "normal_ratio"
     for bad in ("spheres", "", 3, None, ["sphere"]):

@@ -64,7 +64,7 @@ def test_the_recorder_sizes_its_columns_from_the_sensor(unified, paper):
     assert rec.per_line == 3 and rec.features == SPHERE_FEATURES and rec.series("s").shape == (0, 9)
     assert Recorder.for_scenario(unified, 8).features == NORMAL_RATIO_FEATURES  # the scenario's own feature set
     assert Recorder.for_scenario(unified.replace(feature_set="sphere"), 8).features == SPHERE_FEATURES
-    assert Recorder.for_scenario(paper, 8).features == PARACATADIOPTRIC_FEATURES
+    assert Recorder.for_scenario(paper, 8).features == PARACATADIOPTRIC_FEATURES.with_a_p(paper.camera.a_p)
     assert row_bytes(3) == 8 * (28 + 18) and row_bytes(3, per_line=3) == 8 * (28 + 27)
     held = sum(c.nbytes for c in rec._columns()) / rec.capacity
     assert held == row_bytes(3, per_line=3)
@@ -86,7 +86,7 @@ def test_a_recording_spans_sensors_of_the_same_k_and_knows_each_rows(paper):
     for _ in range(2):
         rec.append(sim.step(), sim.s_star)
     tr = rec.trajectory(sim.pose, paper.desired_pose, "paused")
-    assert tr.feature_units.parts == (PARACATADIOPTRIC_FEATURES, RHO_THETA_FEATURES)
+    assert tr.feature_units.parts == (PARACATADIOPTRIC_FEATURES.with_a_p(paper.camera.a_p), RHO_THETA_FEATURES)
     assert tr.feature_kind.tolist() == [0, 0, 0, 1, 1]
     assert rec.events == ["step 3: the features from here are " + RHO_THETA_FEATURES.definition]
     assert not rec.set_features(SPHERE_FEATURES, sim.k)  # 3 per line: not in these columns
