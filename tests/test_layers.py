@@ -174,6 +174,32 @@ def test_every_layer_is_known_and_documented():
         assert f.stem in RANKS, f"top-level module {f.name} has no rank"
 
 
+def test_the_readme_layout_names_every_module_and_no_other():
+    """README "Layout": each sub-package's row names all its modules (`name`); a name there that is
+    not a module is one of the package's public names (a class or function: `Arm`, `make_sensor`)."""
+    import importlib
+    import re
+
+    readme = (PACKAGE.parent / "README.md").read_text()
+    table = readme[readme.index("| sub-package | what it owns") :]
+    rows = {}
+    for row in table[: table.index("\n\n")].splitlines()[2:]:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        m = re.fullmatch(r"`(\w+)/`", cells[0])
+        if m:
+            rows[m.group(1)] = set(re.findall(r"`(\w+)`", cells[1]))
+    subs = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").exists() and p.name != "cli"}
+    assert subs <= set(rows), f"sub-packages without a row: {sorted(subs - set(rows))}"
+    for sub, named in rows.items():
+        modules = {f.stem for f in (PACKAGE / sub).glob("*.py")} - {"__init__", "__main__"}
+        assert not modules - named, f"{sub}/: modules the README does not name: {sorted(modules - named)}"
+        for name in named - modules:
+            found = any(
+                hasattr(importlib.import_module(f"paraservo_viz.{sub}.{m}"), name) for m in sorted(modules)
+            )
+            assert found, f"{sub}/: the README names `{name}`, which is neither a module nor a public name"
+
+
 @pytest.mark.parametrize(
     "file, planted, words",
     [
