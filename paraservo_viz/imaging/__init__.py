@@ -22,6 +22,14 @@ import os
 #: (-8: quiet; a value the user set is kept).
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 
+import cv2  # noqa: E402
+
+# OpenCV's own log ("[ERROR:0@0.6] global grfmt_png.cpp:296 readHeader IHDR chunk shall be first")
+# reached stderr beside the one-line error of a texture, a frame or a video it cannot decode:
+# silent, unless the user set OPENCV_LOG_LEVEL (OpenCV reads it once, perhaps before this import).
+if "OPENCV_LOG_LEVEL" not in os.environ:
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+
 from .image_sensor import ImageLineSensor, ImageUnifiedLineSensor, make_sensor, sensor_like
 
 __all__ = ["ImageLineSensor", "ImageUnifiedLineSensor", "make_sensor", "sensor_like"]

@@ -76,7 +76,8 @@ def procedural_texture(name: str, seed: int, size: int = TEXTURE_SIZE) -> Textur
 
 def file_texture(path: str, where: str) -> Texture:
     """The texture of an image file (RGB / 255), read through the bounded reader; ScenarioError
-    ``where`` for a file that is missing, not regular, over 64 MB, or that OpenCV cannot decode."""
+    ``where`` for a file that is missing, not regular, over 64 MB, or that OpenCV cannot decode
+    (the file's name is the scenario file's content: not echoed)."""
     data = read_input(path, "texture", where)
     img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
     if img is None:

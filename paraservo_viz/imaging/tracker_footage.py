@@ -73,7 +73,6 @@ class FrameSource:
                 check_input_path(f, "frame", f"{self.label}: frame {i}")
             self.first = self._image(0)
         elif stat.S_ISREG(mode):
-            cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
             self.capture = cv2.VideoCapture(str(p))
             ok, frame = self.capture.read() if self.capture.isOpened() else (False, None)
             if not ok or frame is None:

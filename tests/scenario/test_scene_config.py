@@ -135,12 +135,14 @@ def _texture_cases(tmp_path: Path) -> dict[str, tuple[str, str]]:
 
 
 @pytest.mark.parametrize("case", ["missing", "directory", "corrupt", "empty", "over 64 MB", "device"])
-def test_bad_texture_files_through_the_cli(tmp_path: Path, case: str, capsys) -> None:
+def test_bad_texture_files_through_the_cli(tmp_path: Path, case: str, capfd) -> None:
+    """One line, and only it: OpenCV's own log of a corrupt PNG ("[ERROR:0@0.6] global
+    grfmt_png.cpp:296 readHeader ...") reached the process's stderr too (fd 2: capfd)."""
     texture, words = _texture_cases(tmp_path)[case]
     path = write(tmp_path, scenario_dict(one_quad(texture=texture)))
     out = tmp_path / "img.png"
     code = main(["render", "--style", "camera", "--scenario", str(path), "--out", str(out)])
-    err = [ln for ln in capsys.readouterr().err.splitlines() if not ln.startswith("note:")]
+    err = [ln for ln in capfd.readouterr().err.splitlines() if not ln.startswith("note:")]
     assert code == 2 and len(err) == 1 and err[0].startswith("error: ") and words in err[0], err
     assert "scene.quads[0].texture" in err[0] and texture not in err[0].split("texture")[-1]
     assert not out.exists()
