@@ -194,9 +194,7 @@ def test_the_readme_layout_names_every_module_and_no_other():
         modules = {f.stem for f in (PACKAGE / sub).glob("*.py")} - {"__init__", "__main__"}
         assert not modules - named, f"{sub}/: modules the README does not name: {sorted(modules - named)}"
         for name in named - modules:
-            found = any(
-                hasattr(importlib.import_module(f"paraservo_viz.{sub}.{m}"), name) for m in sorted(modules)
-            )
+            found = any(hasattr(importlib.import_module(f"paraservo_viz.{sub}.{m}"), name) for m in sorted(modules))
             assert found, f"{sub}/: the README names `{name}`, which is neither a module nor a public name"
 
 
