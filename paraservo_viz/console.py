@@ -19,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .errors import ParaservoError
+from .errors import ParaservoError, printable
 
 log = logging.getLogger("paraservo_viz")
 EXIT_BAD_INPUT = 2
@@ -176,9 +176,11 @@ def _usable(fd: int, output: bool) -> bool:
 
 
 def say(line: str) -> None:
-    """Print one line on stderr; a stderr that cannot be written (full, closed pipe) is ignored."""
+    """Print one line on stderr, control characters escaped (:func:`~paraservo_viz.errors.printable`:
+    an option typed with a newline or a terminal escape, ``--st\x1b]0;title\x07eps``, is echoed
+    by argparse's message); a stderr that cannot be written (full, closed pipe) is ignored."""
     try:
-        print(line, file=sys.stderr, flush=True)
+        print(printable(line), file=sys.stderr, flush=True)
     except (OSError, ValueError, AttributeError):
         pass
 

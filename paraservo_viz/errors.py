@@ -1,6 +1,18 @@
-"""Exceptions of paraservo-viz. Every message is one line that says what is wrong and where."""
+"""Exceptions of paraservo-viz. Every message is one line that says what is wrong and where
+(:func:`printable`: what a message may show of a text)."""
 
 from __future__ import annotations
+
+
+def printable(text: str) -> str:
+    """``text`` with every non-printable character (newline, ESC and other control characters,
+    bidirectional overrides, undecodable bytes) written as a Python escape (``\\n``, ``\\x1b``,
+    ``\\u202e``): safe to print on one terminal line."""
+    if text.isprintable():
+        return text
+    return "".join(
+        c if c.isprintable() else c.encode("unicode_escape", "backslashreplace").decode("ascii") for c in text
+    )
 
 
 class ParaservoError(ValueError):

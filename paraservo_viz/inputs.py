@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
+from .errors import ScenarioError, printable  # printable: re-exported (the readers' messages use it)
 
 _MIB = 1 << 20
 #: Size limit [bytes] and what the file should be, per kind of input file.
@@ -67,17 +67,6 @@ def file_kind(mode: int) -> str | None:
     if stat.S_ISREG(mode):
         return None
     return next((what for test, what in FILE_KINDS if test(mode)), "not a regular file")
-
-
-def printable(text: str) -> str:
-    """``text`` with every non-printable character (newline, ESC and other control characters,
-    bidirectional overrides, undecodable bytes) written as a Python escape (``\\n``, ``\\x1b``,
-    ``\\u202e``): safe to print on one terminal line."""
-    if text.isprintable():
-        return text
-    return "".join(
-        c if c.isprintable() else c.encode("unicode_escape", "backslashreplace").decode("ascii") for c in text
-    )
 
 
 def describe(v: Any) -> str:

@@ -63,6 +63,25 @@ def test_an_abbreviated_option_is_refused_not_guessed(tmp_path, monkeypatch, cap
 
 
 @pytest.mark.parametrize(
+    "args, shown",
+    [
+        (["simulate", "--st\x1b]0;pwned\x07eps", "3"], "unrecognized arguments: --st\\x1b]0;pwned\\x07eps 3"),
+        (["simulate", "--st\neps", "3"], "unrecognized arguments: --st\\neps 3"),
+        (["plot", "paper", "--what", "err\nors", "--out", "w.png"], "--what err\\nors: each must be one of"),
+    ],
+    ids=["terminal-escape", "newline", "newline-in-a-value"],
+)
+def test_control_characters_typed_are_escaped_in_the_one_line(tmp_path, monkeypatch, capsys, args, shown):
+    """An option or value typed with a terminal escape (an OSC sequence sets the terminal's title)
+    or a newline was echoed raw by argparse's message (or split it over two lines)."""
+    monkeypatch.chdir(tmp_path)
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.splitlines()) == 1 and shown in err, err
+    assert "\x1b" not in err and "\x07" not in err
+
+
+@pytest.mark.parametrize(
     "option, typed, says",
     [
         ("--noise", "1e400", "must be a finite number, got 1e400"),  # not the "inf" it reads as
