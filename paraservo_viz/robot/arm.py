@@ -188,6 +188,11 @@ class Arm:
     def joint_names(self) -> tuple[str, ...]:
         return self.robot.joint_names
 
+    def _joint(self, i: int) -> str:
+        """Actuated joint ``i`` as a message names it: a built-in robot's by its name, a user's URDF's
+        by its number in the file (``<joint> 5``: its names are the file's content, never shown)."""
+        return self.robot.names.joint(self.joint_names[i])
+
     @property
     def n_joints(self) -> int:
         return self.robot.n_joints
@@ -276,7 +281,7 @@ class Arm:
                 scale = 1.0 / ratios[worst]
                 qdot = qdot * scale
                 warnings.append(
-                    f"joint velocities scaled by {scale:.3g} ({self.joint_names[worst]} at its limit "
+                    f"joint velocities scaled by {scale:.3g} ({self._joint(worst)} at its limit "
                     f"{self._vmax[worst]:.4g} rad/s)"
                 )
         return JointVelocities(qdot, damping, scale, tuple(warnings), sigma_min, J)
@@ -299,7 +304,8 @@ class Arm:
         q_new = np.minimum(np.maximum(q_new, self.lower), self.upper)
         stopped = tuple(self.joint_names[i] for i, _, _ in out)
         warnings = tuple(
-            f"joint {self.joint_names[i]} stopped at its {side} limit {q_new[i]:.6g}" for i, _, side in out
+            f"{'joint ' if self.robot.names.trusted else ''}{self._joint(i)} stopped at its {side} limit {q_new[i]:.6g}"
+            for i, _, side in out
         )
         return JointStep(q_new, (q_new - q) / dt, stopped, warnings)
 

@@ -81,6 +81,16 @@ def check_graph(joints: Sequence[Any], links: Sequence[str], names: Names, label
     """One tree (module docstring); returns the root (base) link."""
     if not links:
         raise ScenarioError(WHERE, f"{label}: has no <link>")
+    for kind, all_names in (("joint", [j.name for j in joints]), ("link", list(links))):
+        first: dict[str, int] = {}
+        for i, name in enumerate(all_names):
+            if name in first:  # yourdfpy keeps one of them: the kinematics would silently change
+                raise ScenarioError(
+                    WHERE,
+                    f"{label}: <{kind}> {i + 1} has the name of <{kind}> {first[name] + 1}"
+                    f" ({kind} names must be unique)",
+                )
+            first[name] = i
     known = set(links)
     children: dict[str, list[str]] = {}
     parent_of: dict[str, Any] = {}

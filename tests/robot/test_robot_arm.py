@@ -147,3 +147,32 @@ def test_step_integrates_exactly_and_limits_can_be_switched_off(arm):
     assert over.qdot[2] == pytest.approx((math.pi - q[2]) / 0.1)
     free = dataclasses.replace(arm, position_limits=False).step(q, np.array([0.0, 0.0, 100.0, 0, 0, 0]), 0.1)
     assert free.q[2] == q[2] + 10.0 and free.stopped == ()
+
+
+def test_a_users_urdf_joints_are_named_by_their_number_in_the_warnings(tmp_path):
+    """Joint names are the URDF file's content: a user's file's joints are "<joint> k" in every
+    warning (the velocity scale named "sk-live-SECRET at its limit"), the built-ins' by name."""
+    from paraservo_viz.robot import robots_dir
+
+    text = (robots_dir() / "ur5e.urdf").read_text()
+    names = Arm.load("ur5e").joint_names
+    for i, name in enumerate(names):
+        text = text.replace(f'"{name}"', f'"sk-live-SECRET{i}"')
+    (tmp_path / "mine.urdf").write_text(text)
+    mine = Arm.load(str(tmp_path / "mine.urdf"), "tool0", eMc=EMC, base_pose=BASE)
+    T = np.array([0.5, -0.3, 0.4, 2.0, -1.0, 3.0])
+    warned = (
+        mine.joint_velocities(T, Q_GOOD).warnings
+        + Arm.load("ur5e", "tool0", eMc=EMC).joint_velocities(T, Q_GOOD).warnings
+    )
+    upper = mine.upper.copy()
+    upper[2] = 1.6
+    limited = dataclasses.replace(mine, robot=dataclasses.replace(mine.robot, upper=upper))
+    q_target = Q_GOOD.copy()
+    q_target[2] = 1.8
+    _, last = pose_servo(limited, Q_GOOD, limited.camera_pose(q_target), 400)
+    warned += last.warnings
+    assert not [w for w in warned if "SECRET" in w], warned
+    assert any("(<joint> " in w and "at its limit" in w for w in warned), warned
+    assert any(w.startswith("<joint> ") and "stopped at its upper limit 1.6" in w for w in last.warnings), warned
+    assert any(f"({n} at its limit" in w for w in warned for n in names)  # the built-in: by name

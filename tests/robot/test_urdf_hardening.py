@@ -61,8 +61,13 @@ J = '<joint name="{n}" type="{t}"><parent link="{p}"/><child link="{c}"/><axis x
          "every joint between the base and the end effector is fixed"),
         (LINKS + J.format(n="j1", t="revolute", p="a", c="b") + J.format(n="j2", t="revolute", p="b", c="c"), "a",
          "the end effector is the base link"),
+        (LINKS + J.format(n="j1", t="revolute", p="a", c="b") + J.format(n="j1", t="revolute", p="b", c="c"), None,
+         "<joint> 2 has the name of <joint> 1 (joint names must be unique)"),
+        (LINKS + '<link name="b"/>' + J.format(n="j1", t="revolute", p="a", c="b"), None,
+         "<link> 4 has the name of <link> 2 (link names must be unique)"),
     ],
-    ids=["two-link cycle", "cycle off the root", "two parents", "all fixed", "fixed path", "ee is base"],
+    ids=["two-link cycle", "cycle off the root", "two parents", "all fixed", "fixed path", "ee is base", "same joint",
+         "same link"],
 )  # fmt: skip
 def test_bad_joint_graphs_give_one_line(tmp_path, body, ee, words):
     msg = _refused(_write(tmp_path, f'<robot name="r">{body}</robot>'), ee)
