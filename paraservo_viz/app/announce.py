@@ -22,8 +22,8 @@ Notify = Callable[[str, str, str], None]  # (title, body, colour), to every brow
 
 class Announcer:
     """Notifies (``notify(title, body, colour)``) a new pause or stop once, and each kind of warning
-    (:func:`~paraservo_viz.sim.monitor.warning_kind`: the same warning with other figures is the
-    same kind) once per run."""
+    (:func:`~paraservo_viz.sim.monitor.warning_kind`: the same warning with other figures, or of
+    another line, is the same kind) once per run."""
 
     def __init__(self, notify: Notify) -> None:
         self._notify = notify
@@ -35,7 +35,7 @@ class Announcer:
         if state.run != self._run:
             self._run, self._kinds = state.run, set()
         for w in state.warnings:
-            kind = warning_kind(w)
+            kind = warning_kind(w, per_line=False)
             if kind not in self._kinds:
                 self._kinds.add(kind)
                 self._notify("Warning", w, "yellow")

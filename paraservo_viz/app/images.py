@@ -14,6 +14,8 @@ from ..live.session import ServoSession, SessionState
 from ..sensors import PerspectiveCamera, PerspectiveLineSensor, feature_normals
 from .announce import stop_line, warning_summary
 
+#: The status text lists at most this many of a step's warnings (then how many more).
+STATUS_WARNINGS = 3
 #: Trail of feature points drawn in the image (last steps, decimated).
 TRAIL_STEPS = 4000
 TRAIL_POINTS = 400
@@ -89,8 +91,10 @@ def status_markdown(state: SessionState, pose_error: tuple[float, float]) -> str
         lines.append(stop)
     elif state.message:
         lines.append(f"**{state.message}**")
-    for w in state.warnings:
-        lines.append(f"warning: {w}")
+    shown = state.warnings[:STATUS_WARNINGS]
+    lines.extend(f"warning: {w}" for w in shown)
+    if len(state.warnings) > len(shown):  # e.g. many lines near the axis: the status stays short
+        lines.append(f"... and {len(state.warnings) - len(shown)} more warnings at this step")
     count = warning_summary(state)
     if count is not None:
         lines.append(count)

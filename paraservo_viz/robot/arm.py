@@ -188,7 +188,7 @@ class Arm:
     def joint_names(self) -> tuple[str, ...]:
         return self.robot.joint_names
 
-    def _joint(self, i: int) -> str:
+    def joint_label(self, i: int) -> str:
         """Actuated joint ``i`` as a message names it: a built-in robot's by its name, a user's URDF's
         by its number in the file (``<joint> 5``: its names are the file's content, never shown)."""
         return self.robot.names.joint(self.joint_names[i])
@@ -281,7 +281,7 @@ class Arm:
                 scale = 1.0 / ratios[worst]
                 qdot = qdot * scale
                 warnings.append(
-                    f"joint velocities scaled by {scale:.3g} ({self._joint(worst)} at its limit "
+                    f"joint velocities scaled by {scale:.3g} ({self.joint_label(worst)} at its limit "
                     f"{self._vmax[worst]:.4g} rad/s)"
                 )
         return JointVelocities(qdot, damping, scale, tuple(warnings), sigma_min, J)
@@ -303,9 +303,9 @@ class Arm:
             return JointStep(q_new, qdot)
         q_new = np.minimum(np.maximum(q_new, self.lower), self.upper)
         stopped = tuple(self.joint_names[i] for i, _, _ in out)
+        word = "joint " if self.robot.names.trusted else ""  # "joint elbow_joint", "<joint> 3"
         warnings = tuple(
-            f"{'joint ' if self.robot.names.trusted else ''}{self._joint(i)} stopped at its {side} limit {q_new[i]:.6g}"
-            for i, _, side in out
+            f"{word}{self.joint_label(i)} stopped at its {side} limit {q_new[i]:.6g}" for i, _, side in out
         )
         return JointStep(q_new, (q_new - q) / dt, stopped, warnings)
 

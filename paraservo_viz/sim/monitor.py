@@ -263,13 +263,18 @@ class DivergenceWatch:
 
 #: Occurrences of one kind of warning listed in full; later ones are counted.
 LISTED_REPEATS = 1
-_VALUE = re.compile(r"=\s*[-+]?(?:\d[\d.]*(?:e[-+]?\d+)?|inf|nan)", re.IGNORECASE)
+_VALUE = re.compile(r"(=|\bby)\s*[-+]?(?:\d[\d.]*(?:e[-+]?\d+)?|inf|nan)", re.IGNORECASE)
+_LINE = re.compile(r"\bline \d+")
 
 
-def warning_kind(warning: str) -> str:
-    """What a warning is about, without its figures: ``rank(L) = 3 < 6: ...`` and
-    ``rank(L) = 4 < 6: ...`` are one kind; ``line 2: ...`` and ``line 3: ...`` are two."""
-    return _VALUE.sub("= #", warning.split(" (")[0])
+def warning_kind(warning: str, per_line: bool = True) -> str:
+    """What a warning is about, without its figures (a number after "=" or "by", and what follows
+    a parenthesis): ``rank(L) = 3 < 6: ...`` and ``rank(L) = 4 < 6: ...`` are one kind, as are
+    ``joint velocities scaled by 0.0241 (...)`` and ``... by 0.5 (...)``; ``line 2: ...`` and
+    ``line 3: ...`` are two unless ``per_line`` is False (what the app notifies once: a 1000-line
+    scenario is not 1000 kinds)."""
+    kind = _VALUE.sub(r"\1 #", warning.split(" (")[0])
+    return kind if per_line else _LINE.sub("line #", kind)
 
 
 class WarningLog:

@@ -63,7 +63,7 @@ class ReachWatch:
             i = arm.joint_names.index(stopped[0])
             upper = float(arm_step.q[i]) >= float(arm.upper[i])
             side, limit = ("upper", float(arm.upper[i])) if upper else ("lower", float(arm.lower[i]))
-            return f"target unreachable: {stopped[0]} at its {side} limit {limit:.4g} ({why})"
+            return f"target unreachable: {arm.joint_label(i)} at its {side} limit {limit:.4g} ({why})"
         return (
             f"target unreachable: near a singularity, sigma_min(J_c) = {arm_step.velocities.sigma_min:.3g} "
             f"(damped least squares; {why})"

@@ -70,3 +70,9 @@ def test_warnings_of_one_kind_with_other_figures_are_one_kind():
     b = warning_kind("cond(L) = 87.5: L is ill-conditioned, the velocities are sensitive to noise")
     assert a == b and warning_kind("velocity saturated (scaled by 0.357)") == "velocity saturated"
     assert warning_kind("rank(L) = 5 < 6: x") != a
+    assert warning_kind("joint velocities scaled by 0.0241 (j at its limit 1 rad/s)") == warning_kind(
+        "joint velocities scaled by 0.5 (k at its limit 2 rad/s)"
+    )
+    assert warning_kind("line 2: x = 0.1") != warning_kind("line 3: x = 0.2")  # the run's events: per line
+    assert warning_kind("line 2: x = 0.1", per_line=False) == warning_kind("line 3: x = 0.2", per_line=False)
+    assert warning_kind("wrist singularity q5 = 0") == "wrist singularity q5 = #"  # a name's digits kept

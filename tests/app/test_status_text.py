@@ -61,3 +61,27 @@ def test_a_name_is_shown_as_typed_in_markdown():
     text = markdown_literal("paper, desired L* (mode_desired) `x` [y]")
     assert text == "paper, desired L\\* (mode\\_desired) \\`x\\` \\[y\\]"
     assert markdown_literal("paper") == "paper"
+
+
+def test_many_warnings_of_one_kind_are_one_notification_and_a_short_status():
+    """An arm's "joint velocities scaled by X" with a new X at each step was a new kind each time
+    (524 kinds, 57 notifications in 40 s); a 1000-line scenario's warning per line was a
+    notification per line and a status text of 51 warning lines."""
+    import dataclasses
+
+    from paraservo_viz.app.announce import Announcer
+
+    scaled = [f"joint velocities scaled by {x:.3g} (shoulder_lift_joint at its limit 3.142 rad/s)" for x in (0.5, 0.24)]
+    per_line = [f"line {i}: near the mirror's axis (|n_z| / |n| = 0.{i:03d})" for i in range(1, 1001)]
+    notes: list[tuple[str, str, str]] = []
+    announcer = Announcer(lambda *note: notes.append(note))
+    s = ServoSession(Scenario.paper().replace(noise_px=0.0))
+    s.step()
+    st = s.state()
+    for warnings in (scaled[:1], scaled[1:], per_line):
+        announcer.announce(dataclasses.replace(st, warnings=tuple(warnings)))
+    assert [n[1] for n in notes] == [scaled[0], per_line[0]], notes  # one per kind, whatever the figures
+    text = status_markdown(dataclasses.replace(st, warnings=tuple(per_line)), s.pose_error())
+    shown = [ln for ln in text.split("  \n") if ln.startswith("warning: ")]
+    assert len(shown) == 3 and "... and 997 more warnings at this step" in text, text
+    s.stop_loop()

@@ -52,7 +52,8 @@ def test_an_unreachable_target_pauses_the_session_with_the_joint_named(tmp_path)
                 break
             s._step_locked()
     st = s.state()
-    assert not st.running and st.message.startswith("paused: target unreachable: elbow_joint at its lower limit")
+    elbow = s.scenario.robot.arm.robot.names.joint("elbow_joint")  # a user's URDF: by its number in the file
+    assert not st.running and st.message.startswith(f"paused: target unreachable: {elbow} at its lower limit")
     assert st.q[2] == 0.70
 
 

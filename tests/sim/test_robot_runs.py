@@ -151,11 +151,14 @@ def test_limits_are_never_exceeded_and_an_unreachable_target_names_the_joint(tmp
     d = example_dict()
     d["robot"]["urdf"] = "arm.urdf"
     (tmp_path / "s.json").write_text(json.dumps(d))
-    tr = simulate(load_scenario(tmp_path / "s.json"))
+    sc = load_scenario(tmp_path / "s.json")
+    tr = simulate(sc)
     reason = tr.summary()["stop_reason"]
-    assert reason.startswith("target unreachable: elbow_joint at its lower limit 0.7"), reason
+    elbow = sc.robot.arm.robot.names.joint("elbow_joint")  # a user's URDF: its joints by number
+    assert elbow.startswith("<joint> ")
+    assert reason.startswith(f"target unreachable: {elbow} at its lower limit 0.7"), reason
     assert tr.q[:, 2].min() == 0.70 and len(tr) < 1000
-    assert any("joint elbow_joint stopped at its lower limit" in e for e in tr.events)
+    assert any(f"{elbow} stopped at its lower limit" in e for e in tr.events)
 
 
 def test_a_singular_configuration_warns_and_stops_as_unreachable(example):
