@@ -162,9 +162,22 @@ def _parse_yaml(text: str, label: str) -> Any:
                     seen.add(key_node.value)
             return super().construct_mapping(node, deep=deep)
 
+        def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+            try:
+                return super().construct_yaml_int(node)
+            except ValueError:  # over Python's 4300 digits: a number no camera has
+                raise Huge(node.start_mark.line) from None
+
+    class Huge(Exception):
+        """An integer too long for Python's int(), at 0-based ``line``."""
+
+        def __init__(self, line: int) -> None:
+            self.line = line
+
     def opencv_matrix(loader: yaml.SafeLoader, node: yaml.Node) -> dict[str, Any]:
         return loader.construct_mapping(node, deep=True)  # type: ignore[arg-type]
 
+    Loader.add_constructor("tag:yaml.org,2002:int", Loader.construct_yaml_int)
     Loader.add_constructor("tag:yaml.org,2002:opencv-matrix", opencv_matrix)
     try:
         return yaml.load(text, Loader=Loader)  # noqa: S506 (a SafeLoader subclass)
@@ -176,3 +189,5 @@ def _parse_yaml(text: str, label: str) -> Any:
         raise ScenarioError(label, "nested too deeply") from None
     except Twice as exc:  # the key not quoted: a file's content is never echoed
         raise ScenarioError(label, f"a key at line {exc.line + 1} appears twice in its mapping") from None
+    except Huge as exc:
+        raise ScenarioError(label, f"the integer at line {exc.line + 1} has over 4300 digits") from None

@@ -139,3 +139,11 @@ def test_a_key_given_twice_in_a_calibration_is_refused_with_its_line(tmp_path, t
     msg = _refused(tmp_path, {"calibration": "cam.yaml"}, text)
     assert msg.endswith(f"cam.yaml: a key at line {line} appears twice in its mapping"), msg
     assert "xi" not in msg.split("cam.yaml")[-1] and "camera_model" not in msg, msg
+
+
+def test_an_integer_of_thousands_of_digits_in_a_calibration_is_one_line(tmp_path):
+    """PyYAML's int() of a 5000-digit integer raised Python's ValueError (over 4300 digits): an
+    internal error, in a scenario's calibration and in track's --calibration alike."""
+    text = "%YAML:1.0\n---\nxi: " + "7" * 5000 + "\ncamera_matrix: [[300, 0, 400], [0, 300, 400], [0, 0, 1]]\n"
+    msg = _refused(tmp_path, {"calibration": "cam.yaml"}, text)
+    assert msg.endswith("cam.yaml: the integer at line 3 has over 4300 digits"), msg
