@@ -13,6 +13,7 @@ import logging
 import math
 import os
 import resource
+import signal
 import sys
 import tempfile
 from collections.abc import Callable
@@ -23,6 +24,8 @@ from .errors import ParaservoError, printable
 
 log = logging.getLogger("paraservo_viz")
 EXIT_BAD_INPUT = 2
+#: Exit status after a Ctrl-C (128 + SIGINT, as a shell reports it).
+EXIT_INTERRUPTED = 130
 #: Exit status after a broken pipe (``... | head``): 128 + SIGPIPE, the shell's convention.
 EXIT_BROKEN_PIPE = 141
 #: Errors of the environment, not of the program (exit 2, one line): errno -> what to do.
@@ -173,6 +176,27 @@ def _usable(fd: int, output: bool) -> bool:
     except OSError:
         return False
     return not output or flags & os.O_ACCMODE != os.O_RDONLY
+
+
+def _interrupted_early(signum: int, frame: object) -> None:
+    try:
+        os.write(2, b"interrupted\n")
+    finally:
+        os._exit(EXIT_INTERRUPTED)
+
+
+def interruptible_start(load: Callable[[], Callable[[], int]]) -> int:
+    """Run the entry point that ``load()`` imports and returns (the command line's, the app's),
+    a Ctrl-C while it is imported ending the process with ``interrupted``, exit 130 (it printed a
+    Python traceback: the imports take the first few tenths of a second); the entry point handles
+    the later ones itself."""
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.SIG_IGN:  # started with SIGINT ignored (a background job): it stays so
+        return load()()
+    signal.signal(signal.SIGINT, _interrupted_early)
+    entry = load()
+    signal.signal(signal.SIGINT, previous)
+    return entry()
 
 
 def say(line: str) -> None:

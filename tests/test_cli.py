@@ -561,3 +561,39 @@ def test_an_interrupted_command_ends_the_processes_it_left():
     stop_children(timeout_s=5.0)
     assert not child.is_alive() and time.monotonic() - t0 < 5.0
     assert child.exitcode is not None and child.exitcode < 0  # ended by a signal, not by its end
+
+
+def _interrupt_while_importing(argv, cwd, module):
+    """Start ``python -X importtime ARGV`` and Ctrl-C it as soon as ``module`` has been imported
+    (its import-time line on stderr), i.e. while the rest of the start-up imports go on; (exit
+    status, stderr without the import-time lines)."""
+    p = subprocess.Popen(
+        [sys.executable, "-X", "importtime", *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        cwd=cwd,
+        start_new_session=True,
+    )
+    seen = _read_until(p.stderr.fileno(), f" {module}\n".encode())  # "|   numpy", indented as nested
+    p.send_signal(signal.SIGINT)
+    _, rest = p.communicate(timeout=60)
+    text = (seen + rest).decode()
+    return p.returncode, [ln for ln in text.splitlines() if not ln.startswith("import time:")]
+
+
+@pytest.mark.parametrize("module", ["numpy", "paraservo_viz.control"])
+def test_ctrl_c_while_the_command_line_loads_is_one_line_not_a_traceback(tmp_path, module):
+    """A Ctrl-C while the package's modules were being imported (the first tenths of a second)
+    printed a Python traceback ending in KeyboardInterrupt: now exit 130, "interrupted", nothing
+    written."""
+    code, lines = _interrupt_while_importing(
+        ["-m", "paraservo_viz", "simulate", "--steps", "5000000", "--out", "f.csv"], tmp_path, module
+    )
+    assert code == 130 and lines == ["interrupted"], (code, lines)
+    assert os.listdir(tmp_path) == []
+
+
+def test_ctrl_c_while_the_app_loads_is_one_line_not_a_traceback(tmp_path):
+    app = Path(__file__).resolve().parents[1] / "app.py"
+    code, lines = _interrupt_while_importing([str(app), "--port", "0"], tmp_path, "numpy")
+    assert code == 130 and lines == ["interrupted"], (code, lines)

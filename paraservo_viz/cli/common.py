@@ -12,11 +12,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..console import finite_float, option_int
+from ..console import EXIT_INTERRUPTED, finite_float, option_int  # noqa: F401 (EXIT_INTERRUPTED: the commands')
 from ..errors import ParaservoError, ScenarioError
 
 log = logging.getLogger("paraservo_viz")
-EXIT_INTERRUPTED = 130
 #: Option that sets each scenario key: an error about the key names the option when it was given.
 OPTION_KEYS = {
     "noise.pixels": "--noise",
