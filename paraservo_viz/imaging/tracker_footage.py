@@ -12,7 +12,6 @@ and the law the package's (:func:`~paraservo_viz.sim.simulator.law_step`).
 
 from __future__ import annotations
 
-import json
 import os
 import stat
 from collections.abc import Iterator
@@ -29,6 +28,7 @@ from ..core.unified import UnifiedCamera
 from ..errors import ParaservoError, ScenarioError
 from ..inputs import LIMITS, check_input_path, describe, file_kind, printable, read_input
 from ..scenario.camera_config import read_calibration
+from ..scenario.scenario_file import parse_json
 from ..sensors import UnifiedLineSensor
 from ..sensors.noise import fit_line_normals
 from ..sim.simulator import law_step
@@ -154,15 +154,19 @@ def calibrated_camera(path: str, frame_size: tuple[int, int]) -> UnifiedCamera:
 def read_lines_file(path: str, camera: UnifiedCamera) -> list[np.ndarray]:
     """Each line's image points (P_i, 2) [px] in the first frame from a JSON file: a list of point
     lists, or ``{"lines": [{"points": [[u, v], ...]}, ...]}`` (a ``name`` beside ``points`` is
-    allowed). ParaservoError naming ``--lines`` and the line: not JSON, no line, fewer than 2
-    points, a point outside the image or the camera's field, points that give no line."""
+    allowed). Read as strictly as a scenario (:func:`~paraservo_viz.scenario.scenario_file.parse_json`:
+    a key given twice is refused, an integer of any length is a number). ParaservoError naming
+    ``--lines`` and the line or the point's key path (``lines[1].points[0]``), never quoting the
+    file: not JSON, a duplicate key, no line, fewer than 2 points, a coordinate that is not a finite
+    number, a point outside the image or the camera's field, points that give no line."""
+    label = f"--lines {printable(path)}"
     try:
-        raw = read_input(path, "lines", f"--lines {printable(path)}")
-        data = json.loads(raw.decode("utf-8"))
+        data = parse_json(read_input(path, "lines", label))
     except ScenarioError as exc:
-        raise ParaservoError(str(exc)) from None
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
-        raise ParaservoError(f"--lines {printable(path)}: not a JSON file") from None
+        if exc.why == "key appears twice":  # the key is the file's text: named only if it is one of ours
+            key = f'"{exc.where}"' if exc.where in ("lines", "points", "name") else describe(exc.where)
+            raise ParaservoError(f"{label}: a key appears twice in one object ({key}): which one is meant?") from None
+        raise ParaservoError(f"{label}: {exc.why}") from None
     if isinstance(data, dict):
         _known_keys(data, ("lines",), "--lines")
     lines = data.get("lines") if isinstance(data, dict) else data
@@ -170,7 +174,8 @@ def read_lines_file(path: str, camera: UnifiedCamera) -> list[np.ndarray]:
         raise ParaservoError("--lines: must hold a non-empty list of lines (each a list of [u, v] image points)")
     if len(lines) > MAX_TRACKED_LINES:
         raise ParaservoError(f"--lines: at most {MAX_TRACKED_LINES} lines, got {len(lines)}")
-    points = [_line_points(item, i, camera) for i, item in enumerate(lines)]
+    at = "lines" if isinstance(data, dict) else ""
+    points = [_line_points(item, i, camera, f"{at}[{i}]") for i, item in enumerate(lines)]
     _distinct(points, camera)
     return points
 
@@ -196,19 +201,25 @@ def _distinct(points: list[np.ndarray], camera: UnifiedCamera) -> None:
                 raise ParaservoError(f"--lines: line {i + 1} is the same line as line {j + 1} (one image conic)")
 
 
-def _line_points(item: Any, i: int, camera: UnifiedCamera) -> np.ndarray:
+def _line_points(item: Any, i: int, camera: UnifiedCamera, key: str) -> np.ndarray:
+    """Line ``i``'s points (``key``: its key path in the file, ``lines[i]`` or ``[i]``)."""
     where = f"--lines: line {i + 1}"
     if isinstance(item, dict):
         _known_keys(item, ("points", "name"), where)
+        key += ".points"
     pts = item.get("points") if isinstance(item, dict) else item
-    try:
-        a = np.array(pts, dtype=float)
-    except (TypeError, ValueError):
-        a = np.zeros((0,))
-    if a.ndim != 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
+    if not isinstance(pts, list):
         raise ParaservoError(f"{where}: must be a list of [u, v] image points (finite numbers, px)")
-    if not 2 <= len(a) <= MAX_POINTS:
-        raise ParaservoError(f"{where}: needs 2 to {MAX_POINTS} image points, got {len(a)}")
+    if not 2 <= len(pts) <= MAX_POINTS:
+        raise ParaservoError(f"{where}: needs 2 to {MAX_POINTS} image points, got {len(pts)}")
+    for j, p in enumerate(pts):
+        if not isinstance(p, list) or len(p) != 2:
+            raise ParaservoError(f"--lines: {key}[{j}]: must be [u, v], two numbers (px), got {describe(p)}")
+        for c, x in zip("uv", p):
+            number = isinstance(x, (int, float)) and not isinstance(x, bool)
+            if not number or not abs(x) < 2**1023:  # NaN, infinities, an integer beyond a float (400 digits)
+                raise ParaservoError(f"--lines: {key}[{j}]: {c} must be a finite number (px), got {describe(x)}")
+    a = np.array(pts, dtype=float)
     w, h = camera.image_size
     for j, (u, v) in enumerate(a):
         if not (0 <= u <= w - 1 and 0 <= v <= h - 1):

@@ -192,7 +192,7 @@ def test_bad_inputs(seq, tmp_path, capfd):
         lines=tmp_path / "typo2.json",
     )
     (tmp_path / "junk.json").write_text("{")
-    refused("not a JSON file", lines=tmp_path / "junk.json")
+    refused("junk.json: malformed JSON at line 1 column 2", lines=tmp_path / "junk.json")
     refused("--desired 12: SOURCE has 12 frames", "--desired", 12)
     assert not out.exists() and not list(tmp_path.glob(".*tmp*"))
 
@@ -229,3 +229,41 @@ def test_a_lost_line_reports_its_frame_and_keeps_the_frames_before(seq, tmp_path
     table = read_table(out)
     assert table["frame"].tolist() == [0, 1, 2, 3]
     assert np.all(np.isnan(table["vx"]))  # the desired frame (the last) was never tracked
+
+
+def test_a_lines_file_is_read_strictly(seq, tmp_path, capsys):
+    """Numbers a float cannot hold (a 400-digit integer: "internal error: OverflowError"; 5000 digits:
+    Python's int parser limit, ValueError), NaN, infinities, non-numbers: one line naming the
+    point's key path, the value described, never quoted; a key given twice (the last one was used)."""
+    d, *_ = seq
+    lines = json.loads((d / "lines.json").read_text())["lines"]
+
+    def with_value(text: str, nested: bool = True) -> str:
+        data = [{**ln, "points": [list(p) for p in ln["points"]]} for ln in lines]
+        data[1]["points"][0][1] = "VALUE"
+        doc = {"lines": data} if nested else [ln["points"] for ln in data]
+        return json.dumps(doc).replace('"VALUE"', text)
+
+    big = "3" * 400
+    cases = [
+        (with_value(big), "lines[1].points[0]: v must be a finite number (px), got a 400-digit integer"),
+        (with_value("7" * 5000), "lines[1].points[0]: v must be a finite number (px), got a 5000-digit integer"),
+        (with_value("NaN"), "lines[1].points[0]: v must be a finite number (px), got nan"),
+        (with_value("-Infinity"), "lines[1].points[0]: v must be a finite number (px), got -inf"),
+        (with_value("1e400"), "lines[1].points[0]: v must be a finite number (px), got inf"),
+        (with_value('"sk-secret"'), "lines[1].points[0]: v must be a finite number (px), got a string of 9 characters"),
+        (with_value("true"), "lines[1].points[0]: v must be a finite number (px), got true"),
+        (with_value("NaN", nested=False), "--lines: [1][0]: v must be a finite number (px), got nan"),
+        (with_value("[1, 2]"), "lines[1].points[0]: v must be a finite number (px), got [1, 2]"),
+        (json.dumps({"lines": lines})[:-1] + ', "lines": []}', 'a key appears twice in one object ("lines")'),
+        ('{"lines": [{"_note": 1, "_note": 2, ' + json.dumps(lines[0])[1:] + "]}",
+         "a key appears twice in one object (a string of 5 characters)"),
+    ]  # fmt: skip
+    for k, (text, words) in enumerate(cases):
+        (tmp_path / f"l{k}.json").write_text(text)
+        rc = _track(d, lines=tmp_path / f"l{k}.json")
+        err = capsys.readouterr().err
+        assert rc == 2 and err.count("\n") == 1 and err.startswith("error: --lines") and words in err, err
+        assert big[:50] not in err and "sk-secret" not in err and "_note" not in err
+    (tmp_path / "p3.json").write_text(json.dumps({"lines": [{"points": [[125, 100, 1], [177, 133]]}, *lines[1:]]}))
+    _refused(capsys, _track(d, lines=tmp_path / "p3.json"), "--lines: lines[0].points[0]: must be [u, v], two numbers")
