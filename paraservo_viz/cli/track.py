@@ -128,7 +128,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     if track.lost is not None:
         kept = f"frames 0-{frames - 1} tracked" if frames else "no frame tracked"
         kept += f", written to {written}" if written and frames else ""
-        print(f"error: --lines: {track.lost}; {kept}", file=sys.stderr)
+        print(f"error: {source.label}: {track.lost}; {kept}", file=sys.stderr)  # the footage's, not the lines file's
         return 2
     done = f"tracked {len(points)} lines over {frames} frames (desired frame {desired})"
     print(done + (f"; wrote {written}" if written else ""))

@@ -225,7 +225,12 @@ def test_a_lost_line_reports_its_frame_and_keeps_the_frames_before(seq, tmp_path
         cv2.imwrite(str(frames / f.name), img if k < 4 else np.full_like(img, 128))
     out = tmp_path / "lost.csv"
     rc = _track(d, "--out", out, source=frames)
-    _refused(capsys, rc, "line 1 lost at frame 4 (0 good sites < 10); frames 0-3 tracked, written to")
+    # the footage is named, not --lines (the lines file is not at fault)
+    _refused(
+        capsys,
+        rc,
+        f"error: SOURCE {frames}: line 1 lost at frame 4 (0 good sites < 10); frames 0-3 tracked, written to",
+    )
     table = read_table(out)
     assert table["frame"].tolist() == [0, 1, 2, 3]
     assert np.all(np.isnan(table["vx"]))  # the desired frame (the last) was never tracked
