@@ -22,6 +22,26 @@ import os
 #: (-8: quiet; a value the user set is kept).
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 
+#: What FFmpeg may open for a ``cv2.VideoCapture`` (``track`` SOURCE, the overlay's check): the
+#: file given and nothing else (no ``pipe:``, ``http:`` or ``concat:`` protocol), read by a demuxer
+#: of a video container: not a concat list, an HLS or DASH playlist, or the image2 demuxer's
+#: ``x%03d.jpg`` patterns, which open other files (a FIFO there: a hang). OpenCV reads
+#: ``OPENCV_FFMPEG_CAPTURE_OPTIONS`` ("key;value|key;value") at each open; a key the user set is kept.
+FFMPEG_CAPTURE = {
+    "protocol_whitelist": "file",
+    "format_whitelist": "mov,mp4,m4a,3gp,3g2,mj2,matroska,webm,avi,mpeg,mpegts,mpegvideo,m4v,h264,hevc,"
+    "flv,ogg,asf,gif,yuv4mpegpipe",
+}
+
+
+def _capture_options(user: str) -> str:
+    """The user's ``OPENCV_FFMPEG_CAPTURE_OPTIONS`` with each key of :data:`FFMPEG_CAPTURE` it lacks."""
+    keys = {item.split(";", 1)[0].strip() for item in user.split("|")}
+    return "|".join([*([user] if user else []), *(f"{k};{v}" for k, v in FFMPEG_CAPTURE.items() if k not in keys)])
+
+
+os.environ["OPENCV_FFMPEG_CAPTURE_OPTIONS"] = _capture_options(os.environ.get("OPENCV_FFMPEG_CAPTURE_OPTIONS", ""))
+
 import cv2  # noqa: E402
 
 # OpenCV's own log ("[ERROR:0@0.6] global grfmt_png.cpp:296 readHeader IHDR chunk shall be first")
@@ -30,6 +50,6 @@ import cv2  # noqa: E402
 if "OPENCV_LOG_LEVEL" not in os.environ:
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
 
-from .image_sensor import ImageLineSensor, ImageUnifiedLineSensor, make_sensor, sensor_like
+from .image_sensor import ImageLineSensor, ImageUnifiedLineSensor, make_sensor, sensor_like  # noqa: E402
 
 __all__ = ["ImageLineSensor", "ImageUnifiedLineSensor", "make_sensor", "sensor_like"]

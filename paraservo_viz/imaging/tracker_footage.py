@@ -46,7 +46,9 @@ MAX_TRACKED_LINES, MAX_POINTS = 100, 1000
 class FrameSource:
     """Grey 8-bit frames of a video file or of a folder of images (name order), the first one read
     at construction: ParaservoError (one line naming SOURCE) for a missing path, a folder with no
-    image, a file OpenCV cannot read as a video, or one with no frame."""
+    image, a file OpenCV cannot read as a video (FFmpeg only opens the file, as a video container:
+    no concat list, playlist or image-name pattern), or one with no frame, or a video's path that
+    is not UTF-8."""
 
     def __init__(self, path: str) -> None:
         self.label = f"SOURCE {printable(path)}"
@@ -73,10 +75,15 @@ class FrameSource:
                 check_input_path(f, "frame", f"{self.label}: frame {i}")
             self.first = self._image(0)
         elif stat.S_ISREG(mode):
-            self.capture = cv2.VideoCapture(str(p))
+            # FFmpeg only (OpenCV's image-sequence backend would read x%03d.jpg's files, FIFOs included),
+            # as a video container (imaging.FFMPEG_CAPTURE: no concat list or playlist)
+            self.capture = cv2.VideoCapture(opencv_name(p, self.label), cv2.CAP_FFMPEG)
             ok, frame = self.capture.read() if self.capture.isOpened() else (False, None)
             if not ok or frame is None:
-                raise ParaservoError(f"{self.label}: not a video OpenCV can read, or a video with no frame")
+                raise ParaservoError(
+                    f"{self.label}: not a video OpenCV can read (a container such as MP4, MKV or AVI; "
+                    "no playlist, concat list or image-name pattern), or a video with no frame"
+                )
             self.first = _grey(frame)
         else:  # a device, a FIFO, a socket: never opened (a FIFO would block)
             raise ParaservoError(f"{self.label}: is {file_kind(mode)}, not a video file or a folder of images")
@@ -117,6 +124,17 @@ class FrameSource:
                                      f"{self.first.shape[1]}x{self.first.shape[0]}")  # fmt: skip
             yield img
             i += 1
+
+
+def opencv_name(path: str | Path, label: str, what: str = "the path", verb: str = "open it") -> str:
+    """``path`` made absolute, for OpenCV (FFmpeg reads a relative ``name:...`` as a protocol, and
+    OpenCV crashes on a name that is not UTF-8): ParaservoError ``label`` for a path not UTF-8."""
+    name = os.path.abspath(path)
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ParaservoError(f"{label}: {what} is not UTF-8 text, so OpenCV cannot {verb} (rename it)") from None
+    return name
 
 
 def _grey(img: np.ndarray) -> np.ndarray:

@@ -1,10 +1,16 @@
 """The ``track`` command on sequences written by the camera renderer (a round trip: the tracked
-features against the model's at the poses the frames were rendered at), and its bad inputs."""
+features against the model's at the poses the frames were rendered at), and its bad inputs: files
+OpenCV and FFmpeg open (names, containers, decompression bombs, the overlay on a full disk or
+through a link) and the lines file."""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -23,6 +29,7 @@ from paraservo_viz.scenario import scene_config
 from paraservo_viz.sensors import UnifiedLineSensor
 from paraservo_viz.sim.simulator import law_step
 
+ROOT = Path(__file__).resolve().parents[2]
 CAM = ParaCatadioptricCamera(image_size=(320, 320), K=[[2400.0, 0.0, 159.5], [0.0, 2400.0, 159.5], [0.0, 0.0, 1.0]])
 FRAMES = 12
 
@@ -234,6 +241,41 @@ def test_a_lost_line_reports_its_frame_and_keeps_the_frames_before(seq, tmp_path
     table = read_table(out)
     assert table["frame"].tolist() == [0, 1, 2, 3]
     assert np.all(np.isnan(table["vx"]))  # the desired frame (the last) was never tracked
+
+
+def _cli(*args, cwd, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
+    """``python -m paraservo_viz ARGS`` in its own process: a crash (OpenCV's, on a name), a hang
+    (FFmpeg on a FIFO) or OpenCV's limits (read when it loads) are that process's, not the tests'."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONDONTWRITEBYTECODE": "1"}
+    cmd = [sys.executable, "-m", "paraservo_viz", *map(str, args)]
+    try:
+        return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout, **kw)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"hung: {args}")
+
+
+def test_ffmpeg_opens_only_the_file_given(seq, tmp_path):
+    """A regular SOURCE file that made FFmpeg open other files (a concat list, a playlist, an image
+    name pattern: OpenCV's image-sequence backend read those too) hung on the FIFO they named:
+    refused at once, one line. A real MP4 is read whatever its name (``pipe:0`` was read as stdin)."""
+    d, *_ = seq
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "list.ffconcat").write_text("ffconcat version 1.0\nfile fifo\n")
+    (tmp_path / "list.m3u8").write_text("#EXTM3U\n#EXT-X-TARGETDURATION:10\n#EXTINF:10,\nfifo\n#EXT-X-ENDLIST\n")
+    (tmp_path / "pat").mkdir()
+    for name in ("x%03d.png", "x000.png"):
+        shutil.copy(d / "frames" / "f000.png", tmp_path / "pat" / name)
+    os.mkfifo(tmp_path / "pat" / "x001.png")
+    given = ["--calibration", d / "cam.yaml", "--lines", d / "lines.json"]
+    for source in ("list.ffconcat", "list.m3u8", "pat/x%03d.png"):
+        r = _cli("track", source, *given, cwd=tmp_path, timeout=60)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r
+        assert r.stderr.startswith(f"error: SOURCE {source}: not a video OpenCV can read (a container such as MP4"), r
+    for name in ("pipe:0", "v%03d.mp4"):
+        shutil.copy(d / "run.mp4", tmp_path / name)
+        r = _cli("track", name, *given, cwd=tmp_path, stdin=subprocess.DEVNULL)
+        assert r.returncode == 0 and r.stdout.startswith(f"tracked 3 lines over {FRAMES} frames"), r
+    assert "protocol_whitelist;file" in os.environ["OPENCV_FFMPEG_CAPTURE_OPTIONS"]  # set by paraservo_viz.imaging
 
 
 def test_a_lines_file_is_read_strictly(seq, tmp_path, capsys):
