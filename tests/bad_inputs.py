@@ -1,8 +1,11 @@
-"""The table of bad scenario inputs shared by the scenario-file, CLI, app and browser tests."""
+"""The table of bad scenario inputs shared by the scenario-file, CLI, app and browser tests; a PNG
+decompression bomb (a texture, a frame)."""
 
 from __future__ import annotations
 
 import json
+import struct
+import zlib
 from pathlib import Path
 
 ASSET = Path(__file__).resolve().parents[1] / "assets" / "paper_scenario.json"
@@ -151,3 +154,20 @@ BAD = [
         "line 2: has no visible image",
     ),
 ]
+
+
+def png_bomb(path: Path, side: int) -> Path:
+    """A valid grey PNG of ``side`` x ``side`` px, all black, at ``path``: a decompression bomb (16384 px:
+    261 KB on disk, 268 MB of pixels decoded, 805 MB as a colour texture)."""
+    z = zlib.compressobj(9)
+    block = bytes(side + 1) * 64  # 64 rows, each a filter byte (0) and its pixels
+    body = b"".join(z.compress(block) for _ in range(side // 64)) + z.compress(bytes(side + 1) * (side % 64))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", side, side, 8, 0, 0, 0, 0)  # 8-bit grey, no interlace
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", body + z.flush()) + chunk(b"IEND", b"")
+    )
+    return path

@@ -16,6 +16,8 @@ sim). No viser.
 
 import os
 
+from ..core.camera import IMAGE_SIZE_RANGE
+
 #: FFmpeg (OpenCV's video backend, :mod:`.tracker_footage`) prints its own messages ("moov atom not
 #: found") on the process's stderr, beside the command's one-line error; OpenCV reads this level
 #: once, when FFmpeg is first used, so it is set here, before any of the layer's OpenCV calls
@@ -41,6 +43,16 @@ def _capture_options(user: str) -> str:
 
 
 os.environ["OPENCV_FFMPEG_CAPTURE_OPTIONS"] = _capture_options(os.environ.get("OPENCV_FFMPEG_CAPTURE_OPTIONS", ""))
+
+# The largest image OpenCV decodes [px a side]: a camera's largest (``track``'s frames match their
+# calibration's size: core.camera.IMAGE_SIZE_RANGE), above a texture file's (textures.TEXTURE_SIDE_RANGE);
+# draw.MAX_DECODED_SIDE. OpenCV reads these limits once, when it is loaded (so here, before
+# ``import cv2``; a value the user set is kept; a program that loaded OpenCV first keeps its 2^30 px),
+# and refuses a larger image from its header, before decoding it (draw.decode_image): an 875 KB PNG
+# of 30000 x 30000 px took 21 s and 5.4 GB to decode.
+_side = IMAGE_SIZE_RANGE[1]
+for _key, _value in (("WIDTH", _side), ("HEIGHT", _side), ("PIXELS", _side * _side)):
+    os.environ.setdefault(f"OPENCV_IO_MAX_IMAGE_{_key}", str(_value))
 
 import cv2  # noqa: E402
 

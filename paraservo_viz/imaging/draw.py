@@ -1,4 +1,5 @@
-"""OpenCV drawing primitives: anti-aliased subpixel polylines, dashes, dots, markers, text, line numbers, encoding.
+"""OpenCV drawing primitives: anti-aliased subpixel polylines, dashes, dots, markers, text, line numbers, encoding
+and decoding.
 
 Coordinates are given to cv2 in fixed point with :data:`SHIFT` fractional bits (1/16 px); inputs
 must be bounded (:func:`~paraservo_viz.imaging.curves.bounded_runs`).
@@ -10,6 +11,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.camera import IMAGE_SIZE_RANGE
 from ..core.kernels import FloatArray
 from ..core.unified import CentralCamera
 from .curves import Polylines, normal_conic_centres_px
@@ -162,6 +164,30 @@ def encode_png(img: Image, compression: int = 3) -> bytes:
     if not ok:
         raise ValueError("PNG encoding failed")
     return buf.tobytes()
+
+
+#: The largest image :func:`decode_image` decodes [px a side, and its square in all]: the limits
+#: :mod:`paraservo_viz.imaging` gives OpenCV before loading it (a camera's largest image).
+MAX_DECODED_SIDE = IMAGE_SIZE_RANGE[1]
+
+
+class ImageTooLarge(Exception):
+    """An image file whose header gives more than :data:`MAX_DECODED_SIDE` px a side (or its
+    square in all): OpenCV refused to decode it (:func:`decode_image`)."""
+
+
+def decode_image(data: bytes, flags: int) -> NDArray | None:
+    """``cv2.imdecode`` of an image file's bytes: None for bytes OpenCV cannot decode (an error of its
+    decoder included); :class:`ImageTooLarge` for an image over the limits set in
+    :mod:`paraservo_viz.imaging`, refused from its header before any pixel is decoded (memory bounded)."""
+    if not data:
+        return None
+    try:
+        return cv2.imdecode(np.frombuffer(data, np.uint8), flags)
+    except cv2.error as exc:
+        if "validateInputImageSize" in str(exc):
+            raise ImageTooLarge from None
+        return None
 
 
 def label_lines(

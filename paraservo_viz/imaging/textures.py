@@ -10,7 +10,8 @@ radiance is ``albedo x texture``:
 * ``noise``: smooth 1/f noise in ``[1 - NOISE_DEPTH, 1]`` (FFT-filtered white noise: periodic);
 * ``wood``: rings of a warm tint perturbed by the same noise;
 * a file: the image's pixels / 255 (PNG, JPEG, ... decoded by ``cv2.imdecode``; read through the
-  bounded reader, at most 64 MB; a file OpenCV cannot decode is refused with the key path).
+  bounded reader, at most 64 MB; a file OpenCV cannot decode, or whose header gives a size over
+  8192 px a side, is refused with the key path before decoding).
 
 Procedural textures are deterministic: the generator is seeded by the texture's name and the quad's
 index (:func:`texture_for`), so an image is the same on every run and machine.
@@ -27,12 +28,14 @@ from numpy.typing import NDArray
 from ..core.scene import TEXTURE_NAMES, Quad
 from ..errors import ScenarioError
 from ..inputs import read_input
+from .draw import MAX_DECODED_SIDE, ImageTooLarge, decode_image
 
 #: Side [texels] of a procedural texture.
 TEXTURE_SIZE = 256
 CHECKER_DARK = 0.35
 NOISE_DEPTH = 0.35
-#: A texture image file's sides must be in this range [px] (memory: at most 4096^2 x 3 floats).
+#: A texture image file's sides must be in this range [px] (memory: at most 4096^2 x 3 floats; one
+#: over :data:`~.draw.MAX_DECODED_SIDE` is refused before it is decoded).
 TEXTURE_SIDE_RANGE = (2, 4096)
 Texture = NDArray[np.float32]
 #: Columns of the sample maps given to ``cv2.remap``.
@@ -79,10 +82,16 @@ def file_texture(path: str, where: str) -> Texture:
     ``where`` for a file that is missing, not regular, over 64 MB, or that OpenCV cannot decode
     (the file's name is the scenario file's content: not echoed)."""
     data = read_input(path, "texture", where)
-    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
+    lo, hi = TEXTURE_SIDE_RANGE
+    try:
+        img = decode_image(data, cv2.IMREAD_COLOR)
+    except ImageTooLarge:  # refused from its header: a 1 MB PNG can hold 30000 x 30000 px
+        side = MAX_DECODED_SIDE
+        raise ScenarioError(
+            where, f"the texture image is over {side}x{side} px (not decoded): each side must be {lo}..{hi}"
+        ) from None
     if img is None:
         raise ScenarioError(where, "the texture file is not an image OpenCV can decode")
-    lo, hi = TEXTURE_SIDE_RANGE
     if not all(lo <= s <= hi for s in img.shape[:2]):
         raise ScenarioError(
             where, f"the texture image is {img.shape[1]}x{img.shape[0]} px: each side must be {lo}..{hi}"

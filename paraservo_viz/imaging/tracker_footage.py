@@ -32,7 +32,7 @@ from ..scenario.scenario_file import parse_json
 from ..sensors import UnifiedLineSensor
 from ..sensors.noise import fit_line_normals
 from ..sim.simulator import law_step
-from .draw import label_lines
+from .draw import MAX_DECODED_SIDE, ImageTooLarge, decode_image, label_lines
 from .tracker import LineTracker, TrackerConfig
 
 #: Image files a SOURCE folder is read from, in name order.
@@ -47,8 +47,8 @@ class FrameSource:
     """Grey 8-bit frames of a video file or of a folder of images (name order), the first one read
     at construction: ParaservoError (one line naming SOURCE) for a missing path, a folder with no
     image, a file OpenCV cannot read as a video (FFmpeg only opens the file, as a video container:
-    no concat list, playlist or image-name pattern), or one with no frame, or a video's path that
-    is not UTF-8."""
+    no concat list, playlist or image-name pattern), or one with no frame, a video's path that is
+    not UTF-8, frames over :data:`~.draw.MAX_DECODED_SIDE` px a side (refused from the header)."""
 
     def __init__(self, path: str) -> None:
         self.label = f"SOURCE {printable(path)}"
@@ -78,6 +78,12 @@ class FrameSource:
             # FFmpeg only (OpenCV's image-sequence backend would read x%03d.jpg's files, FIFOs included),
             # as a video container (imaging.FFMPEG_CAPTURE: no concat list or playlist)
             self.capture = cv2.VideoCapture(opencv_name(p, self.label), cv2.CAP_FFMPEG)
+            if self.capture.isOpened():
+                w, h = (int(self.capture.get(k)) for k in (cv2.CAP_PROP_FRAME_WIDTH, cv2.CAP_PROP_FRAME_HEIGHT))
+                if max(w, h) > MAX_DECODED_SIDE:  # from its header, before a frame is decoded
+                    raise ParaservoError(
+                        f"{self.label}: the frames are {w}x{h} px, over the {MAX_DECODED_SIDE} px a side of any camera"
+                    )
             ok, frame = self.capture.read() if self.capture.isOpened() else (False, None)
             if not ok or frame is None:
                 raise ParaservoError(
@@ -100,7 +106,13 @@ class FrameSource:
         """Frame ``i`` of the folder, read by the bounded reader (a regular file, at most
         ``LIMITS["frame"]``, never blocking) and decoded by OpenCV."""
         data = read_input(self.files[i], "frame", f"{self.label}: frame {i}")  # type: ignore[index]
-        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+        try:
+            img = decode_image(data, cv2.IMREAD_UNCHANGED)
+        except ImageTooLarge:  # refused from its header, before decoding
+            side = MAX_DECODED_SIDE
+            raise ParaservoError(
+                f"{self.label}: frame {i} is over {side}x{side} px (not decoded), larger than any camera's image"
+            ) from None
         if img is None or img.dtype != np.uint8:
             raise ParaservoError(f"{self.label}: frame {i} is not an 8-bit image OpenCV can read")
         return _grey(img)

@@ -15,6 +15,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from bad_inputs import png_bomb
+from peak_rss import peak_rss_mb
 
 from paraservo_viz import Scenario, simulate
 from paraservo_viz.cli import main
@@ -276,6 +278,29 @@ def test_ffmpeg_opens_only_the_file_given(seq, tmp_path):
         r = _cli("track", name, *given, cwd=tmp_path, stdin=subprocess.DEVNULL)
         assert r.returncode == 0 and r.stdout.startswith(f"tracked 3 lines over {FRAMES} frames"), r
     assert "protocol_whitelist;file" in os.environ["OPENCV_FFMPEG_CAPTURE_OPTIONS"]  # set by paraservo_viz.imaging
+
+
+def test_a_video_larger_than_any_camera_is_refused_from_its_header(seq, tmp_path, capsys, monkeypatch):
+    from paraservo_viz.imaging import tracker_footage
+
+    monkeypatch.setattr(tracker_footage, "MAX_DECODED_SIDE", 300)
+    d, *_ = seq
+    _refused(capsys, _track(d, source="run.mp4"), "run.mp4: the frames are 320x320 px, over the 300 px a side")
+
+
+def test_a_decompression_bomb_frame_is_refused_before_decoding(seq, tmp_path):
+    """A 261 KB PNG of 16384 x 16384 px in the frames folder was decoded whole (268 MB; QA's 30000 px
+    one: 11 s, 1.8 GB) before its size was checked: refused from its header (OpenCV's limits, set
+    by paraservo_viz.imaging before OpenCV loads)."""
+    d, *_ = seq
+    (tmp_path / "bomb").mkdir()
+    png_bomb(tmp_path / "bomb" / "f000.png", 16384)
+    cmd = [sys.executable, "-m", "paraservo_viz", "track", "bomb", "--calibration", str(d / "cam.yaml")]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    code, peak, err = peak_rss_mb([*cmd, "--lines", str(d / "lines.json")], timeout=120, cwd=tmp_path, env=env)
+    assert code == 2 and err == "error: SOURCE bomb: frame 0 is over 8192x8192 px (not decoded), larger than " \
+                                "any camera's image\n", err  # fmt: skip
+    assert peak < 200, peak
 
 
 def test_a_lines_file_is_read_strictly(seq, tmp_path, capsys):

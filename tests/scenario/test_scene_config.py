@@ -6,11 +6,14 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+from bad_inputs import png_bomb
+from peak_rss import peak_rss_mb
 
 from paraservo_viz import Scenario
 from paraservo_viz.cli import main
@@ -146,6 +149,22 @@ def test_bad_texture_files_through_the_cli(tmp_path: Path, case: str, capfd) -> 
     assert code == 2 and len(err) == 1 and err[0].startswith("error: ") and words in err[0], err
     assert "scene.quads[0].texture" in err[0] and texture not in err[0].split("texture")[-1]
     assert not out.exists()
+
+
+def test_a_texture_bomb_is_refused_before_decoding(tmp_path: Path) -> None:
+    """A 261 KB PNG of 16384 x 16384 px was decoded whole (805 MB as a colour texture; QA's 30000 px
+    one: 21 s, 5.4 GB) before its size was checked: refused from its header in its own process
+    (OpenCV reads its limits when it loads, after paraservo_viz.imaging set them)."""
+    png_bomb(tmp_path / "bomb.png", 16384)
+    path = write(tmp_path, scenario_dict(one_quad(texture="bomb.png")))
+    cmd = [sys.executable, "-m", "paraservo_viz", "render", "--style", "camera", "--scenario", str(path)]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    code, peak, err = peak_rss_mb([*cmd, "--out", str(tmp_path / "img.png")], timeout=120, cwd=tmp_path, env=env)
+    err = [ln for ln in err.splitlines() if not ln.startswith("note:")]
+    why = "the texture image is over 8192x8192 px (not decoded): each side must be 2..4096"
+    assert code == 2 and err == [f"error: scene.quads[0].texture: {why}"], err
+    assert peak < 500, peak  # a render of this scenario: ~200 MB
+    assert not (tmp_path / "img.png").exists()
 
 
 def test_an_uploaded_scenario_may_not_name_a_texture_file(tmp_path: Path) -> None:
