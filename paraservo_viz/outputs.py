@@ -186,15 +186,17 @@ class AtomicFile:
     OS errors become :class:`ParaservoError` naming ``option`` (e.g. ``--out``) and the path.
     A symbolic link is written through (:func:`write_target`): its target is replaced. A target
     that exists and is not a regular file (a device, a FIFO, a socket, a folder: also through a
-    link) is refused, whoever writes: replacing ``/dev/zero`` through a link must never happen."""
+    link) is refused, whoever writes: replacing ``/dev/zero`` through a link must never happen.
+    ``suffix`` ends the temporary name (``.mp4``: for a library that writes :attr:`temp` itself and
+    picks the format by the name; the name stays short whatever the destination's)."""
 
-    def __init__(self, path: str | Path, option: str | None = None) -> None:
+    def __init__(self, path: str | Path, option: str | None = None, suffix: str = ".tmp") -> None:
         self.path = Path(path)
         self.target = write_target(self.path)
         self.option = option
         _check_kind(self.target, _label(self.path, option))
         try:
-            fd, self.temp = tempfile.mkstemp(prefix=_TEMP_PREFIX, suffix=".tmp", dir=self.target.parent or ".")
+            fd, self.temp = tempfile.mkstemp(prefix=_TEMP_PREFIX, suffix=suffix, dir=self.target.parent or ".")
         except OSError as exc:
             raise self.error(exc) from None
         try:

@@ -27,6 +27,7 @@ from ..core.kernels import FloatArray
 from ..core.unified import UnifiedCamera
 from ..errors import ParaservoError, ScenarioError
 from ..inputs import LIMITS, check_input_path, describe, file_kind, printable, read_input
+from ..outputs import AtomicFile, shown
 from ..scenario.camera_config import read_calibration
 from ..scenario.scenario_file import parse_json
 from ..sensors import UnifiedLineSensor
@@ -344,24 +345,60 @@ def draw_overlay(image: np.ndarray, tracker: LineTracker, sites: np.ndarray, goo
 
 
 class OverlayWriter:
-    """An MP4 (mp4v) of the overlay frames, written to a hidden temporary file beside ``path`` and
-    renamed to it by :meth:`finish` (complete or not at all; :meth:`discard` removes it)."""
+    """An MP4 (mp4v) of the overlay frames, written by OpenCV to a temporary file of a short ASCII
+    name in the destination's folder (a symbolic link's target's: the link is kept, as ``--out``'s;
+    :class:`~paraservo_viz.outputs.AtomicFile`), moved onto it by :meth:`finish` once read back
+    whole: complete or not at all. OpenCV's writer reports no failure (a full disk left a truncated,
+    unplayable file): ParaservoError naming ``--overlay``; :meth:`discard` removes the file."""
 
     def __init__(self, path: str, size: tuple[int, int], fps: float = 25.0) -> None:
-        self.path = Path(path)
-        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp.mp4")
-        self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+        self.label = f"--overlay {shown(path)}"
+        self.file = AtomicFile(path, "--overlay", suffix=".mp4")
+        self.writer: Any = None
+        self.frames = 0
+        try:
+            self.name = opencv_name(self.file.temp, self.label, "its folder's path", "write there")
+            self.writer = cv2.VideoWriter(self.name, cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+        except BaseException:
+            self.discard()
+            raise
         if not self.writer.isOpened():
             self.discard()
-            raise ParaservoError(f"--overlay {printable(path)}: cannot write an MP4 video there")
+            raise ParaservoError(f"{self.label}: cannot write an MP4 video there")
 
     def write(self, frame: np.ndarray) -> None:
         self.writer.write(frame)
+        self.frames += 1
 
     def finish(self) -> None:
+        """Close the video, check it (flushed to disk, every frame read back) and move it into place."""
         self.writer.release()
-        os.replace(self.tmp, self.path)
+        try:
+            self.file.finish()  # fsync: a write error the file system kept until now
+            capture = cv2.VideoCapture(self.name, cv2.CAP_FFMPEG)
+            count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) if capture.isOpened() else 0
+            capture.release()
+            if count != self.frames:
+                full = _free_bytes(self.file.temp) == 0
+                why = "the disk is full" if full else "a write error, a full disk or a file size limit"
+                raise ParaservoError(
+                    f"{self.label}: cannot write ({why}: {count} of {self.frames} frames read back); nothing written"
+                )
+            self.file.replace()
+        except BaseException:
+            self.discard()
+            raise
 
     def discard(self) -> None:
-        self.writer.release()
-        self.tmp.unlink(missing_ok=True)
+        if self.writer is not None:
+            self.writer.release()
+        self.file.discard()
+
+
+def _free_bytes(path: str) -> int | None:
+    """Bytes free to a user on the file system of ``path`` (None: unknown)."""
+    try:
+        st = os.statvfs(path)
+    except OSError:
+        return None
+    return st.f_bavail * st.f_frsize

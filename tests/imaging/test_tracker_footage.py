@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -256,6 +257,42 @@ def _cli(*args, cwd, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
         pytest.fail(f"hung: {args}")
 
 
+def _frame_count(path: Path) -> int:
+    """The frames of the MP4 ``path``, read through an ASCII name (OpenCV crashes on others)."""
+    check = path.with_name("check.mp4")
+    os.replace(path, check)
+    cap = cv2.VideoCapture(str(check))
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    check.unlink()
+    return n
+
+
+def test_names_opencv_cannot_take(seq, tmp_path):
+    """A SOURCE, or an --overlay folder, whose path is not UTF-8 crashed OpenCV (exit 139, nothing
+    said): one line, exit 2. An --overlay file name that is not UTF-8, or of 244 bytes (its
+    temporary name was longer, "File name too long"), is written: OpenCV writes a short ASCII
+    temporary name, renamed to it."""
+    d, *_ = seq
+    given = ["--calibration", d / "cam.yaml", "--lines", d / "lines.json"]
+    shutil.copy(d / "run.mp4", tmp_path / os.fsdecode(b"vid\xff.mp4"))
+    r = _cli("track", os.fsdecode(b"vid\xff.mp4"), *given, cwd=tmp_path)
+    assert (r.returncode, r.stderr) == (2, "error: SOURCE vid\\udcff.mp4: the path is not UTF-8 text, so OpenCV "
+                                           "cannot open it (rename it)\n"), r  # fmt: skip
+    folder = tmp_path / os.fsdecode(b"dir\xff")
+    folder.mkdir()
+    r = _cli("track", d / "frames", *given, "--overlay", folder / "o.mp4", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r
+    assert "--overlay " in r.stderr and "its folder's path is not UTF-8 text, so OpenCV cannot write there" in r.stderr
+    assert not any(folder.iterdir())
+    for name in (os.fsdecode(b"ov\xff.mp4"), "o" * 240 + ".mp4"):
+        r = _cli("track", d / "frames", *given, "--overlay", name, cwd=tmp_path)
+        assert r.returncode == 0 and r.stderr == "", r
+        assert _frame_count(tmp_path / name) == FRAMES
+    assert not list(tmp_path.glob(".paraservo-*"))
+
+
 def test_ffmpeg_opens_only_the_file_given(seq, tmp_path):
     """A regular SOURCE file that made FFmpeg open other files (a concat list, a playlist, an image
     name pattern: OpenCV's image-sequence backend read those too) hung on the FIFO they named:
@@ -301,6 +338,36 @@ def test_a_decompression_bomb_frame_is_refused_before_decoding(seq, tmp_path):
     assert code == 2 and err == "error: SOURCE bomb: frame 0 is over 8192x8192 px (not decoded), larger than " \
                                 "any camera's image\n", err  # fmt: skip
     assert peak < 200, peak
+
+
+def test_an_overlay_that_cannot_be_written_whole_is_an_error_and_leaves_nothing(seq, tmp_path):
+    """OpenCV's writer reports no failed write: a full disk gave exit 0 and a truncated, unplayable
+    MP4. Here a file size limit (RLIMIT_FSIZE, in the command's process only: its writes past 8 KB
+    fail, as on a full disk; Python ignores SIGXFSZ): exit 2, one line naming --overlay, no file."""
+    d, *_ = seq
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (8192, 8192))
+
+    out = tmp_path / "o.mp4"
+    r = _cli("track", d / "frames", "--calibration", d / "cam.yaml", "--lines", d / "lines.json", "--overlay", out,
+             cwd=tmp_path, preexec_fn=limit)  # fmt: skip
+    assert r.returncode == 2 and r.stdout == "", r
+    assert r.stderr == f"error: --overlay {out}: cannot write (a write error, a full disk or a file size limit: 0 of " \
+                       f"{FRAMES} frames read back); nothing written\n", r  # fmt: skip
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_overlay_through_a_symbolic_link_replaces_its_target(seq, tmp_path, capsys):
+    """As --out: the link is kept, its target replaced (with the target's permissions)."""
+    d, *_ = seq
+    target, link = tmp_path / "target.mp4", tmp_path / "link.mp4"
+    target.write_bytes(b"old")
+    target.chmod(0o640)
+    link.symlink_to("target.mp4")
+    assert _track(d, "--overlay", link) == 0
+    assert link.is_symlink() and os.readlink(link) == "target.mp4"
+    assert target.stat().st_mode & 0o777 == 0o640 and _frame_count(target) == FRAMES
 
 
 def test_a_lines_file_is_read_strictly(seq, tmp_path, capsys):
