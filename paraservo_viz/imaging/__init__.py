@@ -16,11 +16,43 @@ sim). No viser.
 
 import os
 
+from ..core.camera import IMAGE_SIZE_RANGE
+
 #: FFmpeg (OpenCV's video backend, :mod:`.tracker_footage`) prints its own messages ("moov atom not
 #: found") on the process's stderr, beside the command's one-line error; OpenCV reads this level
 #: once, when FFmpeg is first used, so it is set here, before any of the layer's OpenCV calls
 #: (-8: quiet; a value the user set is kept).
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+
+#: What FFmpeg may open for a ``cv2.VideoCapture`` (``track`` SOURCE, the overlay's check): the
+#: file given and nothing else (no ``pipe:``, ``http:`` or ``concat:`` protocol), read by a demuxer
+#: of a video container: not a concat list, an HLS or DASH playlist, or the image2 demuxer's
+#: ``x%03d.jpg`` patterns, which open other files (a FIFO there: a hang). OpenCV reads
+#: ``OPENCV_FFMPEG_CAPTURE_OPTIONS`` ("key;value|key;value") at each open; a key the user set is kept.
+FFMPEG_CAPTURE = {
+    "protocol_whitelist": "file",
+    "format_whitelist": "mov,mp4,m4a,3gp,3g2,mj2,matroska,webm,avi,mpeg,mpegts,mpegvideo,m4v,h264,hevc,"
+    "flv,ogg,asf,gif,yuv4mpegpipe",
+}
+
+
+def _capture_options(user: str) -> str:
+    """The user's ``OPENCV_FFMPEG_CAPTURE_OPTIONS`` with each key of :data:`FFMPEG_CAPTURE` it lacks."""
+    keys = {item.split(";", 1)[0].strip() for item in user.split("|")}
+    return "|".join([*([user] if user else []), *(f"{k};{v}" for k, v in FFMPEG_CAPTURE.items() if k not in keys)])
+
+
+os.environ["OPENCV_FFMPEG_CAPTURE_OPTIONS"] = _capture_options(os.environ.get("OPENCV_FFMPEG_CAPTURE_OPTIONS", ""))
+
+# The largest image OpenCV decodes [px a side]: a camera's largest (``track``'s frames match their
+# calibration's size: core.camera.IMAGE_SIZE_RANGE), above a texture file's (textures.TEXTURE_SIDE_RANGE);
+# draw.MAX_DECODED_SIDE. OpenCV reads these limits once, when it is loaded (so here, before
+# ``import cv2``; a value the user set is kept; a program that loaded OpenCV first keeps its 2^30 px),
+# and refuses a larger image from its header, before decoding it (draw.decode_image): an 875 KB PNG
+# of 30000 x 30000 px took 21 s and 5.4 GB to decode.
+_side = IMAGE_SIZE_RANGE[1]
+for _key, _value in (("WIDTH", _side), ("HEIGHT", _side), ("PIXELS", _side * _side)):
+    os.environ.setdefault(f"OPENCV_IO_MAX_IMAGE_{_key}", str(_value))
 
 import cv2  # noqa: E402
 
@@ -30,6 +62,6 @@ import cv2  # noqa: E402
 if "OPENCV_LOG_LEVEL" not in os.environ:
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
 
-from .image_sensor import ImageLineSensor, ImageUnifiedLineSensor, make_sensor, sensor_like
+from .image_sensor import ImageLineSensor, ImageUnifiedLineSensor, make_sensor, sensor_like  # noqa: E402
 
 __all__ = ["ImageLineSensor", "ImageUnifiedLineSensor", "make_sensor", "sensor_like"]

@@ -12,7 +12,6 @@ and the law the package's (:func:`~paraservo_viz.sim.simulator.law_step`).
 
 from __future__ import annotations
 
-import json
 import os
 import stat
 from collections.abc import Iterator
@@ -28,11 +27,13 @@ from ..core.kernels import FloatArray
 from ..core.unified import UnifiedCamera
 from ..errors import ParaservoError, ScenarioError
 from ..inputs import LIMITS, check_input_path, describe, file_kind, printable, read_input
+from ..outputs import AtomicFile, shown
 from ..scenario.camera_config import read_calibration
+from ..scenario.scenario_file import parse_json
 from ..sensors import UnifiedLineSensor
 from ..sensors.noise import fit_line_normals
 from ..sim.simulator import law_step
-from .draw import label_lines
+from .draw import MAX_DECODED_SIDE, ImageTooLarge, decode_image, label_lines
 from .tracker import LineTracker, TrackerConfig
 
 #: Image files a SOURCE folder is read from, in name order.
@@ -46,7 +47,9 @@ MAX_TRACKED_LINES, MAX_POINTS = 100, 1000
 class FrameSource:
     """Grey 8-bit frames of a video file or of a folder of images (name order), the first one read
     at construction: ParaservoError (one line naming SOURCE) for a missing path, a folder with no
-    image, a file OpenCV cannot read as a video, or one with no frame."""
+    image, a file OpenCV cannot read as a video (FFmpeg only opens the file, as a video container:
+    no concat list, playlist or image-name pattern), or one with no frame, a video's path that is
+    not UTF-8, frames over :data:`~.draw.MAX_DECODED_SIDE` px a side (refused from the header)."""
 
     def __init__(self, path: str) -> None:
         self.label = f"SOURCE {printable(path)}"
@@ -73,10 +76,21 @@ class FrameSource:
                 check_input_path(f, "frame", f"{self.label}: frame {i}")
             self.first = self._image(0)
         elif stat.S_ISREG(mode):
-            self.capture = cv2.VideoCapture(str(p))
+            # FFmpeg only (OpenCV's image-sequence backend would read x%03d.jpg's files, FIFOs included),
+            # as a video container (imaging.FFMPEG_CAPTURE: no concat list or playlist)
+            self.capture = cv2.VideoCapture(opencv_name(p, self.label), cv2.CAP_FFMPEG)
+            if self.capture.isOpened():
+                w, h = (int(self.capture.get(k)) for k in (cv2.CAP_PROP_FRAME_WIDTH, cv2.CAP_PROP_FRAME_HEIGHT))
+                if max(w, h) > MAX_DECODED_SIDE:  # from its header, before a frame is decoded
+                    raise ParaservoError(
+                        f"{self.label}: the frames are {w}x{h} px, over the {MAX_DECODED_SIDE} px a side of any camera"
+                    )
             ok, frame = self.capture.read() if self.capture.isOpened() else (False, None)
             if not ok or frame is None:
-                raise ParaservoError(f"{self.label}: not a video OpenCV can read, or a video with no frame")
+                raise ParaservoError(
+                    f"{self.label}: not a video OpenCV can read (a container such as MP4, MKV or AVI; "
+                    "no playlist, concat list or image-name pattern), or a video with no frame"
+                )
             self.first = _grey(frame)
         else:  # a device, a FIFO, a socket: never opened (a FIFO would block)
             raise ParaservoError(f"{self.label}: is {file_kind(mode)}, not a video file or a folder of images")
@@ -93,7 +107,13 @@ class FrameSource:
         """Frame ``i`` of the folder, read by the bounded reader (a regular file, at most
         ``LIMITS["frame"]``, never blocking) and decoded by OpenCV."""
         data = read_input(self.files[i], "frame", f"{self.label}: frame {i}")  # type: ignore[index]
-        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+        try:
+            img = decode_image(data, cv2.IMREAD_UNCHANGED)
+        except ImageTooLarge:  # refused from its header, before decoding
+            side = MAX_DECODED_SIDE
+            raise ParaservoError(
+                f"{self.label}: frame {i} is over {side}x{side} px (not decoded), larger than any camera's image"
+            ) from None
         if img is None or img.dtype != np.uint8:
             raise ParaservoError(f"{self.label}: frame {i} is not an 8-bit image OpenCV can read")
         return _grey(img)
@@ -117,6 +137,17 @@ class FrameSource:
                                      f"{self.first.shape[1]}x{self.first.shape[0]}")  # fmt: skip
             yield img
             i += 1
+
+
+def opencv_name(path: str | Path, label: str, what: str = "the path", verb: str = "open it") -> str:
+    """``path`` made absolute, for OpenCV (FFmpeg reads a relative ``name:...`` as a protocol, and
+    OpenCV crashes on a name that is not UTF-8): ParaservoError ``label`` for a path not UTF-8."""
+    name = os.path.abspath(path)
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ParaservoError(f"{label}: {what} is not UTF-8 text, so OpenCV cannot {verb} (rename it)") from None
+    return name
 
 
 def _grey(img: np.ndarray) -> np.ndarray:
@@ -154,15 +185,19 @@ def calibrated_camera(path: str, frame_size: tuple[int, int]) -> UnifiedCamera:
 def read_lines_file(path: str, camera: UnifiedCamera) -> list[np.ndarray]:
     """Each line's image points (P_i, 2) [px] in the first frame from a JSON file: a list of point
     lists, or ``{"lines": [{"points": [[u, v], ...]}, ...]}`` (a ``name`` beside ``points`` is
-    allowed). ParaservoError naming ``--lines`` and the line: not JSON, no line, fewer than 2
-    points, a point outside the image or the camera's field, points that give no line."""
+    allowed). Read as strictly as a scenario (:func:`~paraservo_viz.scenario.scenario_file.parse_json`:
+    a key given twice is refused, an integer of any length is a number). ParaservoError naming
+    ``--lines`` and the line or the point's key path (``lines[1].points[0]``), never quoting the
+    file: not JSON, a duplicate key, no line, fewer than 2 points, a coordinate that is not a finite
+    number, a point outside the image or the camera's field, points that give no line."""
+    label = f"--lines {printable(path)}"
     try:
-        raw = read_input(path, "lines", f"--lines {printable(path)}")
-        data = json.loads(raw.decode("utf-8"))
+        data = parse_json(read_input(path, "lines", label))
     except ScenarioError as exc:
-        raise ParaservoError(str(exc)) from None
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
-        raise ParaservoError(f"--lines {printable(path)}: not a JSON file") from None
+        if exc.why == "key appears twice":  # the key is the file's text: named only if it is one of ours
+            key = f'"{exc.where}"' if exc.where in ("lines", "points", "name") else describe(exc.where)
+            raise ParaservoError(f"{label}: a key appears twice in one object ({key}): which one is meant?") from None
+        raise ParaservoError(f"{label}: {exc.why}") from None
     if isinstance(data, dict):
         _known_keys(data, ("lines",), "--lines")
     lines = data.get("lines") if isinstance(data, dict) else data
@@ -170,7 +205,8 @@ def read_lines_file(path: str, camera: UnifiedCamera) -> list[np.ndarray]:
         raise ParaservoError("--lines: must hold a non-empty list of lines (each a list of [u, v] image points)")
     if len(lines) > MAX_TRACKED_LINES:
         raise ParaservoError(f"--lines: at most {MAX_TRACKED_LINES} lines, got {len(lines)}")
-    points = [_line_points(item, i, camera) for i, item in enumerate(lines)]
+    at = "lines" if isinstance(data, dict) else ""
+    points = [_line_points(item, i, camera, f"{at}[{i}]") for i, item in enumerate(lines)]
     _distinct(points, camera)
     return points
 
@@ -196,19 +232,25 @@ def _distinct(points: list[np.ndarray], camera: UnifiedCamera) -> None:
                 raise ParaservoError(f"--lines: line {i + 1} is the same line as line {j + 1} (one image conic)")
 
 
-def _line_points(item: Any, i: int, camera: UnifiedCamera) -> np.ndarray:
+def _line_points(item: Any, i: int, camera: UnifiedCamera, key: str) -> np.ndarray:
+    """Line ``i``'s points (``key``: its key path in the file, ``lines[i]`` or ``[i]``)."""
     where = f"--lines: line {i + 1}"
     if isinstance(item, dict):
         _known_keys(item, ("points", "name"), where)
+        key += ".points"
     pts = item.get("points") if isinstance(item, dict) else item
-    try:
-        a = np.array(pts, dtype=float)
-    except (TypeError, ValueError):
-        a = np.zeros((0,))
-    if a.ndim != 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
+    if not isinstance(pts, list):
         raise ParaservoError(f"{where}: must be a list of [u, v] image points (finite numbers, px)")
-    if not 2 <= len(a) <= MAX_POINTS:
-        raise ParaservoError(f"{where}: needs 2 to {MAX_POINTS} image points, got {len(a)}")
+    if not 2 <= len(pts) <= MAX_POINTS:
+        raise ParaservoError(f"{where}: needs 2 to {MAX_POINTS} image points, got {len(pts)}")
+    for j, p in enumerate(pts):
+        if not isinstance(p, list) or len(p) != 2:
+            raise ParaservoError(f"--lines: {key}[{j}]: must be [u, v], two numbers (px), got {describe(p)}")
+        for c, x in zip("uv", p):
+            number = isinstance(x, (int, float)) and not isinstance(x, bool)
+            if not number or not abs(x) < 2**1023:  # NaN, infinities, an integer beyond a float (400 digits)
+                raise ParaservoError(f"--lines: {key}[{j}]: {c} must be a finite number (px), got {describe(x)}")
+    a = np.array(pts, dtype=float)
     w, h = camera.image_size
     for j, (u, v) in enumerate(a):
         if not (0 <= u <= w - 1 and 0 <= v <= h - 1):
@@ -303,24 +345,60 @@ def draw_overlay(image: np.ndarray, tracker: LineTracker, sites: np.ndarray, goo
 
 
 class OverlayWriter:
-    """An MP4 (mp4v) of the overlay frames, written to a hidden temporary file beside ``path`` and
-    renamed to it by :meth:`finish` (complete or not at all; :meth:`discard` removes it)."""
+    """An MP4 (mp4v) of the overlay frames, written by OpenCV to a temporary file of a short ASCII
+    name in the destination's folder (a symbolic link's target's: the link is kept, as ``--out``'s;
+    :class:`~paraservo_viz.outputs.AtomicFile`), moved onto it by :meth:`finish` once read back
+    whole: complete or not at all. OpenCV's writer reports no failure (a full disk left a truncated,
+    unplayable file): ParaservoError naming ``--overlay``; :meth:`discard` removes the file."""
 
     def __init__(self, path: str, size: tuple[int, int], fps: float = 25.0) -> None:
-        self.path = Path(path)
-        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp.mp4")
-        self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+        self.label = f"--overlay {shown(path)}"
+        self.file = AtomicFile(path, "--overlay", suffix=".mp4")
+        self.writer: Any = None
+        self.frames = 0
+        try:
+            self.name = opencv_name(self.file.temp, self.label, "its folder's path", "write there")
+            self.writer = cv2.VideoWriter(self.name, cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+        except BaseException:
+            self.discard()
+            raise
         if not self.writer.isOpened():
             self.discard()
-            raise ParaservoError(f"--overlay {printable(path)}: cannot write an MP4 video there")
+            raise ParaservoError(f"{self.label}: cannot write an MP4 video there")
 
     def write(self, frame: np.ndarray) -> None:
         self.writer.write(frame)
+        self.frames += 1
 
     def finish(self) -> None:
+        """Close the video, check it (flushed to disk, every frame read back) and move it into place."""
         self.writer.release()
-        os.replace(self.tmp, self.path)
+        try:
+            self.file.finish()  # fsync: a write error the file system kept until now
+            capture = cv2.VideoCapture(self.name, cv2.CAP_FFMPEG)
+            count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) if capture.isOpened() else 0
+            capture.release()
+            if count != self.frames:
+                full = _free_bytes(self.file.temp) == 0
+                why = "the disk is full" if full else "a write error, a full disk or a file size limit"
+                raise ParaservoError(
+                    f"{self.label}: cannot write ({why}: {count} of {self.frames} frames read back); nothing written"
+                )
+            self.file.replace()
+        except BaseException:
+            self.discard()
+            raise
 
     def discard(self) -> None:
-        self.writer.release()
-        self.tmp.unlink(missing_ok=True)
+        if self.writer is not None:
+            self.writer.release()
+        self.file.discard()
+
+
+def _free_bytes(path: str) -> int | None:
+    """Bytes free to a user on the file system of ``path`` (None: unknown)."""
+    try:
+        st = os.statvfs(path)
+    except OSError:
+        return None
+    return st.f_bavail * st.f_frsize

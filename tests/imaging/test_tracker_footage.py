@@ -1,14 +1,23 @@
 """The ``track`` command on sequences written by the camera renderer (a round trip: the tracked
-features against the model's at the poses the frames were rendered at), and its bad inputs."""
+features against the model's at the poses the frames were rendered at), and its bad inputs: files
+OpenCV and FFmpeg open (names, containers, decompression bombs, the overlay on a full disk or
+through a link) and the lines file."""
 
 from __future__ import annotations
 
 import json
 import os
+import resource
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+from bad_inputs import png_bomb
+from peak_rss import peak_rss_mb
 
 from paraservo_viz import Scenario, simulate
 from paraservo_viz.cli import main
@@ -23,6 +32,7 @@ from paraservo_viz.scenario import scene_config
 from paraservo_viz.sensors import UnifiedLineSensor
 from paraservo_viz.sim.simulator import law_step
 
+ROOT = Path(__file__).resolve().parents[2]
 CAM = ParaCatadioptricCamera(image_size=(320, 320), K=[[2400.0, 0.0, 159.5], [0.0, 2400.0, 159.5], [0.0, 0.0, 1.0]])
 FRAMES = 12
 
@@ -192,7 +202,7 @@ def test_bad_inputs(seq, tmp_path, capfd):
         lines=tmp_path / "typo2.json",
     )
     (tmp_path / "junk.json").write_text("{")
-    refused("not a JSON file", lines=tmp_path / "junk.json")
+    refused("junk.json: malformed JSON at line 1 column 2", lines=tmp_path / "junk.json")
     refused("--desired 12: SOURCE has 12 frames", "--desired", 12)
     assert not out.exists() and not list(tmp_path.glob(".*tmp*"))
 
@@ -225,7 +235,174 @@ def test_a_lost_line_reports_its_frame_and_keeps_the_frames_before(seq, tmp_path
         cv2.imwrite(str(frames / f.name), img if k < 4 else np.full_like(img, 128))
     out = tmp_path / "lost.csv"
     rc = _track(d, "--out", out, source=frames)
-    _refused(capsys, rc, "line 1 lost at frame 4 (0 good sites < 10); frames 0-3 tracked, written to")
+    # the footage is named, not --lines (the lines file is not at fault)
+    _refused(
+        capsys,
+        rc,
+        f"error: SOURCE {frames}: line 1 lost at frame 4 (0 good sites < 10); frames 0-3 tracked, written to",
+    )
     table = read_table(out)
     assert table["frame"].tolist() == [0, 1, 2, 3]
     assert np.all(np.isnan(table["vx"]))  # the desired frame (the last) was never tracked
+
+
+def _cli(*args, cwd, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
+    """``python -m paraservo_viz ARGS`` in its own process: a crash (OpenCV's, on a name), a hang
+    (FFmpeg on a FIFO) or OpenCV's limits (read when it loads) are that process's, not the tests'."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONDONTWRITEBYTECODE": "1"}
+    cmd = [sys.executable, "-m", "paraservo_viz", *map(str, args)]
+    try:
+        return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout, **kw)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"hung: {args}")
+
+
+def _frame_count(path: Path) -> int:
+    """The frames of the MP4 ``path``, read through an ASCII name (OpenCV crashes on others)."""
+    check = path.with_name("check.mp4")
+    os.replace(path, check)
+    cap = cv2.VideoCapture(str(check))
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    check.unlink()
+    return n
+
+
+def test_names_opencv_cannot_take(seq, tmp_path):
+    """A SOURCE, or an --overlay folder, whose path is not UTF-8 crashed OpenCV (exit 139, nothing
+    said): one line, exit 2. An --overlay file name that is not UTF-8, or of 244 bytes (its
+    temporary name was longer, "File name too long"), is written: OpenCV writes a short ASCII
+    temporary name, renamed to it."""
+    d, *_ = seq
+    given = ["--calibration", d / "cam.yaml", "--lines", d / "lines.json"]
+    shutil.copy(d / "run.mp4", tmp_path / os.fsdecode(b"vid\xff.mp4"))
+    r = _cli("track", os.fsdecode(b"vid\xff.mp4"), *given, cwd=tmp_path)
+    assert (r.returncode, r.stderr) == (2, "error: SOURCE vid\\udcff.mp4: the path is not UTF-8 text, so OpenCV "
+                                           "cannot open it (rename it)\n"), r  # fmt: skip
+    folder = tmp_path / os.fsdecode(b"dir\xff")
+    folder.mkdir()
+    r = _cli("track", d / "frames", *given, "--overlay", folder / "o.mp4", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r
+    assert "--overlay " in r.stderr and "its folder's path is not UTF-8 text, so OpenCV cannot write there" in r.stderr
+    assert not any(folder.iterdir())
+    for name in (os.fsdecode(b"ov\xff.mp4"), "o" * 240 + ".mp4"):
+        r = _cli("track", d / "frames", *given, "--overlay", name, cwd=tmp_path)
+        assert r.returncode == 0 and r.stderr == "", r
+        assert _frame_count(tmp_path / name) == FRAMES
+    assert not list(tmp_path.glob(".paraservo-*"))
+
+
+def test_ffmpeg_opens_only_the_file_given(seq, tmp_path):
+    """A regular SOURCE file that made FFmpeg open other files (a concat list, a playlist, an image
+    name pattern: OpenCV's image-sequence backend read those too) hung on the FIFO they named:
+    refused at once, one line. A real MP4 is read whatever its name (``pipe:0`` was read as stdin)."""
+    d, *_ = seq
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "list.ffconcat").write_text("ffconcat version 1.0\nfile fifo\n")
+    (tmp_path / "list.m3u8").write_text("#EXTM3U\n#EXT-X-TARGETDURATION:10\n#EXTINF:10,\nfifo\n#EXT-X-ENDLIST\n")
+    (tmp_path / "pat").mkdir()
+    for name in ("x%03d.png", "x000.png"):
+        shutil.copy(d / "frames" / "f000.png", tmp_path / "pat" / name)
+    os.mkfifo(tmp_path / "pat" / "x001.png")
+    given = ["--calibration", d / "cam.yaml", "--lines", d / "lines.json"]
+    for source in ("list.ffconcat", "list.m3u8", "pat/x%03d.png"):
+        r = _cli("track", source, *given, cwd=tmp_path, timeout=60)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r
+        assert r.stderr.startswith(f"error: SOURCE {source}: not a video OpenCV can read (a container such as MP4"), r
+    for name in ("pipe:0", "v%03d.mp4"):
+        shutil.copy(d / "run.mp4", tmp_path / name)
+        r = _cli("track", name, *given, cwd=tmp_path, stdin=subprocess.DEVNULL)
+        assert r.returncode == 0 and r.stdout.startswith(f"tracked 3 lines over {FRAMES} frames"), r
+    assert "protocol_whitelist;file" in os.environ["OPENCV_FFMPEG_CAPTURE_OPTIONS"]  # set by paraservo_viz.imaging
+
+
+def test_a_video_larger_than_any_camera_is_refused_from_its_header(seq, tmp_path, capsys, monkeypatch):
+    from paraservo_viz.imaging import tracker_footage
+
+    monkeypatch.setattr(tracker_footage, "MAX_DECODED_SIDE", 300)
+    d, *_ = seq
+    _refused(capsys, _track(d, source="run.mp4"), "run.mp4: the frames are 320x320 px, over the 300 px a side")
+
+
+def test_a_decompression_bomb_frame_is_refused_before_decoding(seq, tmp_path):
+    """A 261 KB PNG of 16384 x 16384 px in the frames folder was decoded whole (268 MB; QA's 30000 px
+    one: 11 s, 1.8 GB) before its size was checked: refused from its header (OpenCV's limits, set
+    by paraservo_viz.imaging before OpenCV loads)."""
+    d, *_ = seq
+    (tmp_path / "bomb").mkdir()
+    png_bomb(tmp_path / "bomb" / "f000.png", 16384)
+    cmd = [sys.executable, "-m", "paraservo_viz", "track", "bomb", "--calibration", str(d / "cam.yaml")]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    code, peak, err = peak_rss_mb([*cmd, "--lines", str(d / "lines.json")], timeout=120, cwd=tmp_path, env=env)
+    assert code == 2 and err == "error: SOURCE bomb: frame 0 is over 8192x8192 px (not decoded), larger than " \
+                                "any camera's image\n", err  # fmt: skip
+    assert peak < 200, peak
+
+
+def test_an_overlay_that_cannot_be_written_whole_is_an_error_and_leaves_nothing(seq, tmp_path):
+    """OpenCV's writer reports no failed write: a full disk gave exit 0 and a truncated, unplayable
+    MP4. Here a file size limit (RLIMIT_FSIZE, in the command's process only: its writes past 8 KB
+    fail, as on a full disk; Python ignores SIGXFSZ): exit 2, one line naming --overlay, no file."""
+    d, *_ = seq
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (8192, 8192))
+
+    out = tmp_path / "o.mp4"
+    r = _cli("track", d / "frames", "--calibration", d / "cam.yaml", "--lines", d / "lines.json", "--overlay", out,
+             cwd=tmp_path, preexec_fn=limit)  # fmt: skip
+    assert r.returncode == 2 and r.stdout == "", r
+    assert r.stderr == f"error: --overlay {out}: cannot write (a write error, a full disk or a file size limit: 0 of " \
+                       f"{FRAMES} frames read back); nothing written\n", r  # fmt: skip
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_overlay_through_a_symbolic_link_replaces_its_target(seq, tmp_path, capsys):
+    """As --out: the link is kept, its target replaced (with the target's permissions)."""
+    d, *_ = seq
+    target, link = tmp_path / "target.mp4", tmp_path / "link.mp4"
+    target.write_bytes(b"old")
+    target.chmod(0o640)
+    link.symlink_to("target.mp4")
+    assert _track(d, "--overlay", link) == 0
+    assert link.is_symlink() and os.readlink(link) == "target.mp4"
+    assert target.stat().st_mode & 0o777 == 0o640 and _frame_count(target) == FRAMES
+
+
+def test_a_lines_file_is_read_strictly(seq, tmp_path, capsys):
+    """Numbers a float cannot hold (a 400-digit integer: "internal error: OverflowError"; 5000 digits:
+    Python's int parser limit, ValueError), NaN, infinities, non-numbers: one line naming the
+    point's key path, the value described, never quoted; a key given twice (the last one was used)."""
+    d, *_ = seq
+    lines = json.loads((d / "lines.json").read_text())["lines"]
+
+    def with_value(text: str, nested: bool = True) -> str:
+        data = [{**ln, "points": [list(p) for p in ln["points"]]} for ln in lines]
+        data[1]["points"][0][1] = "VALUE"
+        doc = {"lines": data} if nested else [ln["points"] for ln in data]
+        return json.dumps(doc).replace('"VALUE"', text)
+
+    big = "3" * 400
+    cases = [
+        (with_value(big), "lines[1].points[0]: v must be a finite number (px), got a 400-digit integer"),
+        (with_value("7" * 5000), "lines[1].points[0]: v must be a finite number (px), got a 5000-digit integer"),
+        (with_value("NaN"), "lines[1].points[0]: v must be a finite number (px), got nan"),
+        (with_value("-Infinity"), "lines[1].points[0]: v must be a finite number (px), got -inf"),
+        (with_value("1e400"), "lines[1].points[0]: v must be a finite number (px), got inf"),
+        (with_value('"sk-secret"'), "lines[1].points[0]: v must be a finite number (px), got a string of 9 characters"),
+        (with_value("true"), "lines[1].points[0]: v must be a finite number (px), got true"),
+        (with_value("NaN", nested=False), "--lines: [1][0]: v must be a finite number (px), got nan"),
+        (with_value("[1, 2]"), "lines[1].points[0]: v must be a finite number (px), got [1, 2]"),
+        (json.dumps({"lines": lines})[:-1] + ', "lines": []}', 'a key appears twice in one object ("lines")'),
+        ('{"lines": [{"_note": 1, "_note": 2, ' + json.dumps(lines[0])[1:] + "]}",
+         "a key appears twice in one object (a string of 5 characters)"),
+    ]  # fmt: skip
+    for k, (text, words) in enumerate(cases):
+        (tmp_path / f"l{k}.json").write_text(text)
+        rc = _track(d, lines=tmp_path / f"l{k}.json")
+        err = capsys.readouterr().err
+        assert rc == 2 and err.count("\n") == 1 and err.startswith("error: --lines") and words in err, err
+        assert big[:50] not in err and "sk-secret" not in err and "_note" not in err
+    (tmp_path / "p3.json").write_text(json.dumps({"lines": [{"points": [[125, 100, 1], [177, 133]]}, *lines[1:]]}))
+    _refused(capsys, _track(d, lines=tmp_path / "p3.json"), "--lines: lines[0].points[0]: must be [u, v], two numbers")
