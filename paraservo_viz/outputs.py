@@ -4,7 +4,8 @@
   the reason, a destination that cannot be written (empty name, a name too long for the file
   system, a folder, a missing folder, a folder that does not accept a new file: probed by creating
   and removing one, unknown extension, an existing device, FIFO or socket, one of the command's
-  input files: :func:`check_not_input`).
+  input files: :func:`check_not_input`); for a folder (:func:`check_folder`, :func:`folder_problem`)
+  also a dangling symbolic link, a link loop or a file on the way, said at the entry at fault.
 * A symbolic link as destination is written through: its target is replaced (the link is kept),
   with the target's permissions; a new file gets the user's umask (``0o666 & ~umask``).
 * :class:`AtomicFile` and :func:`atomic_write`: the data goes to a temporary file in the same
@@ -18,6 +19,7 @@ Any layer may import this module (it imports only :mod:`.errors`).
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import math
@@ -153,21 +155,60 @@ def check_destination(
 
 def check_folder(path: str | Path, option: str | None = "--out") -> Path:
     """``path`` as a Path if output files can be written in that folder (existing, or creatable:
-    its nearest existing parent accepts a new entry); else :class:`ParaservoError`. Creates nothing."""
+    its nearest existing parent accepts a new entry); else :class:`ParaservoError`. Creates nothing.
+    Refused (:func:`folder_problem`): a symbolic link whose target is missing (dangling) or that
+    loops, a path through a file, an existing entry that is not a folder."""
     if str(path) == "":
         raise ParaservoError(f"{option or 'output'}: empty folder name")
     p = Path(path)
     where = _label(path, option)
     _check_name_length(p / "x", where)
-    existing = p
-    while not existing.exists():
-        if existing.parent == existing:
-            break
-        existing = existing.parent
-    if not existing.is_dir():
-        raise ParaservoError(f"{where}: {shown(existing)} is not a folder")
+    existing, why = _nearest_folder(p)
+    if why is not None:
+        raise ParaservoError(f"{where}: {why}")
     _probe(existing, where)
     return p
+
+
+def folder_problem(path: str | Path) -> str | None:
+    """Why no folder can be (or be created) at ``path``, in a few words naming the entry at fault
+    (``"d is a symbolic link to a missing file (dangling)"``, ``"f is a file, not a folder"``); None if
+    it is a folder, or can be created in its nearest existing parent (not probed: see
+    :func:`check_folder`)."""
+    return _nearest_folder(Path(path))[1]
+
+
+def _nearest_folder(p: Path) -> tuple[Path, str | None]:
+    """The nearest existing folder on the way to ``p`` (``p`` itself, or the parent its missing
+    part would be created in), and why it cannot serve (None: it can). Each entry is looked at with
+    ``lstat`` first, so that a link is judged by its target: a missing one, or a loop, is said."""
+    entry = p
+    while True:
+        try:
+            mode = os.lstat(entry).st_mode
+        except (FileNotFoundError, NotADirectoryError) as exc:
+            if entry.parent == entry:
+                return entry, f"cannot write ({_why(exc)})"
+            entry = entry.parent  # missing (to be created), or a file on the way: said at that entry
+            continue
+        except OSError as exc:
+            if exc.errno == errno.ELOOP and entry.parent != entry:
+                entry = entry.parent  # a link loop on the way: said at the link
+                continue
+            return entry, f"{shown(entry)}: cannot be read ({_why(exc)})"
+        if stat.S_ISLNK(mode):
+            try:
+                mode = os.stat(entry).st_mode
+            except FileNotFoundError:
+                return entry, f"{shown(entry)} is a dangling symbolic link (its target does not exist), not a folder"
+            except OSError as exc:
+                if exc.errno == errno.ELOOP:
+                    return entry, f"{shown(entry)} is a symbolic link that loops, not a folder"
+                return entry, f"{shown(entry)}: cannot be read ({_why(exc)})"
+        if not stat.S_ISDIR(mode):
+            kind = file_kind(mode)
+            return entry, f"{shown(entry)} is {'a file' if kind is None else kind}, not a folder"
+        return entry, None
 
 
 def _probe(folder: Path, where: str) -> None:

@@ -213,3 +213,51 @@ def test_the_wrote_line_escapes_control_characters_of_the_name(cli, folder, comm
     assert r.returncode == 0 and (folder / name).is_file(), r.stderr
     (line,) = [x for x in r.stdout.splitlines() if x.startswith("wrote ")]
     assert "\x1b" not in r.stdout and ("\\x1b" in line or "\\n" in line), line
+
+
+FOLDER_RUNS = {
+    "sweep": ["sweep", "--samples", "2", "--steps", "3"],
+    "basin": ["basin", "--samples", "2", "--steps", "3", "--camera", "omni"],
+}
+
+
+@pytest.mark.parametrize("command", sorted(FOLDER_RUNS))
+@pytest.mark.parametrize(
+    "out, why",
+    [
+        ("dangling", "dangling is a dangling symbolic link"),
+        ("dangling/x", "dangling is a dangling symbolic link"),
+        ("loop1/x", "loop1 is a symbolic link that loops"),
+        ("loop2", "loop2 is a symbolic link that loops"),
+        ("afile/x", "afile is a file, not a folder"),
+        ("afile", "afile is a file, not a folder"),
+    ],
+)
+def test_a_folder_destination_that_cannot_be_one_is_refused_before_any_run(cli, tmp_path, command, out, why):
+    """A dangling link, a link loop, a path through a file, a file: one line before any run (before:
+    sweep's internal FileExistsError / ELOOP, basin's wrong reason after every run)."""
+    (tmp_path / "dangling").symlink_to("missing")
+    (tmp_path / "loop1").symlink_to("loop2")
+    (tmp_path / "loop2").symlink_to("loop1")
+    (tmp_path / "afile").write_text("x")
+    before = snapshot(tmp_path)
+    refused(cli(*FOLDER_RUNS[command], "--out", out, cwd=tmp_path), f"--out {out}: {why}")  # no progress line
+    assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("entry", ["file", "dangling", "loop"])
+def test_a_sweep_whose_chunks_folder_cannot_be_one_is_refused_before_any_chunk_runs(cli, tmp_path, entry):
+    args = [*FOLDER_RUNS["sweep"], "--gain", "0.5,1", "--chunk", "1", "--out", "sw"]
+    assert cli(*args, cwd=tmp_path).returncode == 0
+    chunks = tmp_path / "sw" / "chunks"
+    for f in chunks.iterdir():
+        f.unlink()
+    chunks.rmdir()
+    if entry == "file":
+        chunks.write_text("x")
+    else:
+        chunks.symlink_to("missing" if entry == "dangling" else "chunks")
+    before = snapshot(tmp_path)
+    r = cli(*args, cwd=tmp_path)
+    refused(r, "--out sw: sw/chunks is", "not a folder (a sweep keeps its chunk files in chunks/)")  # before any chunk
+    assert snapshot(tmp_path) == before

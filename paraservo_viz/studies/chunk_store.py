@@ -24,6 +24,7 @@ import dataclasses
 import hashlib
 import io
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from ..errors import ParaservoError
 from ..inputs import read_input, read_npz
-from ..outputs import write_files
+from ..outputs import folder_problem, shown, write_files
 from ..scenario.scenario import Scenario
 from ..version import __version__
 
@@ -106,6 +107,7 @@ class ChunkStore:
         self.notes: list[str] = []
         self._old: dict[str, Any] | None = None
         self._read_manifest()
+        self._check_chunk_folder()
         if self._old is None and design.chunk:
             self.set_design(design)
 
@@ -113,6 +115,13 @@ class ChunkStore:
 
     def _label(self, name: str) -> str:
         return f"--out {self.folder}: {name}"
+
+    def _check_chunk_folder(self) -> None:
+        """The chunks' folder is one, or can be made (not a file, a dangling link or a link loop):
+        refused now, before any chunk runs, not when the first one is saved."""
+        chunks = self.folder / CHUNKS
+        if os.path.lexists(chunks) and (why := folder_problem(chunks)) is not None:
+            raise ParaservoError(f"--out {shown(self.folder)}: {why} (a sweep keeps its chunk files in {CHUNKS}/)")
 
     def _read_manifest(self) -> None:
         path = self.folder / MANIFEST
