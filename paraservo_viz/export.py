@@ -34,7 +34,7 @@ from typing import IO, Any
 import numpy as np
 
 from .errors import ParaservoError, ScenarioError
-from .inputs import describe, printable, read_input, read_json, read_npz
+from .inputs import describe, parse_json, printable, read_input, read_json, read_npz
 from .outputs import check_destination, json_safe, json_text, text_writer, write_files
 from .scenario import Scenario
 from .sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
@@ -321,10 +321,7 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
                 raise ValueError("row length")
             return meta, {h: rows[:, i] for i, h in enumerate(columns)}
         if fmt == "json":
-            try:
-                d = _object(json.loads(_text(data, label)), label)
-            except json.JSONDecodeError as exc:
-                raise ScenarioError(label, f"malformed JSON at line {exc.lineno} column {exc.colno}") from None
+            d = _object(parse_json(_text(data, label), label), label)
             arrays = {k: np.array(v, dtype=float) for k, v in _object(d["arrays"], label).items()}
             meta = d
         else:
@@ -333,7 +330,7 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
             except ScenarioError as exc:
                 raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({exc.why})") from None
             arrays = {k: z[k].astype(float) for k in Trajectory.ALL_ARRAYS if k in z}
-            meta = _object(json.loads(str(z["metadata"])), label)
+            meta = _object(parse_json(str(z["metadata"]), f"{label}: its metadata"), label)
         columns = meta["columns"]
         K = len(arrays["t"])
         table = np.column_stack([arrays[k].reshape(K, -1) for k in Trajectory.ALL_ARRAYS if k in arrays])

@@ -10,6 +10,10 @@
 * :func:`read_npz` ``(data, label, max_bytes)``: the arrays of an NPZ held in memory, read with
   :mod:`zipfile` (every member's size checked before and during decompression) and
   ``allow_pickle=False``: a zip bomb, a pickled array, a truncated or empty file are one-line errors.
+* :func:`parse_json` / :func:`read_json`: the project's one JSON parser (every JSON file and
+  string read: scenarios, exports, side-cars, sweep manifests, NPZ metadata): a key given twice in
+  an object, an integer of over 4300 digits (Python's int limit), malformed or too deep JSON are
+  one-line errors, never json's silent last-key-wins nor a bare ValueError.
 * :func:`describe`: a value for an error message: numbers as they are, a string as "a string
   of N characters", containers by their size, so that no message quotes what a file or a user
   wrote (a server file named by a scenario must not leak through an error).
@@ -26,8 +30,10 @@ import io
 import json
 import math
 import os
+import re
 import stat
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -153,15 +159,66 @@ def read_text(path: str | os.PathLike[str], kind: str, label: str | None = None)
 
 
 def read_json(path: str | os.PathLike[str], kind: str, label: str | None = None) -> Any:
-    """:func:`read_text` parsed as JSON (the error gives the line and column, never the text)."""
+    """:func:`read_text` parsed by :func:`parse_json` (a key given twice, an integer Python cannot
+    read, malformed JSON: one line naming the file, its text never quoted)."""
     text = read_text(path, kind, label)
-    name = printable(os.fsdecode(path)) if label is None else label
+    return parse_json(text, printable(os.fsdecode(path)) if label is None else label)
+
+
+#: Digits of the longest integer Python's ``int()`` reads from text (its default
+#: ``sys.get_int_max_str_digits()``; longer, json.loads raises a bare ValueError).
+MAX_INT_TEXT_DIGITS = 4300
+
+
+class DuplicateKeyError(ScenarioError):
+    """A JSON object that gives a key twice (json.loads would keep the last one): ``key`` the key,
+    escaped, for a reader whose keys are the program's own (a scenario: its key path); the message
+    itself does not quote it (any other file's keys may be anything)."""
+
+    def __init__(self, where: str, key: str) -> None:
+        super().__init__(where, "a key appears twice in one JSON object (a file edited by hand?)")
+        self.key = key
+
+
+class MalformedJsonError(ScenarioError):
+    """Text that is not JSON (a syntax error: its line and column), or nested too deeply to parse."""
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise DuplicateKeyError("", printable(k))
+        out[k] = v
+    return out
+
+
+def _int_of_text(text: str) -> int:
+    digits = len(text.lstrip("-"))
+    if digits > MAX_INT_TEXT_DIGITS:
+        raise ScenarioError("", f"holds a {digits}-digit integer: over the {MAX_INT_TEXT_DIGITS} digits Python reads")
+    return int(text)
+
+
+def parse_json(text: str, where: str = "", parse_int: Callable[[str], Any] | None = None) -> Any:
+    """JSON text -> objects, the project's one JSON parser; ScenarioError(``where``, reason), one
+    line that never quotes the text, for what ``json.loads`` accepts silently or fails on without a
+    position: a key given twice in one object (:class:`DuplicateKeyError`; json keeps the last),
+    an integer of over :data:`MAX_INT_TEXT_DIGITS` digits (Python's bare ValueError), malformed
+    JSON (its line, column and json's reason) or nesting too deep (:class:`MalformedJsonError`).
+    ``parse_int``: json.loads's (default: ``int``, within :data:`MAX_INT_TEXT_DIGITS`); a
+    ScenarioError it raises gets ``where``."""
     try:
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=_no_duplicates, parse_int=parse_int or _int_of_text)
+    except DuplicateKeyError as exc:
+        raise DuplicateKeyError(where, exc.key) from None
+    except ScenarioError as exc:
+        raise ScenarioError(where, exc.why) from None
     except json.JSONDecodeError as exc:
-        raise ScenarioError(name, f"malformed JSON at line {exc.lineno} column {exc.colno}") from None
+        why = re.sub(r"( starting)? at$", "", exc.msg)  # "Unterminated string starting at" (the position follows)
+        raise MalformedJsonError(where, f"malformed JSON at line {exc.lineno} column {exc.colno}: {why}") from None
     except RecursionError:
-        raise ScenarioError(name, "JSON nested too deeply") from None
+        raise MalformedJsonError(where, "JSON nested too deeply") from None
 
 
 def read_npz(data: bytes, label: str, max_bytes: int = LIMITS["export"][0]) -> dict[str, np.ndarray]:

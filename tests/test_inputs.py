@@ -245,3 +245,32 @@ def test_the_good_exports_still_plot(capsys, tmp_path, exported):
 
 def test_the_scenario_asset_reads_through_the_reader():
     assert read_input(ASSET, "scenario") == ASSET.read_bytes()
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ('{"a": 1, "b": {"c": 2, "c": 3}}', "a key appears twice in one JSON object"),  # json: the last one won
+        ('{"a": ' + "9" * 5000 + "}", "holds a 5000-digit integer: over the 4300 digits"),  # json: a bare ValueError
+        ('{"a": [1, 2}', "malformed JSON at line 1 column 12: Expecting ',' delimiter"),
+        ("[" * 100_000, "JSON nested too deeply"),
+    ],
+    ids=["key twice", "5000 digits", "malformed", "too deep"],
+)
+def test_every_json_reader_refuses_duplicate_keys_and_numbers_python_cannot_read(tmp_path, text, words):
+    """read_json (side-cars, the lines file), and so every JSON a command reads: one line naming the
+    file, never the key nor the text (a duplicate in a file of any kind may be anything)."""
+    from paraservo_viz.errors import ScenarioError
+    from paraservo_viz.inputs import parse_json, read_json
+
+    f = tmp_path / "f.json"
+    f.write_text(text)
+    with pytest.raises(ScenarioError) as exc:
+        read_json(f, "sidecar")
+    assert str(exc.value) == f"{f}: {words}" or str(exc.value).startswith(f"{f}: {words}"), exc.value
+    assert '"c"' not in str(exc.value) and "999" not in str(exc.value)
+    with pytest.raises(ScenarioError, match="^lines file: "):
+        read_json(f, "lines", "lines file")  # the signature the lines-file reader uses
+    with pytest.raises(ScenarioError, match="^where: "):
+        parse_json(text, "where")
+    assert parse_json('{"a": ' + "9" * 4300 + ', "b": [1.5, "x"]}')["b"] == [1.5, "x"]

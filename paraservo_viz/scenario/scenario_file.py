@@ -11,8 +11,6 @@ at the initial and desired poses (else the message names the keys that decide it
 
 from __future__ import annotations
 
-import json
-import re
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +23,8 @@ from ..core.lines import Lines, lines_from_points, normalize_pluecker
 from ..core.se3 import pose_to_matrix
 from ..core.unified import CentralCamera
 from ..errors import DegenerateGeometryError, ScenarioError
-from ..inputs import describe, printable, read_input
+from ..inputs import DuplicateKeyError, describe, printable, read_input
+from ..inputs import parse_json as inputs_parse_json
 from ..sensors import camera_sensor
 from .camera_config import camera_from_json
 from .robot_config import RobotConfig, robot_from_json
@@ -93,6 +92,8 @@ def parse_json(text: str | bytes) -> Any:
 
     A leading UTF-8 byte order mark is skipped. Integers too large for a float are parsed as
     :class:`~paraservo_viz.scenario.validate.HugeInt` (refused with their key path where they are used).
+    The parse is :func:`paraservo_viz.inputs.parse_json`'s (every JSON reader's); a key given twice is
+    named by its key (a scenario's keys are the program's own).
     """
     if len(text) > MAX_FILE_BYTES:
         raise ScenarioError("", f"input is {len(text)} bytes, over the {MAX_FILE_BYTES} byte limit")
@@ -101,23 +102,10 @@ def parse_json(text: str | bytes) -> Any:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise ScenarioError("", f"not UTF-8 text (byte {exc.start}): is this a JSON file?") from None
-    text = text.removeprefix("\ufeff")
-
-    def no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for k, v in pairs:
-            if k in out:
-                raise ScenarioError(printable(k), "key appears twice")
-            out[k] = v
-        return out
-
     try:
-        return json.loads(text, object_pairs_hook=no_duplicates, parse_int=parse_int)
-    except json.JSONDecodeError as exc:
-        why = re.sub(r"( starting)? at$", "", exc.msg)  # "Unterminated string starting at" (the position follows)
-        raise ScenarioError("", f"malformed JSON at line {exc.lineno} column {exc.colno}: {why}") from None
-    except RecursionError:
-        raise ScenarioError("", "JSON nested too deeply") from None
+        return inputs_parse_json(text.removeprefix("\ufeff"), parse_int=parse_int)
+    except DuplicateKeyError as exc:
+        raise ScenarioError(exc.key, "key appears twice") from None
 
 
 class _Obj:

@@ -14,8 +14,9 @@ SHA-256), each file written atomically, the chunk before the manifest that lists
 the same options resumes with the manifest's chunking (whatever the worker count now); a chunk
 file that does not match its manifest entry (swapped, copied from another chunk or sweep,
 truncated, pickled, a FIFO or a device) is run again, and :attr:`ChunkStore.notes` says so in one
-line. Every file is read through :func:`~paraservo_viz.inputs.read_input`
-(regular files only, symlink targets checked, a size limit, no blocking open).
+line. Every file is read through :func:`~paraservo_viz.inputs.read_input` (regular files only,
+symlink targets checked, a size limit, no blocking open); the manifest is parsed by
+:func:`~paraservo_viz.inputs.parse_json` (a key given twice is refused).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParaservoError
-from ..inputs import read_input, read_npz
+from ..inputs import MalformedJsonError, parse_json, read_input, read_npz
 from ..outputs import folder_problem, shown, write_files
 from ..scenario.scenario import Scenario
 from ..version import __version__
@@ -130,9 +131,9 @@ class ChunkStore:
                 raise ParaservoError(f"--out {self.folder}: the folder is not empty and has no {MANIFEST}")
             return
         data = read_input(path, "manifest", self._label(MANIFEST))
-        try:
-            old = json.loads(data)
-        except (ValueError, RecursionError):
+        try:  # a key twice (an edited manifest: which one counts?), 5000 digits: said as such
+            old = parse_json(data.decode("utf-8"), self._label(MANIFEST))
+        except (UnicodeDecodeError, MalformedJsonError):
             raise ParaservoError(f"{self._label(MANIFEST)}: is not JSON (not a sweep manifest)") from None
         if not isinstance(old, dict) or old.get("options_hash") != self.hash:
             raise ParaservoError(
