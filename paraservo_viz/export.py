@@ -28,6 +28,7 @@ import io
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import IO, Any
 
@@ -314,7 +315,9 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
             meta = _object(read_json(side, "sidecar"), printable(str(side)))
             header, _, body = _text(data, label).partition("\n")
             columns = next(csv.reader([header]))
-            rows = np.loadtxt(io.StringIO(body), delimiter=",", dtype=float, ndmin=2)
+            with warnings.catch_warnings():  # numpy's "input contained no data" (no row): said below
+                warnings.simplefilter("ignore")
+                rows = np.loadtxt(io.StringIO(body), delimiter=",", dtype=float, ndmin=2)
             if rows.size == 0:
                 rows = rows.reshape(0, len(columns))
             if rows.shape[1] != len(columns):
@@ -329,7 +332,7 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
                 z = read_npz(data, label)
             except ScenarioError as exc:
                 raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({exc.why})") from None
-            arrays = {k: z[k].astype(float) for k in Trajectory.ALL_ARRAYS if k in z}
+            arrays = {k: _real(z[k], k, label) for k in Trajectory.ALL_ARRAYS if k in z}
             meta = _object(parse_json(str(z["metadata"]), f"{label}: its metadata"), label)
         columns = meta["columns"]
         K = len(arrays["t"])
@@ -339,8 +342,21 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
         return meta, {str(h): table[:, i] for i, h in enumerate(columns)}
     except ScenarioError:
         raise
-    except (ValueError, KeyError, IndexError, TypeError, RecursionError) as exc:
+    except (ValueError, KeyError, IndexError, TypeError, RecursionError, OverflowError) as exc:
         raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({unreadable_why(exc)})") from None
+
+
+#: What an NPZ array of each dtype kind holds, when it is no real number.
+_NOT_REAL = {"c": "complex numbers", "U": "text", "S": "bytes", "M": "dates", "m": "time spans", "V": "records"}
+
+
+def _real(a: np.ndarray, name: str, label: str) -> np.ndarray:
+    """An NPZ export's array as floats; complex numbers (whose imaginary part a cast would drop,
+    with numpy's ComplexWarning), text, dates or records are refused, naming the array."""
+    if a.dtype.kind not in "biuf":
+        what = _NOT_REAL.get(a.dtype.kind, "no numbers")
+        raise ScenarioError(label, f"not a readable paraservo-viz trajectory (its array {name} holds {what})")
+    return a.astype(float)
 
 
 def unreadable_why(exc: BaseException) -> str:
@@ -354,6 +370,8 @@ def unreadable_why(exc: BaseException) -> str:
         return "a value of the wrong type"
     if isinstance(exc, RecursionError):
         return "nested too deeply"
+    if isinstance(exc, OverflowError):
+        return "a number beyond the float range"
     return "a value or row that does not parse as numbers, or rows of unequal length"
 
 

@@ -15,7 +15,7 @@ from typing import Any
 
 from ..console import option_int
 from ..errors import ParaservoError
-from ..inputs import printable, read_input
+from ..inputs import describe, printable, read_input
 from ..outputs import check_destination, shown
 from .common import (
     STATUS,
@@ -70,13 +70,15 @@ def _read_trajectory(path: Path, data: bytes):
             f"{printable(str(path))}: not a paraservo-viz trajectory (no format / desired_pose in its metadata)"
         )
     _check_rows(path, meta, table)
+    _check_finite(path, table)
     try:
         run = RunData.from_columns(table, meta["desired_pose"], features_of(meta))
-    except (ValueError, TypeError, KeyError, IndexError) as exc:
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError) as exc:
         if isinstance(exc, ParaservoError):
             raise
         why = unreadable_why(exc)
         raise ParaservoError(f"{printable(str(path))}: not a readable paraservo-viz trajectory ({why})") from None
+    _check_poses(path, run)
     info = RunInfo(name=printable(path.name), stop_reason=printable(str(meta.get("stop_reason", ""))))
     if isinstance(meta.get("scenario"), dict):
         try:  # a file's content names no other file: the scenario is read with paths refused
@@ -107,10 +109,58 @@ def _check_rows(path: Path, meta: dict, table: dict) -> None:
     rows = meta.get("rows")
     if isinstance(rows, int) and not isinstance(rows, bool) and rows != len(t):
         raise ParaservoError(
-            f"{printable(str(path))}: holds {len(t)} rows, its metadata says {rows} (a file cut short or edited?)"
+            f"{printable(str(path))}: holds {len(t)} rows, its metadata says {describe(rows)} "
+            "(a file cut short or edited?)"
         )
     if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
         raise ParaservoError(f"{printable(str(path))}: its t column is not finite and increasing (an edited file?)")
+
+
+def plotted_columns(table: dict) -> list[str]:
+    """The columns a figure of an export draws: ``t``, the pose, the twist, every error
+    ``e{i}_{axis}`` and ``error_norm`` (those a real export may hold NaN in, a tracked run's
+    residuals before its tracker started, or an infinite cond(L), are not drawn)."""
+    from ..export import POSE_COLUMNS, TWIST_COLUMNS
+
+    errors = [k for k in table if k.startswith("e") and k[-2:-1] == "_" and k[1:-2].isdigit()]
+    return [k for k in ("t", *POSE_COLUMNS, *TWIST_COLUMNS, *errors, "error_norm") if k in table]
+
+
+def _check_finite(path: Path, table: dict) -> None:
+    """Every value a figure draws is a finite number (an inf, a NaN or a number beyond the float
+    range, which a CSV reads as inf, is an edited file: plotted, it warned and drew nothing); else
+    one line naming the column and the row (from 1). The poses' errors: :func:`_check_poses`."""
+    import numpy as np
+
+    for name in plotted_columns(table):
+        bad = np.flatnonzero(~np.isfinite(np.asarray(table[name], dtype=float)))
+        if bad.size:
+            raise ParaservoError(
+                f"{printable(str(path))}: column {printable(name)}, row {bad[0] + 1}: "
+                f"{describe(float(table[name][bad[0]]))} is not a finite number (an edited file?)"
+            )
+
+
+def _check_poses(path: Path, run) -> None:
+    """The desired pose is 6 finite numbers and every pose's error from it is finite, computed
+    without a floating-point warning (finite values such as 1e300 overflow on the way)."""
+    import numpy as np
+
+    name = printable(str(path))
+    if run.desired_pose.shape != (6,) or not np.all(np.isfinite(run.desired_pose)):
+        raise ParaservoError(f"{name}: its metadata's desired_pose is not 6 finite numbers (an edited file?)")
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            run.pose_errors()
+    except FloatingPointError:
+        with np.errstate(all="ignore"):
+            te, re = run.pose_errors()
+        bad = np.flatnonzero(~(np.isfinite(te) & np.isfinite(re)))
+        row = f", row {bad[0] + 1}" if bad.size else ""
+        raise ParaservoError(
+            f"{name}: columns tx..tuz{row}: a pose too far out to plot (its error from the desired pose "
+            "overflows: an edited file?)"
+        ) from None
 
 
 def check_trajectory_out(out: Path, path: Path) -> None:
