@@ -13,10 +13,12 @@ The folder (:class:`ChunkStore`): ``chunks/cNNNNNN.npz``, one per finished chunk
 SHA-256), each file written atomically, the chunk before the manifest that lists it. A re-run of
 the same options resumes with the manifest's chunking (whatever the worker count now); a chunk
 file that does not match its manifest entry (swapped, copied from another chunk or sweep,
-truncated, pickled, a FIFO or a device) is run again, and :attr:`ChunkStore.notes` says so in one
-line. Every file is read through :func:`~paraservo_viz.inputs.read_input` (regular files only,
-symlink targets checked, a size limit, no blocking open); the manifest is parsed by
-:func:`~paraservo_viz.inputs.parse_json` (a key given twice is refused).
+truncated, pickled, a FIFO or a device) or that is not the chunk it stands for (each file holds its
+own point, seed and samples, :data:`CHUNK_KEY`: two files swapped with their SHA-256 entries) is run
+again, and :attr:`ChunkStore.notes` says so in one line. Every file is read through
+:func:`~paraservo_viz.inputs.read_input` (regular files only, symlink targets checked, a size
+limit, no blocking open); the manifest is parsed by :func:`~paraservo_viz.inputs.parse_json` (a key
+given twice is refused).
 """
 
 from __future__ import annotations
@@ -38,6 +40,9 @@ from ..scenario.scenario import Scenario
 from ..version import __version__
 
 MANIFEST, CHUNKS = "manifest.json", "chunks"
+#: The member of a chunk file that holds its own (point, seed index, first, end sample): checked on
+#: resume, so that a chunk moved to another chunk's place, with its manifest entry, is run again.
+CHUNK_KEY = "chunk"
 #: Bounds of the automatic chunk size [runs] and the chunks it aims at per worker.
 MIN_CHUNK, MAX_CHUNK, CHUNKS_PER_WORKER = 2048, 4096, 4
 #: Size limits of the files read back: the manifest, and a chunk file per run it holds.
@@ -180,7 +185,7 @@ class ChunkStore:
 
     def _check(self, i: int, digest: str) -> dict[str, np.ndarray] | None:
         """Chunk i's columns if its file is a regular file, of the listed SHA-256, an NPZ without
-        pickles holding its own samples; else None."""
+        pickles holding its own samples and naming itself (its point, seed and samples); else None."""
         first, end = self.chunks[i][2], self.chunks[i][3]
         limit = CHUNK_FILE_BYTES[0] + CHUNK_FILE_BYTES[1] * (end - first)
         try:
@@ -193,9 +198,11 @@ class ChunkStore:
             columns = read_npz(data, self._label(f"chunk {i}"), limit)
         except ParaservoError:
             return None
-        sample = columns.get("sample")
+        sample, own = columns.get("sample"), columns.get(CHUNK_KEY)
         if sample is None or not np.array_equal(sample, np.arange(first, end)):
             return None
+        if own is None or own.dtype.kind not in "iu" or not np.array_equal(own, self.chunks[i]):
+            return None  # another grid point's (or seed's) chunk of the same samples, with its checksum
         return columns
 
     def open(self) -> set[int]:
@@ -216,7 +223,7 @@ class ChunkStore:
         listed chunk missing."""
         (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
         buf = io.BytesIO()
-        np.savez(buf, **columns)
+        np.savez(buf, **columns, **{CHUNK_KEY: np.asarray(self.chunks[i], dtype=np.int64)})
         data = buf.getvalue()
         path = self._path(i)
         if path.is_symlink() or (path.exists() and not path.is_file()):
