@@ -11,7 +11,8 @@ the environment's failures (broken pipe, closed stderr, full disk, too many open
 or, for a broken pipe, quiet (:func:`~paraservo_viz.console.guarded_main`).
 Outputs are written atomically (:mod:`.outputs`): complete or not at all.
 
-Ctrl-C (exit 130, ``interrupted`` on a line of its own): ``simulate`` ends the run at the next
+Ctrl-C (exit 130, ``interrupted`` on a line of its own; ``sweep``: ``interrupted: kept k of n
+chunks in DIR: run the same command to resume``, one line): ``simulate`` ends the run at the next
 step and writes and prints what was done, marked ``interrupted at step k`` (a second Ctrl-C
 stops at once, writing nothing); the other commands write nothing (``basin`` leaves no folder).
 """
@@ -25,7 +26,7 @@ from collections.abc import Sequence
 
 from ..console import EXIT_BAD_INPUT, Parser, guarded_main, log_where, open_std_streams, say, setup_logging
 from ..errors import ParaservoError
-from .common import EXIT_INTERRUPTED, STATUS, stop_children
+from .common import EXIT_INTERRUPTED, STATUS, interrupt_said, stop_children
 
 log = logging.getLogger("paraservo_viz")
 #: The commands (a module of this package each), in the order ``--help`` lists them.
@@ -65,6 +66,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(argv: Sequence[str]) -> int:
+    interrupt_said(reset=True)
     try:
         args = build_parser(_command(argv)).parse_args(argv)
         return int(args.func(args))
@@ -75,7 +77,8 @@ def _run(argv: Sequence[str]) -> int:
     except KeyboardInterrupt:
         _end_status()
         stop_children()
-        say("interrupted")
+        if not interrupt_said(reset=True):  # sweep said it with what it kept: one line
+            say("interrupted")
         return EXIT_INTERRUPTED
 
 

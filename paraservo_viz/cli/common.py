@@ -273,6 +273,32 @@ class StopOnCtrlC:
             signal.signal(signal.SIGINT, self._previous)
 
 
+class _InterruptLine:
+    """Whether the Ctrl-C line of this command was said already (:func:`say_interrupted`)."""
+
+    said = False
+
+
+def say_interrupted(detail: str) -> None:
+    """Say the Ctrl-C line now, with what was kept (``interrupted: kept 3 of 10 chunks in swi: run
+    the same command to resume``): one line, said before the workers are stopped (a second Ctrl-C
+    then must not lose it); the command line's own ``interrupted`` is not said again."""
+    from ..console import say
+
+    STATUS.end()
+    say(f"interrupted: {detail}")
+    _InterruptLine.said = True
+
+
+def interrupt_said(reset: bool = False) -> bool:
+    """Whether :func:`say_interrupted` said the Ctrl-C line (``reset``: and forget it, for the next
+    command run in this process)."""
+    said = _InterruptLine.said
+    if reset:
+        _InterruptLine.said = False
+    return said
+
+
 def refuse_unused(args: argparse.Namespace) -> None:
     """Options a command would ignore are refused, not silently dropped."""
     if args.command == "basin":

@@ -18,7 +18,7 @@ from typing import Any
 from ..console import a_text_of, option_int
 from ..errors import ParaservoError, ScenarioError
 from ..outputs import check_folder, json_safe, shown, write_files
-from .common import OPTION_KEYS, STATUS, add_settle_arg, finite_float, print_control_warnings
+from .common import OPTION_KEYS, STATUS, add_settle_arg, finite_float, print_control_warnings, say_interrupted
 
 #: Without --workers/--dask, a sweep or basin of fewer runs runs in this process.
 INLINE_RUNS = 512
@@ -219,8 +219,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             print(f"resuming: {len(done)} of {n_chunks} chunks already in {out}", file=sys.stderr)
         res = run_sweep(sc, store.design, executor, store, rate_progress())
     except KeyboardInterrupt:  # say what is kept first: a second Ctrl-C while the workers stop must not lose it
-        STATUS.end()
-        print(f"kept {len(store.done)} of {n_chunks} chunks in {out}: run the same command to resume", file=sys.stderr)
+        say_interrupted(f"kept {len(store.done)} of {n_chunks} chunks in {shown(out)}: run the same command to resume")
         raise
     finally:
         executor.close()
@@ -231,9 +230,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             files.update(_basin_files(res, sc, args.bins))
         write_files([(out / name, content) for name, content in files.items()], "--out")
     except KeyboardInterrupt:  # every chunk is kept: the same command writes the outputs from them
-        print(
-            f"kept {n_chunks} of {n_chunks} chunks in {out}: run the same command to write the outputs",
-            file=sys.stderr,
+        say_interrupted(
+            f"kept {n_chunks} of {n_chunks} chunks in {shown(out)}: run the same command to write the outputs"
         )
         raise
     summary = res.summary()

@@ -280,7 +280,7 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path):
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, (state, err)
-    assert "kept" in err and err.strip().endswith("interrupted"), err
+    assert err.count("interrupted") == 1 and err.splitlines()[-1].startswith("interrupted: kept "), err  # one line
     meta = json.loads((out / MANIFEST).read_text())
     assert 1 <= len(meta["done"]) < 8 and not meta["complete"]
     for i in meta["done"]:  # every chunk listed is there and complete
