@@ -442,6 +442,17 @@ def test_ctrl_c_in_basin_leaves_no_folder(tmp_path):
     assert os.listdir(tmp_path) == []
 
 
+def test_ctrl_c_in_plot_writes_no_figure(tmp_path):
+    """Only simulate keeps the steps done: plot of a run cut short wrote its figure, exit 0, silent."""
+    p = _start(["plot", "paper", "--steps", "5000000", "--out", str(tmp_path / "p.png")], tmp_path)
+    seen = _read_until(p.stderr.fileno(), b"note:")
+    time.sleep(1.5)
+    stdout, stderr = _interrupt(p, seen)
+    assert p.returncode == 130, stderr
+    assert stderr.splitlines()[-1] == "interrupted" and "wrote" not in stdout, (stdout, stderr)
+    assert os.listdir(tmp_path) == []
+
+
 def test_compare_judges_success_by_the_final_pose():
     r = cli("compare", "--json", "--steps", "3000")
     assert r.returncode == 0, r.stderr

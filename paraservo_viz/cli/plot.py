@@ -196,8 +196,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
         args.scenario = args.run
         sc = scenario_from_args(args)
         check_out(out, args.scenario, sc)
-        with StopOnCtrlC() as ctrl_c:
+        with StopOnCtrlC() as ctrl_c:  # the run stops cleanly at its next step, then nothing is written
             tr = simulate(sc, sensor=make_sensor(sc), progress=progress_printer(), should_stop=ctrl_c)
+        if ctrl_c.asked:  # a figure of the cut-short run is not the run asked for (only simulate keeps its steps)
+            raise KeyboardInterrupt
         STATUS.end()
         run, info = RunData.from_trajectory(tr), RunInfo.from_scenario(sc, tr.stop_reason)
     if not len(run.t):
