@@ -114,6 +114,8 @@ def test_csv_numbers_beyond_the_float_range_nan_and_no_row_are_one_line(exported
     refused(tmp_path, "x.csv", "column tz, row 2: inf is not a finite number")
     _csv_export(exported, tmp_path, cell("nan"))
     refused(tmp_path, "x.csv", "column tz, row 2: nan is not a finite number")
+    _csv_export(exported, tmp_path, lambda text: text.replace("t,tx,", "t,tq,", 1))
+    refused(tmp_path, "x.csv", "x.csv: the trajectory has no column 'tx'")  # before: the file not named
     _csv_export(exported, tmp_path, lambda text: text.splitlines()[0] + "\n")  # the header only
     refused(tmp_path, "x.csv", "holds 0 rows, its metadata says 20")  # before: numpy's UserWarning first
 

@@ -74,8 +74,8 @@ def _read_trajectory(path: Path, data: bytes):
     try:
         run = RunData.from_columns(table, meta["desired_pose"], features_of(meta))
     except (ValueError, TypeError, KeyError, IndexError, OverflowError) as exc:
-        if isinstance(exc, ParaservoError):
-            raise
+        if isinstance(exc, ParaservoError):  # a column missing: said with the file's name
+            raise ParaservoError(f"{printable(str(path))}: {exc}") from None
         why = unreadable_why(exc)
         raise ParaservoError(f"{printable(str(path))}: not a readable paraservo-viz trajectory ({why})") from None
     _check_poses(path, run)
