@@ -28,13 +28,14 @@ import io
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
 from .errors import ParaservoError, ScenarioError
-from .inputs import describe, printable, read_input, read_json, read_npz
+from .inputs import describe, parse_json, printable, read_input, read_json, read_npz
 from .outputs import check_destination, json_safe, json_text, text_writer, write_files
 from .scenario import Scenario
 from .sensors import PARACATADIOPTRIC_FEATURES, FeatureUnits
@@ -314,17 +315,16 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
             meta = _object(read_json(side, "sidecar"), printable(str(side)))
             header, _, body = _text(data, label).partition("\n")
             columns = next(csv.reader([header]))
-            rows = np.loadtxt(io.StringIO(body), delimiter=",", dtype=float, ndmin=2)
+            with warnings.catch_warnings():  # numpy's "input contained no data" (no row): said below
+                warnings.simplefilter("ignore")
+                rows = np.loadtxt(io.StringIO(body), delimiter=",", dtype=float, ndmin=2)
             if rows.size == 0:
                 rows = rows.reshape(0, len(columns))
             if rows.shape[1] != len(columns):
                 raise ValueError("row length")
             return meta, {h: rows[:, i] for i, h in enumerate(columns)}
         if fmt == "json":
-            try:
-                d = _object(json.loads(_text(data, label)), label)
-            except json.JSONDecodeError as exc:
-                raise ScenarioError(label, f"malformed JSON at line {exc.lineno} column {exc.colno}") from None
+            d = _object(parse_json(_text(data, label), label), label)
             arrays = {k: np.array(v, dtype=float) for k, v in _object(d["arrays"], label).items()}
             meta = d
         else:
@@ -332,8 +332,8 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
                 z = read_npz(data, label)
             except ScenarioError as exc:
                 raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({exc.why})") from None
-            arrays = {k: z[k].astype(float) for k in Trajectory.ALL_ARRAYS if k in z}
-            meta = _object(json.loads(str(z["metadata"])), label)
+            arrays = {k: _real(z[k], k, label) for k in Trajectory.ALL_ARRAYS if k in z}
+            meta = _object(parse_json(str(z["metadata"]), f"{label}: its metadata"), label)
         columns = meta["columns"]
         K = len(arrays["t"])
         table = np.column_stack([arrays[k].reshape(K, -1) for k in Trajectory.ALL_ARRAYS if k in arrays])
@@ -342,8 +342,21 @@ def read_export(path: str | Path, data: bytes | None = None) -> tuple[dict[str, 
         return meta, {str(h): table[:, i] for i, h in enumerate(columns)}
     except ScenarioError:
         raise
-    except (ValueError, KeyError, IndexError, TypeError, RecursionError) as exc:
+    except (ValueError, KeyError, IndexError, TypeError, RecursionError, OverflowError) as exc:
         raise ScenarioError(label, f"not a readable paraservo-viz trajectory ({unreadable_why(exc)})") from None
+
+
+#: What an NPZ array of each dtype kind holds, when it is no real number.
+_NOT_REAL = {"c": "complex numbers", "U": "text", "S": "bytes", "M": "dates", "m": "time spans", "V": "records"}
+
+
+def _real(a: np.ndarray, name: str, label: str) -> np.ndarray:
+    """An NPZ export's array as floats; complex numbers (whose imaginary part a cast would drop,
+    with numpy's ComplexWarning), text, dates or records are refused, naming the array."""
+    if a.dtype.kind not in "biuf":
+        what = _NOT_REAL.get(a.dtype.kind, "no numbers")
+        raise ScenarioError(label, f"not a readable paraservo-viz trajectory (its array {name} holds {what})")
+    return a.astype(float)
 
 
 def unreadable_why(exc: BaseException) -> str:
@@ -357,6 +370,8 @@ def unreadable_why(exc: BaseException) -> str:
         return "a value of the wrong type"
     if isinstance(exc, RecursionError):
         return "nested too deeply"
+    if isinstance(exc, OverflowError):
+        return "a number beyond the float range"
     return "a value or row that does not parse as numbers, or rows of unequal length"
 
 

@@ -13,9 +13,12 @@ The folder (:class:`ChunkStore`): ``chunks/cNNNNNN.npz``, one per finished chunk
 SHA-256), each file written atomically, the chunk before the manifest that lists it. A re-run of
 the same options resumes with the manifest's chunking (whatever the worker count now); a chunk
 file that does not match its manifest entry (swapped, copied from another chunk or sweep,
-truncated, pickled, a FIFO or a device) is run again, and :attr:`ChunkStore.notes` says so in one
-line. Every file is read through :func:`~paraservo_viz.inputs.read_input`
-(regular files only, symlink targets checked, a size limit, no blocking open).
+truncated, pickled, a FIFO or a device) or that is not the chunk it stands for (each file holds its
+own point, seed and samples, :data:`CHUNK_KEY`: two files swapped with their SHA-256 entries) is run
+again, and :attr:`ChunkStore.notes` says so in one line. Every file is read through
+:func:`~paraservo_viz.inputs.read_input` (regular files only, symlink targets checked, a size
+limit, no blocking open); the manifest is parsed by :func:`~paraservo_viz.inputs.parse_json` (a key
+given twice is refused).
 """
 
 from __future__ import annotations
@@ -24,18 +27,22 @@ import dataclasses
 import hashlib
 import io
 import json
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import ParaservoError
-from ..inputs import read_input, read_npz
-from ..outputs import write_files
+from ..inputs import MalformedJsonError, parse_json, read_input, read_npz
+from ..outputs import folder_problem, shown, write_files
 from ..scenario.scenario import Scenario
 from ..version import __version__
 
 MANIFEST, CHUNKS = "manifest.json", "chunks"
+#: The member of a chunk file that holds its own (point, seed index, first, end sample): checked on
+#: resume, so that a chunk moved to another chunk's place, with its manifest entry, is run again.
+CHUNK_KEY = "chunk"
 #: Bounds of the automatic chunk size [runs] and the chunks it aims at per worker.
 MIN_CHUNK, MAX_CHUNK, CHUNKS_PER_WORKER = 2048, 4096, 4
 #: Size limits of the files read back: the manifest, and a chunk file per run it holds.
@@ -106,6 +113,7 @@ class ChunkStore:
         self.notes: list[str] = []
         self._old: dict[str, Any] | None = None
         self._read_manifest()
+        self._check_chunk_folder()
         if self._old is None and design.chunk:
             self.set_design(design)
 
@@ -114,6 +122,13 @@ class ChunkStore:
     def _label(self, name: str) -> str:
         return f"--out {self.folder}: {name}"
 
+    def _check_chunk_folder(self) -> None:
+        """The chunks' folder is one, or can be made (not a file, a dangling link or a link loop):
+        refused now, before any chunk runs, not when the first one is saved."""
+        chunks = self.folder / CHUNKS
+        if os.path.lexists(chunks) and (why := folder_problem(chunks)) is not None:
+            raise ParaservoError(f"--out {shown(self.folder)}: {why} (a sweep keeps its chunk files in {CHUNKS}/)")
+
     def _read_manifest(self) -> None:
         path = self.folder / MANIFEST
         if not (path.exists() or path.is_symlink()):
@@ -121,9 +136,9 @@ class ChunkStore:
                 raise ParaservoError(f"--out {self.folder}: the folder is not empty and has no {MANIFEST}")
             return
         data = read_input(path, "manifest", self._label(MANIFEST))
-        try:
-            old = json.loads(data)
-        except (ValueError, RecursionError):
+        try:  # a key twice (an edited manifest: which one counts?), 5000 digits: said as such
+            old = parse_json(data.decode("utf-8"), self._label(MANIFEST))
+        except (UnicodeDecodeError, MalformedJsonError):
             raise ParaservoError(f"{self._label(MANIFEST)}: is not JSON (not a sweep manifest)") from None
         if not isinstance(old, dict) or old.get("options_hash") != self.hash:
             raise ParaservoError(
@@ -170,7 +185,7 @@ class ChunkStore:
 
     def _check(self, i: int, digest: str) -> dict[str, np.ndarray] | None:
         """Chunk i's columns if its file is a regular file, of the listed SHA-256, an NPZ without
-        pickles holding its own samples; else None."""
+        pickles holding its own samples and naming itself (its point, seed and samples); else None."""
         first, end = self.chunks[i][2], self.chunks[i][3]
         limit = CHUNK_FILE_BYTES[0] + CHUNK_FILE_BYTES[1] * (end - first)
         try:
@@ -183,9 +198,11 @@ class ChunkStore:
             columns = read_npz(data, self._label(f"chunk {i}"), limit)
         except ParaservoError:
             return None
-        sample = columns.get("sample")
+        sample, own = columns.get("sample"), columns.get(CHUNK_KEY)
         if sample is None or not np.array_equal(sample, np.arange(first, end)):
             return None
+        if own is None or own.dtype.kind not in "iu" or not np.array_equal(own, self.chunks[i]):
+            return None  # another grid point's (or seed's) chunk of the same samples, with its checksum
         return columns
 
     def open(self) -> set[int]:
@@ -206,7 +223,7 @@ class ChunkStore:
         listed chunk missing."""
         (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
         buf = io.BytesIO()
-        np.savez(buf, **columns)
+        np.savez(buf, **columns, **{CHUNK_KEY: np.asarray(self.chunks[i], dtype=np.int64)})
         data = buf.getvalue()
         path = self._path(i)
         if path.is_symlink() or (path.exists() and not path.is_file()):
