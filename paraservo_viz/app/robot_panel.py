@@ -55,6 +55,8 @@ HOME_Q = {
 #: The camera 10 cm beyond the flange, along its axis.
 DEFAULT_EMC = (0.0, 0.0, 0.1, 0.0, 0.0, 0.0)
 UPLOADED = "uploaded URDF"
+#: ``confirm(event, title, what, action, cancel)``: ServoApp._confirm (:func:`.confirm.ask_first`)
+Confirm = Callable[[Any, str, str, Callable[[], None], Callable[[], None] | None], None]
 _warned_meshes: set[str] = set()  # URDF files whose unresolved meshes were logged
 
 
@@ -119,10 +121,14 @@ class RobotPanel:
         self,
         server: viser.ViserServer,
         session: ServoSession,
-        load: Callable[..., None],
+        load: Callable[[Scenario], None],
+        confirm: Confirm,
         guard: Callable[[Callable[..., Any]], Callable[..., Any]],
     ) -> None:
-        self.server, self.session, self._load = server, session, load
+        """``load(scenario)``: the app's load; ``confirm(event, title, what, action, cancel)``: the
+        app's "nothing lost unasked" question (:mod:`.confirm`) before a load that clears the
+        recording."""
+        self.server, self.session, self._load, self._confirm = server, session, load, confirm
         self._lock = threading.RLock()
         self._urdf: ViserUrdf | None = None
         self._frame: viser.FrameHandle | None = None
@@ -249,13 +255,20 @@ class RobotPanel:
             return
         if want_arm:
             self._free_start = (sc.lines, sc.initial_pose)
-            self._load(sc.replace(robot=self._new_robot(sc)), event)
+            self._ask(event, sc.replace(robot=self._new_robot(sc)))
             return
         free = sc.replace(robot=None)
         lines, start = self._free_start if self._free_start is not None else (None, None)
         if lines is sc.lines and start is not None:  # the scene the arm was attached in: its start again
             free = free.replace(initial_pose=start)
-        self._load(free, event)
+        self._ask(event, free)
+
+    def _ask(self, event: Any, scenario: Scenario) -> None:
+        """Load ``scenario`` (another arm, or none) after the page's confirmation when the recording
+        holds data (``event`` from a page; the server's own change: at once); Cancel shows the arm
+        in force again."""
+        title = "Switch the arm?" if scenario.robot is not None else "Go back to a free camera?"
+        self._confirm(event, title, "Switch", lambda: self._load(scenario), lambda: self.build(self.session.scenario))
 
     def _new_robot(self, sc: Scenario) -> RobotConfig:
         if self.arm_name.value == UPLOADED:
@@ -275,7 +288,7 @@ class RobotPanel:
             return
         if self.arm_name.value == UPLOADED and self._uploaded_path is None:
             return  # chosen before an upload: wait for it
-        self._load(sc.replace(robot=self._new_robot(sc)), event)
+        self._ask(event, sc.replace(robot=self._new_robot(sc)))
 
     def _limits_changed(self, event: Any) -> None:
         sc = self.session.scenario
@@ -312,9 +325,13 @@ class RobotPanel:
             path = self._upload_dir / name
         path.write_bytes(f.content)
         robot = placed_robot(self.session.scenario, str(path), limits=bool(self.limits.value))
-        self._uploaded_path = path
-        self.arm_name.value = UPLOADED
-        self._load(self.session.scenario.replace(robot=robot))
+
+        def load() -> None:
+            self._uploaded_path = path
+            self.arm_name.value = UPLOADED
+            self._load(self.session.scenario.replace(robot=robot))
+
+        self._confirm(event, "Load the uploaded arm?", "Load", load, lambda: self.build(self.session.scenario))
 
 
 def joint_table(robot: RobotConfig, state: SessionState) -> str:

@@ -237,7 +237,7 @@ class ServoApp:
         self.pages.preview = self._preview  # what a new page shows until it has its own image
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
-            self.robot = RobotPanel(self.server, self.session, self._load_asked, g)
+            self.robot = RobotPanel(self.server, self.session, self._load, self._confirm, g)
         # each page's 3D view at its own rate (with no page, as the app's test mode: at scene_hz)
         positions = lambda: self.session.camera_positions(MAX_TRAJECTORY_POINTS)  # noqa: E731
         shared_hz = self.config.scene_hz if self.config.render_without_clients else None
@@ -429,14 +429,6 @@ class ServoApp:
 
     def _frame_view(self, client: viser.ClientHandle) -> None:
         frame_client(client, self.session.scenario)
-
-    def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
-        """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""
-        title = "Switch the arm?" if scenario.robot is not None else "Go back to a free camera?"
-        self._confirm(
-            event, title, "Switch", lambda: self._load(scenario),
-            cancel=lambda: self.robot.build(self.session.scenario),
-        )  # fmt: skip
 
     def _load(self, scenario: Scenario, source: str | None = None) -> None:
         """Load ``scenario`` (from the preset or file ``source``; the preset box and the line under it
