@@ -41,7 +41,9 @@ from ..live.session import ServoSession, SessionState
 from ..robot import Arm, builtin_robots, load_with_meshes
 from ..scenario import Scenario
 from ..scenario.robot_config import RobotConfig
+from .accepts import Number
 from .config import ROBOT_SCENARIO
+from .controls import Controls
 from .joint_plots import JointPlots
 
 log = logging.getLogger("paraservo_viz.app")
@@ -124,11 +126,14 @@ class RobotPanel:
         load: Callable[[Scenario], None],
         confirm: Confirm,
         guard: Callable[[Callable[..., Any]], Callable[..., Any]],
+        controls: Controls,
     ) -> None:
         """``load(scenario)``: the app's load; ``confirm(event, title, what, action, cancel)``: the
         app's "nothing lost unasked" question (:mod:`.confirm`) before a load that clears the
-        recording."""
+        recording; ``controls``: the app's checks (the q0 sliders are bound there: a refused q0 is
+        shown like any refused value)."""
         self.server, self.session, self._load, self._confirm = server, session, load, confirm
+        self._controls = controls
         self._lock = threading.RLock()
         self._urdf: ViserUrdf | None = None
         self._frame: viser.FrameHandle | None = None
@@ -146,6 +151,9 @@ class RobotPanel:
         self.limits = gui.add_checkbox("joint limits", True)
         self.table = gui.add_markdown("")
         self._sliders: list[viser.GuiInputHandle] = []
+        self._slider_joints: tuple[Any, ...] | None = None  # the joints the sliders are of
+        #: per page: the q0 its open question ("Start from this q0?") applies (its drag's last value)
+        self._q0_asked: dict[int | None, np.ndarray] = {}
         self._slider_folder = gui.add_folder("q0 [rad]", expand_by_default=False)
         self.joint_plots = JointPlots(gui, sc.robot)  # the viewer feeds it, each browser gets its charts
         self.mode.on_update(guard(self._mode_changed))
@@ -195,20 +203,29 @@ class RobotPanel:
         self._urdf.update_cfg(robot.q0)
 
     def _build_sliders(self, robot: RobotConfig | None) -> None:
-        for s in self._sliders:
-            s.remove()
-        self._sliders = []
+        """One q0 slider per joint, made again only for other joints (names, limits): else their
+        values are set (a slider removed under a page's drag ended the drag after its first step,
+        and took the keyboard focus with it)."""
+        joints = None if robot is None else slider_joints(robot)
+        if joints != self._slider_joints:
+            for s in self._sliders:
+                self._controls.unbind(s)
+                s.remove()
+            self._sliders = []
+            self._slider_joints = joints
+            with self._slider_folder:
+                for (name, lo, hi, unit), q in zip(joints or (), robot.q0 if robot is not None else ()):
+                    s = self.server.gui.add_slider(name, min=lo, max=hi, step=1e-3, initial_value=float(q))
+                    self._controls.bind(s, Number(lo, hi, unit), self._q0_moved)
+                    self._sliders.append(s)
         self._slider_folder.visible = robot is not None  # a free camera has no q0: no empty folder
-        if robot is None:
-            return
-        arm = robot.arm
-        with self._slider_folder:
-            for i, name in enumerate(arm.joint_names):
-                lo = float(arm.lower[i]) if np.isfinite(arm.lower[i]) else -np.pi
-                hi = float(arm.upper[i]) if np.isfinite(arm.upper[i]) else np.pi
-                s = self.server.gui.add_slider(name, min=lo, max=hi, step=1e-3, initial_value=float(robot.q0[i]))
-                s.on_update(self._q0_moved)
-                self._sliders.append(s)
+        if robot is not None:
+            self._show_q0(robot.q0)
+
+    def _show_q0(self, q0: np.ndarray) -> None:
+        """The sliders show ``q0`` (the server's own change: not a page's move)."""
+        for s, v in zip(self._sliders, q0):
+            s.value = float(v)
 
     def update(self, state: SessionState) -> None:
         """The shared arm at the session's q (what a page shows before its own links,
@@ -296,16 +313,51 @@ class RobotPanel:
             self.session.update(robot=sc.robot.replace(limits=bool(self.limits.value)))
 
     def _q0_moved(self, event: Any) -> None:
+        """A page moved a q0 slider (its value checked by the app's controls): the run starts again
+        from the sliders' q0, asked first when the recording holds data. While that page's question
+        is open its further moves (the rest of a drag) change the q0 its answer applies."""
         sc = self.session.scenario
         if sc.robot is None or len(self._sliders) != sc.robot.arm.n_joints:
             return
         q0 = np.array([float(s.value) for s in self._sliders])
         if np.array_equal(q0, sc.robot.q0):
             return
+        page = getattr(event, "client_id", None)
+        with self._lock:
+            asking = page in self._q0_asked
+            self._q0_asked[page] = q0
+        if asking:
+            return
+
+        def start() -> None:
+            with self._lock:
+                q = self._q0_asked.pop(page, q0)
+            self._start_from(q)
+
+        def cancel() -> None:
+            with self._lock:
+                self._q0_asked.pop(page, None)
+            self.build(self.session.scenario)
+
         try:
-            self._load(sc.replace(robot=sc.robot.replace(q0=q0)))
-        except ParaservoError as exc:  # e.g. a line without an image from there: keep the old start
-            log.info("q0 refused: %s", exc)
+            self._confirm(event, "Start from this q0?", "Restart", start, cancel)
+        except BaseException:
+            with self._lock:
+                self._q0_asked.pop(page, None)
+            raise
+
+    def _start_from(self, q0: np.ndarray) -> None:
+        """The run starts again from the arm at ``q0``; a refusal (ParaservoError, one line naming
+        q0) leaves the start as it was and the sliders show it again."""
+        sc = self.session.scenario
+        robot = sc.robot
+        if robot is None or len(q0) != robot.arm.n_joints or np.array_equal(q0, robot.q0):
+            return
+        try:
+            self._load(sc.replace(robot=robot.replace(q0=q0)))
+        except ParaservoError as exc:  # e.g. a line without an image from there: the old start kept
+            self.build(self.session.scenario)
+            raise ParaservoError(f"q0: {exc}") from None
 
     def shutdown(self) -> None:
         """Remove the folder the uploaded URDFs were kept in (the app stops)."""
@@ -332,6 +384,17 @@ class RobotPanel:
             self._load(self.session.scenario.replace(robot=robot))
 
         self._confirm(event, "Load the uploaded arm?", "Load", load, lambda: self.build(self.session.scenario))
+
+
+def slider_joints(robot: RobotConfig) -> tuple[tuple[str, float, float, str], ...]:
+    """Each joint's q0 slider: its name, range (the URDF's limits; none: +-pi) and unit."""
+    arm = robot.arm
+    out = []
+    for i, name in enumerate(arm.joint_names):
+        lo = float(arm.lower[i]) if np.isfinite(arm.lower[i]) else -np.pi
+        hi = float(arm.upper[i]) if np.isfinite(arm.upper[i]) else np.pi
+        out.append((name, lo, hi, "m" if arm.chain.prismatic[i] else "rad"))
+    return tuple(out)
 
 
 def joint_table(robot: RobotConfig, state: SessionState) -> str:

@@ -237,7 +237,7 @@ class ServoApp:
         self.pages.preview = self._preview  # what a new page shows until it has its own image
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
-            self.robot = RobotPanel(self.server, self.session, self._load, self._confirm, g)
+            self.robot = RobotPanel(self.server, self.session, self._load, self._confirm, g, self.controls)
         # each page's 3D view at its own rate (with no page, as the app's test mode: at scene_hz)
         positions = lambda: self.session.camera_positions(MAX_TRAJECTORY_POINTS)  # noqa: E731
         shared_hz = self.config.scene_hz if self.config.render_without_clients else None

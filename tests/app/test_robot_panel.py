@@ -1,5 +1,6 @@
-"""The Robot folder without a browser: a URDF upload asks before it clears the recording (README
-"Nothing lost unasked").
+"""The Robot folder without a browser: a URDF upload and the q0 sliders ask before they clear the
+recording (README "Nothing lost unasked"), a slider moved again is the same slider (a drag goes
+on), a refused q0 is shown on the page and put back.
 
 A page's values come the way a browser sends them: viser's ``GuiUpdateMessage`` awaited on
 ``server.gui._handle_gui_updates`` (the app's checks in front of it), its callbacks run inline.
@@ -12,6 +13,7 @@ from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import viser
 from fake_page import FakePage
@@ -20,6 +22,8 @@ from viser._messages import GuiUpdateMessage
 
 from paraservo_viz.app import AppConfig, ServoApp
 from paraservo_viz.app.robot_panel import UPLOADED
+from paraservo_viz.errors import ScenarioError
+from paraservo_viz.scenario.scenario import Scenario
 from paraservo_viz.scenario.scenario_file import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -100,3 +104,57 @@ def test_a_urdf_upload_asks_before_it_clears_the_recording(app, page):
     assert app.robot.arm_name.value == UPLOADED and not page.refusals()
     upload(app, page, "other.urdf", UR5E)  # nothing recorded: loaded at once
     assert Path(s.scenario.robot.urdf).name == "other.urdf" and not page.open_modals()
+
+
+def test_q0_asks_first_then_a_drag_goes_on_on_the_same_sliders(app, page):
+    robot_run(app)
+    s, robot = app.session, app.session.scenario.robot
+    sliders = list(app.robot._sliders)
+    wrist = sliders[3]
+    q0 = robot.q0.copy()
+    send(app, page, wrist, round(q0[3] + 0.1, 3))
+    (modal,) = page.open_modals()
+    assert modal.title == "Start from this q0?" and s.state().recorded == 5 and s.scenario.robot is robot
+    send(app, page, wrist, round(q0[3] + 0.2, 3))  # the drag goes on while the question is open
+    assert len(page.open_modals()) == 1 and s.scenario.robot is robot
+    page.answer("Restart and clear the recording")
+    assert s.state().recorded == 0 and s.scenario.robot.q0[3] == round(q0[3] + 0.2, 3)  # its last value
+    np.testing.assert_array_equal(np.delete(s.scenario.robot.q0, 3), np.delete(q0, 3))
+    assert app.robot._sliders == sliders and all(not h._impl.removed for h in sliders)  # the same sliders
+    for i in range(3, 6):  # nothing recorded now: each step of the drag is applied at once
+        send(app, page, wrist, round(q0[3] + 0.1 * i, 3))
+        assert s.scenario.robot.q0[3] == round(q0[3] + 0.1 * i, 3)
+    assert not page.open_modals() and app.robot._sliders == sliders and not page.refusals()
+    assert [h.value for h in sliders] == pytest.approx(list(s.scenario.robot.q0))
+
+
+def test_q0_sliders_are_made_again_only_for_other_joints(app, page):
+    robot_run(app, 0)
+    sliders = list(app.robot._sliders)
+    app._load(app.session.scenario.replace(robot=app.session.scenario.robot.replace(q0=np.zeros(6))))
+    assert app.robot._sliders == sliders and [h.value for h in sliders] == [0.0] * 6  # values set in place
+    app.robot.arm_name.value = "panda"
+    assert len(app.robot._sliders) == 7 and all(h._impl.removed for h in sliders)
+    assert [h.label for h in app.robot._sliders] == list(app.session.scenario.robot.arm.joint_names)
+
+
+@pytest.mark.parametrize("recorded", [0, 5])
+def test_a_refused_q0_is_shown_and_the_value_in_force_put_back(app, page, monkeypatch, recorded):
+    robot_run(app, recorded)
+    s, robot = app.session, app.session.scenario.robot
+    wrist = app.robot._sliders[3]
+
+    def refuse(_scenario: Scenario) -> None:
+        raise ScenarioError("lines[1]", "not seen from that start (for the test)")
+
+    monkeypatch.setattr(s, "load_scenario", refuse)
+    sent = len(app.sent)
+    send(app, page, wrist, round(robot.q0[3] + 0.3, 3))
+    if recorded:
+        page.answer("Restart and clear the recording")
+    (note,) = page.refusals()
+    assert note.title.startswith("Refused") and "not seen from that start" in note.body and "\n" not in note.body
+    assert s.scenario.robot is robot and s.state().recorded == recorded
+    assert wrist.value == pytest.approx(robot.q0[3])  # the box shows the q0 in force again
+    again = [m for m in app.sent[sent:] if m.uuid == wrist._impl.uuid]
+    assert again and again[-1].updates["value"] == pytest.approx(robot.q0[3])

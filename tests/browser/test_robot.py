@@ -146,3 +146,28 @@ def test_the_joint_charts_show_q_and_qdot_up_to_the_present_also_on_a_late_page(
             page_pool.give_back(late.page)
     finally:
         page_pool.give_back(ui.page)
+
+
+def test_a_q0_slider_follows_every_key_and_keeps_the_focus(browser, robot_app, page_pool):
+    """The q0 sliders are updated in place: 5 ArrowRight presses on one move q0 by 5 steps and the
+    slider keeps the keyboard focus (each change removed and made again every q0 slider: only the
+    first step of a drag or of the keys applied, and the focus fell to <body>)."""
+    app = robot_app
+    app._load(load_scenario(EXAMPLE))  # nothing recorded: no question before the change
+    ui, _ = connect(browser, app, "robot-q0-keys", page=page_pool.take())
+    try:
+        ui.expand_folder("Robot", "upload URDF")
+        ui.page.get_by_text("q0 [rad]", exact=True).click()
+        thumb = ui.slider_thumb("wrist_1_joint")
+        thumb.wait_for(state="visible")
+        q = float(app.session.scenario.robot.q0[3])
+        thumb.focus()
+        for _ in range(5):
+            ui.page.keyboard.press("ArrowRight")  # to the focused element, as a user's keys
+        wait_for(lambda: float(app.session.scenario.robot.q0[3]) - q > 0.0045, timeout=10, what="q0 moved by 5 steps")
+        assert float(app.session.scenario.robot.q0[3]) - q < 0.0055
+        assert thumb.evaluate("e => e === document.activeElement")  # the same slider, still focused
+        assert app.session.state().recorded == 0
+    finally:
+        page_pool.give_back(ui.page)
+        app._load(load_scenario(EXAMPLE))
