@@ -173,8 +173,9 @@ class RobotPanel:
             self.mode.value = ARM if robot else FREE
             if robot is not None:
                 self.limits.value = robot.limits
-                if robot.urdf in builtin_robots():
-                    self.arm_name.value = robot.urdf
+                choice = self.arm_choice(robot)
+                if choice is not None:
+                    self.arm_name.value = choice
             self._build_sliders(robot)
             self.joint_plots.build(robot)
 
@@ -299,9 +300,16 @@ class RobotPanel:
             return robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
         return placed_robot(sc, self.arm_name.value, limits=bool(self.limits.value))
 
+    def arm_choice(self, robot: RobotConfig) -> str | None:
+        """The "arm" entry of ``robot``: a built-in's name, or the uploaded URDF (None: another file)."""
+        if robot.urdf in builtin_robots():
+            return robot.urdf
+        up = self._uploaded_path
+        return UPLOADED if up is not None and robot.urdf == str(up) else None
+
     def _arm_changed(self, event: Any) -> None:
         sc = self.session.scenario
-        if sc.robot is None or self.arm_name.value == sc.robot.urdf:
+        if sc.robot is None or self.arm_name.value == self.arm_choice(sc.robot):
             return
         if self.arm_name.value == UPLOADED and self._uploaded_path is None:
             return  # chosen before an upload: wait for it
@@ -374,16 +382,34 @@ class RobotPanel:
         with self._lock:
             if self._upload_dir is None:
                 self._upload_dir = Path(tempfile.mkdtemp(prefix="paraservo-urdf-"))
-            path = self._upload_dir / name
-        path.write_bytes(f.content)
-        robot = placed_robot(self.session.scenario, str(path), limits=bool(self.limits.value))
+            folder = Path(tempfile.mkdtemp(dir=self._upload_dir))  # its own: an accepted one is never written over
+        path = folder / name
+        try:
+            path.write_bytes(f.content)
+            placed_robot(self.session.scenario, str(path))  # checked before any question
+        except BaseException:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise
 
         def load() -> None:
-            self._uploaded_path = path
-            self.arm_name.value = UPLOADED
-            self._load(self.session.scenario.replace(robot=robot))
+            robot = placed_robot(self.session.scenario, str(path), limits=bool(self.limits.value))
+            with self._lock:
+                old, self._uploaded_path = self._uploaded_path, path
+            try:
+                self._load(self.session.scenario.replace(robot=robot))
+            except BaseException:
+                with self._lock:
+                    self._uploaded_path = old
+                shutil.rmtree(folder, ignore_errors=True)
+                raise
+            if old is not None:  # the upload before: no longer in force nor offered
+                shutil.rmtree(old.parent, ignore_errors=True)
 
-        self._confirm(event, "Load the uploaded arm?", "Load", load, lambda: self.build(self.session.scenario))
+        def cancel() -> None:
+            shutil.rmtree(folder, ignore_errors=True)
+            self.build(self.session.scenario)
+
+        self._confirm(event, "Load the uploaded arm?", "Load", load, cancel)
 
 
 def slider_joints(robot: RobotConfig) -> tuple[tuple[str, float, float, str], ...]:

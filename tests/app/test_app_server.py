@@ -467,8 +467,9 @@ def test_an_uploaded_urdf_is_kept_in_a_folder_of_its_own_until_the_app_stops():
         a._guard(a.robot._uploaded)(_upload_event("my_arm.urdf", urdf))
         assert a.last_error is None
         folder = a.robot._upload_dir
-        assert folder is not None and (folder / "my_arm.urdf").read_bytes() == urdf
-        assert Path(a.session.scenario.robot.urdf) == folder / "my_arm.urdf"
+        path = Path(a.session.scenario.robot.urdf)  # in a folder of its own in there (checked before use)
+        assert folder is not None and path.parent.parent == folder and path.name == "my_arm.urdf"
+        assert path.read_bytes() == urdf
         assert a.robot.arm_name.value == UPLOADED
     finally:
         a.stop()

@@ -1,6 +1,7 @@
 """The Robot folder without a browser: a URDF upload and the q0 sliders ask before they clear the
 recording (README "Nothing lost unasked"), a slider moved again is the same slider (a drag goes
-on), a refused q0 is shown on the page and put back.
+on), a refused q0 is shown on the page and put back, and a refused upload leaves the accepted URDF
+of the same name as it was.
 
 A page's values come the way a browser sends them: viser's ``GuiUpdateMessage`` awaited on
 ``server.gui._handle_gui_updates`` (the app's checks in front of it), its callbacks run inline.
@@ -158,3 +159,23 @@ def test_a_refused_q0_is_shown_and_the_value_in_force_put_back(app, page, monkey
     assert wrist.value == pytest.approx(robot.q0[3])  # the box shows the q0 in force again
     again = [m for m in app.sent[sent:] if m.uuid == wrist._impl.uuid]
     assert again and again[-1].updates["value"] == pytest.approx(robot.q0[3])
+
+
+def test_a_refused_urdf_upload_keeps_the_accepted_one_of_the_same_name(app, page):
+    robot_run(app, 0)
+    s = app.session
+    upload(app, page, "myarm.urdf", UR5E)
+    accepted = Path(s.scenario.robot.urdf)
+    assert accepted.name == "myarm.urdf" and not page.refusals()
+    upload(app, page, "myarm.urdf", UR5E[: len(UR5E) // 2])  # truncated: not valid XML
+    (note,) = page.refusals()
+    assert "myarm.urdf" in note.body and "not valid XML" in note.body
+    assert Path(s.scenario.robot.urdf) == accepted and accepted.read_bytes() == UR5E  # intact
+    app.robot.arm_name.value = "panda"
+    assert s.scenario.robot.urdf == "panda"
+    app.robot.arm_name.value = UPLOADED  # back to the accepted upload: it still loads
+    assert Path(s.scenario.robot.urdf) == accepted and len(page.refusals()) == 1
+    send(app, page, app.robot._sliders[0], 0.5)  # and its q0 still moves
+    assert s.scenario.robot.q0[0] == 0.5 and len(page.refusals()) == 1
+    dirs = [p for p in app.robot._upload_dir.iterdir()]
+    assert len(dirs) == 1  # the refused upload left nothing behind
