@@ -38,7 +38,7 @@ from viser.extras import ViserUrdf
 from ..core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from ..errors import ParaservoError
 from ..live.session import ServoSession, SessionState
-from ..robot import Arm, builtin_robots, load_with_meshes
+from ..robot import Arm, builtin_robots, is_robot_name, load_with_meshes
 from ..scenario import Scenario
 from ..scenario.robot_config import RobotConfig
 from .accepts import Number
@@ -161,6 +161,7 @@ class RobotPanel:
         self.limits.on_update(guard(self._limits_changed))
         self.upload.on_upload(guard(self._uploaded))
         self._uploaded_path: Path | None = None
+        self._scenario_arms: dict[str, str] = {}  # "arm" entry -> URDF, of a scenario's own arm (arm_choice)
         self.build(sc)
 
     # ---- scenario -> view ---------------------------------------------------------------------------
@@ -170,14 +171,24 @@ class RobotPanel:
             robot = scenario.robot
             if robot is not self._drawn:
                 self._draw(robot)
-            self.mode.value = ARM if robot else FREE
-            if robot is not None:
-                self.limits.value = robot.limits
-                choice = self.arm_choice(robot)
-                if choice is not None:
-                    self.arm_name.value = choice
             self._build_sliders(robot)
+            self._show(robot)
             self.joint_plots.build(robot)
+
+    def sync(self) -> None:
+        """The folder's controls show the session's arm again (after a refusal anywhere in the
+        app, a Cancel): the carrier, the arm, the limits and q0; nothing is drawn or made again."""
+        with self._lock:
+            self._show(self.session.scenario.robot)
+
+    def _show(self, robot: RobotConfig | None) -> None:
+        self.mode.value = ARM if robot else FREE
+        if robot is None:
+            return  # the arm dropdown keeps the choice for the next arm
+        self.limits.value = robot.limits
+        self.arm_name.value = self.arm_choice(robot)
+        if len(self._sliders) == robot.arm.n_joints:
+            self._show_q0(robot.q0)
 
     def _draw(self, robot: RobotConfig | None) -> None:
         self._draws += 1
@@ -220,8 +231,6 @@ class RobotPanel:
                     self._controls.bind(s, Number(lo, hi, unit), self._q0_moved)
                     self._sliders.append(s)
         self._slider_folder.visible = robot is not None  # a free camera has no q0: no empty folder
-        if robot is not None:
-            self._show_q0(robot.q0)
 
     def _show_q0(self, q0: np.ndarray) -> None:
         """The sliders show ``q0`` (the server's own change: not a page's move)."""
@@ -286,9 +295,11 @@ class RobotPanel:
         holds data (``event`` from a page; the server's own change: at once); Cancel shows the arm
         in force again."""
         title = "Switch the arm?" if scenario.robot is not None else "Go back to a free camera?"
-        self._confirm(event, title, "Switch", lambda: self._load(scenario), lambda: self.build(self.session.scenario))
+        self._confirm(event, title, "Switch", lambda: self._load(scenario), self.sync)
 
     def _new_robot(self, sc: Scenario) -> RobotConfig:
+        if self.arm_name.value in self._scenario_arms:  # a scenario's own URDF, chosen again
+            return placed_robot(sc, self._scenario_arms[self.arm_name.value], limits=bool(self.limits.value))
         if self.arm_name.value == UPLOADED:
             if self._uploaded_path is None:
                 raise ParaservoError("upload a URDF first (Robot folder: upload URDF)")
@@ -300,12 +311,23 @@ class RobotPanel:
             return robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
         return placed_robot(sc, self.arm_name.value, limits=bool(self.limits.value))
 
-    def arm_choice(self, robot: RobotConfig) -> str | None:
-        """The "arm" entry of ``robot``: a built-in's name, or the uploaded URDF (None: another file)."""
+    def arm_choice(self, robot: RobotConfig) -> str:
+        """The "arm" entry of ``robot``: a built-in's name, "uploaded URDF", or for a scenario's own
+        URDF (a file, ``example-robot-data:NAME``) an entry of its own, added to the dropdown (and
+        kept: it can be chosen again after another arm)."""
         if robot.urdf in builtin_robots():
             return robot.urdf
         up = self._uploaded_path
-        return UPLOADED if up is not None and robot.urdf == str(up) else None
+        if up is not None and robot.urdf == str(up):
+            return UPLOADED
+        entry = robot.urdf if is_robot_name(robot.urdf) else f"{Path(robot.urdf).name} (scenario file)"
+        with self._lock:
+            if self._scenario_arms.get(entry, robot.urdf_path) != robot.urdf_path:
+                entry = robot.urdf_path  # another file of that name
+            if entry not in self._scenario_arms:
+                self._scenario_arms[entry] = robot.urdf_path
+                self.arm_name.options = (*builtin_robots(), *self._scenario_arms, UPLOADED)
+        return entry
 
     def _arm_changed(self, event: Any) -> None:
         sc = self.session.scenario
@@ -345,7 +367,7 @@ class RobotPanel:
         def cancel() -> None:
             with self._lock:
                 self._q0_asked.pop(page, None)
-            self.build(self.session.scenario)
+            self.sync()
 
         try:
             self._confirm(event, "Start from this q0?", "Restart", start, cancel)
@@ -364,7 +386,7 @@ class RobotPanel:
         try:
             self._load(sc.replace(robot=robot.replace(q0=q0)))
         except ParaservoError as exc:  # e.g. a line without an image from there: the old start kept
-            self.build(self.session.scenario)
+            self.sync()
             raise ParaservoError(f"q0: {exc}") from None
 
     def shutdown(self) -> None:
@@ -407,7 +429,7 @@ class RobotPanel:
 
         def cancel() -> None:
             shutil.rmtree(folder, ignore_errors=True)
-            self.build(self.session.scenario)
+            self.sync()
 
         self._confirm(event, "Load the uploaded arm?", "Load", load, cancel)
 

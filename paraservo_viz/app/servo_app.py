@@ -326,6 +326,7 @@ class ServoApp:
                 self.servo_camera.value = "omni"
             self.sensor_panel.sync()
             self.camera_view.sync()
+            self.robot.sync()
 
     def _camera_model_changed(self) -> None:
         """The Sensor folder changed the camera model: the 3D view's mirror follows."""

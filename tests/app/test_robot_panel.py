@@ -1,7 +1,7 @@
 """The Robot folder without a browser: a URDF upload and the q0 sliders ask before they clear the
 recording (README "Nothing lost unasked"), a slider moved again is the same slider (a drag goes
-on), a refused q0 is shown on the page and put back, and a refused upload leaves the accepted URDF
-of the same name as it was.
+on), a refused q0, arm or carrier is shown on the page and the one in force shown again, and a
+refused upload leaves the accepted URDF of the same name as it was.
 
 A page's values come the way a browser sends them: viser's ``GuiUpdateMessage`` awaited on
 ``server.gui._handle_gui_updates`` (the app's checks in front of it), its callbacks run inline.
@@ -21,8 +21,8 @@ from fake_page import FakePage
 from run_async import run_async
 from viser._messages import GuiUpdateMessage
 
-from paraservo_viz.app import AppConfig, ServoApp
-from paraservo_viz.app.robot_panel import UPLOADED
+from paraservo_viz.app import AppConfig, ServoApp, robot_panel
+from paraservo_viz.app.robot_panel import ARM, FREE, UPLOADED
 from paraservo_viz.errors import ScenarioError
 from paraservo_viz.scenario.scenario import Scenario
 from paraservo_viz.scenario.scenario_file import load_scenario
@@ -179,3 +179,41 @@ def test_a_refused_urdf_upload_keeps_the_accepted_one_of_the_same_name(app, page
     assert s.scenario.robot.q0[0] == 0.5 and len(page.refusals()) == 1
     dirs = [p for p in app.robot._upload_dir.iterdir()]
     assert len(dirs) == 1  # the refused upload left nothing behind
+
+
+def test_a_refused_arm_or_carrier_choice_shows_the_one_in_force_again(app, page, monkeypatch):
+    robot_run(app, 0)
+    s, before = app.session, app.session.scenario
+
+    def refuse(*_: Any, **__: Any) -> None:
+        raise ScenarioError("robot", "refused for the test")
+
+    monkeypatch.setattr(robot_panel, "placed_robot", refuse)
+    send(app, page, app.robot.arm_name, "panda")
+    assert page.refusals()[-1].body == "robot: refused for the test"
+    assert s.scenario is before and app.robot.arm_name.value == "ur5e"  # not the refused "panda"
+    app._load(Scenario.paper())
+    app.robot.arm_name.value = "panda"  # (the free camera: the choice for the next arm)
+    send(app, page, app.robot.mode, ARM)
+    assert len(page.refusals()) == 2 and s.scenario.robot is None
+    assert app.robot.mode.value == FREE  # not the refused "arm"
+
+
+def test_a_scenarios_own_urdf_is_shown_in_the_arm_dropdown_and_can_be_chosen_again(app, page, tmp_path):
+    """An arm of a scenario file's own URDF (``python app.py --scenario mine.json``) is neither built
+    in nor uploaded: the dropdown gets an entry for it (it kept showing another arm's name)."""
+    import json
+
+    (tmp_path / "myrobot.urdf").write_bytes(UR5E)
+    d = json.loads(ROBOT.read_text())
+    d["robot"]["urdf"] = "myrobot.urdf"  # beside the scenario file
+    (tmp_path / "mine.json").write_text(json.dumps(d))
+    app._load(load_scenario(tmp_path / "mine.json"))
+    entry = "myrobot.urdf (scenario file)"
+    assert app.robot.arm_name.value == entry and entry in app.robot.arm_name.options
+    app.robot.arm_name.value = "panda"
+    assert app.session.scenario.robot.urdf == "panda"
+    app.robot.arm_name.value = entry
+    assert Path(app.session.scenario.robot.urdf_path) == tmp_path / "myrobot.urdf"
+    assert app.robot.arm_name.value == entry and not page.refusals()
+    app._load(load_scenario(ROBOT))
