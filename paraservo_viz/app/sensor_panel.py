@@ -29,7 +29,7 @@ from ..core.camera import ParaCatadioptricCamera
 from ..core.unified import XI_MAX, CentralCamera, UnifiedCamera, model_summary, normalised_K
 from ..errors import ScenarioError
 from ..live.session import ServoSession
-from ..sensors import PARACATADIOPTRIC_FEATURES, RHO_THETA_FEATURES, PerspectiveLineSensor
+from ..sensors import PARACATADIOPTRIC_FEATURES, RHO_THETA_FEATURES, PerspectiveLineSensor, camera_sensor
 from ..sensors.unified import FEATURE_SETS
 from .controls import add_number_box, number_text
 
@@ -88,12 +88,16 @@ class SensorPanel:
         session: ServoSession,
         on_camera_changed: Callable[[], None],
         guard: Callable[..., Callable[[Any], None]],
+        confirm: Callable[[Any, str, str, Callable[[], None], Callable[[], None] | None], None],
         notify: Callable[[Any, str, str], None] | None = None,
     ) -> None:
-        """``notify(client, title, body)``: a message to the page that made a change (here: the
-        features set back to normal ratio for the paracatadioptric camera)."""
+        """``confirm(event, title, what, action, cancel)``: the app's question before a change that
+        starts a new recording (:mod:`.confirm`); ``notify(client, title, body)``: a message to the
+        page that made a change (here: the features set back to normal ratio for the
+        paracatadioptric camera)."""
         self.session = session
         self._on_camera_changed = on_camera_changed
+        self._confirm = confirm
         self._notify = notify
         cam = session.scenario.camera
         self.model = gui.add_dropdown("camera model", MODELS, initial_value=model_of(cam))
@@ -124,29 +128,62 @@ class SensorPanel:
             model = self.model.value
             cam = build_camera(model, xi, d, p, normalised_K(sc.camera), sc.camera.image_size)
             feature_set = features_for(model, sc.feature_set)
-            self.session.update(camera=cam, feature_set=feature_set)
         except BaseException:
             self.sync()  # the controls snap back to the session's camera
             raise
-        self._on_camera_changed()
-        self.sync()
-        if feature_set != sc.feature_set and self._notify is not None:
-            self._notify(
-                event.client,
-                f"Features: {FEATURE_LABELS[feature_set]}",
-                f"the {model} camera has only the paper's features (eq. 17); the {sc.feature_set} features "
-                "need the unified or hyperbolic model",
-            )
+
+        def apply() -> None:
+            try:
+                self.session.update(camera=cam, feature_set=feature_set)
+            except BaseException:
+                self.sync()
+                raise
+            self._on_camera_changed()
+            self.sync()
+            if feature_set != sc.feature_set and self._notify is not None:
+                self._notify(
+                    event.client,
+                    f"Features: {FEATURE_LABELS[feature_set]}",
+                    f"the {model} camera has only the paper's features (eq. 17); the {sc.feature_set} features "
+                    "need the unified or hyperbolic model",
+                )
+
+        self._ask_if_new_recording(event, cam, feature_set, "Change the camera model?", apply)
 
     def _features_changed(self, event: Any) -> None:
         if getattr(event, "client", None) is None:  # set by the server itself (sync)
             return
         try:
             feature_set = feature_set_of(self.features.value)
-            if feature_set != self.session.scenario.feature_set:
+        except BaseException:
+            self.sync()
+            raise
+        if feature_set == self.session.scenario.feature_set:
+            return
+
+        def apply() -> None:
+            try:
                 self.session.update(feature_set=feature_set)
-        finally:
-            self.sync()  # the dropdown shows the session's features (the new ones, or the old on refusal)
+            finally:
+                self.sync()  # the dropdown shows the session's features (the new ones, or the old on refusal)
+
+        self._ask_if_new_recording(event, self.session.scenario.camera, feature_set, "Switch the features?", apply)
+
+    def _ask_if_new_recording(
+        self, event: Any, camera: CentralCamera, feature_set: str, title: str, apply: Callable[[], None]
+    ) -> None:
+        """``apply()`` at once when the servo's features per line stay (the recording is kept), else
+        after the page's confirmation (the change starts a new recording: its columns differ);
+        Cancel shows the session's camera and features again."""
+        sensor = self.session.sensor
+        if isinstance(sensor, PerspectiveLineSensor):  # (rho, theta) whatever the omni camera's features
+            apply()
+            return
+        per_line = camera_sensor("omni", camera, feature_set=feature_set).features_per_line
+        if per_line == sensor.features_per_line:
+            apply()
+        else:
+            self._confirm(event, title, "Switch", apply, self.sync)
 
     def sync(self) -> None:
         """Show the session's camera (after a load, a refusal, or for a page opened late: GUI

@@ -198,9 +198,8 @@ class ServoApp:
             self.source = gui.add_dropdown("features from", FEATURE_SOURCES, initial_value=FEATURE_SOURCES[0])
             self.servo_camera = gui.add_dropdown("servo camera", CAMERAS, initial_value="omni")
             self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
-            self.sensor_panel = SensorPanel(
-                gui, self.session, self._camera_model_changed, g, lambda c, t, b: self._notify(c, t, b, "yellow")
-            )
+            note = lambda c, t, b: self._notify(c, t, b, "yellow")  # noqa: E731
+            self.sensor_panel = SensorPanel(gui, self.session, self._camera_model_changed, g, self._confirm, note)
             self.camera_view.add_tracker_panel(self.server, g, self._notify, self._frame_view)
         with gui.add_folder("Desired pose (cMo*)"):
             self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)

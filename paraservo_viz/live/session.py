@@ -384,7 +384,9 @@ class ServoSession:
     def _adopt_features(self) -> None:
         """The recording follows the sensor: kept while its number of features per line stays (new
         units make it "mixed", the change is one of its events); another k per line starts a new
-        recording (the columns differ), with that reason as its first event. A tracking sensor adds
+        recording (the columns differ), with that reason as its first event, and ends the stop of
+        the recording before (settled, max steps, ...: the rules start again; a target that cannot
+        be servoed to stays paused). A tracking sensor adds
         the tracker's columns (good sites, residual) to the rows from here."""
         sensor, k = self._sim.sensor, self._sim.k
         if self._recorder.set_features(sensor.feature_units, k):
@@ -397,6 +399,8 @@ class ServoSession:
             f"step {k}: a new recording: the {sensor.name} sensor gives {sensor.features_per_line} features per "
             f"line, not {old}"
         )
+        if not self._target_paused:  # the stop of the recording before is not this one's (Run: no "continued")
+            self._clear_stop()
 
     def _new_rules(self) -> StopRules:
         """``simulate``'s stop rules for the scenario in force; a noisy run, or one measured in the

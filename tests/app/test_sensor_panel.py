@@ -10,10 +10,11 @@ import types
 import numpy as np
 import pytest
 import viser
+from fake_page import FakePage
 
 from paraservo_viz import Scenario
 from paraservo_viz.app import AppConfig, ServoApp
-from paraservo_viz.app.sensor_panel import FEATURE_LABELS, describe, feature_set_of, features_for
+from paraservo_viz.app.sensor_panel import FEATURE_LABELS, describe, feature_set_of, features_for, model_of
 from paraservo_viz.errors import ScenarioError
 from paraservo_viz.sensors import (
     NORMAL_RATIO_FEATURES,
@@ -110,7 +111,7 @@ def test_the_features_line_follows_the_servo_camera(paper):
 
 
 def test_sphere_live_then_paracatadioptric_goes_back_to_normal_ratio(paper):
-    app, panel, s, page = paper, paper.sensor_panel, paper.session, FakeClient()
+    app, panel, s, page = paper, paper.sensor_panel, paper.session, FakePage()
     assert not panel.features.visible  # the paper's camera: its features are eq. 17's
     pick(app, panel.model, "unified", page)
     assert app.last_error is None and panel.features.visible
@@ -118,6 +119,7 @@ def test_sphere_live_then_paracatadioptric_goes_back_to_normal_ratio(paper):
     for _ in range(5):
         s.step()
     pick(app, panel.features, FEATURE_LABELS["sphere"], page)
+    page.answer("Switch and clear the recording")  # a new recording: asked first
     assert app.last_error is None and s.scenario.feature_set == "sphere"
     assert s.feature_units == SPHERE_FEATURES and panel.features.value == FEATURE_LABELS["sphere"]
     traj = s.trajectory()
@@ -138,13 +140,49 @@ def test_sphere_live_then_paracatadioptric_goes_back_to_normal_ratio(paper):
     assert app.last_error is None and s.scenario.feature_set == "sphere" and panel.features.visible
 
     pick(app, panel.model, "paracatadioptric", page)
+    page.answer("Switch and clear the recording")  # 3 features per line -> 2
     assert app.last_error is None and s.scenario.feature_set == "normal_ratio"
     assert s.feature_units == PARACATADIOPTRIC_FEATURES.with_a_p(s.scenario.camera.a_p) and not panel.features.visible
-    assert page.notes[-1][0] == "Features: normal ratio (n_x, n_y)/n_z" and "sphere" in page.notes[-1][1]
+    assert page.notes[-1].title == "Features: normal ratio (n_x, n_y)/n_z" and "sphere" in page.notes[-1].body
     app.plots.update(s)
     errors = app.plots.charts(chart.client_id)["errors"]
     assert len(errors.series) == 1 + 2 * len(s.scenario.lines) and "[1/m]" in errors.title
     app.plots.detach(chart)
+
+
+def test_a_change_of_the_features_per_line_asks_before_it_clears_the_recording(paper):
+    """The features dropdown (normal ratio -> sphere) and a camera model that changes the number of
+    features per line (sphere -> paracatadioptric) start a new recording: asked first, as the
+    servo-camera switch is (they cleared the recording unasked); Cancel shows the session's again."""
+    app, panel, s, page = paper, paper.sensor_panel, paper.session, FakePage()
+    pick(app, panel.model, "unified", page)  # the same k: at once
+    assert not page.open_modals() and model_of(s.scenario.camera) == "unified"
+    for _ in range(5):
+        s.step()
+    pick(app, panel.features, FEATURE_LABELS["sphere"], page)
+    (modal,) = page.open_modals()
+    assert modal.title == "Switch the features?" and "5 steps" in modal.text
+    assert s.state().recorded == 5 and s.scenario.feature_set == "normal_ratio"
+    page.answer("Cancel")
+    assert panel.features.value == FEATURE_LABELS["normal_ratio"] and s.state().recorded == 5
+    pick(app, panel.features, FEATURE_LABELS["sphere"], page)
+    page.answer("Switch and clear the recording")
+    assert s.scenario.feature_set == "sphere" and s.state().recorded == 0
+    assert panel.features.value == FEATURE_LABELS["sphere"]
+    for _ in range(5):
+        s.step()
+    pick(app, panel.model, "paracatadioptric", page)
+    (modal,) = page.open_modals()
+    assert modal.title == "Change the camera model?" and s.state().recorded == 5
+    page.answer("Cancel")
+    assert model_of(s.scenario.camera) == "unified" and panel.model.value == "unified"
+    assert panel.features.value == FEATURE_LABELS["sphere"] and s.state().recorded == 5
+    pick(app, panel.model, "hyperbolic", page)  # the sphere features stay: the same k, at once
+    assert not page.open_modals() and s.state().recorded == 5 and model_of(s.scenario.camera) == "hyperbolic"
+    pick(app, panel.model, "paracatadioptric", page)
+    page.answer("Switch and clear the recording")
+    assert model_of(s.scenario.camera) == "paracatadioptric" and s.scenario.feature_set == "normal_ratio"
+    assert s.state().recorded == 0 and app.last_error is None and not page.refusals()
 
 
 def test_the_dropdown_follows_uploads_and_presets(paper):

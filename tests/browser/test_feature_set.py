@@ -2,7 +2,8 @@
 h = n/|n| (3 per line) picked live, the feature-error chart rebuilt with 3 series per line in the
 sensor's unit [1], the servo converging on them (the status line's |e|) and the image updating;
 back to the normal ratio (2 per line); hidden for the paracatadioptric camera, which goes back to
-the normal ratio with a notification; a page opened after the switch sees the sphere charts."""
+the normal ratio with a notification; a page opened after the switch sees the sphere charts. A
+change of the features per line with a recording asks first (its modal answered on the page)."""
 
 from __future__ import annotations
 
@@ -63,6 +64,8 @@ def test_sphere_features_live_then_normal_ratio_then_the_paracatadioptric_camera
     ui.shot("features_01_sphere_running")
 
     ui.select("features", RATIO)
+    assert app.session.scenario.feature_set == "sphere"  # 3 features per line -> 2: a new recording, asked first
+    ui.page.get_by_role("button", name="Switch and clear the recording", exact=True).click()
     wait_for(lambda: app.session.scenario.feature_set == "normal_ratio", what="the normal ratio again")
     assert error_chart(ui, 2, "1")[1:3] == ["e1x", "e1y"]
     e1 = wait_for(lambda: status_error_norm(ui), what="the status |e|")
@@ -97,6 +100,7 @@ def test_a_late_page_sees_the_sphere_charts_and_the_paracatadioptric_camera_goes
 
         # a sphere scenario switched to the paracatadioptric camera: back to normal ratio, said so
         late.select("camera model", "paracatadioptric")
+        late.page.get_by_role("button", name="Switch and clear the recording", exact=True).click()  # 3 per line -> 2
         wait_for(lambda: app.session.scenario.feature_set == "normal_ratio", what="normal ratio")
         late.notification("Features: normal ratio").first.wait_for(state="visible")
         assert ui.notification("Features: normal ratio").count() == 0  # only the page that switched

@@ -112,3 +112,27 @@ def test_each_rows_normals_come_from_its_own_a_p_after_the_camera_changed(paper)
         assert np.allclose(got, n_true, atol=1e-9), np.abs(got - n_true).max(axis=(1, 2))
     finally:
         s.stop_loop()
+
+
+def test_a_new_recording_ends_the_stop_of_the_recording_before(paper):
+    """A change of k per line (the app's features dropdown) starts a new recording and a new run of
+    the stop rules: the settled stop of the recording before is no longer shown, and a step does not
+    "continue after" it without the settle rule (it went on to max steps, 5000 steps later)."""
+    s = ServoSession(paper.replace(camera=UnifiedCamera(0.8)))  # noisy: it settles
+    try:
+        for _ in range(5000):
+            s.step()
+            if s.state().stop_reason is not None:
+                break
+        assert s.state().stop_kind == "settled"
+        s.update(feature_set="sphere")
+        st = s.state()
+        assert st.recorded == 0 and st.stop_reason is None and st.message is None
+        for _ in range(5000):
+            s.step()
+            if s.state().stop_reason is not None:
+                break
+        assert s.state().stop_kind == "settled"  # by the settle rule again, not max steps
+        assert not any("continued after" in e for e in s.trajectory().events), s.trajectory().events
+    finally:
+        s.stop_loop()
