@@ -4,15 +4,19 @@ No viser here beyond the event's client: each handler sends the bytes to the pag
 
 from __future__ import annotations
 
+import json
 import re
 import threading
 import time
+from pathlib import Path
 from typing import Any
 
-from ..errors import ParaservoError
+from ..errors import ParaservoError, printable
 from ..export import EXPORT_FORMATS, csv_zip, export_bytes
 from ..imaging.draw import encode_png
 from ..live.session import ServoSession
+from ..robot import is_robot_name
+from ..scenario import Scenario
 from .figures_download import figures_pdf
 
 #: the trajectory download of a CSV with its side-car (units, stop reason, scenario) in one zip
@@ -34,14 +38,36 @@ def download_name(scenario_name: str, what: str, ext: str) -> str:
     return f"{base}_{what}.{ext}" if what else f"{base}.{ext}"
 
 
+def for_browser(scenario: Scenario) -> tuple[Scenario, str | None]:
+    """``scenario`` as a browser may download it: what a browser downloads names no server path, so
+    a URDF file (an uploaded one: in the server's temporary folder) is named by its file name only;
+    and the one-line note that says how to load it again (None: nothing is named so)."""
+    robot = scenario.robot
+    if robot is None or is_robot_name(robot.urdf):
+        return scenario, None
+    name = Path(robot.urdf_path).name
+    note = (
+        f"the arm's URDF is named by its file name only, {printable(name)}: to load this scenario again, upload "
+        f"{printable(name)} in the Robot folder first (the app), or put it beside the scenario file (the command line)"
+    )
+    return scenario.replace(robot=robot.replace(saved_as=name)), note
+
+
 def download_scenario(event: Any, session: ServoSession) -> None:
-    sc = session.scenario
-    data = (sc.to_json() + "\n").encode()
+    """The scenario in force as JSON (its URDF file by its name: :func:`for_browser`, which the page
+    is told and the file's ``robot._note`` says)."""
+    sc, note = for_browser(session.scenario)
+    d = sc.to_dict()
+    if note is not None:
+        d["robot"]["_note"] = note
+    data = (json.dumps(d, indent=2) + "\n").encode()
     event.client.send_file_download(download_name(sc.name, "", "json"), data, save_immediately=True)
+    if note is not None:
+        event.client.add_notification("Scenario downloaded", note, auto_close_seconds=15.0, color="yellow")
 
 
 def download_trajectory(event: Any, session: ServoSession, fmt: str) -> None:
-    tr, sc = session.trajectory(), session.scenario
+    tr, sc = session.trajectory(), for_browser(session.scenario)[0]
     if fmt == CSV_ZIP:  # the CSV with its units side-car, as the CLI writes them
         name, data = (
             download_name(sc.name, "trajectory", "zip"),

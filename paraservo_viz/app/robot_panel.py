@@ -389,6 +389,12 @@ class RobotPanel:
             self.sync()
             raise ParaservoError(f"q0: {exc}") from None
 
+    def uploaded_urdfs(self) -> dict[str, str]:
+        """The URDF uploaded in this folder (in force or offered), by its file name: an uploaded
+        scenario may name it so (what "Download scenario" writes for it)."""
+        up = self._uploaded_path
+        return {} if up is None else {up.name: str(up)}
+
     def shutdown(self) -> None:
         """Remove the folder the uploaded URDFs were kept in (the app stops)."""
         with self._lock:

@@ -16,6 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import PurePath
 from typing import Any
 
 import numpy as np
@@ -452,7 +453,7 @@ class ServoApp:
         self._sync_gui()
         if source in presets():
             self.preset.value = source
-        arm = f", {scenario.robot.urdf} arm" if scenario.robot is not None else ""
+        arm = f", {markdown_literal(PurePath(scenario.robot.urdf).name)} arm" if scenario.robot is not None else ""
         name = markdown_literal(source or scenario.name)
         self.loaded.content = f"loaded: **{name}** ({len(scenario.lines)} lines{arm})"
 
@@ -463,7 +464,8 @@ class ServoApp:
 
     def _uploaded(self, event: Any) -> None:
         f = event.target.value
-        scenario = scenario_from_json(f.content, source=f.name, upload=True)  # no server file; before any question
+        urdfs = self.robot.uploaded_urdfs()  # an uploaded scenario names no server file, but an uploaded URDF
+        scenario = scenario_from_json(f.content, source=f.name, upload=True, urdfs=urdfs)  # before any question
 
         def load() -> None:
             self._load(scenario, f"{f.name} (uploaded)")

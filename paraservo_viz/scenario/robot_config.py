@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,7 +59,9 @@ class RobotConfig:
 
     ``urdf`` as written (a built-in name or a path), ``urdf_path`` the file it names; ``q0``
     [rad / m]; ``eMc``, ``base_pose`` pose vectors (t [m], theta u [rad]); ``limits`` whether
-    the joint limits are enforced.
+    the joint limits are enforced; ``saved_as``: what :meth:`to_dict` writes for a URDF file
+    instead of its absolute path (the app's downloads: its file name only, a browser is given no
+    server path).
     """
 
     urdf: str
@@ -68,6 +71,7 @@ class RobotConfig:
     base_pose: FloatArray = dataclasses.field(default_factory=lambda: np.zeros(6))
     limits: bool = True
     base_dir: Path | None = None
+    saved_as: str | None = None
     arm: Arm = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -81,6 +85,8 @@ class RobotConfig:
             raise ScenarioError("robot.end_effector", f"must be a link name, got {describe(self.end_effector)}")
         if not isinstance(self.limits, bool):
             raise ScenarioError("robot.limits", f"must be true or false, got {describe(self.limits)}")
+        if self.saved_as is not None and not (isinstance(self.saved_as, str) and self.saved_as.strip()):
+            raise ScenarioError("robot.urdf", f"a URDF is saved by a name, got {describe(self.saved_as)}")
         eMc = _check_pose6(self.eMc, "robot.eMc")
         base = _check_pose6(self.base_pose, "robot.base_pose")
         arm = Arm.load(
@@ -110,8 +116,11 @@ class RobotConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``"robot"`` JSON object: a built-in by its name, a file by its absolute path (so that
-        the saved scenario loads from any folder)."""
-        urdf = self.urdf if is_robot_name(self.urdf) else str(Path(self.urdf_path).expanduser().resolve())
+        the saved scenario loads from any folder), or by :attr:`saved_as` when set."""
+        if is_robot_name(self.urdf):
+            urdf = self.urdf
+        else:
+            urdf = self.saved_as or str(Path(self.urdf_path).expanduser().resolve())
         return {
             "urdf": urdf,
             "end_effector": self.end_effector,
@@ -122,10 +131,13 @@ class RobotConfig:
         }
 
 
-def robot_from_json(d: Any, base_dir: Path | None = None, upload: bool = False) -> RobotConfig:
+def robot_from_json(
+    d: Any, base_dir: Path | None = None, upload: bool = False, urdfs: Mapping[str, str] | None = None
+) -> RobotConfig:
     """Validate the ``"robot"`` object of a scenario file (module docstring); relative URDF paths
     are taken from ``base_dir`` (the scenario file's folder); ``upload``: only a robot name (a
-    built-in or ``example-robot-data:NAME``), no URDF path."""
+    built-in or ``example-robot-data:NAME``), no URDF path, or a file name of ``urdfs`` (file name
+    -> path of the URDFs the same user uploaded: the app's "upload URDF"; saved by that name)."""
     if not isinstance(d, dict):
         raise ScenarioError("robot", f"must be a JSON object, got {describe(d)}")
     for k in d:
@@ -135,19 +147,27 @@ def robot_from_json(d: Any, base_dir: Path | None = None, upload: bool = False) 
         raise ScenarioError("robot.urdf", "missing required key")
     if "q0" not in d:
         raise ScenarioError("robot.q0", "missing required key")
-    if upload and not (isinstance(d["urdf"], str) and is_robot_name(d["urdf"])):
+    urdf, saved_as = d["urdf"], None
+    if upload and isinstance(urdf, str) and urdf in (urdfs or {}):
+        urdf, saved_as = (urdfs or {})[urdf], urdf
+    elif upload and not (isinstance(urdf, str) and is_robot_name(urdf)):
         names = ", ".join(builtin_robots())
-        raise ScenarioError("robot.urdf", f"{UPLOAD_NO_FILES}: name a built-in robot ({names}) or use 'upload URDF'")
+        raise ScenarioError(
+            "robot.urdf",
+            f"{UPLOAD_NO_FILES}: name a built-in robot ({names}), or upload that URDF in the Robot folder first "
+            "('upload URDF'; a scenario names it by its file name)",
+        )
     q0 = d["q0"]
     if not isinstance(q0, list):
         raise ScenarioError("robot.q0", f"must be a list of joint values [rad or m], got {describe(q0)}")
     q = np.array([numbers(v, f"robot.q0[{i}]", ()) for i, v in enumerate(q0)], dtype=float)
     return RobotConfig(
-        urdf=d["urdf"],
+        urdf=urdf,
         q0=q,
         end_effector=d.get("end_effector"),
         eMc=d.get("eMc", [0.0] * 6),
         base_pose=d.get("base_pose", [0.0] * 6),
         limits=d.get("limits", True),
         base_dir=base_dir,
+        saved_as=saved_as,
     )

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -49,15 +50,20 @@ def scenario_from_dict(d: Any, upload: bool = False) -> Scenario:
 
 
 def scenario_from_json(
-    text: str | bytes, source: str = "scenario", base_dir: str | Path | None = None, upload: bool = False
+    text: str | bytes,
+    source: str = "scenario",
+    base_dir: str | Path | None = None,
+    upload: bool = False,
+    urdfs: Mapping[str, str] | None = None,
 ) -> Scenario:
     """Parse scenario JSON text; ``source`` prefixes error messages (e.g. the file name, escaped);
     ``base_dir``: the folder relative paths (``robot.urdf``, ``camera.calibration``) are taken from
     (default: the working one). ``upload``: the text did not come from a file of this machine (a
     browser upload, a file's content): it may name no file (:data:`UPLOAD_NO_FILES`), only built-in
-    robots and inline camera values."""
+    robots and inline camera values, and a URDF the same user uploaded, by its file name in
+    ``urdfs`` (file name -> path: the app's "upload URDF")."""
     try:
-        return _from_dict(parse_json(text), None if base_dir is None else Path(base_dir), upload)
+        return _from_dict(parse_json(text), None if base_dir is None else Path(base_dir), upload, urdfs)
     except ScenarioError as exc:
         src = printable(str(source))
         raise ScenarioError(f"{src}: {printable(exc.where)}" if exc.where else src, printable(exc.why)) from None
@@ -160,7 +166,9 @@ class _Obj:
         return _Obj(self.get(k, {}), self.at(k), keys)
 
 
-def _from_dict(d: Any, base_dir: Path | None = None, upload: bool = False) -> Scenario:
+def _from_dict(
+    d: Any, base_dir: Path | None = None, upload: bool = False, urdfs: Mapping[str, str] | None = None
+) -> Scenario:
     top = _Obj(
         d,
         "",
@@ -177,7 +185,7 @@ def _from_dict(d: Any, base_dir: Path | None = None, upload: bool = False) -> Sc
             f"got {describe(version)}",
         )
     name = check_name(top.get("name", "custom"))
-    robot = _robot_key(top, version, base_dir, upload)
+    robot = _robot_key(top, version, base_dir, upload, urdfs)
 
     camera, feature_set = _camera_key(top.get("camera", {}), version, base_dir, upload)
 
@@ -249,7 +257,9 @@ def _camera_key(raw: Any, version: Any, base_dir: Path | None, upload: bool) -> 
     return camera, raw["feature_set"]
 
 
-def _robot_key(top: _Obj, version: Any, base_dir: Path | None, upload: bool) -> RobotConfig | None:
+def _robot_key(
+    top: _Obj, version: Any, base_dir: Path | None, upload: bool, urdfs: Mapping[str, str] | None
+) -> RobotConfig | None:
     """The ``robot`` key (format version 2), or None; ``initial_pose`` is refused beside it."""
     if "robot" not in top.d:
         return None
@@ -257,7 +267,7 @@ def _robot_key(top: _Obj, version: Any, base_dir: Path | None, upload: bool) -> 
         raise ScenarioError("version", f'a scenario with a "robot" key is format version {ROBOT_FORMAT_VERSION}')
     if "initial_pose" in top.d:
         raise ScenarioError("initial_pose", 'not allowed with "robot": the initial camera pose follows from robot.q0')
-    return robot_from_json(top.d["robot"], base_dir, upload)
+    return robot_from_json(top.d["robot"], base_dir, upload, urdfs)
 
 
 def _lines_from_json(raw: list[Any]) -> Lines:

@@ -217,3 +217,59 @@ def test_a_scenarios_own_urdf_is_shown_in_the_arm_dropdown_and_can_be_chosen_aga
     assert Path(app.session.scenario.robot.urdf_path) == tmp_path / "myrobot.urdf"
     assert app.robot.arm_name.value == entry and not page.refusals()
     app._load(load_scenario(ROBOT))
+
+
+def click(page: FakePage, button: Any) -> None:
+    for callback in button._impl.update_cb:
+        callback(types.SimpleNamespace(client=page, client_id=page.client_id, target=button))
+
+
+def upload_scenario(app, page: FakePage, name: str, content: bytes) -> None:
+    target = types.SimpleNamespace(value=viser.UploadedFile(name=name, content=content))
+    for callback in app.upload._impl.update_cb:
+        callback(types.SimpleNamespace(client=page, client_id=page.client_id, target=target))
+
+
+def test_downloads_name_an_uploaded_urdf_by_its_file_name_and_the_scenario_loads_back(app, page, tmp_path):
+    """What a browser downloads names no server path: "Download scenario" with an uploaded arm wrote
+    the server's temporary path (/tmp/paraservo-urdf-.../myarm.urdf), which no upload could load.
+    It writes the file name, with a note, and says so on the page; the scenario loads again beside
+    the URDF (command line) and in the app once that URDF is uploaded."""
+    import io
+    import json
+    import zipfile
+
+    robot_run(app, 0)
+    upload(app, page, "myarm.urdf", UR5E)
+    s, up = app.session, str(app.robot._upload_dir)
+    q0 = s.scenario.robot.q0.copy()
+    assert up not in app.loaded.content and "myarm.urdf arm" in app.loaded.content  # the page's "loaded:" line
+    click(page, app.download_scenario)
+    name, data = page.downloads[-1]
+    text = data.decode()
+    assert up not in text and "paraservo-urdf" not in text
+    d = json.loads(text)
+    assert d["robot"]["urdf"] == "myarm.urdf" and "upload" in d["robot"]["_note"]
+    note = page.notes[-1]
+    assert "myarm.urdf" in note.body and "\n" not in note.body and not page.refusals()
+    click(page, app.download)  # the trajectory's side-car holds the scenario too
+    with zipfile.ZipFile(io.BytesIO(page.downloads[-1][1])) as z:
+        assert all(up not in z.read(n).decode() for n in z.namelist())
+
+    (tmp_path / "myarm.urdf").write_bytes(UR5E)  # the command line: the URDF beside the scenario file
+    (tmp_path / name).write_bytes(data)
+    sc = load_scenario(tmp_path / name)
+    assert Path(sc.robot.urdf_path) == tmp_path / "myarm.urdf"
+    np.testing.assert_array_equal(sc.robot.q0, q0)
+
+    app._load(Scenario.paper())  # the app: the URDF uploaded there, then the scenario
+    upload_scenario(app, page, name, data)
+    assert not page.refusals() and Path(s.scenario.robot.urdf).name == "myarm.urdf"
+    assert app.robot.arm_name.value == UPLOADED
+    np.testing.assert_array_equal(s.scenario.robot.q0, q0)
+
+    d["robot"]["urdf"] = "other.urdf"  # a URDF file name that was not uploaded: refused, saying what to do
+    upload_scenario(app, page, "other.json", json.dumps(d).encode())
+    (refusal,) = page.refusals()
+    assert "an uploaded scenario may name no file on the server" in refusal.body
+    assert "upload that URDF in the Robot folder first" in refusal.body and "other.urdf" not in refusal.body
