@@ -5,10 +5,12 @@
   to the session's q at each page's own 3D tick (:meth:`RobotPanel.links`, :mod:`.page_scene`; the
   mirror and camera body, drawn by :mod:`.scene` at cMo, sit at ``wMb bMe(q) eMc`` by construction:
   the simulator's cMo is the forward kinematics of q).
-* GUI: free camera / arm, the arm (a built-in URDF or an uploaded one), the joint limits on/off,
-  one q0 slider per joint (changing q0 restarts the run from it), a joint table: q against its
-  limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and the velocity scale, and
-  the joint charts (:mod:`.joint_plots`: q and qdot over time against their limits, per browser).
+* GUI: free camera / arm, the arm (a built-in URDF, an uploaded one or the scenario's own), the
+  joint limits on/off, one q0 slider per joint (changing q0 restarts the run from it), a joint
+  table: q against its limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and
+  the velocity scale, and the joint charts (:mod:`.joint_plots`: q and qdot over time against
+  their limits, per browser). Every change that clears the recording (an arm, an upload, a q0)
+  asks first when it holds data (:mod:`.confirm`).
 
 Meshes (``package://`` included) are resolved by :func:`paraservo_viz.robot.mesh_path`
 (:func:`visual_urdf`); when one does not resolve, the arm is drawn as before (ViserUrdf's own file
@@ -322,8 +324,9 @@ class RobotPanel:
             return UPLOADED
         entry = robot.urdf if is_robot_name(robot.urdf) else f"{Path(robot.urdf).name} (scenario file)"
         with self._lock:
-            if self._scenario_arms.get(entry, robot.urdf_path) != robot.urdf_path:
-                entry = robot.urdf_path  # another file of that name
+            if self._scenario_arms.get(entry, robot.urdf_path) != robot.urdf_path:  # another file of that name
+                known = [e for e, path in self._scenario_arms.items() if path == robot.urdf_path]
+                entry = known[0] if known else f"{entry} {len(self._scenario_arms) + 1}"
             if entry not in self._scenario_arms:
                 self._scenario_arms[entry] = robot.urdf_path
                 self.arm_name.options = (*builtin_robots(), *self._scenario_arms, UPLOADED)
