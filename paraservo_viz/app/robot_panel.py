@@ -5,10 +5,12 @@
   to the session's q at each page's own 3D tick (:meth:`RobotPanel.links`, :mod:`.page_scene`; the
   mirror and camera body, drawn by :mod:`.scene` at cMo, sit at ``wMb bMe(q) eMc`` by construction:
   the simulator's cMo is the forward kinematics of q).
-* GUI: free camera / arm, the arm (a built-in URDF or an uploaded one), the joint limits on/off,
-  one q0 slider per joint (changing q0 restarts the run from it), a joint table: q against its
-  limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and the velocity scale, and
-  the joint charts (:mod:`.joint_plots`: q and qdot over time against their limits, per browser).
+* GUI: free camera / arm, the arm (a built-in URDF, an uploaded one or the scenario's own), the
+  joint limits on/off, one q0 slider per joint (changing q0 restarts the run from it), a joint
+  table: q against its limits [rad or m], qdot [rad/s or m/s], sigma_min of J_c, the damping and
+  the velocity scale, and the joint charts (:mod:`.joint_plots`: q and qdot over time against
+  their limits, per browser). Every change that clears the recording (an arm, an upload, a q0)
+  asks first when it holds data (:mod:`.confirm`).
 
 Meshes (``package://`` included) are resolved by :func:`paraservo_viz.robot.mesh_path`
 (:func:`visual_urdf`); when one does not resolve, the arm is drawn as before (ViserUrdf's own file
@@ -38,10 +40,12 @@ from viser.extras import ViserUrdf
 from ..core.se3 import inverse, matrix_to_pose, pose_to_matrix
 from ..errors import ParaservoError
 from ..live.session import ServoSession, SessionState
-from ..robot import Arm, builtin_robots, load_with_meshes
+from ..robot import Arm, builtin_robots, is_robot_name, load_with_meshes
 from ..scenario import Scenario
 from ..scenario.robot_config import RobotConfig
+from .accepts import Number
 from .config import ROBOT_SCENARIO
+from .controls import Controls
 from .joint_plots import JointPlots
 
 log = logging.getLogger("paraservo_viz.app")
@@ -55,6 +59,8 @@ HOME_Q = {
 #: The camera 10 cm beyond the flange, along its axis.
 DEFAULT_EMC = (0.0, 0.0, 0.1, 0.0, 0.0, 0.0)
 UPLOADED = "uploaded URDF"
+#: ``confirm(event, title, what, action, cancel)``: ServoApp._confirm (:func:`.confirm.ask_first`)
+Confirm = Callable[[Any, str, str, Callable[[], None], Callable[[], None] | None], None]
 _warned_meshes: set[str] = set()  # URDF files whose unresolved meshes were logged
 
 
@@ -119,10 +125,17 @@ class RobotPanel:
         self,
         server: viser.ViserServer,
         session: ServoSession,
-        load: Callable[..., None],
+        load: Callable[[Scenario], None],
+        confirm: Confirm,
         guard: Callable[[Callable[..., Any]], Callable[..., Any]],
+        controls: Controls,
     ) -> None:
-        self.server, self.session, self._load = server, session, load
+        """``load(scenario)``: the app's load; ``confirm(event, title, what, action, cancel)``: the
+        app's "nothing lost unasked" question (:mod:`.confirm`) before a load that clears the
+        recording; ``controls``: the app's checks (the q0 sliders are bound there: a refused q0 is
+        shown like any refused value)."""
+        self.server, self.session, self._load, self._confirm = server, session, load, confirm
+        self._controls = controls
         self._lock = threading.RLock()
         self._urdf: ViserUrdf | None = None
         self._frame: viser.FrameHandle | None = None
@@ -140,6 +153,9 @@ class RobotPanel:
         self.limits = gui.add_checkbox("joint limits", True)
         self.table = gui.add_markdown("")
         self._sliders: list[viser.GuiInputHandle] = []
+        self._slider_joints: tuple[Any, ...] | None = None  # the joints the sliders are of
+        #: per page: the q0 its open question ("Start from this q0?") applies (its drag's last value)
+        self._q0_asked: dict[int | None, np.ndarray] = {}
         self._slider_folder = gui.add_folder("q0 [rad]", expand_by_default=False)
         self.joint_plots = JointPlots(gui, sc.robot)  # the viewer feeds it, each browser gets its charts
         self.mode.on_update(guard(self._mode_changed))
@@ -147,6 +163,7 @@ class RobotPanel:
         self.limits.on_update(guard(self._limits_changed))
         self.upload.on_upload(guard(self._uploaded))
         self._uploaded_path: Path | None = None
+        self._scenario_arms: dict[str, str] = {}  # "arm" entry -> URDF, of a scenario's own arm (arm_choice)
         self.build(sc)
 
     # ---- scenario -> view ---------------------------------------------------------------------------
@@ -156,13 +173,24 @@ class RobotPanel:
             robot = scenario.robot
             if robot is not self._drawn:
                 self._draw(robot)
-            self.mode.value = ARM if robot else FREE
-            if robot is not None:
-                self.limits.value = robot.limits
-                if robot.urdf in builtin_robots():
-                    self.arm_name.value = robot.urdf
             self._build_sliders(robot)
+            self._show(robot)
             self.joint_plots.build(robot)
+
+    def sync(self) -> None:
+        """The folder's controls show the session's arm again (after a refusal anywhere in the
+        app, a Cancel): the carrier, the arm, the limits and q0; nothing is drawn or made again."""
+        with self._lock:
+            self._show(self.session.scenario.robot)
+
+    def _show(self, robot: RobotConfig | None) -> None:
+        self.mode.value = ARM if robot else FREE
+        if robot is None:
+            return  # the arm dropdown keeps the choice for the next arm
+        self.limits.value = robot.limits
+        self.arm_name.value = self.arm_choice(robot)
+        if len(self._sliders) == robot.arm.n_joints:
+            self._show_q0(robot.q0)
 
     def _draw(self, robot: RobotConfig | None) -> None:
         self._draws += 1
@@ -189,20 +217,27 @@ class RobotPanel:
         self._urdf.update_cfg(robot.q0)
 
     def _build_sliders(self, robot: RobotConfig | None) -> None:
-        for s in self._sliders:
-            s.remove()
-        self._sliders = []
+        """One q0 slider per joint, made again only for other joints (names, limits): else their
+        values are set (a slider removed under a page's drag ended the drag after its first step,
+        and took the keyboard focus with it)."""
+        joints = None if robot is None else slider_joints(robot)
+        if joints != self._slider_joints:
+            for s in self._sliders:
+                self._controls.unbind(s)
+                s.remove()
+            self._sliders = []
+            self._slider_joints = joints
+            with self._slider_folder:
+                for (name, lo, hi, unit), q in zip(joints or (), robot.q0 if robot is not None else ()):
+                    s = self.server.gui.add_slider(name, min=lo, max=hi, step=1e-3, initial_value=float(q))
+                    self._controls.bind(s, Number(lo, hi, unit), self._q0_moved)
+                    self._sliders.append(s)
         self._slider_folder.visible = robot is not None  # a free camera has no q0: no empty folder
-        if robot is None:
-            return
-        arm = robot.arm
-        with self._slider_folder:
-            for i, name in enumerate(arm.joint_names):
-                lo = float(arm.lower[i]) if np.isfinite(arm.lower[i]) else -np.pi
-                hi = float(arm.upper[i]) if np.isfinite(arm.upper[i]) else np.pi
-                s = self.server.gui.add_slider(name, min=lo, max=hi, step=1e-3, initial_value=float(robot.q0[i]))
-                s.on_update(self._q0_moved)
-                self._sliders.append(s)
+
+    def _show_q0(self, q0: np.ndarray) -> None:
+        """The sliders show ``q0`` (the server's own change: not a page's move)."""
+        for s, v in zip(self._sliders, q0):
+            s.value = float(v)
 
     def update(self, state: SessionState) -> None:
         """The shared arm at the session's q (what a page shows before its own links,
@@ -249,15 +284,24 @@ class RobotPanel:
             return
         if want_arm:
             self._free_start = (sc.lines, sc.initial_pose)
-            self._load(sc.replace(robot=self._new_robot(sc)), event)
+            self._ask(event, sc.replace(robot=self._new_robot(sc)))
             return
         free = sc.replace(robot=None)
         lines, start = self._free_start if self._free_start is not None else (None, None)
         if lines is sc.lines and start is not None:  # the scene the arm was attached in: its start again
             free = free.replace(initial_pose=start)
-        self._load(free, event)
+        self._ask(event, free)
+
+    def _ask(self, event: Any, scenario: Scenario) -> None:
+        """Load ``scenario`` (another arm, or none) after the page's confirmation when the recording
+        holds data (``event`` from a page; the server's own change: at once); Cancel shows the arm
+        in force again."""
+        title = "Switch the arm?" if scenario.robot is not None else "Go back to a free camera?"
+        self._confirm(event, title, "Switch", lambda: self._load(scenario), self.sync)
 
     def _new_robot(self, sc: Scenario) -> RobotConfig:
+        if self.arm_name.value in self._scenario_arms:  # a scenario's own URDF, chosen again
+            return placed_robot(sc, self._scenario_arms[self.arm_name.value], limits=bool(self.limits.value))
         if self.arm_name.value == UPLOADED:
             if self._uploaded_path is None:
                 raise ParaservoError("upload a URDF first (Robot folder: upload URDF)")
@@ -269,13 +313,32 @@ class RobotPanel:
             return robot.replace(limits=bool(self.limits.value))  # type: ignore[union-attr]
         return placed_robot(sc, self.arm_name.value, limits=bool(self.limits.value))
 
+    def arm_choice(self, robot: RobotConfig) -> str:
+        """The "arm" entry of ``robot``: a built-in's name, "uploaded URDF", or for a scenario's own
+        URDF (a file, ``example-robot-data:NAME``) an entry of its own, added to the dropdown (and
+        kept: it can be chosen again after another arm)."""
+        if robot.urdf in builtin_robots():
+            return robot.urdf
+        up = self._uploaded_path
+        if up is not None and robot.urdf == str(up):
+            return UPLOADED
+        entry = robot.urdf if is_robot_name(robot.urdf) else f"{Path(robot.urdf).name} (scenario file)"
+        with self._lock:
+            if self._scenario_arms.get(entry, robot.urdf_path) != robot.urdf_path:  # another file of that name
+                known = [e for e, path in self._scenario_arms.items() if path == robot.urdf_path]
+                entry = known[0] if known else f"{entry} {len(self._scenario_arms) + 1}"
+            if entry not in self._scenario_arms:
+                self._scenario_arms[entry] = robot.urdf_path
+                self.arm_name.options = (*builtin_robots(), *self._scenario_arms, UPLOADED)
+        return entry
+
     def _arm_changed(self, event: Any) -> None:
         sc = self.session.scenario
-        if sc.robot is None or self.arm_name.value == sc.robot.urdf:
+        if sc.robot is None or self.arm_name.value == self.arm_choice(sc.robot):
             return
         if self.arm_name.value == UPLOADED and self._uploaded_path is None:
             return  # chosen before an upload: wait for it
-        self._load(sc.replace(robot=self._new_robot(sc)), event)
+        self._ask(event, sc.replace(robot=self._new_robot(sc)))
 
     def _limits_changed(self, event: Any) -> None:
         sc = self.session.scenario
@@ -283,16 +346,57 @@ class RobotPanel:
             self.session.update(robot=sc.robot.replace(limits=bool(self.limits.value)))
 
     def _q0_moved(self, event: Any) -> None:
+        """A page moved a q0 slider (its value checked by the app's controls): the run starts again
+        from the sliders' q0, asked first when the recording holds data. While that page's question
+        is open its further moves (the rest of a drag) change the q0 its answer applies."""
         sc = self.session.scenario
         if sc.robot is None or len(self._sliders) != sc.robot.arm.n_joints:
             return
         q0 = np.array([float(s.value) for s in self._sliders])
         if np.array_equal(q0, sc.robot.q0):
             return
+        page = getattr(event, "client_id", None)
+        with self._lock:
+            asking = page in self._q0_asked
+            self._q0_asked[page] = q0
+        if asking:
+            return
+
+        def start() -> None:
+            with self._lock:
+                q = self._q0_asked.pop(page, q0)
+            self._start_from(q)
+
+        def cancel() -> None:
+            with self._lock:
+                self._q0_asked.pop(page, None)
+            self.sync()
+
         try:
-            self._load(sc.replace(robot=sc.robot.replace(q0=q0)))
-        except ParaservoError as exc:  # e.g. a line without an image from there: keep the old start
-            log.info("q0 refused: %s", exc)
+            self._confirm(event, "Start from this q0?", "Restart", start, cancel)
+        except BaseException:
+            with self._lock:
+                self._q0_asked.pop(page, None)
+            raise
+
+    def _start_from(self, q0: np.ndarray) -> None:
+        """The run starts again from the arm at ``q0``; a refusal (ParaservoError, one line naming
+        q0) leaves the start as it was and the sliders show it again."""
+        sc = self.session.scenario
+        robot = sc.robot
+        if robot is None or len(q0) != robot.arm.n_joints or np.array_equal(q0, robot.q0):
+            return
+        try:
+            self._load(sc.replace(robot=robot.replace(q0=q0)))
+        except ParaservoError as exc:  # e.g. a line without an image from there: the old start kept
+            self.sync()
+            raise ParaservoError(f"q0: {exc}") from None
+
+    def uploaded_urdfs(self) -> dict[str, str]:
+        """The URDF uploaded in this folder (in force or offered), by its file name: an uploaded
+        scenario may name it so (what "Download scenario" writes for it)."""
+        up = self._uploaded_path
+        return {} if up is None else {up.name: str(up)}
 
     def shutdown(self) -> None:
         """Remove the folder the uploaded URDFs were kept in (the app stops)."""
@@ -309,12 +413,45 @@ class RobotPanel:
         with self._lock:
             if self._upload_dir is None:
                 self._upload_dir = Path(tempfile.mkdtemp(prefix="paraservo-urdf-"))
-            path = self._upload_dir / name
-        path.write_bytes(f.content)
-        robot = placed_robot(self.session.scenario, str(path), limits=bool(self.limits.value))
-        self._uploaded_path = path
-        self.arm_name.value = UPLOADED
-        self._load(self.session.scenario.replace(robot=robot))
+            folder = Path(tempfile.mkdtemp(dir=self._upload_dir))  # its own: an accepted one is never written over
+        path = folder / name
+        try:
+            path.write_bytes(f.content)
+            placed_robot(self.session.scenario, str(path))  # checked before any question
+        except BaseException:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise
+
+        def load() -> None:
+            robot = placed_robot(self.session.scenario, str(path), limits=bool(self.limits.value))
+            with self._lock:
+                old, self._uploaded_path = self._uploaded_path, path
+            try:
+                self._load(self.session.scenario.replace(robot=robot))
+            except BaseException:
+                with self._lock:
+                    self._uploaded_path = old
+                shutil.rmtree(folder, ignore_errors=True)
+                raise
+            if old is not None:  # the upload before: no longer in force nor offered
+                shutil.rmtree(old.parent, ignore_errors=True)
+
+        def cancel() -> None:
+            shutil.rmtree(folder, ignore_errors=True)
+            self.sync()
+
+        self._confirm(event, "Load the uploaded arm?", "Load", load, cancel)
+
+
+def slider_joints(robot: RobotConfig) -> tuple[tuple[str, float, float, str], ...]:
+    """Each joint's q0 slider: its name, range (the URDF's limits; none: +-pi) and unit."""
+    arm = robot.arm
+    out = []
+    for i, name in enumerate(arm.joint_names):
+        lo = float(arm.lower[i]) if np.isfinite(arm.lower[i]) else -np.pi
+        hi = float(arm.upper[i]) if np.isfinite(arm.upper[i]) else np.pi
+        out.append((name, lo, hi, "m" if arm.chain.prismatic[i] else "rad"))
+    return tuple(out)
 
 
 def joint_table(robot: RobotConfig, state: SessionState) -> str:

@@ -16,6 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import PurePath
 from typing import Any
 
 import numpy as np
@@ -198,9 +199,8 @@ class ServoApp:
             self.source = gui.add_dropdown("features from", FEATURE_SOURCES, initial_value=FEATURE_SOURCES[0])
             self.servo_camera = gui.add_dropdown("servo camera", CAMERAS, initial_value="omni")
             self.fov = gui.add_slider("perspective fov [deg]", min=40.0, max=170.0, step=1.0, initial_value=100.0)
-            self.sensor_panel = SensorPanel(
-                gui, self.session, self._camera_model_changed, g, lambda c, t, b: self._notify(c, t, b, "yellow")
-            )
+            note = lambda c, t, b: self._notify(c, t, b, "yellow")  # noqa: E731
+            self.sensor_panel = SensorPanel(gui, self.session, self._camera_model_changed, g, self._confirm, note)
             self.camera_view.add_tracker_panel(self.server, g, self._notify, self._frame_view)
         with gui.add_folder("Desired pose (cMo*)"):
             self.desired_t = gui.add_vector3("t* [m]", (0.0, 0.0, 1.0), step=0.01)
@@ -237,7 +237,7 @@ class ServoApp:
         self.pages.preview = self._preview  # what a new page shows until it has its own image
         self.plots = Plots(gui, len(sc.lines))
         with gui.add_folder("Robot", expand_by_default=False):
-            self.robot = RobotPanel(self.server, self.session, self._load_asked, g)
+            self.robot = RobotPanel(self.server, self.session, self._load, self._confirm, g, self.controls)
         # each page's 3D view at its own rate (with no page, as the app's test mode: at scene_hz)
         positions = lambda: self.session.camera_positions(MAX_TRAJECTORY_POINTS)  # noqa: E731
         shared_hz = self.config.scene_hz if self.config.render_without_clients else None
@@ -326,6 +326,7 @@ class ServoApp:
                 self.servo_camera.value = "omni"
             self.sensor_panel.sync()
             self.camera_view.sync()
+            self.robot.sync()
 
     def _camera_model_changed(self) -> None:
         """The Sensor folder changed the camera model: the 3D view's mirror follows."""
@@ -430,14 +431,6 @@ class ServoApp:
     def _frame_view(self, client: viser.ClientHandle) -> None:
         frame_client(client, self.session.scenario)
 
-    def _load_asked(self, scenario: Scenario, event: Any = None) -> None:
-        """A load from the Robot folder; an arm switch (``event`` from a page) asks first."""
-        title = "Switch the arm?" if scenario.robot is not None else "Go back to a free camera?"
-        self._confirm(
-            event, title, "Switch", lambda: self._load(scenario),
-            cancel=lambda: self.robot.build(self.session.scenario),
-        )  # fmt: skip
-
     def _load(self, scenario: Scenario, source: str | None = None) -> None:
         """Load ``scenario`` (from the preset or file ``source``; the preset box and the line under it
         say which)."""
@@ -460,7 +453,7 @@ class ServoApp:
         self._sync_gui()
         if source in presets():
             self.preset.value = source
-        arm = f", {scenario.robot.urdf} arm" if scenario.robot is not None else ""
+        arm = f", {markdown_literal(PurePath(scenario.robot.urdf).name)} arm" if scenario.robot is not None else ""
         name = markdown_literal(source or scenario.name)
         self.loaded.content = f"loaded: **{name}** ({len(scenario.lines)} lines{arm})"
 
@@ -471,7 +464,8 @@ class ServoApp:
 
     def _uploaded(self, event: Any) -> None:
         f = event.target.value
-        scenario = scenario_from_json(f.content, source=f.name, upload=True)  # no server file; before any question
+        urdfs = self.robot.uploaded_urdfs()  # an uploaded scenario names no server file, but an uploaded URDF
+        scenario = scenario_from_json(f.content, source=f.name, upload=True, urdfs=urdfs)  # before any question
 
         def load() -> None:
             self._load(scenario, f"{f.name} (uploaded)")
