@@ -10,6 +10,7 @@ ones: :meth:`FakePage.open_modals`).
 from __future__ import annotations
 
 import types
+from concurrent.futures import Future
 from typing import Any
 
 
@@ -94,3 +95,31 @@ class FakePage:
 
     def refusals(self) -> list[Note]:
         return [n for n in self.notes if n.title.startswith(("Refused", "Internal error"))]
+
+
+class Inline:
+    """viser's thread pool replaced by a synchronous call: each callback has run when the handler returns."""
+
+    def submit(self, fn: Any, *args: Any) -> Future:
+        f: Future = Future()
+        f.set_result(fn(*args))
+        return f
+
+
+def run_inline_and_record(app: Any) -> list[Any]:
+    """``app``'s GUI callbacks run inline (:class:`Inline`), and the list that every
+    ``GuiUpdateMessage`` the server queues for the pages is appended to (what a page would receive)."""
+    from viser._messages import GuiUpdateMessage
+
+    app.server.gui._thread_executor = Inline()
+    sent: list[Any] = []
+    iface = app.server.gui._websock_interface
+    real_queue = iface.queue_message
+
+    def record(message: Any) -> None:
+        if isinstance(message, GuiUpdateMessage):
+            sent.append(message)
+        real_queue(message)
+
+    iface.queue_message = record
+    return sent

@@ -19,13 +19,13 @@ import logging
 import math
 import re
 import types
-from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import viser
+from fake_page import run_inline_and_record
 from run_async import run_async
 from viser._messages import GuiUpdateMessage
 
@@ -70,34 +70,13 @@ class FakePage:
         self.downloads.append(name)
 
 
-class Inline:
-    """viser's thread pool replaced by a synchronous call: each callback has run when the
-    handler returns (deterministic)."""
-
-    def submit(self, fn: Any, *args: Any) -> Future:
-        f: Future = Future()
-        f.set_result(fn(*args))
-        return f
-
-
 @pytest.fixture(scope="module")
 def app():
     a = ServoApp(AppConfig(port=0)).start()
     page = FakePage()
     a.server._connected_clients[CLIENT_ID] = page  # type: ignore[assignment]
-    a.server.gui._thread_executor = Inline()  # type: ignore[assignment]
     a.controls.typing_seconds = 0.0  # a text box's refusal at once (see test_typing_*)
-    sent: list[GuiUpdateMessage] = []
-    iface = a.server.gui._websock_interface
-    real_queue = iface.queue_message
-
-    def record(message: Any) -> None:
-        if isinstance(message, GuiUpdateMessage):
-            sent.append(message)
-        real_queue(message)
-
-    iface.queue_message = record  # type: ignore[method-assign]
-    a.page, a.sent = page, sent  # type: ignore[attr-defined]
+    a.page, a.sent = page, run_inline_and_record(a)  # type: ignore[attr-defined]
     yield a
     del a.server._connected_clients[CLIENT_ID]
     a.stop()

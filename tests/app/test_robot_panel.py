@@ -10,14 +10,13 @@ A page's values come the way a browser sends them: viser's ``GuiUpdateMessage`` 
 from __future__ import annotations
 
 import types
-from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import viser
-from fake_page import FakePage
+from fake_page import FakePage, run_inline_and_record
 from run_async import run_async
 from viser._messages import GuiUpdateMessage
 
@@ -32,30 +31,10 @@ ROBOT = ROOT / "assets" / "robot_scenario.json"
 UR5E = (ROOT / "assets" / "robots" / "ur5e.urdf").read_bytes()
 
 
-class Inline:
-    """viser's thread pool replaced by a synchronous call: each callback has run when the handler returns."""
-
-    def submit(self, fn: Any, *args: Any) -> Future:
-        f: Future = Future()
-        f.set_result(fn(*args))
-        return f
-
-
 @pytest.fixture(scope="module")
 def app():
     a = ServoApp(AppConfig(port=0))  # not started: the tests step the session themselves
-    a.server.gui._thread_executor = Inline()  # type: ignore[assignment]
-    sent: list[GuiUpdateMessage] = []
-    iface = a.server.gui._websock_interface
-    real_queue = iface.queue_message
-
-    def record(message: Any) -> None:
-        if isinstance(message, GuiUpdateMessage):
-            sent.append(message)
-        real_queue(message)
-
-    iface.queue_message = record  # type: ignore[method-assign]
-    a.sent = sent  # type: ignore[attr-defined]
+    a.sent = run_inline_and_record(a)  # type: ignore[attr-defined]
     yield a
     a.stop()
 
