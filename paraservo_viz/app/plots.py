@@ -86,8 +86,11 @@ def shown_values(x: np.ndarray, e: int) -> np.ndarray:
 
 
 def scaled_unit(unit: str, e: int) -> str:
-    """A unit with the display factor of :func:`display_exponent`: ``m/s`` or ``1e-3 m/s``."""
-    return unit if e == 0 else f"1e{e} {unit}"
+    """A unit with the display factor of :func:`display_exponent`: ``m/s`` or ``1e-3 m/s``; a
+    dimensionless one ``1`` or ``1e-6`` (not ``1e-6 1``)."""
+    if e == 0:
+        return unit
+    return f"1e{e}" if unit == "1" else f"1e{e} {unit}"
 
 
 def axes(y_label: str) -> tuple[uplot.Axis, uplot.Axis]:
@@ -340,7 +343,7 @@ class Plots(BrowserCharts):
                 "w": add_chart(
                     gui, data["w"], xyz("w", w_unit), f"rotational velocity [{w_unit}] (Fig. 4b)", 1.8,
                     scales=SCALED_SCALES,
-                    y_label=f"omega [{w_unit}]",
+                    y_label=f"\u03c9 [{w_unit}]",  # "omega [1e-3 rad/s]" was cut at the panel's width
                 ),
                 "norm": add_chart(
                     gui,

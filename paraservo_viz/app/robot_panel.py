@@ -56,6 +56,9 @@ HOME_Q = {
     "ur5e": (3.2363, -2.3979, 0.7426, 0.5073, -2.072, -1.7615),
     "panda": (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785),
 }
+#: The arm a free camera's scene gets first (the carrier switched to "arm"): the UR5e, placed as its
+#: example (the paper's scene converges; the panda's ready pose ends "target unreachable" at step 690).
+DEFAULT_ARM = "ur5e"
 #: The camera 10 cm beyond the flange, along its axis.
 DEFAULT_EMC = (0.0, 0.0, 0.1, 0.0, 0.0, 0.0)
 UPLOADED = "uploaded URDF"
@@ -148,7 +151,7 @@ class RobotPanel:
         sc = session.scenario
         self.mode = gui.add_dropdown("carrier", (FREE, ARM), initial_value=ARM if sc.robot else FREE)
         names = (*builtin_robots(), UPLOADED)
-        self.arm_name = gui.add_dropdown("arm", names, initial_value=names[0])
+        self.arm_name = gui.add_dropdown("arm", names, initial_value=DEFAULT_ARM if DEFAULT_ARM in names else names[0])
         self.upload = gui.add_upload_button("upload URDF", mime_type=".urdf")
         self.limits = gui.add_checkbox("joint limits", True)
         self.table = gui.add_markdown("")

@@ -63,6 +63,7 @@ def test_display_exponent_keeps_tick_labels_printable():
     assert display_exponent(0.0, current=-6) == -6 and display_exponent(np.nan) == 0
     assert display_exponent(1e-18) == -12  # the floor: below, rounding noise
     assert scaled_unit("m/s", 0) == "m/s" and scaled_unit("m/s", -6) == "1e-6 m/s"
+    assert scaled_unit("1", 0) == "1" and scaled_unit("1", -6) == "1e-6"  # not "1e-6 1"
 
 
 def test_a_converged_run_is_shown_in_scaled_units_not_as_zeros(server):

@@ -252,3 +252,22 @@ def test_downloads_name_an_uploaded_urdf_by_its_file_name_and_the_scenario_loads
     (refusal,) = page.refusals()
     assert "an uploaded scenario may name no file on the server" in refusal.body
     assert "upload that URDF in the Robot folder first" in refusal.body and "other.urdf" not in refusal.body
+
+
+def test_the_first_arm_of_a_free_camera_is_the_one_that_converges(app, page):
+    """The carrier switched to "arm" on the paper's scene took the panda (the first name), whose
+    start ends "target unreachable" at step 690: the default arm is the UR5e, which converges."""
+    from paraservo_viz.app.robot_panel import DEFAULT_ARM
+
+    fresh = ServoApp(AppConfig(port=0))
+    try:
+        assert fresh.robot.arm_name.value == DEFAULT_ARM == "ur5e"
+        fresh._load(Scenario.paper().replace(noise_px=0.0))
+        fresh.robot.mode.value = ARM
+        s = fresh.session
+        assert s.scenario.robot is not None and s.scenario.robot.urdf == "ur5e"
+        while s.state().stop_reason is None and s.state().k < 5000:
+            s.step()
+        assert s.state().stop_kind == "converged", s.state().stop_reason
+    finally:
+        fresh.stop()
