@@ -233,8 +233,12 @@ class Upload:
         """A transfer's declared size [bytes] and part count, before any byte is kept."""
         ok = isinstance(size, int) and isinstance(parts, int) and 0 <= size <= self.max_bytes and 0 <= parts <= size
         if not ok:
-            got = shown(size) if isinstance(size, int) else "no size"
-            raise Refusal(f"accepts a file of at most {self.max_bytes} bytes, got {got} bytes")
+            if isinstance(size, int) and not isinstance(size, bool) and 0 <= size < 1 << 50:
+                got = f"a file of {size} bytes ({size / (1 << 20):.1f} MiB)"  # not "3.00091e+06 bytes"
+            else:
+                got = f"{shown(size)} bytes" if isinstance(size, int) else "no size"
+            limit = f"{self.max_bytes} bytes ({self.max_bytes / (1 << 20):.1f} MiB)"
+            raise Refusal(f"accepts a file of at most {limit}, got {got}")
 
 
 Accepts = Number | Vector | Choice | Flag | Text | Press | Fixed | Upload

@@ -36,7 +36,13 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import viser
-from viser._messages import FileTransferPart, FileTransferStartUpload, GuiUpdateMessage
+from viser._messages import (
+    FileTransferPart,
+    FileTransferPartAck,
+    FileTransferStartUpload,
+    GuiUpdateMessage,
+    RemoveNotificationMessage,
+)
 
 from ..errors import ParaservoError
 from .accepts import Accepts, Choice, Fixed, Flag, Number, Press, Refusal, Text, Upload, Vector
@@ -57,6 +63,21 @@ TYPED = (
     viser.GuiVector2Handle,
     viser.GuiVector3Handle,
 )
+
+
+def _end_upload_progress(api: viser.GuiApi, client_id: int, message: FileTransferStartUpload) -> None:
+    """A refused upload's page stops showing it as under way: its button's progress complete (an
+    acknowledgement of every byte: the button is usable again) and its "Uploading NAME" toast
+    removed (viser's client names it ``upload-`` + the transfer's uuid); it spun for ever, beside
+    the refusal, as the parts were never acknowledged."""
+    client = api._resolve_client(client_id)
+    uuid, size = message.transfer_uuid, message.size_bytes
+    if client is None or not isinstance(uuid, str):
+        return
+    total = size if isinstance(size, int) and not isinstance(size, bool) and size >= 0 else 0
+    iface = client.gui._websock_interface
+    iface.queue_message(FileTransferPartAck(message.source_component_uuid, uuid, total, total))
+    iface.queue_message(RemoveNotificationMessage(uuid=f"upload-{uuid}"))
 
 
 def number_text(value: float) -> str:
@@ -232,6 +253,7 @@ class Controls:
                     accepts.check_size(message.size_bytes, message.part_count)
                 except Refusal as r:
                     self._refuse_update(api, client_id, self.control(handle), r.why)
+                    _end_upload_progress(api, client_id, message)
                     return
             start(client_id, message)
 

@@ -59,6 +59,8 @@ class FakePage:
         self.client_id = CLIENT_ID
         self.notes: list[Note] = []
         self.downloads: list[str] = []
+        self.received: list[Any] = []  # messages queued for this page alone
+        self.gui = types.SimpleNamespace(_websock_interface=types.SimpleNamespace(queue_message=self.received.append))
 
     def add_notification(self, title: str, body: str, **_: Any) -> Note:
         note = Note(title, body)
@@ -299,10 +301,21 @@ def test_uploads_larger_than_accepted_or_lying_about_their_size_keep_nothing(app
     def incoming(message: Any) -> None:  # the websocket's dispatch, every handler of the message
         run_async(api._websock_interface._handle_incoming_message(CLIENT_ID, message))
 
-    notes = len(app.page.notes)
+    from viser._messages import FileTransferPartAck, RemoveNotificationMessage
+
+    notes, received = len(app.page.notes), len(app.page.received)
     incoming(FileTransferStartUpload(uuid, "t1", "big.json", "application/json", 1000, 10**9))
     assert "t1" not in states and len(app.page.notes) == notes + 1
-    assert "Upload scenario: accepts a file of at most 1048576 bytes, got 1e+09 bytes" in app.page.notes[-1].body
+    assert (
+        "Upload scenario: accepts a file of at most 1048576 bytes (1.0 MiB), got a file of 1000000000 bytes (953.7 MiB)"
+        in app.page.notes[-1].body
+    )
+    # the page's upload ends there: its button's progress complete, its "Uploading big.json" toast removed
+    # (it spun for ever, the parts never acknowledged)
+    assert app.page.received[received:] == [
+        FileTransferPartAck(uuid, "t1", 10**9, 10**9),
+        RemoveNotificationMessage("upload-t1"),
+    ]
     incoming(FileTransferStartUpload(uuid, "t2", "liar.json", "application/json", 2, 10))
     assert "t2" in states
     incoming(FileTransferPart(uuid, "t2", 0, b"x" * 5000))

@@ -93,6 +93,23 @@ def test_desired_rotation_over_pi_is_refused(app, ui, recorded):
     assert_alive(ui, recorded)
 
 
+def test_an_oversized_upload_is_refused_and_its_progress_ends(app, ui, recorded):
+    """A 3 MB scenario (the limit is 1 MiB) is refused at its first message; the page's "Uploading
+    big.json" toast spun for ever beside the refusal (no part was ever acknowledged), and the
+    button stayed busy: both end now, and a good file can be uploaded next."""
+    ui.expand_folder("Scenario and export", "Download trajectory")
+    upload = ui.page.locator("input[type=file][accept='application/json']")
+    upload.set_input_files(files=[{"name": "big.json", "mimeType": "application/json", "buffer": b" " * 3_000_000}])
+    assert_refused(ui, "accepts a file of at most 1048576 bytes (1.0 MiB), got a file of 3000000 bytes", recorded)
+    toast = ui.page.locator(".mantine-Notification-root", has_text="Uploading big.json")
+    ui.wait(lambda: toast.count() == 0, timeout=15, what='the "Uploading big.json" toast gone')
+    ui.shot("bad_02b_oversized_upload")
+    upload.set_input_files(
+        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b'{"version": 1, "lines": [ oops'}]
+    )
+    assert_refused(ui, "broken.json: malformed JSON", recorded)  # the button works again
+
+
 def test_malformed_upload_is_refused(app, ui, recorded):
     ui.expand_folder("Scenario and export", "Download trajectory")
     upload = ui.page.locator("input[type=file][accept='application/json']")
