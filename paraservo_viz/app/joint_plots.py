@@ -140,6 +140,7 @@ class JointPlots(BrowserCharts):
             self.caption = gui.add_markdown("q_i and qdot_i solid, their limits dashed in the joint's colour")
         self._robot = robot
         self._near: dict[str, Near] | None = None  # the limits the charts draw (see near_limits)
+        self._run_shown = False  # the charts show a recording's steps (not the arm's start)
         self.folder.visible = robot is not None
 
     @property
@@ -155,8 +156,10 @@ class JointPlots(BrowserCharts):
             same = _layout(robot) == _layout(self._robot)
             self._robot = robot
             self._latest = None
-            if same:
+            if same:  # the charts stay; the next update shows the new arm's start (another q0)
+                self._run_shown = True
                 return
+            self._run_shown = False
             self.folder.visible = robot is not None
             self._recreate()
 
@@ -166,11 +169,15 @@ class JointPlots(BrowserCharts):
         robot = session.scenario.robot
         self.build(robot)
         data = joint_chart_data(session, robot)
-        if data is None:
-            return
         with self._lock:
-            if robot is not self._robot:  # another arm was loaded meanwhile
+            if robot is not self._robot or robot is None:  # another arm was loaded meanwhile, or none
                 return
+            if data is None:  # under two steps recorded (a load, a Reset, a q0): the start, not the old run
+                if not self._run_shown:
+                    return
+                data, self._run_shown = start_data(robot), False
+            else:
+                self._run_shown = True
             if data["near"] != self._near:  # a limit to draw, or one no longer near: other series
                 self._recreate(data)
             self._push(data)

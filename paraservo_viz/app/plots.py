@@ -284,6 +284,10 @@ class Plots(BrowserCharts):
                 self._features = features
         data = chart_data(session)
         if data is None:
+            with self._lock:
+                if self._latest is not None:  # a new recording (a load, a Reset): the old curves go
+                    self._push(self._placeholders())
+                    self._latest = None
             return
         with self._lock:
             if len(data["errors"]) != 1 + features.per_line * self._n_lines:  # other lines are being loaded
@@ -300,15 +304,20 @@ class Plots(BrowserCharts):
                 self._recreate(shown)
             self._push(shown)
 
-    def _create(self, client: viser.ClientHandle) -> None:
-        n, f = self._n_lines, self._features
+    def _placeholders(self) -> dict[str, tuple[np.ndarray, ...]]:
+        """Empty charts' data (two zeros per series): before two steps are recorded."""
         zeros = np.zeros(2)
-        data = self._latest or {
-            "errors": (zeros,) * (1 + f.per_line * n),
+        per_line = self._features.per_line
+        return {
+            "errors": (zeros,) * (1 + per_line * self._n_lines),
             "v": (zeros,) * 4,
             "w": (zeros,) * 4,
             "norm": (zeros, zeros),
         }
+
+    def _create(self, client: viser.ClientHandle) -> None:
+        n, f = self._n_lines, self._features
+        data = self._latest or self._placeholders()
         colors = [_hex(c) for c in line_colors(n)]
         e = self.exponents
         err_unit, v_unit, w_unit = (

@@ -575,3 +575,32 @@ def test_viser_warnings_about_a_page_that_left_are_silenced_for_the_process():
         for w in seen
         if "another" in str(w.message) or "connection" in str(w.message) or "removed" in str(w.message)
     ] == ["another warning"]
+
+
+def test_charts_of_a_new_recording_show_no_curves_of_the_old_one():
+    """After a Reset (or a load: 0 recorded), the |e| and joint charts kept the old run's curves
+    until two new steps were recorded; now they show the new start at once."""
+    from paraservo_viz.app.joint_plots import start_data
+    from paraservo_viz.scenario.scenario_file import load_scenario
+
+    a = ServoApp(AppConfig(port=0), scenario=load_scenario(ROOT / "assets" / "robot_scenario.json"))
+    page = types.SimpleNamespace(client_id=4343, gui=a.server.gui)
+    try:
+        s, jp = a.session, a.robot.joint_plots
+        a.plots.attach(page)
+        jp.attach(page)
+        for _ in range(40):
+            s.step()
+        a.plots.update(s)
+        jp.update(s)
+        assert len(a.plots.charts(4343)["norm"].data[0]) == 40 and len(jp.charts(4343)["q"].data[0]) == 40
+        s.reset()
+        a.plots.update(s)
+        jp.update(s)
+        assert len(a.plots.charts(4343)["norm"].data[0]) == 2  # the placeholders
+        start = start_data(s.scenario.robot)
+        assert all(np.array_equal(c, w) for c, w in zip(jp.charts(4343)["q"].data, start["q"]))
+    finally:
+        a.plots.detach(page)
+        jp.detach(page)
+        a.stop()

@@ -103,3 +103,20 @@ def test_the_basin_legend_is_inside_its_figure():
     for text in legend.get_texts():
         b = text.get_window_extent()
         assert b.x1 <= w, (text.get_text(), b, w)
+
+
+def test_a_new_recording_empties_the_charts_at_once(server):
+    """A load or a Reset (0 steps recorded) left the old run's curves on the charts until two new
+    steps were recorded (the status said 0 recorded)."""
+    session = ServoSession(Scenario.paper())
+    for _ in range(30):
+        session.step()
+    plots, charts = _charts(server, session, 302)
+    assert len(charts["norm"].data[0]) == 30
+    session.reset()
+    plots.update(session)
+    assert all(np.array_equal(c, np.zeros(2)) for h in charts.values() for c in h.data), charts["norm"].data
+    for _ in range(3):
+        session.step()
+    plots.update(session)
+    assert len(charts["norm"].data[0]) == 3  # the new run's
