@@ -97,14 +97,14 @@ def _warn_once(key: str, message: str) -> None:
 
 
 def placed_robot(scenario: Scenario, urdf: str, q0: np.ndarray | None = None, limits: bool = True) -> RobotConfig:
-    """An arm whose base is placed so that q0 (default: its home) puts the camera at the scenario's
-    current initial pose: ``wMb = wMc (bMc(q0))^-1``."""
+    """An arm whose base is placed so that q0 (default: its home, :data:`HOME_Q`; an arm of none the
+    best-conditioned of seeded samples, :meth:`~paraservo_viz.robot.Arm.well_conditioned_q`) puts
+    the camera at the scenario's current initial pose: ``wMb = wMc (bMc(q0))^-1``."""
     probe = Arm.load(urdf, eMc=DEFAULT_EMC)
     if q0 is None:
         name = Path(urdf).stem if urdf not in builtin_robots() else urdf
         home = HOME_Q.get(name)
-        lo, hi = np.nan_to_num(probe.lower, neginf=-np.pi), np.nan_to_num(probe.upper, posinf=np.pi)
-        q0 = np.array(home) if home is not None and len(home) == probe.n_joints else (lo + hi) / 2
+        q0 = np.array(home) if home is not None and len(home) == probe.n_joints else probe.well_conditioned_q()
     wMc = inverse(pose_to_matrix(scenario.initial_pose))
     wMb = wMc @ probe.camera_pose(q0)  # camera_pose = cMb with the base at the world origin
     return RobotConfig(urdf=urdf, q0=np.asarray(q0, float), eMc=np.array(DEFAULT_EMC),

@@ -241,6 +241,19 @@ class Arm:
         """J_c(q) (..., 6, n): the camera twist (camera frame) per unit qdot."""
         return self.camera_state(q)[1]
 
+    def well_conditioned_q(self, samples: int = 256, seed: int = 0) -> FloatArray:
+        """A start for an arm of no known home: of the middle of the joint limits and ``samples``
+        seeded draws in the middle half of each joint's range (away from its limits; an unbounded
+        joint: [-pi, pi]), the q of the largest sigma_min(J_c) (the middle is q = 0 for symmetric
+        limits, often a singularity: an uploaded UR5e's sigma_min ~ 1e-17); the same q on every call."""
+        lo = np.where(np.isfinite(self.lower), self.lower, -np.pi)
+        hi = np.where(np.isfinite(self.upper), self.upper, np.pi)
+        mid, half = (lo + hi) / 2, (hi - lo) / 4
+        draws = np.random.default_rng(seed).uniform(mid - half, mid + half, (samples, self.n_joints))
+        qs = np.vstack([mid, draws])
+        sigma_min = np.linalg.svd(self.camera_jacobian(qs), compute_uv=False)[:, -1]
+        return qs[int(np.argmax(sigma_min))]
+
     # ---- control ------------------------------------------------------------------------------------
     def joint_velocities(self, T: ArrayLike, q: ArrayLike, J_c: FloatArray | None = None) -> JointVelocities:
         """``qdot = J_c(q)^+ T`` by damped least squares, then the velocity limits (module docstring).

@@ -176,3 +176,25 @@ def test_a_users_urdf_joints_are_named_by_their_number_in_the_warnings(tmp_path)
     assert any("(<joint> " in w and "at its limit" in w for w in warned), warned
     assert any(w.startswith("<joint> ") and "stopped at its upper limit 1.6" in w for w in last.warnings), warned
     assert any(f"({n} at its limit" in w for w in warned for n in names)  # the built-in: by name
+
+
+def test_an_arm_of_no_known_home_starts_well_conditioned(tmp_path):
+    """An uploaded URDF started at the middle of its limits: q = 0 for the UR5e's symmetric ones, a
+    singularity (sigma_min(J_c) ~ 1e-17: "near a singularity" at the first step). The start is the
+    best-conditioned of seeded draws in the middle half of each range, the same on every call."""
+    from paraservo_viz.app.robot_panel import placed_robot
+    from paraservo_viz.robot import robots_dir
+    from paraservo_viz.scenario import Scenario
+
+    (tmp_path / "myarm.urdf").write_text((robots_dir() / "ur5e.urdf").read_text())
+    arm = Arm.load(str(tmp_path / "myarm.urdf"), eMc=EMC)
+    sigma = lambda q: np.linalg.svd(arm.camera_jacobian(q), compute_uv=False)[-1]  # noqa: E731
+    assert sigma((arm.lower + arm.upper) / 2) < 1e-12
+    q = arm.well_conditioned_q()
+    assert np.array_equal(q, arm.well_conditioned_q()) and sigma(q) > 5 * SINGULAR_THRESHOLD
+    span = arm.upper - arm.lower
+    assert np.all(q >= arm.lower + span / 4 - 1e-12) and np.all(q <= arm.upper - span / 4 + 1e-12)
+    robot = placed_robot(Scenario.paper(), str(tmp_path / "myarm.urdf"))
+    assert np.array_equal(robot.q0, q)
+    start = pose_to_matrix(Scenario.paper().initial_pose)
+    np.testing.assert_allclose(robot.arm.camera_pose(robot.q0), start, atol=1e-9)  # the camera where it was
