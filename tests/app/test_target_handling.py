@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from run_async import run_async
 
 from paraservo_viz.app import AppConfig, ServoApp
 from paraservo_viz.app.scene import gizmo_scale, scene_points, scene_view
@@ -79,8 +80,6 @@ def test_a_drag_from_grab_to_release_is_one_change_however_slow_its_messages():
 def test_the_gizmo_grab_and_release_reach_the_history_through_viser(app):
     """The scene's async phase callback and the drag callback, driven as viser does (phase start,
     updates seconds apart, end): one undo takes the whole drag back."""
-    import asyncio
-
     r1 = np.array([0.12, 0.1, 1.1, 0.39, 0.39, 0.39])
     app._set_desired(r1)
     app.targets.clear()
@@ -93,7 +92,7 @@ def test_the_gizmo_grab_and_release_reach_the_history_through_viser(app):
         def event(phase):
             return types.SimpleNamespace(phase=phase, client=client, client_id=3, target=gizmo)
 
-        asyncio.run(app.scene._gizmo_phase(event("start")))
+        run_async(app.scene._gizmo_phase(event("start")))
         app.scene._gizmo_moved(event("start"))  # a grab moves nothing
         assert len(app.targets) == 0
         for i in range(4):
@@ -101,7 +100,7 @@ def test_the_gizmo_grab_and_release_reach_the_history_through_viser(app):
             m = pose_to_matrix(r1)
             m[:3, 3] += [0.01 * (i + 1), 0.0, 0.0]
             app._desired_dragged(m, client)
-        asyncio.run(app.scene._gizmo_phase(event("end")))
+        run_async(app.scene._gizmo_phase(event("end")))
         assert len(app.targets) == 1
         app._undo_target(types.SimpleNamespace(client=None))
         np.testing.assert_allclose(app.session.scenario.desired_pose, r1, atol=1e-12)
