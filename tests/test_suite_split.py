@@ -40,3 +40,18 @@ def test_a_worker_runs_the_browser_group_first_the_files_then_the_tail_longest_f
         [f"browser-tail/{BROWSER_TAIL[0]}"],
         [f"browser-tail/{BROWSER_TAIL[1]}"],
     ]
+
+
+def test_no_test_runs_a_coroutine_with_a_bare_asyncio_run():
+    """A worker that ran browser tests has Playwright's event loop running in its main thread: a
+    bare ``asyncio.run`` there fails ("cannot be called from a running event loop") whenever the
+    split puts that file after them. Coroutines go through tests/run_async.py."""
+    tests = Path(__file__).resolve().parent
+    bare = [
+        f"{p.relative_to(tests)}:{i}"
+        for p in sorted(tests.rglob("*.py"))
+        if p.name not in ("run_async.py", "test_suite_split.py")
+        for i, line in enumerate(p.read_text().splitlines(), 1)
+        if "asyncio.run(" in line and not line.lstrip().startswith("#")
+    ]
+    assert bare == [], bare
