@@ -58,8 +58,11 @@ MAX_INT_DIGITS = 40
 def finite_float(text: str) -> float:
     """An option's number: a finite float, else an argparse error naming what was typed (``1e400``,
     ``nan``: the value typed, not the ``inf`` it reads as; 400 digits by their count; text only by
-    its length)."""
+    its length). Digits are ASCII ones: Python's float reads "０.５" or Arabic-Indic digits too,
+    which a log or a shell history shows as another number than a reader sees."""
     t = text.strip()
+    if not t.isascii():
+        raise argparse.ArgumentTypeError(f"not a number in ASCII digits ({a_text_of(t)})")
     try:
         value = float(t)
     except ValueError:
@@ -74,6 +77,8 @@ def option_int(text: str) -> int:
     """An option's integer, else an argparse error: text only by its length, an integer of over
     :data:`MAX_INT_DIGITS` digits by its count (the range checks after it then print a short one)."""
     t = text.strip()
+    if not t.isascii():  # as finite_float: int() reads other scripts' digits too
+        raise argparse.ArgumentTypeError(f"not an integer in ASCII digits ({a_text_of(t)})")
     digits = len(t.lstrip("+-"))
     if t.lstrip("+-").isdigit() and digits > MAX_INT_DIGITS:
         raise argparse.ArgumentTypeError(

@@ -88,6 +88,8 @@ def test_control_characters_typed_are_escaped_in_the_one_line(tmp_path, monkeypa
         ("--gain", "nan", "must be a finite number, got nan"),
         ("--dt", "9" * 400, "must be a finite number, got a 400-character number"),
         ("--noise", "abc", "not a number (a text of 3 characters)"),
+        ("--gain", "\uff10.\uff15", "not a number in ASCII digits (a text of 3 characters)"),  # fullwidth 0.5
+        ("--seed", "\u0661\u0662", "not an integer in ASCII digits (a text of 2 characters)"),  # Arabic-Indic 12
     ],
 )
 def test_a_number_option_names_what_was_typed(tmp_path, monkeypatch, capsys, option, typed, says):

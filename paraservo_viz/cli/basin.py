@@ -62,20 +62,21 @@ def xi_values(text: str | None, scenario: Any) -> tuple[float, ...]:
     if text is None:
         return ()
     values: list[float] = []
-    for item in text.split(","):
+    items = text.split(",")
+    for k, item in enumerate(items, 1):
         try:
-            xi = float(item)
-        except ValueError:
-            raise ScenarioError("xi", f"must be numbers separated by commas, got {item.strip()!r}") from None
-        if not 0.0 <= xi <= 10.0:  # also NaN
-            raise ScenarioError("xi", f"each value must be in [0, 10], got {item.strip()}")
+            xi = finite_float(item)
+        except argparse.ArgumentTypeError as exc:
+            raise ScenarioError("xi", f"item {k} of {len(items)}: {exc}") from None
+        if not 0.0 <= xi <= 10.0:
+            raise ScenarioError("xi", f"each value must be in [0, 10], got {xi:g}")
         try:
             Simulator(scenario.replace(camera=unified_like(scenario.camera, xi), noise_px=0.0))
         except DegenerateGeometryError as exc:
             raise ScenarioError("xi", f"{item.strip()}: {exc}") from None
         values.append(xi)
     if len(set(values)) != len(values):
-        raise ScenarioError("xi", f"a value is given twice: {text}")
+        raise ScenarioError("xi", "a value is given twice")
     return tuple(values)
 
 

@@ -303,5 +303,5 @@ def test_a_hyperbolic_scenario_file_through_the_cli(paper, tmp_path, capsys):
     rates = json.loads(capsys.readouterr().out)["success_rate"]
     assert set(rates) == {"unified xi=0.5 / current", "unified xi=1 / current"}
     assert main(["basin", "--xi", "0.5,nope", "--out", str(tmp_path / "c")]) == 2
-    assert "error: --xi: must be numbers separated by commas, got 'nope'" in capsys.readouterr().err
+    assert "error: --xi: item 2 of 2: not a number (a text of 4 characters)" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()
