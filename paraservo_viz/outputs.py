@@ -324,6 +324,17 @@ def text_writer(write: Callable[[IO[str]], None]) -> Writer:
     return to_bytes
 
 
+def check_entries(folder: Path, names: Iterable[str], option: str | None = "--out") -> None:
+    """The files a command will write in ``folder`` (an output folder, checked by
+    :func:`check_folder`) that exist already, each checked as a destination (:func:`check_destination`:
+    a folder, a device, a FIFO of that name is refused before the runs, not when the outputs are
+    written after them)."""
+    for name in names:
+        path = folder / name
+        if os.path.lexists(path):
+            check_destination(path, option)
+
+
 def write_files(items: Iterable[tuple[str | Path, bytes | str | Writer]], option: str | None = None) -> None:
     """Write several files all or nothing (as far as a file system allows): each to a temporary
     file first; only when every one is complete are they moved into place, in the given order.

@@ -261,3 +261,21 @@ def test_a_sweep_whose_chunks_folder_cannot_be_one_is_refused_before_any_chunk_r
     r = cli(*args, cwd=tmp_path)
     refused(r, "--out sw: sw/chunks is", "not a folder (a sweep keeps its chunk files in chunks/)")  # before any chunk
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize(
+    "command, name",
+    [
+        ("basin", "basin_rates.csv"),
+        ("basin", "basin_heatmap.pdf"),
+        ("sweep", "sweep_runs.csv"),
+        ("sweep", "basin.meta.json"),
+    ],
+)
+def test_an_output_file_of_the_folder_that_cannot_be_written_is_refused_before_any_run(cli, tmp_path, command, name):
+    """One of the files a basin or sweep writes in its folder exists as a folder: refused when the
+    outputs were written, after every run; now before the first."""
+    (tmp_path / "out" / name).mkdir(parents=True)
+    before = snapshot(tmp_path)
+    refused(cli(*FOLDER_RUNS[command], "--out", "out", cwd=tmp_path), f"--out out/{name}: is a folder, not a file")
+    assert snapshot(tmp_path) == before

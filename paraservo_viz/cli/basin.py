@@ -8,7 +8,7 @@ from typing import Any
 
 from ..console import option_int
 from ..errors import ParaservoError, ScenarioError
-from ..outputs import check_folder, json_safe, shown, write_files
+from ..outputs import check_entries, check_folder, json_safe, shown, write_files
 from .common import (
     STATUS,
     add_scenario_args,
@@ -84,7 +84,7 @@ def cmd_basin(args: argparse.Namespace) -> int:
     from ..control import INTERACTION_MODES
     from ..imaging.basin_figures import basin_figure_files
     from ..sensors import CAMERAS, camera_sensor
-    from ..studies.basin import BasinConfig, basin_files, run_basin
+    from ..studies.basin import BASIN_FILES, BasinConfig, basin_files, run_basin
     from ..studies.batch import check_batchable
 
     refuse_unused(args)
@@ -119,6 +119,7 @@ def cmd_basin(args: argparse.Namespace) -> int:
         raise option_error(exc, args) from None
     check_executor_args(args)
     out = check_folder(args.out, "--out")
+    check_entries(out, BASIN_FILES)  # a folder named basin_rates.csv: refused now, not after the runs
     runs = cfg.samples * len(cfg.modes) * (len(cfg.xis) + ("perspective" in cameras) if cfg.xis else len(cameras))
     executor = make_executor_from_args(args, runs)
     try:

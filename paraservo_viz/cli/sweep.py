@@ -17,7 +17,7 @@ from typing import Any
 
 from ..console import a_text_of, option_int
 from ..errors import ParaservoError, ScenarioError
-from ..outputs import check_folder, json_safe, shown, write_files
+from ..outputs import check_entries, check_folder, json_safe, shown, write_files
 from .common import OPTION_KEYS, STATUS, add_settle_arg, finite_float, print_control_warnings, say_interrupted
 
 #: Without --workers/--dask, a sweep or basin of fewer runs runs in this process.
@@ -204,7 +204,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not 1 <= args.bins <= 50:
         raise ParaservoError(f"--bins: must be in 1..50, got {args.bins}")
     out = check_folder(args.out, "--out")
-    from ..studies.sweep import ChunkStore
+    from ..studies.basin import BASIN_FILES
+    from ..studies.sweep import META, RUNS_CSV, RUNS_NPZ, ChunkStore
+
+    basin_too = not design.translations and not design.rotations  # random starts: a basin map too
+    check_entries(out, (RUNS_CSV, RUNS_NPZ, META, *(BASIN_FILES if basin_too else ())))
 
     store = ChunkStore(out, sc, design)  # another sweep's folder: refused before any work
     executor = make_executor_from_args(args, design.runs)
@@ -226,7 +230,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     STATUS.end()
     try:
         files = dict(sweep_files(res, sc))
-        if not design.translations and not design.rotations:
+        if basin_too:
             files.update(_basin_files(res, sc, args.bins))
         write_files([(out / name, content) for name, content in files.items()], "--out")
     except KeyboardInterrupt:  # every chunk is kept: the same command writes the outputs from them

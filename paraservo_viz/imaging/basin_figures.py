@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator, PercentFormatter
 
 from ..core.kernels import FloatArray
-from ..studies.basin import BasinResult
+from ..studies.basin import FIGURE_FILES, BasinResult
 from .figures import RC, figure_bytes, freeze_layout, note_below
 
 #: A (camera, mode) label longer than this many characters (a sweep's, with its grid point) puts
@@ -175,8 +175,10 @@ def basin_figure_files(result: BasinResult, dpi: int | None = None) -> dict[str,
     engine, which is then switched off, so the PDF has the same geometry without a layout pass
     of its own (nor the extra draw of :func:`~.figures.freeze_layout`)."""
     files: dict[str, bytes] = {}
-    for name, fig in (("basin_heatmap", heatmaps(result, freeze=False)), ("basin_rates", rate_curves(result, False))):
-        files[f"{name}.png"] = figure_bytes(fig, "png", dpi)
+    heat_png, heat_pdf, rates_png, rates_pdf = FIGURE_FILES
+    figures = ((heat_png, heat_pdf, heatmaps(result, freeze=False)), (rates_png, rates_pdf, rate_curves(result, False)))
+    for png, pdf, fig in figures:
+        files[png] = figure_bytes(fig, "png", dpi)
         fig.set_layout_engine("none")
-        files[f"{name}.pdf"] = figure_bytes(fig, "pdf", dpi)
+        files[pdf] = figure_bytes(fig, "pdf", dpi)
     return files

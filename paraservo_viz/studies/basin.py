@@ -246,6 +246,10 @@ RATE_COLUMNS = {
     "count": "samples in the bin (integer)",
 }
 SAMPLES_FILE, RATES_FILE, META_FILE = "basin_samples.csv", "basin_rates.csv", "basin.meta.json"
+#: The figures' files (:func:`~paraservo_viz.imaging.basin_figures.basin_figure_files`), each in PNG and PDF.
+FIGURE_FILES = tuple(f"{name}.{ext}" for name in ("basin_heatmap", "basin_rates") for ext in ("png", "pdf"))
+#: Every file ``basin`` writes in its folder (checked before the runs: :func:`~paraservo_viz.outputs.check_entries`).
+BASIN_FILES = (SAMPLES_FILE, RATES_FILE, META_FILE, *FIGURE_FILES)
 
 
 def _write_samples(result: BasinResult, f: IO[str]) -> None:
