@@ -90,11 +90,18 @@ def describe(v: Any) -> str:
         return f"a string of {len(v)} character{'s' if len(v) != 1 else ''}"
     if isinstance(v, (list, tuple, np.ndarray)):
         items = np.asarray(v, dtype=object).tolist() if isinstance(v, np.ndarray) else list(v)
-        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items):
+        numbers = [isinstance(x, (int, float)) and not isinstance(x, bool) for x in items]
+        if all(numbers):
             s = "[" + ", ".join(describe(x) for x in items) + "]"
             if len(s) <= 60:
                 return s
-        return f"an array of {len(items)} item{'s' if len(items) != 1 else ''}"
+        size = f"an array of {len(items)} item{'s' if len(items) != 1 else ''}"
+        if all(numbers):
+            return size
+        k = numbers.index(False)  # the first that is not a number, said (a pose with a true in it)
+        x = items[k]
+        what = "an array" if isinstance(x, (list, tuple)) else "an object" if isinstance(x, dict) else describe(x)
+        return f"{size}, item {k} is {what}"
     if isinstance(v, dict):
         return f"an object of {len(v)} key{'s' if len(v) != 1 else ''}"
     kind = type(v).__name__

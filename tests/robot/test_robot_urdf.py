@@ -175,7 +175,7 @@ def test_a_robot_name_that_names_nothing_is_described_not_repeated(urdf):
         ([0, 0, 3.5, 0, 0, 0], "robot.q0[2]: 3.5 is beyond elbow_joint's upper limit 3.14159"),
         ([0, 0, -3.5, 0, 0, 0], "robot.q0[2]: -3.5 is beyond elbow_joint's lower limit -3.14159"),
         ([0, float("nan"), 0, 0, 0, 0], "robot.q0[1]: must be a finite number, got nan"),
-        (["a", 0, 0, 0, 0, 0], "robot.q0: must be a list of 6 numbers, got an array of 6 items"),
+        (["a", 0, 0, 0, 0, 0], "robot.q0: must be a list of 6 numbers, got an array of 6 items, item 0 is a string"),
     ],
 )
 def test_bad_q0_gives_one_line(q0, words):

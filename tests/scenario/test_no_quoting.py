@@ -145,7 +145,9 @@ def test_urdf_contents_are_not_quoted(tmp_path, text):
         (1.5, "1.5"),
         (10**50, "a 51-digit integer"),
         ([1, 2.5], "[1, 2.5]"),
-        ([SECRET], "an array of 1 item"),
+        ([SECRET], f"an array of 1 item, item 0 is a string of {len(SECRET)} characters"),
+        ([0.1, 0.1, True, 0, 0, 0], "an array of 6 items, item 2 is true"),  # a pose with a boolean: named
+        ([[1.0], 2.0], "an array of 2 items, item 0 is an array"),
         ({"k": SECRET}, "an object of 1 key"),
         (None, "null"),
         (True, "true"),
