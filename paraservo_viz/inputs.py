@@ -169,10 +169,10 @@ MAX_INT_TEXT_DIGITS = 4300
 class DuplicateKeyError(ScenarioError):
     """A JSON object that gives a key twice (json.loads would keep the last one): ``key`` the key,
     escaped, for a reader whose keys are the program's own (a scenario: its key path); the message
-    itself does not quote it (any other file's keys may be anything)."""
+    itself does not quote it (any other file's keys may be anything); ``why``: a reader's own words."""
 
-    def __init__(self, where: str, key: str) -> None:
-        super().__init__(where, "a key appears twice in one JSON object (a file edited by hand?)")
+    def __init__(self, where: str, key: str, why: str = "") -> None:
+        super().__init__(where, why or "a key appears twice in one JSON object (a file edited by hand?)")
         self.key = key
 
 

@@ -26,7 +26,7 @@ from ..control import ControlLaw
 from ..core.kernels import FloatArray
 from ..core.unified import UnifiedCamera
 from ..errors import ParaservoError, ScenarioError
-from ..inputs import LIMITS, check_input_path, describe, file_kind, printable, read_input
+from ..inputs import LIMITS, DuplicateKeyError, check_input_path, describe, file_kind, printable, read_input
 from ..outputs import AtomicFile, shown
 from ..scenario.camera_config import read_calibration
 from ..scenario.scenario_file import parse_json
@@ -193,10 +193,10 @@ def read_lines_file(path: str, camera: UnifiedCamera) -> list[np.ndarray]:
     label = f"--lines {printable(path)}"
     try:
         data = parse_json(read_input(path, "lines", label))
+    except DuplicateKeyError as exc:  # the key is the file's text: named only if it is one of ours
+        key = f'"{exc.key}"' if exc.key in ("lines", "points", "name") else describe(exc.key)
+        raise ParaservoError(f"{label}: a key appears twice in one object ({key}): which one is meant?") from None
     except ScenarioError as exc:
-        if exc.why == "key appears twice":  # the key is the file's text: named only if it is one of ours
-            key = f'"{exc.where}"' if exc.where in ("lines", "points", "name") else describe(exc.where)
-            raise ParaservoError(f"{label}: a key appears twice in one object ({key}): which one is meant?") from None
         raise ParaservoError(f"{label}: {exc.why}") from None
     if isinstance(data, dict):
         _known_keys(data, ("lines",), "--lines")

@@ -110,8 +110,8 @@ def parse_json(text: str | bytes) -> Any:
             raise ScenarioError("", f"not UTF-8 text (byte {exc.start}): is this a JSON file?") from None
     try:
         return inputs_parse_json(text.removeprefix("\ufeff"), parse_int=parse_int)
-    except DuplicateKeyError as exc:
-        raise ScenarioError(exc.key, "key appears twice") from None
+    except DuplicateKeyError as exc:  # named by its key path: a scenario's keys are the program's own
+        raise DuplicateKeyError(exc.key, exc.key, "key appears twice") from None
 
 
 class _Obj:
