@@ -270,7 +270,7 @@ def _render(
     if ov.centres:
         _draw_feature_points(img, camera, n_c, n_d, pal.line)
     if style.label_lines:
-        label_lines(img, camera, arcs, n_c, pal.line, style.font_scale * 1.1)
+        label_lines(img, camera, arcs, n_c, pal.line, style.status_scale)
     if status_text:
         y = camera.image_size[1] - STATUS_MARGIN_PX
         put_text(img, status_text, (10.0, y), style.status_scale, style.text_color, fit=True)

@@ -45,6 +45,11 @@ def line_colors(n: int) -> NDArray[np.uint8]:
     return out
 
 
+#: The status line's and the line numbers' font scale, relative to a style's ``font_scale`` (the
+#: grid's labels are 0.8 of it): the schematic image, the tracked overlay and the camera view alike.
+TEXT_SCALE = 1.1
+
+
 @dataclass(frozen=True)
 class RenderStyle:
     """How the image looks: colours (RGB 0..255), widths [px], sampling and overlay flags.
@@ -99,7 +104,7 @@ class RenderStyle:
     @property
     def status_scale(self) -> float:
         """The font scale of the image's status line (a little larger than the labels')."""
-        return 1.1 * self.font_scale
+        return TEXT_SCALE * self.font_scale
 
 
 #: Style of static figures (CLI ``render --trajectory``): ghost conics along the run, Fig. 3(b).

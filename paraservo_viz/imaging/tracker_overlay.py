@@ -13,6 +13,7 @@ from ..core.unified import CentralCamera
 from ..sensors import Measurement
 from .curves import bounded_runs, conic_polylines, field_radii
 from .draw import draw_dots, draw_polylines, label_lines, put_text
+from .style import TEXT_SCALE
 
 #: RGB colours: the fitted conics, the good sites, the rejected sites.
 FITTED = (40, 230, 60)
@@ -45,12 +46,12 @@ def draw_tracked(
     draw_dots(img, pix[finite & ~mask], REJECTED, SITE_RADIUS)
     draw_dots(img, pix[finite & mask], GOOD, SITE_RADIUS)
     # the schematic image's sizes at the same font_scale (its line numbers and status line: 1.1 x)
-    label_lines(img, camera, arcs, n, [FITTED] * len(n), 1.1 * font_scale)
+    label_lines(img, camera, arcs, n, [FITTED] * len(n), TEXT_SCALE * font_scale)
     h = img.shape[0]
     y = h - 12.0
     for label, colour in reversed(LEGEND):
         put_text(img, label, (12.0, y), 0.9 * font_scale, colour)
         y -= 30.0 * font_scale
     if status_text:
-        put_text(img, status_text, (12.0, 34.0 * font_scale), 1.1 * font_scale, (255, 255, 255), fit=True)
+        put_text(img, status_text, (12.0, 34.0 * font_scale), TEXT_SCALE * font_scale, (255, 255, 255), fit=True)
     return img
